@@ -1,0 +1,62 @@
+"""Typed exceptions of beaconpursuit.
+
+Every error derives from :class:`BeaconPursuitError` and from the matching built-in, so callers
+may catch either ``BeaconPursuitError`` or, say, ``ValueError``. Messages name the argument, the
+rule and the value received.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "BeaconPursuitError",
+    "CoincidentAgentsError",
+    "CollisionError",
+    "IntegrationError",
+    "InvalidParameterError",
+    "ScenarioError",
+    "ShapeError",
+]
+
+
+class BeaconPursuitError(Exception):
+    """Root of every error raised by beaconpursuit."""
+
+
+class InvalidParameterError(BeaconPursuitError, ValueError):
+    """A parameter violates its rule (range, sign, length, finiteness)."""
+
+
+class ShapeError(BeaconPursuitError, ValueError):
+    """An array has the wrong shape, or a shape vector is inconsistent."""
+
+
+class CoincidentAgentsError(BeaconPursuitError, ValueError):
+    """Two agents (or an agent and the beacon) coincide, so the shape variables are undefined.
+
+    The shape variables of `Scalar_Shape_DEFN` need ``rho_i > 0`` and ``rho_ib > 0``.
+    """
+
+
+class ScenarioError(BeaconPursuitError, ValueError):
+    """A TOML scenario is malformed; the message starts with the key path."""
+
+    def __init__(self, message: str, *, key: str | None = None) -> None:
+        self.key = key
+        super().__init__(f"{key}: {message}" if key else message)
+
+
+class IntegrationError(BeaconPursuitError, RuntimeError):
+    """The integrator failed (step size underflow, non-finite state)."""
+
+
+class CollisionError(BeaconPursuitError, RuntimeError):
+    """Two agents (or an agent and the beacon) came closer than the collision threshold.
+
+    Raised by ``simulate(..., throw=True)``; carries the time and the agents involved
+    (``agents[1] == -1`` means the beacon).
+    """
+
+    def __init__(self, message: str, *, time: float, agents: tuple[int, int]) -> None:
+        self.time = time
+        self.agents = agents
+        super().__init__(message)

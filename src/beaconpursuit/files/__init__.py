@@ -1,0 +1,1 @@
+"""What goes to and from disk: TOML scenarios, NetCDF trajectories."""

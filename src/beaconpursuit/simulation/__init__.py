@@ -1,0 +1,1 @@
+"""Integrating the closed-loop system: integrators, initial conditions, trajectories."""

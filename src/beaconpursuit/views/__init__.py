@@ -1,0 +1,1 @@
+"""What people look at: plots (matplotlib is imported only here)."""
