@@ -1,28 +1,67 @@
 """beaconpursuit: beacon-referenced cyclic constant-bearing pursuit (Galloway and Dey).
 
-The public API, listed explicitly. Heavy optional libraries (xarray, matplotlib) are imported
-only inside the functions that need them, so ``import beaconpursuit`` stays fast.
+This module is the table of contents of the public API: every public name is listed in
+``_EXPORTS`` with the module that defines it. Names load on first use (PEP 562), so that
+``import beaconpursuit`` and ``beaconpursuit --help`` do not pay for numba, scipy or xarray.
 """
 
 from __future__ import annotations
 
+import importlib
+from typing import TYPE_CHECKING, Any
+
 __version__ = "0.1.0"
 
-from .errors import BeaconPursuitError as BeaconPursuitError
-from .errors import CoincidentAgentsError as CoincidentAgentsError
-from .errors import CollisionError as CollisionError
-from .errors import IntegrationError as IntegrationError
-from .errors import InvalidParameterError as InvalidParameterError
-from .errors import ScenarioError as ScenarioError
-from .errors import ShapeError as ShapeError
-from .params import PursuitParams as PursuitParams
-from .system.control import u_beacon as u_beacon
-from .system.control import u_cb as u_cb
-from .system.control import u_shape as u_shape
-from .system.control import u_top_level as u_top_level
-from .system.dynamics import full_rhs as full_rhs
-from .system.dynamics import shape_rhs as shape_rhs
-from .system.dynamics import shape_rhs_simplified as shape_rhs_simplified
-from .system.shape import constraint_residuals as constraint_residuals
-from .system.shape import shape_from_state as shape_from_state
-from .system.shape import state_from_shape as state_from_shape
+_EXPORTS: dict[str, str] = {
+    # errors
+    "BeaconPursuitError": ".errors",
+    "CoincidentAgentsError": ".errors",
+    "CollisionError": ".errors",
+    "IntegrationError": ".errors",
+    "InvalidParameterError": ".errors",
+    "ScenarioError": ".errors",
+    "ShapeError": ".errors",
+    # parameters
+    "PursuitParams": ".params",
+    # the system
+    "u_beacon": ".system.control",
+    "u_cb": ".system.control",
+    "u_shape": ".system.control",
+    "u_top_level": ".system.control",
+    "full_rhs": ".system.dynamics",
+    "shape_rhs": ".system.dynamics",
+    "shape_rhs_simplified": ".system.dynamics",
+    "closure_residual": ".system.shape",
+    "consistency_residual": ".system.shape",
+    "constraint_residuals": ".system.shape",
+    "shape_from_state": ".system.shape",
+    "state_from_shape": ".system.shape",
+}
+
+__all__ = ["__version__", *sorted(_EXPORTS)]
+
+
+def __getattr__(name: str) -> Any:
+    try:
+        module = _EXPORTS[name]
+    except KeyError:
+        raise AttributeError(f"module 'beaconpursuit' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
+
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
+    from .errors import BeaconPursuitError, CoincidentAgentsError, CollisionError  # noqa: F401
+    from .errors import IntegrationError, InvalidParameterError, ScenarioError  # noqa: F401
+    from .errors import ShapeError  # noqa: F401
+    from .params import PursuitParams  # noqa: F401
+    from .system.control import u_beacon, u_cb, u_shape, u_top_level  # noqa: F401
+    from .system.dynamics import full_rhs, shape_rhs, shape_rhs_simplified  # noqa: F401
+    from .system.shape import closure_residual, consistency_residual  # noqa: F401
+    from .system.shape import constraint_residuals, shape_from_state  # noqa: F401
+    from .system.shape import state_from_shape  # noqa: F401
