@@ -56,12 +56,22 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
-    from .errors import BeaconPursuitError, CoincidentAgentsError, CollisionError  # noqa: F401
-    from .errors import IntegrationError, InvalidParameterError, ScenarioError  # noqa: F401
-    from .errors import ShapeError  # noqa: F401
+    from .errors import (  # noqa: F401  # noqa: F401
+        BeaconPursuitError,
+        CoincidentAgentsError,
+        CollisionError,
+        IntegrationError,
+        InvalidParameterError,
+        ScenarioError,
+        ShapeError,
+    )
     from .params import PursuitParams  # noqa: F401
     from .system.control import u_beacon, u_cb, u_shape, u_top_level  # noqa: F401
     from .system.dynamics import full_rhs, shape_rhs, shape_rhs_simplified  # noqa: F401
-    from .system.shape import closure_residual, consistency_residual  # noqa: F401
-    from .system.shape import constraint_residuals, shape_from_state  # noqa: F401
-    from .system.shape import state_from_shape  # noqa: F401
+    from .system.shape import (  # noqa: F401  # noqa: F401
+        closure_residual,
+        consistency_residual,
+        constraint_residuals,
+        shape_from_state,
+        state_from_shape,
+    )

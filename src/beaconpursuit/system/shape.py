@@ -159,14 +159,14 @@ def state_from_shape(
     # Heading increments: h_{i+1} = h_i + pi + kappa_i - theta_{i+1}.
     inc = np.pi + kappa - np.roll(theta, -1, axis=-1)
     h = heading0 + np.concatenate(
-        [np.zeros(sh.shape[:-2] + (1,)), np.cumsum(inc[..., :-1], axis=-1)], axis=-1
+        [np.zeros((*sh.shape[:-2], 1)), np.cumsum(inc[..., :-1], axis=-1)], axis=-1
     )
     step_ang = h + kappa
     steps = rho[..., None] * np.stack([np.cos(step_ang), np.sin(step_ang)], axis=-1)
     a0 = h[..., 0] + sh[..., 0, KAPPA_B]
     r0 = b - sh[..., 0, RHO_B][..., None] * np.stack([np.cos(a0), np.sin(a0)], axis=-1)
     offsets = np.concatenate(
-        [np.zeros(sh.shape[:-2] + (1, 2)), np.cumsum(steps[..., :-1, :], axis=-2)], axis=-2
+        [np.zeros((*sh.shape[:-2], 1, 2)), np.cumsum(steps[..., :-1, :], axis=-2)], axis=-2
     )
     r = r0[..., None, :] + offsets
     state = np.concatenate([r, wrap_angle(h)[..., None]], axis=-1)
@@ -226,5 +226,5 @@ def constraint_residuals(shape: npt.ArrayLike) -> FloatArray:
     """
     sh = np.asarray(shape, dtype=float)
     g0 = closure_residual(sh)[..., None]
-    g12 = consistency_residual(sh).reshape(sh.shape[:-2] + (-1,))
+    g12 = consistency_residual(sh).reshape((*sh.shape[:-2], -1))
     return np.concatenate([g0, g12], axis=-1)
