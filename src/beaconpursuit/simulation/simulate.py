@@ -1,0 +1,304 @@
+r"""The one entry point: integrate `Explicit_MODEL` closed with `u_i_top_level`.
+
+:func:`simulate` runs one member with any method of
+:data:`~beaconpursuit.simulation.integrate.METHODS` and returns a
+:class:`~beaconpursuit.simulation.trajectory.Trajectory`; :func:`simulate_batch` advances many
+members (each with its own parameters) in one compiled RK4 call and returns a
+:class:`~beaconpursuit.simulation.trajectory.BatchResult`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import numbers
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ..errors import CollisionError, IntegrationError, InvalidParameterError
+from ..params import PursuitParams
+from ..system.dynamics import kernel_coefficients
+from .initial import InitialCondition, as_initial
+from .integrate import COLLISION_PAIRS, FIXED_STEP_METHODS, METHODS, RunOptions, rk4_batch
+from .trajectory import STATUS_NAMES, BatchResult, CollisionInfo, Trajectory, stop_message
+
+__all__ = ["simulate", "simulate_batch"]
+
+_STEP_RTOL = 1e-9  # t1 - t0 must be a whole number of steps dt to this relative tolerance
+
+
+def _positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}")
+    v = float(value)
+    ok = v >= 0 if allow_zero else v > 0
+    if not (np.isfinite(v) and ok):
+        rule = ">= 0" if allow_zero else "> 0"
+        raise InvalidParameterError(f"`{name}` must be finite and {rule}, got {value!r}")
+    return v
+
+
+def _check_save_every(save_every: Any) -> int:
+    if isinstance(save_every, bool) or not isinstance(save_every, numbers.Integral):
+        raise InvalidParameterError(f"`save_every` must be an integer >= 1, got {save_every!r}")
+    if save_every < 1:
+        raise InvalidParameterError(f"`save_every` must be an integer >= 1, got {save_every}")
+    return int(save_every)
+
+
+def _check_pairs(collision_pairs: Any) -> str:
+    if collision_pairs not in COLLISION_PAIRS:
+        raise InvalidParameterError(
+            f"`collision_pairs` must be one of {sorted(COLLISION_PAIRS)}, got {collision_pairs!r}"
+        )
+    return str(collision_pairs)
+
+
+def _check_span(t_span: Any, dt: float) -> tuple[float, float, int]:
+    """(t0, t1, n_steps); t1 - t0 must be a whole number of steps dt."""
+    if isinstance(t_span, numbers.Real) and not isinstance(t_span, bool):
+        t0, t1 = 0.0, float(t_span)
+    else:
+        try:
+            t0, t1 = (float(v) for v in t_span)
+        except (TypeError, ValueError):
+            raise InvalidParameterError(
+                f"`t_span` must be a final time t1 or a pair (t0, t1), got {t_span!r}"
+            ) from None
+    if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
+        raise InvalidParameterError(
+            f"`t_span` must be finite with t1 > t0, got (t0, t1) = ({t0!r}, {t1!r})"
+        )
+    steps = (t1 - t0) / dt
+    n_steps = round(steps)
+    if n_steps < 1 or abs(steps - n_steps) > _STEP_RTOL * max(1.0, steps):
+        raise InvalidParameterError(
+            f"`t_span` = ({t0:g}, {t1:g}) must span a whole number of steps `dt` = {dt:g} "
+            f"(to {_STEP_RTOL:g} relative), got {steps:.12g} steps"
+        )
+    return t0, t1, n_steps
+
+
+def _check_params(params: Any) -> PursuitParams:
+    if not isinstance(params, PursuitParams):
+        raise InvalidParameterError(f"`params` must be a PursuitParams, got {type(params)!r}")
+    return params
+
+
+def _check_attrs(attrs: Any) -> dict[str, Any]:
+    if attrs is None:
+        return {}
+    if not isinstance(attrs, Mapping):
+        raise InvalidParameterError(f"`attrs` must be a mapping or None, got {attrs!r}")
+    return dict(attrs)
+
+
+def simulate(
+    params: PursuitParams,
+    initial: npt.ArrayLike | InitialCondition,
+    t_span: float | tuple[float, float],
+    *,
+    method: str = "rk4",
+    dt: float = 0.01,
+    save_every: int = 1,
+    rtol: float = 1e-9,
+    atol: float = 1e-12,
+    collision_distance: float = 1e-3,
+    collision_pairs: str = "pursuit",
+    throw: bool = False,
+    attrs: Mapping[str, Any] | None = None,
+) -> Trajectory:
+    """Integrate the closed loop `Explicit_MODEL` + `u_i_top_level` from one initial state.
+
+    Parameters
+    ----------
+    params : PursuitParams
+    initial : array_like, shape (n, 3), or InitialCondition
+        (x, y, heading) per agent; an :class:`InitialCondition` also adds its provenance
+        (``attrs["initial"]``, ``attrs["seed"]``).
+    t_span : float or (float, float)
+        ``(t0, t1)``, or ``t1`` with ``t0 = 0``; ``t1 - t0`` must be a whole number of ``dt``.
+    method : str
+        Key of :data:`~beaconpursuit.simulation.integrate.METHODS`: "rk4" (fixed step,
+        compiled), "dop853", "rk45" (adaptive, scipy).
+    dt : float
+        Step of "rk4"; for every method the output grid is ``t0 + k * save_every * dt`` (and
+        ``t1``).
+    save_every : int
+        Keep every ``save_every``-th frame of the grid (the last is always kept).
+    rtol, atol : float
+        Tolerances of the adaptive methods (recorded but unused by "rk4").
+    collision_distance : float
+        Stop when a guarded distance falls below this, >= 0 (0: only non-finite states stop).
+    collision_pairs : {"pursuit", "all"}
+        Guard the pursuit pairs (i, i+1) or every pair of agents; agent-beacon distances are
+        always guarded.
+    throw : bool
+        Raise instead of returning a collision or failure status.
+    attrs : Mapping or None
+        Provenance to attach (scenario name, ...).
+
+    Returns
+    -------
+    Trajectory
+        Status "success", "collision" (truncated at the last good state) or "failed".
+
+    Raises
+    ------
+    InvalidParameterError
+        For a bad option, naming the argument, the rule and the value.
+    ShapeError, CoincidentAgentsError
+        For a bad initial state.
+    CollisionError
+        With ``throw=True``, on a collision (``.time``, ``.agents``).
+    IntegrationError
+        With ``throw=True``, when the solver fails.
+
+    Examples
+    --------
+    >>> from beaconpursuit.simulation.initial import ring_state
+    >>> p = PursuitParams.from_common(3, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
+    >>> traj = simulate(p, ring_state(3, 1.0), 1.0, dt=0.1)
+    >>> traj.status, traj.states.shape
+    ('success', (11, 3, 3))
+    """
+    params = _check_params(params)
+    if method not in METHODS:
+        raise InvalidParameterError(f"`method` must be one of {sorted(METHODS)}, got {method!r}")
+    dt = _positive("dt", dt)
+    save_every = _check_save_every(save_every)
+    rtol = _positive("rtol", rtol)
+    atol = _positive("atol", atol)
+    threshold = _positive("collision_distance", collision_distance, allow_zero=True)
+    pairs = _check_pairs(collision_pairs)
+    if not isinstance(throw, bool):
+        raise InvalidParameterError(f"`throw` must be True or False, got {throw!r}")
+    t0, _, n_steps = _check_span(t_span, dt)
+    extra = _check_attrs(attrs)
+    y0 = as_initial(initial, params.n, beacon=params.beacon)
+    if isinstance(initial, InitialCondition):
+        extra = {"initial": initial.to_dict(), "seed": initial.seed, **extra}
+
+    options = RunOptions(dt, n_steps, save_every, rtol, atol, threshold, pairs)
+    out = METHODS[method](params, y0, t0, options)
+    settings = {
+        "method": method,
+        **dataclasses.asdict(options),
+        "fixed_step": method in FIXED_STEP_METHODS,
+        **dict(out.stats),
+    }
+    message = stop_message(out.status, out.stop_time, out.agents, out.distance, threshold)
+    if out.status == "failed" and out.message:
+        message = f"{message} ({method}: {out.message})"
+    collision = None
+    if out.status == "collision":
+        collision = CollisionInfo(out.stop_time, out.agents, out.distance)
+        if throw:
+            raise CollisionError(message, time=out.stop_time, agents=out.agents)
+    elif out.status == "failed" and throw:
+        raise IntegrationError(message)
+    return Trajectory(
+        times=out.times,
+        states=out.states,
+        params=params,
+        status=out.status,
+        message=message,
+        method=method,
+        settings=settings,
+        collision=collision,
+        attrs=extra,
+    )
+
+
+def simulate_batch(
+    params: PursuitParams | Sequence[PursuitParams],
+    initials: npt.ArrayLike,
+    t_span: float | tuple[float, float],
+    *,
+    dt: float = 0.01,
+    save_every: int = 1,
+    collision_distance: float = 1e-3,
+    collision_pairs: str = "pursuit",
+    attrs: Mapping[str, Any] | None = None,
+) -> BatchResult:
+    """Advance B independent members with the compiled RK4 in one parallel call.
+
+    Parameters
+    ----------
+    params : PursuitParams or sequence of B PursuitParams
+        One set shared by every member, or one per member (all with the same n).
+    initials : array_like, shape (B, n, 3)
+        Initial states, each validated as in :func:`simulate`.
+    t_span, dt, save_every, collision_distance, collision_pairs, attrs
+        As in :func:`simulate`.
+
+    Returns
+    -------
+    BatchResult
+        Per-member status, stop time and closest approach; ``member(b)`` gives a
+        :class:`Trajectory`. Members never raise: a collision or failure is a status.
+
+    Examples
+    --------
+    >>> from beaconpursuit.simulation.initial import ring_state
+    >>> p = PursuitParams.from_common(3, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
+    >>> res = simulate_batch(p, np.stack([ring_state(3, 1.0), ring_state(3, 2.0)]), 1.0, dt=0.1)
+    >>> res.states.shape, res.status.tolist()
+    ((11, 2, 3, 3), ['success', 'success'])
+    """
+    arr = np.asarray(initials, dtype=float)
+    if arr.ndim != 3:
+        raise InvalidParameterError(f"`initials` must have shape (B, n, 3), got shape {arr.shape}")
+    B = arr.shape[0]
+    if isinstance(params, PursuitParams):
+        plist = [params] * B
+    else:
+        plist = [_check_params(p) for p in params]
+        if len(plist) != B:
+            raise InvalidParameterError(
+                f"`params` must be one PursuitParams or B={B} of them, got {len(plist)}"
+            )
+    if B == 0:
+        raise InvalidParameterError("`initials` must hold at least one member, got B=0")
+    n = plist[0].n
+    if any(p.n != n for p in plist):
+        raise InvalidParameterError(
+            f"every member of `params` must have the same n, got {sorted({p.n for p in plist})}"
+        )
+    dt = _positive("dt", dt)
+    save_every = _check_save_every(save_every)
+    threshold = _positive("collision_distance", collision_distance, allow_zero=True)
+    pairs = _check_pairs(collision_pairs)
+    t0, _, n_steps = _check_span(t_span, dt)
+    extra = _check_attrs(attrs)
+    y0 = np.stack([as_initial(arr[b], n, beacon=plist[b].beacon) for b in range(B)])
+    coef = np.stack([kernel_coefficients(p) for p in plist])
+    beacon = np.stack([p.beacon for p in plist])
+    raw = rk4_batch(
+        y0, coef, beacon, dt=dt, n_steps=n_steps, save_every=save_every,
+        collision_distance=threshold, collision_pairs=pairs,
+    )  # fmt: skip
+    settings = {
+        "method": "rk4",
+        "dt": dt,
+        "save_every": save_every,
+        "rtol": None,
+        "atol": None,
+        "collision_distance": threshold,
+        "collision_pairs": pairs,
+        "n_steps": n_steps,
+        "fixed_step": True,
+    }
+    return BatchResult(
+        times=t0 + raw.steps * dt,
+        states=raw.states,
+        status=np.array([STATUS_NAMES[int(s)] for s in raw.status]),
+        stop_time=t0 + raw.stop_step * dt,
+        agents=raw.agents,
+        distances=raw.distance,
+        params=plist,
+        settings=settings,
+        attrs=extra,
+    )

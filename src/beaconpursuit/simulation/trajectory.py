@@ -1,0 +1,370 @@
+"""Results of integrating the closed loop: :class:`Trajectory` (one run), :class:`BatchResult`.
+
+Arrays put time first: ``times`` (T,), ``states`` (T, n, 3) = (x, y, heading), shape variables
+(T, n, 5) in the order of `Scalar_Shape_DEFN`. Results are frozen, carry a status
+(``"success"``, ``"collision"`` or ``"failed"``), a message, the integrator settings and the
+provenance the caller adds (``attrs``: seed, initial condition, scenario).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import types
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .._types import SHAPE_NAMES, FloatArray
+from ..errors import ShapeError
+from ..params import PursuitParams
+from ..system.control import u_top_level
+from ..system.shape import shape_from_state
+
+__all__ = [
+    "STATUS_NAMES",
+    "BatchResult",
+    "CollisionInfo",
+    "Trajectory",
+    "stop_message",
+    "truncate_at_stop",
+]
+
+STATUS_NAMES: tuple[str, str, str] = ("success", "collision", "failed")
+"""Run outcomes; the index is the integer status code of the compiled integrator."""
+
+_SHAPE_ATTRS: dict[str, tuple[str, str]] = {
+    "rho": ("distance to the pursued agent i+1, |r_{i+1,i}|", "length"),
+    "kappa": ("bearing of agent i+1 relative to the heading of agent i", "rad"),
+    "theta": ("bearing of agent i-1 relative to the heading of agent i", "rad"),
+    "rho_b": ("distance to the beacon, |r_{b,i}|", "length"),
+    "kappa_b": ("bearing of the beacon relative to the heading of agent i", "rad"),
+}
+
+
+def _readonly(a: npt.ArrayLike) -> FloatArray:
+    arr = np.array(a, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+def _frozen_map(m: Mapping[str, Any] | None) -> Mapping[str, Any]:
+    return types.MappingProxyType(dict(m or {}))
+
+
+def truncate_at_stop(
+    times: FloatArray, frames: FloatArray, stop_time: float
+) -> tuple[FloatArray, FloatArray]:
+    """Frames up to ``stop_time``, ending with the last good state at ``stop_time``.
+
+    ``frames`` (S, ...) repeat the last good state after the stop (the integrator's
+    convention), so the first frame at or after ``stop_time`` holds it.
+
+    Examples
+    --------
+    >>> t, f = truncate_at_stop(np.array([0.0, 1.0, 2.0]), np.array([5.0, 6.0, 6.0]), 1.5)
+    >>> t.tolist(), f.tolist()
+    ([0.0, 1.0, 1.5], [5.0, 6.0, 6.0])
+    """
+    m = min(int(np.searchsorted(times, stop_time, side="left")), times.size - 1)
+    return np.append(times[:m], stop_time), np.array(frames[: m + 1])
+
+
+def stop_message(
+    status: str, stop_time: float, agents: tuple[int, int], distance: float, threshold: float
+) -> str:
+    """One readable line on how a run ended."""
+    if status == "success":
+        return f"reached t = {stop_time:g}"
+    i, j = agents
+    who = f"agent {i} and the beacon" if j == -1 else f"agents {i} and {j}"
+    if status == "collision":
+        return (
+            f"collision: {who} came within {distance:.3g} (collision_distance = {threshold:g}); "
+            f"stopped at t = {stop_time:.6g}, the last good state"
+        )
+    return (
+        f"failed: the solution left the finite range after t = {stop_time:.6g} (closest "
+        f"approach so far: {who} at {distance:.3g}); stopped at the last good state"
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class CollisionInfo:
+    """Where a run stopped for a collision.
+
+    Attributes
+    ----------
+    time : float
+        Time of the last good state (the end of the trajectory); the guard fired in the next step
+        (for the adaptive scipy methods, at the event time itself).
+    agents : tuple of int
+        The pair (i, j); j = -1 means the beacon.
+    distance : float
+        The guarded distance that fell below ``collision_distance``.
+    """
+
+    time: float
+    agents: tuple[int, int]
+    distance: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"time": self.time, "agents": list(self.agents), "distance": self.distance}
+
+
+def _attr_value(value: Any) -> Any:
+    """A NetCDF-storable attribute: str, int64, float as they are; anything else as JSON."""
+    if isinstance(value, str | float | np.floating):
+        return value
+    if isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_):
+        return int(value) if -(2**63) <= int(value) < 2**63 else str(int(value))
+    return json.dumps(value, default=_json_default)
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Mapping):
+        return dict(obj)
+    if isinstance(obj, PursuitParams):
+        return obj.to_dict()
+    if hasattr(obj, "to_dict"):
+        return obj.to_dict()
+    raise TypeError(f"cannot store {type(obj).__name__} as JSON")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Trajectory:
+    """One integrated run of the closed loop `Explicit_MODEL` + `u_i_top_level`.
+
+    Attributes
+    ----------
+    times : ndarray, shape (T,)
+        Saved times, increasing; on a collision or failure the last is the stop time.
+    states : ndarray, shape (T, n, 3)
+        (x, y, heading) per saved time and agent; always finite. Read-only.
+    params : PursuitParams
+    status : {"success", "collision", "failed"}
+    message : str
+    method : str
+        Key of :data:`beaconpursuit.simulation.integrate.METHODS`.
+    settings : Mapping
+        method, dt, save_every, rtol, atol, collision_distance, collision_pairs, n_steps.
+    collision : CollisionInfo or None
+        Set when ``status == "collision"``.
+    attrs : Mapping
+        Provenance added by the caller (seed, initial condition, scenario).
+    """
+
+    times: FloatArray
+    states: FloatArray
+    params: PursuitParams
+    status: str
+    message: str = ""
+    method: str = ""
+    settings: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    collision: CollisionInfo | None = None
+    attrs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        times, states = _readonly(self.times), _readonly(self.states)
+        n = self.params.n
+        if times.ndim != 1 or times.size == 0:
+            raise ShapeError(f"`times` must have shape (T,) with T >= 1, got {times.shape}")
+        if states.shape != (times.size, n, 3):
+            raise ShapeError(
+                f"`states` must have shape (T, n, 3) = {(times.size, n, 3)}, got {states.shape}"
+            )
+        if self.status not in STATUS_NAMES:
+            raise ShapeError(f"`status` must be one of {STATUS_NAMES}, got {self.status!r}")
+        set_ = object.__setattr__
+        set_(self, "times", times)
+        set_(self, "states", states)
+        set_(self, "settings", _frozen_map(self.settings))
+        set_(self, "attrs", _frozen_map(self.attrs))
+
+    def __repr__(self) -> str:
+        return (
+            f"Trajectory(n={self.n}, frames={self.times.size}, t=[{self.times[0]:g}, "
+            f"{self.t_final:g}], status={self.status!r}, method={self.method!r})"
+        )
+
+    @property
+    def success(self) -> bool:
+        """True when the run reached the end of ``t_span``."""
+        return self.status == "success"
+
+    @property
+    def n(self) -> int:
+        """Number of agents."""
+        return self.params.n
+
+    @property
+    def final_state(self) -> FloatArray:
+        """The last saved state, shape (n, 3)."""
+        return self.states[-1]
+
+    @property
+    def t_final(self) -> float:
+        """The last saved time."""
+        return float(self.times[-1])
+
+    def shape_variables(self) -> FloatArray:
+        """Scalar shape variables `Scalar_Shape_DEFN` of every frame, shape (T, n, 5)."""
+        return shape_from_state(self.states, self.params.beacon)
+
+    def beacon_distances(self) -> FloatArray:
+        """Agent-beacon distances rho_ib of every frame, shape (T, n)."""
+        d = self.params.beacon - self.states[..., :2]
+        return np.hypot(d[..., 0], d[..., 1])
+
+    def orbit_radii(self) -> FloatArray:
+        """Instantaneous turning radii 1/|u_i| (`u_i_top_level`), shape (T, n); inf where u = 0."""
+        u = np.abs(u_top_level(self.states, self.params))
+        with np.errstate(divide="ignore"):
+            return np.where(u > 0, 1.0 / np.where(u > 0, u, 1.0), np.inf)
+
+    def to_xarray(self) -> Any:
+        """An :class:`xarray.Dataset` with dims (time, agent) and the provenance as attrs.
+
+        Data variables x, y, heading and the shape variables rho, kappa, theta, rho_b,
+        kappa_b (`Scalar_Shape_DEFN`); non-scalar provenance is stored as JSON strings, so
+        the dataset can be written to NetCDF as it is.
+        """
+        import xarray as xr
+
+        from .. import __version__
+
+        dims = ("time", "agent")
+        data: dict[str, Any] = {
+            "x": (dims, self.states[..., 0], {"long_name": "position x", "units": "length"}),
+            "y": (dims, self.states[..., 1], {"long_name": "position y", "units": "length"}),
+            "heading": (
+                dims,
+                self.states[..., 2],
+                {"long_name": "heading (unwrapped), x_i = (cos, sin)", "units": "rad"},
+            ),
+        }
+        shape = self.shape_variables()
+        for k, name in enumerate(SHAPE_NAMES):
+            long_name, units = _SHAPE_ATTRS[name]
+            data[name] = (
+                dims,
+                shape[..., k],
+                {"long_name": long_name, "units": units, "definition": "Scalar_Shape_DEFN"},
+            )
+        attrs: dict[str, Any] = {
+            "beaconpursuit_version": __version__,
+            "params": json.dumps(self.params.to_dict()),
+            "settings": json.dumps(dict(self.settings), default=_json_default),
+            "status": self.status,
+            "message": self.message,
+            "method": self.method,
+            "collision": json.dumps(self.collision.to_dict() if self.collision else None),
+        }
+        for key, value in self.attrs.items():
+            attrs[str(key)] = _attr_value(value)
+        coords = {
+            "time": ("time", np.array(self.times), {"units": "time"}),
+            "agent": ("agent", np.arange(self.n), {"long_name": "agent index (0-based)"}),
+        }
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class BatchResult:
+    """B independent runs on one time grid (from :func:`~beaconpursuit.simulate_batch`).
+
+    Attributes
+    ----------
+    times : ndarray, shape (S,)
+        The saved time grid.
+    states : ndarray, shape (S, B, n, 3)
+        Saved frames; after a member stops its frames repeat its last good state.
+    status : ndarray of str, shape (B,)
+    stop_time : ndarray, shape (B,)
+        Time of each member's last good state (the final time on success).
+    agents : ndarray of int, shape (B, 2)
+        Closest approach pair seen by the guard (j = -1: the beacon); the colliding pair on a
+        collision.
+    distances : ndarray, shape (B,)
+        That closest approach.
+    params : tuple of PursuitParams
+        One per member.
+    settings, attrs : Mapping
+        As in :class:`Trajectory`.
+    """
+
+    times: FloatArray
+    states: FloatArray
+    status: npt.NDArray[np.str_]
+    stop_time: FloatArray
+    agents: npt.NDArray[np.int64]
+    distances: FloatArray
+    params: Sequence[PursuitParams]
+    settings: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    attrs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        for name in ("times", "states", "stop_time", "distances"):
+            set_(self, name, _readonly(getattr(self, name)))
+        for name, dtype in (("status", np.str_), ("agents", np.int64)):
+            arr = np.array(getattr(self, name), dtype=dtype)
+            arr.setflags(write=False)
+            set_(self, name, arr)
+        set_(self, "params", tuple(self.params))
+        set_(self, "settings", _frozen_map(self.settings))
+        set_(self, "attrs", _frozen_map(self.attrs))
+        B = self.states.shape[1] if self.states.ndim == 4 else -1
+        if self.states.ndim != 4 or self.states.shape[0] != self.times.size:
+            raise ShapeError(f"`states` must have shape (S, B, n, 3), got {self.states.shape}")
+        if len(self.params) != B or self.status.shape != (B,) or self.agents.shape != (B, 2):
+            raise ShapeError(f"`params`, `status`, `agents` must hold B={B} members")
+
+    def __repr__(self) -> str:
+        counts = {s: int(np.sum(self.status == s)) for s in STATUS_NAMES}
+        return f"BatchResult(size={self.size}, n={self.n}, frames={self.times.size}, {counts})"
+
+    @property
+    def size(self) -> int:
+        """Number of members B."""
+        return int(self.states.shape[1])
+
+    @property
+    def n(self) -> int:
+        """Number of agents per member."""
+        return int(self.states.shape[2])
+
+    @property
+    def success(self) -> npt.NDArray[np.bool_]:
+        """Which members reached the final time, shape (B,)."""
+        return self.status == "success"
+
+    def member(self, b: int) -> Trajectory:
+        """Member b as a :class:`Trajectory`, truncated at its stop time."""
+        if not -self.size <= b < self.size:
+            raise IndexError(f"member index {b} out of range for a batch of {self.size}")
+        b = b % self.size
+        stop = float(self.stop_time[b])
+        status = str(self.status[b])
+        times, states = truncate_at_stop(self.times, self.states[:, b], stop)
+        agents = (int(self.agents[b, 0]), int(self.agents[b, 1]))
+        dist = float(self.distances[b])
+        threshold = float(self.settings.get("collision_distance", 0.0))
+        collision = CollisionInfo(stop, agents, dist) if status == "collision" else None
+        return Trajectory(
+            times=times,
+            states=states,
+            params=self.params[b],
+            status=status,
+            message=stop_message(status, stop, agents, dist, threshold),
+            method=str(self.settings.get("method", "rk4")),
+            settings=self.settings,
+            collision=collision,
+            attrs={**self.attrs, "member": b},
+        )

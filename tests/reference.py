@@ -1,0 +1,133 @@
+r"""An independent plain-numpy implementation of the closed loop, used only to cross-check.
+
+Written from the VECTOR form of the law in the paper, not from the compiled kernel's algebra
+nor from ``beaconpursuit.system.control``:
+
+.. math::
+    u_{CB}^i = -\mu_i\Big(R(\alpha_i)\mathbf y_i\cdot\hat{\mathbf r}_{i,i+1}\Big)
+      - \frac{1}{\nu_i|\mathbf r_{i,i+1}|}\Big(\hat{\mathbf r}_{i,i+1}\cdot
+      R(\pi/2)\dot{\mathbf r}_{i,i+1}\Big)                                  \quad (`u_CB_i`)
+
+    u_B^i = -\mu_i^b\Big(R(\alpha_{ib})\mathbf y_i\cdot\hat{\mathbf r}_{i,b}\Big)
+                                                                          \quad (`u_Beacon_i`)
+
+    u_i = (1-\lambda)u_{CB}^i + \lambda u_B^i, \qquad
+    \dot{\mathbf r}_i = \nu_i\mathbf x_i,\ \dot{\mathbf x}_i = \nu_i u_i\mathbf y_i
+                                                    \quad (`u_i_top_level`, `Explicit_MODEL`)
+
+The heading h_i with x_i = (cos h_i, sin h_i) then obeys dh_i/dt = nu_i u_i. Batches are
+(B, n, 3) with per-member parameters. Must not import numba or beaconpursuit.simulation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from beaconpursuit.params import PursuitParams
+
+
+@dataclass(frozen=True)
+class BatchParams:
+    """Per-member parameters as (B, n) arrays (lam (B, 1), beacon (B, 1, 2))."""
+
+    lam: np.ndarray
+    mu: np.ndarray
+    mu_b: np.ndarray
+    alpha: np.ndarray
+    alpha_b: np.ndarray
+    speed: np.ndarray
+    beacon: np.ndarray
+
+    @classmethod
+    def of(cls, params: PursuitParams | Sequence[PursuitParams], size: int) -> BatchParams:
+        plist = [params] * size if isinstance(params, PursuitParams) else list(params)
+        assert len(plist) == size
+
+        def stack(name: str) -> np.ndarray:
+            return np.stack([np.asarray(getattr(p, name), dtype=float) for p in plist])
+
+        return cls(
+            lam=np.array([[p.lam] for p in plist]),
+            mu=stack("mu"),
+            mu_b=stack("mu_b"),
+            alpha=stack("alpha"),
+            alpha_b=stack("alpha_b"),
+            speed=stack("speed"),
+            beacon=stack("beacon")[:, None, :],
+        )
+
+
+def rotate(v: np.ndarray, angle: np.ndarray | float) -> np.ndarray:
+    """R(angle) v for vectors v (..., 2), counter-clockwise."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.sum(a * b, axis=-1)
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def control(states: np.ndarray, bp: BatchParams) -> np.ndarray:
+    """u_i of `u_i_top_level` from the vector forms, states (B, n, 3) -> (B, n)."""
+    r = states[..., :2]
+    h = states[..., 2]
+    x = np.stack([np.cos(h), np.sin(h)], axis=-1)
+    y = rotate(x, np.pi / 2)  # y_i: x_i turned counter-clockwise by a right angle
+    r_next = np.roll(r, -1, axis=-2)
+    x_next = np.roll(x, -1, axis=-2)
+    nu, nu_next = bp.speed, np.roll(bp.speed, -1, axis=-1)
+
+    r_i_next = r - r_next  # r_{i,i+1}
+    dist = np.linalg.norm(r_i_next, axis=-1)
+    w = unit(r_i_next)
+    r_dot = nu[..., None] * x - nu_next[..., None] * x_next  # d/dt r_{i,i+1}
+    u_cb = -bp.mu * dot(rotate(y, bp.alpha), w) - dot(w, rotate(r_dot, np.pi / 2)) / (nu * dist)
+
+    w_b = unit(r - bp.beacon)  # r_{i,b} / |r_{i,b}|
+    u_b = -bp.mu_b * dot(rotate(y, bp.alpha_b), w_b)
+    return (1.0 - bp.lam) * u_cb + bp.lam * u_b
+
+
+def field(states: np.ndarray, bp: BatchParams) -> np.ndarray:
+    """Closed-loop field of `Explicit_MODEL`, states (B, n, 3) -> (B, n, 3)."""
+    h = states[..., 2]
+    nu = bp.speed
+    return np.stack([nu * np.cos(h), nu * np.sin(h), nu * control(states, bp)], axis=-1)
+
+
+def saved_steps(n_steps: int, save_every: int) -> list[int]:
+    """Steps kept: every save_every-th, the initial one, and always the last."""
+    steps = [k for k in range(n_steps + 1) if k % save_every == 0]
+    if steps[-1] != n_steps:
+        steps.append(n_steps)
+    return steps
+
+
+def rk4(
+    states0: np.ndarray,
+    params: PursuitParams | Sequence[PursuitParams],
+    dt: float,
+    n_steps: int,
+    save_every: int = 1,
+) -> np.ndarray:
+    """Classical RK4 of :func:`field` for a batch (B, n, 3); frames (S, B, n, 3), time first."""
+    y = np.array(states0, dtype=float)
+    bp = BatchParams.of(params, y.shape[0])
+    keep = set(saved_steps(n_steps, save_every))
+    frames = [y.copy()]
+    for step in range(1, n_steps + 1):
+        k1 = field(y, bp)
+        k2 = field(y + 0.5 * dt * k1, bp)
+        k3 = field(y + 0.5 * dt * k2, bp)
+        k4 = field(y + dt * k3, bp)
+        y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if step in keep:
+            frames.append(y.copy())
+    return np.stack(frames)

@@ -1,0 +1,212 @@
+"""simulate() and simulate_batch(): statuses, collisions, validation, the Figure 2 scenario."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from beaconpursuit.errors import (
+    CoincidentAgentsError,
+    CollisionError,
+    IntegrationError,
+    InvalidParameterError,
+    ShapeError,
+)
+from beaconpursuit.params import PursuitParams
+from beaconpursuit.simulation import integrate
+from beaconpursuit.simulation.initial import initial_from_spec, random_state, ring_state
+from beaconpursuit.simulation.simulate import simulate, simulate_batch
+
+FIG2_ALPHA = np.array([np.pi / 6] * 3 + [np.pi / 7] * 3 + [np.pi / 8] * 4)
+FIG2_SEED, FIG2_RADIUS, FIG2_HORIZON = 0, 3.0, 200.0
+
+
+def fig2_params() -> PursuitParams:
+    return PursuitParams.from_common(10, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=FIG2_ALPHA)
+
+
+def head_on_params() -> PursuitParams:
+    # alpha = 0 and alpha_b = pi/2 with the beacon on the bisector: almost no turning head on.
+    return PursuitParams(
+        n=2, lam=0.1, mu=1.0, mu_b=1.0, alpha=0.0, alpha_b=np.pi / 2, beacon=(0.0, 10.0)
+    )
+
+
+HEAD_ON = np.array([[-0.1025, 0.0, 0.0], [0.1025, 0.0, np.pi]])
+
+
+def test_figure2_scenario_converges_to_a_circle_about_the_beacon():
+    p = fig2_params()
+    y0 = random_state(10, seed=FIG2_SEED, radius=FIG2_RADIUS)
+    tr = simulate(p, y0, FIG2_HORIZON, dt=0.01, save_every=10)
+    assert tr.success
+    last = tr.times >= FIG2_HORIZON - 10.0
+    d = tr.beacon_distances()[last]
+    assert d.max() - d.min() < 1e-6  # one beacon distance, constant over the last 10 time units
+    # Theorem 1 (eqn:equilibriumValuesFromTheorem), sigma = +1, m = 3, kappa_ib = +pi/2.
+    alpha_star = (3 - FIG2_ALPHA.sum() / np.pi) * np.pi / 10
+    rho_b = 0.5 / (0.5 * np.cos(np.pi / 4) + 0.5 * np.sin(alpha_star))
+    assert d.mean() == pytest.approx(rho_b, rel=1e-7)
+    kappa_b = tr.shape_variables()[-1, :, 4]
+    np.testing.assert_allclose(kappa_b, np.pi / 2, atol=1e-6)
+    np.testing.assert_allclose(tr.orbit_radii()[-1], rho_b, rtol=1e-6)
+
+
+def test_head_on_start_stops_with_collision():
+    tr = simulate(head_on_params(), HEAD_ON, 1.0, dt=0.01)
+    assert tr.status == "collision"
+    assert not tr.success
+    assert tr.collision.agents == (0, 1)
+    assert tr.collision.time == pytest.approx(0.10)
+    assert tr.collision.distance < 1e-3
+    assert tr.t_final == tr.collision.time
+    assert tr.times.size == 11
+    assert np.isfinite(tr.states).all()
+    assert "agents 0 and 1" in tr.message
+    assert "t = 0.1" in tr.message
+
+
+def test_head_on_start_with_throw_raises_collision_error():
+    with pytest.raises(CollisionError, match="agents 0 and 1") as info:
+        simulate(head_on_params(), HEAD_ON, 1.0, throw=True)
+    assert info.value.time == pytest.approx(0.10)
+    assert info.value.agents == (0, 1)
+    with pytest.raises(CollisionError):
+        simulate(head_on_params(), HEAD_ON, 1.0, method="dop853", throw=True)
+
+
+def test_agent_beacon_collision_names_the_beacon():
+    p = PursuitParams(n=2, lam=0.1, mu=1e-3, mu_b=1e-3, alpha=0.0, alpha_b=0.0)
+    y0 = np.array([[-0.05, 0.0, 0.0], [0.0, 5.0, 0.0]])
+    tr = simulate(p, y0, 1.0)
+    assert tr.status == "collision"
+    assert tr.collision.agents == (0, -1)
+    assert "agent 0 and the beacon" in tr.message
+
+
+def test_start_inside_the_threshold_is_a_collision_at_t0():
+    y0 = np.array([[0.0, 1.0, 0.0], [0.0, 1.0005, 0.0]])
+    for method in ("rk4", "dop853"):
+        tr = simulate(head_on_params(), y0, 1.0, method=method)
+        assert tr.status == "collision"
+        assert tr.t_final == 0.0
+        assert tr.times.size == 1
+
+
+def test_solver_failure_is_a_status_or_an_integration_error(monkeypatch):
+    def broken(params, initial, t0, options):
+        return integrate.MethodOutput(
+            np.array([t0]), initial[None], "failed", t0, (0, 1), 0.5, "step size underflow"
+        )
+
+    monkeypatch.setitem(integrate.METHODS, "broken", broken)
+    p = head_on_params()
+    y0 = ring_state(2, 1.0)
+    tr = simulate(p, y0, 1.0, method="broken")
+    assert tr.status == "failed"
+    assert "step size underflow" in tr.message
+    with pytest.raises(IntegrationError, match="step size underflow"):
+        simulate(p, y0, 1.0, method="broken", throw=True)
+
+
+def test_settings_and_provenance_are_recorded():
+    p = fig2_params()
+    ic = initial_from_spec("random", 10, seed=5, radius=3.0)
+    tr = simulate(p, ic, (1.0, 2.0), dt=0.05, save_every=4, attrs={"scenario": "test"})
+    assert tr.times[0] == 1.0
+    assert tr.t_final == pytest.approx(2.0)
+    assert dict(tr.settings) == {
+        "method": "rk4",
+        "dt": 0.05,
+        "n_steps": 20,
+        "save_every": 4,
+        "rtol": 1e-9,
+        "atol": 1e-12,
+        "collision_distance": 1e-3,
+        "collision_pairs": "pursuit",
+        "fixed_step": True,
+        "nfev": 80,
+    }
+    assert tr.attrs["seed"] == 5
+    assert tr.attrs["initial"]["kind"] == "random"
+    assert tr.attrs["scenario"] == "test"
+    np.testing.assert_array_equal(tr.states[0], ic.state)
+
+
+def test_t_span_must_be_a_whole_number_of_steps():
+    p = fig2_params()
+    y0 = ring_state(10, 1.0)
+    with pytest.raises(InvalidParameterError, match=r"`t_span`.*`dt`"):
+        simulate(p, y0, 1.005, dt=0.01)
+    with pytest.raises(InvalidParameterError, match="t1 > t0"):
+        simulate(p, y0, (1.0, 1.0))
+    with pytest.raises(InvalidParameterError, match="`t_span`"):
+        simulate(p, y0, "long")
+    assert simulate(p, y0, 0.3, dt=0.1).times.size == 4  # 0.3 / 0.1 = 2.9999999999999996
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "pattern"),
+    [
+        ("method", "euler", r"`method` must be one of \['dop853', 'rk4', 'rk45'\]"),
+        ("dt", 0.0, "`dt` must be finite and > 0"),
+        ("dt", float("nan"), "`dt`"),
+        ("save_every", 0, "`save_every` must be an integer >= 1"),
+        ("save_every", 2.5, "`save_every`"),
+        ("rtol", -1.0, "`rtol`"),
+        ("atol", "small", "`atol` must be a real number"),
+        ("collision_distance", -1e-3, "`collision_distance` must be finite and >= 0"),
+        ("collision_pairs", "some", r"`collision_pairs` must be one of \['all', 'pursuit'\]"),
+        ("throw", 1, "`throw`"),
+        ("attrs", [1, 2], "`attrs`"),
+    ],
+)
+def test_bad_options_name_the_argument(option, value, pattern):
+    with pytest.raises(InvalidParameterError, match=pattern):
+        simulate(fig2_params(), ring_state(10, 1.0), 1.0, **{option: value})
+
+
+def test_bad_params_and_initial_states():
+    y0 = ring_state(10, 1.0)
+    with pytest.raises(InvalidParameterError, match="`params`"):
+        simulate({"n": 10}, y0, 1.0)
+    with pytest.raises(ShapeError, match=r"\(10, 3\)"):
+        simulate(fig2_params(), y0[:5], 1.0)
+    bad = y0.copy()
+    bad[3, :2] = bad[4, :2]
+    with pytest.raises(CoincidentAgentsError, match="agents 3 and 4"):
+        simulate(fig2_params(), bad, 1.0)
+
+
+def test_batch_with_one_shared_params_and_mixed_outcomes():
+    p = head_on_params()
+    y0 = np.stack([HEAD_ON, ring_state(2, 1.0)])
+    res = simulate_batch(p, y0, 1.0, dt=0.01, save_every=25)
+    assert res.status.tolist() == ["collision", "success"]
+    assert res.stop_time.tolist() == pytest.approx([0.10, 1.0])
+    assert res.agents[0].tolist() == [0, 1]
+    assert res.success.tolist() == [False, True]
+    assert np.isfinite(res.states).all()
+    hit = res.member(0)
+    assert hit.status == "collision"
+    assert hit.times.tolist() == pytest.approx([0.0, 0.1])
+    np.testing.assert_array_equal(hit.states[-1], res.states[-1, 0])
+    single = simulate(p, HEAD_ON, 1.0, dt=0.01)
+    np.testing.assert_array_equal(hit.states[-1], single.states[-1])
+    assert hit.collision == single.collision
+    assert res.member(-1).success
+
+
+def test_batch_validation():
+    p = head_on_params()
+    y0 = np.stack([HEAD_ON, ring_state(2, 1.0)])
+    with pytest.raises(InvalidParameterError, match=r"`initials` must have shape \(B, n, 3\)"):
+        simulate_batch(p, HEAD_ON, 1.0)
+    with pytest.raises(InvalidParameterError, match="B=2"):
+        simulate_batch([p], y0, 1.0)
+    with pytest.raises(InvalidParameterError, match="same n"):
+        simulate_batch([p, fig2_params()], y0, 1.0)
+    with pytest.raises(InvalidParameterError, match="`dt`"):
+        simulate_batch(p, y0, 1.0, dt=-0.1)
+    with pytest.raises(CoincidentAgentsError):
+        simulate_batch(p, np.zeros((2, 2, 3)), 1.0)
