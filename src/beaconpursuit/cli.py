@@ -1,0 +1,287 @@
+"""The ``beaconpursuit`` command line.
+
+Subcommands live in the registry :data:`COMMANDS` (name -> :class:`click.Command`), which the
+group :func:`cli` is built from; add a command by defining it and registering it with
+:func:`command`. This is the only module that parses arguments, prints for the user or exits.
+
+Bad input of any kind (a missing file, malformed TOML, an unknown key, a value that breaks a
+rule, a usage error) gives one line ``error: ...`` on stderr and exit status 2, never a
+traceback. Nothing heavy (numpy, numba, scipy, matplotlib, xarray, rich) is imported at module
+level, so ``beaconpursuit --help`` stays fast: each command imports what it needs.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import click
+
+from . import __version__
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .files.scenario import Scenario
+    from .simulation.trajectory import Trajectory
+
+__all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_OK", "EXIT_STOPPED", "cli", "command", "main"]
+
+EXIT_OK = 0
+"""The command did what was asked (for ``run``: the run reached t_end)."""
+EXIT_STOPPED = 1
+"""``run``: the run stopped early (collision or solver failure); its results were written."""
+EXIT_BAD_INPUT = 2
+"""Bad input: missing file, malformed TOML, unknown key, bad value, usage error."""
+
+COMMANDS: dict[str, click.Command] = {}
+"""The subcommands of ``beaconpursuit``: name -> click command."""
+
+_CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
+
+
+def command(name: str) -> Callable[[click.Command], click.Command]:
+    """Register a click command as the subcommand ``name`` (a decorator)."""
+
+    def register(cmd: click.Command) -> click.Command:
+        if name in COMMANDS:
+            raise ValueError(f"a subcommand named {name!r} is already registered")
+        COMMANDS[name] = cmd
+        return cmd
+
+    return register
+
+
+def _error_line(message: str) -> None:
+    click.echo(f"error: {' '.join(str(message).split())}", err=True)
+
+
+def _fail(ctx: click.Context, error: BaseException) -> None:
+    _error_line(str(error))
+    ctx.exit(EXIT_BAD_INPUT)
+
+
+class _Group(click.Group):
+    """A group whose usage errors are one ``error:`` line on stderr, like every other error."""
+
+    def main(  # type: ignore[override]
+        self,
+        args: list[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> Any:
+        try:
+            result = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except click.ClickException as err:
+            message = err.format_message()
+            ctx = getattr(err, "ctx", None)
+            if isinstance(err, click.UsageError) and ctx is not None:
+                message = f"{message} (see '{ctx.command_path} --help')"
+            _error_line(message)
+            code = err.exit_code
+        except click.Abort:
+            _error_line("aborted")
+            code = EXIT_STOPPED
+        else:
+            code = result if isinstance(result, int) else EXIT_OK
+        if standalone_mode:
+            sys.exit(code)
+        return code
+
+
+# -- beaconpursuit run ---------------------------------------------------------------------------
+
+
+def _write_netcdf(traj: Trajectory, path: Path) -> None:
+    from .files.store import write_netcdf
+
+    write_netcdf(traj, path)
+
+
+def _write_csv(traj: Trajectory, path: Path) -> None:
+    from .files.store import write_csv
+
+    write_csv(traj, path)
+
+
+def _write_figure(traj: Trajectory, path: Path) -> None:
+    from .views.plot import plot_run, save_figure
+
+    save_figure(plot_run(traj), path)
+
+
+# [output] switch -> (file suffix, writer); the order is the order of writing and reporting.
+_WRITERS: Mapping[str, tuple[str, Callable[[Trajectory, Path], None]]] = {
+    "netcdf": (".nc", _write_netcdf),
+    "csv": (".csv", _write_csv),
+    "png": (".png", _write_figure),
+    "svg": (".svg", _write_figure),
+}
+
+
+def _finite_or_none(value: float) -> float | None:
+    import math
+
+    return float(value) if math.isfinite(value) else None
+
+
+def _summary(scenario: Scenario, traj: Trajectory, files: Mapping[str, str]) -> dict[str, Any]:
+    """The run's outcome as plain Python: what the table shows and ``--json`` prints."""
+    distances = traj.beacon_distances()[-1]
+    rho = traj.shape_variables()[-1, :, 0]
+    radii = traj.orbit_radii()[-1]
+    return {
+        "scenario": scenario.name,
+        "source": scenario.source,
+        "status": traj.status,
+        "message": traj.message,
+        "t_final": traj.t_final,
+        "t_span": list(scenario.t_span),
+        "n": traj.n,
+        "seed": scenario.seed,
+        "frames": int(traj.times.size),
+        "agents": [
+            {
+                "agent": i,
+                "beacon_distance": float(distances[i]),
+                "rho": float(rho[i]),
+                "orbit_radius": _finite_or_none(radii[i]),
+            }
+            for i in range(traj.n)
+        ],
+        "beacon_distance": {
+            "min": float(distances.min()),
+            "max": float(distances.max()),
+            "spread": float(distances.max() - distances.min()),
+        },
+        "collision": traj.collision.to_dict() if traj.collision else None,
+        "files": dict(files),
+    }
+
+
+def _print_summary(summary: Mapping[str, Any]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(highlight=False)
+    table = Table(title=f"{summary['scenario']}: final state at t = {summary['t_final']:g}")
+    table.add_column("agent", justify="right")
+    table.add_column("beacon distance rho_ib", justify="right")
+    table.add_column("rho_i (to agent i+1)", justify="right")
+    table.add_column("orbit radius 1/|u_i|", justify="right")
+    for row in summary["agents"]:
+        radius = row["orbit_radius"]
+        table.add_row(
+            str(row["agent"]),
+            f"{row['beacon_distance']:.9g}",
+            f"{row['rho']:.9g}",
+            "inf" if radius is None else f"{radius:.9g}",
+        )
+    console.print(table)
+    spread = summary["beacon_distance"]["spread"]
+    console.print(f"beacon distances: spread max - min = {spread:.3g}", soft_wrap=True)
+    style = "green" if summary["status"] == "success" else "bold red"
+    console.print(
+        f"status: [{style}]{summary['status']}[/] at t = {summary['t_final']:g}: "
+        f"{summary['message']}",
+        soft_wrap=True,
+    )
+    for kind, path in summary["files"].items():
+        console.print(f"wrote {kind}: {path}", soft_wrap=True)
+
+
+@command("run")
+@click.command(context_settings=_CONTEXT)
+@click.argument("scenario", metavar="SCENARIO")
+@click.option(
+    "--out",
+    "out_dir",
+    metavar="DIR",
+    default=None,
+    help="Folder for the result files [default: output.dir of the scenario, else ./out/NAME].",
+)
+@click.option(
+    "--json",
+    "as_json",
+    is_flag=True,
+    help="Print the summary as JSON on stdout (and nothing else on stdout).",
+)
+@click.pass_context
+def run_command(ctx: click.Context, scenario: str, out_dir: str | None, as_json: bool) -> None:
+    """Simulate the TOML scenario file SCENARIO and write its results.
+
+    Prints a table of the final state (each agent's distance to the beacon, its distance
+    rho_i to the agent it pursues, its orbit radius 1/|u_i|) and a status line, and writes
+    the NetCDF file NAME.nc and the figure NAME.png (as set in [output]) into the output
+    folder. See docs/scenario.md for the file format.
+
+    \b
+    Exit status:
+      0  the run reached t_end
+      1  the run stopped early (a collision, or a solver failure); the table, the JSON and
+         the files still report it, with status "collision" or "failed"
+      2  bad input: missing or unreadable file, malformed TOML, unknown key, bad value,
+         coincident agents in an explicit start; one line "error: ..." on stderr
+    """
+    from .errors import BeaconPursuitError
+    from .files.scenario import load_scenario, scenario_error
+
+    try:
+        loaded = load_scenario(scenario)
+    except BeaconPursuitError as err:
+        _fail(ctx, err)
+        return
+    from .simulation.simulate import simulate
+
+    try:
+        traj = simulate(**loaded.simulate_arguments())
+    except BeaconPursuitError as err:
+        _fail(ctx, scenario_error(err, "integrator"))
+        return
+    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
+    files: dict[str, str] = {}
+    try:
+        for switch, (suffix, write) in _WRITERS.items():
+            if loaded.output[switch]:
+                path = folder / f"{loaded.output['name']}{suffix}"
+                write(traj, path)
+                files[switch] = str(path)
+    except OSError as err:
+        _fail(ctx, f"cannot write results to {str(folder)!r}: {err.strerror or err}")
+        return
+    summary = _summary(loaded, traj, files)
+    if as_json:
+        import json
+
+        click.echo(json.dumps(summary, indent=2))
+    else:
+        _print_summary(summary)
+    ctx.exit(EXIT_OK if traj.success else EXIT_STOPPED)
+
+
+# -- the group -----------------------------------------------------------------------------------
+
+
+@click.group(cls=_Group, context_settings=_CONTEXT)
+@click.version_option(__version__, "-V", "--version", prog_name="beaconpursuit")
+def cli() -> None:
+    """Beacon-referenced cyclic pursuit (Galloway and Dey): simulate, store and plot.
+
+    \b
+    Example:
+      beaconpursuit run examples/circling.toml
+
+    Bad input gives one line "error: ..." on stderr and exit status 2; a run that stops early
+    (collision) exits with 1. Run "beaconpursuit COMMAND --help" for a command's options.
+    """
+
+
+for _name, _command in COMMANDS.items():
+    cli.add_command(_command, _name)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of the ``beaconpursuit`` console script and of ``python -m beaconpursuit``."""
+    cli.main(args=argv, prog_name="beaconpursuit")

@@ -1,0 +1,249 @@
+"""Checked readers for the values of a TOML scenario; every failure names the key path.
+
+The readers turn raw ``tomllib`` values into plain Python numbers, raising
+:class:`~beaconpursuit.errors.ScenarioError` with the dotted key path (``params.lam``,
+``initial.state[2][1]``) and the rule. Angles may also be strings of simple arithmetic in pi,
+read by :func:`eval_angle`, a tiny evaluator over a whitelisted AST (never :func:`eval`).
+"""
+
+from __future__ import annotations
+
+import ast
+import difflib
+import math
+import numbers
+import operator
+from collections.abc import Callable, Collection, Mapping
+from typing import Any
+
+from ..errors import ScenarioError
+
+__all__ = [
+    "REQUIRED",
+    "Table",
+    "eval_angle",
+    "read_angle",
+    "read_angles",
+    "read_bool",
+    "read_int",
+    "read_number",
+    "read_numbers",
+    "read_point",
+    "read_string",
+]
+
+REQUIRED: Any = object()
+"""Sentinel default: the key must be present."""
+
+_BINARY: dict[type[ast.operator], Callable[[float, float], float]] = {
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+}
+_UNARY: dict[type[ast.unaryop], Callable[[float], float]] = {
+    ast.USub: operator.neg,
+    ast.UAdd: operator.pos,
+}
+_NAMES: dict[str, float] = {"pi": math.pi}
+# Angle strings are short formulas such as "7*pi/12"; a cap keeps the parser's work bounded.
+_MAX_EXPRESSION_LENGTH = 200
+
+
+def _type_name(value: Any) -> str:
+    return {bool: "boolean", str: "string", list: "array", dict: "table"}.get(
+        type(value), type(value).__name__
+    )
+
+
+def _evaluate(node: ast.AST) -> float:
+    if isinstance(node, ast.Expression):
+        return _evaluate(node.body)
+    if isinstance(node, ast.Constant):
+        if isinstance(node.value, bool) or not isinstance(node.value, int | float):
+            raise ValueError(f"{node.value!r} is not a number")
+        return float(node.value)
+    if isinstance(node, ast.Name):
+        if node.id not in _NAMES:
+            raise ValueError(f"unknown name {node.id!r} (only pi is known)")
+        return _NAMES[node.id]
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+        left, right = _evaluate(node.left), _evaluate(node.right)
+        if isinstance(node.op, ast.Div) and right == 0.0:
+            raise ValueError("division by zero")
+        return _BINARY[type(node.op)](left, right)
+    if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
+        return _UNARY[type(node.op)](_evaluate(node.operand))
+    raise ValueError("only numbers, pi, + - * /, unary minus and parentheses are allowed")
+
+
+def eval_angle(text: str) -> float:
+    """Evaluate a simple arithmetic expression in pi, such as ``"7*pi/12"`` (radians).
+
+    Allowed: numbers, the name ``pi``, binary ``+ - * /``, unary ``-``/``+`` and parentheses.
+    Anything else (names, calls, attributes, ``**``) is refused; nothing is ever executed.
+
+    Parameters
+    ----------
+    text : str
+        The expression.
+
+    Returns
+    -------
+    float
+        Its value.
+
+    Raises
+    ------
+    ValueError
+        If the text is not such an expression, divides by zero, or is not finite.
+
+    Examples
+    --------
+    >>> eval_angle("7*pi/12") == 7 * math.pi / 12
+    True
+    >>> eval_angle("-(pi/4)")
+    -0.7853981633974483
+    """
+    if len(text) > _MAX_EXPRESSION_LENGTH:
+        raise ValueError(f"expression longer than {_MAX_EXPRESSION_LENGTH} characters")
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError:
+        raise ValueError("not an arithmetic expression") from None
+    value = _evaluate(tree)
+    if not math.isfinite(value):
+        raise ValueError(f"value {value} is not finite")
+    return value
+
+
+def read_number(value: Any, key: str) -> float:
+    """A finite real number (TOML integer or float; booleans refused)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ScenarioError(f"must be a number, got {_type_name(value)} {value!r}", key=key)
+    out = float(value)
+    if not math.isfinite(out):
+        raise ScenarioError(f"must be finite, got {out}", key=key)
+    return out
+
+
+def read_int(value: Any, key: str) -> int:
+    """An integer (TOML integer; floats such as ``10.0`` refused)."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ScenarioError(f"must be an integer, got {_type_name(value)} {value!r}", key=key)
+    return int(value)
+
+
+def read_bool(value: Any, key: str) -> bool:
+    """A TOML boolean, ``true`` or ``false``."""
+    if not isinstance(value, bool):
+        raise ScenarioError(
+            f"must be a boolean (true or false), got {_type_name(value)} {value!r}", key=key
+        )
+    return value
+
+
+def read_string(value: Any, key: str) -> str:
+    """A TOML string."""
+    if not isinstance(value, str):
+        raise ScenarioError(f"must be a string, got {_type_name(value)} {value!r}", key=key)
+    return value
+
+
+def read_angle(value: Any, key: str) -> float:
+    """An angle in radians: a number, or a string such as ``"pi/6"`` (see :func:`eval_angle`)."""
+    if isinstance(value, str):
+        try:
+            return eval_angle(value)
+        except ValueError as err:
+            raise ScenarioError(
+                f"angle expression {value!r} is invalid: {err}; write a number or an expression "
+                'in pi such as "7*pi/12"',
+                key=key,
+            ) from None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ScenarioError(
+            f'must be an angle (a number or a string such as "pi/6"), got '
+            f"{_type_name(value)} {value!r}",
+            key=key,
+        )
+    return read_number(value, key)
+
+
+def _scalar_or_list(
+    value: Any, key: str, n: int | None, read: Callable[[Any, str], float]
+) -> float | list[float]:
+    if isinstance(value, list):
+        if n is not None and len(value) != n:
+            raise ScenarioError(
+                f"must be one value or a list of n = {n} values (one per agent), "
+                f"got a list of {len(value)}",
+                key=key,
+            )
+        return [read(v, f"{key}[{i}]") for i, v in enumerate(value)]
+    return read(value, key)
+
+
+def read_numbers(value: Any, key: str, n: int | None = None) -> float | list[float]:
+    """A number, or a list of n numbers (one per agent)."""
+    return _scalar_or_list(value, key, n, read_number)
+
+
+def read_angles(value: Any, key: str, n: int | None = None) -> float | list[float]:
+    """An angle, or a list of n angles (one per agent); each a number or a pi expression."""
+    return _scalar_or_list(value, key, n, read_angle)
+
+
+def read_point(value: Any, key: str) -> list[float]:
+    """A point ``[x, y]`` of two numbers."""
+    if not isinstance(value, list) or len(value) != 2:
+        raise ScenarioError(f"must be a point [x, y], got {value!r}", key=key)
+    return [read_number(v, f"{key}[{i}]") for i, v in enumerate(value)]
+
+
+class Table:
+    """One TOML table read key by key; unknown keys are refused with the allowed list.
+
+    Parameters
+    ----------
+    data : Any
+        The raw value (must be a TOML table).
+    path : str
+        Its dotted key path, ``""`` for the document root.
+    allowed : collection of str
+        The keys this table may hold.
+    """
+
+    def __init__(self, data: Any, path: str, allowed: Collection[str]) -> None:
+        where = path or "scenario"
+        if not isinstance(data, Mapping):
+            raise ScenarioError(
+                f"must be a table ([{path}]), got {_type_name(data)} {data!r}", key=where
+            )
+        self.data: Mapping[str, Any] = data
+        self.path = path
+        for name in data:
+            if name not in allowed:
+                raise ScenarioError(_unknown_key_message(name, allowed), key=self.key(name))
+
+    def key(self, name: str) -> str:
+        """The dotted key path of ``name`` inside this table."""
+        return f"{self.path}.{name}" if self.path else name
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.data
+
+    def get(self, name: str, read: Callable[[Any, str], Any], default: Any = REQUIRED) -> Any:
+        """Read ``name`` with ``read(value, key)``; ``default`` if absent (REQUIRED: error)."""
+        if name not in self.data:
+            if default is REQUIRED:
+                raise ScenarioError("required key is missing", key=self.key(name))
+            return default
+        return read(self.data[name], self.key(name))
+
+
+def _unknown_key_message(name: str, allowed: Collection[str]) -> str:
+    choices = sorted(allowed)
+    close = difflib.get_close_matches(name, choices, n=1)
+    hint = f" (did you mean {close[0]}?)" if close else ""
+    return f"unknown key{hint}; expected one of {', '.join(choices)}"

@@ -1,0 +1,534 @@
+"""TOML scenarios: parameters, initial condition, time span, integrator and output settings.
+
+A scenario file is read with :mod:`tomllib` and validated into a frozen :class:`Scenario`; every
+failure is a :class:`~beaconpursuit.errors.ScenarioError` whose message starts with the key path
+(``params.lam: must lie in the open interval (0, 1), got 1.2``). The format is documented key by
+key in ``docs/scenario.md``; in short::
+
+    name = "circling"
+    [params]      n, lam, mu, mu_b, alpha, alpha0 | alpha_b, speed, beacon
+    [initial]     kind = "random" | "ring" | "explicit", and that kind's arguments
+    [time]        t0, t_end
+    [integrator]  method, dt, save_every, rtol, atol, collision_distance, collision_pairs
+    [output]      dir, name, netcdf, png, svg, csv
+
+Angles (``alpha``, ``alpha0``, ``alpha_b``, ``initial.phase``, ``initial.heading_offset`` and the
+headings of an explicit state) may be numbers or strings such as ``"7*pi/12"``.
+
+:meth:`Scenario.to_dict` gives the resolved scenario (every default filled in, every angle a
+number, the seed drawn if the file had none): loading it back with :func:`scenario_from_dict`
+gives the same scenario, which is what results carry as provenance.
+:meth:`Scenario.simulate_arguments` gives the arguments of
+:func:`beaconpursuit.simulation.simulate.simulate`; this module does not run anything itself
+(the ``files`` wing sits below ``simulation`` in DESIGN.md).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import re
+import tomllib
+import types
+from collections.abc import Callable, Mapping
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+from ..errors import BeaconPursuitError, ScenarioError
+from ..params import PursuitParams
+from ..simulation.initial import INITIAL_KINDS, InitialCondition, initial_from_spec
+from ._toml_values import (
+    REQUIRED,
+    Table,
+    read_angle,
+    read_angles,
+    read_bool,
+    read_int,
+    read_number,
+    read_numbers,
+    read_point,
+    read_string,
+)
+
+__all__ = [
+    "INTEGRATOR_DEFAULTS",
+    "OUTPUT_DEFAULTS",
+    "Scenario",
+    "load_scenario",
+    "parse_scenario",
+    "scenario_error",
+    "scenario_from_dict",
+]
+
+_TOP_KEYS = ("name", "description", "params", "initial", "time", "integrator", "output")
+_PARAM_KEYS = ("n", "lam", "mu", "mu_b", "alpha", "alpha0", "alpha_b", "speed", "beacon")
+
+INTEGRATOR_DEFAULTS: Mapping[str, Any] = types.MappingProxyType(
+    {
+        "method": "rk4",
+        "dt": 0.01,
+        "save_every": 1,
+        "rtol": 1e-9,
+        "atol": 1e-12,
+        "collision_distance": 1e-3,
+        "collision_pairs": "pursuit",
+    }
+)
+"""Defaults of the ``[integrator]`` table (those of ``simulate``)."""
+
+_INTEGRATOR_READERS: dict[str, Callable[[Any, str], Any]] = {
+    "method": read_string,
+    "dt": read_number,
+    "save_every": read_int,
+    "rtol": read_number,
+    "atol": read_number,
+    "collision_distance": read_number,
+    "collision_pairs": read_string,
+}
+# Rules checked here; the method and collision_pairs names are checked by simulate and mapped
+# back to their keys by scenario_error.
+_INTEGRATOR_RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
+    "dt": (lambda v: v > 0, "must be > 0"),
+    "save_every": (lambda v: v >= 1, "must be >= 1"),
+    "rtol": (lambda v: v > 0, "must be > 0"),
+    "atol": (lambda v: v > 0, "must be > 0"),
+    "collision_distance": (lambda v: v >= 0, "must be >= 0"),
+}
+
+OUTPUT_DEFAULTS: Mapping[str, Any] = types.MappingProxyType(
+    {"dir": None, "name": None, "netcdf": True, "png": True, "svg": False, "csv": False}
+)
+"""Defaults of the ``[output]`` table; ``dir`` None means the caller's choice, ``name`` None the
+scenario name."""
+
+# Readers for the keyword arguments of the initial-condition kinds (simulation.initial);
+# an argument not listed here is read as a number.
+_INITIAL_READERS: dict[str, Callable[[Any, str], Any]] = {
+    "seed": read_int,
+    "max_tries": read_int,
+    "direction": read_int,
+    "phase": read_angle,
+    "heading_offset": read_angle,
+}
+# Arguments of the kinds that a scenario does not set in [initial]: n and beacon come from
+# [params]; a generator cannot be written in TOML.
+_INITIAL_FROM_PARAMS = frozenset({"n", "beacon", "rng"})
+
+# Tolerance of the whole-number-of-steps rule, as in simulation.simulate.
+_STEP_RTOL = 1e-9
+_NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
+# "`lam` must lie in ...", "`mu_b[2]` must be > 0", "`initial`: agents 0 and 1 coincide".
+_BACKTICKED = re.compile(r"^`(?P<name>[A-Za-z_]\w*)(?P<index>\[\d+\])?`:?\s*(?P<rest>.*)$", re.S)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario: everything needed to repeat one run and store its results.
+
+    Attributes
+    ----------
+    name : str
+        Used for the output folder and file names; letters, digits, ``_ . + -``.
+    description : str
+    params : PursuitParams
+    initial : InitialCondition
+        The initial state (n, 3) with its recipe (kind, seed, arguments).
+    t_span : tuple of float
+        (t0, t_end), t_end > t0.
+    integrator : Mapping
+        method, dt, save_every, rtol, atol, collision_distance, collision_pairs.
+    output : Mapping
+        dir (str or None), name (str), netcdf, png, svg, csv (bool).
+    source : str or None
+        Where the scenario was read from.
+    """
+
+    name: str
+    description: str
+    params: PursuitParams
+    initial: InitialCondition
+    t_span: tuple[float, float]
+    integrator: Mapping[str, Any]
+    output: Mapping[str, Any]
+    source: str | None = None
+
+    def __repr__(self) -> str:
+        return (
+            f"Scenario(name={self.name!r}, n={self.params.n}, t_span={self.t_span}, "
+            f"initial={self.initial.kind!r}, seed={self.seed}, "
+            f"method={self.integrator['method']!r})"
+        )
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "integrator", types.MappingProxyType(dict(self.integrator)))
+        object.__setattr__(self, "output", types.MappingProxyType(dict(self.output)))
+
+    @property
+    def seed(self) -> int | None:
+        """The seed of the initial condition (drawn at parse time if the file had none)."""
+        return self.initial.seed
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved scenario as plain Python, in the TOML layout.
+
+        Every default is filled in and every angle is a number (radians); loading the result
+        with :func:`scenario_from_dict` gives the same scenario.
+        """
+        initial: dict[str, Any] = {"kind": self.initial.kind}
+        if self.initial.seed is not None:
+            initial["seed"] = self.initial.seed
+        for key, value in self.initial.arguments.items():
+            if key not in _INITIAL_FROM_PARAMS:
+                initial[key] = value.tolist() if hasattr(value, "tolist") else value
+        if self.initial.kind == "explicit":
+            initial["state"] = self.initial.state.tolist()
+        output = {k: v for k, v in self.output.items() if v is not None}
+        return {
+            "name": self.name,
+            "description": self.description,
+            "params": self.params.to_dict(),
+            "initial": initial,
+            "time": {"t0": self.t_span[0], "t_end": self.t_span[1]},
+            "integrator": dict(self.integrator),
+            "output": output,
+        }
+
+    def simulate_arguments(self) -> dict[str, Any]:
+        """Keyword arguments for :func:`beaconpursuit.simulation.simulate.simulate`.
+
+        ``params``, ``initial`` (the :class:`InitialCondition`, from which ``simulate`` records
+        ``attrs["initial"]`` and ``attrs["seed"]``), ``t_span``, the integrator settings and
+        ``attrs`` carrying the provenance: ``scenario`` (the resolved scenario,
+        :meth:`to_dict`), ``scenario_name`` and ``scenario_source``. Run it with
+        ``simulate(**scenario.simulate_arguments())``.
+
+        Examples
+        --------
+        >>> s = parse_scenario('''
+        ... [params]
+        ... n = 3
+        ... lam = 0.5
+        ... mu = 1.0
+        ... alpha = "pi/6"
+        ... alpha0 = "pi/4"
+        ... [initial]
+        ... kind = "ring"
+        ... radius = 2.0
+        ... [time]
+        ... t_end = 1.0
+        ... ''')
+        >>> sorted(s.simulate_arguments())[:4]
+        ['atol', 'attrs', 'collision_distance', 'collision_pairs']
+        """
+        attrs: dict[str, Any] = {
+            "scenario": self.to_dict(),
+            "scenario_name": self.name,
+            "scenario_source": self.source or "",
+        }
+        return {
+            "params": self.params,
+            "initial": self.initial,
+            "t_span": self.t_span,
+            **self.integrator,
+            "attrs": attrs,
+        }
+
+
+def scenario_error(
+    error: BeaconPursuitError,
+    section: str = "integrator",
+    *,
+    aliases: Mapping[str, str] | None = None,
+) -> ScenarioError:
+    """Restate an error raised on a scenario's values with the key path of ``section``.
+
+    Errors name their argument in backticks (```dt` must be > 0, got 0``); the result names the
+    key instead (``integrator.dt: must be > 0, got 0``). Use it on errors that ``simulate``
+    raises for the arguments of :meth:`Scenario.simulate_arguments`. ``aliases`` renames
+    arguments whose key differs (``{"initial": "state"}``).
+
+    Examples
+    --------
+    >>> from beaconpursuit.errors import InvalidParameterError
+    >>> str(scenario_error(InvalidParameterError("`method` must be one of ['rk4'], got 'x'")))
+    "integrator.method: must be one of ['rk4'], got 'x'"
+    """
+    if isinstance(error, ScenarioError):
+        return error
+    match = _BACKTICKED.match(str(error))
+    if match is None:
+        return ScenarioError(str(error), key=section)
+    name = (aliases or {}).get(match["name"], match["name"])
+    key = f"{section}.{name}{match['index'] or ''}"
+    return ScenarioError(match["rest"], key=key)
+
+
+def _params_error(error: BeaconPursuitError, raw: Mapping[str, Any]) -> ScenarioError:
+    """Map a PursuitParams error to the [params] key the user wrote."""
+    match = _BACKTICKED.match(str(error))
+    if match is None:
+        return ScenarioError(str(error), key="params")
+    name, index = match["name"], match["index"] or ""
+    if name == "alpha_b" and "alpha0" in raw:
+        name = "alpha0"
+    elif name == "mu_b" and "mu_b" not in raw:
+        name = "mu"  # mu_b defaults to mu
+    if not isinstance(raw.get(name), list):
+        index = ""  # the user gave one value for every agent
+    return ScenarioError(match["rest"], key=f"params.{name}{index}")
+
+
+def _read_params(data: Any) -> PursuitParams:
+    table = Table(data, "params", _PARAM_KEYS)
+    n = table.get("n", read_int)
+    per_agent = n if n >= 2 else None
+    if "alpha0" in table and "alpha_b" in table:
+        raise ScenarioError(
+            "give alpha0 (one beacon offset for every agent, A3) or alpha_b, not both",
+            key="params.alpha_b",
+        )
+    if "alpha0" not in table and "alpha_b" not in table:
+        raise ScenarioError(
+            "required key is missing (the beacon bearing offset; or give alpha_b)",
+            key="params.alpha0",
+        )
+
+    def numbers(v: Any, k: str) -> Any:
+        return read_numbers(v, k, per_agent)
+
+    def angles(v: Any, k: str) -> Any:
+        return read_angles(v, k, per_agent)
+
+    mu = table.get("mu", numbers)
+    values = {
+        "n": n,
+        "lam": table.get("lam", read_number),
+        "mu": mu,
+        "mu_b": table.get("mu_b", numbers, mu),
+        "alpha": table.get("alpha", angles),
+        "alpha_b": table.get("alpha0", read_angle, None)
+        if "alpha0" in table
+        else table.get("alpha_b", angles),
+        "speed": table.get("speed", numbers, 1.0),
+        "beacon": table.get("beacon", read_point, [0.0, 0.0]),
+    }
+    try:
+        return PursuitParams(**values)
+    except BeaconPursuitError as err:
+        raise _params_error(err, table.data) from None
+
+
+def _read_initial(data: Any, params: PursuitParams) -> InitialCondition:
+    raw = {"kind": "random"} if data is None else data
+    if not isinstance(raw, Mapping):
+        Table(raw, "initial", ())  # raises the type error
+    kind = Table({"kind": raw.get("kind", "random")}, "initial", ("kind",)).get("kind", read_string)
+    if kind not in INITIAL_KINDS:
+        raise ScenarioError(
+            f"must be one of {', '.join(repr(k) for k in INITIAL_KINDS)}, got {kind!r}",
+            key="initial.kind",
+        )
+    signature = inspect.signature(INITIAL_KINDS[kind]).parameters
+    arguments = {k: p for k, p in signature.items() if k not in _INITIAL_FROM_PARAMS}
+    table = Table(raw, "initial", {"kind", *arguments})
+    kwargs: dict[str, Any] = {}
+    for name, parameter in arguments.items():
+        reader = _INITIAL_READERS.get(name, read_number)
+        if name == "state":
+
+            def reader(v: Any, k: str) -> Any:
+                return _read_state(v, k, params.n)
+
+        required = parameter.default is inspect.Parameter.empty
+        # Defaults are filled in so that the resolved scenario spells out the whole recipe.
+        value = table.get(name, reader, REQUIRED if required else parameter.default)
+        if value is not None:
+            kwargs[name] = value
+    if kwargs.get("seed", 0) < 0:
+        raise ScenarioError(f"must be >= 0, got {kwargs['seed']}", key="initial.seed")
+    try:
+        return initial_from_spec(kind, params.n, beacon=params.beacon, **kwargs)
+    except BeaconPursuitError as err:
+        raise scenario_error(err, "initial", aliases={"initial": "state"}) from None
+
+
+def _read_state(value: Any, key: str, n: int) -> list[list[float]]:
+    if not isinstance(value, list) or len(value) != n:
+        got = f"a list of {len(value)}" if isinstance(value, list) else repr(value)
+        raise ScenarioError(f"must list n = {n} rows [x, y, heading], got {got}", key=key)
+    rows = []
+    for i, row in enumerate(value):
+        if not isinstance(row, list) or len(row) != 3:
+            raise ScenarioError(f"must be a row [x, y, heading], got {row!r}", key=f"{key}[{i}]")
+        rows.append(
+            [
+                read_number(row[0], f"{key}[{i}][0]"),
+                read_number(row[1], f"{key}[{i}][1]"),
+                read_angle(row[2], f"{key}[{i}][2]"),
+            ]
+        )
+    return rows
+
+
+def _read_time(data: Any) -> tuple[float, float]:
+    table = Table(data, "time", ("t0", "t_end"))
+    t0 = table.get("t0", read_number, 0.0)
+    t_end = table.get("t_end", read_number)
+    if not t_end > t0:
+        raise ScenarioError(f"must be greater than t0 = {t0:g}, got {t_end:g}", key="time.t_end")
+    return t0, t_end
+
+
+def _check_whole_steps(t_span: tuple[float, float], dt: float) -> None:
+    """simulate's rule: every method saves on the grid t0 + k dt, so t_end - t0 = N dt."""
+    steps = (t_span[1] - t_span[0]) / dt
+    if abs(steps - round(steps)) > _STEP_RTOL * max(1.0, steps):
+        raise ScenarioError(
+            f"t_end - t0 = {t_span[1] - t_span[0]:g} must be a whole number of steps "
+            f"integrator.dt = {dt:g}, got {steps:.12g} steps",
+            key="time.t_end",
+        )
+
+
+def _read_integrator(data: Any) -> dict[str, Any]:
+    table = Table({} if data is None else data, "integrator", INTEGRATOR_DEFAULTS)
+    out = {}
+    for name, default in INTEGRATOR_DEFAULTS.items():
+        value = table.get(name, _INTEGRATOR_READERS[name], default)
+        rule = _INTEGRATOR_RULES.get(name)
+        if rule is not None and not rule[0](value):
+            raise ScenarioError(f"{rule[1]}, got {value!r}", key=table.key(name))
+        out[name] = value
+    return out
+
+
+def _read_output(data: Any, name: str) -> dict[str, Any]:
+    table = Table({} if data is None else data, "output", OUTPUT_DEFAULTS)
+    out: dict[str, Any] = {}
+    for key, default in OUTPUT_DEFAULTS.items():
+        reader = read_string if key in ("dir", "name") else read_bool
+        out[key] = table.get(key, reader, default)
+    if out["name"] is None:
+        out["name"] = name
+    elif not _NAME_PATTERN.fullmatch(out["name"]):
+        raise ScenarioError(_name_rule(out["name"]), key="output.name")
+    return out
+
+
+def _name_rule(value: str) -> str:
+    return (
+        "must start with a letter or digit and hold only letters, digits and _ . + - "
+        f"(it names files), got {value!r}"
+    )
+
+
+def _required_table(root: Table, name: str) -> Any:
+    if name not in root:
+        raise ScenarioError("required table is missing", key=name)
+    return root.data[name]
+
+
+def scenario_from_dict(
+    data: Mapping[str, Any], *, source: str | None = None, default_name: str = "scenario"
+) -> Scenario:
+    """Validate a scenario given as a mapping in the TOML layout (e.g. from ``tomllib``).
+
+    Parameters
+    ----------
+    data : Mapping
+        Top-level keys name, description, params, initial, time, integrator, output.
+    source : str, optional
+        Where it came from, for messages and provenance.
+    default_name : str
+        The name if ``data`` has none.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Naming the key path, the rule and the value.
+    """
+    root = Table(data, "", _TOP_KEYS)
+    name = root.get("name", read_string, default_name)
+    if not _NAME_PATTERN.fullmatch(name):
+        raise ScenarioError(_name_rule(name), key="name")
+    description = root.get("description", read_string, "")
+    params = _read_params(_required_table(root, "params"))
+    t_span = _read_time(_required_table(root, "time"))
+    integrator = _read_integrator(data.get("integrator"))
+    _check_whole_steps(t_span, integrator["dt"])
+    output = _read_output(data.get("output"), name)
+    initial = _read_initial(data.get("initial"), params)
+    return Scenario(name, description, params, initial, t_span, integrator, output, source)
+
+
+def parse_scenario(
+    text: str, *, source: str | None = None, default_name: str = "scenario"
+) -> Scenario:
+    """Parse and validate the text of a TOML scenario.
+
+    Parameters
+    ----------
+    text : str
+        TOML.
+    source : str, optional
+        Where the text came from (a file name), used in messages and provenance.
+    default_name : str
+        The scenario name when the text sets none.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        For malformed TOML (with line and column), unknown or missing keys, wrong types and
+        values that break a rule; the message starts with the key path.
+
+    Examples
+    --------
+    >>> parse_scenario('''
+    ... [params]
+    ... n = 3
+    ... lam = 1.2
+    ... mu = 1.0
+    ... alpha = "pi/6"
+    ... alpha0 = "pi/4"
+    ... ''')
+    Traceback (most recent call last):
+    ...
+    beaconpursuit.errors.ScenarioError: params.lam: must lie in the open interval (0, 1), got 1.2
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        where = f"{source}: " if source else ""
+        raise ScenarioError(f"{where}malformed TOML: {err}") from None
+    return scenario_from_dict(data, source=source, default_name=default_name)
+
+
+def load_scenario(path: str | PathLike[str]) -> Scenario:
+    """Read and validate a TOML scenario file.
+
+    The scenario name defaults to the file name without its suffix.
+
+    Raises
+    ------
+    ScenarioError
+        If the file cannot be read, or as :func:`parse_scenario`.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file not found: {str(p)!r}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        raise ScenarioError(f"cannot read scenario file {str(p)!r}: {reason}") from None
+    stem = p.stem if _NAME_PATTERN.fullmatch(p.stem) else "scenario"
+    return parse_scenario(text, source=str(p), default_name=stem)

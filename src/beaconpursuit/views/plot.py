@@ -1,0 +1,216 @@
+"""Plots of one run: the agents' paths in the plane and the shape variables against time.
+
+Every ``plot_*`` function takes a result and an optional ``ax``/``axes``, draws, and returns
+what it drew on. Without ``ax`` it builds a new :class:`matplotlib.figure.Figure` directly (not
+through :mod:`matplotlib.pyplot`), so nothing is registered with pyplot's global figure
+manager, no GUI backend is needed and nothing leaks between calls; pass axes from
+``plt.subplots()`` to draw into an interactive session. Nothing here calls ``pyplot.show``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from os import PathLike
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray
+from ..errors import InvalidParameterError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..simulation.trajectory import Trajectory
+
+__all__ = ["plot_run", "plot_shape_variables", "plot_trajectories", "save_figure"]
+
+# Panels of plot_shape_variables: (column of the shape array, y label, is an angle).
+_SHAPE_PANELS: tuple[tuple[int, str, bool], ...] = (
+    (RHO, r"$\rho_i$", False),
+    (RHO_B, r"$\rho_{ib}$", False),
+    (KAPPA, r"$\kappa_i$ (rad)", True),
+    (THETA, r"$\theta_i$ (rad)", True),
+    (KAPPA_B, r"$\kappa_{ib}$ (rad)", True),
+)
+# With more agents a per-agent legend only clutters the plot.
+_MAX_LEGEND_AGENTS = 10
+_SAVE_FORMATS = frozenset({"png", "svg", "pdf"})
+
+
+def _colors(n: int) -> FloatArray:
+    from matplotlib import colormaps
+
+    cmap = colormaps["viridis" if n > 10 else "tab10"]
+    return cmap(np.linspace(0.0, 1.0, n) if n > 10 else np.arange(n) % 10)
+
+
+def _break_wraps(values: FloatArray) -> FloatArray:
+    """Insert NaN where a wrapped angle jumps by more than pi, so lines do not cross the plot."""
+    out = np.array(values, dtype=float)
+    jump = np.abs(np.diff(out, axis=0)) > np.pi
+    out[1:][jump] = np.nan
+    return out
+
+
+def plot_trajectories(traj: Trajectory, ax: Axes | None = None) -> Axes:
+    """Draw the path of every agent in the plane, with start/end markers and the beacon.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The run; ``traj.states`` has shape (T, n, 3).
+    ax : matplotlib.axes.Axes, optional
+        Where to draw; a new figure is made if omitted.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes drawn on (``ax.figure`` is its figure). The aspect ratio is equal, so circles
+        look round.
+
+    Examples
+    --------
+    >>> import beaconpursuit as bp
+    >>> from beaconpursuit.simulation.trajectory import Trajectory
+    >>> p = bp.PursuitParams.from_common(2, lam=0.5, mu=1.0, alpha0=0.0, alpha=0.0)
+    >>> s = np.array([[[1.0, 0.0, 1.5708], [-1.0, 0.0, -1.5708]]] * 2)
+    >>> ax = plot_trajectories(Trajectory(np.array([0.0, 1.0]), s, p, "success"))
+    >>> ax.get_aspect()
+    1.0
+    """
+    if ax is None:
+        ax = Figure(figsize=(5.5, 5.0), layout="constrained").add_subplot()
+    states = traj.states
+    colors = _colors(traj.n)
+    for i in range(traj.n):
+        label = f"agent {i}" if traj.n <= _MAX_LEGEND_AGENTS else None
+        ax.plot(states[:, i, 0], states[:, i, 1], color=colors[i], lw=1.0, label=label)
+    ax.scatter(states[0, :, 0], states[0, :, 1], s=18, facecolors="none", edgecolors=colors)
+    ax.scatter(states[-1, :, 0], states[-1, :, 1], s=24, color=colors, zorder=3)
+    ends = states[-1]
+    ax.quiver(
+        ends[:, 0],
+        ends[:, 1],
+        np.cos(ends[:, 2]),
+        np.sin(ends[:, 2]),
+        color=colors,
+        angles="xy",
+        scale=25,
+        width=0.004,
+        zorder=3,
+    )
+    bx, by = traj.params.beacon
+    ax.plot([bx], [by], marker="*", ms=14, color="crimson", ls="none", label="beacon", zorder=4)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title(f"{traj.n} agents, t = {traj.times[0]:g} to {traj.t_final:g} ({traj.status})")
+    ax.legend(loc="upper right", fontsize="x-small", ncols=2, framealpha=0.8)
+    return ax
+
+
+def plot_shape_variables(traj: Trajectory, axes: Sequence[Axes] | None = None) -> list[Axes]:
+    """Draw rho_i, rho_ib, kappa_i, theta_i and kappa_ib against time, one panel each.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The run; its shape variables (`Scalar_Shape_DEFN`) have shape (T, n, 5).
+    axes : sequence of 5 matplotlib.axes.Axes, optional
+        Where to draw, in the order (rho, rho_b, kappa, theta, kappa_b); a new figure with five
+        stacked panels sharing the time axis is made if omitted.
+
+    Returns
+    -------
+    list of matplotlib.axes.Axes
+        The five panels. Angles are wrapped to [-pi, pi); the line breaks at each wrap.
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``axes`` does not hold exactly five axes.
+    """
+    if axes is None:
+        fig = Figure(figsize=(6.5, 8.0), layout="constrained")
+        axes = list(fig.subplots(len(_SHAPE_PANELS), 1, sharex=True))
+    axes = list(axes)
+    if len(axes) != len(_SHAPE_PANELS):
+        raise InvalidParameterError(
+            f"`axes` must hold {len(_SHAPE_PANELS)} axes (rho, rho_b, kappa, theta, kappa_b), "
+            f"got {len(axes)}"
+        )
+    shape = traj.shape_variables()
+    t = traj.times
+    colors = _colors(traj.n)
+    for ax, (column, label, is_angle) in zip(axes, _SHAPE_PANELS, strict=True):
+        values = shape[:, :, column]
+        if is_angle:
+            values = _break_wraps(values)
+            ax.set_ylim(-np.pi * 1.05, np.pi * 1.05)
+            ax.set_yticks([-np.pi, -np.pi / 2, 0.0, np.pi / 2, np.pi])
+            ax.set_yticklabels([r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"])
+        for i in range(traj.n):
+            ax.plot(t, values[:, i], color=colors[i], lw=0.9)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time")
+    return axes
+
+
+def plot_run(traj: Trajectory) -> Figure:
+    """One figure with the paths (left) and the shape variables against time (right).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The run.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure not registered with pyplot; save it with :func:`save_figure`.
+    """
+    fig = Figure(figsize=(12.0, 7.5), layout="constrained")
+    left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1.0])
+    plot_trajectories(traj, left.add_subplot())
+    plot_shape_variables(traj, list(right.subplots(len(_SHAPE_PANELS), 1, sharex=True)))
+    name = traj.attrs.get("scenario_name")
+    if name:
+        fig.suptitle(str(name))
+    return fig
+
+
+def save_figure(fig: Figure, path: str | PathLike[str], *, dpi: int = 120, **kwargs: Any) -> Path:
+    """Write a figure to PNG, SVG or PDF (chosen by the file suffix); returns the path.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : path-like
+        Where to write; the suffix (``.png``, ``.svg``, ``.pdf``) picks the format. Missing
+        parent folders are created.
+    dpi : int
+        Resolution of raster output.
+    **kwargs
+        Passed on to :meth:`matplotlib.figure.Figure.savefig`.
+
+    Raises
+    ------
+    InvalidParameterError
+        If the suffix is not one of the supported formats.
+    """
+    out = Path(path)
+    fmt = out.suffix.lower().lstrip(".")
+    if fmt not in _SAVE_FORMATS:
+        raise InvalidParameterError(
+            f"`path` must end in one of {', '.join('.' + f for f in sorted(_SAVE_FORMATS))}, "
+            f"got {str(out)!r}"
+        )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    # Fixed metadata keeps the files reproducible (no creation date in PNG/SVG/PDF).
+    metadata = {"png": {"Software": None}, "svg": {"Date": None}, "pdf": {"CreationDate": None}}
+    fig.savefig(out, format=fmt, dpi=dpi, metadata=metadata[fmt], **kwargs)
+    return out

@@ -1,0 +1,253 @@
+"""The command line: help, version, `run`, JSON output, exit codes, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from beaconpursuit import __version__
+from beaconpursuit.cli import COMMANDS, EXIT_BAD_INPUT, EXIT_OK, EXIT_STOPPED, cli, main
+from beaconpursuit.files.store import decode_attrs, read_netcdf
+
+ROOT = Path(__file__).resolve().parents[1]
+CIRCLING = ROOT / "examples" / "circling.toml"
+
+SMALL = """
+name = "small"
+[params]
+n = 3
+lam = 0.5
+mu = 1.0
+alpha = "pi/6"
+alpha0 = "pi/4"
+[initial]
+kind = "ring"
+radius = 1.0
+[time]
+t_end = 1.0
+[integrator]
+dt = 0.01
+save_every = 10
+"""
+
+CRASH = """
+name = "crash"
+[params]
+n = 3
+lam = 0.5
+mu = 1.0
+alpha = "pi/3"
+alpha0 = "pi/4"
+[initial]
+kind = "explicit"
+state = [[1.0, 0.0, "pi"], [0.9, 0.0, 0.0], [-1.0, 0.5, 0.0]]
+[time]
+t_end = 2.0
+[output]
+png = false
+"""
+
+BAD_INPUT = [
+    # (file text, key named in the error line)
+    (SMALL.replace("lam = 0.5", "lam = 1.2"), "params.lam: must lie in the open interval"),
+    (SMALL.replace("mu = 1.0", "mu = -2.0"), "params.mu: must be > 0, got -2.0"),
+    (SMALL.replace("n = 3", "n = 1"), "params.n: must be an integer >= 2, got 1"),
+    (SMALL.replace('alpha = "pi/6"', 'alpha = "pi/"'), "params.alpha: angle expression"),
+    (SMALL.replace("[params]", "[params"), "malformed TOML: "),
+    (SMALL.replace("save_every = 10", "stepsize = 10"), "integrator.stepsize: unknown key"),
+    (SMALL.replace("dt = 0.01", 'method = "euler"'), "integrator.method: must be one of"),
+    (SMALL.replace("t_end = 1.0", "t_end = -1.0"), "time.t_end: must be greater than t0"),
+    (
+        CRASH.replace("[0.9, 0.0, 0.0]", "[1.0, 0.0, 0.0]"),
+        "initial.state: agents 0 and 1 coincide",
+    ),
+]
+
+
+@pytest.fixture
+def runner():
+    return CliRunner()
+
+
+@pytest.fixture
+def scenario_file(tmp_path):
+    def write(text, name="scenario.toml"):
+        path = tmp_path / name
+        path.write_text(text)
+        return path
+
+    return write
+
+
+def test_registry_builds_the_group():
+    assert "run" in COMMANDS
+    assert dict(cli.commands) == COMMANDS
+
+
+def test_help_and_version(runner):
+    result = runner.invoke(cli, ["--help"])
+    assert result.exit_code == 0
+    assert "run" in result.stdout and "exit status 2" in result.stdout
+    result = runner.invoke(cli, ["--version"])
+    assert result.exit_code == 0 and __version__ in result.stdout
+    result = runner.invoke(cli, ["run", "--help"])
+    assert result.exit_code == 0
+    for words in ("--out", "--json", "collision", "Exit status"):
+        assert words in result.stdout
+
+
+def test_run_writes_netcdf_and_png_and_prints_a_table(runner, scenario_file, tmp_path):
+    path = scenario_file(SMALL)
+    out = tmp_path / "results"
+    result = runner.invoke(cli, ["run", str(path), "--out", str(out)])
+    assert result.exit_code == EXIT_OK, result.output
+    assert result.stderr == ""
+    assert "beacon distance" in result.stdout and "status: success" in result.stdout
+    assert (out / "small.nc").is_file() and (out / "small.png").is_file()
+    assert f"wrote netcdf: {out / 'small.nc'}" in result.stdout
+    attrs = decode_attrs(read_netcdf(out / "small.nc"))
+    assert attrs["scenario"]["name"] == "small" and attrs["scenario_source"] == str(path)
+
+
+def test_default_out_dir_and_output_switches(runner, scenario_file, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    text = SMALL + '[output]\nnetcdf = false\npng = false\ncsv = true\nname = "table"\n'
+    result = runner.invoke(cli, ["run", str(scenario_file(text)), "--json"])
+    assert result.exit_code == EXIT_OK, result.output
+    summary = json.loads(result.stdout)
+    assert summary["files"] == {"csv": str(Path("out") / "small" / "table.csv")}
+    assert (tmp_path / "out" / "small" / "table.csv").is_file()
+    assert not (tmp_path / "out" / "small" / "table.nc").exists()
+
+
+def test_output_dir_from_the_scenario(runner, scenario_file, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    text = SMALL + '[output]\ndir = "elsewhere"\npng = false\n'
+    result = runner.invoke(cli, ["run", str(scenario_file(text)), "--json"])
+    assert result.exit_code == EXIT_OK, result.output
+    assert (tmp_path / "elsewhere" / "small.nc").is_file()
+
+
+def test_circling_example_converges(runner, tmp_path):
+    """Figure 2 from the command line: all beacon distances equal and constant to 1e-6."""
+    result = runner.invoke(cli, ["run", str(CIRCLING), "--out", str(tmp_path), "--json"])
+    assert result.exit_code == EXIT_OK, result.output
+    summary = json.loads(result.stdout)  # nothing else on stdout
+    assert summary["status"] == "success" and summary["t_final"] == 150.0
+    assert summary["seed"] == 19 and summary["n"] == 10
+    assert summary["beacon_distance"]["spread"] < 1e-6
+    radius = summary["agents"][0]["beacon_distance"]
+    for row in summary["agents"]:
+        assert row["orbit_radius"] == pytest.approx(radius, rel=1e-6)
+    ds = read_netcdf(summary["files"]["netcdf"])
+    last = ds["rho_b"].sel(time=slice(130.0, None)).to_numpy()
+    assert np.ptp(last) < 1e-6
+    assert Path(summary["files"]["png"]).stat().st_size > 10_000
+
+
+def test_collision_is_reported_with_exit_code_1(runner, scenario_file, tmp_path):
+    path = scenario_file(CRASH)
+    result = runner.invoke(cli, ["run", str(path), "--out", str(tmp_path), "--json"])
+    assert result.exit_code == EXIT_STOPPED
+    summary = json.loads(result.stdout)
+    assert summary["status"] == "collision"
+    assert summary["collision"]["agents"] == [0, 1]
+    assert (tmp_path / "crash.nc").is_file()  # the partial run is still written
+    table = runner.invoke(cli, ["run", str(path), "--out", str(tmp_path)])
+    assert table.exit_code == EXIT_STOPPED and "status: collision" in table.stdout
+
+
+@pytest.mark.parametrize(("text", "words"), BAD_INPUT, ids=[w for _, w in BAD_INPUT])
+def test_bad_input_is_one_line_and_exit_code_2(runner, scenario_file, tmp_path, text, words):
+    result = runner.invoke(cli, ["run", str(scenario_file(text)), "--out", str(tmp_path)])
+    assert result.exit_code == EXIT_BAD_INPUT
+    assert result.stdout == ""
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ")
+    assert words in lines[0]
+    assert not list(tmp_path.glob("*.nc"))
+
+
+def test_missing_file_and_usage_errors(runner, tmp_path):
+    for args, words in [
+        (["run", str(tmp_path / "nope.toml")], "scenario file not found"),
+        (["run"], "Missing argument 'SCENARIO'"),
+        (["frobnicate"], "No such command 'frobnicate'"),
+        (["run", str(CIRCLING), "--bogus"], "No such option '--bogus'"),
+    ]:
+        result = runner.invoke(cli, args)
+        assert result.exit_code == EXIT_BAD_INPUT, args
+        lines = result.stderr.splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: ") and words in lines[0]
+
+
+def test_unwritable_out_dir(runner, scenario_file, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    result = runner.invoke(cli, ["run", str(scenario_file(SMALL)), "--out", str(blocker)])
+    assert result.exit_code == EXIT_BAD_INPUT
+    assert result.stderr.startswith("error: cannot write results to")
+
+
+def test_main_exits_with_the_code(scenario_file):
+    with pytest.raises(SystemExit) as info:
+        main(["run", str(scenario_file(SMALL.replace("lam = 0.5", "lam = 2")))])
+    assert info.value.code == EXIT_BAD_INPUT
+
+
+# -- real processes ------------------------------------------------------------------------------
+
+
+def _run(args, cwd):
+    env = {**os.environ, "PYTHONWARNINGS": "error"}
+    return subprocess.run(args, capture_output=True, text=True, cwd=cwd, env=env, timeout=120)
+
+
+def test_python_m_bad_input_is_one_line_no_traceback(scenario_file, tmp_path):
+    path = scenario_file(SMALL.replace("lam = 0.5", "lam = 1.2"))
+    proc = _run([sys.executable, "-m", "beaconpursuit", "run", str(path)], tmp_path)
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    assert proc.stderr.splitlines() == [
+        "error: params.lam: must lie in the open interval (0, 1), got 1.2"
+    ]
+
+
+def test_python_m_run_and_json(scenario_file, tmp_path):
+    path = scenario_file(SMALL + "[output]\npng = false\n")
+    proc = _run([sys.executable, "-m", "beaconpursuit", "run", str(path), "--json"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["status"] == "success"
+    assert (tmp_path / "out" / "small" / "small.nc").is_file()
+
+
+def test_console_script(tmp_path):
+    script = Path(sys.executable).with_name("beaconpursuit")
+    if not script.exists():
+        pytest.skip("the console script is not installed next to this interpreter")
+    proc = _run([str(script), "--help"], tmp_path)
+    assert proc.returncode == 0 and "Commands:" in proc.stdout
+    proc = _run([str(script), "run", str(tmp_path / "missing.toml")], tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.splitlines() == [
+        f"error: scenario file not found: '{tmp_path}/missing.toml'"
+    ]
+
+
+def test_help_imports_nothing_heavy(tmp_path):
+    code = (
+        "import sys; from beaconpursuit.cli import main\n"
+        "try:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
+        "heavy = ('numpy', 'numba', 'scipy', 'matplotlib', 'xarray', 'rich')\n"
+        "print(sorted(m for m in heavy if m in sys.modules), file=sys.stderr)"
+    )
+    proc = _run([sys.executable, "-c", code], tmp_path)
+    assert proc.returncode == 0
+    assert proc.stderr.strip() == "[]"

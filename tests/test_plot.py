@@ -1,0 +1,106 @@
+"""Plots of one run: what is drawn, where, and that nothing leaks into pyplot."""
+
+from __future__ import annotations
+
+import matplotlib
+import numpy as np
+import pytest
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from beaconpursuit import InvalidParameterError, PursuitParams
+from beaconpursuit.simulation.initial import ring_state
+from beaconpursuit.simulation.trajectory import Trajectory
+from beaconpursuit.views.plot import (
+    plot_run,
+    plot_shape_variables,
+    plot_trajectories,
+    save_figure,
+)
+
+
+def circling(n=4, radius=1.5, frames=50):
+    """Agents on the circling orbit of radius `radius` about the beacon, unit speed."""
+    params = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
+    start = ring_state(n, radius)
+    t = np.linspace(0.0, 10.0, frames)
+    ang = np.arctan2(start[:, 1], start[:, 0])[None, :] + t[:, None] / radius
+    states = np.stack([radius * np.cos(ang), radius * np.sin(ang), ang + np.pi / 2], axis=-1)
+    return Trajectory(t, states, params, "success", attrs={"scenario_name": "ring"})
+
+
+def test_backend_is_headless():
+    assert matplotlib.get_backend().lower() == "agg"
+
+
+def test_plot_trajectories_new_axes():
+    traj = circling()
+    ax = plot_trajectories(traj)
+    assert isinstance(ax, Axes) and isinstance(ax.figure, Figure)
+    paths = [line for line in ax.get_lines() if line.get_label().startswith("agent")]
+    assert len(paths) == traj.n
+    np.testing.assert_array_equal(paths[0].get_xdata(), traj.states[:, 0, 0])
+    beacon = [line for line in ax.get_lines() if line.get_label() == "beacon"]
+    assert len(beacon) == 1 and list(beacon[0].get_xydata()[0]) == [0.0, 0.0]
+    assert ax.get_aspect() == 1.0
+    assert len(ax.collections) >= 2  # start and end markers
+
+
+def test_plot_trajectories_into_given_axes():
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    assert plot_trajectories(circling(), ax) is ax
+    assert len(fig.axes) == 1
+
+
+def test_many_agents_have_no_legend_per_agent():
+    ax = plot_trajectories(circling(n=12))
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["beacon"]
+
+
+def test_plot_shape_variables():
+    traj = circling()
+    axes = plot_shape_variables(traj)
+    assert len(axes) == 5
+    assert [a.get_ylabel() for a in axes] == [
+        r"$\rho_i$", r"$\rho_{ib}$", r"$\kappa_i$ (rad)", r"$\theta_i$ (rad)",
+        r"$\kappa_{ib}$ (rad)",
+    ]  # fmt: skip
+    rho_b = axes[1].get_lines()[0].get_ydata()
+    np.testing.assert_allclose(rho_b, 1.5)
+    kappa_b = axes[4].get_lines()[0].get_ydata()
+    np.testing.assert_allclose(kappa_b, np.pi / 2)  # counter-clockwise circling
+    assert axes[-1].get_xlabel() == "time"
+
+
+def test_wrapped_angles_break_the_line():
+    traj = circling(frames=400)
+    kappa = plot_shape_variables(traj)[2].get_lines()[0].get_ydata()
+    finite = kappa[np.isfinite(kappa)]
+    assert np.all(np.abs(np.diff(finite)) < np.pi) or np.isnan(kappa).any()
+
+
+def test_plot_shape_variables_needs_five_axes():
+    fig = Figure()
+    with pytest.raises(InvalidParameterError, match="`axes` must hold 5 axes"):
+        plot_shape_variables(circling(), fig.subplots(1, 3))
+
+
+def test_plot_run_and_save(tmp_path):
+    import matplotlib.pyplot as plt
+
+    fig = plot_run(circling())
+    assert isinstance(fig, Figure)
+    assert len(fig.axes) == 6
+    png = save_figure(fig, tmp_path / "a" / "run.png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    svg = save_figure(fig, tmp_path / "run.svg")
+    assert b"<svg" in svg.read_bytes()[:1000]
+    assert plt.get_fignums() == []  # the views never register figures with pyplot
+
+
+def test_save_figure_refuses_unknown_formats(tmp_path):
+    with pytest.raises(InvalidParameterError, match=r"`path` must end in one of \.pdf, \.png"):
+        save_figure(Figure(), tmp_path / "run.jpg")
