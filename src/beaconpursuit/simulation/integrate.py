@@ -50,8 +50,7 @@ SUCCESS_STATUS, COLLISION_STATUS, FAILED_STATUS = 0, 1, 2
 
 
 def _pursuit_pairs(n: int) -> npt.NDArray[np.int64]:
-    i = np.arange(n)
-    pairs = np.sort(np.stack([i, (i + 1) % n], axis=-1), axis=-1)
+    pairs = np.sort(np.stack([np.arange(n), (np.arange(n) + 1) % n], axis=-1), axis=-1)
     return np.ascontiguousarray(np.unique(pairs, axis=0), dtype=np.int64)
 
 
@@ -180,17 +179,27 @@ def _rk4_member(
     return status, step, bi, bj, best
 
 
+@nb.njit(cache=True, nogil=True)
+def _rk4_into(b, y0, coef, beacon, dt, n, every, eps, pairs, out):  # pragma: no cover - compiled
+    frames, status, stop, agents, dist = out
+    s, k, i, j, d = _rk4_member(
+        y0[b], coef[b], beacon[b, 0], beacon[b, 1], dt, n, every, eps, pairs, frames[:, b]
+    )
+    status[b], stop[b], dist[b] = s, k, d
+    agents[b, 0], agents[b, 1] = i, j
+
+
 @nb.njit(cache=True, parallel=True)
-def _rk4_kernel(
-    y0, coef, beacon, dt, n_steps, save_every, threshold, pairs, frames, status, stop, agents, dist
-):  # pragma: no cover - compiled
+def _rk4_parallel(y0, coef, beacon, dt, n, every, eps, pairs, out):  # pragma: no cover - compiled
     for b in nb.prange(y0.shape[0]):
-        s, k, i, j, d = _rk4_member(
-            y0[b], coef[b], beacon[b, 0], beacon[b, 1], dt, n_steps, save_every, threshold,
-            pairs, frames[:, b],
-        )  # fmt: skip
-        status[b], stop[b], dist[b] = s, k, d
-        agents[b, 0], agents[b, 1] = i, j
+        _rk4_into(b, y0, coef, beacon, dt, n, every, eps, pairs, out)
+
+
+@nb.njit(cache=True)
+def _rk4_serial(y0, coef, beacon, dt, n, every, eps, pairs, out):  # pragma: no cover - compiled
+    # One member needs no threads: waking a pool costs more than a short run on a busy machine.
+    for b in range(y0.shape[0]):
+        _rk4_into(b, y0, coef, beacon, dt, n, every, eps, pairs, out)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -207,11 +216,8 @@ class RawBatch:
         :data:`SUCCESS_STATUS`, :data:`COLLISION_STATUS` or :data:`FAILED_STATUS`.
     stop_step : ndarray of int, shape (B,)
         Step index of the last good state (``n_steps`` on success).
-    agents : ndarray of int, shape (B, 2)
-        The pair (i, j) of the closest approach the guard saw (j = -1: the beacon); for a
-        collision, the colliding pair.
-    distance : ndarray, shape (B,)
-        That closest approach.
+    agents, distance : ndarray of int, shape (B, 2); ndarray, shape (B,)
+        The closest approach the guard saw and its pair (i, j), j = -1 the beacon.
     """
 
     steps: npt.NDArray[np.int64]
@@ -233,7 +239,10 @@ def rk4_batch(
     collision_distance: float = 1e-3,
     collision_pairs: str = "pursuit",
 ) -> RawBatch:
-    """Classical fixed-step RK4 for B independent members in one compiled, parallel call.
+    """Classical fixed-step RK4 for B independent members in one compiled call.
+
+    Members run in parallel threads (numba ``prange``) when B > 1; each member's arithmetic is
+    the same either way, so results do not depend on B.
 
     Inputs are not validated here (that is :func:`beaconpursuit.simulation.simulate_batch`'s
     job); they are converted to contiguous float64 arrays.
@@ -242,11 +251,9 @@ def rk4_batch(
     ----------
     states0 : array_like, shape (B, n, 3)
         Initial states.
-    coef : array_like, shape (B, n, 9)
-        Per-member coefficient tables from
-        :func:`beaconpursuit.system.dynamics.kernel_coefficients`.
-    beacon : array_like, shape (B, 2)
-        Per-member beacon positions.
+    coef, beacon : array_like, shapes (B, n, 9) and (B, 2)
+        Per-member coefficient tables (:func:`~beaconpursuit.system.dynamics.kernel_coefficients`)
+        and beacon positions.
     dt, n_steps, save_every : float, int, int
         Step size, number of steps; save every ``save_every``-th step (and always the last).
     collision_distance : float
@@ -258,19 +265,17 @@ def rk4_batch(
     -------
     RawBatch
     """
-    y0 = np.ascontiguousarray(states0, dtype=np.float64)
+    y0, c, bc = (np.ascontiguousarray(a, dtype=np.float64) for a in (states0, coef, beacon))
     B, n = y0.shape[0], y0.shape[1]
-    c = np.ascontiguousarray(coef, dtype=np.float64)
-    bc = np.ascontiguousarray(beacon, dtype=np.float64)
     steps = saved_steps(int(n_steps), int(save_every))
     frames = np.empty((steps.size, B, n, 3))
     status, stop, dist = np.empty(B, np.int64), np.empty(B, np.int64), np.empty(B)
     agents = np.empty((B, 2), dtype=np.int64)
     pairs = COLLISION_PAIRS[collision_pairs](n)
-    _rk4_kernel(
-        y0, c, bc, float(dt), int(n_steps), int(save_every), float(collision_distance), pairs,
-        frames, status, stop, agents, dist,
-    )  # fmt: skip
+    eps = float(collision_distance)
+    kernel = _rk4_serial if B == 1 else _rk4_parallel
+    out = (frames, status, stop, agents, dist)
+    kernel(y0, c, bc, float(dt), int(n_steps), int(save_every), eps, pairs, out)
     return RawBatch(steps, frames, status, stop, agents, dist)
 
 
