@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable, Mapping
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
@@ -22,6 +21,8 @@ import click
 from . import __version__
 
 if TYPE_CHECKING:  # pragma: no cover
+    from pathlib import Path
+
     from .files.scenario import Scenario
     from .simulation.trajectory import Trajectory
 
@@ -233,6 +234,8 @@ def run_command(ctx: click.Context, scenario: str, out_dir: str | None, as_json:
     except BeaconPursuitError as err:
         _fail(ctx, err)
         return
+    from pathlib import Path
+
     from .simulation.simulate import simulate
 
     try:
