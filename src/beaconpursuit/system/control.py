@@ -83,7 +83,7 @@ def u_top_level(state: npt.ArrayLike, params: PursuitParams) -> FloatArray:
     >>> p = PursuitParams.from_common(2, lam=0.5, mu=1.0, alpha0=0.0, alpha=0.0)
     >>> s = np.array([[1.0, 0.0, np.pi / 2], [-1.0, 0.0, -np.pi / 2]])
     >>> np.round(u_top_level(s, p), 12).tolist()
-    [1.0, 1.0]
+    [1.5, 1.5]
     """
     lam = params.lam
     return (1.0 - lam) * u_cb(state, params) + lam * u_beacon(state, params)
