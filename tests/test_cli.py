@@ -251,3 +251,64 @@ def test_help_imports_nothing_heavy(tmp_path):
     proc = _run([sys.executable, "-c", code], tmp_path)
     assert proc.returncode == 0
     assert proc.stderr.strip() == "[]"
+
+
+# -- Theorem 1 on the command line -------------------------------------------------------------
+
+
+def test_equilibria_table_and_json(runner):
+    result = runner.invoke(cli, ["equilibria", str(CIRCLING)])
+    assert result.exit_code == EXIT_OK, result.output
+    assert "1.12909677" in result.output and "ccw" in result.output and "cw" in result.output
+    result = runner.invoke(cli, ["equilibria", str(CIRCLING), "--json"])
+    rows = json.loads(result.output)
+    # leftmost branch of Figure 2: m = 1..9 without 5 (coincident agents), each in both directions
+    assert sorted((r["direction"], r["m"]) for r in rows) == sorted(
+        [(1, m) for m in (1, 2, 3, 4, 6, 7, 8, 9)]
+        + [(-1, m) for m in (11, 12, 13, 14, 16, 17, 18, 19)]
+    )
+    limited = json.loads(
+        runner.invoke(
+            cli, ["equilibria", str(CIRCLING), "--branch", "all", "--limit", "5", "--json"]
+        ).output
+    )
+    assert len(limited) == 5
+
+
+def test_equilibria_none_for_figure_4(runner):
+    result = runner.invoke(cli, ["equilibria", str(ROOT / "examples" / "spiral.toml")])
+    assert result.exit_code == EXIT_OK
+    assert "no circling equilibrium" in result.output
+    assert (
+        json.loads(
+            runner.invoke(
+                cli, ["equilibria", str(ROOT / "examples" / "spiral.toml"), "--json"]
+            ).output
+        )
+        == []
+    )
+
+
+def test_equilibria_bad_input(runner, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(SMALL.replace("lam = 0.5", "lam = 1.2"))
+    result = runner.invoke(cli, ["equilibria", str(bad)])
+    assert result.exit_code == EXIT_BAD_INPUT
+    assert result.output.strip().startswith("error: params.lam")
+    het = tmp_path / "het.toml"
+    het.write_text(SMALL.replace('alpha0 = "pi/4"', "alpha_b = [0.1, 0.2, 0.3]"))
+    result = runner.invoke(cli, ["equilibria", str(het)])
+    assert result.exit_code == EXIT_BAD_INPUT
+    assert "A1-A3" in result.output
+    assert len(result.output.strip().splitlines()) == 1
+
+
+def test_run_names_the_equilibrium_reached(runner, tmp_path):
+    result = runner.invoke(cli, ["run", str(CIRCLING), "--out", str(tmp_path), "--json"])
+    summary = json.loads(result.output)
+    eq = summary["equilibrium"]
+    assert eq["reached"] is True
+    assert eq["predicted"]["m"] == 2 and eq["predicted"]["direction"] == 1
+    assert abs(eq["predicted"]["rho_b"] - eq["simulated_rho_b"]) < 1e-6
+    text = runner.invoke(cli, ["run", str(CIRCLING), "--out", str(tmp_path)]).output
+    assert "Theorem 1: reached the circling equilibrium ccw" in text

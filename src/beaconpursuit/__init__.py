@@ -36,6 +36,42 @@ _EXPORTS: dict[str, str] = {
     "constraint_residuals": ".system.shape",
     "shape_from_state": ".system.shape",
     "state_from_shape": ".system.shape",
+    # simulation
+    "METHODS": ".simulation.integrate",
+    "InitialCondition": ".simulation.initial",
+    "initial_from_spec": ".simulation.initial",
+    "random_state": ".simulation.initial",
+    "ring_state": ".simulation.initial",
+    "simulate": ".simulation.simulate",
+    "simulate_batch": ".simulation.simulate",
+    "BatchResult": ".simulation.trajectory",
+    "CollisionInfo": ".simulation.trajectory",
+    "Trajectory": ".simulation.trajectory",
+    # theory: circling equilibria (Theorem 1)
+    "Equilibrium": ".theory.equilibria",
+    "EquilibriumFamily": ".theory.equilibria",
+    "EquilibriumMatch": ".theory.equilibria",
+    "EquilibriumSet": ".theory.equilibria",
+    "alpha_star": ".theory.equilibria",
+    "equilibrium_values": ".theory.equilibria",
+    "existence_conditions": ".theory.equilibria",
+    "find_equilibria": ".theory.equilibria",
+    "identify_equilibrium": ".theory.equilibria",
+    "iter_equilibria": ".theory.equilibria",
+    "leftmost_equilibria": ".theory.equilibria",
+    # files
+    "Scenario": ".files.scenario",
+    "load_scenario": ".files.scenario",
+    "parse_scenario": ".files.scenario",
+    "read_netcdf": ".files.store",
+    "read_trajectory": ".files.store",
+    "write_csv": ".files.store",
+    "write_netcdf": ".files.store",
+    # views (matplotlib loads on first use)
+    "plot_run": ".views.plot",
+    "plot_shape_variables": ".views.plot",
+    "plot_trajectories": ".views.plot",
+    "save_figure": ".views.plot",
 }
 
 __all__ = ["__version__", *sorted(_EXPORTS)]

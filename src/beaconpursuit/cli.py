@@ -158,7 +158,30 @@ def _summary(scenario: Scenario, traj: Trajectory, files: Mapping[str, str]) -> 
             "spread": float(distances.max() - distances.min()),
         },
         "collision": traj.collision.to_dict() if traj.collision else None,
+        "equilibrium": _theorem1_prediction(traj),
         "files": dict(files),
+    }
+
+
+def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
+    """Theorem 1 beside the simulation: the circling equilibrium nearest the final state.
+
+    ``None`` when Theorem 1 does not apply (A1-A3 fail) or the run did not end normally.
+    """
+    if not (traj.success and traj.params.satisfies_a1_a3()):
+        return None
+    from .theory.equilibria import identify_equilibrium
+
+    match = identify_equilibrium(traj.final_state, traj.params)
+    eq = match.equilibrium
+    distances = traj.beacon_distances()[-1]
+    return {
+        "reached": bool(match.matched),
+        "label": eq.label if eq is not None else None,
+        "predicted": eq.to_dict() if eq is not None else None,
+        "simulated_rho_b": float(distances.mean()),
+        "shape_distance": _finite_or_none(match.distance),
+        "reason": match.reason,
     }
 
 
@@ -189,6 +212,20 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
         f"{summary['message']}",
         soft_wrap=True,
     )
+    eq = summary.get("equilibrium")
+    if eq is not None:
+        if eq["reached"]:
+            pred = eq["predicted"]
+            console.print(
+                f"Theorem 1: reached the circling equilibrium {eq['label']}: predicted "
+                f"rho_b = {pred['rho_b']:.9g}, simulated {eq['simulated_rho_b']:.9g} "
+                f"(shape distance {eq['shape_distance']:.2g})",
+                soft_wrap=True,
+            )
+        else:
+            console.print(
+                f"Theorem 1: no circling equilibrium reached: {eq['reason']}", soft_wrap=True
+            )
     for kind, path in summary["files"].items():
         console.print(f"wrote {kind}: {path}", soft_wrap=True)
 
@@ -262,6 +299,84 @@ def run_command(ctx: click.Context, scenario: str, out_dir: str | None, as_json:
     else:
         _print_summary(summary)
     ctx.exit(EXIT_OK if traj.success else EXIT_STOPPED)
+
+
+# -- beaconpursuit equilibria ------------------------------------------------------------------
+
+
+def _print_equilibria(title: str, found: Any) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    # Off a terminal rich assumes 80 columns and would fold the numbers; give it room.
+    console = Console(highlight=False, width=None if sys.stdout.isatty() else 120)
+    if found.equilibria:
+        table = Table(title=title)
+        for name in ("direction", "sigma", "m", "alpha*", "rho_b", "rho_i", "angular speed"):
+            table.add_column(name, justify="right")
+        for eq in found.equilibria:
+            lo, hi = float(min(eq.rho)), float(max(eq.rho))
+            table.add_row(
+                "ccw" if eq.direction > 0 else "cw",
+                "".join("+" if s > 0 else "-" for s in eq.sigma),
+                str(eq.m),
+                f"{eq.alpha_star:.6g}",
+                f"{eq.rho_b:.9g}",
+                f"{lo:.6g}" if hi - lo <= 1e-9 * hi else f"{lo:.6g}..{hi:.6g}",
+                f"{eq.angular_speed:.6g}",
+            )
+        console.print(table)
+    for family in found.families:
+        console.print(f"continuum (2M = n): {family.to_dict()}", soft_wrap=True)
+    if not found.equilibria and not found.families:
+        console.print(f"no circling equilibrium: {found.reason}", soft_wrap=True)
+    elif not found.complete:
+        console.print(f"incomplete: {found.reason}", soft_wrap=True)
+
+
+@command("equilibria")
+@click.command(context_settings=_CONTEXT)
+@click.argument("scenario", metavar="SCENARIO")
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON list on stdout.")
+@click.option(
+    "--branch",
+    type=click.Choice(["leftmost", "all"]),
+    default="leftmost",
+    show_default=True,
+    help="leftmost: sigma all +1 (Remark leftbranch, any n); all: every sigma (2^n, lazily).",
+)
+@click.option(
+    "--limit",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Stop after this many equilibria (needed with --branch all for n > 20).",
+)
+@click.pass_context
+def equilibria_command(
+    ctx: click.Context, scenario: str, as_json: bool, branch: str, limit: int | None
+) -> None:
+    """List the circling equilibria of SCENARIO's parameters (Theorem 1).
+
+    Each row: direction (ccw: kappa_ib = +pi/2, cw: -pi/2), sign pattern sigma, integer m,
+    alpha*, the orbit radius rho_b, the inter-agent distances rho_i and the angular speed.
+    Needs assumptions A1-A3 (common speed, mu_i = mu_i^b, common alpha_0).
+    """
+    from .errors import BeaconPursuitError
+    from .files.scenario import load_scenario
+    from .theory.equilibria import find_equilibria
+
+    try:
+        loaded = load_scenario(scenario)
+        found = find_equilibria(loaded.params, branch=branch, limit=limit)
+    except BeaconPursuitError as err:
+        _fail(ctx, err)
+        return
+    if as_json:
+        import json
+
+        click.echo(json.dumps(found.to_dicts(), indent=2))
+    else:
+        _print_equilibria(f"{loaded.name}: circling equilibria ({branch} branch)", found)
 
 
 # -- the group -----------------------------------------------------------------------------------
