@@ -1,0 +1,752 @@
+r"""Local stability of the circling equilibria: Sec. `sec:Local_Stability`, executable.
+
+Two routes, which the tests hold against each other:
+
+* **Closed forms** for the leftmost-branch equilibrium under A1-A4 (`remark:leftbranch`):
+  kappa_i = m pi / n, theta_i = pi - m pi / n, kappa_ib = pi/2, alpha* = m pi / n - alpha.
+  The blocks A0, A1, A_{-1} with q1..q5, the block-circulant Jacobian, `D_i_defn`,
+  `P_k_Char_Poly`, `abcd_DEFN`, `Char_Poly_k_Factor` / `poly_CoEff_Defn`, the conditions
+  `NeCeSSaRy_CONDn_MAIN` of Theorem `THM:MAIN_Stability` and both corollaries. Every function is
+  vectorised: ``lam, mu, alpha, alpha0, m, n`` (and ``k``) broadcast as numpy arrays.
+* **Numerics** for any circling equilibrium (heterogeneous alpha_i, any branch sigma, either
+  direction): a finite-difference Jacobian of the shape dynamics restricted to the tangent space
+  of the constraint manifold, and a finite-difference Jacobian of :func:`full_rhs` in minimal
+  coordinates (3n - 1 of them: polar coordinates about the beacon with agent 0's angle removed).
+
+Naming: ``m`` is the integer of Theorem `prop:existenceProp` on the leftmost branch,
+kappa_i = m pi / n (mod 2 pi), as :mod:`beaconpursuit.theory.equilibria` names it: m mod 2n in
+1..n-1 is the counter-clockwise equilibrium, in n+1..2n-1 the clockwise one. Agent i+1 sits
+2 m pi / n counter-clockwise of agent i about the beacon. A clockwise equilibrium is the mirror
+image of the counter-clockwise one with (-alpha, -alpha0, 2n - m) (the paper's footnote: "an
+analogous approach"); its blocks are S A S with S = diag(1, -1, -1, 1, -1).
+
+The 5n shape variables over-parametrise the (3n-1)-dimensional shape space, so the Jacobian has
+2n + 1 eigenvalues that belong to the constraints g_0, g_1^i, g_2^i, not to the motion on the
+shape space: the pair +-j mu a of every mode k (the consistency conditions `FINAL_Constraint_2`,
+seen from the agents' frames, which turn at the orbit's rate mu a = 1/rho_b), and the root x = 0
+of the k = 0 cubic (the cycle closure `FINAL_Constraint_1`, exactly conserved). The remaining
+3n - 1 are the spectrum in minimal coordinates; the conditions, corrected at k = 0, are
+necessary and sufficient for it to lie in the open left half plane (``docs/errata.md``,
+``docs/stability.md``).
+
+Eigenvalues are in units of 1/time with speed nu = 1 (A1); a common speed nu multiplies them by
+nu, and they scale with mu (the remark after the corollaries).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from scipy import optimize
+
+from .._types import FloatArray
+from ..errors import InvalidParameterError
+from ..params import PursuitParams
+from . import _stability_kernels as _kern
+from ._stability_closed import (
+    ABD,
+    Blocks,
+    BlockSpectrum,
+    CubicCoefficients,
+    Factorisation,
+    Margin,
+    QCoefficients,
+    _frame,
+    _integer,
+    _kernel_inputs,
+    _positive,
+    _readonly,
+    abd_coefficients,
+    block_circulant,
+    block_spectrum,
+    characteristic_polynomials,
+    corollary_one,
+    corollary_two,
+    cubic_coefficients,
+    d_blocks,
+    equilibrium_exists,
+    factor_polynomials,
+    linearization_blocks,
+    mode_conditions_hold,
+    mode_eigenvalues,
+    q_coefficients,
+    stability_margin,
+    theorem_conditions,
+    theorem_holds,
+)
+from ._stability_numeric import (
+    _DEFAULT_STEP,
+    TangentSpectrum,
+    _as_shape,
+    _sorted,
+    constraint_jacobian,
+    minimal_coordinates,
+    minimal_jacobian,
+    shape_jacobian,
+    state_from_minimal,
+    tangent_spectrum,
+)
+from .equilibria import Equilibrium, RejectedCandidate, evaluate_candidate
+
+__all__ = [
+    "ABD",
+    "DEFAULT_TOL",
+    "MAP_PARAMETERS",
+    "PATH_PARAMETERS",
+    "VERDICTS",
+    "BlockSpectrum",
+    "Blocks",
+    "CubicCoefficients",
+    "Factorisation",
+    "Margin",
+    "QCoefficients",
+    "StabilityChange",
+    "StabilityPath",
+    "StabilityReport",
+    "TangentSpectrum",
+    "abd_coefficients",
+    "block_circulant",
+    "block_spectrum",
+    "characteristic_polynomials",
+    "constraint_jacobian",
+    "corollary_one",
+    "corollary_two",
+    "cubic_coefficients",
+    "d_blocks",
+    "equilibrium_exists",
+    "factor_polynomials",
+    "linearization_blocks",
+    "minimal_coordinates",
+    "minimal_jacobian",
+    "mode_conditions_hold",
+    "mode_eigenvalues",
+    "q_coefficients",
+    "shape_jacobian",
+    "stability_along_path",
+    "stability_map",
+    "stability_margin",
+    "stability_report",
+    "state_from_minimal",
+    "tangent_spectrum",
+    "theorem_conditions",
+    "theorem_holds",
+]
+
+#: Default half-width of the "marginal" band for the stability margin (1/time): the
+#: finite-difference routes agree with the closed forms to ~1e-9.
+DEFAULT_TOL = 1e-7
+
+#: Verdict codes of :func:`stability_map` and :class:`StabilityPath`.
+VERDICTS: Mapping[int, str] = {1: "stable", 0: "marginal", -1: "unstable", -2: "none"}
+
+#: Parameters a path may follow (:func:`stability_along_path`).
+PATH_PARAMETERS = ("lam", "alpha", "alpha0", "mu")
+
+#: Parameters a map may span (:func:`stability_map`).
+MAP_PARAMETERS = ("alpha", "alpha0", "lam", "mu", "m", "n")
+
+
+# -- vectorised inputs -------------------------------------------------------------------------
+
+# -- the report ------------------------------------------------------------------------------------
+
+
+def _verdict(margin: float, tol: float) -> str:
+    if not np.isfinite(margin):
+        return "none"
+    if margin < -tol:
+        return "stable"
+    if margin > tol:
+        return "unstable"
+    return "marginal"
+
+
+def _pairs(values: Any) -> list[list[float]]:
+    return [[float(v.real), float(v.imag)] for v in np.asarray(values, dtype=complex).ravel()]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class StabilityReport:
+    """Local stability of one circling equilibrium.
+
+    Attributes
+    ----------
+    verdict : str
+        "stable" (every shape-space eigenvalue has real part < -tol: locally exponentially
+        stable as a relative equilibrium), "unstable" (one > tol) or "marginal" (the largest
+        within tol of 0: the linearisation is inconclusive).
+    margin : float
+        Largest real part of :attr:`spectrum` (1/time, with the params' speed).
+    spectrum : ndarray of complex, shape (3n - 1,)
+        Shape-space eigenvalues, constraint eigenvalues left out, by decreasing real part.
+    modes : ndarray of int, shape (3n - 1,), or None
+        The mode k of each (closed form only).
+    constraint_eigenvalues : ndarray of complex, shape (2n + 1,)
+        +-j nu mu a for each mode (nu / rho_b: the orbit's angular speed) and 0.
+    conditions : ndarray, shape (n, 3), or None
+        The printed values of `NeCeSSaRy_CONDn_MAIN` per mode k (closed form only; the third is
+        0 at k = 0, see :func:`theorem_conditions`).
+    conditions_hold : ndarray of bool, shape (n,), or None
+        The corrected condition per mode (:func:`mode_conditions_hold`).
+    leading_mode : int or None
+        Mode of the eigenvalue with the largest real part (closed form only).
+    frequency : float
+        |imaginary part| of that eigenvalue.
+    method : str
+        "closed_form", "minimal" (full dynamics in minimal coordinates) or "tangent".
+    tol : float
+    equilibrium : Equilibrium or None
+    params : PursuitParams
+    message : str
+    """
+
+    verdict: str
+    margin: float
+    spectrum: npt.NDArray[np.complex128]
+    modes: npt.NDArray[np.int64] | None
+    constraint_eigenvalues: npt.NDArray[np.complex128]
+    conditions: FloatArray | None
+    conditions_hold: npt.NDArray[np.bool_] | None
+    leading_mode: int | None
+    frequency: float
+    method: str
+    tol: float
+    equilibrium: Equilibrium | None
+    params: PursuitParams
+    message: str
+
+    @property
+    def stable(self) -> bool:
+        """True for the verdict "stable"."""
+        return self.verdict == "stable"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (complex numbers as [re, im] pairs)."""
+
+        def opt(v: Any) -> Any:
+            return None if v is None else np.asarray(v).tolist()
+
+        return {
+            "verdict": self.verdict,
+            "margin": float(self.margin),
+            "spectrum": _pairs(self.spectrum),
+            "modes": opt(self.modes),
+            "constraint_eigenvalues": _pairs(self.constraint_eigenvalues),
+            "conditions": opt(self.conditions),
+            "conditions_hold": opt(self.conditions_hold),
+            "leading_mode": self.leading_mode,
+            "frequency": float(self.frequency),
+            "method": self.method,
+            "tol": float(self.tol),
+            "equilibrium": None if self.equilibrium is None else self.equilibrium.to_dict(),
+            "params": self.params.to_dict(),
+            "message": self.message,
+        }
+
+
+_METHODS = ("auto", "closed_form", "minimal", "tangent")
+
+
+def _resolve_equilibrium(params: PursuitParams, equilibrium: Any, m: Any) -> Any:
+    if equilibrium is not None and m is not None:
+        raise InvalidParameterError("give `equilibrium` or `m`, not both")
+    if equilibrium is None:
+        if m is None:
+            raise InvalidParameterError(
+                "give `equilibrium` (from find_equilibria) or `m` (the leftmost branch)"
+            )
+        got = evaluate_candidate(params, (1,) * params.n, int(_integer("m", m)))
+        if isinstance(got, RejectedCandidate):
+            raise InvalidParameterError(
+                f"no leftmost-branch circling equilibrium with `m` = {m}: {got.reason}"
+            )
+        return got
+    return equilibrium
+
+
+def stability_report(
+    params: PursuitParams,
+    equilibrium: Any = None,
+    *,
+    m: int | None = None,
+    method: str = "auto",
+    tol: float = DEFAULT_TOL,
+    step: float = _DEFAULT_STEP,
+) -> StabilityReport:
+    """Local stability of a circling equilibrium: verdict, spectrum, margin, conditions.
+
+    Parameters
+    ----------
+    params : PursuitParams
+    equilibrium : Equilibrium or array_like, optional
+        An :class:`~beaconpursuit.theory.equilibria.Equilibrium` (any branch, either direction)
+        or a state (n, 3) / shape (n, 5) of one. Give this or ``m``.
+    m : int, optional
+        The leftmost-branch equilibrium with this m (kappa_i = m pi / n).
+    method : {"auto", "closed_form", "minimal", "tangent"}
+        "closed_form": the factorisation of P_k (A1-A4, leftmost branch). "minimal": finite
+        differences of the full dynamics in minimal coordinates. "tangent": finite differences of
+        the shape dynamics restricted to the constraint manifold. "auto": the closed form where it
+        applies, else "minimal".
+    tol : float
+        Half-width of the "marginal" band for the margin.
+    step : float
+        Relative finite-difference step of the numeric methods.
+
+    Returns
+    -------
+    StabilityReport
+
+    Raises
+    ------
+    InvalidParameterError
+        If the equilibrium does not exist, or the closed form is asked for where it does not
+        apply.
+
+    Examples
+    --------
+    >>> p = PursuitParams.from_common(5, lam=0.5, mu=1.0, alpha0=0.3, alpha=0.1)
+    >>> r = stability_report(p, m=1)
+    >>> r.verdict, r.spectrum.shape, r.constraint_eigenvalues.shape
+    ('stable', (14,), (11,))
+    """
+    if method not in _METHODS:
+        raise InvalidParameterError(f"`method` must be one of {_METHODS}, got {method!r}")
+    tol = float(_positive("tol", tol))
+    eq = _resolve_equilibrium(params, equilibrium, m)
+    eq_obj = eq if isinstance(eq, Equilibrium) else None
+    closed_ok = (
+        eq_obj is not None
+        and params.is_homogeneous()
+        and all(s == 1 for s in eq_obj.sigma)
+        and not eq_obj.in_family
+    )
+    if method == "auto":
+        method = "closed_form" if closed_ok else "minimal"
+    if method == "closed_form":
+        if not closed_ok:
+            raise InvalidParameterError(
+                "`method`='closed_form' needs A1-A4 and a leftmost-branch Equilibrium "
+                "(sigma = (1, ..., 1)); use 'minimal' or 'tangent'"
+            )
+        return _closed_form_report(params, eq_obj, tol)
+    shape = _as_shape(params, eq)
+    ts = tangent_spectrum(params, shape, step=step)
+    if method == "minimal":
+        spectrum = _sorted(np.linalg.eigvals(minimal_jacobian(params, eq, step=step)))
+    else:
+        spectrum = ts.shape_space
+    margin = float(np.max(spectrum.real))
+    verdict = _verdict(margin, tol)
+    lead = spectrum[0]
+    message = _message(verdict, margin, lead, None, params.n, tol)
+    return StabilityReport(
+        verdict, margin, _readonly(spectrum), None, ts.constraint, None, None, None,
+        float(abs(lead.imag)), method, tol, eq_obj, params, message,
+    )  # fmt: skip
+
+
+def _message(verdict: str, margin: float, lead: complex, mode: int | None, n: int, tol: float):
+    where = "" if mode is None else f" (mode k = {mode})"
+    if verdict == "stable":
+        return (
+            f"stable: all {3 * n - 1} shape-space eigenvalues have real part <= {margin:.6g}"
+            " (constraint eigenvalues removed)"
+        )
+    if verdict == "unstable":
+        return f"unstable: eigenvalue {lead:.6g}{where} has real part {margin:.6g} > 0"
+    return (
+        f"marginal: the largest real part {margin:.3g}{where} is within tol={tol:g} of 0; "
+        "the linearisation does not decide stability"
+    )
+
+
+def _closed_form_report(params: PursuitParams, eq: Equilibrium, tol: float) -> StabilityReport:
+    n = params.n
+    lam, mu = params.lam, params.mu_common
+    al, a0, nu = float(params.alpha[0]), params.alpha0, params.speed_common
+    sp = block_spectrum(lam, mu, al, a0, eq.m, n, method="factor")
+    values = nu * sp.shape_space
+    modes = sp.modes
+    order = np.lexsort((-values.imag, -values.real))
+    values, modes = values[order], modes[order]
+    k = np.arange(n)
+    conditions = theorem_conditions(lam, al, a0, eq.m, n, k)
+    hold = mode_conditions_hold(lam, al, a0, eq.m, n, k)
+    margin = float(values[0].real)
+    verdict = _verdict(margin, tol)
+    lead_k = int(min(modes[0], n - modes[0])) if modes[0] else 0
+    message = _message(verdict, margin, values[0], lead_k, n, tol)
+    return StabilityReport(
+        verdict, margin, _readonly(values), _readonly(modes),
+        _readonly(_sorted(nu * sp.constraint_values)), _readonly(conditions), _readonly(hold),
+        lead_k, float(abs(values[0].imag)), "closed_form", tol, eq, params, message,
+    )  # fmt: skip
+
+
+# -- along a path --------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class StabilityChange:
+    """Where the equilibrium's stability changes along a path.
+
+    Attributes
+    ----------
+    parameter : str
+    value : float
+        Refined by root finding on the margin.
+    mode : int
+        The k <= n/2 whose eigenvalue crosses (with its conjugate from n - k).
+    kind : str
+        "hopf" (a complex pair crosses the imaginary axis) or "real" (a real eigenvalue
+        crosses 0).
+    frequency : float
+        |imaginary part| of the crossing eigenvalue (1/time).
+    transition : str
+        "stable->unstable" or "unstable->stable", in the order of the path.
+    """
+
+    parameter: str
+    value: float
+    mode: int
+    kind: str
+    frequency: float
+    transition: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class StabilityPath:
+    """The leftmost equilibrium followed along a path in one parameter.
+
+    Attributes
+    ----------
+    parameter : str
+        One of :data:`PATH_PARAMETERS`.
+    values : ndarray, shape (N,)
+    margin : ndarray, shape (N,)
+        Largest shape-space real part (NaN where the equilibrium does not exist).
+    exists : ndarray of bool, shape (N,)
+    verdict : ndarray of int8, shape (N,)
+        Codes of :data:`VERDICTS`.
+    mode : ndarray of int, shape (N,)
+        Leading mode k (-1 where none).
+    frequency : ndarray, shape (N,)
+    changes : tuple of StabilityChange
+    existence_boundaries : tuple of float
+        Parameter values where the equilibrium appears or disappears (rho_b -> infinity).
+    m : int
+    params : PursuitParams
+        The base parameters (the path's parameter replaced by each value).
+    """
+
+    parameter: str
+    values: FloatArray
+    margin: FloatArray
+    exists: npt.NDArray[np.bool_]
+    verdict: npt.NDArray[np.int8]
+    mode: npt.NDArray[np.int64]
+    frequency: FloatArray
+    changes: tuple[StabilityChange, ...]
+    existence_boundaries: tuple[float, ...]
+    m: int
+    params: PursuitParams
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (NaN margins as None)."""
+
+        def num(v: Any) -> list[Any]:
+            return [None if not np.isfinite(x) else float(x) for x in v]
+
+        return {
+            "parameter": self.parameter,
+            "m": self.m,
+            "values": num(self.values),
+            "margin": num(self.margin),
+            "exists": self.exists.tolist(),
+            "verdict": [VERDICTS[int(c)] for c in self.verdict],
+            "mode": self.mode.tolist(),
+            "frequency": num(self.frequency),
+            "changes": [c.to_dict() for c in self.changes],
+            "existence_boundaries": list(self.existence_boundaries),
+            "params": self.params.to_dict(),
+        }
+
+    def to_xarray(self) -> Any:
+        """An :class:`xarray.Dataset` over the path's parameter (for plotting)."""
+        import xarray as xr
+
+        dim = self.parameter
+        data = {
+            "margin": (dim, self.margin),
+            "exists": (dim, self.exists),
+            "verdict": (dim, self.verdict),
+            "mode": (dim, self.mode),
+            "frequency": (dim, self.frequency),
+        }
+        attrs = {
+            "m": self.m,
+            "verdicts": str(dict(VERDICTS)),
+            "changes": str([c.to_dict() for c in self.changes]),
+        }
+        return xr.Dataset(data, coords={dim: self.values}, attrs=attrs)
+
+
+def _codes(margin: FloatArray, tol: float) -> npt.NDArray[np.int8]:
+    code = np.full(margin.shape, -2, dtype=np.int8)
+    ok = np.isfinite(margin)
+    code[ok & (margin < -tol)] = 1
+    code[ok & (margin > tol)] = -1
+    code[ok & (np.abs(margin) <= tol)] = 0
+    return code
+
+
+def _homogeneous(params: PursuitParams) -> dict[str, float]:
+    if not isinstance(params, PursuitParams):
+        raise InvalidParameterError(f"`params` must be a PursuitParams, got {type(params)!r}")
+    if not params.is_homogeneous():
+        raise InvalidParameterError(
+            "`params` must satisfy A1-A4 (common speed, mu_i = mu_i^b, common alpha_0 and alpha) "
+            "for the closed forms; use stability_report(..., method='minimal')"
+        )
+    return {
+        "lam": params.lam,
+        "mu": params.mu_common,
+        "alpha": float(params.alpha[0]),
+        "alpha0": params.alpha0,
+    }
+
+
+def stability_along_path(
+    params: PursuitParams,
+    parameter: str,
+    values: npt.ArrayLike,
+    *,
+    m: int,
+    tol: float = DEFAULT_TOL,
+    xtol: float = 1e-12,
+) -> StabilityPath:
+    """Follow the leftmost equilibrium along one parameter and find where stability changes.
+
+    The closed forms give the equilibrium and its margin exactly at every value; a sign change
+    of the margin between neighbouring values is refined by Brent's method, and the crossing
+    eigenvalue classified as a Hopf pair or a real eigenvalue.
+
+    Parameters
+    ----------
+    params : PursuitParams
+        Base parameters, A1-A4.
+    parameter : {"lam", "alpha", "alpha0", "mu"}
+    values : array_like, shape (N,)
+        The path, N >= 2, in the order to follow.
+    m : int
+        Leftmost-branch label (kept fixed).
+    tol : float
+        Marginal band of the verdict codes.
+    xtol : float
+        Absolute tolerance of the refined parameter values.
+
+    Returns
+    -------
+    StabilityPath
+
+    Examples
+    --------
+    >>> p = PursuitParams.from_common(4, lam=0.5, mu=1.0, alpha0=0.3, alpha=0.1)
+    >>> path = stability_along_path(p, "alpha", np.linspace(-3, 3, 61), m=1)
+    >>> [(c.kind, round(c.value, 6), c.transition) for c in path.changes]
+    [('real', -0.785398, 'unstable->stable'), ('hopf', 1.778056, 'stable->unstable')]
+
+    The real crossing is cos(alpha*) = 0, where the other branches of Fig. `fig:tree_1` meet
+    this one.
+    """
+    base = _homogeneous(params)
+    if parameter not in PATH_PARAMETERS:
+        raise InvalidParameterError(
+            f"`parameter` must be one of {PATH_PARAMETERS}, got {parameter!r}"
+        )
+    v = np.asarray(values, dtype=float)
+    if v.ndim != 1 or v.size < 2 or not np.isfinite(v).all():
+        raise InvalidParameterError(
+            f"`values` must be a finite 1-D array of at least 2 values, got shape {v.shape}"
+        )
+    m = int(_integer("m", m))
+    nu = params.speed_common
+    n = params.n
+
+    def at(x: Any) -> Margin:
+        args = dict(base)
+        args[parameter] = x
+        r = stability_margin(args["lam"], args["mu"], args["alpha"], args["alpha0"], m, n)
+        return r._replace(margin=nu * r.margin, frequency=nu * r.frequency)
+
+    def a_of(x: float) -> float:
+        args = dict(base)
+        args[parameter] = x
+        return float(_frame(args["lam"], args["alpha"], args["alpha0"], m, n).a)
+
+    res = at(v)
+    margin = res.margin
+    changes: list[StabilityChange] = []
+    bounds: list[float] = []
+    for i in range(v.size - 1):
+        x0, x1 = float(v[i]), float(v[i + 1])
+        if res.exists[i] != res.exists[i + 1]:
+            if parameter != "mu" and a_of(x0) * a_of(x1) < 0:
+                bounds.append(float(optimize.brentq(a_of, x0, x1, xtol=xtol)))
+            continue
+        if not (res.exists[i] and res.exists[i + 1]):
+            continue
+        g0, g1 = float(margin[i]), float(margin[i + 1])
+        if not g0 * g1 < 0:
+            continue
+        try:
+            root = float(optimize.brentq(lambda x: float(at(x).margin), x0, x1, xtol=xtol))
+        except ValueError:  # pragma: no cover - the equilibrium vanished in between
+            continue
+        # The crossing eigenvalue is the leading one just on the unstable side.
+        side = x1 if g1 > 0 else x0
+        probe = root + 1e-6 * (side - root) / max(abs(side - root), 1e-300) * abs(x1 - x0)
+        r = at(probe)
+        freq = float(at(root).frequency)
+        kind = "hopf" if freq > 1e-6 * max(1.0, nu * base["mu"]) else "real"
+        transition = "stable->unstable" if g0 < 0 else "unstable->stable"
+        changes.append(StabilityChange(parameter, root, int(r.mode), kind, freq, transition))
+    return StabilityPath(
+        parameter, _readonly(v), _readonly(margin), _readonly(res.exists),
+        _readonly(_codes(margin, tol)), _readonly(res.mode), _readonly(res.frequency),
+        tuple(changes), tuple(bounds), m, params,
+    )  # fmt: skip
+
+
+# -- maps ------------------------------------------------------------------------------------------
+
+
+def stability_map(
+    x: tuple[str, npt.ArrayLike],
+    y: tuple[str, npt.ArrayLike],
+    *,
+    n: int | None = None,
+    m: int | None = None,
+    lam: float | None = None,
+    alpha: float | None = None,
+    alpha0: float | None = None,
+    mu: float = 1.0,
+    speed: float = 1.0,
+    tol: float = DEFAULT_TOL,
+    margin: bool = True,
+) -> Any:
+    """Verdict, margin and existence of the leftmost equilibrium over a grid of two parameters.
+
+    Closed form and vectorised (one compiled, parallel pass). The two axes are any two of
+    :data:`MAP_PARAMETERS`; every other parameter is fixed by its keyword.
+
+    Parameters
+    ----------
+    x, y : (str, array_like)
+        (name, values) of the two axes; ``x`` runs along the last dimension.
+    n, m, lam, alpha, alpha0, mu : scalars
+        The fixed parameters (each required unless it is an axis; mu defaults to 1).
+    speed : float
+        Common speed nu (scales the margin).
+    tol : float
+        Marginal band of the verdict.
+    margin : bool
+        False skips the roots and evaluates only the corrected Theorem `THM:MAIN_Stability`
+        (faster); the verdict is then "stable" / "unstable" / "none", without "marginal".
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions (y name, x name). Variables: ``exists`` (the equilibrium exists,
+        `Proposition_4`/`CoNd__2`), ``collision_free`` (gcd(m, n) = 1: no two agents share a
+        point of the orbit), ``verdict`` (int8 codes of :data:`VERDICTS`), ``theorem_holds``, and
+        with ``margin``: ``margin``, ``mode``, ``frequency``.
+
+    Examples
+    --------
+    >>> ds = stability_map(("alpha", np.linspace(-1, 1, 5)), ("alpha0", np.linspace(0, 1, 3)),
+    ...                    n=6, m=1, lam=0.5)
+    >>> ds.margin.shape, sorted(ds.data_vars)[:3]
+    ((3, 5), ['collision_free', 'exists', 'frequency'])
+    """
+    import xarray as xr
+
+    fixed: dict[str, Any] = {"n": n, "m": m, "lam": lam, "alpha": alpha, "alpha0": alpha0}
+    fixed["mu"] = mu
+    axes = []
+    for label, axis in (("x", x), ("y", y)):
+        try:
+            name, vals = axis
+        except (TypeError, ValueError):
+            raise InvalidParameterError(
+                f"`{label}` must be a pair (name, values), got {axis!r}"
+            ) from None
+        if name not in MAP_PARAMETERS:
+            raise InvalidParameterError(
+                f"`{label}` must name one of {MAP_PARAMETERS}, got {name!r}"
+            )
+        vals = np.asarray(vals)
+        if vals.ndim != 1 or vals.size < 1:
+            raise InvalidParameterError(f"`{label}` values must be a 1-D array, got {vals.shape}")
+        axes.append((name, vals))
+    (xn, xv), (yn, yv) = axes
+    if xn == yn:
+        raise InvalidParameterError(f"`x` and `y` must name different parameters, got {xn!r}")
+    grid = dict(fixed)
+    grid[xn] = xv[None, :]
+    grid[yn] = yv[:, None]
+    missing = [k for k, v in grid.items() if v is None]
+    if missing:
+        raise InvalidParameterError(f"fixed parameter(s) {missing} must be given (not axes)")
+    speed = float(_positive("speed", speed))
+    tol = float(_positive("tol", tol))
+    args = (grid["lam"], grid["alpha"], grid["alpha0"], grid["m"], grid["n"])
+    shape = (yv.size, xv.size)
+    mm = np.broadcast_to(_integer("m", grid["m"]), shape)
+    nn = np.broadcast_to(_integer("n", grid["n"], 2), shape)
+    data: dict[str, Any] = {"collision_free": (np.gcd(mm, nn) == 1)}
+    if margin:
+        r = stability_margin(grid["lam"], grid["mu"], *args[1:])
+        g = np.broadcast_to(speed * r.margin, shape)
+        data.update(
+            exists=np.broadcast_to(r.exists, shape),
+            verdict=_codes(g, tol),
+            theorem_holds=np.broadcast_to(r.holds, shape),
+            margin=g,
+            mode=np.broadcast_to(r.mode, shape),
+            frequency=np.broadcast_to(speed * r.frequency, shape),
+        )
+    else:
+        _positive("mu", grid["mu"])
+        shape_, flat = _kernel_inputs(*args)
+        ex = np.empty(flat[0].size, dtype=np.bool_)
+        ho = np.empty(flat[0].size, dtype=np.bool_)
+        big = flat[0].size >= _kern.PARALLEL_MIN
+        (_kern.conditions_kernel if big else _kern.conditions_serial)(*flat, ex, ho)
+        ex = np.broadcast_to(ex.reshape(shape_), shape)
+        ho = np.broadcast_to(ho.reshape(shape_), shape)
+        code = np.where(ex, np.where(ho, 1, -1), -2).astype(np.int8)
+        data.update(exists=ex, verdict=code, theorem_holds=ho)
+    dims = (yn, xn)
+    attrs = {k: v for k, v in fixed.items() if k not in (xn, yn)}
+    attrs.update(
+        speed=speed,
+        tol=tol,
+        verdicts=str(dict(VERDICTS)),
+        branch="leftmost",
+        method="closed form (numba kernel)",
+    )
+    return xr.Dataset(
+        {k: (dims, np.asarray(v)) for k, v in data.items()},
+        coords={xn: xv, yn: yv},
+        attrs=attrs,
+    )
