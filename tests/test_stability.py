@@ -415,6 +415,19 @@ def test_map_is_the_closed_form_over_a_grid():
     assert np.array_equal(ds.margin.values, r.margin, equal_nan=True)
     v = ds.verdict.values
     assert np.array_equal(v == -2, ~ds.exists.values)
+    # the grid kernel carries the leading mode and root from point to point: check it against
+    # the eigenvalues of the D_k blocks, on the serial path and on the parallel one (> 4096)
+    big = st.stability_map(("alpha", np.linspace(-3, 3, 80)), ("lam", np.linspace(0.05, 0.95, 80)),
+                           n=9, m=4, alpha0=1.1, mu=0.7)  # fmt: skip
+    rng = np.random.default_rng(15)
+    for grid, fixed in ((ds, {"lam": 0.4, "mu": 1.5}), (big, {"alpha0": 1.1, "mu": 0.7})):
+        mn = (2, 7) if grid is ds else (4, 9)  # (m, n)
+        ys, xs = np.nonzero(grid.exists.values)
+        for j in rng.choice(ys.size, 40, replace=False):
+            pt = {**fixed, grid.margin.dims[0]: float(grid[grid.margin.dims[0]][ys[j]]),
+                  grid.margin.dims[1]: float(grid[grid.margin.dims[1]][xs[j]])}  # fmt: skip
+            sp = st.block_spectrum(pt["lam"], pt["mu"], pt["alpha"], pt["alpha0"], *mn)
+            assert float(grid.margin.values[ys[j], xs[j]]) == pytest.approx(sp.margin, abs=1e-9)
     assert np.array_equal(v == 1, ds.exists.values & (r.margin < -st.DEFAULT_TOL))
     fast = st.stability_map(("alpha", al), ("alpha0", a0), n=7, m=2, lam=0.4, margin=False)
     clear = ds.verdict.values != 0

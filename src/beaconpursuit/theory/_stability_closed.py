@@ -794,8 +794,11 @@ def block_spectrum(
     mu = float(_positive("mu", mu))
     wa = 1j * mu * float(f.a)
     if method == "eig":
-        D = d_blocks(linearization_blocks(lam, mu, alpha, alpha0, m, n), n)
-        ev = np.linalg.eigvals(D)
+        # The blocks are real, so D_{n-k} = conj(D_k): half the eigenvalue problems suffice.
+        B = linearization_blocks(lam, mu, alpha, alpha0, m, n)
+        half = np.arange(n // 2 + 1)
+        ev_half = np.linalg.eigvals(d_blocks(B, n, half))
+        ev = np.concatenate([ev_half, np.conj(ev_half[1 : (n + 1) // 2][::-1])])
         constraint = np.zeros(ev.shape, dtype=bool)
         rows = np.arange(n)
         for target in (wa, -wa):

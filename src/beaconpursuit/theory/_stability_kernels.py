@@ -25,11 +25,14 @@ __all__ = [
     "conditions_serial",
     "cubic_roots",
     "cubic_roots_batch",
+    "hurwitz3",
     "leading_root",
     "leftmost_frame",
     "margin_kernel",
     "margin_point",
+    "margin_scalar",
     "margin_serial",
+    "mode_constants",
 ]
 
 # Newton steps that polish the Cardano roots; two take them to rounding on simple roots.
@@ -101,21 +104,79 @@ def leading_root(A, B, C):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
-def margin_point(L, alpha, alpha0, m, nn):  # pragma: no cover - compiled
+def hurwitz3(A, B, C):  # pragma: no cover - compiled
+    """Whether every root of y^3 + A y^2 + B y + C (complex) has a negative real part.
+
+    The conditions of `NeCeSSaRy_CONDn_MAIN` with a = 1, c~ - j c^ = A, d~ + j d^ = B,
+    e~ - j e^ = C; they hold for any complex cubic (tests/test_stability.py).
+    """
+    ct = A.real
+    ch = -A.imag
+    dt = B.real
+    dh = B.imag
+    et = C.real
+    eh = -C.imag
+    gam = ct * (ct * dt - ch * dh) - (dh * dh + ct * et)
+    lmb = ct * (ch * et - ct * eh) + dh * et
+    c2 = ct * (ct * dt - et) - dh * (ct * ch + dh)
+    c3 = gam * gam * et + gam * lmb * dh - lmb * lmb * ct
+    return ct > 0.0 and c2 > 0.0 and c3 > 0.0
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _mode_cubic(sk, ck, a, b, d, L, ca, cot):  # pragma: no cover - compiled
+    """Cubic factor of `Char_Poly_k_Factor` (mu = 1) and the conditions, for one mode."""
+    one = 1.0 - L
+    s2 = sk * sk
+    sc = sk * ck
+    ct = b + a * one * s2 * cot
+    ch = a * one * sc * cot
+    dt = d * s2 + L * a * ck * ck
+    dh = (L * a - d) * sc
+    et = one * ca * s2
+    eh = one * ca * sc
+    gam = ct * (ct * dt - ch * dh) - a * (dh * dh + ct * et)
+    lmb = ct * (ch * et - ct * eh) + a * dh * et
+    c2 = ct * (ct * dt - a * et) - dh * (ct * ch + a * dh)
+    c3 = gam * gam * et + gam * lmb * dh - lmb * lmb * ct
+    ok = ct > 0.0 and c2 > 0.0 and c3 > 0.0
+    return complex(ct, -ch), a * complex(dt, dh), a * a * complex(et, -eh), ok
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def mode_constants(m, nn, hint):  # pragma: no cover - compiled
+    """Trigonometry that depends only on (m, n, hint): cot(beta), sin/cos(pi/n), of hint."""
+    s, beta, _, _ = leftmost_frame(m, nn, 0.0, 0.0)
+    t = hint * math.pi / nn
+    return (
+        math.cos(beta) / math.sin(beta) if s != 0 else 0.0,  # s = 0: no equilibrium, unused
+        math.sin(math.pi / nn),
+        math.cos(math.pi / nn),
+        math.sin(t),
+        math.cos(t),
+    )
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def margin_point(L, alpha, alpha0, m, nn, hint, guess, consts):  # pragma: no cover - compiled
     """(margin, mode, freq, holds) of one point, in units of mu; margin NaN if no equilibrium.
 
     The leading eigenvalue over the k = 0 quadratic and the cubics k = 1..floor(n/2); holds is
     the corrected `NeCeSSaRy_CONDn_MAIN` (b > 0 at k = 0, the three inequalities at k >= 1).
+    Mode ``hint`` is solved first (the neighbour's leading mode on a grid), by Newton from
+    ``guess`` (the neighbour's root, in units of mu) when that lands on the leading root, which
+    a shifted Hurwitz test certifies, else by Cardano; a later cubic whose shift by the best real
+    part so far is Hurwitz cannot lead and is not solved. The last return value is the leading
+    root of mode ``hint``, the next point's guess. ``consts`` is :func:`mode_constants`.
     """
     s, beta, al, a0 = leftmost_frame(m, nn, alpha, alpha0)
     ast = beta - al
-    sa = math.sin(ast)
     ca = math.cos(ast)
-    a = math.cos(a0) + (1.0 / L - 1.0) * sa
+    a = math.cos(a0) + (1.0 / L - 1.0) * math.sin(ast)
     if s == 0 or not a > 0.0:
-        return np.nan, -1, np.nan, False
+        return np.nan, -1, np.nan, False, 0j
     b = L * math.sin(a0) + (1.0 - L) * ca
-    cot = math.cos(beta) / math.sin(beta)
+    cot, s1, c1, s_hint, c_hint = consts
     d = a + (1.0 - L) * ca * cot
     # k = 0: x (x^2 + b x + lam a^2); the root 0 is the closure constraint g_0.
     disc = b * b - 4.0 * L * a * a
@@ -127,33 +188,64 @@ def margin_point(L, alpha, alpha0, m, nn):  # pragma: no cover - compiled
         best_im = 0.5 * math.sqrt(-disc)
     best_k = 0
     ok = b > 0.0
-    one = 1.0 - L
-    # (sin, cos)(k pi / n) by rotation: exact enough (error ~ k eps) and no trigonometry.
-    s1 = math.sin(math.pi / nn)
-    c1 = math.cos(math.pi / nn)
-    sk = 0.0
-    ck = 1.0
-    for k in range(1, nn // 2 + 1):
-        sk, ck = sk * c1 + ck * s1, ck * c1 - sk * s1
-        s2 = sk * sk
-        sc = sk * ck
-        ct = b + a * one * s2 * cot
-        ch = a * one * sc * cot
-        dt = d * s2 + L * a * ck * ck
-        dh = (L * a - d) * sc
-        et = one * ca * s2
-        eh = one * ca * sc
-        r = leading_root(complex(ct, -ch), a * complex(dt, dh), a * a * complex(et, -eh))
+    half = nn // 2
+    lead = 0j
+    if 1 <= hint <= half:
+        A, B, C, _ = _mode_cubic(s_hint, c_hint, a, b, d, L, ca, cot)
+        r = _newton_leading(guess, A, B, C) if guess != 0j else complex(np.nan, 0.0)
+        if r != r:  # NaN: Newton did not certify a leading root
+            r = leading_root(A, B, C)
+        lead = r
         if r.real > best:
             best = r.real
             best_im = abs(r.imag)
-            best_k = k
-        gam = ct * (ct * dt - ch * dh) - a * (dh * dh + ct * et)
-        lmb = ct * (ch * et - ct * eh) + a * dh * et
-        c2 = ct * (ct * dt - a * et) - dh * (ct * ch + a * dh)
-        c3 = gam * gam * et + gam * lmb * dh - lmb * lmb * ct
-        ok = ok and ct > 0.0 and c2 > 0.0 and c3 > 0.0
-    return best, best_k, best_im, ok
+            best_k = hint
+    # (sin, cos)(k pi / n) by rotation: exact enough (error ~ k eps) and no trigonometry.
+    sk = 0.0
+    ck = 1.0
+    for k in range(1, half + 1):
+        sk, ck = sk * c1 + ck * s1, ck * c1 - sk * s1
+        A, B, C, ok_k = _mode_cubic(sk, ck, a, b, d, L, ca, cot)
+        ok = ok and ok_k
+        if k == hint:
+            continue
+        # Skip the roots when the cubic shifted by the best so far is Hurwitz: then every root
+        # lies left of it (a few flops instead of Cardano's transcendentals).
+        sh = best
+        As = A + 3.0 * sh
+        Bs = B + sh * (2.0 * A + 3.0 * sh)
+        Cs = C + sh * (B + sh * (A + sh))
+        if not hurwitz3(As, Bs, Cs):
+            r = leading_root(A, B, C)
+            if r.real > best:
+                best = r.real
+                best_im = abs(r.imag)
+                best_k = k
+    return best, best_k, best_im, ok, lead
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _newton_leading(y, A, B, C):  # pragma: no cover - compiled
+    """Newton from y; the root if it is the leading one (certified), else NaN."""
+    for _ in range(8):
+        p = ((y + A) * y + B) * y + C
+        dp = (3.0 * y + 2.0 * A) * y + B
+        if dp == 0j:
+            return complex(np.nan, 0.0)
+        step = p / dp
+        y = y - step
+        if abs(step) <= 1e-14 * (1.0 + abs(y)):
+            break
+    else:
+        return complex(np.nan, 0.0)
+    # every root left of Re y + delta <=> y leads (to delta)
+    sh = y.real + 1e-12 * (1.0 + abs(y))
+    As = A + 3.0 * sh
+    Bs = B + sh * (2.0 * A + 3.0 * sh)
+    Cs = C + sh * (B + sh * (A + sh))
+    if hurwitz3(As, Bs, Cs):
+        return y
+    return complex(np.nan, 0.0)
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
@@ -162,14 +254,14 @@ def margin_kernel(lam, alpha, alpha0, m, n, margin, mode, freq, holds):  # pragm
 
     Inputs (P,) float64 lam, alpha, alpha0 and int64 m, n. Outputs (P,): margin (NaN where no
     equilibrium exists), mode (the k <= n/2 of the leading eigenvalue, -1 if none), freq (its
-    imaginary part, taken >= 0), holds (see :func:`margin_point`).
+    imaginary part, taken >= 0), holds (see :func:`margin_point`). Contiguous chunks carry the
+    leading mode from point to point as the hint.
     """
-    for idx in nb.prange(lam.size):
-        g, k, w, ok = margin_point(lam[idx], alpha[idx], alpha0[idx], m[idx], n[idx])
-        margin[idx] = g
-        mode[idx] = k
-        freq[idx] = w
-        holds[idx] = ok
+    P = lam.size
+    chunks = min(P, 256)
+    for c in nb.prange(chunks):
+        _margin_run(lam, alpha, alpha0, m, n, margin, mode, freq, holds,
+                    c * P // chunks, (c + 1) * P // chunks)  # fmt: skip
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -231,12 +323,43 @@ def conditions_serial(lam, alpha, alpha0, m, n, exists, holds):  # pragma: no co
 @nb.njit(cache=True, nogil=True)
 def margin_serial(lam, alpha, alpha0, m, n, margin, mode, freq, holds):  # pragma: no cover
     """:func:`margin_kernel` on one thread (small batches: no thread start-up)."""
-    for idx in range(lam.size):
-        g, k, w, ok = margin_point(lam[idx], alpha[idx], alpha0[idx], m[idx], n[idx])
+    _margin_run(lam, alpha, alpha0, m, n, margin, mode, freq, holds, 0, lam.size)
+
+
+@nb.njit(cache=True, nogil=True)
+def margin_scalar(L, alpha, alpha0, m, nn):  # pragma: no cover - compiled
+    """(margin, mode, freq, holds) of one point (units of mu), for scalar callers."""
+    g, k, w, ok, _ = margin_point(L, alpha, alpha0, m, nn, 1, 0j, mode_constants(m, nn, 1))
+    return g, k, w, ok
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _margin_run(lam, alpha, alpha0, m, n, margin, mode, freq, holds, lo, hi):  # pragma: no cover
+    """Points lo..hi-1 in order, carrying the leading mode and root from one to the next."""
+    hint = 1
+    guess = 0j
+    last_m = -1
+    last_n = -1
+    consts = (0.0, 0.0, 0.0, 0.0, 0.0)
+    for idx in range(lo, hi):
+        if m[idx] != last_m or n[idx] != last_n:
+            last_m = m[idx]
+            last_n = n[idx]
+            consts = mode_constants(last_m, last_n, hint)
+            guess = 0j
+        g, k, w, ok, lead = margin_point(
+            lam[idx], alpha[idx], alpha0[idx], last_m, last_n, hint, guess, consts
+        )
         margin[idx] = g
         mode[idx] = k
         freq[idx] = w
         holds[idx] = ok
+        if k > 0 and k != hint:
+            hint = k
+            guess = 0j
+            consts = mode_constants(last_m, last_n, hint)
+        elif k >= 0:
+            guess = lead
 
 
 #: Batches smaller than this run on one thread.

@@ -339,7 +339,7 @@ def design_orbit(
         return np.where(r.exists & (a > a_min), val, np.inf)
 
     def point(lam_: float, al: float, a0: float, mm: int) -> float:
-        g = _kern.margin_point(lam_, al, a0, mm, n)[0]
+        g = _kern.margin_scalar(lam_, al, a0, mm, n)[0]
         a = math.cos(a0) + (1.0 / lam_ - 1.0) * math.sin(float(_alpha_star_ccw(al, mm, n)))
         return nu * g / (a * R) if math.isfinite(g) and a > a_min else math.inf
 
