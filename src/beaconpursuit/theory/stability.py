@@ -36,6 +36,7 @@ nu, and they scale with mu (the remark after the corollaries).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from collections.abc import Mapping
 from typing import Any
 
@@ -598,23 +599,25 @@ def stability_along_path(
     changes: list[StabilityChange] = []
     bounds: list[float] = []
     for i in range(v.size - 1):
-        x0, x1 = float(v[i]), float(v[i + 1])
         if res.exists[i] != res.exists[i + 1]:
+            x0, x1 = float(v[i]), float(v[i + 1])
             if parameter != "mu" and a_of(x0) * a_of(x1) < 0:
                 bounds.append(float(optimize.brentq(a_of, x0, x1, xtol=xtol)))
+    # Sign changes between neighbouring points of definite sign (|margin| > tol), across any
+    # marginal points between them, inside one stretch where the equilibrium exists.
+    definite = [i for i in range(v.size) if res.exists[i] and abs(margin[i]) > tol]
+    for i, j in itertools.pairwise(definite):
+        g0, g1 = float(margin[i]), float(margin[j])
+        if not g0 * g1 < 0 or not res.exists[i : j + 1].all():
             continue
-        if not (res.exists[i] and res.exists[i + 1]):
-            continue
-        g0, g1 = float(margin[i]), float(margin[i + 1])
-        if not g0 * g1 < 0:
-            continue
+        x0, x1 = float(v[i]), float(v[j])
         try:
             root = float(optimize.brentq(lambda x: float(at(x).margin), x0, x1, xtol=xtol))
         except ValueError:  # pragma: no cover - the equilibrium vanished in between
             continue
         # The crossing eigenvalue is the leading one just on the unstable side.
         side = x1 if g1 > 0 else x0
-        probe = root + 1e-6 * (side - root) / max(abs(side - root), 1e-300) * abs(x1 - x0)
+        probe = root + 1e-6 * (side - root)
         r = at(probe)
         freq = float(at(root).frequency)
         kind = "hopf" if freq > 1e-6 * max(1.0, nu * base["mu"]) else "real"
