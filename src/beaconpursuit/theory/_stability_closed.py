@@ -644,10 +644,16 @@ def stability_margin(
     kernel = _kern.margin_kernel if P >= _kern.PARALLEL_MIN else _kern.margin_serial
     kernel(L, al, a0, m_, n_, margin, mode, freq, holds)
     out = np.broadcast_shapes(shape, mu_.shape)
-    margin = np.broadcast_to(margin.reshape(shape), out) * mu_
-    freq = np.broadcast_to(freq.reshape(shape), out) * mu_
-    mode = np.broadcast_to(mode.reshape(shape), out).copy()
-    holds = np.broadcast_to(holds.reshape(shape), out).copy()
+    if out == tuple(shape):  # the common case: no copies, scale in place
+        margin, freq = margin.reshape(shape), freq.reshape(shape)
+        margin *= mu_
+        freq *= mu_
+        mode, holds = mode.reshape(shape), holds.reshape(shape)
+    else:
+        margin = np.broadcast_to(margin.reshape(shape), out) * mu_
+        freq = np.broadcast_to(freq.reshape(shape), out) * mu_
+        mode = np.broadcast_to(mode.reshape(shape), out).copy()
+        holds = np.broadcast_to(holds.reshape(shape), out).copy()
     return Margin(margin, mode, freq, holds, ~np.isnan(margin))
 
 

@@ -58,12 +58,18 @@ def leftmost_frame(m, n, alpha, alpha0):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, nogil=True)
 def _polish(y, A, B, C):  # pragma: no cover - compiled
+    """Newton steps on the cubic, each kept only if it lowers |p| (safe near multiple roots)."""
+    p = ((y + A) * y + B) * y + C
     for _ in range(_NEWTON_STEPS):
-        p = ((y + A) * y + B) * y + C
         dp = (3.0 * y + 2.0 * A) * y + B
         if dp == 0j:
             break
-        y = y - p / dp
+        z = y - p / dp
+        q = ((z + A) * z + B) * z + C
+        if not abs(q) < abs(p):
+            break
+        y = z
+        p = q
     return y
 
 

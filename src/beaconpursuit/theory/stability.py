@@ -502,11 +502,11 @@ class StabilityPath:
 
 
 def _codes(margin: FloatArray, tol: float) -> npt.NDArray[np.int8]:
-    code = np.full(margin.shape, -2, dtype=np.int8)
-    ok = np.isfinite(margin)
-    code[ok & (margin < -tol)] = 1
-    code[ok & (margin > tol)] = -1
-    code[ok & (np.abs(margin) <= tol)] = 0
+    """Codes of :data:`VERDICTS`: 1 below -tol, -1 above tol, 0 between, -2 for NaN."""
+    code = np.zeros(margin.shape, dtype=np.int8)
+    code[margin < -tol] = 1
+    code[margin > tol] = -1
+    code[np.isnan(margin)] = -2
     return code
 
 
@@ -719,14 +719,14 @@ def stability_map(
     data: dict[str, Any] = {"collision_free": (np.gcd(mm, nn) == 1)}
     if margin:
         r = stability_margin(grid["lam"], grid["mu"], *args[1:])
-        g = np.broadcast_to(speed * r.margin, shape)
+        g, w = (r.margin, r.frequency) if speed == 1.0 else (speed * r.margin, speed * r.frequency)
         data.update(
             exists=np.broadcast_to(r.exists, shape),
-            verdict=_codes(g, tol),
+            verdict=_codes(np.broadcast_to(g, shape), tol),
             theorem_holds=np.broadcast_to(r.holds, shape),
-            margin=g,
+            margin=np.broadcast_to(g, shape),
             mode=np.broadcast_to(r.mode, shape),
-            frequency=np.broadcast_to(speed * r.frequency, shape),
+            frequency=np.broadcast_to(w, shape),
         )
     else:
         _positive("mu", grid["mu"])
