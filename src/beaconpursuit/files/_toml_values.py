@@ -13,6 +13,7 @@ import difflib
 import math
 import numbers
 import operator
+import re
 from collections.abc import Callable, Collection, Mapping
 from typing import Any
 
@@ -77,10 +78,15 @@ def _evaluate(node: ast.AST) -> float:
     raise ValueError("only numbers, pi, + - * /, unary minus and parentheses are allowed")
 
 
+# "7pi/12" and "(1+2)pi" mean 7*pi/12 and (1+2)*pi, as people write angles.
+_IMPLICIT_PI = re.compile(r"([0-9.)])\s*(?=pi\b)")
+
+
 def eval_angle(text: str) -> float:
     """Evaluate a simple arithmetic expression in pi, such as ``"7*pi/12"`` (radians).
 
-    Allowed: numbers, the name ``pi``, binary ``+ - * /``, unary ``-``/``+`` and parentheses.
+    Allowed: numbers, the name ``pi``, binary ``+ - * /``, unary ``-``/``+`` and parentheses;
+    a number or closing parenthesis right before ``pi`` multiplies it (``"7pi/12"``).
     Anything else (names, calls, attributes, ``**``) is refused; nothing is ever executed.
 
     Parameters
@@ -104,9 +110,12 @@ def eval_angle(text: str) -> float:
     True
     >>> eval_angle("-(pi/4)")
     -0.7853981633974483
+    >>> eval_angle("11pi/12") == 11 * math.pi / 12
+    True
     """
     if len(text) > _MAX_EXPRESSION_LENGTH:
         raise ValueError(f"expression longer than {_MAX_EXPRESSION_LENGTH} characters")
+    text = _IMPLICIT_PI.sub(r"\1*", text)
     try:
         tree = ast.parse(text.strip(), mode="eval")
     except SyntaxError:

@@ -83,11 +83,18 @@ def _homogeneous(params: PursuitParams, what: str) -> tuple[float, float, float,
     if not isinstance(params, PursuitParams):
         raise InvalidParameterError(f"`params` must be a PursuitParams, got {type(params)!r}")
     if not params.is_homogeneous():
+        failed = [
+            name
+            for name, holds in (
+                ("A1 (one speed)", params.satisfies_a1()),
+                ("A2 (mu_i = mu_i^b = mu)", params.satisfies_a2()),
+                ("A3 (one alpha_0)", params.satisfies_a3()),
+                ("A4 (one alpha)", params.satisfies_a4()),
+            )
+            if not holds
+        ]
         raise InvalidParameterError(
-            f"`params` must satisfy A1-A4 (one speed, mu_i = mu_i^b = mu, alpha_ib = alpha_0, "
-            f"alpha_i = alpha) for {what}; got alpha={params.alpha.tolist()}, "
-            f"alpha_b={params.alpha_b.tolist()}, mu={params.mu.tolist()}, "
-            f"mu_b={params.mu_b.tolist()}, speed={params.speed.tolist()}"
+            f"`params` must satisfy A1-A4 for {what}; fails {', '.join(failed)}"
         )
     return (
         params.mu_common,

@@ -24,7 +24,15 @@ from ..errors import InvalidParameterError
 if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.trajectory import Trajectory
 
-__all__ = ["plot_run", "plot_shape_variables", "plot_trajectories", "save_figure"]
+from ._plot_portrait import plot_phase_portrait as plot_phase_portrait
+
+__all__ = [
+    "plot_phase_portrait",
+    "plot_run",
+    "plot_shape_variables",
+    "plot_trajectories",
+    "save_figure",
+]
 
 # Panels of plot_shape_variables: (column of the shape array, y label, is an angle).
 _SHAPE_PANELS: tuple[tuple[int, str, bool], ...] = (
