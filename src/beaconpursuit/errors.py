@@ -11,6 +11,7 @@ __all__ = [
     "BeaconPursuitError",
     "CoincidentAgentsError",
     "CollisionError",
+    "InfeasibleDesignError",
     "IntegrationError",
     "InvalidParameterError",
     "ScenarioError",
@@ -43,6 +44,10 @@ class ScenarioError(BeaconPursuitError, ValueError):
     def __init__(self, message: str, *, key: str | None = None) -> None:
         self.key = key
         super().__init__(f"{key}: {message}" if key else message)
+
+
+class InfeasibleDesignError(BeaconPursuitError, ValueError):
+    """No parameters meet a design request; the message says which requirement cannot be met."""
 
 
 class IntegrationError(BeaconPursuitError, RuntimeError):

@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy import optimize
 
-from ..errors import BeaconPursuitError, InvalidParameterError
+from ..errors import InfeasibleDesignError, InvalidParameterError
 from ..params import PursuitParams
 from . import _stability_kernels as _kern
 from .equilibria import Equilibrium, evaluate_candidate
@@ -43,10 +43,6 @@ _GRID_ANGLES = 72
 _GRID_LAM = 9
 # Refinement: Nelder-Mead from this many best grid points (over every m together).
 _STARTS = 4
-
-
-class InfeasibleDesignError(BeaconPursuitError, ValueError):
-    """No parameters meet the request; the message says which requirement cannot be met."""
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
