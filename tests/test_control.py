@@ -16,25 +16,7 @@ from beaconpursuit import (
     u_shape,
     u_top_level,
 )
-
-
-def random_params(rng, n):
-    return PursuitParams(
-        n=n,
-        lam=rng.uniform(0.05, 0.95),
-        mu=rng.uniform(0.2, 3, n),
-        mu_b=rng.uniform(0.2, 3, n),
-        alpha=rng.uniform(-np.pi, np.pi, n),
-        alpha_b=rng.uniform(-np.pi, np.pi, n),
-        speed=rng.uniform(0.3, 2.5, n),
-        beacon=rng.normal(size=2),
-    )
-
-
-def random_states(rng, batch, n):
-    r = rng.normal(size=(*batch, n, 2)) * 4
-    h = rng.uniform(-np.pi, np.pi, size=(*batch, n, 1))
-    return np.concatenate([r, h], axis=-1)
+from sampling import random_params, random_states
 
 
 @seed(11)

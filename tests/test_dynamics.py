@@ -10,7 +10,6 @@ from scipy.integrate import solve_ivp
 
 from beaconpursuit import (
     InvalidParameterError,
-    PursuitParams,
     constraint_residuals,
     full_rhs,
     shape_from_state,
@@ -20,37 +19,11 @@ from beaconpursuit import (
 )
 from beaconpursuit._types import wrap_angle
 from beaconpursuit.system.model import model_rhs
-
-ANGLES = [1, 2, 4]
-
-
-def random_params(rng, n, *, homogeneous=False):
-    if homogeneous:
-        return PursuitParams.from_common(
-            n,
-            lam=rng.uniform(0.05, 0.95),
-            mu=rng.uniform(0.2, 3),
-            alpha0=rng.uniform(-np.pi, np.pi),
-            alpha=rng.uniform(-np.pi, np.pi, n),
-            speed=1.0,
-            beacon=rng.normal(size=2),
-        )
-    return PursuitParams(
-        n=n,
-        lam=rng.uniform(0.05, 0.95),
-        mu=rng.uniform(0.2, 3, n),
-        mu_b=rng.uniform(0.2, 3, n),
-        alpha=rng.uniform(-np.pi, np.pi, n),
-        alpha_b=rng.uniform(-np.pi, np.pi, n),
-        speed=rng.uniform(0.3, 2.5, n),
-        beacon=rng.normal(size=2),
-    )
+from sampling import ANGLES, random_params, random_states
 
 
 def random_state(rng, n, batch=()):
-    r = rng.normal(size=(*batch, n, 2)) * 4
-    h = rng.uniform(-np.pi, np.pi, size=(*batch, n, 1))
-    return np.concatenate([r, h], axis=-1)
+    return random_states(rng, batch, n)
 
 
 def shape_rate_along_flow(state, params, h=1e-6):

@@ -17,14 +17,12 @@ from beaconpursuit import (
     state_from_shape,
 )
 from beaconpursuit._types import wrap_angle
-
-ANGLES = [1, 2, 4]
+from sampling import ANGLES
+from sampling import random_states as _random_states
 
 
 def random_states(rng, batch, n, scale=3.0):
-    r = rng.normal(size=(*batch, n, 2)) * scale
-    h = rng.uniform(-np.pi, np.pi, size=(*batch, n, 1))
-    return np.concatenate([r, h], axis=-1)
+    return _random_states(rng, batch, n, scale)
 
 
 def shape_close(a, b, atol):
