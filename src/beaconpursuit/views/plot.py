@@ -1,4 +1,5 @@
-"""Plots of one run: the agents' paths in the plane and the shape variables against time.
+"""Plots: one run (the agents' paths, the shape variables against time), phase portraits,
+stability maps, paths and spectra.
 
 Every ``plot_*`` function takes a result and an optional ``ax``/``axes``, draws, and returns
 what it drew on. Without ``ax`` it builds a new :class:`matplotlib.figure.Figure` directly (not
@@ -25,11 +26,17 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.trajectory import Trajectory
 
 from ._plot_portrait import plot_phase_portrait as plot_phase_portrait
+from ._plot_stability import plot_spectrum as plot_spectrum
+from ._plot_stability import plot_stability_map as plot_stability_map
+from ._plot_stability import plot_stability_path as plot_stability_path
 
 __all__ = [
     "plot_phase_portrait",
     "plot_run",
     "plot_shape_variables",
+    "plot_spectrum",
+    "plot_stability_map",
+    "plot_stability_path",
     "plot_trajectories",
     "save_figure",
 ]
