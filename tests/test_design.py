@@ -116,3 +116,11 @@ def test_design_to_dict_is_json_ready(design5):
 
     out = json.loads(json.dumps(design5.to_dict()))
     assert out["radius"] == 2.0 and out["m"] == design5.m
+
+
+def test_design_with_every_angle_fixed_only_solves_for_mu():
+    """lam, alpha and alpha0 fixed: mu alone sets the radius (rho_b is proportional to 1/mu)."""
+    d = design_orbit(5, 2.0, lam=0.5, alpha=0.1, alpha0=0.3)
+    assert d.equilibrium.rho_b == pytest.approx(2.0, rel=1e-12)
+    assert d.params.lam == 0.5
+    assert d.margin < 0

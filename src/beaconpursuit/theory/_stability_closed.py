@@ -604,7 +604,8 @@ def _kernel_inputs(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> tuple[A
         _integer("n", n, 2),
     )  # fmt: skip
     shape = arrays[0].shape
-    flat = [np.ascontiguousarray(a.ravel()) for a in arrays]
+    # Copies: a broadcast view handed to numba warns (it may not stay writeable).
+    flat = [np.array(a.ravel()) for a in arrays]
     return shape, flat
 
 
