@@ -27,9 +27,11 @@ __all__ = [
     "read_angles",
     "read_bool",
     "read_int",
+    "read_levels",
     "read_number",
     "read_numbers",
     "read_point",
+    "read_points",
     "read_string",
 ]
 
@@ -207,6 +209,46 @@ def read_point(value: Any, key: str) -> list[float]:
     """A point ``[x, y]`` of two numbers."""
     if not isinstance(value, list) or len(value) != 2:
         raise ScenarioError(f"must be a point [x, y], got {value!r}", key=key)
+    return [read_number(v, f"{key}[{i}]") for i, v in enumerate(value)]
+
+
+def read_points(value: Any, key: str) -> list[list[float]]:
+    """A non-empty list of points ``[[x, y], ...]``."""
+    if not isinstance(value, list) or not value:
+        raise ScenarioError(f"must be a non-empty list of points [x, y], got {value!r}", key=key)
+    return [read_point(v, f"{key}[{i}]") for i, v in enumerate(value)]
+
+
+def read_levels(value: Any, key: str) -> list[float]:
+    """Sweep levels: a non-empty list of numbers, or ``"start:stop:count"`` (inclusive).
+
+    Examples
+    --------
+    >>> read_levels("0:0.1:3", "k")
+    [0.0, 0.05, 0.1]
+    """
+    if isinstance(value, str):
+        parts = value.split(":")
+        try:
+            if len(parts) != 3:
+                raise ValueError
+            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+            if count < 1 or not (math.isfinite(start) and math.isfinite(stop)):
+                raise ValueError
+        except ValueError:
+            raise ScenarioError(
+                f"must be a list of numbers or 'start:stop:count' (count >= 1), got {value!r}",
+                key=key,
+            ) from None
+        if count == 1:
+            return [start]
+        step = (stop - start) / (count - 1)
+        return [start + i * step if i < count - 1 else stop for i in range(count)]
+    if not isinstance(value, list) or not value:
+        raise ScenarioError(
+            f"must be a list of numbers or 'start:stop:count', got {_type_name(value)} {value!r}",
+            key=key,
+        )
     return [read_number(v, f"{key}[{i}]") for i, v in enumerate(value)]
 
 

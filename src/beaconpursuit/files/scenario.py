@@ -11,6 +11,8 @@ key in ``docs/scenario.md``; in short::
     [time]        t0, t_end
     [integrator]  method, dt, save_every, rtol, atol, collision_distance, collision_pairs
     [output]      dir, name, netcdf, png, svg, csv
+    [robustness]  seed, period, noise, delay, speed_spread | speeds, los_filter, window,
+                  tolerance; [robustness.beacon], [robustness.limits], [robustness.sweep]
 
 Angles (``alpha``, ``alpha0``, ``alpha_b``, ``initial.phase``, ``initial.heading_offset`` and the
 headings of an explicit state) may be numbers or strings such as ``"7*pi/12"``.
@@ -18,6 +20,9 @@ headings of an explicit state) may be numbers or strings such as ``"7*pi/12"``.
 :meth:`Scenario.to_dict` gives the resolved scenario (every default filled in, every angle a
 number, the seed drawn if the file had none): loading it back with :func:`scenario_from_dict`
 gives the same scenario, which is what results carry as provenance.
+The optional ``[robustness]`` table (disturbances beyond the paper's assumptions, for the robot
+runs of :mod:`beaconpursuit.robots`) is validated here and kept, resolved, as the read-only
+mapping :attr:`Scenario.robustness`; ``robots.Disturbances.from_mapping`` reads it.
 :meth:`Scenario.simulate_arguments` gives the arguments of
 :func:`beaconpursuit.simulation.simulate.simulate`; this module does not run anything itself
 (the ``files`` wing sits below ``simulation`` in DESIGN.md).
@@ -27,7 +32,9 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import math
 import re
+import secrets
 import tomllib
 import types
 from collections.abc import Callable, Mapping
@@ -45,9 +52,11 @@ from ._toml_values import (
     read_angles,
     read_bool,
     read_int,
+    read_levels,
     read_number,
     read_numbers,
     read_point,
+    read_points,
     read_string,
 )
 
@@ -61,7 +70,9 @@ __all__ = [
     "scenario_from_dict",
 ]
 
-_TOP_KEYS = ("name", "description", "params", "initial", "time", "integrator", "output")
+_TOP_KEYS = (
+    "name", "description", "params", "initial", "time", "integrator", "output", "robustness"
+)  # fmt: skip
 _PARAM_KEYS = ("n", "lam", "mu", "mu_b", "alpha", "alpha0", "alpha_b", "speed", "beacon")
 
 INTEGRATOR_DEFAULTS: Mapping[str, Any] = types.MappingProxyType(
@@ -142,6 +153,9 @@ class Scenario:
         dir (str or None), name (str), netcdf, png, svg, csv (bool).
     source : str or None
         Where the scenario was read from.
+    robustness : Mapping or None
+        The resolved ``[robustness]`` table (nested read-only mappings, every default filled
+        in, the seed drawn), or None when the file has none.
     """
 
     name: str
@@ -152,6 +166,7 @@ class Scenario:
     integrator: Mapping[str, Any]
     output: Mapping[str, Any]
     source: str | None = None
+    robustness: Mapping[str, Any] | None = None
 
     def __repr__(self) -> str:
         return (
@@ -163,6 +178,8 @@ class Scenario:
     def __post_init__(self) -> None:
         object.__setattr__(self, "integrator", types.MappingProxyType(dict(self.integrator)))
         object.__setattr__(self, "output", types.MappingProxyType(dict(self.output)))
+        if self.robustness is not None:
+            object.__setattr__(self, "robustness", _freeze(self.robustness))
 
     @property
     def seed(self) -> int | None:
@@ -184,7 +201,7 @@ class Scenario:
         if self.initial.kind == "explicit":
             initial["state"] = self.initial.state.tolist()
         output = {k: v for k, v in self.output.items() if v is not None}
-        return {
+        out = {
             "name": self.name,
             "description": self.description,
             "params": self.params.to_dict(),
@@ -193,6 +210,9 @@ class Scenario:
             "integrator": dict(self.integrator),
             "output": output,
         }
+        if self.robustness is not None:
+            out["robustness"] = _thaw(self.robustness)
+        return out
 
     def simulate_arguments(self) -> dict[str, Any]:
         """Keyword arguments for :func:`beaconpursuit.simulation.simulate.simulate`.
@@ -423,6 +443,151 @@ def _name_rule(value: str) -> str:
     )
 
 
+# -- [robustness] -----------------------------------------------------------------------------
+
+# The sweepable disturbances of beaconpursuit.robots.DISTURBANCE_KINDS (files does not import
+# robots; a test keeps the two lists equal).
+SWEEP_KINDS = ("noise", "delay", "period", "speed_spread", "beacon_speed", "beacon_jump")
+_ROBUSTNESS_KEYS = (
+    "seed", "period", "noise", "delay", "speed_spread", "speeds", "los_filter", "window",
+    "tolerance", "beacon", "limits", "sweep",
+)  # fmt: skip
+_LIMIT_KEYS = (
+    "max_speed", "max_turn_rate", "max_wheel_speed", "wheel_radius", "axle_length", "min_speed"
+)  # fmt: skip
+_LIMIT_PRESETS = ("none", "robotarium")
+
+
+def _freeze(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return types.MappingProxyType({k: _freeze(v) for k, v in value.items()})
+    if isinstance(value, list | tuple):
+        return tuple(_freeze(v) for v in value)
+    return value
+
+
+def _thaw(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {k: _thaw(v) for k, v in value.items()}
+    if isinstance(value, tuple | list):
+        return [_thaw(v) for v in value]
+    return value
+
+
+def _checked(table: Table, name: str, read: Callable[[Any, str], Any], default: Any,
+             rule: Callable[[Any], bool], text: str) -> Any:  # fmt: skip
+    value = table.get(name, read, default)
+    if value is not None and not rule(value):
+        raise ScenarioError(f"{text}, got {value!r}", key=table.key(name))
+    return value
+
+
+def _read_robustness(
+    data: Any, params: PursuitParams, t_span: tuple[float, float], integrator: Mapping[str, Any]
+) -> dict[str, Any]:
+    """The ``[robustness]`` table, resolved: every default filled in, the seed drawn."""
+    table = Table(data, "robustness", _ROBUSTNESS_KEYS)
+    duration = t_span[1] - t_span[0]
+    positive = (lambda v: v > 0, "must be > 0")
+    nonneg = (lambda v: v >= 0, "must be >= 0")
+    out: dict[str, Any] = {
+        "seed": _checked(table, "seed", read_int, None, *nonneg),
+        "period": _checked(table, "period", read_number, integrator["dt"], *positive),
+        "noise": _checked(table, "noise", read_angle, 0.0, *nonneg),
+        "delay": _checked(table, "delay", read_number, 0.0, *nonneg),
+        "speed_spread": _checked(
+            table, "speed_spread", read_number, 0.0, lambda v: 0 <= v < 1,
+            "must lie in [0, 1) (speeds stay positive)",
+        ),
+        "los_filter": _checked(table, "los_filter", read_number, 0.0, *nonneg),
+        "window": _checked(table, "window", read_number, 0.25 * duration, *positive),
+        "tolerance": _checked(table, "tolerance", read_number, 0.02, *positive),
+    }  # fmt: skip
+    if out["seed"] is None:
+        out["seed"] = secrets.randbelow(2**63 - 1)
+    if "speeds" in table:
+        if "speed_spread" in table:
+            raise ScenarioError("give speeds or speed_spread, not both", key="robustness.speeds")
+        speeds = table.get("speeds", lambda v, k: read_numbers(v, k, params.n))
+        speeds = speeds if isinstance(speeds, list) else [speeds] * params.n
+        for i, v in enumerate(speeds):
+            if not v > 0:
+                raise ScenarioError(f"must be > 0, got {v!r}", key=f"robustness.speeds[{i}]")
+        out["speeds"] = speeds
+        del out["speed_spread"]  # the resolved table names one of the two
+    out["beacon"] = _read_beacon_motion(table.data.get("beacon", {}), duration)
+    if "limits" in table:
+        out["limits"] = _read_limits(table.data["limits"])
+    if "sweep" in table:
+        sweep = Table(table.data["sweep"], "robustness.sweep", ("disturbance", "levels"))
+        kind = sweep.get("disturbance", read_string)
+        if kind not in SWEEP_KINDS:
+            raise ScenarioError(
+                f"must be one of {', '.join(map(repr, SWEEP_KINDS))}, got {kind!r}",
+                key="robustness.sweep.disturbance",
+            )
+        levels = sweep.get("levels", read_levels)
+        low = 0.0 if kind != "period" else math.ulp(0.0)
+        for i, v in enumerate(levels):
+            if v < low:
+                rule = "> 0" if kind == "period" else ">= 0"
+                raise ScenarioError(
+                    f"must be {rule}, got {v!r}", key=f"robustness.sweep.levels[{i}]"
+                )
+        out["sweep"] = {"disturbance": kind, "levels": levels}
+    return out
+
+
+def _read_beacon_motion(data: Any, duration: float) -> dict[str, Any]:
+    keys = ("velocity", "waypoints", "waypoint_speed", "jump", "jump_time")
+    table = Table(data, "robustness.beacon", keys)
+    out: dict[str, Any] = {"velocity": table.get("velocity", read_point, [0.0, 0.0])}
+    if "waypoints" in table:
+        if any(out["velocity"]):
+            raise ScenarioError(
+                "give velocity or waypoints, not both", key="robustness.beacon.waypoints"
+            )
+        out["waypoints"] = table.get("waypoints", read_points)
+        out["waypoint_speed"] = _checked(
+            table, "waypoint_speed", read_number, REQUIRED, lambda v: v > 0, "must be > 0"
+        )
+    elif "waypoint_speed" in table:
+        raise ScenarioError(
+            "needs waypoints (the path to follow)", key="robustness.beacon.waypoint_speed"
+        )
+    out["jump"] = table.get("jump", read_point, [0.0, 0.0])
+    out["jump_time"] = _checked(
+        table, "jump_time", read_number, 0.5 * duration, lambda v: v >= 0,
+        "must be >= 0 (time since the start of the run)",
+    )  # fmt: skip
+    return out
+
+
+def _read_limits(data: Any) -> dict[str, Any]:
+    table = Table(data, "robustness.limits", ("preset", *_LIMIT_KEYS))
+    preset = table.get("preset", read_string, "none")
+    if preset not in _LIMIT_PRESETS:
+        raise ScenarioError(
+            f"must be one of {', '.join(map(repr, _LIMIT_PRESETS))}, got {preset!r}",
+            key="robustness.limits.preset",
+        )
+    out: dict[str, Any] = {"preset": preset}
+    for name in _LIMIT_KEYS:
+        rule = (lambda v: v >= 0, "must be >= 0") if name == "min_speed" else (
+            lambda v: v > 0, "must be > 0")  # fmt: skip
+        value = _checked(table, name, read_number, None, *rule)
+        if value is not None:
+            out[name] = value
+    if preset == "none" and "max_wheel_speed" in out:
+        for name in ("wheel_radius", "axle_length"):
+            if name not in out:
+                raise ScenarioError(
+                    "required with max_wheel_speed (the drive geometry)",
+                    key=f"robustness.limits.{name}",
+                )
+    return out
+
+
 def _required_table(root: Table, name: str) -> Any:
     if name not in root:
         raise ScenarioError("required table is missing", key=name)
@@ -463,7 +628,14 @@ def scenario_from_dict(
     _check_whole_steps(t_span, integrator["dt"])
     output = _read_output(data.get("output"), name)
     initial = _read_initial(data.get("initial"), params)
-    return Scenario(name, description, params, initial, t_span, integrator, output, source)
+    robustness = (
+        _read_robustness(data["robustness"], params, t_span, integrator)
+        if "robustness" in data
+        else None
+    )
+    return Scenario(
+        name, description, params, initial, t_span, integrator, output, source, robustness
+    )
 
 
 def parse_scenario(
