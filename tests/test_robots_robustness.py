@@ -16,6 +16,7 @@ from beaconpursuit.robots import (
     parse_levels,
     robustness_sweep,
     scenario_disturbances,
+    scenario_sweep,
     simulate_robots,
 )
 from beaconpursuit.theory.design import design_orbit
@@ -31,8 +32,12 @@ def scenario(design, extra="", t_end=60.0):
     return parse_scenario(text + "\n[robustness]\nseed = 3\nperiod = 0.05\n" + extra)
 
 
-def test_the_registry_is_the_scenario_format():
+def test_the_registry_is_the_scenario_format(design):
     assert tuple(DISTURBANCE_KINDS) == SWEEP_KINDS
+    s = scenario(design, "[robustness.sweep]\ndisturbance = 'delay'\nlevels = '0:1:3'\n")
+    kind, levels = scenario_sweep(s)
+    assert kind == "delay" and levels.tolist() == [0.0, 0.5, 1.0]
+    assert scenario_sweep(scenario(design)) is None
 
 
 def test_slowly_moving_beacon_is_followed(design):

@@ -16,6 +16,7 @@ from ._robustness import RobustnessResult as RobustnessResult
 from ._robustness import parse_levels as parse_levels
 from ._robustness import robustness_sweep as robustness_sweep
 from ._robustness import scenario_disturbances as scenario_disturbances
+from ._robustness import scenario_sweep as scenario_sweep
 from ._unicycle import RobotRun as RobotRun
 from ._unicycle import arc_step as arc_step
 from ._unicycle import simulate_robots as simulate_robots
@@ -69,6 +70,7 @@ __all__ = [
     "robustness_sweep",
     "run_robotarium",
     "scenario_disturbances",
+    "scenario_sweep",
     "sense_bearings",
     "simulate_robots",
     "steering_from_bearings",

@@ -39,6 +39,7 @@ __all__ = [
     "parse_levels",
     "robustness_sweep",
     "scenario_disturbances",
+    "scenario_sweep",
 ]
 
 # Defaults of the measurement (a [robustness] table may set window and tolerance).
@@ -279,6 +280,14 @@ def _scenario_parts(scenario: Any) -> dict[str, Any]:
 def scenario_disturbances(scenario: Any) -> Disturbances:
     """The base disturbances of a scenario's ``[robustness]`` table (none if it has no table)."""
     return Disturbances.from_mapping(_scenario_parts(scenario)["robustness"])
+
+
+def scenario_sweep(scenario: Any) -> tuple[str, FloatArray] | None:
+    """The sweep a scenario's ``[robustness.sweep]`` asks for: (disturbance, levels), or None."""
+    sweep = _scenario_parts(scenario)["robustness"].get("sweep")
+    if not sweep:
+        return None
+    return str(sweep["disturbance"]), np.array(sweep["levels"], dtype=float)
 
 
 def _metrics(
