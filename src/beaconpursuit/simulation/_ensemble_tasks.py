@@ -1,0 +1,141 @@
+"""The unit of work of a sweep: one chunk of runs, simulated on the batched engine, classified.
+
+Private: :func:`run_chunk` is what a Dask worker (or the local loop) executes. It lives in an
+importable module and takes only plain data (the sweep's canonical JSON and a chunk index), so a
+worker process rebuilds everything from its arguments and the result depends on nothing else:
+not on the worker, not on how many there are, not on the order chunks run in.
+"""
+
+from __future__ import annotations
+
+import json
+import types
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ._ensemble_spec import SweepSpec, run_seed
+from .classify import classify_batch
+from .simulate import simulate_batch
+
+__all__ = ["RESULT_FIELDS", "STATUS_CODES", "run_chunk", "sigma_bits"]
+
+RESULT_FIELDS: Mapping[str, tuple[str, Any]] = types.MappingProxyType(
+    {
+        # name: (dtype, fill value of a run not computed yet)
+        "outcome": ("int8", -1),
+        "status": ("int8", -1),
+        "eq_direction": ("int8", 0),
+        "eq_m": ("int32", -1),
+        "eq_sigma": ("int64", -1),
+        "eq_distance": ("float64", np.nan),
+        "final_radius": ("float64", np.nan),
+        "shape_spread": ("float64", np.nan),
+        "rho_b_spread": ("float64", np.nan),
+        "settle_time": ("float64", np.nan),
+        "growth": ("float64", np.nan),
+        "monotonicity": ("float64", np.nan),
+        "pure_shape_spread": ("float64", np.nan),
+        "manifold_k": ("int8", -1),
+        "manifold_distance": ("float64", np.nan),
+        "period": ("float64", np.nan),
+        "periodicity": ("float64", np.nan),
+        "collision_time": ("float64", np.nan),
+        "collision_i": ("int32", -1),
+        "collision_j": ("int32", -1),
+        "min_distance": ("float64", np.nan),
+        "closest_approach": ("float64", np.nan),
+        "stop_time": ("float64", np.nan),
+        "seed": ("int64", -1),
+    }
+)
+"""Per-run results of a sweep, each an array over (point, replicate); see docs/ensembles.md."""
+
+STATUS_CODES: tuple[str, ...] = ("success", "collision", "failed")
+"""Integrator statuses; the index is the stored code."""
+
+_MAX_SIGMA_AGENTS = 62  # sigma is stored as the bits of an int64: bit i set for sigma_i = +1
+
+
+def sigma_bits(sigma: tuple[int, ...]) -> int:
+    """sigma as an integer, bit i set where sigma_i = +1 (-2 if n > 62: not stored).
+
+    Examples
+    --------
+    >>> sigma_bits((1, -1, 1))
+    5
+    """
+    if len(sigma) > _MAX_SIGMA_AGENTS:
+        return -2
+    return sum(1 << i for i, s in enumerate(sigma) if s > 0)
+
+
+def run_chunk(spec_json: str, chunk: int, threads: int | None = None) -> dict[str, Any]:
+    """Simulate and classify the runs of one chunk of a sweep.
+
+    Parameters
+    ----------
+    spec_json : str
+        The sweep's canonical form (:meth:`SweepSpec.to_json`).
+    chunk : int
+        Chunk index (:meth:`SweepSpec.chunk_region`).
+    threads : int or None
+        Threads for the compiled engine in this call (None: numba's default, every core).
+
+    Returns
+    -------
+    dict
+        ``chunk``, ``version`` (of beaconpursuit where it ran), ``runs`` and ``arrays``: one
+        array of shape (points, replicates) of the chunk per entry of :data:`RESULT_FIELDS`.
+    """
+    spec = SweepSpec.from_dict(json.loads(spec_json))
+    ps, rs = spec.chunk_region(chunk)
+    points, reps = range(ps.start, ps.stop), range(rs.start, rs.stop)
+    shape = (len(points), len(reps))
+    plist, starts, seeds = [], [], []
+    for p in points:
+        params = spec.point_params(p)
+        for r in reps:
+            plist.append(params)
+            starts.append(spec.initial_state(p, r, params))
+            seeds.append(run_seed(spec.seed, p, r))
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    batch = simulate_batch(
+        plist,
+        np.stack(starts),
+        spec.t_span,
+        dt=spec.dt,
+        save_every=spec.save_every,
+        collision_distance=spec.collision_distance,
+        collision_pairs=spec.collision_pairs,
+    )
+    out = classify_batch(batch, spec.classify)
+    B = len(plist)
+    eq_direction = np.zeros(B, np.int8)
+    eq_m = np.full(B, -1, np.int32)
+    eq_sigma = np.full(B, -1, np.int64)
+    for b, eq in enumerate(out.equilibria):
+        if eq is not None:
+            eq_direction[b], eq_m[b], eq_sigma[b] = eq.direction, eq.m, sigma_bits(eq.sigma)
+    status = np.array([STATUS_CODES.index(s) for s in out.status.tolist()], np.int8)
+    values = {
+        "outcome": out.code,
+        "status": status,
+        "eq_direction": eq_direction,
+        "eq_m": eq_m,
+        "eq_sigma": eq_sigma,
+        "collision_i": out.collision_agents[:, 0],
+        "collision_j": out.collision_agents[:, 1],
+        "stop_time": batch.stop_time,
+        "seed": np.array(seeds, np.int64),
+    }
+    arrays = {}
+    for name, (dtype, _) in RESULT_FIELDS.items():
+        value = values[name] if name in values else getattr(out, name)
+        arrays[name] = np.ascontiguousarray(np.asarray(value).astype(dtype).reshape(shape))
+    return {"chunk": int(chunk), "version": __version__, "runs": B, "arrays": arrays}

@@ -1,0 +1,599 @@
+r"""The outcome of a run, decided from the tail of its trajectory with stated tolerances.
+
+Labels (:data:`LABELS`; the index is the integer code stored in sweep results):
+
+``circling``
+    The shape is stationary over the tail window and the final state is a circling equilibrium
+    of Theorem `prop:existenceProp` (named by direction, sigma, m; found with
+    :func:`~beaconpursuit.theory.equilibria.identify_equilibrium`). Backed by ``shape_spread``
+    (the largest change of any shape variable over the window) and ``eq_distance`` (the
+    shape-space distance to the equilibrium), both <= ``tol``; ``settle_time`` is when every
+    rho_ib entered, and stayed in, ``tol`` (relative) of the equilibrium radius.
+``spiral_out`` / ``spiral_in``
+    The mean beacon distance grows (shrinks) steadily over the window: ``growth``, the change of
+    log(mean_i rho_ib) between the first and last thirds of the window, exceeds ``growth`` in
+    magnitude, the three thirds are ordered, and ``monotonicity``, the share of frame-to-frame
+    changes of log(mean_i rho_ib) that go the same way, is at least ``monotonicity``.
+    ``pure_shape`` says whether the pure shape of Sec. `sec:Pure_Shape` stayed constant
+    (``pure_shape_spread`` <= ``pure_shape_tol``);
+    ``manifold_k`` and ``manifold_distance`` name the nearest M_k of `prop:invariantManifold`.
+``periodic``
+    Bounded (``|growth|`` <= ``growth``), not settled, and every rho_ib repeats: the
+    autocorrelation ``periodicity`` at the lag ``period`` is >= ``periodicity``. This covers
+    the rotating waves and precessing orbits the paper's last remark mentions.
+``collision``
+    The integrator's guard stopped the run (``collision_time``, ``collision_agents``; j = -1
+    is the beacon).
+``failed``
+    The integrator stopped on a non-finite state.
+``not_settled``
+    Anything else: still moving at the end, aperiodic, or too short to tell.
+
+Every array of a :class:`BatchOutcome` has shape (B,); NaN (or -1 for integers) where a number
+does not apply. Classifying a batch is vectorised over members: the equilibrium is identified
+once per group of members that read off the same candidate (same parameters, direction, sigma,
+m) and checked against each member with one array expression.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .._types import RHO_B, FloatArray
+from ..errors import InvalidParameterError
+from ..params import PursuitParams
+from ..theory.equilibria import Equilibrium
+from ._classify_signals import (
+    identify_settled,
+    min_pair_distance,
+    period_of,
+    window_numbers,
+    window_start,
+)
+from .trajectory import BatchResult, CollisionInfo, Trajectory
+
+__all__ = [
+    "LABELS",
+    "BatchOutcome",
+    "ClassifyOptions",
+    "Outcome",
+    "classify",
+    "classify_batch",
+    "label_code",
+]
+
+LABELS: tuple[str, ...] = (
+    "circling",
+    "spiral_out",
+    "spiral_in",
+    "periodic",
+    "collision",
+    "failed",
+    "not_settled",
+)
+"""Outcome labels; ``LABELS[code]`` is the name of an integer code."""
+
+_CODE = {name: i for i, name in enumerate(LABELS)}
+_CIRCLING, _OUT, _IN, _PERIODIC, _COLLISION, _FAILED, _NOT_SETTLED = range(len(LABELS))
+
+
+def label_code(label: str) -> int:
+    """The integer code of an outcome label (its index in :data:`LABELS`).
+
+    Examples
+    --------
+    >>> label_code("periodic")
+    3
+    """
+    try:
+        return _CODE[label]
+    except KeyError:
+        raise InvalidParameterError(f"`label` must be one of {LABELS}, got {label!r}") from None
+
+
+def _number(name: str, value: Any, *, low: float, high: float = math.inf, closed=False) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}")
+    v = float(value)
+    ok = (low < v or (closed and v == low)) and v <= high
+    if not (math.isfinite(v) and ok):
+        lo = "[" if closed else "("
+        hi = "]" if math.isfinite(high) else ")"
+        rule = f"{lo}{low:g}, {high:g}{hi}"
+        raise InvalidParameterError(f"`{name}` must lie in {rule}, got {value!r}")
+    return v
+
+
+@dataclasses.dataclass(frozen=True)
+class ClassifyOptions:
+    """Tolerances of :func:`classify`; validated at construction.
+
+    Attributes
+    ----------
+    window : float
+        Fraction of the run's span, at its end, that decides the outcome; in (0, 1].
+    tol : float
+        Shape-space tolerance for "settled" and for matching an equilibrium: the largest wrapped
+        angle difference (radians) and distance difference divided by the orbit radius (the
+        metric of :class:`~beaconpursuit.theory.equilibria.EquilibriumMatch`); > 0.
+    growth : float
+        Least change of log(mean rho_ib) across the window for a spiral; the most for a periodic
+        run; > 0.
+    monotonicity : float
+        Least share of the frame-to-frame changes of log(mean rho_ib) with the sign of the growth
+        for a spiral (an oscillation cut by a short window scores about 1/2); in (0, 1].
+    periodicity : float
+        Least autocorrelation of rho_ib at its period for a periodic run; in (0, 1].
+    pure_shape_tol : float
+        Largest change of the pure-shape variables over the window for a spiral that keeps its
+        pure shape; > 0.
+    min_frames : int
+        Fewest saved frames the window may hold (it is widened to this many); >= 6.
+    """
+
+    window: float = 0.25
+    tol: float = 1e-3
+    growth: float = 0.05
+    monotonicity: float = 0.8
+    periodicity: float = 0.8
+    pure_shape_tol: float = 1e-3
+    min_frames: int = 12
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "window", _number("window", self.window, low=0.0, high=1.0))
+        set_(self, "tol", _number("tol", self.tol, low=0.0))
+        set_(self, "growth", _number("growth", self.growth, low=0.0))
+        set_(self, "monotonicity", _number("monotonicity", self.monotonicity, low=0.0, high=1.0))
+        set_(self, "periodicity", _number("periodicity", self.periodicity, low=0.0, high=1.0))
+        set_(self, "pure_shape_tol", _number("pure_shape_tol", self.pure_shape_tol, low=0.0))
+        mf = self.min_frames
+        if isinstance(mf, bool) or not isinstance(mf, numbers.Integral) or mf < 6:
+            raise InvalidParameterError(f"`min_frames` must be an integer >= 6, got {mf!r}")
+        set_(self, "min_frames", int(mf))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python form, for JSON and TOML."""
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Outcome:
+    """The outcome of one run (see the module docstring for the labels and their numbers).
+
+    Attributes
+    ----------
+    label : str
+        One of :data:`LABELS`.
+    reason : str
+        One line: the numbers that decided the label.
+    status : str
+        The integrator's status ("success", "collision", "failed").
+    t_window, t_final : float
+        The window [t_window, t_final] that decided the label.
+    shape_spread, rho_b_spread : float
+        Largest change of the shape over the window (metric of ``tol``); largest range of any
+        rho_ib over the window divided by the mean rho_ib.
+    final_radius : float
+        Mean rho_ib of the last frame.
+    equilibrium : Equilibrium or None
+        The circling equilibrium reached (label "circling" under A1-A3).
+    eq_distance : float
+        Shape-space distance of the last frame to ``equilibrium``.
+    settle_time : float
+        When every rho_ib came within ``tol`` (relative) of the orbit radius for good.
+    growth : float
+        log(mean rho_ib) over the last third of the window minus that over the first third.
+    monotonicity : float
+        Share of the frame-to-frame changes of log(mean rho_ib) over the window with the sign
+        of ``growth``.
+    pure_shape, pure_shape_spread : bool, float
+        The pure-shape variables changed by at most ``pure_shape_tol`` over the window.
+    manifold_k, manifold_distance : int, float
+        Nearest pure-shape manifold M_k of the last frame and the distance to it.
+    period, periodicity : float
+        Period of rho_ib (time units) and the autocorrelation there.
+    collision : CollisionInfo or None
+        Time, agents (j = -1: the beacon) and distance of a collision.
+    min_distance : float
+        Smallest distance between any two agents over the saved frames.
+    closest_approach : float
+        Smallest guarded distance the integrator saw over every step (pursuit pairs and the
+        beacon; NaN when unknown).
+    """
+
+    label: str
+    reason: str
+    status: str
+    t_window: float
+    t_final: float
+    shape_spread: float
+    rho_b_spread: float
+    final_radius: float
+    equilibrium: Equilibrium | None
+    eq_distance: float
+    settle_time: float
+    growth: float
+    monotonicity: float
+    pure_shape: bool
+    pure_shape_spread: float
+    manifold_k: int
+    manifold_distance: float
+    period: float
+    periodicity: float
+    collision: CollisionInfo | None
+    min_distance: float
+    closest_approach: float
+
+    @property
+    def code(self) -> int:
+        """The integer code of :attr:`label`."""
+        return _CODE[self.label]
+
+    @property
+    def basin(self) -> str:
+        """The equilibrium's label for a circling run, else the outcome label."""
+        return self.equilibrium.label if self.equilibrium is not None else self.label
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python form, for JSON."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["equilibrium"] = None if self.equilibrium is None else self.equilibrium.to_dict()
+        out["collision"] = None if self.collision is None else self.collision.to_dict()
+        for key, value in out.items():
+            if isinstance(value, float) and not math.isfinite(value):
+                out[key] = None
+        return out
+
+
+_FLOAT_FIELDS = (
+    "t_window",
+    "t_final",
+    "shape_spread",
+    "rho_b_spread",
+    "final_radius",
+    "eq_distance",
+    "settle_time",
+    "growth",
+    "monotonicity",
+    "pure_shape_spread",
+    "manifold_distance",
+    "period",
+    "periodicity",
+    "collision_time",
+    "min_distance",
+    "closest_approach",
+)
+
+
+def _readonly(a: npt.ArrayLike, dtype: Any) -> np.ndarray:
+    arr = np.array(a, dtype=dtype)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class BatchOutcome:
+    """Outcomes of B runs, one array per number, shape (B,) (``collision_agents``: (B, 2)).
+
+    The fields are those of :class:`Outcome`, with ``code`` (int8, index into :data:`LABELS`)
+    for the label, ``equilibria`` (one Equilibrium or None per run), ``status`` (str) and
+    ``collision_time`` / ``collision_agents`` (NaN and (-1, -1) without a collision).
+    """
+
+    code: np.ndarray
+    status: np.ndarray
+    equilibria: tuple[Equilibrium | None, ...]
+    t_window: FloatArray
+    t_final: FloatArray
+    shape_spread: FloatArray
+    rho_b_spread: FloatArray
+    final_radius: FloatArray
+    eq_distance: FloatArray
+    settle_time: FloatArray
+    growth: FloatArray
+    monotonicity: FloatArray
+    pure_shape_spread: FloatArray
+    manifold_k: np.ndarray
+    manifold_distance: FloatArray
+    period: FloatArray
+    periodicity: FloatArray
+    collision_time: FloatArray
+    collision_agents: np.ndarray
+    min_distance: FloatArray
+    closest_approach: FloatArray
+    options: ClassifyOptions
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        for name in _FLOAT_FIELDS:
+            set_(self, name, _readonly(getattr(self, name), float))
+        set_(self, "code", _readonly(self.code, np.int8))
+        set_(self, "manifold_k", _readonly(self.manifold_k, np.int8))
+        set_(self, "collision_agents", _readonly(self.collision_agents, np.int64))
+        set_(self, "status", _readonly(self.status, np.str_))
+        set_(self, "equilibria", tuple(self.equilibria))
+
+    def __len__(self) -> int:
+        return int(self.code.size)
+
+    def __repr__(self) -> str:
+        return f"BatchOutcome(size={len(self)}, {self.counts()})"
+
+    @property
+    def labels(self) -> np.ndarray:
+        """The label of every run, shape (B,)."""
+        return np.asarray(LABELS)[self.code]
+
+    @property
+    def pure_shape(self) -> np.ndarray:
+        """Whether each run kept its pure shape over the window, shape (B,)."""
+        return self.pure_shape_spread <= self.options.pure_shape_tol
+
+    def basins(self) -> list[str]:
+        """Per run: the equilibrium's label when circling, else the outcome label."""
+        return [
+            eq.label if eq is not None else LABELS[c]
+            for eq, c in zip(self.equilibria, self.code.tolist(), strict=True)
+        ]
+
+    def counts(self) -> dict[str, int]:
+        """How many runs got each label (labels with none left out)."""
+        found = np.bincount(self.code, minlength=len(LABELS))
+        return {LABELS[i]: int(c) for i, c in enumerate(found) if c}
+
+    def member(self, b: int) -> Outcome:
+        """Run b as an :class:`Outcome`."""
+        if not -len(self) <= b < len(self):
+            raise IndexError(f"member index {b} out of range for {len(self)} outcomes")
+        b %= len(self)
+        values = {name: float(getattr(self, name)[b]) for name in _FLOAT_FIELDS}
+        ctime = values.pop("collision_time")
+        code = int(self.code[b])
+        collision = None
+        if math.isfinite(ctime):
+            i, j = (int(v) for v in self.collision_agents[b])
+            collision = CollisionInfo(ctime, (i, j), values["closest_approach"])
+        out = Outcome(
+            label=LABELS[code],
+            reason="",
+            status=str(self.status[b]),
+            equilibrium=self.equilibria[b],
+            pure_shape=bool(self.pure_shape[b]),
+            manifold_k=int(self.manifold_k[b]),
+            collision=collision,
+            **values,
+        )
+        return dataclasses.replace(out, reason=_reason(out, self.options))
+
+
+def _reason(o: Outcome, opt: ClassifyOptions) -> str:
+    window = f"over t in [{o.t_window:.4g}, {o.t_final:.4g}]"
+    if o.label == "collision" and o.collision is not None:
+        i, j = o.collision.agents
+        who = f"agent {i} and the beacon" if j == -1 else f"agents {i} and {j}"
+        return f"collision of {who} at t = {o.collision.time:.6g}"
+    if o.label == "failed":
+        return f"the integrator stopped on a non-finite state at t = {o.t_final:.6g}"
+    if o.label == "circling":
+        name = o.equilibrium.label if o.equilibrium is not None else "a circle about the beacon"
+        return (
+            f"{name}: shape spread {o.shape_spread:.2g} {window} and distance "
+            f"{o.eq_distance:.2g} to it (tol {opt.tol:g}); radius {o.final_radius:.6g}, "
+            f"settled at t = {o.settle_time:.6g}"
+        )
+    if o.label in ("spiral_out", "spiral_in"):
+        kept = "kept" if o.pure_shape else "not kept"
+        return (
+            f"log mean rho_ib changed by {o.growth:+.3g} {window} (|growth| > {opt.growth:g}), "
+            f"{o.monotonicity:.0%} of it steadily; "
+            f"pure shape {kept} (spread {o.pure_shape_spread:.2g}), nearest M_{o.manifold_k} at "
+            f"{o.manifold_distance:.2g}"
+        )
+    if o.label == "periodic":
+        return (
+            f"rho_ib repeats with period {o.period:.6g} (autocorrelation {o.periodicity:.3f} >= "
+            f"{opt.periodicity:g}) {window}; bounded (growth {o.growth:+.2g}), shape spread "
+            f"{o.shape_spread:.2g}"
+        )
+    if not math.isfinite(o.shape_spread):
+        return "too few frames to decide"
+    return (
+        f"not settled {window}: shape spread {o.shape_spread:.2g} > tol {opt.tol:g}, growth "
+        f"{o.growth:+.2g}, autocorrelation {o.periodicity:.2f} < {opt.periodicity:g}"
+    )
+
+
+# -- the classifier ----------------------------------------------------------------------------
+
+
+def _check_options(options: ClassifyOptions | None) -> ClassifyOptions:
+    if options is None:
+        return ClassifyOptions()
+    if not isinstance(options, ClassifyOptions):
+        raise InvalidParameterError(f"`options` must be a ClassifyOptions, got {options!r}")
+    return options
+
+
+def classify(trajectory: Trajectory, options: ClassifyOptions | None = None) -> Outcome:
+    """The outcome of one run (see the module docstring for the labels and their numbers).
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The run; its saved frames should be evenly spaced in time (every method's output grid).
+    options : ClassifyOptions, optional
+        Tolerances; the defaults when omitted.
+
+    Returns
+    -------
+    Outcome
+
+    Examples
+    --------
+    >>> from beaconpursuit.theory.equilibria import leftmost_equilibria
+    >>> from beaconpursuit.simulation.simulate import simulate
+    >>> p = PursuitParams.from_common(3, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
+    >>> eq = leftmost_equilibria(p)[0]
+    >>> out = classify(simulate(p, eq.place(p.beacon), 20.0, dt=0.05))
+    >>> out.label, out.equilibrium.label
+    ('circling', 'ccw sigma=(+,+,+) m=1')
+    """
+    if not isinstance(trajectory, Trajectory):
+        raise InvalidParameterError(f"`trajectory` must be a Trajectory, got {trajectory!r}")
+    opt = _check_options(options)
+    c = trajectory.collision
+    agents = np.array([c.agents if c is not None else (-1, -1)], dtype=np.int64)
+    closest = np.array([c.distance if c is not None else math.nan])
+    batch = _classify_arrays(
+        trajectory.times,
+        trajectory.states[:, None],
+        np.array([trajectory.status]),
+        np.array([trajectory.t_final]),
+        agents,
+        closest,
+        [trajectory.params],
+        opt,
+    )
+    return batch.member(0)
+
+
+def classify_batch(batch: BatchResult, options: ClassifyOptions | None = None) -> BatchOutcome:
+    """Outcomes of every member of a :class:`BatchResult`, vectorised over members.
+
+    Parameters
+    ----------
+    batch : BatchResult
+        From :func:`~beaconpursuit.simulation.simulate.simulate_batch`.
+    options : ClassifyOptions, optional
+
+    Returns
+    -------
+    BatchOutcome
+        ``member(b)`` is what :func:`classify` gives for ``batch.member(b)``.
+    """
+    if not isinstance(batch, BatchResult):
+        raise InvalidParameterError(f"`batch` must be a BatchResult, got {batch!r}")
+    opt = _check_options(options)
+    return _classify_arrays(
+        batch.times,
+        batch.states,
+        batch.status,
+        batch.stop_time,
+        batch.agents,
+        batch.distances,
+        batch.params,
+        opt,
+    )
+
+
+def _classify_arrays(
+    times: FloatArray,
+    states: FloatArray,
+    status: np.ndarray,
+    stop_time: FloatArray,
+    agents: np.ndarray,
+    closest: FloatArray,
+    params: Sequence[PursuitParams],
+    opt: ClassifyOptions,
+) -> BatchOutcome:
+    """The classifier on arrays: times (S,), states (S, B, n, 3), per-member status etc. (B,)."""
+    S, B = states.shape[0], states.shape[1]
+    nan = np.full(B, np.nan)
+    beacon = np.stack([p.beacon for p in params])  # (B, 2)
+    code = np.full(B, _NOT_SETTLED, dtype=np.int8)
+    status = np.asarray(status).astype(str)
+    collided, failed = status == "collision", status == "failed"
+    code[collided], code[failed] = _COLLISION, _FAILED
+    out: dict[str, Any] = {name: nan.copy() for name in _FLOAT_FIELDS}
+    out["t_final"] = np.where(collided | failed, stop_time, times[-1])
+    out["collision_time"] = np.where(collided, stop_time, np.nan)
+    out["closest_approach"] = np.asarray(closest, dtype=float).copy()
+    out["min_distance"] = min_pair_distance(states[..., :2])
+    coll_agents = np.where(collided[:, None], agents, -1)
+    manifold_k = np.full(B, -1, dtype=np.int8)
+    equilibria: list[Equilibrium | None] = [None] * B
+
+    w0 = window_start(times, opt.window, opt.min_frames)
+    out["t_window"] = np.where(collided | failed, np.nan, times[w0])
+    live = np.flatnonzero(~(collided | failed))
+    if live.size and S - w0 >= 3:
+        tail = np.ascontiguousarray(np.moveaxis(states[w0:, live], 1, 0))  # member-major
+        win = window_numbers(times[w0:], tail, beacon[live])
+        for name in ("shape_spread", "rho_b_spread", "final_radius", "growth", "monotonicity"):
+            out[name][live] = win[name]
+        out["pure_shape_spread"][live] = win["pure_shape_spread"]
+        out["manifold_distance"][live] = win["manifold_distance"]
+        manifold_k[live] = win["manifold_k"]
+        sub = _decide(times, states, live, win, params, beacon, opt, equilibria, out)
+        code[live] = sub
+    return BatchOutcome(
+        code=code,
+        status=status,
+        equilibria=tuple(equilibria),
+        manifold_k=manifold_k,
+        collision_agents=coll_agents,
+        options=opt,
+        **out,
+    )
+
+
+def _decide(
+    times: FloatArray,
+    states: FloatArray,
+    live: np.ndarray,
+    win: dict[str, np.ndarray],
+    params: Sequence[PursuitParams],
+    beacon: FloatArray,
+    opt: ClassifyOptions,
+    equilibria: list[Equilibrium | None],
+    out: dict[str, Any],
+) -> np.ndarray:
+    """Labels of the live members (not collided, not failed); fills the numbers in ``out``."""
+    code = np.full(live.size, _NOT_SETTLED, dtype=np.int8)
+    spread, growth = win["shape_spread"], win["growth"]
+    settled = spread <= opt.tol  # NaN compares False
+    final_shape = win["shape"][:, -1]
+    radius = np.full(live.size, np.nan)
+    eq_dist = np.full(live.size, np.nan)
+    idx = np.flatnonzero(settled)
+    if idx.size:
+        plist = [params[live[j]] for j in idx]
+        found = identify_settled(states[-1, live[idx]], final_shape[idx], plist, opt.tol)
+        for j, (eq, dist, circle) in zip(idx.tolist(), found, strict=True):
+            eq_dist[j] = dist
+            if eq is not None and dist <= opt.tol:
+                equilibria[int(live[j])] = eq
+                code[j], radius[j] = _CIRCLING, eq.rho_b
+            elif circle:
+                code[j], radius[j] = _CIRCLING, win["final_radius"][j]
+    out["eq_distance"][live] = eq_dist
+    circ = np.flatnonzero(code == _CIRCLING)
+    if circ.size:
+        r = states[:, live[circ], :, :2] - beacon[live[circ]][None, :, None, :]
+        dev = np.abs(np.hypot(r[..., 0], r[..., 1]) / radius[circ][None, :, None] - 1.0).max(-1)
+        outside = dev > opt.tol  # (S, C)
+        last_out = np.where(outside.any(axis=0), times.size - 1 - np.argmax(outside[::-1], 0), -1)
+        first_in = np.minimum(last_out + 1, times.size - 1)
+        out["settle_time"][live[circ]] = times[first_in]
+    moving = code == _NOT_SETTLED
+    steady = win["ordered"] & (win["monotonicity"] >= opt.monotonicity) & moving
+    code[steady & (growth > opt.growth)] = _OUT
+    code[steady & (growth < -opt.growth)] = _IN
+    rest = np.flatnonzero(moving & (code == _NOT_SETTLED) & np.isfinite(spread))
+    if rest.size:
+        dt = float(np.median(np.diff(times[-win["shape"].shape[1] :])))
+        period, corr = period_of(np.swapaxes(win["shape"][rest][..., RHO_B], 1, 2), dt)
+        out["period"][live[rest]] = period
+        out["periodicity"][live[rest]] = corr
+        periodic = (corr >= opt.periodicity) & (np.abs(growth[rest]) <= opt.growth)
+        code[rest[periodic]] = _PERIODIC
+        out["period"][live[rest[~periodic]]] = np.nan
+    return code

@@ -1,0 +1,187 @@
+"""Sweeps in memory: seeds by run index, chunking invariance, labelled datasets, basins."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from beaconpursuit.errors import InvalidParameterError
+from beaconpursuit.files._sweep import _SWEPT
+from beaconpursuit.files.scenario import load_scenario
+from beaconpursuit.params import PursuitParams
+from beaconpursuit.simulation.classify import ClassifyOptions, classify
+from beaconpursuit.simulation.ensemble import (
+    SWEEP_PARAMETERS,
+    SweepSpec,
+    basins,
+    run_seed,
+    run_sweep,
+    wilson_interval,
+)
+from beaconpursuit.simulation.initial import initial_from_spec
+from beaconpursuit.simulation.simulate import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = PursuitParams.from_common(4, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
+
+
+def small(**changes) -> SweepSpec:
+    settings = {
+        "axes": [("lam", [0.4, 0.6]), ("alpha0", [0.6, 0.8, 1.0])],
+        "replicates": 5,
+        "seed": 11,
+        "initial": {"kind": "random", "radius": 2.0},
+        "t_span": (0.0, 40.0),
+        "dt": 0.02,
+        "chunk_size": 10,
+    }
+    return SweepSpec(BASE, **{**settings, **changes})
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return run_sweep(small())
+
+
+def test_run_seed_is_a_pure_function_of_the_run_index():
+    assert run_seed(11, 3, 4) == run_seed(11, 3, 4)
+    seeds = {run_seed(11, p, r) for p in range(20) for r in range(20)}
+    assert len(seeds) == 400  # distinct runs, distinct streams
+    assert run_seed(12, 3, 4) != run_seed(11, 3, 4)
+    ss = np.random.SeedSequence(11, spawn_key=(3, 4))
+    assert run_seed(11, 3, 4) == int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
+
+
+def test_dataset_dims_coords_and_summary(reference):
+    ds = reference.dataset
+    assert ds["outcome"].dims == ("lam", "alpha0", "replicate")
+    np.testing.assert_array_equal(ds["lam"], [0.4, 0.6])
+    np.testing.assert_array_equal(ds["alpha0"], [0.6, 0.8, 1.0])
+    assert ds["basin_fraction"].dims == ("lam", "alpha0", "basin")
+    assert set(np.unique(ds["outcome"])) <= {"circling", "spiral_out", "spiral_in", "periodic",
+                                             "collision", "failed", "not_settled"}  # fmt: skip
+    np.testing.assert_array_equal(ds["runs"], 5)
+    np.testing.assert_array_equal(ds["basin_count"].sum("basin"), 5)
+    np.testing.assert_allclose(ds["basin_fraction"].sum("basin"), 1.0)
+    assert (ds["basin_ci_low"] <= ds["basin_fraction"]).all()
+    assert (ds["basin_fraction"] <= ds["basin_ci_high"]).all()
+    circling = ds["outcome"] == "circling"
+    assert bool((ds["eq_direction"].where(circling) != 0).all())
+    assert bool(np.isfinite(ds["settle_time"].where(circling, 0.0)).all())
+    assert reference.chunks_total == 3 and reference.computed == (0, 1, 2)
+    assert ds.attrs["sweep_digest"] == small().digest()
+
+
+def test_results_do_not_depend_on_how_the_work_is_split(reference):
+    for chunk_size, chunks in ((1, 30), (7, 6), (30, 1)):
+        other = run_sweep(small(chunk_size=chunk_size))
+        assert other.chunks_total == chunks
+        a, b = reference.dataset, other.dataset
+        for name in a.data_vars:
+            np.testing.assert_array_equal(a[name].to_numpy(), b[name].to_numpy(), err_msg=name)
+
+
+def test_a_run_is_rebuilt_from_its_recorded_seed(reference):
+    ds = reference.dataset
+    run = ds.isel(lam=1, alpha0=0, replicate=3)
+    spec = small()
+    p = spec.point_params(3)  # (lam, alpha0) = (0.6, 0.6): C order over the axes
+    assert (p.lam, p.alpha0) == (0.6, 0.6)
+    start = initial_from_spec("random", 4, seed=int(run["seed"]), radius=2.0).state
+    traj = simulate(p, start, 40.0, dt=0.02, save_every=spec.save_every)
+    out = classify(traj, ClassifyOptions())
+    assert out.label == str(run["outcome"].item())
+    assert out.final_radius == pytest.approx(float(run["final_radius"]), rel=1e-12)
+    if out.equilibrium is not None:
+        assert out.equilibrium.label == str(run["equilibrium"].item())
+
+
+def test_points_list_and_single_point():
+    pts = run_sweep(small(axes=(), points=(("lam", "alpha0"), ((0.4, 0.6), (0.6, 1.0)))))
+    ds = pts.dataset
+    assert ds["outcome"].dims == ("point", "replicate")
+    np.testing.assert_array_equal(ds["lam"], [0.4, 0.6])
+    np.testing.assert_array_equal(ds["alpha0"], [0.6, 1.0])
+    one = run_sweep(small(axes=(), replicates=3))
+    assert one.dataset["outcome"].dims == ("replicate",)
+    assert one.dataset["basin_count"].dims == ("basin",)
+
+
+def test_mu_sets_both_gains_unless_mu_b_is_swept_too():
+    spec = small(axes=[("mu", [2.0])])
+    assert spec.point_params(0).mu_common == 2.0
+    both = small(axes=[("mu", [2.0]), ("mu_b", [3.0])])
+    p = both.point_params(0)
+    assert float(p.mu[0]) == 2.0 and float(p.mu_b[0]) == 3.0
+    assert dict(SWEEP_PARAMETERS) == _SWEPT  # the file reader knows the same parameters
+
+
+def test_bad_specs_name_the_key():
+    with pytest.raises(InvalidParameterError, match=r"`grid.lamda`: unknown parameter"):
+        small(axes=[("lamda", [0.1])])
+    with pytest.raises(InvalidParameterError, match=r"`grid.lam` must hold at least one value"):
+        small(axes=[("lam", [])])
+    with pytest.raises(InvalidParameterError, match=r"point with lam = 1.5: `lam` must lie"):
+        small(axes=[("lam", [0.5, 1.5])])
+    with pytest.raises(InvalidParameterError, match="`replicates`"):
+        small(replicates=0)
+    with pytest.raises(InvalidParameterError, match=r"`initial.seed` is set by the sweep"):
+        small(initial={"kind": "random", "seed": 3})
+    with pytest.raises(InvalidParameterError, match=r"`classify.window`"):
+        SweepSpec.from_dict({**small().to_dict(), "classify": {"window": 2.0}})
+    with pytest.raises(InvalidParameterError, match="`scheduler`"):
+        run_sweep(small(), scheduler="localhost:8786")
+
+
+def test_canonical_form_round_trips():
+    spec = small()
+    again = SweepSpec.from_dict(spec.to_dict())
+    assert again.to_dict() == spec.to_dict() and again.digest() == spec.digest()
+    renamed = SweepSpec.from_dict({**spec.to_dict(), "name": "other", "description": "x"})
+    assert renamed.digest() == spec.digest()  # labels do not change the results
+    assert small(seed=12).digest() != spec.digest()
+
+
+def test_wilson_interval_textbook_values():
+    lo, hi = wilson_interval(np.array([0, 5, 10]), 10)
+    np.testing.assert_allclose(lo, [0.0, 0.236593, 0.722467], atol=1e-6)
+    np.testing.assert_allclose(hi, [0.277533, 0.763407, 1.0], atol=1e-6)
+    with pytest.raises(InvalidParameterError, match="`confidence`"):
+        wilson_interval(1, 2, confidence=1.0)
+
+
+def test_basins_of_the_figure2_scenario():
+    scenario = load_scenario(ROOT / "examples" / "circling.toml")
+    res = basins(scenario, 16, t_end=150.0)
+    assert res.seed == scenario.seed and res.replicates == 16
+    assert int(res.counts.sum()) == 16
+    assert res.fractions.sum() == pytest.approx(1.0)
+    eq = [label for label in res.labels if label.startswith("ccw sigma=(+,+,+,+,+,+,+,+,+,+)")]
+    assert eq, res.labels  # most starts settle on a leftmost-branch counter-clockwise circle
+    assert res.settled + res.never_settled + res.fraction("collision") == pytest.approx(1.0)
+    for label in eq:
+        i = res.labels.index(label)
+        assert res.ci_low[i] <= res.fractions[i] <= res.ci_high[i]
+        assert np.isfinite(res.radius[i]) and np.isfinite(res.settle_time[i])
+    d = res.to_dict()
+    assert [b["basin"] for b in d["basins"]] == list(res.labels)
+    again = basins(scenario.params, 4, seed=5, t_end=40.0, initial={"kind": "random",
+                                                                   "radius": 3.0})  # fmt: skip
+    assert again.seed == 5 and int(again.counts.sum()) == 4
+    with pytest.raises(InvalidParameterError, match="`params_or_scenario`"):
+        basins("circling.toml", 4)
+
+
+def test_progress_reports_every_chunk():
+    seen = []
+    run = run_sweep(small(chunk_size=15), progress=seen.append)
+    assert [p.chunks_done for p in seen] == [0, 1, 2]
+    assert seen[-1].runs_done == seen[-1].runs_total == 30
+    assert seen[-1].rate > 0 and seen[-1].agent_steps_per_s == pytest.approx(
+        seen[-1].rate * 4 * 2000
+    )
+    assert run.runs_computed == 30 and run.chunks_skipped == 0
+    xr.testing.assert_identical(run.dataset, run_sweep(small(chunk_size=15)).dataset)
