@@ -185,3 +185,30 @@ def test_progress_reports_every_chunk():
     )
     assert run.runs_computed == 30 and run.chunks_skipped == 0
     xr.testing.assert_identical(run.dataset, run_sweep(small(chunk_size=15)).dataset)
+
+
+def test_plots_of_a_sweep_and_of_basins(reference):
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from beaconpursuit.views._plot_ensemble import plot_basins, plot_outcome_map
+
+    ds = reference.dataset
+    ax = plot_outcome_map(ds)
+    assert isinstance(ax, Axes) and isinstance(ax.figure, Figure)
+    assert ax.get_xlabel() == r"$\lambda$" and ax.get_ylabel() == r"$\alpha_0$ (rad)"
+    assert ax.get_legend().get_texts()  # one entry per basin that wins somewhere
+    name = str(ds["basin"][0].item())
+    ax = plot_outcome_map(ds, "alpha0", "lam", basin=name)
+    assert ax.get_xlabel() == r"$\alpha_0$ (rad)"
+    bars = plot_basins(ds, select={"lam": 0.4, "alpha0": 0.8})
+    heights = [p.get_height() for p in bars.patches]
+    point = ds["basin_fraction"].sel(lam=0.4, alpha0=0.8).to_numpy()
+    np.testing.assert_allclose(sorted(heights), sorted(point[point > 0]))
+    with pytest.raises(InvalidParameterError, match="`select` must fix"):
+        plot_basins(ds)
+    with pytest.raises(InvalidParameterError, match="`basin` must be one of"):
+        plot_outcome_map(ds, basin="no such basin")
+    one = basins(BASE, 6, seed=2, t_end=20.0, dt=0.02, initial={"kind": "random", "radius": 2.0})
+    ax = plot_basins(one)
+    assert len(ax.patches) == int((one.fractions > 0).sum())
