@@ -1,0 +1,408 @@
+r"""Theory beside simulation: the paper reproduced, as a Markdown and a self-contained HTML report.
+
+:func:`reproduce` rebuilds every registered paper figure (:mod:`beaconpursuit.views.figures`)
+and sets, for each claim of the paper, the theory's number beside the simulation's:
+
+* Theorem `prop:existenceProp`: the predicted radius against the Figure 2 run, and against runs
+  of the same law from other seeds;
+* Theorem `THM:MAIN_Stability`: each verdict against a simulation from a perturbed equilibrium;
+* Theorems `prop:invariantManifold` and `prop:invariantRegionReducedDynamics`: the M_k residual
+  along the Figure 4 run and its distance from the reduced flow;
+* Sec. `sec:reducedDynamics`: the asymptote against the simulated kappa_1;
+* the errata found, read from ``docs/errata.md`` of the source tree when there is one.
+
+:func:`scenario_report` does the same for one scenario file. Both write ``*.md`` (figures linked
+as PNG files beside it) and ``*.html`` (one file, figures embedded as base64, no network), and
+return the paths written.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Callable
+from os import PathLike
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import InvalidParameterError
+from ._figure_claims import (
+    Claim,
+    asymptote_claim,
+    claim_table,
+    manifold_claim,
+    number_rows,
+    stability_claim,
+    theorem1_claim,
+)
+from ._figure_document import DocFigure, Document, render_html, render_markdown
+from ._figure_scenarios import (
+    display_source,
+    resolve_scenario,
+    run_scenario,
+    shipped_scenario,
+    source_root,
+)
+from .figures import FIGURES, FigureResult, build_figure
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..files.scenario import Scenario
+    from ..simulation.trajectory import Trajectory
+
+__all__ = [
+    "REPORT_FILES",
+    "Claim",
+    "errata_sections",
+    "paper_claims",
+    "read_errata",
+    "reproduce",
+    "scenario_report",
+]
+
+#: The files :func:`reproduce` writes besides ``figures/<name>.png``.
+REPORT_FILES = ("report.md", "report.html", "numbers.json")
+
+Progress = Callable[[str], None]
+
+_ERRATA_ITEM = re.compile(r"^\d+\.\s+\*\*(.+?)\*\*")
+
+
+def _tell(progress: Progress | None, message: str) -> None:
+    if progress is not None:
+        progress(message)
+
+
+# -- errata -------------------------------------------------------------------------------------
+
+
+def read_errata(path: str | PathLike[str] | None = None) -> tuple[str | None, str]:
+    """The text of the errata and where it came from.
+
+    Parameters
+    ----------
+    path : path-like, optional
+        Default: ``docs/errata.md`` of the source tree, read at run time.
+
+    Returns
+    -------
+    (str or None, str)
+        The Markdown text (None when there is no such file, e.g. in an installed wheel) and its
+        path or a note saying why it is missing.
+    """
+    if path is None:
+        root = source_root()
+        if root is None:
+            return None, (
+                "docs/errata.md is not installed with the package; see the source repository"
+            )
+        path = root / "docs" / "errata.md"
+    p = Path(path)
+    try:
+        return p.read_text(encoding="utf-8"), str(p)
+    except OSError as err:
+        return None, f"{p} could not be read ({err.strerror or err})"
+
+
+def errata_sections(text: str) -> list[tuple[str, list[str]]]:
+    """The errata's sections (``## ...``) with their items (``### ...`` or ``1. **...**``).
+
+    Examples
+    --------
+    >>> errata_sections("# E\\n## A\\n### one\\ntext\\n## B\\n1. **two.** more\\n")
+    [('A', ['one']), ('B', ['two.'])]
+    """
+    sections: list[tuple[str, list[str]]] = []
+    for line in text.splitlines():
+        if line.startswith("## "):
+            sections.append((line[3:].strip(), []))
+        elif sections and line.startswith("### "):
+            sections[-1][1].append(line[4:].strip())
+        elif sections and (match := _ERRATA_ITEM.match(line)):
+            sections[-1][1].append(match.group(1).strip())
+    return sections
+
+
+def _errata_block(doc: Document, path: str | PathLike[str] | None) -> None:
+    text, where = read_errata(path)
+    doc.heading("Errata found")
+    if text is None:
+        doc.paragraph(f"No errata file was found: {where}.")
+        return
+    doc.paragraph(
+        f"Where the paper is ambiguous or wrong, what the code does instead (from `{where}`, "
+        "read when this report was made; the numbers that show each one are in that file)."
+    )
+    for section, items in errata_sections(text):
+        doc.heading(section, level=3)
+        doc.bullets(items or ["(no items)"])
+
+
+# -- the reproduction ---------------------------------------------------------------------------
+
+
+def paper_claims(
+    runs: dict[str, Trajectory], scenarios: dict[str, Scenario] | None = None
+) -> tuple[Claim, ...]:
+    """Every claim of the paper, theory beside simulation (see the module docstring).
+
+    Parameters
+    ----------
+    runs : dict
+        ``{"circling": run of the Figure 2 scenario, "spiral": run of the Figure 4 scenario}``.
+    scenarios : dict, optional
+        The scenarios of those runs; default the shipped ones.
+    """
+    scen = dict(scenarios or {})
+    for name in ("circling", "spiral"):
+        if name not in runs:
+            raise InvalidParameterError(f"`runs` must hold a {name!r} run, got {sorted(runs)}")
+        scen.setdefault(name, shipped_scenario(name))
+    return (
+        theorem1_claim(runs["circling"], scen["circling"]),
+        stability_claim(runs["circling"].params),
+        manifold_claim(runs["spiral"]),
+        asymptote_claim(scen["spiral"]),
+    )
+
+
+def _png(result: FigureResult, path: Path) -> DocFigure:
+    written = result.save(path)
+    caption = f"{result.title}. {result.caption}"
+    if result.label:
+        caption = f"`{result.label}`: " + caption
+    return DocFigure(f"figures/{written.name}", written.read_bytes(), result.name, caption)
+
+
+def _claims_block(doc: Document, claims: tuple[Claim, ...]) -> None:
+    doc.heading("The claims, theory beside simulation")
+    doc.table(["claim", "paper", "theory", "simulation", "verdict"], claim_table(claims))
+    for claim in claims:
+        doc.heading(claim.title)
+        doc.paragraph(f"**Paper** (`{claim.paper}`): {claim.statement}")
+        doc.paragraph(f"**Theory**: {claim.theory}")
+        doc.paragraph(f"**Simulation**: {claim.simulation}")
+        doc.paragraph(f"**Verdict**: {'agrees' if claim.agrees else 'disagrees'}.")
+        doc.table(list(claim.header), [list(r) for r in claim.rows])
+        doc.paragraph(claim.note)
+
+
+def reproduce(
+    out_dir: str | PathLike[str],
+    *,
+    progress: Progress | None = None,
+    errata: str | PathLike[str] | None = None,
+) -> list[Path]:
+    """Rebuild every paper figure and write the theory-beside-simulation report.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Created if missing. Receives ``figures/<name>.png`` for every figure of
+        :data:`~beaconpursuit.views.figures.FIGURES`, ``report.md`` (linking them),
+        ``report.html`` (self-contained: figures embedded) and ``numbers.json`` (every number
+        of every figure and every claim).
+    progress : callable, optional
+        Called with a short message as each step starts.
+    errata : path-like, optional
+        The errata file; default ``docs/errata.md`` of the source tree (a note when absent).
+
+    Returns
+    -------
+    list of pathlib.Path
+        Every file written: the figures in registry order, then :data:`REPORT_FILES`.
+    """
+    from .. import __version__
+
+    out = Path(out_dir)
+    figdir = out / "figures"
+    figdir.mkdir(parents=True, exist_ok=True)
+    scenarios = {name: shipped_scenario(name) for name in ("circling", "spiral")}
+    runs: dict[str, Trajectory] = {}
+    for name, scen in scenarios.items():
+        _tell(progress, f"simulating {display_source(scen)}")
+        runs[name] = run_scenario(scen)
+    written: list[Path] = []
+    figures: dict[str, FigureResult] = {}
+    pictures: dict[str, DocFigure] = {}
+    for name, spec in FIGURES.items():
+        _tell(progress, f"figure {name}")
+        result = build_figure(name, trajectory=runs[spec.scenario] if spec.uses_run else None)
+        figures[name] = result
+        pictures[name] = _png(result, figdir / f"{name}.png")
+        written.append(figdir / f"{name}.png")
+    _tell(progress, "claims: theory beside simulation")
+    claims = paper_claims(runs, scenarios)
+
+    doc = Document("Collective Motion under Beacon-referenced Cyclic Pursuit: reproduced")
+    agreed = sum(c.agrees for c in claims)
+    doc.paragraph(
+        f"Galloway and Dey's figures rebuilt by beaconpursuit {__version__} from the shipped "
+        f"scenarios ({', '.join(display_source(s) for s in scenarios.values())}), and each claim "
+        f"of the paper set beside a simulation: {agreed} of {len(claims)} claims agree."
+    )
+    _claims_block(doc, claims)
+    doc.heading("Figures")
+    for name, result in figures.items():
+        doc.heading(f"{name}" + (f" (`{result.label}`)" if result.label else ""), level=3)
+        doc.figure(pictures[name])
+        doc.paragraph(f"Rebuilt from `{result.scenario}`. The numbers it shows:")
+        doc.table(["number", "value", "meaning"], number_rows(result.numbers, result.meanings))
+    _errata_block(doc, errata)
+
+    paths = {name: out / name for name in REPORT_FILES}
+    paths["report.md"].write_text(render_markdown(doc), encoding="utf-8")
+    paths["report.html"].write_text(render_html(doc), encoding="utf-8")
+    numbers = {
+        "version": __version__,
+        "figures": {name: r.to_dict() for name, r in figures.items()},
+        "claims": [c.to_dict() for c in claims],
+    }
+    paths["numbers.json"].write_text(json.dumps(numbers, indent=1) + "\n", encoding="utf-8")
+    return [*written, *paths.values()]
+
+
+# -- one scenario -------------------------------------------------------------------------------
+
+
+def _fmt(value: float, digits: int = 10) -> str:
+    return f"{value:.{digits}g}" if np.isfinite(value) else "n/a"
+
+
+def _theorem1_block(doc: Document, traj: Trajectory) -> None:
+    from ..theory.equilibria import find_equilibria
+    from ..theory.stability import stability_report
+    from ._figure_circling import SETTLE_TOL, circling_prediction
+
+    params = traj.params
+    doc.heading("Theorem 1: circling equilibria")
+    if not params.satisfies_a1_a3():
+        doc.paragraph("A1-A3 do not hold (speeds, gains or alpha_0 differ): Theorem 1 does not "
+                      "apply.")  # fmt: skip
+        return
+    listed = find_equilibria(params)
+    pred = circling_prediction(traj)
+    eq = pred.equilibrium
+    final = traj.beacon_distances()[-1]
+    if eq is None:
+        doc.paragraph(f"The final state is near no circling equilibrium: {pred.match.reason}")
+    else:
+        verdict = stability_report(params, eq)
+        state = "reached" if pred.reached else "nearest (not reached)"
+        doc.table(
+            ["", "theory", "simulation"],
+            [
+                ["equilibrium", f"{eq.label} ({state})",
+                 f"shape distance {pred.match.distance:.2e}"],
+                ["radius rho_b", _fmt(eq.rho_b),
+                 f"mean rho_ib(t_end) = {_fmt(float(final.mean()))}"],
+                ["max abs(rho_ib - rho_b)", "0", f"{pred.radius_error[-1]:.2e}"],
+                ["settled (below " + f"{SETTLE_TOL:g})", "",
+                 f"from t = {_fmt(pred.settle_time, 5)}"],
+                ["angular speed", _fmt(eq.angular_speed), _fmt(pred.simulated_angular_speed)],
+                ["Theorem 2", f"{verdict.verdict}, margin {verdict.margin:.4g}",
+                 "reached" if pred.reached else "not reached"],
+            ],
+        )  # fmt: skip
+    if len(listed):
+        rows = []
+        for e in listed.equilibria[:24]:
+            r = stability_report(params, e)
+            rows.append([e.label, _fmt(e.rho_b, 8), r.verdict, f"{r.margin:.4g}"])
+        doc.paragraph(f"The {len(listed)} equilibria of the leftmost branch, with Theorem 2:")
+        doc.table(["equilibrium", "rho_b", "verdict", "margin"], rows)
+    else:
+        doc.paragraph(f"No circling equilibrium on the leftmost branch: {listed.reason}")
+
+
+def _manifold_block(doc: Document, traj: Trajectory) -> None:
+    from ..theory.pure_shape import manifold_membership, predict_manifold_motion
+    from ._figure_pure_shape import ON_MANIFOLD_ATOL, manifold_run
+
+    params = traj.params
+    doc.heading("Pure-shape manifolds M_k")
+    if not params.is_homogeneous():
+        doc.paragraph("A1-A4 do not hold: the manifolds M_k of Theorem 3 are not defined here.")
+        return
+    member = manifold_membership(traj.shape_variables()[0], atol=ON_MANIFOLD_ATOL)
+    if not member.on_manifold:
+        doc.paragraph(
+            f"The run does not start on a manifold M_k (nearest M_{member.k} at distance "
+            f"{member.distance:.3g}); Theorems 3-4 say nothing about it."
+        )
+        return
+    run = manifold_run(traj)
+    pred = predict_manifold_motion(params, traj.states[0], t_max=traj.t_final)
+    doc.table(
+        ["", "theory", "simulation"],
+        [
+            ["manifold", f"M_{run.k}", f"max residual {float(np.max(run.distance)):.2e}"],
+            ["D_k (eqn:invarianceCondition)", f"{run.delta.margin:.6g}", ""],
+            ["outcome", pred.outcome, f"rho_1 {_fmt(float(run.rho1[0]), 6)} -> "
+             f"{_fmt(float(run.rho1[-1]), 6)}"],
+            ["kappa_1(t_end)", _fmt(float(np.mod(run.reduced_kappa1[-1] + np.pi, 2 * np.pi)
+                                          - np.pi)) + " (reduced flow)",
+             _fmt(float(np.mod(run.kappa1[-1] + np.pi, 2 * np.pi) - np.pi))],
+            ["asymptote kappa_inf", _fmt(run.asymptote.kappa1), ""],
+            ["d rho_ib / dt (late)", _fmt(run.asymptote.radial_speed, 6),
+             _fmt(run.radial_speed, 6)],
+        ],
+    )  # fmt: skip
+
+
+def scenario_report(
+    scenario: Scenario | str | PathLike[str],
+    out_dir: str | PathLike[str],
+    *,
+    progress: Progress | None = None,
+) -> list[Path]:
+    """Run one scenario and write its theory-beside-simulation report.
+
+    Parameters
+    ----------
+    scenario : Scenario, path or shipped scenario name
+    out_dir : path-like
+        Receives ``<name>.png`` (the run: paths and shape variables), ``<name>-report.md`` and
+        ``<name>-report.html`` (self-contained).
+    progress : callable, optional
+        Called with a short message as each step starts.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The figure, the Markdown page and the HTML page.
+    """
+    from .plot import plot_run, save_figure
+
+    scen = resolve_scenario(scenario, "circling")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    _tell(progress, f"simulating {display_source(scen)}")
+    traj = run_scenario(scen)
+    png = save_figure(plot_run(traj), out / f"{scen.name}.png")
+    doc = Document(f"Scenario {scen.name}: theory beside simulation")
+    doc.paragraph(scen.description or f"The scenario {scen.name}.")
+    p = traj.params
+    doc.table(
+        ["", ""],
+        [
+            ["source", display_source(scen)],
+            ["n, lambda", f"{p.n}, {p.lam:g}"],
+            ["run", f"{traj.status}: {traj.message}"],
+            ["integrator", f"{traj.method}, dt = {traj.settings.get('dt')}"],
+            ["initial", f"{scen.initial.kind}, seed {scen.seed}"],
+        ],
+    )
+    doc.figure(
+        DocFigure(png.name, png.read_bytes(), scen.name, "The run: paths and shape variables")
+    )
+    _tell(progress, "Theorem 1 and 2")
+    _theorem1_block(doc, traj)
+    _tell(progress, "pure-shape manifolds")
+    _manifold_block(doc, traj)
+    md = out / f"{scen.name}-report.md"
+    page = out / f"{scen.name}-report.html"
+    md.write_text(render_markdown(doc), encoding="utf-8")
+    page.write_text(render_html(doc), encoding="utf-8")
+    return [png, md, page]
