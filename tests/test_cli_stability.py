@@ -16,7 +16,9 @@ import pytest
 import xarray as xr
 from click.testing import CliRunner
 
-from beaconpursuit.cli import _MAP_AXES, _PATH_AXES, COMMANDS, EXIT_BAD_INPUT, EXIT_OK, cli
+from beaconpursuit.cli import COMMANDS, EXIT_BAD_INPUT, EXIT_OK, cli
+from beaconpursuit.cli.stability import _PATH_AXES
+from beaconpursuit.cli.stability_map import _MAP_AXES
 from beaconpursuit.files.scenario import load_scenario
 from beaconpursuit.theory.design import design_orbit
 from beaconpursuit.theory.equilibria import find_equilibria

@@ -1,5 +1,5 @@
 """Plots: one run (the agents' paths, the shape variables against time), phase portraits,
-stability maps, paths and spectra.
+stability maps, paths and spectra, robot runs and robustness sweeps.
 
 Every ``plot_*`` function takes a result and an optional ``ax``/``axes``, draws, and returns
 what it drew on. Without ``ax`` it builds a new :class:`matplotlib.figure.Figure` directly (not
@@ -26,12 +26,16 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.trajectory import Trajectory
 
 from ._plot_portrait import plot_phase_portrait as plot_phase_portrait
+from ._plot_robots import plot_robot_run as plot_robot_run
+from ._plot_robots import plot_robustness as plot_robustness
 from ._plot_stability import plot_spectrum as plot_spectrum
 from ._plot_stability import plot_stability_map as plot_stability_map
 from ._plot_stability import plot_stability_path as plot_stability_path
 
 __all__ = [
     "plot_phase_portrait",
+    "plot_robot_run",
+    "plot_robustness",
     "plot_run",
     "plot_shape_variables",
     "plot_spectrum",

@@ -1,0 +1,80 @@
+"""``beaconpursuit equilibria``: the circling equilibria of a scenario's parameters (Theorem 1)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import click
+
+from ._common import _CONTEXT, _console, _echo_json, _fail, command
+
+
+def _print_equilibria(title: str, found: Any) -> None:
+    from rich.table import Table
+
+    console = _console()
+    if found.equilibria:
+        table = Table(title=title)
+        for name in ("direction", "sigma", "m", "alpha*", "rho_b", "rho_i", "angular speed"):
+            table.add_column(name, justify="right")
+        for eq in found.equilibria:
+            lo, hi = float(min(eq.rho)), float(max(eq.rho))
+            table.add_row(
+                "ccw" if eq.direction > 0 else "cw",
+                "".join("+" if s > 0 else "-" for s in eq.sigma),
+                str(eq.m),
+                f"{eq.alpha_star:.6g}",
+                f"{eq.rho_b:.9g}",
+                f"{lo:.6g}" if hi - lo <= 1e-9 * hi else f"{lo:.6g}..{hi:.6g}",
+                f"{eq.angular_speed:.6g}",
+            )
+        console.print(table)
+    for family in found.families:
+        console.print(f"continuum (2M = n): {family.to_dict()}", soft_wrap=True)
+    if not found.equilibria and not found.families:
+        console.print(f"no circling equilibrium: {found.reason}", soft_wrap=True)
+    elif not found.complete:
+        console.print(f"incomplete: {found.reason}", soft_wrap=True)
+
+
+@command("equilibria")
+@click.command(context_settings=_CONTEXT)
+@click.argument("scenario", metavar="SCENARIO")
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON list on stdout.")
+@click.option(
+    "--branch",
+    type=click.Choice(["leftmost", "all"]),
+    default="leftmost",
+    show_default=True,
+    help="leftmost: sigma all +1 (Remark leftbranch, any n); all: every sigma (2^n, lazily).",
+)
+@click.option(
+    "--limit",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Stop after this many equilibria (needed with --branch all for n > 20).",
+)
+@click.pass_context
+def equilibria_command(
+    ctx: click.Context, scenario: str, as_json: bool, branch: str, limit: int | None
+) -> None:
+    """List the circling equilibria of SCENARIO's parameters (Theorem 1).
+
+    Each row: direction (ccw: kappa_ib = +pi/2, cw: -pi/2), sign pattern sigma, integer m,
+    alpha*, the orbit radius rho_b, the inter-agent distances rho_i and the angular speed.
+    Needs assumptions A1-A3 (common speed, mu_i = mu_i^b, common alpha_0).
+    """
+    from ..errors import BeaconPursuitError
+    from ..files.scenario import load_scenario
+    from ..theory.equilibria import find_equilibria
+
+    try:
+        loaded = load_scenario(scenario)
+        found = find_equilibria(loaded.params, branch=branch, limit=limit)
+    except BeaconPursuitError as err:
+        _fail(ctx, err)
+        return
+    if as_json:
+        _echo_json(found.to_dicts())
+    else:
+        _print_equilibria(f"{loaded.name}: circling equilibria ({branch} branch)", found)

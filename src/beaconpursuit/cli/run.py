@@ -1,0 +1,222 @@
+"""``beaconpursuit run``: simulate a scenario file, print its final state, write its results."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any
+
+import click
+
+from ._common import (
+    _CONTEXT,
+    EXIT_OK,
+    EXIT_STOPPED,
+    _echo_json,
+    _fail,
+    _finite_or_none,
+    command,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pathlib import Path
+
+    from ..files.scenario import Scenario
+    from ..simulation.trajectory import Trajectory
+
+
+def _write_netcdf(traj: Trajectory, path: Path) -> None:
+    from ..files.store import write_netcdf
+
+    write_netcdf(traj, path)
+
+
+def _write_csv(traj: Trajectory, path: Path) -> None:
+    from ..files.store import write_csv
+
+    write_csv(traj, path)
+
+
+def _write_figure(traj: Trajectory, path: Path) -> None:
+    from ..views.plot import plot_run, save_figure
+
+    save_figure(plot_run(traj), path)
+
+
+# [output] switch -> (file suffix, writer); the order is the order of writing and reporting.
+_WRITERS: Mapping[str, tuple[str, Callable[[Trajectory, Path], None]]] = {
+    "netcdf": (".nc", _write_netcdf),
+    "csv": (".csv", _write_csv),
+    "png": (".png", _write_figure),
+    "svg": (".svg", _write_figure),
+}
+
+
+def _summary(scenario: Scenario, traj: Trajectory, files: Mapping[str, str]) -> dict[str, Any]:
+    """The run's outcome as plain Python: what the table shows and ``--json`` prints."""
+    distances = traj.beacon_distances()[-1]
+    rho = traj.shape_variables()[-1, :, 0]
+    radii = traj.orbit_radii()[-1]
+    return {
+        "scenario": scenario.name,
+        "source": scenario.source,
+        "status": traj.status,
+        "message": traj.message,
+        "t_final": traj.t_final,
+        "t_span": list(scenario.t_span),
+        "n": traj.n,
+        "seed": scenario.seed,
+        "frames": int(traj.times.size),
+        "agents": [
+            {
+                "agent": i,
+                "beacon_distance": float(distances[i]),
+                "rho": float(rho[i]),
+                "orbit_radius": _finite_or_none(radii[i]),
+            }
+            for i in range(traj.n)
+        ],
+        "beacon_distance": {
+            "min": float(distances.min()),
+            "max": float(distances.max()),
+            "spread": float(distances.max() - distances.min()),
+        },
+        "collision": traj.collision.to_dict() if traj.collision else None,
+        "equilibrium": _theorem1_prediction(traj),
+        "files": dict(files),
+    }
+
+
+def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
+    """Theorem 1 beside the simulation: the circling equilibrium nearest the final state.
+
+    ``None`` when Theorem 1 does not apply (A1-A3 fail) or the run did not end normally.
+    """
+    if not (traj.success and traj.params.satisfies_a1_a3()):
+        return None
+    from ..theory.equilibria import identify_equilibrium
+
+    match = identify_equilibrium(traj.final_state, traj.params)
+    eq = match.equilibrium
+    distances = traj.beacon_distances()[-1]
+    return {
+        "reached": bool(match.matched),
+        "label": eq.label if eq is not None else None,
+        "predicted": eq.to_dict() if eq is not None else None,
+        "simulated_rho_b": float(distances.mean()),
+        "shape_distance": _finite_or_none(match.distance),
+        "reason": match.reason,
+    }
+
+
+def _print_summary(summary: Mapping[str, Any]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(highlight=False)
+    table = Table(title=f"{summary['scenario']}: final state at t = {summary['t_final']:g}")
+    table.add_column("agent", justify="right")
+    table.add_column("beacon distance rho_ib", justify="right")
+    table.add_column("rho_i (to agent i+1)", justify="right")
+    table.add_column("orbit radius 1/|u_i|", justify="right")
+    for row in summary["agents"]:
+        radius = row["orbit_radius"]
+        table.add_row(
+            str(row["agent"]),
+            f"{row['beacon_distance']:.9g}",
+            f"{row['rho']:.9g}",
+            "inf" if radius is None else f"{radius:.9g}",
+        )
+    console.print(table)
+    spread = summary["beacon_distance"]["spread"]
+    console.print(f"beacon distances: spread max - min = {spread:.3g}", soft_wrap=True)
+    style = "green" if summary["status"] == "success" else "bold red"
+    console.print(
+        f"status: [{style}]{summary['status']}[/] at t = {summary['t_final']:g}: "
+        f"{summary['message']}",
+        soft_wrap=True,
+    )
+    eq = summary.get("equilibrium")
+    if eq is not None:
+        if eq["reached"]:
+            pred = eq["predicted"]
+            console.print(
+                f"Theorem 1: reached the circling equilibrium {eq['label']}: predicted "
+                f"rho_b = {pred['rho_b']:.9g}, simulated {eq['simulated_rho_b']:.9g} "
+                f"(shape distance {eq['shape_distance']:.2g})",
+                soft_wrap=True,
+            )
+        else:
+            console.print(
+                f"Theorem 1: no circling equilibrium reached: {eq['reason']}", soft_wrap=True
+            )
+    for kind, path in summary["files"].items():
+        console.print(f"wrote {kind}: {path}", soft_wrap=True)
+
+
+@command("run")
+@click.command(context_settings=_CONTEXT)
+@click.argument("scenario", metavar="SCENARIO")
+@click.option(
+    "--out",
+    "out_dir",
+    metavar="DIR",
+    default=None,
+    help="Folder for the result files [default: output.dir of the scenario, else ./out/NAME].",
+)
+@click.option(
+    "--json",
+    "as_json",
+    is_flag=True,
+    help="Print the summary as JSON on stdout (and nothing else on stdout).",
+)
+@click.pass_context
+def run_command(ctx: click.Context, scenario: str, out_dir: str | None, as_json: bool) -> None:
+    """Simulate the TOML scenario file SCENARIO and write its results.
+
+    Prints a table of the final state (each agent's distance to the beacon, its distance
+    rho_i to the agent it pursues, its orbit radius 1/|u_i|) and a status line, and writes
+    the NetCDF file NAME.nc and the figure NAME.png (as set in [output]) into the output
+    folder. See docs/scenario.md for the file format.
+
+    \b
+    Exit status:
+      0  the run reached t_end
+      1  the run stopped early (a collision, or a solver failure); the table, the JSON and
+         the files still report it, with status "collision" or "failed"
+      2  bad input: missing or unreadable file, malformed TOML, unknown key, bad value,
+         coincident agents in an explicit start; one line "error: ..." on stderr
+    """
+    from ..errors import BeaconPursuitError
+    from ..files.scenario import load_scenario, scenario_error
+
+    try:
+        loaded = load_scenario(scenario)
+    except BeaconPursuitError as err:
+        _fail(ctx, err)
+        return
+    from pathlib import Path
+
+    from ..simulation.simulate import simulate
+
+    try:
+        traj = simulate(**loaded.simulate_arguments())
+    except BeaconPursuitError as err:
+        _fail(ctx, scenario_error(err, "integrator"))
+        return
+    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
+    files: dict[str, str] = {}
+    try:
+        for switch, (suffix, write) in _WRITERS.items():
+            if loaded.output[switch]:
+                path = folder / f"{loaded.output['name']}{suffix}"
+                write(traj, path)
+                files[switch] = str(path)
+    except OSError as err:
+        _fail(ctx, f"cannot write results to {str(folder)!r}: {err.strerror or err}")
+        return
+    summary = _summary(loaded, traj, files)
+    if as_json:
+        _echo_json(summary)
+    else:
+        _print_summary(summary)
+    ctx.exit(EXIT_OK if traj.success else EXIT_STOPPED)

@@ -1,0 +1,302 @@
+"""Local stability (`sec:Local_Stability`): ``beaconpursuit stability`` and ``stability-path``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import click
+
+from ._common import (
+    _CONTEXT,
+    _Axis,
+    _console,
+    _echo_json,
+    _fail,
+    _figure_suffix_error,
+    _options_named,
+    command,
+)
+
+# The parameters a path may follow (theory.stability.PATH_PARAMETERS; spelled out here so that
+# --help imports nothing heavy, and held equal by a test).
+_PATH_AXES = ("lam", "alpha", "alpha0", "mu")
+_VERDICT_STYLE = {"stable": "green", "unstable": "bold red", "marginal": "yellow"}
+
+
+def _verdict_text(verdict: str) -> str:
+    style = _VERDICT_STYLE.get(verdict)
+    return f"[{style}]{verdict}[/]" if style else verdict
+
+
+@command("stability")
+@click.command(context_settings=_CONTEXT)
+@click.argument("scenario", metavar="SCENARIO")
+@click.option("--json", "as_json", is_flag=True, help="Print the reports as JSON on stdout.")
+@click.option(
+    "--branch",
+    type=click.Choice(["leftmost", "all"]),
+    default="leftmost",
+    show_default=True,
+    help="leftmost: sigma all +1, both directions; all: every branch (2^n, lazily).",
+)
+@click.option(
+    "--limit",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Stop after this many equilibria (needed with --branch all for n > 20).",
+)
+@click.option(
+    "--method",
+    type=click.Choice(["auto", "closed_form", "minimal", "tangent"]),
+    default="auto",
+    show_default=True,
+    help="auto: the closed form under A1-A4 on the leftmost branch, else minimal coordinates.",
+)
+@click.pass_context
+def stability_command(
+    ctx: click.Context,
+    scenario: str,
+    as_json: bool,
+    branch: str,
+    limit: int | None,
+    method: str,
+) -> None:
+    """Local stability of every circling equilibrium of SCENARIO's parameters.
+
+    For each equilibrium (Theorem 1; needs A1-A3) its verdict from the 3n - 1 shape-space
+    eigenvalues (Sec. sec:Local_Stability, the constraint eigenvalues removed): the margin
+    (their largest real part, < 0 is stable), the mode k of that eigenvalue (closed form
+    only), its frequency |Im| (the Hopf frequency where stability changes) and the method:
+    the closed form of Theorem THM:MAIN_Stability (A1-A4, leftmost branch), or finite
+    differences of the full dynamics in minimal coordinates (any alpha_i, any branch).
+    """
+    from ..errors import BeaconPursuitError
+    from ..files.scenario import load_scenario
+    from ..theory.equilibria import find_equilibria
+    from ..theory.stability import stability_report
+
+    try:
+        loaded = load_scenario(scenario)
+        found = find_equilibria(loaded.params, branch=branch, limit=limit)
+        reports = [stability_report(loaded.params, eq, method=method) for eq in found]
+    except BeaconPursuitError as err:
+        _fail(ctx, _options_named(str(err), {"method": "--method"}))
+        return
+    if as_json:
+        rows = []
+        for eq, report in zip(found, reports, strict=True):
+            row = {"label": eq.label, **report.to_dict()}
+            del row["params"]
+            rows.append(row)
+        document = {
+            "scenario": loaded.name,
+            "source": loaded.source,
+            "params": loaded.params.to_dict(),
+            "branch": branch,
+            "complete": found.complete,
+            "reason": found.reason,
+            "equilibria": rows,
+        }
+        _echo_json(document)
+        return
+    from rich.table import Table
+
+    console = _console()
+    if reports:
+        where = "leftmost branch" if branch == "leftmost" else "all branches"
+        table = Table(title=f"{loaded.name}: local stability ({where})")
+        columns = [
+            "direction",
+            "sigma",
+            "m",
+            "rho_b",
+            "verdict",
+            "margin",
+            "mode k",
+            "frequency",
+            "method",
+        ]
+        if branch == "leftmost":
+            columns.remove("sigma")
+        for name in columns:
+            table.add_column(name, justify="left" if name in ("verdict", "method") else "right")
+        for eq, r in zip(found, reports, strict=True):
+            cells = {
+                "direction": "ccw" if eq.direction > 0 else "cw",
+                "sigma": "".join("+" if s > 0 else "-" for s in eq.sigma),
+                "m": str(eq.m),
+                "rho_b": f"{eq.rho_b:.9g}",
+                "verdict": _verdict_text(r.verdict),
+                "margin": f"{r.margin:.6g}",
+                "mode k": "-" if r.leading_mode is None else str(r.leading_mode),
+                "frequency": f"{r.frequency:.6g}",
+                "method": r.method,
+            }
+            table.add_row(*(cells[c] for c in columns))
+        console.print(table)
+        counts = {v: sum(r.verdict == v for r in reports) for v in ("stable", "unstable")}
+        counts["marginal"] = len(reports) - counts["stable"] - counts["unstable"]
+        console.print(
+            f"{len(reports)} equilibria: {counts['stable']} stable, {counts['unstable']} "
+            f"unstable, {counts['marginal']} marginal. margin = largest real part of the "
+            f"{3 * loaded.params.n - 1} shape-space eigenvalues; frequency = |Im| of that "
+            "eigenvalue",
+            soft_wrap=True,
+        )
+    for family in found.families:
+        console.print(f"continuum (2M = n), not analysed: {family.to_dict()}", soft_wrap=True)
+    if not reports and not found.families:
+        console.print(f"no circling equilibrium: {found.reason}", soft_wrap=True)
+    elif not found.complete:
+        console.print(
+            f"incomplete: stopped after --limit {limit} equilibria {found.reason}".rstrip(),
+            soft_wrap=True,
+        )
+
+
+def _assumption_failures(params: Any) -> list[str]:
+    return [
+        name
+        for name, holds in (
+            ("A1 (common speed)", params.satisfies_a1()),
+            ("A2 (mu_i = mu_i^b = mu)", params.satisfies_a2()),
+            ("A3 (common alpha_0)", params.satisfies_a3()),
+            ("A4 (common alpha)", params.satisfies_a4()),
+        )
+        if not holds
+    ]
+
+
+@command("stability-path")
+@click.command(context_settings=_CONTEXT)
+@click.argument("scenario", metavar="SCENARIO")
+@click.option(
+    "--vary",
+    type=_Axis(_PATH_AXES),
+    required=True,
+    help=f"The path, e.g. lam=0.05:0.95:200; NAME one of {', '.join(_PATH_AXES)}.",
+)
+@click.option(
+    "--m",
+    "m",
+    type=int,
+    default=None,
+    help="Leftmost-branch equilibrium to follow [default: the smallest m with a "
+    "counter-clockwise equilibrium at SCENARIO's values].",
+)
+@click.option(
+    "--out",
+    "out_file",
+    metavar="FILE",
+    default=None,
+    help="Write the margin plot to FILE (.png, .svg or .pdf).",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the path as JSON.")
+@click.pass_context
+def stability_path_command(
+    ctx: click.Context,
+    scenario: str,
+    vary: tuple[str, Any],
+    m: int | None,
+    out_file: str | None,
+    as_json: bool,
+) -> None:
+    """Follow a leftmost equilibrium of SCENARIO along one parameter; where does stability change?
+
+    SCENARIO's parameters (A1-A4: common speed, gain, alpha_0 and alpha) with the parameter of
+    --vary running over its range. Prints each change of stability (the refined value, the
+    mode k whose eigenvalue crosses, "hopf" for a complex pair or "real", the crossing
+    frequency) and where the equilibrium appears or disappears (rho_b -> infinity). Without
+    --m it follows the smallest m with a counter-clockwise equilibrium at SCENARIO's own
+    values; give --m to follow another one (m mod 2n in n+1..2n-1 is clockwise), or when
+    there is none there.
+    """
+    from ..errors import BeaconPursuitError
+    from ..files.scenario import load_scenario
+
+    bad_out = _figure_suffix_error("--out", out_file)
+    if bad_out:
+        _fail(ctx, bad_out)
+        return
+    try:
+        loaded = load_scenario(scenario)
+    except BeaconPursuitError as err:
+        _fail(ctx, err)
+        return
+    params = loaded.params
+    failed = _assumption_failures(params)
+    if failed:
+        _fail(
+            ctx,
+            f"{scenario}: stability-path needs A1-A4 (the closed forms); fails "
+            f"{', '.join(failed)}; 'beaconpursuit stability' handles any alpha_i",
+        )
+        return
+    n = params.n
+    from ..theory.equilibria import find_equilibria
+
+    if m is None:
+        found = find_equilibria(params)
+        ccw = sorted(eq.m for eq in found if eq.direction > 0)
+        if not ccw:
+            cw = [eq.m for eq in found]
+            has = f"only clockwise ones, m = {cw}" if cw else "no circling equilibrium at all"
+            _fail(
+                ctx,
+                f"--m is needed: {scenario} has no counter-clockwise leftmost-branch "
+                f"equilibrium at its own values ({has})",
+            )
+            return
+        m = ccw[0]
+    elif m % (2 * n) in (0, n):
+        _fail(ctx, f"--m {m} gives sin(m pi / n) = 0 for n = {n}: no circling equilibrium")
+        return
+    from ..theory.stability import VERDICTS, stability_along_path
+
+    name, values = vary
+    try:
+        path = stability_along_path(params, name, values, m=m)
+    except BeaconPursuitError as err:
+        _fail(ctx, _options_named(str(err), {"m": "--m", "values": "--vary"}))
+        return
+    files: dict[str, str] = {}
+    if out_file:
+        from pathlib import Path
+
+        from ..views.plot import plot_stability_path, save_figure
+
+        try:
+            files["figure"] = str(save_figure(plot_stability_path(path).figure, Path(out_file)))
+        except (OSError, BeaconPursuitError) as err:
+            _fail(ctx, f"cannot write {out_file!r}: {getattr(err, 'strerror', None) or err}")
+            return
+    if as_json:
+        document = {"scenario": loaded.name, "source": loaded.source, **path.to_dict()}
+        document["files"] = files
+        _echo_json(document)
+        return
+    direction = "ccw" if m % (2 * n) < n else "cw"
+    click.echo(
+        f"{loaded.name}: leftmost equilibrium m = {m} ({direction}), n = {n}, along {name} "
+        f"from {values[0]:.6g} to {values[-1]:.6g} ({values.size} points)"
+    )
+    counts = {VERDICTS[c]: int((path.verdict == c).sum()) for c in VERDICTS}
+    click.echo(
+        f"exists at {int(path.exists.sum())} of {values.size} points: {counts['stable']} "
+        f"stable, {counts['unstable']} unstable, {counts['marginal']} marginal"
+    )
+    if path.changes:
+        from rich.table import Table
+
+        table = Table(title=f"changes of stability along {name}")
+        for col in (name, "transition", "mode k", "kind", "frequency"):
+            table.add_column(col, justify="left" if col in ("transition", "kind") else "right")
+        for c in path.changes:
+            table.add_row(f"{c.value:.9g}", c.transition, str(c.mode), c.kind, f"{c.frequency:.6g}")
+        _console().print(table)
+    else:
+        click.echo("no change of stability along the path")
+    for b in path.existence_boundaries:
+        click.echo(f"existence boundary: {name} = {b:.9g} (rho_b -> infinity)")
+    for kind, file in files.items():
+        click.echo(f"wrote {kind}: {file}")

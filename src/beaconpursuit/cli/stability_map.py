@@ -1,0 +1,226 @@
+"""``beaconpursuit stability-map``: the leftmost equilibrium's stability over two parameters."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import click
+
+from ._common import (
+    _CONTEXT,
+    _FLOAT_OPEN_UNIT,
+    _FLOAT_POSITIVE,
+    _MAX_MAP_POINTS,
+    _Angle,
+    _Axis,
+    _echo_json,
+    _fail,
+    _figure_suffix_error,
+    _options_named,
+    command,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pathlib import Path
+
+# The parameters a map may span (theory.stability.MAP_PARAMETERS; spelled out here so that
+# --help imports nothing heavy, and held equal by a test).
+_MAP_AXES = ("alpha", "alpha0", "lam", "mu", "m", "n")
+_INTEGER_AXES = ("m", "n")
+
+
+def _write_dataset(ds: Any, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ds.to_netcdf(path, engine="h5netcdf")
+
+
+@command("stability-map")
+@click.command(context_settings=_CONTEXT)
+@click.option(
+    "--x",
+    "x_axis",
+    type=_Axis(_MAP_AXES, _INTEGER_AXES),
+    required=True,
+    help=f"Horizontal axis, e.g. alpha=-pi:pi:400; NAME one of {', '.join(_MAP_AXES)}.",
+)
+@click.option(
+    "--y",
+    "y_axis",
+    type=_Axis(_MAP_AXES, _INTEGER_AXES),
+    required=True,
+    help="Vertical axis, e.g. alpha0=-pi:pi:400, or m=1:9 (every integer).",
+)
+@click.option(
+    "--n", "n", type=click.IntRange(min=2), default=None, help="Number of agents (unless an axis)."
+)
+@click.option(
+    "--m",
+    "m",
+    type=int,
+    default=None,
+    help="Leftmost-branch label, kappa = m pi/n (unless an axis).",
+)
+@click.option(
+    "--lam", type=_FLOAT_OPEN_UNIT, default=None, help="lambda in (0, 1) (unless an axis)."
+)
+@click.option(
+    "--alpha", type=_Angle(), default=None, help="Neighbour offset, e.g. pi/6 (unless an axis)."
+)
+@click.option(
+    "--alpha0", type=_Angle(), default=None, help="Beacon offset, e.g. pi/4 (unless an axis)."
+)
+@click.option(
+    "--mu", type=_FLOAT_POSITIVE, default=None, help="Gain mu (unless an axis) [default: 1]."
+)
+@click.option("--speed", type=_FLOAT_POSITIVE, default=1.0, show_default=True, help="Speed nu.")
+@click.option(
+    "--tol",
+    type=_FLOAT_POSITIVE,
+    default=1e-7,
+    show_default=True,
+    help="Half-width of the marginal band of the margin.",
+)
+@click.option(
+    "--variable",
+    type=click.Choice(["margin", "verdict", "frequency", "mode"]),
+    default="margin",
+    show_default=True,
+    help="What the heat map shows.",
+)
+@click.option(
+    "--out",
+    "out_file",
+    metavar="FILE",
+    default="stability-map.png",
+    show_default=True,
+    help="Figure file (.png, .svg or .pdf).",
+)
+@click.option("--nc", "nc_file", metavar="FILE", default=None, help="Also write the map (NetCDF).")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@click.pass_context
+def stability_map_command(
+    ctx: click.Context,
+    x_axis: tuple[str, Any],
+    y_axis: tuple[str, Any],
+    n: int | None,
+    m: int | None,
+    lam: float | None,
+    alpha: float | None,
+    alpha0: float | None,
+    mu: float | None,
+    speed: float,
+    tol: float,
+    variable: str,
+    out_file: str,
+    nc_file: str | None,
+    as_json: bool,
+) -> None:
+    """Map the stability of the leftmost equilibrium over two parameters (closed form).
+
+    Each axis is NAME=LO:HI:COUNT (LO, HI may be angles such as -pi or 7pi/12); the other
+    parameters are fixed by their options. Draws the margin (blue stable, red unstable, grey:
+    no equilibrium) with the existence boundary and the marginal line margin = 0, and prints
+    the fractions of the grid where the equilibrium exists and is stable. Example:
+
+    \b
+      beaconpursuit stability-map --x alpha=-pi:pi:400 --y alpha0=-pi:pi:400 \\
+          --n 10 --m 1 --lam 0.5 --out map.png --nc map.nc
+    """
+    (xname, xv), (yname, yv) = x_axis, y_axis
+    bad_out = _figure_suffix_error("--out", out_file)
+    if bad_out:
+        _fail(ctx, bad_out)
+        return
+    if xname == yname:
+        _fail(ctx, f"--x and --y must name different parameters, both are {xname!r}")
+        return
+    fixed = {"n": n, "m": m, "lam": lam, "alpha": alpha, "alpha0": alpha0, "mu": mu}
+    for name, value in fixed.items():
+        axis = "--x" if name == xname else "--y" if name == yname else None
+        if axis and value is not None:
+            _fail(ctx, f"--{name} is given, but {name} is the {axis} axis")
+            return
+        if not axis and value is None and name != "mu":
+            _fail(ctx, f"--{name} is required (it is not an axis of --x or --y)")
+            return
+    if xv.size * yv.size > _MAX_MAP_POINTS:
+        _fail(ctx, f"--x and --y span {xv.size * yv.size} points; at most {_MAX_MAP_POINTS}")
+        return
+    import time
+
+    import numpy as np
+
+    from ..errors import BeaconPursuitError
+    from ..theory.stability import VERDICTS, stability_map
+
+    kwargs = {k: v for k, v in fixed.items() if v is not None and k not in (xname, yname)}
+    if "mu" not in (xname, yname):
+        kwargs.setdefault("mu", 1.0)
+    points = int(xv.size * yv.size)
+    # Load the compiled kernels first (from numba's cache, or compile them), so that the rate
+    # printed is the map's own; 64 x 64 reaches the kernels' parallel threshold.
+    warm = (np.resize(xv, 64), np.resize(yv, 64)) if points >= 64 * 64 else (xv, yv)
+    try:
+        stability_map((xname, warm[0]), (yname, warm[1]), speed=speed, tol=tol, **kwargs)
+        start = time.perf_counter()
+        ds = stability_map((xname, xv), (yname, yv), speed=speed, tol=tol, **kwargs)
+        seconds = time.perf_counter() - start
+    except BeaconPursuitError as err:
+        names = {k: f"--{k}" for k in fixed}
+        names.update({xname: f"--x {xname}", yname: f"--y {yname}"})
+        _fail(ctx, _options_named(str(err), names))
+        return
+    from pathlib import Path
+
+    from .. import __version__
+    from ..views.plot import plot_stability_map, save_figure
+
+    ds.attrs.update(beaconpursuit_version=__version__, command=ctx.command_path)
+    files: dict[str, str] = {}
+    targets = [("figure", out_file)] + ([("netcdf", nc_file)] if nc_file else [])
+    for kind, file in targets:
+        try:
+            if kind == "figure":
+                save_figure(plot_stability_map(ds, variable=variable).figure, Path(file))
+            else:
+                _write_dataset(ds, Path(file))
+        except (OSError, BeaconPursuitError) as err:
+            _fail(ctx, f"cannot write {file!r}: {getattr(err, 'strerror', None) or err}")
+            return
+        files[kind] = file
+    verdict = np.asarray(ds["verdict"].values)
+    fractions = {name: float(np.mean(verdict == code)) for code, name in VERDICTS.items()}
+    summary = {
+        "x": {"name": xname, "low": float(xv[0]), "high": float(xv[-1]), "count": int(xv.size)},
+        "y": {"name": yname, "low": float(yv[0]), "high": float(yv[-1]), "count": int(yv.size)},
+        "fixed": {k: float(v) for k, v in kwargs.items()},
+        "points": points,
+        "exists": float(np.mean(ds["exists"].values)),
+        "stable": fractions["stable"],
+        "marginal": fractions["marginal"],
+        "unstable": fractions["unstable"],
+        "collision_free_stable": float(np.mean((verdict == 1) & ds["collision_free"].values)),
+        "seconds": seconds,
+        "points_per_second": points / seconds if seconds > 0 else None,
+        "files": files,
+    }
+    if as_json:
+        _echo_json(summary)
+        return
+    fixed_text = ", ".join(f"{k} = {v:g}" for k, v in summary["fixed"].items())
+    click.echo(
+        f"stability map of the leftmost equilibrium: {yname} x {xname} = "
+        f"{yv.size} x {xv.size} points; {fixed_text}"
+    )
+    exists = summary["exists"]
+    click.echo(f"equilibrium exists: {exists:.6g} of the grid")
+    for name in ("stable", "marginal", "unstable"):
+        share = summary[name] / exists if exists > 0 else 0.0
+        click.echo(f"{name}: {summary[name]:.6g} of the grid ({share:.4g} of where it exists)")
+    rate = summary["points_per_second"]
+    click.echo(
+        f"computed in {seconds:.3g} s: "
+        + (f"{rate:.3g} grid points per second" if rate else "too fast to time")
+    )
+    for kind, path in files.items():
+        click.echo(f"wrote {kind}: {path}")
