@@ -8,6 +8,7 @@ Arrays, with any number of leading batch axes ``...``:
 ``Shape``, shape (..., n, 5)
     Scalar shape variables of `Scalar_Shape_DEFN`, agent-major, in the paper's xi ordering
     ``(rho_i, kappa_i, theta_i, rho_ib, kappa_ib)``; flattened to (..., 5n) index ``5*i + j``.
+
 ``Trajectory`` arrays put time first: (T, n, 3) and (T, n, 5).
 
 Agents are numbered 0..n-1 in code (1..n in the paper); index arithmetic is modulo n: agent i

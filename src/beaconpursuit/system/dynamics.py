@@ -36,7 +36,7 @@ __all__ = [
 
 #: Columns of the per-agent coefficient table consumed by the compiled kernels.
 #: (nu_i, nu_{i+1}/nu_i, lam mu_b_i, cos alpha_ib, sin alpha_ib, (1-lam) mu_i, cos alpha_i,
-#:  sin alpha_i, 1 - lam). Precomputing the trigonometry keeps it out of the inner loop.
+#: sin alpha_i, 1 - lam). Precomputing the trigonometry keeps it out of the inner loop.
 N_COEF = 9
 
 

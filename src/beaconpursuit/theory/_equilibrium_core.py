@@ -129,10 +129,11 @@ def _full_range(ctx: _Ctx, limit: int | None) -> range:
 
 
 def m_period(n: int, M: int) -> int:
-    """Period of m: (sigma, m) and (sigma, m + 2|2M - n|) name the same equilibrium.
+    """Period of m: (sigma, m) and (sigma, m + 2 abs(2M - n)) name the same equilibrium.
 
-    Shifting m by |2M - n| moves alpha* by pi, which turns the equilibrium into its
-    reversed-heading twin of the other direction; shifting by 2|2M - n| moves alpha* by 2 pi.
+    Shifting m by abs(2M - n) moves alpha* by pi, which turns the equilibrium into its
+    reversed-heading twin of the other direction; shifting by 2 abs(2M - n) moves alpha* by
+    2 pi.
 
     Examples
     --------
@@ -400,7 +401,7 @@ class Equilibrium:
     sigma : tuple of int, shape (n,)
         Canonical branch signs (2M - n > 0, or 2M = n for a family member).
     m : int
-        Canonical m, in [0, 2|2M - n|) (`Closure_Bye_Product_1`).
+        Canonical m, in [0, 2 abs(2M - n)) (`Closure_Bye_Product_1`).
     M : int
         Number of +1 in sigma.
     alpha_star : float

@@ -38,7 +38,7 @@ __all__ = [
 #: trace or discriminant within this fraction of the Jacobian's scale counts as zero.
 _CLASSIFY_RTOL = 1e-10
 
-#: |D_k| at or below this counts as D_k = 0 (`eqn:invarianceCondition` holds with equality):
+#: abs(D_k) at or below this counts as D_k = 0 (`eqn:invarianceCondition` holds with equality):
 #: no equilibria (they would sit at rho_1* ~ 1/D_k, beyond any meaningful scale) and Delta
 #: positively invariant. Grids through symmetric angles hit D_k = +-1e-17 exactly.
 MARGIN_ATOL = 1e-12
@@ -461,7 +461,7 @@ class Asymptote:
     kappa1 : float
         kappa_infinity, wrapped to [-pi, pi).
     rate : float
-        nu mu |Z|: the rate at which kappa_1 locks onto kappa_infinity for large rho_1 (0 when
+        nu mu abs(Z): the rate at which kappa_1 locks onto kappa_infinity for large rho_1 (0 when
         Z = 0: then only algebraically).
     rho1_rate : float
         The limiting spiral speed: rho_1' = 2 nu sin(kappa_inf - k pi/n) sin(k pi/n) there.
@@ -497,7 +497,7 @@ class Asymptote:
 def asymptote(params: PursuitParams, k: int) -> Asymptote:
     """The asymptote kappa_1 -> kappa_infinity on M_k and the limiting spiral speed.
 
-    When Z = 0 (|Z| <= :data:`MARGIN_ATOL`; e.g. lambda = 1/2 and alpha = alpha_0 + k pi/n
+    When Z = 0 (abs(Z) <= :data:`MARGIN_ATOL`; e.g. lambda = 1/2 and alpha = alpha_0 + k pi/n
     + pi/2 mod 2 pi) the O(1) part of the kappa_1 equation vanishes identically and only its
     1/rho_1 term is left: kappa_1 -> k pi/n + pi/2 algebraically (kappa_1 - k pi/n - pi/2 ~
     rho_1^(-lambda)), ``rate`` = 0.

@@ -282,7 +282,7 @@ def spiral_exponents(params: PursuitParams, k: int) -> npt.NDArray[np.complex128
     On M_k the transverse field is exactly affine in 1/rho_1, B_j = P_j + Q_j/rho_1 (the
     mu-terms of `CL_dynamics_n_simplified` do not scale; every other term carries 1/rho_1).
     Per unit tau = int nu dt / rho_1, dc/dtau = (rho_1 P_j + Q_j) c / nu: as rho_1 -> infinity
-    P_j (rank 1, eigenvalue -nu mu |Z| < 0 on the common rotation of an agent's three angles)
+    P_j (rank 1, eigenvalue -nu mu abs(Z) < 0 on the common rotation of an agent's three angles)
     slaves one direction, and the two slow exponents of mode j tend to the eigenvalues of
     W_j^H Q_j U_j / nu, U_j and W_j the right and left kernels of P_j (first-order
     perturbation of a semisimple zero eigenvalue). Since d log rho_1 = (v / nu) dtau on the

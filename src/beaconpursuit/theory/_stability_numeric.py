@@ -119,7 +119,7 @@ class TangentSpectrum:
     constraint : ndarray of complex, shape (2n + 1,)
         Of the map induced on the constraint values: Dg J = G Dg.
     invariance_residual : float
-        |Dg J Q| / |J| for an orthonormal basis Q of ker Dg; ~0 because the manifold is
+        norm(Dg J Q) / norm(J) for an orthonormal basis Q of ker Dg; ~0 because the manifold is
         invariant (`FINAL_Constraint_1`-`FINAL_Constraint_2` are preserved).
     """
 

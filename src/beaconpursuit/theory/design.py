@@ -135,7 +135,7 @@ class Design:
         name : str
         t_end : float or None
             Default: long enough for the perturbation to decay to ~1e-10 at the predicted
-            margin (ln(perturbation / 1e-10) / |margin|, and at least 20 orbits), rounded up to
+            margin (ln(perturbation / 1e-10) / abs(margin), and at least 20 orbits), rounded up to
             a whole number of steps.
         dt : float or None
             Default: the smaller of 0.01 R / nu (1/100 rad of orbit per step) and 0.05 over the

@@ -196,7 +196,7 @@ class StabilityReport:
     leading_mode : int or None
         Mode of the eigenvalue with the largest real part (closed form only).
     frequency : float
-        |imaginary part| of that eigenvalue.
+        Absolute value of the imaginary part of that eigenvalue.
     method : str
         "closed_form", "minimal" (full dynamics in minimal coordinates) or "tangent".
     tol : float
@@ -407,7 +407,7 @@ class StabilityChange:
         "hopf" (a complex pair crosses the imaginary axis) or "real" (a real eigenvalue
         crosses 0).
     frequency : float
-        |imaginary part| of the crossing eigenvalue (1/time).
+        Absolute value of the imaginary part of the crossing eigenvalue (1/time).
     transition : str
         "stable->unstable" or "unstable->stable", in the order of the path.
     """

@@ -180,7 +180,7 @@ def circling_figure(*, scenario: Any = None, trajectory: Trajectory | None = Non
 
     Top: every agent's path, the beacon and the circle of radius rho_b about it of the
     equilibrium the run reaches (dashed). Bottom left: the distances rho_ib(t) to the beacon
-    with rho_b; bottom right: max_i |rho_ib - rho_b| on a log scale, with the settling time.
+    with rho_b; bottom right: max_i abs(rho_ib - rho_b) on a log scale, with the settling time.
 
     Parameters
     ----------

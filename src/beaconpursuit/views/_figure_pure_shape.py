@@ -76,12 +76,12 @@ class ManifoldRun:
 
     @property
     def kappa1_error(self) -> float:
-        """max_t |kappa_1 (simulation) - kappa_1 (reduced flow)| (rad)."""
+        """max_t abs(kappa_1 (simulation) - kappa_1 (reduced flow)) (rad)."""
         return float(np.max(np.abs(wrap_angle(self.kappa1 - self.reduced_kappa1))))
 
     @property
     def rho1_error(self) -> float:
-        """max_t |rho_1 (simulation) / rho_1 (reduced flow) - 1|."""
+        """max_t abs(rho_1 (simulation) / rho_1 (reduced flow) - 1)."""
         return float(np.max(np.abs(self.rho1 / self.reduced_rho1 - 1.0)))
 
 

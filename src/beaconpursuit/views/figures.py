@@ -5,21 +5,18 @@ Each figure is rebuilt from a shipped scenario (``examples/circling.toml`` for F
 :class:`matplotlib.figure.Figure` (made without pyplot, so it works headless) and every number it
 shows, with what each one is.
 
-=========================== ============================ ======================================
-name                        paper label                  what it shows
-=========================== ============================ ======================================
-``circling``                ``fig:circling`` (Fig. 2)    paths, beacon, Theorem 1's orbit;
-                                                         rho_ib(t) converging to rho_b
-``shape-variables``         (Fig. 2, described)          the shape variables of that run, with
-                                                         the equilibrium values
-``binary-tree``             ``fig:tree_1`` (Fig. 3)      the solution tree of Theorem 1, the
-                                                         branches with equilibria marked
-``pure-shape-trajectories`` ``fig:pureShapeTrajectories`` n = 3 spiralling out on M_2
-``phase-portrait``          ``fig:phasePortrait``        reduced flow, Delta, the asymptote and
-                                                         the spiral's trajectory
-``stability-map``           (Theorem 2, no figure)       stability and existence over
-                                                         (alpha, alpha_0)
-=========================== ============================ ======================================
+* ``circling`` (``fig:circling``, Figure 2): the paths, the beacon and Theorem 1's orbit;
+  rho_ib(t) converging to its radius rho_b.
+* ``shape-variables`` (Figure 2's run): the shape variables against time, with the equilibrium
+  values.
+* ``binary-tree`` (``fig:tree_1``): the solution tree of Theorem 1, each branch that gives an
+  equilibrium marked with its (sigma, m).
+* ``pure-shape-trajectories`` (``fig:pureShapeTrajectories``, Figure 4): n = 3 spiralling out
+  on M_2.
+* ``phase-portrait`` (``fig:phasePortrait``, Figure 5): the reduced flow, Delta, the asymptote
+  and the spiral's trajectory.
+* ``stability-map`` (Theorem 2; the paper has no such figure): stability and existence over
+  (alpha, alpha_0).
 
 Examples
 --------
@@ -47,7 +44,10 @@ from ._figure_result import FigureSpec as FigureSpec
 from ._figure_result import format_value as format_value
 from ._figure_scenarios import SHIPPED_SCENARIOS, run_scenario, shipped_scenario
 from ._figure_stability import stability_map_figure
+from ._figure_tree import TreeLeaf as TreeLeaf
 from ._figure_tree import binary_tree_figure
+from ._figure_tree import solution_tree as solution_tree
+from ._figure_tree import tree_params as tree_params
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..files.scenario import Scenario
@@ -59,6 +59,7 @@ __all__ = [
     "SHIPPED_SCENARIOS",
     "FigureResult",
     "FigureSpec",
+    "TreeLeaf",
     "binary_tree_figure",
     "build_all",
     "build_figure",
@@ -69,7 +70,9 @@ __all__ = [
     "pure_shape_trajectories_figure",
     "shape_variables_figure",
     "shipped_scenario",
+    "solution_tree",
     "stability_map_figure",
+    "tree_params",
 ]
 
 _SPECS = (
