@@ -315,14 +315,14 @@ class ActuatorLimits:
     Parameters
     ----------
     max_speed : float, optional
-        Largest |v|.
+        Largest abs(v).
     max_turn_rate : float, optional
-        Largest |omega| (rad/s).
+        Largest abs(omega) (rad/s).
     max_wheel_speed : float, optional
         Largest wheel speed (rad/s); needs ``wheel_radius`` and ``axle_length``.
     wheel_radius, axle_length : float, optional
     min_speed : float
-        Do not scale |v| below this (a robot that must keep moving, or the law's constant-speed
+        Do not scale abs(v) below this (a robot that must keep moving, or the law's constant-speed
         assumption A1); past it the turn rate is clipped and the curvature is lost. 0: always
         scale, so the curvature is always kept.
 
@@ -391,12 +391,12 @@ class ActuatorLimits:
 
     @property
     def speed_limit(self) -> float | None:
-        """The largest |v| when going straight."""
+        """The largest abs(v) when going straight."""
         vals = [x for x in (self.max_speed, self.wheel_rim_speed) if x is not None]
         return min(vals) if vals else None
 
     def turn_rate_limit(self, v: npt.ArrayLike) -> FloatArray:
-        """The largest |omega| allowed at linear speed v: min(max_turn_rate, 2 (r W - |v|) / L)."""
+        """The largest abs(omega) allowed at linear speed v: min(max_turn_rate, 2 (r W - abs(v)) / L)."""
         a = np.abs(np.asarray(v, dtype=float))
         cap = np.full(a.shape, np.inf)
         if self.max_turn_rate is not None:
@@ -420,10 +420,10 @@ class ActuatorLimits:
     def saturate(self, v: npt.ArrayLike, omega: npt.ArrayLike) -> Saturation:
         """Scale (v, omega) by one factor until every limit holds; keep the curvature.
 
-        The limits are homogeneous in (v, omega) (|v| <= V, |omega| <= W,
-        |v| + |omega| L/2 <= r W_wheel), so the largest common factor s in (0, 1] is the
+        The limits are homogeneous in (v, omega) (abs(v) <= V, abs(omega) <= W,
+        abs(v) + abs(omega) L/2 <= r W_wheel), so the largest common factor s in (0, 1] is the
         smallest of the ratios, and omega / v is unchanged. Only ``min_speed`` breaks this:
-        when s |v| would fall below it, |v| stays at ``min(|v|, min_speed)`` and omega is clipped
+        when s abs(v) would fall below it, abs(v) stays at ``min(abs(v), min_speed)`` and omega is clipped
         to :meth:`turn_rate_limit` there.
         """
         v = np.asarray(v, dtype=float)

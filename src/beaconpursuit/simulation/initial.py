@@ -300,7 +300,7 @@ INITIAL_KINDS: dict[str, Callable[..., FloatArray]] = {
     "ring": ring_state,
     "explicit": _explicit,
 }
-"""Kinds of initial condition: name -> function (n, **kwargs) -> state (n, 3)."""
+"""Kinds of initial condition: name -> function ``(n, **kwargs) -> state (n, 3)``."""
 
 _SEEDED = frozenset({"random", "ring"})
 

@@ -111,7 +111,7 @@ def plot_stability_map(ds: Any, ax: Axes | None = None, *, variable: str = "marg
     existence boundary (solid black) and the marginal line margin = 0 (dashed; the zero of the
     margin, where the verdict changes between stable and unstable). On an integer axis (m, n)
     these follow the edges of the cells instead of interpolated contours. Other variables:
-    ``"verdict"`` (stable / marginal / unstable / none), ``"frequency"`` (|Im| of the leading
+    ``"verdict"`` (stable / marginal / unstable / none), ``"frequency"`` (abs(Im) of the leading
     eigenvalue) and ``"mode"`` (its mode k), with the same contours.
 
     Parameters
