@@ -164,3 +164,34 @@ def test_options_are_checked():
     assert LABELS[label_code("spiral_in")] == "spiral_in"
     with pytest.raises(InvalidParameterError, match="`trajectory`"):
         classify("not a run")
+
+
+def test_compiled_window_numbers_match_the_shape_and_pure_shape_modules(fig2_batch):
+    """The kernels' shape variables are shape_from_state's, their M_k distance is the theory's."""
+    from beaconpursuit._types import wrap_angle
+    from beaconpursuit.simulation._classify_signals import window_numbers
+    from beaconpursuit.system.shape import shape_from_state
+    from beaconpursuit.theory.pure_shape import manifold_distance, pure_shape_from_shape
+
+    live = np.flatnonzero(fig2_batch.status == "success")[:8]
+    tail = fig2_batch.states[-40:]
+    beacon = np.zeros((fig2_batch.size, 2))
+    win = window_numbers(tail, beacon, live)
+    for j, b in enumerate(live):
+        sh = shape_from_state(tail[:, b])
+        d = sh - sh[-1]
+        ang = np.abs(wrap_angle(d[..., [1, 2, 4]])).max()
+        scale = sh[-1, :, 3].mean()
+        spread = max(ang, np.abs(d[..., [0, 3]]).max() / scale)
+        assert win["shape_spread"][j] == pytest.approx(spread, rel=1e-9, abs=1e-14)
+        z = pure_shape_from_shape(sh)[:, 2:].reshape(40, 10, 5)
+        dz = z - z[-1]
+        dz[..., :3] = wrap_angle(dz[..., :3])
+        dz[..., 3:] /= np.abs(z[-1, :, 3:])
+        assert win["pure_shape_spread"][j] == pytest.approx(np.abs(dz).max(), rel=1e-9, abs=1e-14)
+        dist = [float(manifold_distance(sh[-1], k)) for k in range(1, 10)]
+        assert win["manifold_k"][j] == 1 + int(np.argmin(dist))
+        assert win["manifold_distance"][j] == pytest.approx(min(dist), rel=1e-12)
+        logm = np.log(sh[..., 3].mean(axis=-1))
+        thirds = [logm[idx].mean() for idx in np.array_split(np.arange(40), 3)]
+        assert win["growth"][j] == pytest.approx(thirds[2] - thirds[0], rel=1e-9, abs=1e-13)

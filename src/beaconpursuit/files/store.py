@@ -402,6 +402,9 @@ class SweepStore:
         self.path = path
         self.layout = layout
         self._group = group
+        # Open every array once: a lookup per write would cost as much as the write.
+        self._arrays = {name: group[name] for name in layout.fields}
+        self._done = group[_DONE]
 
     def __repr__(self) -> str:
         done = int(self.done().sum())
@@ -409,7 +412,7 @@ class SweepStore:
 
     def done(self) -> np.ndarray:
         """The completion mask, shape (chunks,): True where a chunk's results are stored."""
-        return np.asarray(self._group[_DONE][:], dtype=bool)
+        return np.asarray(self._done[:], dtype=bool)
 
     def write_chunk(self, chunk: int, arrays: Mapping[str, Any]) -> None:
         """Store one chunk's results (every field, shape of its region), then mark it done.
@@ -433,9 +436,9 @@ class SweepStore:
                 )
             values[name] = value
         for name, value in values.items():
-            self._group[name][ps, rs] = value
+            self._arrays[name][ps, rs] = value
         # The mark goes last: a chunk interrupted before this line is simply computed again.
-        self._group[_DONE][chunk] = True
+        self._done[chunk] = True
 
     def read(self) -> StoredSweep:
         """Everything in the store (see :class:`StoredSweep`)."""

@@ -1,13 +1,21 @@
 """Numbers behind the outcome labels of :mod:`beaconpursuit.simulation.classify`.
 
-Private: vectorised over the members of a batch. States are (S, B, n, 3), time first; shapes
-(..., n, 5) in the order of `Scalar_Shape_DEFN`.
+Private. States are (S, B, n, 3), time first, as the batched engine saves them; shapes
+(..., n, 5) in the order of `Scalar_Shape_DEFN`. The window statistics, the settle time, the
+period and the closest pair are compiled kernels, member after member with plain sequential
+loops, so a member's numbers are the same bits whatever else is in the batch (and however a
+sweep is cut into chunks). They run on one thread (no thread pool to wake on a busy machine)
+and release the GIL. The shape variables in the kernels are those
+of :func:`beaconpursuit.system.shape.shape_from_state` and the pure-shape variables those of
+:func:`beaconpursuit.theory.pure_shape.pure_shape_from_shape` (tests compare them).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numba as nb
@@ -18,17 +26,58 @@ from ..errors import BeaconPursuitError
 from ..params import PursuitParams
 from ..system.shape import shape_from_state
 from ..theory.equilibria import Equilibrium, identify_equilibrium
-from ..theory.pure_shape import manifold_distance, pure_shape_from_shape
 
 __all__ = [
+    "WINDOW_FIELDS",
     "candidate_keys",
+    "final_shapes",
     "identify_settled",
     "min_pair_distance",
     "period_of",
+    "settle_index",
     "shape_distance",
     "window_numbers",
     "window_start",
 ]
+
+WINDOW_FIELDS = (
+    "shape_spread",
+    "rho_b_spread",
+    "final_radius",
+    "growth",
+    "ordered",
+    "monotonicity",
+    "pure_shape_spread",
+    "manifold_k",
+    "manifold_distance",
+)
+"""Columns of the window kernel's output, in order."""
+
+_TWO_PI = 2.0 * math.pi
+
+
+_MIN_PER_THREAD = 32  # members per thread below which splitting the work costs more than it saves
+
+
+def _split(kernel: Callable[..., None], members: np.ndarray, out: np.ndarray, *args: Any) -> None:
+    """Run ``kernel(*args, members, out)`` over slices of the members on numba's thread count.
+
+    The kernels release the GIL and fill one row of ``out`` per member, so each slice runs on
+    its own Python thread; a member's row does not depend on the slicing.
+    """
+    threads = max(1, min(nb.get_num_threads(), members.size // _MIN_PER_THREAD))
+    if threads == 1:
+        kernel(*args, members, out)
+        return
+    kernel(*args, members[:0], out[:0])  # compile (or load) here, not in two threads at once
+    edges = np.linspace(0, members.size, threads + 1).astype(int)
+    with ThreadPoolExecutor(threads) as pool:
+        jobs = [
+            pool.submit(kernel, *args, members[lo:hi], out[lo:hi])
+            for lo, hi in itertools.pairwise(edges)
+        ]
+        for job in jobs:
+            job.result()
 
 
 def window_start(times: FloatArray, window: float, min_frames: int) -> int:
@@ -39,10 +88,221 @@ def window_start(times: FloatArray, window: float, min_frames: int) -> int:
 
 
 @nb.njit(cache=True, nogil=True)
-def _min_pairs(r):  # pragma: no cover - compiled
-    S, B, n = r.shape[0], r.shape[1], r.shape[2]
-    out = np.empty(B)
-    for b in range(B):
+def _wrap(a):  # pragma: no cover - compiled
+    return (a + np.pi) % _TWO_PI - np.pi  # wrap_angle: [-pi, pi), for any angle
+
+
+@nb.njit(cache=True, nogil=True)
+def _near(a):  # pragma: no cover - compiled
+    """wrap_angle for a difference of two wrapped angles, in [-2 pi, 2 pi]: no fmod."""
+    if a >= np.pi:
+        return a - _TWO_PI
+    if a < -np.pi:
+        return a + _TWO_PI
+    return a
+
+
+@nb.njit(cache=True, nogil=True)
+def _frame(st, t, b, bx, by, ang, head, out):  # pragma: no cover - compiled
+    """Shape variables (n, 5) of frame t of member b into ``out``; False if undefined."""
+    n = st.shape[2]
+    for i in range(n):
+        j = (i + 1) % n
+        dx, dy = st[t, b, j, 0] - st[t, b, i, 0], st[t, b, j, 1] - st[t, b, i, 1]
+        ex, ey = bx - st[t, b, i, 0], by - st[t, b, i, 1]
+        out[i, 0] = np.hypot(dx, dy)
+        out[i, 3] = np.hypot(ex, ey)
+        if out[i, 0] == 0.0 or out[i, 3] == 0.0 or not np.isfinite(out[i, 0] + out[i, 3]):
+            return False
+        ang[i] = np.arctan2(dy, dx)
+        # The heading is unwrapped (it grows while the agents circle): wrap it once, then every
+        # difference below lies within 2 pi of [-pi, pi).
+        head[i] = _wrap(st[t, b, i, 2])
+        out[i, 4] = _near(np.arctan2(ey, ex) - head[i])
+    for i in range(n):
+        out[i, 1] = _near(ang[i] - head[i])
+        out[i, 2] = _near(_near(ang[(i - 1) % n] + np.pi) - head[i])
+    return True
+
+
+@nb.njit(cache=True, nogil=True)
+def _pure(sh, z):  # pragma: no cover - compiled
+    """Per-agent pure-shape variables (kappa_tilde, psi, phi_b, rho_tilde, rho_tilde_b)."""
+    n = sh.shape[0]
+    rho1 = sh[0, 0]
+    for i in range(n):
+        z[i, 0] = _near(sh[i, 1] - sh[(i + 1) % n, 1])
+        z[i, 1] = _near(sh[i, 2] - sh[i, 1])
+        z[i, 2] = _near(sh[i, 4] - sh[i, 1])
+        z[i, 3] = sh[i, 0] / rho1
+        z[i, 4] = sh[i, 3] / rho1
+
+
+@nb.njit(cache=True, nogil=True)
+def _sign(x):  # pragma: no cover - compiled
+    return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
+
+
+@nb.njit(cache=True, nogil=True)
+def _window_member(st, b, bx, by, row):  # pragma: no cover - compiled
+    L, n = st.shape[0], st.shape[2]
+    ang, head = np.empty(n), np.empty(n)
+    fin, cur = np.empty((n, 5)), np.empty((n, 5))
+    zf, z = np.empty((n, 5)), np.empty((n, 5))
+    row[:] = np.nan
+    if not _frame(st, L - 1, b, bx, by, ang, head, fin):
+        return
+    scale = 0.0
+    for i in range(n):
+        scale += fin[i, 3]
+    scale /= n
+    _pure(fin, zf)
+    rb_min, rb_max = fin[:, 3].copy(), fin[:, 3].copy()
+    logm = np.empty(L)
+    max_ang, max_len, max_pure, rb_sum = 0.0, 0.0, 0.0, 0.0
+    for t in range(L):
+        if not _frame(st, t, b, bx, by, ang, head, cur):
+            return
+        total = 0.0
+        for i in range(n):
+            for c in (1, 2, 4):
+                max_ang = max(max_ang, abs(_near(cur[i, c] - fin[i, c])))
+            for c in (0, 3):
+                max_len = max(max_len, abs(cur[i, c] - fin[i, c]))
+            rb_min[i] = min(rb_min[i], cur[i, 3])
+            rb_max[i] = max(rb_max[i], cur[i, 3])
+            total += cur[i, 3]
+        rb_sum += total
+        logm[t] = np.log(total / n)
+        _pure(cur, z)
+        for i in range(n):
+            for c in range(3):
+                max_pure = max(max_pure, abs(_near(z[i, c] - zf[i, c])))
+            for c in range(3, 5):
+                max_pure = max(max_pure, abs(z[i, c] - zf[i, c]) / abs(zf[i, c]))
+    rb_range = 0.0
+    for i in range(n):
+        rb_range = max(rb_range, rb_max[i] - rb_min[i])
+    # Means over the thirds of the window, split as numpy.array_split does.
+    q, r = divmod(L, 3)
+    g = np.zeros(3)
+    start = 0
+    for k in range(3):
+        size = q + 1 if k < r else q
+        for t in range(start, start + size):
+            g[k] += logm[t]
+        g[k] /= max(size, 1)
+        start += size
+    growth = g[2] - g[0]
+    ordered = _sign(g[1] - g[0]) * _sign(g[2] - g[1]) > 0
+    same = 0
+    for t in range(L - 1):
+        same += _sign(logm[t + 1] - logm[t]) == _sign(growth)
+    # Nearest pure-shape manifold M_k (eqn:invariantManifoldDefn) of the last frame.
+    best_k, best_d = -1, np.inf
+    for k in range(1, n):
+        psi = (n - 2 * k) * np.pi / n
+        d2 = 0.0
+        for i in range(n):
+            d2 += zf[i, 0] ** 2 + _near(zf[i, 1] - psi) ** 2
+            d2 += _near(zf[i, 2] - 0.5 * psi) ** 2 + (zf[i, 3] - 1.0) ** 2
+            d2 += (zf[i, 4] - 1.0 / (2.0 * np.sin(k * np.pi / n))) ** 2
+        if np.sqrt(d2) < best_d:
+            best_k, best_d = k, np.sqrt(d2)
+    row[0] = max(max_ang, max_len / scale)
+    row[1] = rb_range / (rb_sum / (L * n))
+    row[2] = scale
+    row[3] = growth
+    row[4] = 1.0 if ordered else 0.0
+    row[5] = same / (L - 1) if L > 1 else 0.0
+    row[6] = max_pure
+    row[7] = best_k
+    row[8] = best_d
+
+
+@nb.njit(cache=True, nogil=True)
+def _window(st, bx, by, members, out):  # pragma: no cover - compiled
+    for jj in range(members.size):
+        b = members[jj]
+        _window_member(st, b, bx[b], by[b], out[jj])
+
+
+def window_numbers(states: FloatArray, beacon: FloatArray, members: np.ndarray) -> dict:
+    """Spreads, growth, monotonicity and pure-shape numbers of members over the window.
+
+    Parameters
+    ----------
+    states : ndarray, shape (L, B, n, 3)
+        The window's frames.
+    beacon : ndarray, shape (B, 2)
+    members : ndarray of int, shape (B',)
+        Which members.
+
+    Returns
+    -------
+    dict
+        One array (B',) per name of :data:`WINDOW_FIELDS` (NaN for a member whose shape is
+        undefined somewhere in the window).
+    """
+    st = np.ascontiguousarray(states, dtype=np.float64)
+    bc = np.ascontiguousarray(beacon, dtype=np.float64)
+    out = np.empty((members.size, len(WINDOW_FIELDS)))
+    _split(_window, np.asarray(members, np.int64), out, st, bc[:, 0].copy(), bc[:, 1].copy())
+    numbers = {name: out[:, k] for k, name in enumerate(WINDOW_FIELDS)}
+    numbers["ordered"] = out[:, 4] > 0.5
+    numbers["manifold_k"] = np.where(np.isfinite(out[:, 7]), out[:, 7], -1).astype(np.int64)
+    return numbers
+
+
+def final_shapes(state: FloatArray, beacon: FloatArray) -> FloatArray:
+    """Shape variables (B', n, 5) of last frames (B', n, 3); NaN where undefined."""
+    try:
+        return shape_from_state(state, beacon)
+    except BeaconPursuitError:
+        pass
+    out = np.full((*state.shape[:-1], 5), np.nan)
+    for b in range(state.shape[0]):
+        try:
+            out[b] = shape_from_state(state[b], beacon[b])
+        except BeaconPursuitError:
+            continue
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _settle(st, bx, by, radius, tol, members, out):  # pragma: no cover - compiled
+    S, n = st.shape[0], st.shape[2]
+    for jj in range(members.size):
+        out[jj] = 0
+        b = members[jj]
+        for t in range(S - 1, -1, -1):
+            dev = 0.0
+            for i in range(n):
+                d = np.hypot(bx[b] - st[t, b, i, 0], by[b] - st[t, b, i, 1])
+                dev = max(dev, abs(d / radius[jj] - 1.0))
+            if dev > tol:
+                out[jj] = min(t + 1, S - 1)
+                break
+
+
+def settle_index(
+    states: FloatArray, beacon: FloatArray, members: np.ndarray, radius: FloatArray, tol: float
+) -> np.ndarray:
+    """First frame from which every rho_ib stays within ``tol`` (relative) of ``radius``."""
+    st = np.ascontiguousarray(states, dtype=np.float64)
+    bc = np.ascontiguousarray(beacon, dtype=np.float64)
+    out = np.zeros(len(members), np.int64)
+    rad = np.asarray(radius, np.float64)
+    _settle(st, bc[:, 0].copy(), bc[:, 1].copy(), rad, float(tol), np.asarray(members, np.int64),
+            out)  # fmt: skip
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _min_pairs(r, members, out):  # pragma: no cover - compiled
+    S, n = r.shape[0], r.shape[2]
+    for jj in range(members.size):
+        b = members[jj]
         best = np.inf
         for s in range(S):
             for i in range(n):
@@ -50,80 +310,14 @@ def _min_pairs(r):  # pragma: no cover - compiled
                     dx = r[s, b, j, 0] - r[s, b, i, 0]
                     dy = r[s, b, j, 1] - r[s, b, i, 1]
                     best = min(best, dx * dx + dy * dy)
-        out[b] = np.sqrt(best)
-    return out
+        out[jj] = np.sqrt(best)
 
 
-def min_pair_distance(r: FloatArray) -> FloatArray:
-    """Smallest distance between any two agents over the frames; r (S, B, n, 2) -> (B,)."""
-    return _min_pairs(np.asarray(r, dtype=np.float64))
-
-
-def window_numbers(t: FloatArray, states: FloatArray, beacon: FloatArray) -> dict[str, np.ndarray]:
-    """Spreads, growth and pure-shape numbers over the window.
-
-    ``states`` are member-major, shape (B', L, n, 3), and C-contiguous: every reduction runs
-    over one member's own trailing axes, so a member's numbers are the same bits whatever else
-    is in the batch (and however a sweep is cut into chunks).
-    """
-    rel = np.array(states, dtype=float, order="C")
-    rel[..., :2] -= beacon[:, None, None, :]
-    sh = _shapes(rel)  # (B', L, n, 5)
-    B, L, n = sh.shape[:3]
-    final = sh[:, -1]  # (B', n, 5)
-    rb = np.ascontiguousarray(sh[..., RHO_B])  # (B', L, n)
-    scale = np.ascontiguousarray(final[..., RHO_B]).mean(axis=-1)
-    diff = sh - final[:, None]
-    ang = np.abs(wrap_angle(diff[..., [KAPPA, THETA, KAPPA_B]])).max(axis=(1, 2, 3))
-    lengths = np.abs(diff[..., [RHO, RHO_B]]).max(axis=(1, 2, 3)) / scale
-    rb_range = (rb.max(axis=1) - rb.min(axis=1)).max(axis=-1) / rb.mean(axis=(1, 2))
-    logm = np.log(rb.mean(axis=-1))  # (B', L)
-    thirds = np.array_split(np.arange(L), 3)
-    g = np.stack([np.ascontiguousarray(logm[:, idx]).mean(axis=-1) for idx in thirds])
-    growth = g[2] - g[0]
-    ordered = np.sign(g[1] - g[0]) * np.sign(g[2] - g[1]) > 0
-    # Share of the frame-to-frame changes that go the way of the growth: near 1 for a spiral,
-    # near 1/2 for an oscillation that a short window cuts unevenly.
-    steps = np.sign(np.diff(logm, axis=-1)) == np.sign(growth)[:, None]
-    monotonicity = steps.mean(axis=-1) if L > 1 else np.zeros(B)
-    pure_spread, k_near, k_dist = np.full(B, np.nan), np.full(B, -1), np.full(B, np.nan)
-    good = np.flatnonzero(np.isfinite(sh).all(axis=(1, 2, 3)))
-    if good.size:
-        z = pure_shape_from_shape(sh[good])[..., 2:].reshape(good.size, L, n, 5)
-        dz = z - z[:, -1:]
-        dz[..., :3] = wrap_angle(dz[..., :3])
-        dz[..., 3:] /= np.abs(z[:, -1:, :, 3:])
-        pure_spread[good] = np.abs(dz).max(axis=(1, 2, 3))
-        dist = np.stack([manifold_distance(final[good], k) for k in range(1, n)], axis=-1)
-        k_near[good] = np.argmin(dist, axis=-1) + 1
-        k_dist[good] = dist.min(axis=-1)
-    return {
-        "shape": sh,
-        "shape_spread": np.maximum(ang, lengths),
-        "rho_b_spread": rb_range,
-        "final_radius": scale,
-        "growth": growth,
-        "ordered": ordered,
-        "monotonicity": monotonicity,
-        "pure_shape_spread": pure_spread,
-        "manifold_k": k_near,
-        "manifold_distance": k_dist,
-    }
-
-
-def _shapes(rel: FloatArray) -> FloatArray:
-    """Shape variables of states relative to the beacon at the origin; NaN where undefined."""
-    try:
-        return shape_from_state(rel)
-    except BeaconPursuitError:
-        pass
-    # Some frame has coincident agents (or an agent on the beacon): do it member by member.
-    out = np.full((*rel.shape[:-1], 5), np.nan)
-    for b in range(rel.shape[0]):
-        try:
-            out[b] = shape_from_state(rel[b])
-        except BeaconPursuitError:
-            continue
+def min_pair_distance(states: FloatArray) -> FloatArray:
+    """Smallest distance between any two agents over the frames; states (S, B, n, >=2) -> (B,)."""
+    st = np.ascontiguousarray(states, dtype=np.float64)
+    out = np.empty(st.shape[1])
+    _split(_min_pairs, np.arange(st.shape[1], dtype=np.int64), out, st)
     return out
 
 
@@ -206,34 +400,71 @@ def shape_distance(shapes: FloatArray, eq: Equilibrium) -> FloatArray:
     return np.maximum(ang, lengths)
 
 
-def period_of(signal: FloatArray, dt: float) -> tuple[FloatArray, FloatArray]:
-    """Period and autocorrelation of signals (B', n, L): every agent's rho_ib together.
+@nb.njit(cache=True, nogil=True)
+def _period_member(st, b, bx, by, dt, res):  # pragma: no cover - compiled
+    L, n = st.shape[0], st.shape[2]
+    x = np.empty((n, L))
+    for i in range(n):
+        mean = 0.0
+        for t in range(L):
+            x[i, t] = np.hypot(bx - st[t, b, i, 0], by - st[t, b, i, 1])
+            mean += x[i, t]
+        mean /= L
+        for t in range(L):
+            x[i, t] -= mean
+    half = L // 2
+    r = np.empty(half + 1)
+    for k in range(half + 1):
+        s = 0.0
+        for i in range(n):
+            for t in range(L - k):
+                s += x[i, t] * x[i, t + k]
+        r[k] = s
+    res[0], res[1] = np.nan, 0.0
+    if not r[0] > 0:
+        return
+    var = r[0] / L
+    for k in range(half + 1):
+        r[k] = r[k] / (L - k) / var
+    first = -1
+    for k in range(half + 1):
+        if r[k] < 0:
+            first = k
+            break
+    if first < 0 or first >= half - 1:
+        return
+    k = first
+    for j in range(first, half + 1):
+        if r[j] > r[k]:
+            k = j
+    shift = 0.0
+    if 0 < k < half:
+        denom = r[k - 1] - 2.0 * r[k] + r[k + 1]
+        if denom < 0:
+            shift = 0.5 * (r[k - 1] - r[k + 1]) / denom
+    res[0], res[1] = (k + shift) * dt, r[k]
+
+
+@nb.njit(cache=True, nogil=True)
+def _periods(st, bx, by, dt, members, out):  # pragma: no cover - compiled
+    for jj in range(members.size):
+        b = members[jj]
+        _period_member(st, b, bx[b], by[b], dt, out[jj])
+
+
+def period_of(
+    states: FloatArray, beacon: FloatArray, members: np.ndarray, dt: float
+) -> tuple[FloatArray, FloatArray]:
+    """Period and autocorrelation of every agent's rho_ib over the window (L, B, n, 3).
 
     The unbiased autocorrelation r(k) = [sum_t x_t x_{t+k} / (L - k)] / [sum_t x_t^2 / L] of
     the mean-free signals, summed over agents; the period is the highest peak of r after its
     first zero crossing, within half the window (so that two periods fit), refined by a
-    parabola through the peak and its neighbours. Member by member along trailing axes, like
-    :func:`window_numbers`.
+    parabola through the peak and its neighbours. NaN and 0 where there is no such peak.
     """
-    x = np.array(signal, dtype=float, order="C")
-    B, _, L = x.shape
-    x -= x.mean(axis=-1)[..., None]
-    half = L // 2
-    acf = np.empty((B, half + 1))
-    for k in range(half + 1):
-        acf[:, k] = (x[..., : L - k] * x[..., k:]).sum(axis=(1, 2))
-    period, corr = np.full(B, np.nan), np.zeros(B)
-    for b in np.flatnonzero(acf[:, 0] > 0):
-        r = acf[b] / (L - np.arange(half + 1)) / (acf[b, 0] / L)
-        neg = np.flatnonzero(r < 0)
-        if neg.size == 0 or neg[0] >= half - 1:
-            continue
-        k = int(neg[0] + np.argmax(r[neg[0] :]))
-        corr[b] = r[k]
-        shift = 0.0
-        if 0 < k < half:
-            y0, y1, y2 = r[k - 1], r[k], r[k + 1]
-            denom = y0 - 2.0 * y1 + y2
-            shift = 0.5 * (y0 - y2) / denom if denom < 0 else 0.0
-        period[b] = (k + shift) * dt
-    return period, corr
+    st = np.ascontiguousarray(states, dtype=np.float64)
+    bc = np.ascontiguousarray(beacon, dtype=np.float64)
+    out = np.empty((len(members), 2))
+    _split(_periods, np.asarray(members, np.int64), out, st, bc[:, 0].copy(), bc[:, 1].copy(),
+           float(dt))  # fmt: skip
+    return out[:, 0], out[:, 1]

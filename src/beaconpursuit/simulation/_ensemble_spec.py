@@ -58,6 +58,10 @@ DEFAULT_FRAMES = 400
 """Saved frames per run when the sweep gives no ``save_every``: enough for the tail window."""
 _CHUNK_BYTES = 256 * 2**20  # the frames of one chunk, (S, B, n, 3) float64, stay below this
 
+# Kinds of initial condition that take a seed.
+_SEEDED_KINDS = frozenset(
+    k for k, fn in INITIAL_KINDS.items() if "seed" in inspect.signature(fn).parameters
+)
 # Keys of the canonical form that do not change the results (left out of the digest).
 _LABEL_KEYS = ("name", "description")
 
@@ -346,12 +350,22 @@ class SweepSpec:
                 fields[field] = value
         return self.base.replace(**fields) if fields else self.base
 
-    def initial_state(self, point: int, replicate: int, params: PursuitParams) -> np.ndarray:
-        """The start (n, 3) of run (point, replicate), from its seed :func:`run_seed`."""
+    def initial_state(
+        self, point: int, replicate: int, params: PursuitParams, *, seed: int | None = None
+    ) -> np.ndarray:
+        """The start (n, 3) of run (point, replicate), from its seed :func:`run_seed`.
+
+        ``seed`` passes that seed when the caller has it already.
+        """
         spec = dict(self.initial)
         kind = spec.pop("kind")
-        seed = self._seed_argument(kind, run_seed(self.seed, point, replicate))
-        return initial_from_spec(kind, params.n, beacon=params.beacon, **seed, **spec).state
+        if seed is None:
+            seed = run_seed(self.seed, point, replicate)
+        if kind in _SEEDED_KINDS:
+            spec["seed"] = seed
+        # The recipe was checked at construction (through initial_from_spec, which this
+        # matches): call the kind's function directly, it is once per run.
+        return INITIAL_KINDS[kind](params.n, beacon=params.beacon, **spec)
 
     # -- chunks --------------------------------------------------------------------------------
     @property

@@ -98,9 +98,10 @@ def run_chunk(spec_json: str, chunk: int, threads: int | None = None) -> dict[st
     for p in points:
         params = spec.point_params(p)
         for r in reps:
+            seed = run_seed(spec.seed, p, r)
             plist.append(params)
-            starts.append(spec.initial_state(p, r, params))
-            seeds.append(run_seed(spec.seed, p, r))
+            starts.append(spec.initial_state(p, r, params, seed=seed))
+            seeds.append(seed)
     if threads is not None:
         import numba
 

@@ -46,14 +46,16 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._types import RHO_B, FloatArray
+from .._types import FloatArray
 from ..errors import InvalidParameterError
 from ..params import PursuitParams
 from ..theory.equilibria import Equilibrium
 from ._classify_signals import (
+    final_shapes,
     identify_settled,
     min_pair_distance,
     period_of,
+    settle_index,
     window_numbers,
     window_start,
 )
@@ -516,7 +518,7 @@ def _classify_arrays(
     out["t_final"] = np.where(collided | failed, stop_time, times[-1])
     out["collision_time"] = np.where(collided, stop_time, np.nan)
     out["closest_approach"] = np.asarray(closest, dtype=float).copy()
-    out["min_distance"] = min_pair_distance(states[..., :2])
+    out["min_distance"] = min_pair_distance(states)
     coll_agents = np.where(collided[:, None], agents, -1)
     manifold_k = np.full(B, -1, dtype=np.int8)
     equilibria: list[Equilibrium | None] = [None] * B
@@ -525,14 +527,12 @@ def _classify_arrays(
     out["t_window"] = np.where(collided | failed, np.nan, times[w0])
     live = np.flatnonzero(~(collided | failed))
     if live.size and S - w0 >= 3:
-        tail = np.ascontiguousarray(np.moveaxis(states[w0:, live], 1, 0))  # member-major
-        win = window_numbers(times[w0:], tail, beacon[live])
-        for name in ("shape_spread", "rho_b_spread", "final_radius", "growth", "monotonicity"):
+        win = window_numbers(states[w0:], beacon, live)
+        for name in ("shape_spread", "rho_b_spread", "final_radius", "growth", "monotonicity",
+                     "pure_shape_spread", "manifold_distance"):  # fmt: skip
             out[name][live] = win[name]
-        out["pure_shape_spread"][live] = win["pure_shape_spread"]
-        out["manifold_distance"][live] = win["manifold_distance"]
         manifold_k[live] = win["manifold_k"]
-        sub = _decide(times, states, live, win, params, beacon, opt, equilibria, out)
+        sub = _decide(times, states, w0, live, win, params, beacon, opt, equilibria, out)
         code[live] = sub
     return BatchOutcome(
         code=code,
@@ -548,6 +548,7 @@ def _classify_arrays(
 def _decide(
     times: FloatArray,
     states: FloatArray,
+    w0: int,
     live: np.ndarray,
     win: dict[str, np.ndarray],
     params: Sequence[PursuitParams],
@@ -560,13 +561,14 @@ def _decide(
     code = np.full(live.size, _NOT_SETTLED, dtype=np.int8)
     spread, growth = win["shape_spread"], win["growth"]
     settled = spread <= opt.tol  # NaN compares False
-    final_shape = win["shape"][:, -1]
     radius = np.full(live.size, np.nan)
     eq_dist = np.full(live.size, np.nan)
     idx = np.flatnonzero(settled)
     if idx.size:
+        last = states[-1, live[idx]]
+        shapes = final_shapes(last, beacon[live[idx]])
         plist = [params[live[j]] for j in idx]
-        found = identify_settled(states[-1, live[idx]], final_shape[idx], plist, opt.tol)
+        found = identify_settled(last, shapes, plist, opt.tol)
         for j, (eq, dist, circle) in zip(idx.tolist(), found, strict=True):
             eq_dist[j] = dist
             if eq is not None and dist <= opt.tol:
@@ -577,11 +579,7 @@ def _decide(
     out["eq_distance"][live] = eq_dist
     circ = np.flatnonzero(code == _CIRCLING)
     if circ.size:
-        r = states[:, live[circ], :, :2] - beacon[live[circ]][None, :, None, :]
-        dev = np.abs(np.hypot(r[..., 0], r[..., 1]) / radius[circ][None, :, None] - 1.0).max(-1)
-        outside = dev > opt.tol  # (S, C)
-        last_out = np.where(outside.any(axis=0), times.size - 1 - np.argmax(outside[::-1], 0), -1)
-        first_in = np.minimum(last_out + 1, times.size - 1)
+        first_in = settle_index(states, beacon, live[circ], radius[circ], opt.tol)
         out["settle_time"][live[circ]] = times[first_in]
     moving = code == _NOT_SETTLED
     steady = win["ordered"] & (win["monotonicity"] >= opt.monotonicity) & moving
@@ -589,8 +587,8 @@ def _decide(
     code[steady & (growth < -opt.growth)] = _IN
     rest = np.flatnonzero(moving & (code == _NOT_SETTLED) & np.isfinite(spread))
     if rest.size:
-        dt = float(np.median(np.diff(times[-win["shape"].shape[1] :])))
-        period, corr = period_of(np.swapaxes(win["shape"][rest][..., RHO_B], 1, 2), dt)
+        dt = float(np.median(np.diff(times[w0:])))
+        period, corr = period_of(states[w0:], beacon, live[rest], dt)
         out["period"][live[rest]] = period
         out["periodicity"][live[rest]] = corr
         periodic = (corr >= opt.periodicity) & (np.abs(growth[rest]) <= opt.growth)
