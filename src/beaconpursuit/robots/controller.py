@@ -396,7 +396,10 @@ class ActuatorLimits:
         return min(vals) if vals else None
 
     def turn_rate_limit(self, v: npt.ArrayLike) -> FloatArray:
-        """The largest abs(omega) allowed at linear speed v: min(max_turn_rate, 2 (r W - abs(v)) / L)."""
+        """The largest abs(omega) allowed at linear speed v.
+
+        That is min(max_turn_rate, 2 (r W - abs(v)) / L).
+        """
         a = np.abs(np.asarray(v, dtype=float))
         cap = np.full(a.shape, np.inf)
         if self.max_turn_rate is not None:
@@ -423,8 +426,8 @@ class ActuatorLimits:
         The limits are homogeneous in (v, omega) (abs(v) <= V, abs(omega) <= W,
         abs(v) + abs(omega) L/2 <= r W_wheel), so the largest common factor s in (0, 1] is the
         smallest of the ratios, and omega / v is unchanged. Only ``min_speed`` breaks this:
-        when s abs(v) would fall below it, abs(v) stays at ``min(abs(v), min_speed)`` and omega is clipped
-        to :meth:`turn_rate_limit` there.
+        when s abs(v) would fall below it, abs(v) stays at ``min(abs(v), min_speed)`` and omega is
+        clipped to :meth:`turn_rate_limit` there.
         """
         v = np.asarray(v, dtype=float)
         w = np.asarray(omega, dtype=float)

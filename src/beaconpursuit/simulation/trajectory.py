@@ -223,7 +223,10 @@ class Trajectory:
         return np.hypot(d[..., 0], d[..., 1])
 
     def orbit_radii(self) -> FloatArray:
-        """Instantaneous turning radii ``1/abs(u_i)`` (`u_i_top_level`), shape (T, n); inf where u = 0."""
+        """Instantaneous turning radii ``1/abs(u_i)`` (`u_i_top_level`), shape (T, n).
+
+        inf where u = 0.
+        """
         u = np.abs(u_top_level(self.states, self.params))
         with np.errstate(divide="ignore"):
             return np.where(u > 0, 1.0 / np.where(u > 0, u, 1.0), np.inf)
