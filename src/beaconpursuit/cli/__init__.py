@@ -41,6 +41,7 @@ from . import stability as stability
 from . import stability_map as stability_map
 from . import design as design
 from . import robots as robots
+from . import paper as paper
 # isort: on
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_OK", "EXIT_STOPPED", "cli", "command", "main"]

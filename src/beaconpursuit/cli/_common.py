@@ -49,7 +49,12 @@ def _fail(ctx: click.Context, error: BaseException) -> None:
 
 
 class _Group(click.Group):
-    """A group whose usage errors are one ``error:`` line on stderr, like every other error."""
+    """A group whose usage errors are one ``error:`` line on stderr, like every other error.
+
+    Called with no arguments at all it prints its help on stdout and exits with 0: click
+    raises that as a usage error (``NoArgsIsHelpError``), which would otherwise be squashed
+    into one ``error:`` line.
+    """
 
     def main(  # type: ignore[override]
         self,
@@ -61,6 +66,9 @@ class _Group(click.Group):
     ) -> Any:
         try:
             result = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except click.exceptions.NoArgsIsHelpError as err:
+            click.echo(err.ctx.get_help(), color=err.ctx.color)
+            code = EXIT_OK
         except click.ClickException as err:
             message = err.format_message()
             ctx = getattr(err, "ctx", None)

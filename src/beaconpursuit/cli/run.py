@@ -169,14 +169,26 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
     is_flag=True,
     help="Print the summary as JSON on stdout (and nothing else on stdout).",
 )
+@click.option(
+    "--animate",
+    "movie",
+    is_flag=False,
+    flag_value="",
+    default=None,
+    metavar="[FILE]",
+    help="Also write a movie of the run: FILE (.mp4 or .gif) [default: NAME.mp4 in the "
+    "output folder when the video extra is installed, else NAME.gif]. Put it after SCENARIO.",
+)
 @click.pass_context
-def run_command(ctx: click.Context, scenario: str, out_dir: str | None, as_json: bool) -> None:
+def run_command(
+    ctx: click.Context, scenario: str, out_dir: str | None, as_json: bool, movie: str | None
+) -> None:
     """Simulate the TOML scenario file SCENARIO and write its results.
 
     Prints a table of the final state (each agent's distance to the beacon, its distance
     rho_i to the agent it pursues, its orbit radius 1/|u_i|) and a status line, and writes
     the NetCDF file NAME.nc and the figure NAME.png (as set in [output]) into the output
-    folder. See docs/scenario.md for the file format.
+    folder, and with --animate a movie of the run. See docs/scenario.md for the file format.
 
     \b
     Exit status:
@@ -196,6 +208,18 @@ def run_command(ctx: click.Context, scenario: str, out_dir: str | None, as_json:
         return
     from pathlib import Path
 
+    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
+    movie_path = None
+    if movie is not None:
+        from .paper import _movie_target
+
+        try:
+            movie_path = _movie_target(
+                "--animate", movie or None, folder / loaded.output["name"], need_video=True
+            )
+        except click.BadParameter as err:
+            _fail(ctx, err.message)
+            return
     from ..simulation.simulate import simulate
 
     try:
@@ -203,7 +227,6 @@ def run_command(ctx: click.Context, scenario: str, out_dir: str | None, as_json:
     except BeaconPursuitError as err:
         _fail(ctx, scenario_error(err, "integrator"))
         return
-    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
     files: dict[str, str] = {}
     try:
         for switch, (suffix, write) in _WRITERS.items():
@@ -214,6 +237,14 @@ def run_command(ctx: click.Context, scenario: str, out_dir: str | None, as_json:
     except OSError as err:
         _fail(ctx, f"cannot write results to {str(folder)!r}: {err.strerror or err}")
         return
+    if movie_path is not None:
+        from .paper import _movie_error, _write_movie
+
+        try:
+            files["movie"] = str(_write_movie(traj, movie_path).path)
+        except (BeaconPursuitError, OSError) as err:
+            _fail(ctx, _movie_error(err, movie_path))
+            return
     summary = _summary(loaded, traj, files)
     if as_json:
         _echo_json(summary)
