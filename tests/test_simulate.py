@@ -124,6 +124,7 @@ def test_settings_and_provenance_are_recorded():
         "atol": 1e-12,
         "collision_distance": 1e-3,
         "collision_pairs": "pursuit",
+        "kernel": "member",
         "fixed_step": True,
         "nfev": 80,
     }
@@ -148,7 +149,7 @@ def test_t_span_must_be_a_whole_number_of_steps():
 @pytest.mark.parametrize(
     ("option", "value", "pattern"),
     [
-        ("method", "euler", r"`method` must be one of \['dop853', 'rk4', 'rk45'\]"),
+        ("method", "euler", r"`method` must be one of \['dop853', 'dopri5', 'rk4', 'rk45'\]"),
         ("dt", 0.0, "`dt` must be finite and > 0"),
         ("dt", float("nan"), "`dt`"),
         ("save_every", 0, "`save_every` must be an integer >= 1"),

@@ -2,45 +2,60 @@ r"""Integrators of the closed loop `Explicit_MODEL` + `u_i_top_level`, with coll
 
 Every method in :data:`METHODS` has one contract, ``run(params, initial (n, 3), t0, options:
 RunOptions) -> MethodOutput``, and saves frames at ``t0 + k dt`` for every ``save_every``-th step
-k (plus the initial state; the last step is always stored). ``"rk4"`` is one compiled, parallel
-numba call (:func:`rk4_batch`) that advances B independent members, each with its own
-coefficient table, so parameter sweeps run in one call. ``"dop853"`` and ``"rk45"`` drive the
-same compiled field (:func:`~beaconpursuit.system.dynamics.member_field`) through
-:func:`scipy.integrate.solve_ivp`, with a terminal event on the smallest guarded distance.
+k (plus the initial state; the last step is always stored).
+
+* ``"rk4"`` - classical fixed-step RK4, compiled (:func:`rk4_batch`): B independent members,
+  each with its own parameters, in one call, on one of the kernels of :data:`KERNELS`
+  (chosen from B and n, or forced with ``kernel=``); they agree bitwise.
+* ``"dopri5"`` - Dormand-Prince 5(4) with per-member step control and dense output, compiled
+  (:func:`dopri5_batch`); accuracy set by ``rtol``/``atol``.
+* ``"dop853"``, ``"rk45"`` - :func:`scipy.integrate.solve_ivp` on the compiled field
+  (:func:`~beaconpursuit.system.dynamics.member_field`), with a terminal event on the
+  smallest guarded distance.
 
 The guard checks the pursuit pairs (i, i+1) (every pair with ``collision_pairs="all"``) and the
 agent-beacon distances against ``collision_distance``, and that the state is finite. For RK4 the
 distance is the closest approach along the straight segment between the step ends, so agents
-cannot pass through each other unseen within one step. A member that violates the guard stops
-and keeps its last good state: no NaN or inf ever leaves the integrator.
+cannot pass through each other unseen within one step; "dopri5" resamples a suspicious step on
+its dense output and stops at the crossing time. A member that violates the guard stops with
+status "collision" (or "failed" for a non-finite state) and keeps its last good state, while
+the other members carry on: no NaN or inf ever leaves the integrator.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import numbers
 from collections.abc import Callable, Mapping
 from typing import Any
 
-import numba as nb
 import numpy as np
 import numpy.typing as npt
 from scipy.integrate import solve_ivp
 
 from .._types import FloatArray
+from ..errors import InvalidParameterError
 from ..params import PursuitParams
 from ..system.dynamics import kernel_coefficients, member_field
+from . import _engine
+from ._kernel_math import folded_coefficients
 from .trajectory import STATUS_NAMES, truncate_at_stop
 
 __all__ = [
     "COLLISION_PAIRS",
     "COLLISION_STATUS",
     "FAILED_STATUS",
+    "FIXED_STEP_METHODS",
+    "KERNELS",
     "METHODS",
     "SUCCESS_STATUS",
     "MethodOutput",
     "RawBatch",
     "RunOptions",
+    "check_kernel",
+    "choose_kernel",
+    "dopri5_batch",
     "rk4_batch",
     "saved_steps",
 ]
@@ -82,142 +97,88 @@ def saved_steps(n_steps: int, save_every: int) -> npt.NDArray[np.int64]:
     return steps
 
 
-# -- the compiled batched RK4 -------------------------------------------------------------------
-@nb.njit(cache=True, nogil=True)
-def _segment_min(ax0, ay0, ax1, ay1):  # pragma: no cover - compiled
-    """Smallest |a(s)| for a(s) = a0 + s (a1 - a0), s in [0, 1]."""
-    ex, ey = ax1 - ax0, ay1 - ay0
-    ee = ex * ex + ey * ey
-    s = min(1.0, max(0.0, -(ax0 * ex + ay0 * ey) / ee)) if ee > 0.0 else 0.0
-    px, py = ax0 + s * ex, ay0 + s * ey
-    return np.sqrt(px * px + py * py)
+def _extra_pairs(n: int, collision_pairs: str) -> npt.NDArray[np.int64]:
+    """The guarded pairs beyond the pursuit pairs (i, i+1), which every kernel checks itself."""
+    if collision_pairs == "pursuit":
+        return np.zeros((0, 2), dtype=np.int64)
+    pairs = COLLISION_PAIRS[collision_pairs](n)
+    i, j = pairs[:, 0], pairs[:, 1]
+    pursuit = (j - i == 1) | ((i == 0) & (j == n - 1))
+    return np.ascontiguousarray(pairs[~pursuit])
 
 
-@nb.njit(cache=True, nogil=True)
-def _guard(prev, new, bx, by, pairs):  # pragma: no cover - compiled
-    """Closest approach over one step and finiteness: (finite, distance, i, j); j=-1 beacon.
+# -- kernels ----------------------------------------------------------------------------------
+KERNELS: Mapping[str, tuple[str, ...]] = _engine.KERNELS
+"""The compiled kernels of each compiled method: "rk4" -> ("lanes", "member", "blocks"),
+"dopri5" -> ("member",). ``kernel="auto"`` picks one with :func:`choose_kernel`."""
 
-    The distances use positions only, so a step whose heading blew up because two agents met
-    still reports the meeting (a collision) rather than a bare failure.
+
+def choose_kernel(method: str, size: int, n: int, threads: int | None = None) -> str:
+    """The kernel that ``kernel="auto"`` runs for ``size`` members of ``n`` agents.
+
+    Ensembles of rings below ``LANES_MAX_N`` = 64 agents run members innermost ("lanes");
+    one run (or fewer members than threads) of at least ``BLOCKS_MIN_N`` = 20,000 agents shares
+    each step's blocks among the threads ("blocks"); everything else runs a member per thread,
+    SIMD across its agents ("member").
+
+    Examples
+    --------
+    >>> choose_kernel("rk4", 10_000, 10, threads=2), choose_kernel("rk4", 1, 10**6, threads=2)
+    ('lanes', 'blocks')
     """
-    n = new.shape[0]
-    finite = True
-    best, bi, bj = np.inf, -1, -1
-    for i in range(n):
-        if not (np.isfinite(new[i, 0]) and np.isfinite(new[i, 1])):
-            return False, best, bi, bj
-        finite = finite and np.isfinite(new[i, 2])
-    for p in range(pairs.shape[0]):
-        i, j = pairs[p, 0], pairs[p, 1]
-        d = _segment_min(
-            prev[j, 0] - prev[i, 0], prev[j, 1] - prev[i, 1],
-            new[j, 0] - new[i, 0], new[j, 1] - new[i, 1],
-        )  # fmt: skip
-        if d < best:
-            best, bi, bj = d, i, j
-    for i in range(n):
-        d = _segment_min(bx - prev[i, 0], by - prev[i, 1], bx - new[i, 0], by - new[i, 1])
-        if d < best:
-            best, bi, bj = d, i, -1
-    return finite, best, bi, bj
+    return _engine.choose_kernel(method, size, n, _check_threads(threads))
 
 
-@nb.njit(cache=True, nogil=True)
-def _stage(out, y, h, k):  # pragma: no cover - compiled
-    """out = y + h k, elementwise over (n, 3)."""
-    for i in range(y.shape[0]):
-        for c in range(3):
-            out[i, c] = y[i, c] + h * k[i, c]
+def check_kernel(method: str, kernel: Any) -> str:
+    """``kernel`` validated for ``method``: "auto" or a name in ``KERNELS[method]``.
 
-
-@nb.njit(cache=True, nogil=True)
-def _rk4_member(
-    y0, coef, bx, by, dt, n_steps, save_every, threshold, pairs, frames
-):  # pragma: no cover - compiled
-    """Advance one member; frames (S, n, 3) is written in place. Scratch is allocated once.
-
-    Returns (status, stop step, i, j, closest approach).
+    Raises
+    ------
+    InvalidParameterError
+        Naming the method, the allowed kernels and the value.
     """
-    n = y0.shape[0]
-    y = y0.copy()
-    y_new = np.empty((n, 3))
-    tmp = np.empty((n, 3))
-    k1, k2, k3, k4 = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
-    trig = np.empty((n, 2))
-    frames[0, :, :] = y
-    frame = 1
-    ok, best, bi, bj = _guard(y, y, bx, by, pairs)
-    status = 1 if best < threshold else (0 if ok else 2)
-    step = 0
-    while status == 0 and step < n_steps:
-        member_field(y, coef, bx, by, trig, k1)
-        _stage(tmp, y, 0.5 * dt, k1)
-        member_field(tmp, coef, bx, by, trig, k2)
-        _stage(tmp, y, 0.5 * dt, k2)
-        member_field(tmp, coef, bx, by, trig, k3)
-        _stage(tmp, y, dt, k3)
-        member_field(tmp, coef, bx, by, trig, k4)
-        for i in range(n):
-            for c in range(3):
-                y_new[i, c] = y[i, c] + dt / 6.0 * (
-                    k1[i, c] + 2.0 * k2[i, c] + 2.0 * k3[i, c] + k4[i, c]
-                )
-        ok, d, i, j = _guard(y, y_new, bx, by, pairs)
-        if d < best:
-            best, bi, bj = d, i, j
-        # A meeting wins over a non-finite heading: the heading blows up because agents met.
-        status = 1 if d < threshold else (0 if ok else 2)
-        if status != 0:
-            break
-        y, y_new = y_new, y
-        step += 1
-        if step % save_every == 0 or step == n_steps:
-            frames[frame, :, :] = y
-            frame += 1
-    for f in range(frame, frames.shape[0]):
-        frames[f, :, :] = y
-    return status, step, bi, bj, best
+    allowed = ("auto", *KERNELS.get(method, ()))
+    if not isinstance(kernel, str) or kernel not in allowed:
+        raise InvalidParameterError(
+            f"`kernel` must be one of {list(allowed)} for method {method!r}, got {kernel!r}"
+        )
+    return kernel
 
 
-@nb.njit(cache=True, nogil=True)
-def _rk4_into(b, y0, coef, beacon, dt, n, every, eps, pairs, out):  # pragma: no cover - compiled
-    frames, status, stop, agents, dist = out
-    s, k, i, j, d = _rk4_member(
-        y0[b], coef[b], beacon[b, 0], beacon[b, 1], dt, n, every, eps, pairs, frames[:, b]
-    )
-    status[b], stop[b], dist[b] = s, k, d
-    agents[b, 0], agents[b, 1] = i, j
-
-
-@nb.njit(cache=True, parallel=True)
-def _rk4_parallel(y0, coef, beacon, dt, n, every, eps, pairs, out):  # pragma: no cover - compiled
-    for b in nb.prange(y0.shape[0]):
-        _rk4_into(b, y0, coef, beacon, dt, n, every, eps, pairs, out)
-
-
-@nb.njit(cache=True)
-def _rk4_serial(y0, coef, beacon, dt, n, every, eps, pairs, out):  # pragma: no cover - compiled
-    # One member needs no threads: waking a pool costs more than a short run on a busy machine.
-    for b in range(y0.shape[0]):
-        _rk4_into(b, y0, coef, beacon, dt, n, every, eps, pairs, out)
+def _check_threads(threads: Any) -> int:
+    if threads is None:
+        return _engine.default_threads()
+    if isinstance(threads, bool) or not isinstance(threads, numbers.Integral) or threads < 1:
+        raise InvalidParameterError(f"`threads` must be an integer >= 1 or None, got {threads!r}")
+    return int(threads)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class RawBatch:
-    """What :func:`rk4_batch` returns.
+    """What :func:`rk4_batch` and :func:`dopri5_batch` return.
 
     Attributes
     ----------
     steps : ndarray of int, shape (S,)
-        Step index of each saved frame (see :func:`saved_steps`).
+        Grid step index of each saved frame (see :func:`saved_steps`): frame s is at
+        ``t0 + steps[s] * dt``.
     states : ndarray, shape (S, B, n, 3)
         Saved frames; after a member stops, its frames repeat its last good state.
     status : ndarray of int, shape (B,)
         :data:`SUCCESS_STATUS`, :data:`COLLISION_STATUS` or :data:`FAILED_STATUS`.
     stop_step : ndarray of int, shape (B,)
-        Step index of the last good state (``n_steps`` on success).
+        RK4: step index of the last good state (``n_steps`` on success). Dormand-Prince:
+        the number of accepted steps.
     agents, distance : ndarray of int, shape (B, 2); ndarray, shape (B,)
         The closest approach the guard saw and its pair (i, j), j = -1 the beacon.
+    stop_time : ndarray, shape (B,)
+        Time of the last good state after t0 (RK4: ``stop_step * dt``; Dormand-Prince: the
+        crossing time of a collision).
+    kernel : str
+        The kernel that ran (a name in ``KERNELS[method]``).
+    stats : Mapping
+        Per-member counters, arrays (B,): ``nfev`` and, for Dormand-Prince, ``accepted``
+        and ``rejected``.
     """
 
     steps: npt.NDArray[np.int64]
@@ -226,6 +187,17 @@ class RawBatch:
     stop_step: npt.NDArray[np.int64]
     agents: npt.NDArray[np.int64]
     distance: FloatArray
+    stop_time: FloatArray
+    kernel: str
+    stats: Mapping[str, npt.NDArray[np.int64]] = dataclasses.field(default_factory=dict)
+
+
+def _inputs(
+    states0: npt.ArrayLike, coef: npt.ArrayLike, beacon: npt.ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    y0 = np.ascontiguousarray(states0, dtype=np.float64)
+    folded = folded_coefficients(np.asarray(coef, dtype=np.float64))
+    return y0, folded, np.ascontiguousarray(beacon, dtype=np.float64)
 
 
 def rk4_batch(
@@ -238,14 +210,17 @@ def rk4_batch(
     save_every: int = 1,
     collision_distance: float = 1e-3,
     collision_pairs: str = "pursuit",
+    kernel: str = "auto",
+    threads: int | None = None,
 ) -> RawBatch:
     """Classical fixed-step RK4 for B independent members in one compiled call.
 
-    Members run in parallel threads (numba ``prange``) when B > 1; each member's arithmetic is
-    the same either way, so results do not depend on B.
+    Every kernel evaluates the same IEEE operations in the same order, so the result does not
+    depend on the kernel, on B or on the number of threads (bitwise).
 
-    Inputs are not validated here (that is :func:`beaconpursuit.simulation.simulate_batch`'s
-    job); they are converted to contiguous float64 arrays.
+    Inputs are not validated here beyond ``kernel`` and ``threads`` (that is
+    :func:`beaconpursuit.simulation.simulate_batch`'s job); they are converted to contiguous
+    float64 arrays.
 
     Parameters
     ----------
@@ -260,23 +235,93 @@ def rk4_batch(
         Guard threshold on pair and agent-beacon distances.
     collision_pairs : {"pursuit", "all"}
         Key of :data:`COLLISION_PAIRS`.
+    kernel : {"auto", "lanes", "member", "blocks"}
+        See :data:`KERNELS` and :func:`choose_kernel`.
+    threads : int or None
+        Worker threads (None: ``numba.get_num_threads()``).
 
     Returns
     -------
     RawBatch
     """
-    y0, c, bc = (np.ascontiguousarray(a, dtype=np.float64) for a in (states0, coef, beacon))
+    kernel = check_kernel("rk4", kernel)
+    nthreads = _check_threads(threads)
+    y0, folded, bc = _inputs(states0, coef, beacon)
     B, n = y0.shape[0], y0.shape[1]
+    if kernel == "auto":
+        kernel = _engine.choose_kernel("rk4", B, n, nthreads)
     steps = saved_steps(int(n_steps), int(save_every))
     frames = np.empty((steps.size, B, n, 3))
     status, stop, dist = np.empty(B, np.int64), np.empty(B, np.int64), np.empty(B)
     agents = np.empty((B, 2), dtype=np.int64)
-    pairs = COLLISION_PAIRS[collision_pairs](n)
     eps = float(collision_distance)
-    kernel = _rk4_serial if B == 1 else _rk4_parallel
     out = (frames, status, stop, agents, dist)
-    kernel(y0, c, bc, float(dt), int(n_steps), int(save_every), eps, pairs, out)
-    return RawBatch(steps, frames, status, stop, agents, dist)
+    extra = _extra_pairs(n, collision_pairs)
+    _engine.run_rk4(
+        kernel, y0, folded, bc, float(dt), int(n_steps), int(save_every), eps * eps, extra, out,
+        nthreads,
+    )  # fmt: skip
+    return RawBatch(
+        steps, frames, status, stop, agents, dist, stop * float(dt), kernel, {"nfev": 4 * stop}
+    )
+
+
+def dopri5_batch(
+    states0: npt.ArrayLike,
+    coef: npt.ArrayLike,
+    beacon: npt.ArrayLike,
+    *,
+    dt: float,
+    n_steps: int,
+    save_every: int = 1,
+    rtol: float = 1e-9,
+    atol: float = 1e-12,
+    collision_distance: float = 1e-3,
+    collision_pairs: str = "pursuit",
+    kernel: str = "auto",
+    threads: int | None = None,
+) -> RawBatch:
+    """Dormand-Prince 5(4) for B independent members, each with its own step control.
+
+    The members integrate from t0 to ``t0 + n_steps dt`` with steps chosen by the error
+    estimate; frames are the dense output on the grid of :func:`rk4_batch` (``dt`` and
+    ``save_every`` set the grid only). A colliding member stops at the time its guarded
+    distance crosses ``collision_distance`` (located on the dense output).
+
+    Parameters
+    ----------
+    states0, coef, beacon, dt, n_steps, save_every, collision_distance, collision_pairs
+        As in :func:`rk4_batch`.
+    rtol, atol : float
+        Relative and absolute tolerances of the local error, per component.
+    kernel : {"auto", "member"}
+    threads : int or None
+
+    Returns
+    -------
+    RawBatch
+        ``stop_step`` holds the number of accepted steps; ``stats`` the counters.
+    """
+    check_kernel("dopri5", kernel)
+    nthreads = _check_threads(threads)
+    y0, folded, bc = _inputs(states0, coef, beacon)
+    B, n = y0.shape[0], y0.shape[1]
+    steps = saved_steps(int(n_steps), int(save_every))
+    grid = steps * float(dt)
+    frames = np.empty((steps.size, B, n, 3))
+    status, stop_time, dist = np.empty(B, np.int64), np.empty(B), np.empty(B)
+    counts = np.empty((B, 3), dtype=np.int64)
+    agents = np.empty((B, 2), dtype=np.int64)
+    out = (frames, status, stop_time, counts, agents, dist)
+    extra = _extra_pairs(n, collision_pairs)
+    _engine.run_dopri5(
+        y0, folded, bc, grid, float(rtol), float(atol), float(collision_distance), extra, out,
+        nthreads,
+    )  # fmt: skip
+    stats = {"nfev": counts[:, 0], "accepted": counts[:, 1], "rejected": counts[:, 2]}
+    return RawBatch(
+        steps, frames, status, counts[:, 1].copy(), agents, dist, stop_time, "member", stats
+    )
 
 
 # -- one contract for every method ----------------------------------------------------------
@@ -286,6 +331,7 @@ class RunOptions:
 
     ``n_steps`` steps of ``dt`` span ``t_span``; the adaptive methods use ``dt`` and
     ``save_every`` only for the output grid, and ``rk4`` ignores ``rtol`` and ``atol``.
+    ``kernel`` is "auto" or one of ``KERNELS[method]`` (only "auto" for the scipy methods).
     """
 
     dt: float
@@ -295,6 +341,7 @@ class RunOptions:
     atol: float = 1e-12
     collision_distance: float = 1e-3
     collision_pairs: str = "pursuit"
+    kernel: str = "auto"
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -303,7 +350,8 @@ class MethodOutput:
 
     ``times`` (T,) and ``states`` (T, n, 3) end at ``stop_time``, the time of the last good
     state; ``agents`` (j = -1: the beacon) and ``distance`` describe the collision when
-    ``status == "collision"``; ``stats`` holds counters (``nfev``).
+    ``status == "collision"``; ``stats`` holds counters (``nfev``) and, for the compiled
+    methods, the ``kernel`` that ran.
     """
 
     times: FloatArray
@@ -316,6 +364,17 @@ class MethodOutput:
     stats: Mapping[str, Any] = dataclasses.field(default_factory=dict)
 
 
+def _one_member(raw: RawBatch, t0: float, dt: float) -> MethodOutput:
+    stop_time = t0 + float(raw.stop_time[0])
+    t, s = truncate_at_stop(t0 + raw.steps * dt, raw.states[:, 0], stop_time)
+    agents = (int(raw.agents[0, 0]), int(raw.agents[0, 1]))
+    status = STATUS_NAMES[int(raw.status[0])]
+    stats: dict[str, Any] = {k: int(v[0]) for k, v in raw.stats.items()}
+    stats["kernel"] = raw.kernel
+    message = "step size too small" if status == "failed" and "accepted" in raw.stats else ""
+    return MethodOutput(t, s, status, stop_time, agents, float(raw.distance[0]), message, stats)
+
+
 def _run_rk4(
     params: PursuitParams, initial: FloatArray, t0: float, opt: RunOptions
 ) -> MethodOutput:
@@ -323,13 +382,21 @@ def _run_rk4(
         initial[None], kernel_coefficients(params)[None], params.beacon[None], dt=opt.dt,
         n_steps=opt.n_steps, save_every=opt.save_every,
         collision_distance=opt.collision_distance, collision_pairs=opt.collision_pairs,
+        kernel=opt.kernel,
     )  # fmt: skip
-    stop_time = t0 + int(raw.stop_step[0]) * opt.dt
-    t, s = truncate_at_stop(t0 + raw.steps * opt.dt, raw.states[:, 0], stop_time)
-    agents = (int(raw.agents[0, 0]), int(raw.agents[0, 1]))
-    status = STATUS_NAMES[int(raw.status[0])]
-    stats = {"nfev": 4 * int(raw.stop_step[0])}
-    return MethodOutput(t, s, status, stop_time, agents, float(raw.distance[0]), stats=stats)
+    return _one_member(raw, t0, opt.dt)
+
+
+def _run_dopri5(
+    params: PursuitParams, initial: FloatArray, t0: float, opt: RunOptions
+) -> MethodOutput:
+    raw = dopri5_batch(
+        initial[None], kernel_coefficients(params)[None], params.beacon[None], dt=opt.dt,
+        n_steps=opt.n_steps, save_every=opt.save_every, rtol=opt.rtol, atol=opt.atol,
+        collision_distance=opt.collision_distance, collision_pairs=opt.collision_pairs,
+        kernel=opt.kernel,
+    )  # fmt: skip
+    return _one_member(raw, t0, opt.dt)
 
 
 def _closest(
@@ -396,6 +463,7 @@ def _run_scipy(
 
 METHODS: dict[str, Callable[[PursuitParams, FloatArray, float, RunOptions], MethodOutput]] = {
     "rk4": _run_rk4,
+    "dopri5": _run_dopri5,
     "dop853": functools.partial(_run_scipy, "DOP853"),
     "rk45": functools.partial(_run_scipy, "RK45"),
 }

@@ -3,8 +3,10 @@ r"""The one entry point: integrate `Explicit_MODEL` closed with `u_i_top_level`.
 :func:`simulate` runs one member with any method of
 :data:`~beaconpursuit.simulation.integrate.METHODS` and returns a
 :class:`~beaconpursuit.simulation.trajectory.Trajectory`; :func:`simulate_batch` advances many
-members (each with its own parameters) in one compiled RK4 call and returns a
-:class:`~beaconpursuit.simulation.trajectory.BatchResult`.
+members (each with its own parameters) in one compiled call, fixed-step RK4 or Dormand-Prince
+5(4) with per-member step control, and returns a
+:class:`~beaconpursuit.simulation.trajectory.BatchResult`. Both take ``kernel=`` to force one of
+the compiled kernels (:data:`~beaconpursuit.simulation.integrate.KERNELS`; default "auto").
 """
 
 from __future__ import annotations
@@ -21,12 +23,21 @@ from ..errors import CollisionError, IntegrationError, InvalidParameterError
 from ..params import PursuitParams
 from ..system.dynamics import kernel_coefficients
 from .initial import InitialCondition, as_initial
-from .integrate import COLLISION_PAIRS, FIXED_STEP_METHODS, METHODS, RunOptions, rk4_batch
+from .integrate import (
+    COLLISION_PAIRS,
+    FIXED_STEP_METHODS,
+    METHODS,
+    RunOptions,
+    check_kernel,
+    dopri5_batch,
+    rk4_batch,
+)
 from .trajectory import STATUS_NAMES, BatchResult, CollisionInfo, Trajectory, stop_message
 
 __all__ = ["simulate", "simulate_batch"]
 
 _STEP_RTOL = 1e-9  # t1 - t0 must be a whole number of steps dt to this relative tolerance
+_BATCH_METHODS = {"rk4": rk4_batch, "dopri5": dopri5_batch}
 
 
 def _positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
@@ -95,6 +106,15 @@ def _check_attrs(attrs: Any) -> dict[str, Any]:
     return dict(attrs)
 
 
+def _coefficients(plist: Sequence[PursuitParams]) -> npt.NDArray[np.float64]:
+    """Coefficient tables (B, n, 9), computed once per distinct parameter set."""
+    tables: dict[int, npt.NDArray[np.float64]] = {}
+    for p in plist:
+        if id(p) not in tables:
+            tables[id(p)] = kernel_coefficients(p)
+    return np.stack([tables[id(p)] for p in plist])
+
+
 def simulate(
     params: PursuitParams,
     initial: npt.ArrayLike | InitialCondition,
@@ -107,6 +127,7 @@ def simulate(
     atol: float = 1e-12,
     collision_distance: float = 1e-3,
     collision_pairs: str = "pursuit",
+    kernel: str = "auto",
     throw: bool = False,
     attrs: Mapping[str, Any] | None = None,
 ) -> Trajectory:
@@ -122,7 +143,7 @@ def simulate(
         ``(t0, t1)``, or ``t1`` with ``t0 = 0``; ``t1 - t0`` must be a whole number of ``dt``.
     method : str
         Key of :data:`~beaconpursuit.simulation.integrate.METHODS`: "rk4" (fixed step,
-        compiled), "dop853", "rk45" (adaptive, scipy).
+        compiled), "dopri5" (adaptive, compiled), "dop853", "rk45" (adaptive, scipy).
     dt : float
         Step of "rk4"; for every method the output grid is ``t0 + k * save_every * dt`` (and
         ``t1``).
@@ -135,6 +156,11 @@ def simulate(
     collision_pairs : {"pursuit", "all"}
         Guard the pursuit pairs (i, i+1) or every pair of agents; agent-beacon distances are
         always guarded.
+    kernel : str
+        "auto", or a compiled kernel of the method to force
+        (:data:`~beaconpursuit.simulation.integrate.KERNELS`: "lanes", "member", "blocks"
+        for "rk4"; "member" for "dopri5"); the scipy methods take only "auto". The kernel that
+        ran is recorded in ``settings["kernel"]``; every RK4 kernel gives the same bits.
     throw : bool
         Raise instead of returning a collision or failure status.
     attrs : Mapping or None
@@ -173,6 +199,7 @@ def simulate(
     atol = _positive("atol", atol)
     threshold = _positive("collision_distance", collision_distance, allow_zero=True)
     pairs = _check_pairs(collision_pairs)
+    kernel = check_kernel(method, kernel)
     if not isinstance(throw, bool):
         raise InvalidParameterError(f"`throw` must be True or False, got {throw!r}")
     t0, _, n_steps = _check_span(t_span, dt)
@@ -181,7 +208,7 @@ def simulate(
     if isinstance(initial, InitialCondition):
         extra = {"initial": initial.to_dict(), "seed": initial.seed, **extra}
 
-    options = RunOptions(dt, n_steps, save_every, rtol, atol, threshold, pairs)
+    options = RunOptions(dt, n_steps, save_every, rtol, atol, threshold, pairs, kernel)
     out = METHODS[method](params, y0, t0, options)
     settings = {
         "method": method,
@@ -217,13 +244,17 @@ def simulate_batch(
     initials: npt.ArrayLike,
     t_span: float | tuple[float, float],
     *,
+    method: str = "rk4",
     dt: float = 0.01,
     save_every: int = 1,
+    rtol: float = 1e-9,
+    atol: float = 1e-12,
     collision_distance: float = 1e-3,
     collision_pairs: str = "pursuit",
+    kernel: str = "auto",
     attrs: Mapping[str, Any] | None = None,
 ) -> BatchResult:
-    """Advance B independent members with the compiled RK4 in one parallel call.
+    """Advance B independent members in one compiled call, on parallel threads.
 
     Parameters
     ----------
@@ -231,14 +262,23 @@ def simulate_batch(
         One set shared by every member, or one per member (all with the same n).
     initials : array_like, shape (B, n, 3)
         Initial states, each validated as in :func:`simulate`.
-    t_span, dt, save_every, collision_distance, collision_pairs, attrs
-        As in :func:`simulate`.
+    method : {"rk4", "dopri5"}
+        Fixed-step RK4, or Dormand-Prince 5(4) with each member's own step control
+        (accuracy set by ``rtol``, ``atol``; ``dt`` and ``save_every`` then set the output
+        grid only).
+    t_span, dt, save_every, rtol, atol, collision_distance, collision_pairs, kernel, attrs
+        As in :func:`simulate`. For "rk4", "auto" runs members innermost ("lanes") for
+        rings below 64 agents, a member per thread ("member") above, and shares one large
+        ring's steps among the threads ("blocks") from 20,000 agents when there are fewer
+        members than threads.
 
     Returns
     -------
     BatchResult
         Per-member status, stop time and closest approach; ``member(b)`` gives a
-        :class:`Trajectory`. Members never raise: a collision or failure is a status.
+        :class:`Trajectory`. Members never raise: a collision or failure is a status, and
+        the other members carry on. ``settings["kernel"]`` names the kernel that ran;
+        ``settings["nfev"]`` (and for "dopri5" ``"accepted"``, ``"rejected"``) are totals.
 
     Examples
     --------
@@ -267,35 +307,47 @@ def simulate_batch(
         raise InvalidParameterError(
             f"every member of `params` must have the same n, got {sorted({p.n for p in plist})}"
         )
+    if method not in _BATCH_METHODS:
+        raise InvalidParameterError(
+            f"`method` must be one of {sorted(_BATCH_METHODS)} for simulate_batch, got {method!r}"
+        )
     dt = _positive("dt", dt)
     save_every = _check_save_every(save_every)
+    rtol = _positive("rtol", rtol)
+    atol = _positive("atol", atol)
     threshold = _positive("collision_distance", collision_distance, allow_zero=True)
     pairs = _check_pairs(collision_pairs)
+    kernel = check_kernel(method, kernel)
     t0, _, n_steps = _check_span(t_span, dt)
     extra = _check_attrs(attrs)
     y0 = np.stack([as_initial(arr[b], n, beacon=plist[b].beacon) for b in range(B)])
-    coef = np.stack([kernel_coefficients(p) for p in plist])
+    coef = _coefficients(plist)
     beacon = np.stack([p.beacon for p in plist])
-    raw = rk4_batch(
-        y0, coef, beacon, dt=dt, n_steps=n_steps, save_every=save_every,
-        collision_distance=threshold, collision_pairs=pairs,
-    )  # fmt: skip
+    common = {
+        "dt": dt, "n_steps": n_steps, "save_every": save_every,
+        "collision_distance": threshold, "collision_pairs": pairs, "kernel": kernel,
+    }  # fmt: skip
+    adaptive = method == "dopri5"
+    tolerances = {"rtol": rtol, "atol": atol} if adaptive else {}
+    raw = _BATCH_METHODS[method](y0, coef, beacon, **common, **tolerances)
     settings = {
-        "method": "rk4",
+        "method": method,
         "dt": dt,
         "save_every": save_every,
-        "rtol": None,
-        "atol": None,
+        "rtol": rtol if adaptive else None,
+        "atol": atol if adaptive else None,
         "collision_distance": threshold,
         "collision_pairs": pairs,
         "n_steps": n_steps,
-        "fixed_step": True,
+        "fixed_step": not adaptive,
+        "kernel": raw.kernel,
+        **{name: int(np.sum(v)) for name, v in raw.stats.items()},
     }
     return BatchResult(
         times=t0 + raw.steps * dt,
         states=raw.states,
         status=np.array([STATUS_NAMES[int(s)] for s in raw.status]),
-        stop_time=t0 + raw.stop_step * dt,
+        stop_time=t0 + raw.stop_time,
         agents=raw.agents,
         distances=raw.distance,
         params=plist,

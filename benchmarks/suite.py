@@ -1,0 +1,564 @@
+"""Benchmark suite of the compiled simulation engine, with the machine measured in the same run.
+
+Run from a source checkout: ``python benchmarks/suite.py [--quick]`` (``beaconpursuit bench``
+calls :func:`main`). It prints
+
+1. the machine: peak flops of a compiled fused-multiply-add loop, square-root and division
+   throughput, copy bandwidth, on one thread and on all, and how busy the other processes
+   kept the CPUs meanwhile (the machine is shared: figures move with that);
+2. the operation counts of one RK4 agent-step, read from the kernels' own source
+   (``simulation/_kernel_math.py``, checked by ``tests/test_engine_kernels.py``), and the
+   machine limit they imply: the time of the flops at peak, or of the square roots and
+   divisions at their throughput, or of the bytes at the copy bandwidth, whichever is longest;
+3. one row per piece of work: agent-steps per second (agents x fixed steps of dt = 0.01 per
+   wall second; adaptive methods count the dt = 0.01 steps of simulated time they cover),
+   the ratio to a baseline run in the same process, the fraction of the machine limit, and
+   the target of issue 6 with its verdict;
+4. memory (peak resident set of a fresh process) and compile times (fresh process, empty
+   and then warm numba cache; ``import beaconpursuit`` must compile nothing).
+
+Rates are medians of repeats; ``spread`` is (max - min) / median of the repeats.
+``--quick`` runs smaller problems (about a minute); the full suite takes a few minutes.
+"""
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT / "src") not in sys.path:  # a source checkout without an installed package
+    sys.path.insert(0, str(ROOT / "src"))
+
+from beaconpursuit.params import PursuitParams  # noqa: E402
+from beaconpursuit.simulation import _kernel_math  # noqa: E402
+from beaconpursuit.simulation._kernels_large import BLOCK  # noqa: E402
+from beaconpursuit.simulation.initial import random_state, ring_state  # noqa: E402
+from beaconpursuit.simulation.integrate import dopri5_batch, rk4_batch  # noqa: E402
+from beaconpursuit.simulation.simulate import simulate  # noqa: E402
+from beaconpursuit.system.dynamics import kernel_coefficients, member_field  # noqa: E402
+
+DT = 0.01
+ALPHA = np.array([np.pi / 6] * 3 + [np.pi / 7] * 3 + [np.pi / 8] * 4)
+FIG2 = PursuitParams.from_common(10, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=ALPHA)
+
+
+# -- the machine -------------------------------------------------------------------------------
+@nb.njit(nogil=True, fastmath={"contract"}, cache=True)
+def _fma_loop(reps):  # pragma: no cover - compiled
+    x = np.empty(64)
+    for k in range(64):
+        x[k] = 1.0 + k * 1e-3
+    for _ in range(reps):
+        for k in range(64):
+            x[k] = x[k] * 0.999999 + 1e-7
+    return x.sum()
+
+
+@nb.njit(nogil=True, cache=True, error_model="numpy")
+def _sqrt_loop(reps):  # pragma: no cover - compiled
+    x = np.empty(64)
+    acc = np.zeros(64)
+    for k in range(64):
+        x[k] = 1.0 + k * 1e-3
+    for _ in range(reps):
+        for k in range(64):
+            acc[k] += np.sqrt(x[k] + acc[k] * 1e-30)
+    return acc.sum()
+
+
+@nb.njit(nogil=True, cache=True, error_model="numpy")
+def _div_loop(reps):  # pragma: no cover - compiled
+    x = np.empty(64)
+    acc = np.zeros(64)
+    for k in range(64):
+        x[k] = 1.0 + k * 1e-3
+    for _ in range(reps):
+        for k in range(64):
+            acc[k] += 1.0 / (x[k] + acc[k] * 1e-30)
+    return acc.sum()
+
+
+@nb.njit(nogil=True, cache=True)
+def _copy(src, dst, lo, hi):  # pragma: no cover - compiled
+    for i in range(lo, hi):
+        dst[i] = src[i]
+
+
+def _on_threads(fn: Callable[[int], object], threads: int) -> float:
+    """Wall time of fn(k) run on ``threads`` threads at once, k = 0..threads-1."""
+    workers = [threading.Thread(target=fn, args=(k,)) for k in range(threads)]
+    t = time.perf_counter()
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    return time.perf_counter() - t
+
+
+def _best(fn: Callable[[], float], repeats: int) -> float:
+    return min(fn() for _ in range(repeats))
+
+
+@dataclass
+class Machine:
+    threads: int
+    flops: dict[int, float]  # threads -> flop/s
+    sqrt: dict[int, float]
+    div: dict[int, float]
+    copy: dict[int, float]  # threads -> bytes/s (read + write)
+
+
+def measure_machine(threads: int, quick: bool) -> Machine:
+    reps = 400_000 if quick else 2_000_000
+    for loop in (_fma_loop, _sqrt_loop, _div_loop):
+        loop(10)
+    n = 2**24 if quick else 2**26
+    src, dst = np.ones(n), np.empty(n)
+    _copy(src, dst, 0, 10)
+    out = Machine(threads, {}, {}, {}, {})
+    r = reps // 8
+    loops = ((_fma_loop, reps, 128 * reps, out.flops), (_sqrt_loop, r, 64 * r, out.sqrt),
+             (_div_loop, r, 64 * r, out.div))  # fmt: skip
+    for t in sorted({1, threads}):
+        for loop, count, ops, store in loops:
+
+            def run(k: int, loop=loop, count=count) -> None:
+                loop(count)
+
+            store[t] = ops * t / _best(lambda t=t, run=run: _on_threads(run, t), 3)
+
+        def copy(k: int, t: int = t) -> None:
+            _copy(src, dst, n * k // t, n * (k + 1) // t)
+
+        _on_threads(copy, t)  # first touch of the pages on this split
+        out.copy[t] = 2 * src.nbytes / _best(lambda t=t: _on_threads(copy, t), 3)
+    return out
+
+
+class CpuShare:
+    """CPU time the other processes used while the suite ran, in cores (from /proc/stat)."""
+
+    def __init__(self) -> None:
+        self._start = self._read()
+
+    @staticmethod
+    def _read() -> tuple[float, float, float] | None:
+        try:
+            fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]
+        except OSError:
+            return None
+        ticks = [int(v) for v in fields]
+        hz = os.sysconf("SC_CLK_TCK")
+        busy = (sum(ticks) - ticks[3] - ticks[4]) / hz  # all but idle and iowait
+        own = sum(os.times()[:4])
+        return busy, own, time.monotonic()
+
+    def others(self) -> float | None:
+        end = self._read()
+        if self._start is None or end is None:
+            return None
+        busy, own, wall = (e - s for e, s in zip(end, self._start, strict=True))
+        return max(0.0, (busy - own) / wall)
+
+
+# -- operation counts --------------------------------------------------------------------------
+def agent_step_counts() -> dict[str, int]:
+    """Operations of one RK4 agent-step in the compiled kernels.
+
+    Four field evaluations (`agent_rate`) and four sines and cosines of a stage heading; the
+    stage updates (stage 1: y + h k; 2 and 3: acc + 2 k and y + h k; 4: y + h/6 (acc + k),
+    3 components each: 39 flops); the guard (two swept distances and two fraction compares,
+    2 multiplications each).
+    """
+    f = _kernel_math.FLOPS
+    law = 4 * f["agent_rate"]["flops"] + 39
+    trig = 4 * f["sincos"]["flops"]
+    guard = 2 * f["sweep_min2"]["flops"] + 4
+    return {
+        "law_rk4": law,
+        "trig": trig,
+        "guard": guard,
+        "flops": law + trig + guard,
+        "sqrt": 4 * f["agent_rate"]["sqrt"],
+        "div": 4 * f["agent_rate"]["div"],
+    }
+
+
+# Bytes a "blocks" agent-step moves when the ring is not cache resident: the state read and
+# written (3 doubles each, plus a write-allocate read) and the block-arranged coefficients
+# (7 rows of _ROW = 160 entries per BLOCK = 128 agents).
+BYTES_PER_AGENT_STEP = 8 * (3 + 3 + 3 + 7 * 160 / BLOCK)
+
+
+def limit(machine: Machine, threads: int, counts: dict[str, int], memory: bool) -> float:
+    """Agent-steps per second at the machine limit on ``threads`` threads."""
+    t_flops = counts["flops"] / machine.flops[threads]
+    t_div = counts["sqrt"] / machine.sqrt[threads] + counts["div"] / machine.div[threads]
+    t_mem = BYTES_PER_AGENT_STEP / machine.copy[threads] if memory else 0.0
+    return 1.0 / max(t_flops, t_div, t_mem)
+
+
+# -- timing helpers ----------------------------------------------------------------------------
+def timed(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
+    """(median wall seconds, spread = (max - min) / median) over ``repeats`` calls."""
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    med = statistics.median(times)
+    return med, (max(times) - min(times)) / med
+
+
+def load_reference():
+    spec = importlib.util.spec_from_file_location("bench_reference", ROOT / "tests/reference.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["bench_reference"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def scipy_run(method: str, params: PursuitParams, y0: np.ndarray, T: float) -> None:
+    """solve_ivp on the compiled field, output on the dt grid, no events (the lean call)."""
+    from scipy.integrate import solve_ivp
+
+    n = params.n
+    coef = kernel_coefficients(params)
+    bx, by = float(params.beacon[0]), float(params.beacon[1])
+    trig = np.empty((n, 2))
+
+    def fun(t: float, y: np.ndarray) -> np.ndarray:
+        out = np.empty((n, 3))
+        member_field(y.reshape(n, 3), coef, bx, by, trig, out)
+        return out.reshape(-1)
+
+    grid = np.linspace(0.0, T, round(T / DT) + 1)
+    sol = solve_ivp(fun, (0.0, T), y0.reshape(-1), method=method, t_eval=grid, rtol=1e-6, atol=1e-9)
+    assert sol.status == 0, sol.message
+
+
+@dataclass
+class Row:
+    work: str
+    kernel: str
+    rate: float
+    spread: float
+    baseline: str = ""
+    ratio: float | None = None
+    limit: float | None = None
+    target: float | None = None
+    note: str = ""
+
+    def verdict(self) -> str:
+        if self.target is None:
+            return ""
+        return "met" if self.rate >= self.target else "MISSED"
+
+
+def print_rows(rows: list[Row]) -> None:
+    print(
+        f"  {'work':<38} {'kernel':<7} {'agent-steps/s':>13} {'spread':>6}  {'x baseline':<26}"
+        f" {'% limit':>7}  {'target':>8} verdict"
+    )
+    for r in rows:
+        ratio = f"{r.ratio:9.1f}x {r.baseline}" if r.ratio is not None else ""
+        lim = f"{100 * r.rate / r.limit:6.0f}%" if r.limit else ""
+        tgt = f"{r.target:8.1e}" if r.target else ""
+        print(
+            f"  {r.work:<38} {r.kernel:<7} {r.rate:13.3e} {100 * r.spread:5.0f}%  {ratio:<26}"
+            f" {lim:>7}  {tgt:>8} {r.verdict()}"
+        )
+        if r.note:
+            print(f"  {'':<38} {r.note}")
+
+
+# -- the work ----------------------------------------------------------------------------------
+def ensemble(ref, quick: bool, lim: float) -> list[Row]:
+    B, T = (2000, 5.0) if quick else (10_000, 20.0)
+    steps = round(T / DT)
+    y0 = np.stack([random_state(10, seed=s, radius=3.0) for s in range(B)])
+    coef = np.broadcast_to(kernel_coefficients(FIG2), (B, 10, 9))
+    beacon = np.zeros((B, 2))
+    rows = []
+    reps = 3 if quick else 5
+    work = f"ensemble {B:,} x 10, T={T:g}"
+    rk4_batch(y0[:16], coef[:16], beacon[:16], dt=DT, n_steps=2)
+    for kernel in ("auto", "member"):
+        wall, spread = timed(
+            lambda k=kernel: rk4_batch(
+                y0, coef, beacon, dt=DT, n_steps=steps, save_every=100, kernel=k
+            ),
+            reps if kernel == "auto" else 1 + reps // 2,
+        )
+        rows.append(
+            Row(
+                work,
+                "lanes" if kernel == "auto" else kernel,
+                B * 10 * steps / wall,
+                spread,
+                limit=lim,
+            )
+        )
+    per_run = B / (B * 10 * steps / rows[0].rate)  # runs per second
+    ref_steps = 10 if quick else 20
+    wall, spread = timed(lambda: ref.rk4(y0, FIG2, DT, ref_steps, save_every=ref_steps), 3)
+    numpy_rate = B * 10 * ref_steps / wall
+    few = 2 if quick else 3
+    wall, _ = timed(lambda: [scipy_run("RK45", FIG2, y0[b], T) for b in range(few)], 1)
+    scipy_runs = few / wall
+    rows[0].baseline, rows[0].ratio = "numpy ref (batched)", rows[0].rate / numpy_rate
+    rows[0].target = 1.5e8
+    rows[0].note = (
+        f"per run: {1e3 / per_run:.3f} ms vs scipy RK45 rtol 1e-6 {1e3 / scipy_runs:.1f} ms = "
+        f"{per_run / scipy_runs:.0f}x (target 1000x); numpy reference {numpy_rate:.3e} "
+        f"agent-steps/s ({ref_steps} steps) = {rows[0].ratio:.1f}x (target 20x)"
+    )
+    rows[1].baseline, rows[1].ratio = "lanes", rows[1].rate / rows[0].rate
+    return rows
+
+
+def adaptive(quick: bool) -> list[Row]:
+    B, T = (200, 5.0) if quick else (1000, 20.0)
+    steps = round(T / DT)
+    y0 = np.stack([random_state(10, seed=s, radius=3.0) for s in range(B)])
+    coef = np.broadcast_to(kernel_coefficients(FIG2), (B, 10, 9))
+    beacon = np.zeros((B, 2))
+    opts = {"dt": DT, "n_steps": steps, "save_every": 100, "rtol": 1e-6, "atol": 1e-9}
+    dopri5_batch(y0[:2], coef[:2], beacon[:2], **{**opts, "n_steps": 10})
+    wall, spread = timed(lambda: dopri5_batch(y0, coef, beacon, **opts), 3)
+    rate = B * 10 * steps / wall
+    few = 2 if quick else 3
+    wall_s, _ = timed(lambda: [scipy_run("DOP853", FIG2, y0[b], T) for b in range(few)], 1)
+    scipy_rate = few * 10 * steps / wall_s
+    # accuracy of both against a tight run, on the first member
+    tight = simulate(FIG2, y0[0], T, method="dop853", dt=1.0, rtol=1e-12, atol=1e-12).final_state
+    ours = simulate(FIG2, y0[0], T, method="dopri5", dt=1.0, rtol=1e-6, atol=1e-9).final_state
+    theirs = simulate(FIG2, y0[0], T, method="dop853", dt=1.0, rtol=1e-6, atol=1e-9).final_state
+    note = (
+        f"per run {1e3 * wall / B:.3f} ms vs scipy DOP853 {1e3 * wall_s / few:.1f} ms; final-state "
+        f"error vs rtol 1e-12: dopri5 {np.abs(ours - tight).max():.1e}, DOP853 "
+        f"{np.abs(theirs - tight).max():.1e}"
+    )
+    work = f"dopri5 {B:,} x 10, T={T:g}, rtol 1e-6"
+    return [
+        Row(work, "member", rate, spread, "scipy DOP853 rtol 1e-6", rate / scipy_rate, note=note)
+    ]
+
+
+def single_small(quick: bool, lim1: float) -> list[Row]:
+    y0 = random_state(10, seed=0, radius=3.0)
+    simulate(FIG2, y0, 1.0)
+    wall, spread = timed(lambda: simulate(FIG2, y0, 200.0, dt=DT), 5 if quick else 9)
+    rate = 10 * 20_000 / wall
+    note = f"simulate(T=200, every step saved): {1e3 * wall:.1f} ms, serial (no threads)"
+    return [
+        Row("single run n=10 (Figure 2)", "member", rate, spread, limit=lim1, target=2e7, note=note)
+    ]
+
+
+def single_large(quick: bool, lim: float, lim_mem: float) -> list[Row]:
+    rows = []
+    sizes = ((100_000, 20),) if quick else ((100_000, 100), (1_000_000, 30))
+    for n, steps in sizes:
+        p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=0.3 * np.pi / n)
+        y0 = ring_state(n, n / (2 * np.pi), jitter=0.01, seed=1)[None]
+        coef = kernel_coefficients(p)[None]
+        rk4_batch(y0, coef, p.beacon[None], dt=DT, n_steps=1)
+        base = None
+        for kernel in ("auto", "member"):
+
+            def call(k=kernel, y0=y0, coef=coef, beacon=p.beacon[None], steps=steps) -> None:
+                rk4_batch(y0, coef, beacon, dt=DT, n_steps=steps, save_every=steps, kernel=k)
+
+            wall, spread = timed(call, 3)
+            rate = n * steps / wall
+            row = Row(f"single run n={n:,}", "blocks" if kernel == "auto" else kernel, rate, spread)
+            row.limit = lim_mem if n > 200_000 else lim
+            if base is None:
+                row.target, base = 1.5e8, rate
+            else:
+                row.baseline, row.ratio = "blocks", rate / base
+            rows.append(row)
+    return rows
+
+
+_MEMORY = textwrap.dedent(
+    """
+    import json, resource, sys
+    import numpy as np
+    from beaconpursuit.params import PursuitParams
+    from beaconpursuit.simulation.initial import ring_state
+    from beaconpursuit.simulation.integrate import rk4_batch
+    from beaconpursuit.simulation.simulate import simulate
+    from beaconpursuit.system.dynamics import kernel_coefficients
+    n, every, how = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+    p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=0.3 * np.pi / n)
+    y0 = ring_state(n, n / (2 * np.pi), jitter=0.01, seed=1)
+    if how == "engine":
+        raw = rk4_batch(y0[None], kernel_coefficients(p)[None], p.beacon[None], dt=0.01,
+                        n_steps=99 * every, save_every=every)
+        frames = raw.states.shape[0]
+    else:
+        frames = simulate(p, y0, 0.99 * every, dt=0.01, save_every=every).times.size
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    print(json.dumps({"frames": frames, "peak": peak}))
+    """
+)
+
+
+def memory(quick: bool) -> None:
+    n = 1_000_000
+    print(
+        f"\nmemory: n = {n:,}, 100 saved frames ({100 * n * 24 / 1e9:.2f} GB of frames), peak RSS"
+    )
+    for how in ("engine",) if quick else ("engine", "simulate"):
+        done = subprocess.run(
+            [sys.executable, "-c", _MEMORY, str(n), "1", how],
+            capture_output=True, text=True, check=True, env=_env(),
+        )  # fmt: skip
+        out = json.loads(done.stdout)
+        peak = out["peak"] / 1e9
+        what = "rk4_batch" if how == "engine" else "simulate() (Trajectory copies the frames)"
+        flag = "met" if peak < 4.0 else "MISSED"
+        print(f"  {what:<44} {out['frames']} frames, peak {peak:5.2f} GB   target < 4 GB: {flag}")
+
+
+_COMPILE = textwrap.dedent(
+    """
+    import time
+    t = time.perf_counter()
+    import beaconpursuit
+    t_import = time.perf_counter() - t
+    import sys
+    import numpy as np
+    from numba.core.registry import CPUDispatcher
+    from beaconpursuit.params import PursuitParams
+    from beaconpursuit.simulation.initial import ring_state
+    from beaconpursuit.simulation.integrate import dopri5_batch, rk4_batch
+    from beaconpursuit.system.dynamics import kernel_coefficients
+    ours = [m for m in list(sys.modules.values())
+            if getattr(m, "__name__", "").startswith("beaconpursuit")]
+    compiled = sum(1 for m in ours for obj in vars(m).values()
+                   if isinstance(obj, CPUDispatcher) and obj.signatures)
+    times = {}
+    for label, n, size, kernel in (("lanes", 4, 3, "lanes"), ("member ring", 4, 1, "member"),
+                                   ("member blocks", 200, 1, "member"),
+                                   ("blocks", 200, 1, "blocks"), ("dopri5", 4, 1, "dopri5")):
+        p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5)
+        y0 = np.stack([ring_state(n, 1.0 + b) for b in range(size)])
+        coef, beacon = np.stack([kernel_coefficients(p)] * size), np.zeros((size, 2))
+        t = time.perf_counter()
+        if kernel == "dopri5":
+            dopri5_batch(y0, coef, beacon, dt=0.01, n_steps=2)
+        else:
+            rk4_batch(y0, coef, beacon, dt=0.01, n_steps=2, kernel=kernel, threads=2)
+        times[label] = time.perf_counter() - t
+    print(t_import, compiled, *times.values(), sep=" ")
+    print(*times, sep="|")
+    """
+)
+
+
+def _env(**extra: str) -> dict[str, str]:
+    path = os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")])
+    return {**os.environ, "PYTHONPATH": path, **extra}
+
+
+def compile_times(quick: bool) -> None:
+    print("\ncompile: fresh process; first use of each kernel (seconds)")
+    with tempfile.TemporaryDirectory() as cache:
+        labels = ("empty numba cache", "warm numba cache")
+        for label in labels[1:] if quick else labels:
+            # the quick suite measures the checkout's own cache, warmed above
+            env = _env() if quick else _env(NUMBA_CACHE_DIR=cache)
+            out = subprocess.run(
+                [sys.executable, "-c", _COMPILE], env=env, capture_output=True, text=True,
+                check=True,
+            ).stdout.splitlines()  # fmt: skip
+            values = [float(v) for v in out[0].split()]
+            names = out[1].split("|")
+            parts = "  ".join(f"{k} {v:.2f}" for k, v in zip(names, values[2:], strict=True))
+            total = sum(values[2:])
+            target = 10.0 if label.startswith("empty") else 0.5
+            flag = "met" if total <= target else "MISSED"
+            print(f"  {label:<18} import {values[0]:.2f} ({int(values[1])} compiled)  {parts}")
+            print(f"  {'':<18} total {total:.2f} s, target <= {target:g} s: {flag}")
+
+
+# -- main --------------------------------------------------------------------------------------
+def main(argv: list[str] | None = None) -> int:
+    """Run the suite and print the table; returns 0."""
+    parser = argparse.ArgumentParser(prog="beaconpursuit bench", description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="smaller problems, about a minute")
+    args = parser.parse_args(argv)
+    quick = args.quick
+    start = time.perf_counter()
+    share = CpuShare()
+    threads = nb.get_num_threads()
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    print(
+        f"beaconpursuit engine benchmark{' (quick)' if quick else ''}: {cpu}, "
+        f"{os.cpu_count()} CPUs, {threads} threads; numba {nb.__version__}, numpy "
+        f"{np.__version__}, Python {platform.python_version()}"
+    )
+    m = measure_machine(threads, quick)
+    print("\nmachine (measured now):")
+    for t in sorted(m.flops):
+        print(
+            f"  {t} thread{'s' if t > 1 else ' '}  FMA {m.flops[t] / 1e9:6.1f} Gflop/s   sqrt "
+            f"{m.sqrt[t] / 1e9:5.2f} G/s   div {m.div[t] / 1e9:5.2f} G/s   copy "
+            f"{m.copy[t] / 1e9:5.1f} GB/s (read + write)"
+        )
+    counts = agent_step_counts()
+    lim, lim1 = limit(m, threads, counts, False), limit(m, 1, counts, False)
+    lim_mem = limit(m, threads, counts, True)
+    print(
+        f"\none RK4 agent-step: {counts['flops']} flops ({counts['law_rk4']} law and RK4 "
+        f"updates, {counts['trig']} sine/cosine, {counts['guard']} guard), {counts['sqrt']} "
+        f"square roots, {counts['div']} divisions, {BYTES_PER_AGENT_STEP:.0f} bytes when not "
+        f"cache resident"
+    )
+    print(
+        f"machine limit: {lim:.3e} agent-steps/s on {threads} threads ({lim1:.3e} on one; "
+        f"{lim_mem:.3e} when memory bound)"
+    )
+    ref = load_reference()
+    rows = ensemble(ref, quick, lim)
+    rows += adaptive(quick)
+    rows += single_small(quick, lim1)
+    rows += single_large(quick, lim, lim_mem)
+    print()
+    print_rows(rows)
+    memory(quick)
+    compile_times(quick)
+    others = share.others()
+    busy = "unknown" if others is None else f"{others:.2f} of {os.cpu_count()} CPUs"
+    print(f"\nother processes kept {busy} busy on average during the suite")
+    print(f"suite wall time {time.perf_counter() - start:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

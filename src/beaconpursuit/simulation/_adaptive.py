@@ -1,0 +1,395 @@
+r"""Dormand-Prince 5(4) with per-member step control, compiled (private; method "dopri5").
+
+Each member runs its own adaptive loop (one member per thread at a time), with the classical
+pair of Dormand and Prince (Hairer, Norsett and Wanner, *Solving ODEs I*, Sec. II.5): seven
+stages, the last evaluated at the new state (first same as last), a fifth-order solution, an
+embedded fourth-order error estimate, and the free-parameter dense output of order four that
+scipy's ``RK45`` uses. Step control follows scipy: error norm the RMS of
+err / (atol + rtol max(|y|, |y_new|)), safety 0.9, factors clipped to [0.2, 10] (at most 1
+right after a rejection), first step by Hairer's heuristic. Non-finite trial steps are
+rejected like too large ones; a step below 10 eps |t| fails the member.
+
+The field is :func:`~._kernels_large.field_ring` (vectorised over agents), so this kernel
+shares its arithmetic with the RK4 kernels.
+
+Guard. A collision is possible within a step only if a guarded distance at one of its ends
+is below the threshold plus half the distance the pair can close in the step (speeds are
+constant, so |d/dt (r_j - r_i)| <= nu_i + nu_j). Only then the step is resampled at 16
+points of the dense output: a sample inside the threshold is narrowed by bisection to the
+time the distance crosses it, which is where the member stops (the event of scipy's
+methods); a straight segment between two samples that dips inside (agents passing each other
+between samples) is resampled the same way, up to three levels deeper. So agents cannot pass
+through each other unseen, which scipy's event on the point distance can miss. The closest
+approach reported is the smallest distance along the straight segments between step ends.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ._kernel_math import sweep_min2
+from ._kernels_large import SCRATCH, arrange, field_ring, save_rows
+
+__all__ = ["dopri5_members"]
+
+_A21 = 1 / 5
+_A31, _A32 = 3 / 40, 9 / 40
+_A41, _A42, _A43 = 44 / 45, -56 / 15, 32 / 9
+_A51, _A52, _A53, _A54 = 19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729
+_A61, _A62, _A63, _A64, _A65 = 9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656
+_B1, _B3, _B4, _B5, _B6 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
+_E1, _E3, _E4, _E5, _E6, _E7 = (
+    -71 / 57600, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40,
+)  # fmt: skip
+# Dense output y(t + theta h) = y + h sum_j K_j theta (P_j0 + theta (P_j1 + theta (...))).
+_P10, _P11, _P12, _P13 = (
+    1.0, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432,
+)  # fmt: skip
+_P31, _P32, _P33 = 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799
+_P41, _P42, _P43 = -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072
+_P51, _P52, _P53 = (
+    127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632,
+)  # fmt: skip
+_P61, _P62, _P63 = -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844
+_P71, _P72, _P73 = 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
+_SAMPLES = 16
+_EPS = 2.220446049250313e-16
+_BIG = 1.7976931348623157e308
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _stages(y, k, h, sc, cf, bx, by, yn, tmp):  # pragma: no cover - compiled
+    """Stages 2-7 of a step h from y with k[0] = f(y): the fifth-order state into yn and
+    k[6] = f(yn). States are rows (3, n), k (7, 3, n); tmp is scratch."""
+    yf, tf, nf = y.reshape(-1), tmp.reshape(-1), yn.reshape(-1)
+    k0, k1, k2, k3, k4 = (
+        k[0].reshape(-1),
+        k[1].reshape(-1),
+        k[2].reshape(-1),
+        k[3].reshape(-1),
+        k[4].reshape(-1),
+    )
+    k5 = k[5].reshape(-1)
+    N = yf.size
+    for q in range(N):
+        tf[q] = yf[q] + h * (_A21 * k0[q])
+    field_ring(sc, tmp, cf, bx, by, k[1])
+    for q in range(N):
+        tf[q] = yf[q] + h * (_A31 * k0[q] + _A32 * k1[q])
+    field_ring(sc, tmp, cf, bx, by, k[2])
+    for q in range(N):
+        tf[q] = yf[q] + h * (_A41 * k0[q] + _A42 * k1[q] + _A43 * k2[q])
+    field_ring(sc, tmp, cf, bx, by, k[3])
+    for q in range(N):
+        tf[q] = yf[q] + h * (_A51 * k0[q] + _A52 * k1[q] + _A53 * k2[q] + _A54 * k3[q])
+    field_ring(sc, tmp, cf, bx, by, k[4])
+    for q in range(N):
+        tf[q] = yf[q] + h * (
+            _A61 * k0[q] + _A62 * k1[q] + _A63 * k2[q] + _A64 * k3[q] + _A65 * k4[q]
+        )
+    field_ring(sc, tmp, cf, bx, by, k[5])
+    for q in range(N):
+        nf[q] = yf[q] + h * (_B1 * k0[q] + _B3 * k2[q] + _B4 * k3[q] + _B5 * k4[q] + _B6 * k5[q])
+    field_ring(sc, yn, cf, bx, by, k[6])
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _error_norm(y, yn, k, h, rtol, atol):  # pragma: no cover - compiled
+    """RMS of h sum_j E_j k_j / (atol + rtol max(|y|, |yn|)); inf if anything is not finite."""
+    yf, nf = y.reshape(-1), yn.reshape(-1)
+    k0, k2, k3 = k[0].reshape(-1), k[2].reshape(-1), k[3].reshape(-1)
+    k4, k5, k6 = k[4].reshape(-1), k[5].reshape(-1), k[6].reshape(-1)
+    acc = 0.0
+    for q in range(yf.size):
+        e = h * (_E1 * k0[q] + _E3 * k2[q] + _E4 * k3[q] + _E5 * k4[q] + _E6 * k5[q] + _E7 * k6[q])
+        s = atol + rtol * max(abs(yf[q]), abs(nf[q]))
+        acc += (e / s) ** 2
+    norm = math.sqrt(acc / yf.size)
+    return norm if abs(norm) <= _BIG else np.inf
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _dense(y, k, h, theta, out):  # pragma: no cover - compiled
+    """The dense output at t + theta h of the step from y with stages k, into out (3, n)."""
+    t = theta
+    b1 = t * (_P10 + t * (_P11 + t * (_P12 + t * _P13)))
+    b3 = t * t * (_P31 + t * (_P32 + t * _P33))
+    b4 = t * t * (_P41 + t * (_P42 + t * _P43))
+    b5 = t * t * (_P51 + t * (_P52 + t * _P53))
+    b6 = t * t * (_P61 + t * (_P62 + t * _P63))
+    b7 = t * t * (_P71 + t * (_P72 + t * _P73))
+    yf, of = y.reshape(-1), out.reshape(-1)
+    k0, k2, k3 = k[0].reshape(-1), k[2].reshape(-1), k[3].reshape(-1)
+    k4, k5, k6 = k[4].reshape(-1), k[5].reshape(-1), k[6].reshape(-1)
+    for q in range(yf.size):
+        of[q] = yf[q] + h * (
+            b1 * k0[q] + b3 * k2[q] + b4 * k3[q] + b5 * k4[q] + b6 * k5[q] + b7 * k6[q]
+        )
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _sweep(y0, y1, bx, by, extra):  # pragma: no cover - compiled
+    """Closest approach along the straight path y0 -> y1: (num, den, i, j), j = -1 beacon.
+
+    Candidates in the order of the RK4 kernels: beacon 0, pair (0, 1), ..., pair (n-1, 0),
+    then the pairs of ``extra``.
+    """
+    n = y0.shape[1]
+    bn, bd, bi, bj = np.inf, 1.0, -1, -1
+    for i in range(n):
+        num, den = sweep_min2(bx - y0[0, i], by - y0[1, i], bx - y1[0, i], by - y1[1, i])
+        if num * bd < bn * den:
+            bn, bd, bi, bj = num, den, i, -1
+        j = i + 1 if i + 1 < n else 0
+        num, den = sweep_min2(
+            y0[0, j] - y0[0, i], y0[1, j] - y0[1, i], y1[0, j] - y1[0, i], y1[1, j] - y1[1, i]
+        )
+        if num * bd < bn * den:
+            bn, bd, bi, bj = num, den, min(i, j), max(i, j)
+    for p in range(extra.shape[0]):
+        i, j = extra[p, 0], extra[p, 1]
+        num, den = sweep_min2(
+            y0[0, j] - y0[0, i], y0[1, j] - y0[1, i], y1[0, j] - y1[0, i], y1[1, j] - y1[1, i]
+        )
+        if num * bd < bn * den:
+            bn, bd, bi, bj = num, den, i, j
+    return bn, bd, bi, bj
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _may_meet(y0, y1, nu, h, bx, by, thr, extra):  # pragma: no cover - compiled
+    """False when no guarded distance can reach thr within the step (see the module notes)."""
+    n = y0.shape[1]
+    for i in range(n):
+        reach = thr + 0.5 * h * nu[i]
+        for ya in (y0, y1):
+            dx, dy = bx - ya[0, i], by - ya[1, i]
+            if dx * dx + dy * dy < reach * reach:
+                return True
+        j = i + 1 if i + 1 < n else 0
+        reach = thr + 0.5 * h * (nu[i] + nu[j])
+        for ya in (y0, y1):
+            dx, dy = ya[0, j] - ya[0, i], ya[1, j] - ya[1, i]
+            if dx * dx + dy * dy < reach * reach:
+                return True
+    for p in range(extra.shape[0]):
+        i, j = extra[p, 0], extra[p, 1]
+        reach = thr + 0.5 * h * (nu[i] + nu[j])
+        for ya in (y0, y1):
+            dx, dy = ya[0, j] - ya[0, i], ya[1, j] - ya[1, i]
+            if dx * dx + dy * dy < reach * reach:
+                return True
+    return False
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _locate(y, k, h, bx, by, thr2, extra, ya, yb):  # pragma: no cover - compiled
+    """Where in the step the guard first fires: (theta, num, den, i, j), theta < 0 if never.
+
+    The step is sampled at _SAMPLES points of the dense output. A sample inside the threshold
+    is narrowed by bisection to the crossing; a straight segment between two samples that
+    dips inside it (agents passing each other) is resampled the same way, three levels deep,
+    and if still no sample is inside, the member stops at the segment's start. The member's
+    last good state is left in ya.
+    """
+    lo, hi = 0.0, 1.0
+    sn, sd, si, sj = np.inf, 1.0, -1, -1
+    for _ in range(4):
+        prev = lo
+        _dense(y, k, h, prev, ya)
+        inside = False
+        for s in range(1, _SAMPLES + 1):
+            th = lo + (hi - lo) * s / _SAMPLES
+            _dense(y, k, h, th, yb)
+            pn, pd, _, _ = _sweep(yb, yb, bx, by, extra)
+            if pn < thr2 * pd:  # the distance crosses thr in (prev, th]: bisect on it
+                a, b = prev, th
+                for _ in range(60):
+                    mid = 0.5 * (a + b)
+                    if mid <= a or mid >= b:
+                        break
+                    _dense(y, k, h, mid, yb)
+                    mn, md, _, _ = _sweep(yb, yb, bx, by, extra)
+                    if mn < thr2 * md:
+                        b = mid
+                    else:
+                        a = mid
+                _dense(y, k, h, a, ya)
+                mn, md, mi, mj = _sweep(ya, ya, bx, by, extra)
+                return a, mn, md, mi, mj
+            sn, sd, si, sj = _sweep(ya, yb, bx, by, extra)
+            if sn < thr2 * sd:  # they pass each other between prev and th: look closer
+                lo, hi = prev, th
+                inside = True
+                break
+            ya[:] = yb
+            prev = th
+        if not inside:
+            return -1.0, np.inf, 1.0, -1, -1
+    _dense(y, k, h, lo, ya)
+    return lo, sn, sd, si, sj
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _first_step(y, f0, sc, cf, bx, by, t_end, rtol, atol, tmp, f1):  # pragma: no cover - compiled
+    """Hairer's heuristic for the first step (scipy's select_initial_step, order 4)."""
+    yf, ff, tf = y.reshape(-1), f0.reshape(-1), tmp.reshape(-1)
+    N = yf.size
+    d0, d1 = 0.0, 0.0
+    for q in range(N):
+        s = atol + abs(yf[q]) * rtol
+        d0 += (yf[q] / s) ** 2
+        d1 += (ff[q] / s) ** 2
+    d0, d1 = math.sqrt(d0 / N), math.sqrt(d1 / N)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, t_end)
+    for q in range(N):
+        tf[q] = yf[q] + h0 * ff[q]
+    field_ring(sc, tmp, cf, bx, by, f1)
+    f1f = f1.reshape(-1)
+    d2 = 0.0
+    for q in range(N):
+        s = atol + abs(yf[q]) * rtol
+        d2 += ((f1f[q] - ff[q]) / s) ** 2
+    d2 = math.sqrt(d2 / N) / h0
+    flat = d1 <= 1e-15 and d2 <= 1e-15
+    h1 = max(1e-6, h0 * 1e-3) if flat else (0.01 / max(d1, d2)) ** 0.2
+    return min(100 * h0, h1, t_end)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _run_member(
+    b,
+    y0,
+    coef,
+    beacon,
+    grid,
+    rtol,
+    atol,
+    thr,
+    extra,
+    frames,
+    status,
+    stop_time,
+    counts,
+    agents,
+    dist,
+):  # pragma: no cover - compiled
+    """One member from t = 0 to grid[-1]; frames on the grid (S,), times relative to t0."""
+    n = y0.shape[1]
+    cf = arrange(coef[b])
+    nu = coef[b][:, 0].copy()
+    bx, by = beacon[b, 0], beacon[b, 1]
+    thr2 = thr * thr
+    t_end = grid[-1]
+    sc = np.zeros(SCRATCH)
+    y = np.ascontiguousarray(y0[b].T)
+    yn = np.empty_like(y)
+    tmp = np.empty_like(y)
+    ya = np.empty_like(y)
+    yb = np.empty_like(y)
+    k = np.zeros((7, 3, n))
+    bn, bd, bi, bj = _sweep(y, y, bx, by, extra)
+    save_rows(y, n, frames, 0, b)
+    nfev, nacc, nrej = 0, 0, 0
+    t = 0.0
+    f = 1
+    s = 1 if bn < thr2 * bd else 0
+    h = 0.0
+    if s == 0:
+        field_ring(sc, y, cf, bx, by, k[0])
+        h = _first_step(y, k[0], sc, cf, bx, by, t_end, rtol, atol, tmp, k[1])
+        nfev += 2
+    rejected = False
+    while s == 0 and t < t_end:
+        h = min(h, t_end - t)
+        if h <= 10.0 * _EPS * max(abs(t), 1.0):
+            s = 2
+            break
+        _stages(y, k, h, sc, cf, bx, by, yn, tmp)
+        nfev += 6
+        err = _error_norm(y, yn, k, h, rtol, atol)
+        if not err <= 1.0:
+            nrej += 1
+            h *= max(_MIN_FACTOR, _SAFETY * err**-0.2) if err < np.inf else _MIN_FACTOR
+            rejected = True
+            continue
+        nacc += 1
+        t_new = t_end if t_end - t - h <= 4.0 * _EPS * t_end else t + h
+        theta = 2.0
+        if thr > 0.0 and _may_meet(y, yn, nu, h, bx, by, thr, extra):
+            theta, mn, md, mi, mj = _locate(y, k, h, bx, by, thr2, extra, ya, yb)
+            if theta >= 0.0:
+                s = 1
+                bn, bd, bi, bj = mn, md, mi, mj
+                t_new = t + theta * h
+        if s == 0:
+            sn, sd, si, sj = _sweep(y, yn, bx, by, extra)
+            if sn * bd < bn * sd:
+                bn, bd, bi, bj = sn, sd, si, sj
+        # frames on the grid that this step covers
+        while f < grid.size and grid[f] <= t_new:
+            th = (grid[f] - t) / h
+            if s == 1 and th >= theta:
+                save_rows(ya, n, frames, f, b)
+            elif s == 0 and grid[f] >= t_new:
+                save_rows(yn, n, frames, f, b)
+            else:
+                _dense(y, k, h, th, yb)
+                save_rows(yb, n, frames, f, b)
+            f += 1
+        if s == 1:
+            y[:] = ya
+            t = t_new
+            break
+        factor = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY * err**-0.2)
+        if rejected:
+            factor = min(1.0, factor)
+        rejected = False
+        y, yn = yn, y
+        k[0, :, :] = k[6]
+        t = t_new
+        h *= factor
+    for g in range(f, frames.shape[0]):
+        save_rows(y, n, frames, g, b)
+    status[b] = s
+    stop_time[b] = t
+    counts[b, 0], counts[b, 1], counts[b, 2] = nfev, nacc, nrej
+    agents[b, 0], agents[b, 1] = bi, bj
+    dist[b] = math.sqrt(bn / bd)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def dopri5_members(
+    b0,
+    b1,
+    y0,
+    coef,
+    beacon,
+    grid,
+    rtol,
+    atol,
+    thr,
+    extra,
+    frames,
+    status,
+    stop_time,
+    counts,
+    agents,
+    dist,
+):  # pragma: no cover - compiled
+    """Members b0 .. b1-1 (a thread's share of an ensemble).
+
+    y0 (B, n, 3), folded coef (B, n, 7), beacon (B, 2), grid (S,) output times from t0 = 0
+    (increasing, grid[0] = 0); writes frames (S, B, n, 3), status (B,), stop_time (B,),
+    counts (B, 3) = (nfev, accepted, rejected), agents (B, 2), dist (B,).
+    """
+    for b in range(b0, b1):
+        _run_member(
+            b, y0, coef, beacon, grid, rtol, atol, thr, extra, frames, status, stop_time,
+            counts, agents, dist,
+        )  # fmt: skip

@@ -1,0 +1,208 @@
+"""Kernel choice and the thread drivers of the compiled integrators (private).
+
+Every kernel is a ``nogil`` numba function over a range of units (groups of members, members
+or blocks of agents); the threads here are plain Python threads, so no numba threading layer
+is loaded and nothing is compiled for it. Work is split into more chunks than threads, so that
+a thread slowed by another process on a shared machine takes fewer of them.
+
+Kernels (``KERNELS[method]``):
+
+* ``"lanes"`` - RK4, members innermost in groups of LANES (``_kernels_small``): SIMD across
+  members, threads over groups. For ensembles of small rings.
+* ``"member"`` - RK4 (or Dormand-Prince 5(4)), one member at a time per thread, SIMD across
+  agents (``_kernels_large``, ``_adaptive``). For single runs and ensembles of larger rings.
+* ``"blocks"`` - RK4, one member at a time, each step's blocks of agents shared among
+  threads. For single runs of very large rings.
+
+:func:`choose_kernel` picks one from the ensemble size B and the ring size n; the thresholds
+come from ``benchmarks/suite.py`` on a 2-core machine.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import numba
+import numpy as np
+
+from ._adaptive import dopri5_members
+from ._kernels_large import (
+    BLOCK,
+    arrange,
+    guard_begin,
+    guard_step,
+    rk4_members,
+    rk4_part,
+    save_rows,
+    workspace,
+)
+from ._kernels_small import LANES, rk4_groups
+
+__all__ = [
+    "BLOCKS_MIN_N",
+    "KERNELS",
+    "LANES_MAX_N",
+    "choose_kernel",
+    "default_threads",
+    "run_dopri5",
+    "run_rk4",
+]
+
+KERNELS: dict[str, tuple[str, ...]] = {
+    "rk4": ("lanes", "member", "blocks"),
+    "dopri5": ("member",),
+}
+"""Compiled kernels of each method; ``kernel="auto"`` lets :func:`choose_kernel` pick."""
+
+LANES_MAX_N = 64
+"""Below this ring size an ensemble runs members innermost ("lanes")."""
+BLOCKS_MIN_N = 20_000
+"""From this ring size a run too small an ensemble to occupy the threads shares each step's
+blocks among them ("blocks"); below it, threads cost more than they bring."""
+
+
+def default_threads() -> int:
+    """Worker threads: numba's current count (``numba.set_num_threads``, ``NUMBA_NUM_THREADS``)."""
+    return int(numba.get_num_threads())
+
+
+def choose_kernel(method: str, size: int, n: int, threads: int) -> str:
+    """The kernel ``kernel="auto"`` runs for B = ``size`` members of n agents.
+
+    Examples
+    --------
+    >>> choose_kernel("rk4", 10_000, 10, 2), choose_kernel("rk4", 1, 10, 2)
+    ('lanes', 'member')
+    >>> choose_kernel("rk4", 1, 1_000_000, 2), choose_kernel("dopri5", 500, 10, 2)
+    ('blocks', 'member')
+    """
+    if method != "rk4":
+        return KERNELS[method][0]
+    if size > 1 and n < LANES_MAX_N:
+        return "lanes"
+    if threads > 1 and size < threads and n >= BLOCKS_MIN_N:
+        return "blocks"
+    return "member"
+
+
+def _split(units: int, threads: int) -> list[tuple[int, int]]:
+    parts = 1 if threads <= 1 else min(units, 4 * threads)
+    return [(units * p // parts, units * (p + 1) // parts) for p in range(parts)]
+
+
+def _over_threads(fn: Callable[..., None], units: int, threads: int, args: Sequence[Any]) -> None:
+    """fn(lo, hi, *args) over chunks of range(units), on up to ``threads`` threads."""
+    chunks = _split(units, threads)
+    if len(chunks) == 1:
+        fn(0, units, *args)
+        return
+    with ThreadPoolExecutor(max_workers=min(threads, len(chunks))) as pool:
+        for future in [pool.submit(fn, lo, hi, *args) for lo, hi in chunks]:
+            future.result()
+
+
+class _Team:
+    """Threads that run ``work(p)`` for p = 1..k each time the caller runs ``work(0)``.
+
+    Two barriers a round; the caller's thread takes part 0, so a round with one part costs
+    nothing. An exception in a worker is raised in the caller at the end of the round.
+    """
+
+    def __init__(self, work: Callable[[int], None], parts: int) -> None:
+        self._work = work
+        self._closing = False
+        self._errors: list[BaseException] = []
+        self._barrier = threading.Barrier(parts)
+        self._threads = [
+            threading.Thread(target=self._loop, args=(p,), daemon=True) for p in range(1, parts)
+        ]
+        for t in self._threads:
+            t.start()
+
+    def _loop(self, p: int) -> None:
+        while True:
+            self._barrier.wait()
+            if self._closing:
+                return
+            try:
+                self._work(p)
+            except BaseException as exc:  # re-raised by the caller
+                self._errors.append(exc)
+            self._barrier.wait()
+
+    def round(self) -> None:
+        if not self._threads:
+            self._work(0)
+            return
+        self._barrier.wait()
+        self._work(0)
+        self._barrier.wait()
+        if self._errors:
+            raise self._errors[0]
+
+    def close(self) -> None:
+        if self._threads:
+            self._closing = True
+            self._barrier.wait()
+            for t in self._threads:
+                t.join()
+
+
+def _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads):
+    """Members one after another; each step's blocks shared among ``threads`` threads."""
+    frames, status, stop, agents, dist = out
+    n = y0.shape[1]
+    blocks = -(-n // BLOCK)
+    parts = max(1, min(threads, blocks))
+    bounds = [(blocks * p // parts, blocks * (p + 1) // parts) for p in range(parts)]
+    scratch, res, g, best = workspace(n, parts)
+    for b in range(y0.shape[0]):
+        bufs = [np.ascontiguousarray(y0[b].T), np.empty((3, n))]
+        cfb, (bx, by) = arrange(coef[b]), (float(beacon[b, 0]), float(beacon[b, 1]))
+        best[:] = (np.inf, 1.0, -1.0, -1.0)
+
+        def work(p: int, bufs=bufs, cfb=cfb, bx=bx, by=by) -> None:
+            lo, hi = bounds[p]
+            rk4_part(scratch[p], bufs[0], bufs[1], cfb, lo, hi, bx, by, dt, res)
+
+        s = guard_begin(scratch[0], bufs[0], cfb, bx, by, extra, thr2, res, g, best)
+        save_rows(bufs[0], n, frames, 0, b)
+        frame, step = 1, 0
+        team = _Team(work, parts)
+        try:
+            while s == 0 and step < n_steps:
+                team.round()
+                s = guard_step(res, bufs[0], bufs[1], extra, thr2, g, best)
+                if s != 0:
+                    break
+                bufs.reverse()
+                step += 1
+                if step % every == 0 or step == n_steps:
+                    save_rows(bufs[0], n, frames, frame, b)
+                    frame += 1
+        finally:
+            team.close()
+        frames[frame:, b] = bufs[0].T
+        status[b], stop[b] = s, step
+        agents[b] = best[2:4].astype(np.int64)
+        dist[b] = np.sqrt(best[0] / best[1])
+
+
+def run_rk4(kernel, y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads) -> None:
+    """RK4 with a named kernel; arguments as ``rk4_groups`` (folded coef (B, n, 7))."""
+    args = (y0, coef, beacon, dt, n_steps, every, thr2, extra, *out)
+    if kernel == "lanes":
+        _over_threads(rk4_groups, -(-y0.shape[0] // LANES), threads, args)
+    elif kernel == "member":
+        _over_threads(rk4_members, y0.shape[0], threads, args)
+    else:
+        _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads)
+
+
+def run_dopri5(y0, coef, beacon, grid, rtol, atol, thr, extra, out, threads) -> None:
+    """Dormand-Prince 5(4); out = (frames, status, stop_time, counts (B, 3), agents, dist)."""
+    args = (y0, coef, beacon, grid, rtol, atol, thr, extra, *out)
+    _over_threads(dopri5_members, y0.shape[0], threads, args)

@@ -1,0 +1,176 @@
+r"""Scalar building blocks shared by every compiled integrator kernel (private).
+
+Each function here is branch-free straight-line arithmetic, so that the kernels that call it in
+their innermost loop (over members in ``_kernels_small``, over agents in ``_kernels_large``)
+vectorise: LLVM if-converts the selects and turns the loop into SIMD code. Nothing here calls
+libm, and no fast-math flag is set, so every kernel evaluates the same IEEE operations in the
+same order: the kernels agree bitwise with each other, whatever the vector width or the layout.
+
+* :func:`sincos` - sine and cosine of a heading, fdlibm-style (Cody-Waite reduction by pi/2
+  in three parts, minimax polynomials on [-pi/4, pi/4]); within 1 ulp of glibc for
+  |h| < 1e3 rad and 2 ulp up to 1e6 rad; beyond 2^20 pi/2 (1.6e6 rad) the reduction loses
+  bits (1e-8 absolute at 1e8 rad).
+* :func:`agent_rate` - the closed-loop field of one agent, `Explicit_MODEL` with
+  `u_i_top_level` written in the form `u_i_shape` with the folded coefficients of
+  :func:`folded_coefficients`.
+* :func:`sweep_min2` - the smallest squared distance along the straight segment between two
+  relative positions, as a fraction (num, den) so that no division or square root is needed.
+
+Numba's cache does not notice a change here in the kernels that inline these functions (they
+live in other files): delete ``simulation/__pycache__`` after editing this module.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .._types import FloatArray
+
+__all__ = [
+    "FLOPS",
+    "N_FOLDED",
+    "agent_rate",
+    "folded_coefficients",
+    "sincos",
+    "sweep_min2",
+]
+
+N_FOLDED = 7
+"""Columns of the folded coefficient table, see :func:`folded_coefficients`."""
+
+# Operation counts per call, checked against the source by tests/test_engine_kernels.py and
+# used by benchmarks/suite.py: flops are + - * and negations (compares and selects are not
+# counted), square roots and divisions apart.
+FLOPS: dict[str, dict[str, int]] = {
+    "sincos": {"flops": 52, "sqrt": 0, "div": 0},
+    "agent_rate": {"flops": 44, "sqrt": 2, "div": 1},
+    "sweep_min2": {"flops": 19, "sqrt": 0, "div": 0},
+}
+
+_TWO_OVER_PI = 0.6366197723675814
+_ROUND = 6755399441055744.0  # 1.5 * 2^52: x + _ROUND - _ROUND rounds x to the nearest integer
+# pi/2 in three 33-bit pieces (fdlibm's pio2_1, pio2_2, pio2_3): q * piece is exact for |q| < 2^20.
+_PIO2_1 = 1.57079632673412561417e00
+_PIO2_2 = 6.07710050630396597660e-11
+_PIO2_3 = 2.02226624871116645580e-21
+# fdlibm k_sin.c / k_cos.c minimax coefficients on [-pi/4, pi/4].
+_S1 = -1.66666666666666324348e-01
+_S2 = 8.33333333332248946124e-03
+_S3 = -1.98412698298579493134e-04
+_S4 = 2.75573137070700676789e-06
+_S5 = -2.50507602534068634195e-08
+_S6 = 1.58969099521155010221e-10
+_C1 = 4.16666666666666019037e-02
+_C2 = -1.38888888888741095749e-03
+_C3 = 2.48015872894767294178e-05
+_C4 = -2.75573143513906633035e-07
+_C5 = 2.08757232129817482790e-09
+_C6 = -1.13596475577881948265e-11
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def sincos(h):  # pragma: no cover - compiled
+    """(sin h, cos h) without libm: vectorisable, the same bits in scalar and SIMD code."""
+    q = (h * _TWO_OVER_PI + _ROUND) - _ROUND
+    r = ((h - q * _PIO2_1) - q * _PIO2_2) - q * _PIO2_3
+    # q mod 4, exactly, in {0, 1, 2, 3}: q / 4 - 3/8 is never a tie, so rounding is floor
+    quad = q - 4.0 * (((q * 0.25 - 0.375) + _ROUND) - _ROUND)
+    z = r * r
+    w = z * z
+    ps = _S2 + z * (_S3 + z * _S4) + z * w * (_S5 + z * _S6)
+    sr = r + z * r * (_S1 + z * ps)
+    pc = z * (_C1 + z * (_C2 + z * _C3)) + w * w * (_C4 + z * (_C5 + z * _C6))
+    hz = 0.5 * z
+    one_hz = 1.0 - hz
+    cr = one_hz + (((1.0 - one_hz) - hz) + z * pc)
+    odd = (quad == 1.0) | (quad == 3.0)
+    s = cr if odd else sr
+    c = sr if odd else cr
+    s = s if quad < 2.0 else -s
+    c = c if ((quad == 0.0) | (quad == 3.0)) else -c
+    return s, c
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def agent_rate(
+    xi, yi, si, ci, xj, yj, sj, cj, bx, by, p0, p1, p2, p3, p4, p5, p6
+):  # pragma: no cover - compiled
+    r"""Rates (dx/dt, dy/dt, dh/dt) of agent i that pursues j = i + 1.
+
+    With d = r_j - r_i, e = r_b - r_i and x_i = (c_i, s_i), y_i = (-s_i, c_i), `u_i_shape`
+    reads, for :math:`\rho_i = |d|`,
+
+    .. math::
+        \nu_i u_i = \frac{P_3 (y_i\cdot d) - P_4 (x_i\cdot d)}{\rho_i}
+          + \frac{P_5}{\rho_i^2}\big(y_i\cdot d + P_6 (d\times x_j)\big)
+          + \frac{P_1 (y_i\cdot e) - P_2 (x_i\cdot e)}{|e|}
+
+    (sin kappa_i = y_i.d/rho_i, cos kappa_i = x_i.d/rho_i, sin theta_{i+1} = (d x x_j)/rho_i),
+    with P as in :func:`folded_coefficients`. 44 flops, 2 square roots, 1 division.
+    """
+    dx = xj - xi
+    dy = yj - yi
+    ex = bx - xi
+    ey = by - yi
+    # One division for both reciprocals: the divider, not the adders, bounds this function.
+    rho = math.sqrt(dx * dx + dy * dy)
+    rho_b = math.sqrt(ex * ex + ey * ey)
+    both = 1.0 / (rho * rho_b)
+    inv = both * rho_b
+    invb = both * rho
+    a = ci * dy - si * dx
+    bk = ci * dx + si * dy
+    cth = sj * dx - cj * dy
+    ab = ci * ey - si * ex
+    bb = ci * ex + si * ey
+    pursuit = inv * (p3 * a - p4 * bk + p5 * inv * (a + p6 * cth))
+    beacon = invb * (p1 * ab - p2 * bb)
+    return p0 * ci, p0 * si, pursuit + beacon
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def sweep_min2(ax0, ay0, ax1, ay1):  # pragma: no cover - compiled
+    """Smallest |a(s)|^2, a(s) = a0 + s (a1 - a0), s in [0, 1], as (num, den), den > 0.
+
+    Inside the segment the distance to the line is |a0 x a1| / |a1 - a0|, free of the
+    cancellation of |a0|^2 - (a0.e)^2/|e|^2. 19 flops.
+    """
+    ex = ax1 - ax0
+    ey = ay1 - ay0
+    ee = ex * ex + ey * ey
+    t = -(ax0 * ex + ay0 * ey)
+    n0 = ax0 * ax0 + ay0 * ay0
+    n1 = ax1 * ax1 + ay1 * ay1
+    cross = ax0 * ay1 - ay0 * ax1
+    inside = (t > 0.0) & (t < ee)
+    num = cross * cross if inside else (n0 if t <= 0.0 else n1)
+    den = ee if inside else 1.0
+    return num, den
+
+
+def folded_coefficients(coef: FloatArray) -> FloatArray:
+    r"""The kernels' table P (..., n, 7) from ``kernel_coefficients`` (..., n, 9).
+
+    P_0 = nu_i, P_1 + i P_2 = nu_i lam mu_ib e^{i alpha_ib}, P_3 + i P_4 = nu_i (1-lam) mu_i
+    e^{i alpha_i}, P_5 = nu_i (1 - lam), P_6 = nu_{i+1}/nu_i: the products that the law
+    multiplies are formed once, outside the time loop.
+    """
+    c = np.asarray(coef, dtype=np.float64)
+    nu = c[..., 0]
+    return np.ascontiguousarray(
+        np.stack(
+            [
+                nu,
+                nu * c[..., 2] * c[..., 3],
+                nu * c[..., 2] * c[..., 4],
+                nu * c[..., 5] * c[..., 6],
+                nu * c[..., 5] * c[..., 7],
+                nu * c[..., 8],
+                c[..., 1],
+            ],
+            axis=-1,
+        )
+    )

@@ -1,0 +1,514 @@
+r"""RK4 vectorised over agents: one member per thread ("member") or one ring over threads
+("blocks") (private).
+
+A step advances the ring block by block. A block of up to :data:`BLOCK` agents is copied with
+a halo of five successors into a scratch array with one row of :data:`_ROW` numbers per field
+(a compile-time stride, so the passes vectorise over agents), and the four RK4 stages run
+fused on it: stage s evaluates one agent fewer than stage s - 1, because agent i needs its
+successor, so the new state of the block and of one agent beyond comes out without any
+temporary the size of the ring. The new state goes to a second buffer; the blocks read only
+the old one, so they are independent, and the step commits by swapping the two buffers.
+A ring of at most BLOCK agents runs as one block that wraps onto itself (a halo copy per
+stage instead of recomputation).
+
+The guard of a block (closest approach of each pursuit pair and of the beacon along the
+straight step, finiteness) is written per agent by a vectorised pass and reduced in agent
+order by a scalar pass, then across blocks in block order, so that the result and its ties
+do not depend on the number of threads. The order of candidates is that of ``_kernels_small``
+(beacon 0, pair (0, 1), beacon 1, ..., pair (n-1, 0), then the extra pairs), and every
+arithmetic operation is the same, so all kernels agree bitwise.
+
+Nothing is allocated per step: the scratch, the two state buffers and the per-block guard
+results are allocated once per run (per member).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ._kernel_math import agent_rate, sincos, sweep_min2
+
+__all__ = [
+    "BLOCK",
+    "SCRATCH",
+    "arrange",
+    "field_ring",
+    "guard_begin",
+    "guard_step",
+    "rk4_members",
+    "rk4_part",
+    "save_rows",
+    "workspace",
+]
+
+BLOCK = 128
+"""Agents per block: a block's scratch (23 rows of 160 numbers) fits a 32 KiB L1 cache."""
+
+_HALO = 5  # successors a block needs: one per stage, and one more for the guard
+_ROW = 160  # >= BLOCK + _HALO rounded up to the vector width, plus one
+# Rows. The stages alternate between two stage states (and their sines and cosines), so that
+# no pass reads a row it writes: agent r reads entry r + 1, and an in-place update would
+# limit the vector width to one entry of distance.
+_YX, _YY, _YH = 0, 1, 2  # state at the step start
+_AX, _AY, _AH = 3, 4, 5  # k1 + 2 k2 + 2 k3
+_S1, _S2 = 6, 9  # stage states (x, y, h); S2 starts as y and ends as the new state
+_T1, _T2 = 12, 14  # (sin, cos) of S1 and S2
+_P = 16  # 7 folded coefficients
+_NF = 23
+# The guard's per-agent rows reuse S1 and T1, dead by then.
+_PN, _PD, _BN, _BD, _FL = 6, 7, 8, 12, 13
+_BIG = 1.7976931348623157e308
+_V = 8  # entries per vector: passes run in chunks of _V with a constant trip count, which
+# LLVM turns into full-width SIMD (a runtime trip count gets narrower vectors from its cost
+# model); the chunks may run past the count into padding entries, which are never used.
+# Guard result of a block or a step: (num, den, i, j, bad position, bad heading).
+_RES = 6
+SCRATCH = _NF * _ROW
+"""Numbers in one block's scratch array."""
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _rate(sc, r, s, t, bx, by):  # pragma: no cover - compiled
+    """Field of entry r from the stage state at row s and its trigonometry at row t."""
+    R = _ROW
+    return agent_rate(
+        sc[s * R + r], sc[(s + 1) * R + r], sc[t * R + r], sc[(t + 1) * R + r],
+        sc[s * R + r + 1], sc[(s + 1) * R + r + 1], sc[t * R + r + 1], sc[(t + 1) * R + r + 1],
+        bx, by,
+        sc[_P * R + r], sc[(_P + 1) * R + r], sc[(_P + 2) * R + r], sc[(_P + 3) * R + r],
+        sc[(_P + 4) * R + r], sc[(_P + 5) * R + r], sc[(_P + 6) * R + r],
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _put(sc, r, s, t, x, y, h):  # pragma: no cover - compiled
+    """Entry r of the stage state at row s, and its sine and cosine at row t."""
+    R = _ROW
+    sc[s * R + r] = x
+    sc[(s + 1) * R + r] = y
+    sc[(s + 2) * R + r] = h
+    sn, cs = sincos(h)
+    sc[t * R + r] = sn
+    sc[(t + 1) * R + r] = cs
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _load(sc, ys, cfk, a, cnt):  # pragma: no cover - compiled
+    """Agents a, a+1, ... (mod n) of the state rows ys (3, n) into the rows y and S2, with the
+    sine and cosine T2, and the block's arranged coefficients cfk (7, _ROW) into P.
+
+    At least ``cnt`` entries, and as many more as the vector chunks of the passes read.
+    """
+    R = _ROW
+    n = ys.shape[1]
+    cnt = (cnt + _V - 1) // _V * _V + 1
+    for c in range(3):
+        r = 0
+        while r < cnt:
+            i = a + r
+            while i >= n:
+                i -= n
+            run = min(cnt - r, n - i)  # a stretch that does not wrap
+            for k in range(run):
+                v = ys[c, i + k]
+                sc[c * R + r + k] = v
+                sc[(_S2 + c) * R + r + k] = v
+            r += run
+    for c in range(7):
+        for k in range(cnt):
+            sc[(_P + c) * R + k] = cfk[c, k]
+    _trig2(sc, cnt)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _trig2(sc, cnt):  # pragma: no cover - compiled
+    """T2 = (sin, cos) of the heading of S2, entries 0 .. cnt-1 (in whole vector chunks)."""
+    R = _ROW
+    for c in range((cnt + _V - 1) // _V):
+        for v in range(_V):
+            r = c * _V + v
+            sn, cs = sincos(sc[(_S2 + 2) * R + r])
+            sc[_T2 * R + r] = sn
+            sc[(_T2 + 1) * R + r] = cs
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def arrange(coef):  # pragma: no cover - compiled
+    """Folded coefficients (n, 7) as block rows (blocks, 7, _ROW): entry r of block k is agent
+    (k BLOCK + r) mod n, so that a block reads its halo without wrapping."""
+    n = coef.shape[0]
+    blocks = (n + BLOCK - 1) // BLOCK
+    out = np.empty((blocks, 7, _ROW))
+    for k in range(blocks):
+        for r in range(_ROW):
+            i = (k * BLOCK + r) % n
+            for c in range(7):
+                out[k, c, r] = coef[i, c]
+    return out
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _stage_pass(sc, cnt, bx, by, h, first, s, t, so, to):  # pragma: no cover - compiled
+    R = _ROW
+    for c in range((cnt + _V - 1) // _V):
+        for v in range(_V):
+            r = c * _V + v
+            kx, ky, kh = _rate(sc, r, s, t, bx, by)
+            ax, ay, ah = sc[_AX * R + r], sc[_AY * R + r], sc[_AH * R + r]
+            sc[_AX * R + r] = kx if first != 0.0 else ax + 2.0 * kx
+            sc[_AY * R + r] = ky if first != 0.0 else ay + 2.0 * ky
+            sc[_AH * R + r] = kh if first != 0.0 else ah + 2.0 * kh
+            _put(
+            sc, r, so, to, sc[_YX * R + r] + h * kx, sc[_YY * R + r] + h * ky,
+            sc[_YH * R + r] + h * kh,
+        )  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _stage_21(sc, cnt, bx, by, h, first):  # pragma: no cover - compiled
+    """Stages 1 and 3: k from S2; acc = k (first != 0) or acc + 2 k; S1 = y + h k.
+
+    ``first`` is a float so that numba compiles one version, not one per literal flag.
+    """
+    _stage_pass(sc, cnt, bx, by, h, first, _S2, _T2, _S1, _T1)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _stage_12(sc, cnt, bx, by, h):  # pragma: no cover - compiled
+    """Stage 2: k from S1; acc += 2 k; S2 = y + h k."""
+    _stage_pass(sc, cnt, bx, by, h, 0.0, _S1, _T1, _S2, _T2)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _field_pass(sc, cnt, bx, by):  # pragma: no cover - compiled
+    """The field alone: acc = k of the loaded state (S2), for entries 0 .. cnt-1."""
+    R = _ROW
+    for c in range((cnt + _V - 1) // _V):
+        for v in range(_V):
+            r = c * _V + v
+            kx, ky, kh = _rate(sc, r, _S2, _T2, bx, by)
+            sc[_AX * R + r] = kx
+            sc[_AY * R + r] = ky
+            sc[_AH * R + r] = kh
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def field_ring(sc, ys, cfb, bx, by, ks):  # pragma: no cover - compiled
+    """The closed-loop field ks (3, n) of the whole ring at the state rows ys (3, n), block by
+    block; cfb (blocks, 7, _ROW) from :func:`arrange`."""
+    R = _ROW
+    n = ys.shape[1]
+    for b in range(cfb.shape[0]):
+        a = b * BLOCK
+        m = min(BLOCK, n - a)
+        _load(sc, ys, cfb[b], a, m + 1)
+        _field_pass(sc, m, bx, by)
+        for c in range(3):
+            for r in range(m):
+                ks[c, a + r] = sc[(_AX + c) * R + r]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _last(sc, cnt, bx, by, h6):  # pragma: no cover - compiled
+    """Stage 4: k4 from S1; the new state S2 = y + h6 (acc + k4)."""
+    R = _ROW
+    for c in range((cnt + _V - 1) // _V):
+        for v in range(_V):
+            r = c * _V + v
+            kx, ky, kh = _rate(sc, r, _S1, _T1, bx, by)
+            sc[_S2 * R + r] = sc[_YX * R + r] + h6 * (sc[_AX * R + r] + kx)
+            sc[(_S2 + 1) * R + r] = sc[_YY * R + r] + h6 * (sc[_AY * R + r] + ky)
+            sc[(_S2 + 2) * R + r] = sc[_YH * R + r] + h6 * (sc[_AH * R + r] + kh)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _wrap(sc, n, s):  # pragma: no cover - compiled
+    """Ring mode: the halo entry n of stage state s (S1 or S2) and its trig repeats entry 0."""
+    R = _ROW
+    t = _T1 if s == _S1 else _T2
+    for f in (s, s + 1, s + 2, t, t + 1):
+        sc[f * R + n] = sc[f * R]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _candidates(sc, cnt, bx, by):  # pragma: no cover - compiled
+    """Per agent r < cnt: swept distances of the beacon and of the pair (r, r+1), flags."""
+    R = _ROW
+    for c in range((cnt + _V - 1) // _V):
+        for v in range(_V):
+            r = c * _V + v
+            x0, y0 = sc[_YX * R + r], sc[_YY * R + r]
+            x1, y1 = sc[_S2 * R + r], sc[(_S2 + 1) * R + r]
+            num, den = sweep_min2(bx - x0, by - y0, bx - x1, by - y1)
+            sc[_BN * R + r] = num
+            sc[_BD * R + r] = den
+            num, den = sweep_min2(
+            sc[_YX * R + r + 1] - x0, sc[_YY * R + r + 1] - y0,
+            sc[_S2 * R + r + 1] - x1, sc[(_S2 + 1) * R + r + 1] - y1,
+        )  # fmt: skip
+            sc[_PN * R + r] = num
+            sc[_PD * R + r] = den
+            bad_pos = not ((abs(x1) <= _BIG) & (abs(y1) <= _BIG))
+            bad_head = not (abs(sc[(_S2 + 2) * R + r]) <= _BIG)
+            sc[_FL * R + r] = (2.0 if bad_pos else 0.0) + (1.0 if bad_head else 0.0)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _reduce(sc, cnt, a, n, res):  # pragma: no cover - compiled
+    """The closest candidate of agents a .. a+cnt-1 (beacon, then the pair) and the flags."""
+    R = _ROW
+    bn, bd, bi, bj = np.inf, 1.0, -1, -1
+    flags = 0.0
+    for r in range(cnt):
+        i = a + r
+        num, den = sc[_BN * R + r], sc[_BD * R + r]
+        if num * bd < bn * den:
+            bn, bd, bi, bj = num, den, i, -1
+        num, den = sc[_PN * R + r], sc[_PD * R + r]
+        if num * bd < bn * den:
+            j = i + 1 if i + 1 < n else 0
+            bn, bd, bi, bj = num, den, min(i, j), max(i, j)
+        flags = max(flags, sc[_FL * R + r])
+    res[0], res[1], res[2], res[3] = bn, bd, bi, bj
+    res[4] = 1.0 if flags >= 2.0 else 0.0
+    res[5] = 1.0 if (flags == 1.0 or flags == 3.0) else 0.0
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _stages(sc, cnt, ring, bx, by, dt):  # pragma: no cover - compiled
+    """The four stages from (y, S2, T2) to the new state in S2.
+
+    Ring mode (``ring`` = n > 0, the whole ring in one block): every stage over the n agents,
+    the halo entry n wrapped after each. Block mode: ``cnt`` = m + 5 loaded entries, each stage
+    one entry shorter, the new state for m + 1 agents.
+    """
+    h2, h6 = 0.5 * dt, dt / 6.0
+    if ring > 0:
+        n = ring
+        _stage_21(sc, n, bx, by, h2, 1.0)
+        _wrap(sc, n, _S1)
+        _stage_12(sc, n, bx, by, h2)
+        _wrap(sc, n, _S2)
+        _stage_21(sc, n, bx, by, dt, 0.0)
+        _wrap(sc, n, _S1)
+        _last(sc, n, bx, by, h6)
+        _wrap(sc, n, _S2)
+    else:
+        _stage_21(sc, cnt - 1, bx, by, h2, 1.0)
+        _stage_12(sc, cnt - 2, bx, by, h2)
+        _stage_21(sc, cnt - 3, bx, by, dt, 0.0)
+        _last(sc, cnt - 4, bx, by, h6)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _block(sc, ys, ynews, cfk, a, m, bx, by, dt, res):  # pragma: no cover - compiled
+    """One RK4 step of agents a .. a+m-1 (block mode): ys -> ynews (3, n), guard into res."""
+    R = _ROW
+    n = ys.shape[1]
+    _load(sc, ys, cfk, a, m + 5)
+    _stages(sc, m + 5, 0, bx, by, dt)
+    _candidates(sc, m, bx, by)
+    _reduce(sc, m, a, n, res)
+    for c in range(3):
+        for r in range(m):
+            ynews[c, a + r] = sc[(_S2 + c) * R + r]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _start(sc, ys, cfb, bx, by, res):  # pragma: no cover - compiled
+    """The guard of the initial state ys (3, n), block by block, into res (blocks, _RES).
+
+    y = S2 after loading: the straight step has length zero.
+    """
+    n = ys.shape[1]
+    for k in range(cfb.shape[0]):
+        a = k * BLOCK
+        m = min(BLOCK, n - a)
+        _load(sc, ys, cfb[k], a, m + 1)
+        _candidates(sc, m, bx, by)
+        _reduce(sc, m, a, n, res[k])
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _combine(res, blocks, ys, ynews, extra, out):  # pragma: no cover - compiled
+    """Reduce the block results in block order, then add the pairs of ``extra`` (P, 2).
+
+    ys, ynews (3, >= n): the state rows at the ends of the step.
+    """
+    bn, bd, bi, bj = np.inf, 1.0, -1.0, -1.0
+    pos, head = 0.0, 0.0
+    for k in range(blocks):
+        if res[k, 0] * bd < bn * res[k, 1]:
+            bn, bd, bi, bj = res[k, 0], res[k, 1], res[k, 2], res[k, 3]
+        pos = max(pos, res[k, 4])
+        head = max(head, res[k, 5])
+    for p in range(extra.shape[0]):
+        i, j = extra[p, 0], extra[p, 1]
+        num, den = sweep_min2(
+            ys[0, j] - ys[0, i], ys[1, j] - ys[1, i],
+            ynews[0, j] - ynews[0, i], ynews[1, j] - ynews[1, i],
+        )  # fmt: skip
+        if num * bd < bn * den:
+            bn, bd, bi, bj = num, den, float(i), float(j)
+    out[0], out[1], out[2], out[3], out[4], out[5] = bn, bd, bi, bj, pos, head
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _verdict(g, thr2, best):  # pragma: no cover - compiled
+    """Status of a step from its guard result g; updates best (num, den, i, j) in place.
+
+    A non-finite position fails without a distance (it has none); otherwise a meeting wins
+    over a non-finite heading, since the heading blows up because agents met.
+    """
+    if g[4] != 0.0:
+        return 2
+    if g[0] * best[1] < best[0] * g[1]:
+        best[0], best[1], best[2], best[3] = g[0], g[1], g[2], g[3]
+    if g[0] < thr2 * g[1]:
+        return 1
+    return 2 if g[5] != 0.0 else 0
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def guard_begin(sc, ys, cfb, bx, by, extra, thr2, res, g, best):  # pragma: no cover - compiled
+    """Status of the initial state rows ys (3, n); res (blocks, _RES), g, best (4,) out."""
+    _start(sc, ys, cfb, bx, by, res)
+    _combine(res, res.shape[0], ys, ys, extra, g)
+    return _verdict(g, thr2, best)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def guard_step(res, ys, ynews, extra, thr2, g, best):  # pragma: no cover - compiled
+    """Status of a step ys -> ynews from the block results res (blocks, _RES)."""
+    _combine(res, res.shape[0], ys, ynews, extra, g)
+    return _verdict(g, thr2, best)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def save_rows(rows, n, frames, f, b):  # pragma: no cover - compiled
+    """frames[f, b] (n, 3) = the state rows (3, >= n), transposed."""
+    for i in range(n):
+        for c in range(3):
+            frames[f, b, i, c] = rows[c, i]
+
+
+def workspace(n: int, parts: int = 1):
+    """Scratch (parts, ...), block results (blocks, _RES), step result, best (num, den, i, j)."""
+    blocks = (n + BLOCK - 1) // BLOCK
+    return (
+        np.zeros((parts, _NF * _ROW)),
+        np.empty((blocks, _RES)),
+        np.empty(_RES),
+        np.array([np.inf, 1.0, -1.0, -1.0]),
+    )
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _run_ring(
+    b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop, agents, dist
+):  # pragma: no cover - compiled
+    """One member whose ring fits a block: the state stays in the scratch between steps."""
+    R = _ROW
+    n = ys.shape[1]
+    sc = np.zeros(_NF * _ROW)
+    res = np.empty((1, _RES))
+    g = np.empty(_RES)
+    best = np.array([np.inf, 1.0, -1.0, -1.0])
+    y_rows = sc[: 3 * R].reshape(3, R)
+    s_rows = sc[_S2 * R : (_S2 + 3) * R].reshape(3, R)
+    s = guard_begin(sc, ys, cfb, bx, by, extra, thr2, res, g, best)
+    save_rows(s_rows, n, frames, 0, b)
+    frame, step = 1, 0
+    while s == 0 and step < n_steps:
+        if step > 0:  # y = S2 and its trig; the first step has them from the load
+            for c in range(3):
+                for r in range(n + 1):
+                    sc[c * R + r] = sc[(_S2 + c) * R + r]
+            _trig2(sc, n + 1)
+        _stages(sc, 0, n, bx, by, dt)
+        _candidates(sc, n, bx, by)
+        _reduce(sc, n, 0, n, res[0])
+        s = guard_step(res, y_rows, s_rows, extra, thr2, g, best)
+        if s != 0:
+            break
+        step += 1
+        if step % every == 0 or step == n_steps:
+            save_rows(s_rows, n, frames, frame, b)
+            frame += 1
+    last = s_rows if s == 0 else y_rows
+    for f in range(frame, frames.shape[0]):
+        save_rows(last, n, frames, f, b)
+    status[b], stop[b] = s, step
+    agents[b, 0], agents[b, 1] = int(best[2]), int(best[3])
+    dist[b] = math.sqrt(best[0] / best[1])
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _run_blocks(
+    b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop, agents, dist
+):  # pragma: no cover - compiled
+    """One member, block after block on one thread; the state rows ys (3, n) are overwritten."""
+    n = ys.shape[1]
+    blocks = cfb.shape[0]
+    sc = np.zeros(_NF * _ROW)
+    ynews = np.empty_like(ys)
+    res = np.empty((blocks, _RES))
+    g = np.empty(_RES)
+    best = np.array([np.inf, 1.0, -1.0, -1.0])
+    s = guard_begin(sc, ys, cfb, bx, by, extra, thr2, res, g, best)
+    save_rows(ys, n, frames, 0, b)
+    frame, step = 1, 0
+    while s == 0 and step < n_steps:
+        for k in range(blocks):
+            a = k * BLOCK
+            _block(sc, ys, ynews, cfb[k], a, min(BLOCK, n - a), bx, by, dt, res[k])
+        s = guard_step(res, ys, ynews, extra, thr2, g, best)
+        if s != 0:
+            break
+        ys, ynews = ynews, ys
+        step += 1
+        if step % every == 0 or step == n_steps:
+            save_rows(ys, n, frames, frame, b)
+            frame += 1
+    for f in range(frame, frames.shape[0]):
+        save_rows(ys, n, frames, f, b)
+    status[b], stop[b] = s, step
+    agents[b, 0], agents[b, 1] = int(best[2]), int(best[3])
+    dist[b] = math.sqrt(best[0] / best[1])
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def rk4_members(
+    b0, b1, y0, coef, beacon, dt, n_steps, every, thr2, extra, frames, status, stop, agents, dist
+):  # pragma: no cover - compiled
+    """Members b0 .. b1-1, one after another (a thread's share of an ensemble).
+
+    Arguments as ``_kernels_small.rk4_groups``: y0 (B, n, 3), folded coef (B, n, 7), ...
+    """
+    n = y0.shape[1]
+    for b in range(b0, b1):
+        ys = np.ascontiguousarray(y0[b].T)
+        cfb = arrange(coef[b])
+        bx, by = beacon[b, 0], beacon[b, 1]
+        if n <= BLOCK:
+            _run_ring(
+                b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop,
+                agents, dist,
+            )  # fmt: skip
+        else:
+            _run_blocks(
+                b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop,
+                agents, dist,
+            )  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def rk4_part(sc, ys, ynews, cfb, k0, k1, bx, by, dt, res):  # pragma: no cover - compiled
+    """Blocks k0 .. k1-1 of one step ys -> ynews (3, n) (a thread's share of a ring)."""
+    n = ys.shape[1]
+    for k in range(k0, k1):
+        a = k * BLOCK
+        _block(sc, ys, ynews, cfb[k], a, min(BLOCK, n - a), bx, by, dt, res[k])

@@ -1,0 +1,423 @@
+r"""RK4 for ensembles of small rings, members innermost (private; the "lanes" kernel).
+
+Members are processed in groups of :data:`LANES`. A group's working set lives in one flat
+scratch array laid out record by record: a sentinel record -1, one record per agent 0..n-1
+and a halo record n that repeats agent 0, so that the pursued agent of record i is always
+record i + 1. A record holds :data:`_NF` fields, each a row of LANES numbers, one per member.
+Every inner loop runs over the LANES members at offsets that differ by compile-time
+constants, so LLVM proves it free of aliasing and vectorises it across members.
+Threads take whole groups (``prange``).
+
+One step is four passes over the agents, one per stage. Each pass evaluates the field, writes
+the next stage state in place (agent i reads agents i and i + 1 of the old stage, so an
+ascending pass never reads a value it has overwritten) and its sine and cosine, so the
+divider (two square roots and one division per agent and stage) and the adders work in the
+same loop. The last pass also runs the guard: the closest approach of each pursuit pair and
+of the beacon along the straight step, and finiteness, as a running minimum that record
+i + 1 carries for agents 0..i. A member that collides or fails keeps its last good state
+(restored after every step) and stops; the others carry on. Scratch is allocated once per
+group, never per step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ._kernel_math import agent_rate, sincos, sweep_min2
+
+__all__ = ["LANES", "rk4_groups"]
+
+LANES = 8
+"""Members per SIMD group: one AVX-512 register of doubles, two AVX2 ones."""
+
+# Fields of a record (each a row of LANES numbers).
+_YX, _YY, _YH = 0, 1, 2  # state at the start of the step
+_SX, _SY, _SH = 3, 4, 5  # stage state, updated in place; the new state after stage 4
+_AX, _AY, _AH = 6, 7, 8  # k1 + 2 k2 + 2 k3
+_TS, _TC = 9, 10  # sin and cos of the stage heading
+_P = 11  # 7 folded coefficients
+_BX, _BY = 18, 19  # the member's beacon, repeated in every record so its offset is constant
+_GN, _GD, _GI, _GJ, _GP, _GH = 20, 21, 22, 23, 24, 25  # running guard result (see _stage_last)
+_NF = 26
+_R = _NF * LANES  # one record
+_R0 = 2 * _R  # record 0, after the sentinel records -2 and -1
+_BIG = 1.7976931348623157e308  # |v| <= _BIG is False for inf and nan
+_FAR = 1e300  # sentinel position: every distance to it is inf, never the closest
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _halo_stage(w, n):  # pragma: no cover - compiled
+    """The halo record n repeats record 0's stage state and its sine and cosine."""
+    L = LANES
+    h = n * _R + _R0
+    for f in range(_SX, _TC + 1):
+        if f < _AX or f > _AH:
+            for m in range(L):
+                w[h + f * L + m] = w[_R0 + f * L + m]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _halo_all(w, n):  # pragma: no cover - compiled
+    """The halo record n repeats every field of record 0 (the state at the step start too)."""
+    h = n * _R + _R0
+    for k in range(_R):
+        w[h + k] = w[_R0 + k]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _rate(w, r, q, m):  # pragma: no cover - compiled
+    """Field of the agent at record offset r pursuing the one at q, from the stage state."""
+    L = LANES
+    return agent_rate(
+        w[r + _SX * L + m], w[r + _SY * L + m], w[r + _TS * L + m], w[r + _TC * L + m],
+        w[q + _SX * L + m], w[q + _SY * L + m], w[q + _TS * L + m], w[q + _TC * L + m],
+        w[r + _BX * L + m], w[r + _BY * L + m],
+        w[r + _P * L + m], w[r + (_P + 1) * L + m], w[r + (_P + 2) * L + m],
+        w[r + (_P + 3) * L + m], w[r + (_P + 4) * L + m], w[r + (_P + 5) * L + m],
+        w[r + (_P + 6) * L + m],
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _put_stage(w, r, m, x, y, h):  # pragma: no cover - compiled
+    L = LANES
+    w[r + _SX * L + m] = x
+    w[r + _SY * L + m] = y
+    w[r + _SH * L + m] = h
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _put_trig(w, r, m):  # pragma: no cover - compiled
+    L = LANES
+    s, c = sincos(w[r + _SH * L + m])
+    w[r + _TS * L + m] = s
+    w[r + _TC * L + m] = c
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _trig(w, n):  # pragma: no cover - compiled
+    """sin, cos of the stage heading of records 0..n (the halo included)."""
+    L = LANES
+    for i in range(n + 1):
+        r = i * _R + _R0
+        for m in range(L):
+            _put_trig(w, r, m)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _trig_tail(w, n):  # pragma: no cover - compiled
+    """sin, cos of record n-1, which the software-pipelined stage passes leave to the end."""
+    L = LANES
+    p = (n - 1) * _R + _R0
+    v = w[p : p + _R]  # a view: its offsets are provably non-negative, so the loop vectorises
+    for m in range(L):
+        _put_trig(v, 0, m)
+
+
+# The stage passes are software pipelined: pass i evaluates agent i and the sine and cosine of
+# agent i - 1's new stage state, two independent dependency chains that the core overlaps
+# (one chain of field, square roots, division and sine is longer than the reorder window).
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _stage(w, n, h, first):  # pragma: no cover - compiled
+    """Stages 1-3: k from the stage state; S = y + h k; acc = k, or acc + 2 k.
+
+    At the first stage (``first != 0``, a float so that one version is compiled) the stage
+    state is the state of the step start, and it is kept as y.
+    """
+    L = LANES
+    for i in range(n):
+        r = i * _R + _R0
+        q = r + _R
+        p = r - _R
+        for m in range(L):
+            kx, ky, kh = _rate(w, r, q, m)
+            sx, sy, sh = w[r + _SX * L + m], w[r + _SY * L + m], w[r + _SH * L + m]
+            x = sx if first != 0.0 else w[r + _YX * L + m]
+            y = sy if first != 0.0 else w[r + _YY * L + m]
+            hd = sh if first != 0.0 else w[r + _YH * L + m]
+            w[r + _YX * L + m] = x
+            w[r + _YY * L + m] = y
+            w[r + _YH * L + m] = hd
+            ax, ay, ah = w[r + _AX * L + m], w[r + _AY * L + m], w[r + _AH * L + m]
+            w[r + _AX * L + m] = kx if first != 0.0 else ax + 2.0 * kx
+            w[r + _AY * L + m] = ky if first != 0.0 else ay + 2.0 * ky
+            w[r + _AH * L + m] = kh if first != 0.0 else ah + 2.0 * kh
+            _put_stage(w, r, m, x + h * kx, y + h * ky, hd + h * kh)
+            _put_trig(w, p, m)
+    _trig_tail(w, n)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _closer(num, den, i, j, w, g, m):  # pragma: no cover - compiled
+    """The closer of (num/den, i, j) and the running result at record offset g; ties keep it."""
+    L = LANES
+    bn, bd = w[g + _GN * L + m], w[g + _GD * L + m]
+    if num * bd < bn * den:
+        return num, den, i, j
+    return bn, bd, w[g + _GI * L + m], w[g + _GJ * L + m]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _put_guard(w, g, m, bn, bd, bi, bj, bad_pos, bad_head):  # pragma: no cover - compiled
+    L = LANES
+    w[g + _GN * L + m] = bn
+    w[g + _GD * L + m] = bd
+    w[g + _GI * L + m] = bi
+    w[g + _GJ * L + m] = bj
+    w[g + _GP * L + m] = bad_pos
+    w[g + _GH * L + m] = bad_head
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _guard_agent(w, r, p, g, m, fi):  # pragma: no cover - compiled
+    """Running guard over agent fi (record offset r; its predecessor at p): its beacon, the
+    pair (fi - 1, fi) and finiteness, from the result at record offset g into record r."""
+    L = LANES
+    x0, y0 = w[r + _YX * L + m], w[r + _YY * L + m]
+    x1, y1 = w[r + _SX * L + m], w[r + _SY * L + m]
+    num, den = sweep_min2(
+        x0 - w[p + _YX * L + m], y0 - w[p + _YY * L + m],
+        x1 - w[p + _SX * L + m], y1 - w[p + _SY * L + m],
+    )  # fmt: skip
+    bn, bd, bi, bj = _closer(num, den, fi - 1.0, fi, w, g, m)
+    bx, by = w[r + _BX * L + m], w[r + _BY * L + m]
+    num, den = sweep_min2(bx - x0, by - y0, bx - x1, by - y1)
+    better = num * bd < bn * den
+    bn, bd = (num, den) if better else (bn, bd)
+    bi, bj = (fi, -1.0) if better else (bi, bj)
+    bad_pos = not ((abs(x1) <= _BIG) & (abs(y1) <= _BIG))
+    bad_head = not (abs(w[r + _SH * L + m]) <= _BIG)
+    _put_guard(
+        w, r, m, bn, bd, bi, bj,
+        1.0 if bad_pos else w[g + _GP * L + m], 1.0 if bad_head else w[g + _GH * L + m],
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _stage_last(w, n, h6):  # pragma: no cover - compiled
+    """k4; S = y + h6 (acc + k4), the new state; the guard.
+
+    Pass i also guards agent i - 1 (its beacon and the pair (i-2, i-1)), whose new state the
+    previous pass wrote: record i - 1 receives the running result over agents 0..i-1.
+    Sentinel records -2 and -1 sit at distance inf, so they are never the closest; the
+    last agent and the pair (n-1, 0) follow in :func:`_guard_tail`.
+    """
+    L = LANES
+    for i in range(n):
+        r = i * _R + _R0
+        q = r + _R
+        p = r - _R
+        pp = p - _R
+        fi = float(i - 1)
+        for m in range(L):
+            kx, ky, kh = _rate(w, r, q, m)
+            x1 = w[r + _YX * L + m] + h6 * (w[r + _AX * L + m] + kx)
+            y1 = w[r + _YY * L + m] + h6 * (w[r + _AY * L + m] + ky)
+            h1 = w[r + _YH * L + m] + h6 * (w[r + _AH * L + m] + kh)
+            _put_stage(w, r, m, x1, y1, h1)
+            _put_trig(w, p, m)
+            _guard_agent(w, p, pp, pp, m, fi)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _guard_tail(w, n):  # pragma: no cover - compiled
+    """Finish a step: sine and cosine of agent n-1, its guard, the halo, the pair (n-1, 0).
+
+    The guard result over every agent and pursuit pair ends in the halo record n.
+    """
+    L = LANES
+    base = (n - 3) * _R + _R0  # record n-3 (a sentinel when n < 3)
+    v = w[base : base + 4 * _R]  # records n-3..n; a view, so that the loops vectorise
+    r, p, g = 2 * _R, _R, 3 * _R
+    for m in range(L):
+        _put_trig(v, r, m)
+        _guard_agent(v, r, p, p, m, float(n - 1))
+    _halo_stage(w, n)
+    for m in range(L):
+        num, den = sweep_min2(
+            v[g + _YX * L + m] - v[r + _YX * L + m], v[g + _YY * L + m] - v[r + _YY * L + m],
+            v[g + _SX * L + m] - v[r + _SX * L + m], v[g + _SY * L + m] - v[r + _SY * L + m],
+        )  # fmt: skip
+        bn, bd, bi, bj = _closer(num, den, 0.0, float(n - 1), v, r, m)
+        _put_guard(v, g, m, bn, bd, bi, bj, v[r + _GP * L + m], v[r + _GH * L + m])
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _guard_start(w, n):  # pragma: no cover - compiled
+    """The guard of the initial state (y = S): distances, and finiteness of the headings.
+
+    Candidates in the order of every step: beacon 0, pair (0, 1), beacon 1, ..., pair
+    (n-1, 0); the result ends in the halo record n.
+    """
+    L = LANES
+    for m in range(L):
+        _put_guard(w, _R0, m, np.inf, 1.0, -1.0, -1.0, 0.0, 0.0)
+    for i in range(n):
+        r = i * _R + _R0
+        q = r + _R
+        lo = 0.0 if i == n - 1 else float(i)
+        hi = float(n - 1) if i == n - 1 else float(i + 1)
+        for m in range(L):
+            x, y = w[r + _SX * L + m], w[r + _SY * L + m]
+            bx, by = w[r + _BX * L + m], w[r + _BY * L + m]
+            num, den = sweep_min2(bx - x, by - y, bx - x, by - y)
+            bn, bd, bi, bj = _closer(num, den, float(i), -1.0, w, r, m)
+            num, den = sweep_min2(
+                w[q + _SX * L + m] - x, w[q + _SY * L + m] - y,
+                w[q + _SX * L + m] - x, w[q + _SY * L + m] - y,
+            )  # fmt: skip
+            better = num * bd < bn * den
+            bn, bd = (num, den) if better else (bn, bd)
+            bi, bj = (lo, hi) if better else (bi, bj)
+            bad_head = not (abs(w[r + _SH * L + m]) <= _BIG)
+            _put_guard(
+                w, q, m, bn, bd, bi, bj, w[r + _GP * L + m],
+                1.0 if bad_head else w[r + _GH * L + m],
+            )  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _guard_extra(w, n, extra):  # pragma: no cover - compiled
+    """Add the pairs of ``extra`` (P, 2) to the guard result in the halo record."""
+    L = LANES
+    g = n * _R + _R0
+    for k in range(extra.shape[0]):
+        i, j = extra[k, 0], extra[k, 1]
+        r, q = i * _R + _R0, j * _R + _R0
+        for m in range(L):
+            num, den = sweep_min2(
+                w[q + _YX * L + m] - w[r + _YX * L + m], w[q + _YY * L + m] - w[r + _YY * L + m],
+                w[q + _SX * L + m] - w[r + _SX * L + m], w[q + _SY * L + m] - w[r + _SY * L + m],
+            )  # fmt: skip
+            bn, bd, bi, bj = _closer(num, den, float(i), float(j), w, g, m)
+            _put_guard(w, g, m, bn, bd, bi, bj, w[g + _GP * L + m], w[g + _GH * L + m])
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _restore(w, n, m):  # pragma: no cover - compiled
+    """S = y for member m: it stopped, and its last good state is the start of the step."""
+    L = LANES
+    for i in range(n + 1):
+        r = i * _R + _R0
+        for c in range(3):
+            w[r + (_SX + c) * L + m] = w[r + (_YX + c) * L + m]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _save(w, n, frames, f, b0, nb_):  # pragma: no cover - compiled
+    L = LANES
+    for m in range(nb_):
+        for i in range(n):
+            r = i * _R + _R0
+            for c in range(3):
+                frames[f, b0 + m, i, c] = w[r + (_SX + c) * L + m]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _run_group(
+    grp, y0, coef, beacon, dt, n_steps, every, thr2, extra, frames, status, stop, agents, best
+):  # pragma: no cover - compiled
+    L = LANES
+    B, n = y0.shape[0], y0.shape[1]
+    b0 = grp * L
+    nb_ = min(L, B - b0)
+    w = np.zeros((n + 3) * _R)
+    alive = np.zeros(L, dtype=np.bool_)
+    stat = np.zeros(L, dtype=np.int64)
+    last = np.zeros(L, dtype=np.int64)
+    bnum = np.full(L, np.inf)
+    bden = np.ones(L)
+    bi = np.full(L, -1, dtype=np.int64)
+    bj = np.full(L, -1, dtype=np.int64)
+    for m in range(L):
+        b = b0 + min(m, nb_ - 1)  # idle lanes repeat the last member
+        alive[m] = m < nb_
+        for i in range(n):
+            r = i * _R + _R0
+            w[r + _BX * L + m] = beacon[b, 0]
+            w[r + _BY * L + m] = beacon[b, 1]
+            for c in range(3):
+                w[r + (_SX + c) * L + m] = y0[b, i, c]
+                w[r + (_YX + c) * L + m] = y0[b, i, c]
+            for k in range(7):
+                w[r + (_P + k) * L + m] = coef[b, i, k]
+        for c in range(2):
+            for f in (_YX, _SX):
+                w[(f + c) * L + m] = -_FAR
+                w[_R + (f + c) * L + m] = _FAR
+        _put_guard(w, 0, m, np.inf, 1.0, -1.0, -1.0, 0.0, 0.0)
+    _halo_all(w, n)
+    _trig(w, n)
+    h2, h6 = 0.5 * dt, dt / 6.0
+    running = nb_
+    frame = 0
+    step = 0
+    _guard_start(w, n)
+    while True:
+        if extra.shape[0] > 0:
+            _guard_extra(w, n, extra)
+        g = n * _R + _R0
+        for m in range(nb_):
+            if not alive[m]:
+                continue
+            num, den = w[g + _GN * L + m], w[g + _GD * L + m]
+            if w[g + _GP * L + m] != 0.0:
+                s = 2
+            else:
+                if num * bden[m] < bnum[m] * den:
+                    bnum[m], bden[m] = num, den
+                    bi[m] = int(w[g + _GI * L + m])
+                    bj[m] = int(w[g + _GJ * L + m])
+                # A meeting wins over a non-finite heading: the heading blows up because
+                # agents met.
+                s = 1 if num < thr2 * den else (2 if w[g + _GH * L + m] != 0.0 else 0)
+            if s != 0:
+                alive[m] = False
+                stat[m] = s
+                last[m] = step - 1 if step > 0 else 0
+                running -= 1
+        for m in range(L):
+            if not alive[m]:
+                _restore(w, n, m)
+        if step == 0 or step % every == 0 or step == n_steps:
+            _save(w, n, frames, frame, b0, nb_)
+            frame += 1
+        if running == 0 or step == n_steps:
+            break
+        _stage(w, n, h2, 1.0)
+        _halo_all(w, n)
+        _stage(w, n, h2, 0.0)
+        _halo_stage(w, n)
+        _stage(w, n, dt, 0.0)
+        _halo_stage(w, n)
+        _stage_last(w, n, h6)
+        _guard_tail(w, n)
+        step += 1
+    for f in range(frame, frames.shape[0]):
+        _save(w, n, frames, f, b0, nb_)
+    for m in range(nb_):
+        b = b0 + m
+        status[b] = stat[m]
+        stop[b] = last[m] if stat[m] != 0 else step
+        agents[b, 0], agents[b, 1] = bi[m], bj[m]
+        best[b] = math.sqrt(bnum[m] / bden[m])
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def rk4_groups(
+    g0, g1, y0, coef, beacon, dt, n_steps, every, thr2, extra, frames, status, stop, agents, best
+):  # pragma: no cover - compiled
+    """Groups g0 .. g1-1 of LANES members (a thread's share of an ensemble).
+
+    y0 (B, n, 3), folded coef (B, n, 7), beacon (B, 2); frames (S, B, n, 3), status, stop
+    step, agents (B, 2) and closest approach (B,) are written for the members of the groups.
+    ``extra`` (P, 2) lists guarded pairs beyond the pursuit pairs; thr2 is the squared
+    collision distance.
+    """
+    for g in range(g0, g1):
+        _run_group(
+            g, y0, coef, beacon, dt, n_steps, every, thr2, extra, frames, status, stop, agents, best
+        )

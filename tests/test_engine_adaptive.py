@@ -1,0 +1,119 @@
+"""The compiled Dormand-Prince 5(4) ("dopri5"): accuracy against tolerance and DOP853,
+per-member step control in a batch, decimation, collisions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from beaconpursuit.params import PursuitParams
+from beaconpursuit.simulation.initial import random_state, ring_state
+from beaconpursuit.simulation.integrate import COLLISION_STATUS, SUCCESS_STATUS, dopri5_batch
+from beaconpursuit.simulation.simulate import simulate, simulate_batch
+from beaconpursuit.system.dynamics import kernel_coefficients
+
+ALPHA = np.array([np.pi / 6] * 3 + [np.pi / 7] * 3 + [np.pi / 8] * 4)
+
+
+def fig2() -> PursuitParams:
+    return PursuitParams.from_common(10, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=ALPHA)
+
+
+def head_on() -> PursuitParams:
+    return PursuitParams(
+        n=2, lam=0.1, mu=1.0, mu_b=1.0, alpha=0.0, alpha_b=np.pi / 2, beacon=(0, 10)
+    )
+
+
+HEAD_ON = np.array([[-0.1, 0.0, 0.0], [0.1, 0.0, np.pi]])
+
+
+@pytest.fixture(scope="module")
+def exact():
+    y0 = random_state(10, seed=0, radius=3.0)
+    tr = simulate(fig2(), y0, 8.0, method="dop853", dt=0.1, rtol=1e-13, atol=1e-13)
+    return y0, tr
+
+
+def test_error_follows_the_tolerance_and_agrees_with_dop853(exact):
+    y0, ref = exact
+    errors, work = [], []
+    for tol in (1e-4, 1e-6, 1e-8, 1e-10):
+        tr = simulate(fig2(), y0, 8.0, method="dopri5", dt=0.1, rtol=tol, atol=tol)
+        assert tr.success
+        np.testing.assert_array_equal(tr.times, ref.times)
+        errors.append(np.abs(tr.states - ref.states).max())
+        work.append(tr.settings["nfev"])
+    errors, work = np.array(errors), np.array(work)
+    assert (np.diff(np.log10(errors)) < -1.0).all(), errors  # > 10x better per 100x tolerance
+    assert (errors < 1e3 * np.array([1e-4, 1e-6, 1e-8, 1e-10])).all(), errors
+    assert errors[-1] < 1e-7
+    assert (np.diff(work) > 0).all()
+    # fifth order: 100x tighter tolerance costs about 100^(1/5) = 2.5x the evaluations
+    assert 1.5 < work[-1] / work[-2] < 4.0, work
+
+
+def test_settings_record_the_step_counters(exact):
+    y0, _ = exact
+    tr = simulate(fig2(), y0, 1.0, method="dopri5", dt=0.1, rtol=1e-8, atol=1e-8)
+    s = tr.settings
+    assert s["method"] == "dopri5" and s["kernel"] == "member" and not s["fixed_step"]
+    assert s["nfev"] == 2 + 6 * (s["accepted"] + s["rejected"])
+    assert s["accepted"] > 0
+
+
+def test_batch_equals_one_by_one_with_per_member_step_control():
+    p = fig2()
+    y0 = np.stack([random_state(10, seed=s, radius=3.0) for s in range(3)])
+    y0[1] = ring_state(10, 0.6, jitter=0.05, seed=9)  # tighter start: smaller steps
+    res = simulate_batch(p, y0, 2.0, method="dopri5", dt=0.05, save_every=4, rtol=1e-9, atol=1e-9)
+    assert res.success.all() and res.settings["kernel"] == "member"
+    counts = []
+    for b in range(3):
+        one = simulate(p, y0[b], 2.0, method="dopri5", dt=0.05, save_every=4, rtol=1e-9, atol=1e-9)
+        np.testing.assert_array_equal(res.member(b).states, one.states)
+        counts.append(one.settings["accepted"])
+    assert len(set(counts)) > 1  # each member chose its own steps
+    assert res.settings["accepted"] == sum(counts)
+
+
+def test_decimation_equals_saving_everything_and_slicing():
+    p = fig2()
+    y0 = random_state(10, seed=4, radius=3.0)
+    full = simulate(p, y0, 1.0, method="dopri5", dt=0.01, rtol=1e-9, atol=1e-9)
+    for every in (7, 50):
+        dec = simulate(p, y0, 1.0, method="dopri5", dt=0.01, save_every=every, rtol=1e-9, atol=1e-9)
+        steps = list(range(0, 101, every)) + ([100] if 100 % every else [])
+        np.testing.assert_array_equal(dec.states, full.states[steps])
+
+
+def test_head_on_collision_stops_at_the_crossing_time_like_dop853():
+    a = simulate(head_on(), HEAD_ON, 1.0, method="dopri5")
+    b = simulate(head_on(), HEAD_ON, 1.0, method="dop853")
+    assert a.status == b.status == "collision"
+    assert a.collision.agents == (0, 1)
+    assert a.collision.time == pytest.approx(b.collision.time, abs=1e-9)
+    assert a.collision.distance == pytest.approx(1e-3, rel=1e-6)
+    assert a.t_final == a.collision.time
+    np.testing.assert_allclose(a.states[-1], b.states[-1], atol=1e-8)
+    assert np.isfinite(a.states).all()
+
+
+def test_agents_passing_between_samples_are_caught_and_the_others_carry_on():
+    # Member 1 passes head on through its partner at speed 2 in 0.01 time units; member 0 is
+    # a quiet ring, agent 0 of member 2 runs into the beacon (its partner is far, so it
+    # hardly turns).
+    p = PursuitParams(n=2, lam=0.1, mu=1e-3, mu_b=1e-3, alpha=0.0, alpha_b=0.0, beacon=(0, 50))
+    ring = ring_state(2, 500.0, beacon=(0, 50))
+    y0 = np.stack([ring, np.array([[-0.03, 0.0, 0.0], [0.03, 0.0, np.pi]]), ring])
+    y0[2, 0] = [0.0, 49.9, np.pi / 2]
+    coef = np.stack([kernel_coefficients(p)] * 3)
+    raw = dopri5_batch(y0, coef, np.stack([p.beacon] * 3), dt=0.1, n_steps=10, rtol=1e-6, atol=1e-6)
+    assert raw.status.tolist() == [SUCCESS_STATUS, COLLISION_STATUS, COLLISION_STATUS]
+    assert raw.agents[1].tolist() == [0, 1] and raw.agents[2].tolist() == [0, -1]
+    assert raw.stop_time[1] == pytest.approx((0.06 - 1e-3) / 2, abs=1e-4)
+    assert raw.stop_time[2] == pytest.approx(0.1 - 1e-3, abs=1e-4)
+    assert raw.stop_time[0] == pytest.approx(1.0)
+    assert np.isfinite(raw.states).all()
+    alone = dopri5_batch(y0[:1], coef[:1], p.beacon[None], dt=0.1, n_steps=10, rtol=1e-6, atol=1e-6)
+    np.testing.assert_array_equal(raw.states[:, 0], alone.states[:, 0])

@@ -1,0 +1,300 @@
+"""The compiled RK4 kernels: reference, each other, auto choice, collisions, allocation, import.
+
+Every kernel ("lanes", "member", "blocks") must equal the plain-numpy RK4 of tests/reference.py
+to rounding and the others bitwise, whatever the batch size and thread count.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import inspect
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from beaconpursuit.errors import InvalidParameterError
+from beaconpursuit.params import PursuitParams
+from beaconpursuit.simulation import _kernel_math
+from beaconpursuit.simulation._kernels_large import BLOCK
+from beaconpursuit.simulation._kernels_small import LANES
+from beaconpursuit.simulation.initial import random_state, ring_state
+from beaconpursuit.simulation.integrate import (
+    COLLISION_STATUS,
+    FAILED_STATUS,
+    KERNELS,
+    SUCCESS_STATUS,
+    check_kernel,
+    choose_kernel,
+    rk4_batch,
+)
+from beaconpursuit.simulation.simulate import simulate, simulate_batch
+from beaconpursuit.system.dynamics import kernel_coefficients
+
+ROOT = Path(__file__).resolve().parents[1]
+RK4 = KERNELS["rk4"]
+
+
+def _load_reference():
+    name = "_beaconpursuit_tests_reference"
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(
+            name, Path(__file__).with_name("reference.py")
+        )
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
+ref = _load_reference()
+
+
+def hetero(n: int, seed: int, beacon=(0.3, -0.2)) -> PursuitParams:
+    rng = np.random.default_rng(seed)
+    return PursuitParams(
+        n=n,
+        lam=float(rng.uniform(0.2, 0.8)),
+        mu=rng.uniform(0.5, 2.0, n),
+        mu_b=rng.uniform(0.5, 2.0, n),
+        alpha=rng.uniform(-1.0, 1.0, n),
+        alpha_b=rng.uniform(-1.0, 1.0, n),
+        speed=rng.uniform(0.6, 1.5, n),
+        beacon=beacon,
+    )
+
+
+def batch(n: int, size: int, seed: int = 0):
+    plist = [hetero(n, seed + s) for s in range(size)]
+    radius = 2.0 + n / (2 * np.pi)
+    y0 = np.stack(
+        [ring_state(n, radius, jitter=0.05, seed=s, beacon=(0.3, -0.2)) for s in range(size)]
+    )
+    coef = np.stack([kernel_coefficients(p) for p in plist])
+    beacon = np.stack([p.beacon for p in plist])
+    return plist, y0, coef, beacon
+
+
+def run(kernel, y0, coef, beacon, threads=2, **kw):
+    opts = {"dt": 0.01, "n_steps": 40, "save_every": 7, **kw}
+    return rk4_batch(y0, coef, beacon, kernel=kernel, threads=threads, **opts)
+
+
+def same(a, b):
+    for name in ("steps", "states", "status", "stop_step", "agents", "distance", "stop_time"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+# A ring that fits one block (ring mode), and one that needs several blocks with halos.
+@pytest.mark.parametrize(("n", "size"), [(7, LANES + 3), (2 * BLOCK + 37, 2)])
+def test_every_kernel_equals_the_reference_and_the_others_bitwise(n, size):
+    plist, y0, coef, beacon = batch(n, size)
+    results = {k: run(k, y0, coef, beacon) for k in RK4}
+    expected = ref.rk4(y0, plist, 0.01, 40, 7)
+    for kernel, raw in results.items():
+        assert raw.kernel == kernel
+        assert (raw.status == SUCCESS_STATUS).all()
+        np.testing.assert_allclose(raw.states, expected, rtol=0, atol=1e-11, err_msg=kernel)
+        same(raw, results["lanes"])
+
+
+def test_results_do_not_depend_on_batch_size_or_threads():
+    _, y0, coef, beacon = batch(5, 11, seed=3)
+    whole = run("lanes", y0, coef, beacon)
+    for kernel in RK4:
+        for threads in (1, 2):
+            part = run(kernel, y0[3:5], coef[3:5], beacon[3:5], threads=threads)
+            np.testing.assert_array_equal(part.states, whole.states[:, 3:5])
+            np.testing.assert_array_equal(part.agents, whole.agents[3:5])
+
+
+def test_auto_choice_follows_ensemble_and_ring_size():
+    assert choose_kernel("rk4", 10_000, 10, threads=2) == "lanes"
+    assert choose_kernel("rk4", 1, 10, threads=2) == "member"
+    assert choose_kernel("rk4", 500, 200, threads=2) == "member"
+    assert choose_kernel("rk4", 1, 100_000, threads=2) == "blocks"
+    assert choose_kernel("rk4", 1, 100_000, threads=1) == "member"
+    assert choose_kernel("dopri5", 10_000, 10, threads=2) == "member"
+    _, y0, coef, beacon = batch(4, 3)
+    assert run("auto", y0, coef, beacon).kernel == "lanes"
+    assert run("auto", y0[:1], coef[:1], beacon[:1]).kernel == "member"
+    same(run("auto", y0, coef, beacon), run("member", y0, coef, beacon))
+
+
+def test_kernel_option_is_validated_and_recorded():
+    p = hetero(4, 1)
+    y0 = ring_state(4, 2.0, beacon=p.beacon)
+    with pytest.raises(InvalidParameterError, match=r"`kernel` must be one of \['auto', 'lanes'"):
+        simulate(p, y0, 0.1, kernel="fast")
+    with pytest.raises(InvalidParameterError, match=r"\['auto'\] for method 'dop853'"):
+        simulate(p, y0, 0.1, method="dop853", kernel="lanes")
+    with pytest.raises(InvalidParameterError, match="`kernel`"):
+        simulate_batch(p, y0[None], 0.1, method="dopri5", kernel="blocks")
+    with pytest.raises(InvalidParameterError, match="`kernel`"):
+        rk4_batch(y0[None], kernel_coefficients(p)[None], p.beacon[None], dt=0.1, n_steps=1,
+                  kernel=3)  # fmt: skip
+    with pytest.raises(InvalidParameterError, match="`threads`"):
+        rk4_batch(y0[None], kernel_coefficients(p)[None], p.beacon[None], dt=0.1, n_steps=1,
+                  threads=0)  # fmt: skip
+    assert check_kernel("rk4", "blocks") == "blocks"
+    for kernel in RK4:
+        tr = simulate(p, y0, 0.1, kernel=kernel)
+        assert tr.settings["kernel"] == kernel
+    forced = [simulate(p, y0, 0.5, kernel=k).states for k in RK4]
+    for states in forced[1:]:
+        np.testing.assert_array_equal(states, forced[0])
+    res = simulate_batch(p, np.stack([y0, y0 + 0.1]), 0.1, kernel="member")
+    assert res.settings["kernel"] == "member"
+
+
+def _head_on(gap: float, n: int) -> np.ndarray:
+    """Agents 0 and 1 head on; the others far away on a ring about (0, 30)."""
+    y0 = np.array([[-gap / 2, 0.0, 0.0], [gap / 2, 0.0, np.pi]])
+    return np.concatenate([y0, ring_state(n - 2, 8.0, beacon=(0.0, 30.0))])
+
+
+@pytest.mark.parametrize("kernel", RK4)
+def test_a_colliding_member_stops_and_the_others_carry_on(kernel):
+    n = 6
+    p = PursuitParams(n=n, lam=0.1, mu=1.0, mu_b=1.0, alpha=0.0, alpha_b=np.pi / 2, beacon=(0, 30))
+    y0 = np.stack(
+        [ring_state(n, 3.0, beacon=(0, 30)), _head_on(0.205, n), ring_state(n, 4.0, beacon=(0, 30))]
+    )
+    coef = np.stack([kernel_coefficients(p)] * 3)
+    raw = run(kernel, y0, coef, np.stack([p.beacon] * 3), n_steps=50, save_every=4)
+    assert raw.status.tolist() == [SUCCESS_STATUS, COLLISION_STATUS, SUCCESS_STATUS]
+    assert raw.agents[1].tolist() == [0, 1]
+    assert raw.distance[1] < 1e-3
+    assert raw.stop_step.tolist() == [50, 10, 50]  # they pass each other in step 11
+    assert raw.stop_time[1] == pytest.approx(0.10)
+    assert np.isfinite(raw.states).all()
+    after = raw.steps >= 10
+    np.testing.assert_array_equal(
+        raw.states[after, 1], np.broadcast_to(raw.states[after, 1][0], raw.states[after, 1].shape)
+    )
+    alone = run(
+        kernel, y0[[0, 2]], coef[[0, 2]], np.stack([p.beacon] * 2), n_steps=50, save_every=4
+    )
+    np.testing.assert_array_equal(raw.states[:, [0, 2]], alone.states)
+
+
+@pytest.mark.parametrize("kernel", RK4)
+def test_non_finite_and_all_pairs_guards(kernel):
+    p = hetero(5, 2)
+    coef = np.stack([kernel_coefficients(p)] * 2)
+    coef[1, 2, 2] = np.nan  # member 1's law is not finite
+    y0 = np.stack([random_state(5, seed=s, beacon=p.beacon) for s in range(2)])
+    raw = run(kernel, y0, coef, np.stack([p.beacon] * 2), n_steps=20, save_every=5)
+    assert raw.status.tolist() == [SUCCESS_STATUS, FAILED_STATUS]
+    assert raw.stop_step[1] == 0
+    assert np.isfinite(raw.states).all()
+    # agents 0 and 2 (not a pursuit pair when n = 4) meet head on
+    q = PursuitParams.from_common(4, lam=0.1, mu=1e-3, alpha0=0.0, alpha=0.0, beacon=(0, 50))
+    y = np.array([[-0.1, 0.0, 0.0], [5.0, 5.0, 0.0], [0.1, 0.0, np.pi], [-5.0, 5.0, 0.0]])
+    c = kernel_coefficients(q)[None]
+    assert run(kernel, y[None], c, q.beacon[None], n_steps=30).status[0] == SUCCESS_STATUS
+    hit = run(kernel, y[None], c, q.beacon[None], n_steps=30, collision_pairs="all")
+    assert hit.status[0] == COLLISION_STATUS
+    assert hit.agents[0].tolist() == [0, 2]
+
+
+def test_operation_counts_match_the_source():
+    def count(fn):
+        tree = ast.parse(textwrap.dedent(inspect.getsource(fn.py_func)))
+        flops = sqrt = div = 0
+        for node in ast.walk(tree):
+            if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add | ast.Sub | ast.Mult):
+                flops += 1
+            elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):
+                div += 1
+            elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+                flops += 1
+            elif isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "sqrt":
+                sqrt += 1
+        return {"flops": flops, "sqrt": sqrt, "div": div}
+
+    for name, counts in _kernel_math.FLOPS.items():
+        assert count(getattr(_kernel_math, name)) == counts, name
+
+
+_ALLOCATIONS = textwrap.dedent(
+    """
+    import json, tracemalloc
+    import numpy as np
+    from numba.core.runtime import _nrt_python, rtsys
+    from beaconpursuit.params import PursuitParams
+    from beaconpursuit.simulation.initial import ring_state
+    from beaconpursuit.simulation.integrate import rk4_batch, dopri5_batch
+    from beaconpursuit.system.dynamics import kernel_coefficients
+    _nrt_python.memsys_enable_stats()
+    out = {}
+    for kernel, n, size in (("lanes", 6, 9), ("member", 6, 2), ("member", 300, 2),
+                            ("blocks", 3000, 1), ("dopri5", 6, 2)):
+        p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5)
+        y0 = np.stack([ring_state(n, n / 6.0 + b) for b in range(size)])
+        coef = np.stack([kernel_coefficients(p)] * size)
+        counts = []
+        for steps in (5, 5, 60):
+            tracemalloc.start()
+            before = rtsys.get_allocation_stats().alloc
+            if kernel == "dopri5":
+                dopri5_batch(y0, coef, np.zeros((size, 2)), dt=0.1, n_steps=steps,
+                             save_every=steps, rtol=1e-10, atol=1e-10)
+            else:
+                rk4_batch(y0, coef, np.zeros((size, 2)), dt=0.01, n_steps=steps,
+                          save_every=steps, kernel=kernel, threads=2)
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+            counts.append([rtsys.get_allocation_stats().alloc - before, peak])
+        out[f"{kernel}-{n}"] = counts[1:]
+    print(json.dumps(out))
+    """
+)
+
+
+def test_the_state_update_allocates_nothing_per_step():
+    """Compiled allocations (numba's NRT counter) and Python's peak do not grow with steps.
+
+    The "blocks" kernel synchronises its threads in Python once a step; each step then boxes
+    its array arguments for the compiled calls (counted by NRT, freed at once), so only its
+    Python peak is compared.
+    """
+    done = subprocess.run(
+        [sys.executable, "-c", _ALLOCATIONS], capture_output=True, text=True, check=True
+    )
+    for name, ((short, peak_short), (long, peak_long)) in json.loads(done.stdout).items():
+        if not name.startswith("blocks"):
+            assert short == long, f"{name}: {short} compiled allocations for 5 steps, {long} for 60"
+        assert peak_long - peak_short < 64 * 1024, (
+            f"{name}: Python peak {peak_short} -> {peak_long}"
+        )
+
+
+_IMPORT = textwrap.dedent(
+    """
+    import sys
+    import beaconpursuit
+    import beaconpursuit.simulation.integrate
+    from numba.core.registry import CPUDispatcher
+    compiled = [
+        f"{module.__name__}.{name}"
+        for module in list(sys.modules.values())
+        if getattr(module, "__name__", "").startswith("beaconpursuit")
+        for name, obj in vars(module).items()
+        if isinstance(obj, CPUDispatcher) and obj.signatures
+    ]
+    print(len(compiled), compiled)
+    """
+)
+
+
+def test_importing_compiles_nothing():
+    done = subprocess.run(
+        [sys.executable, "-c", _IMPORT], capture_output=True, text=True, check=True, cwd=ROOT
+    )
+    assert done.stdout.startswith("0 "), done.stdout
