@@ -45,7 +45,8 @@ from ..files.store import (
     write_dataset,
 )
 from ..params import PursuitParams
-from ._ensemble_dask import check_scheduler, run_on_dask
+from ._ensemble_dask import check_scheduler as check_scheduler
+from ._ensemble_dask import run_on_dask
 from ._ensemble_results import PENDING as PENDING
 from ._ensemble_results import results_dataset
 from ._ensemble_results import wilson_interval as wilson_interval
@@ -67,6 +68,7 @@ __all__ = [
     "SweepRun",
     "SweepSpec",
     "basins",
+    "check_scheduler",
     "read_sweep",
     "run_seed",
     "run_sweep",
