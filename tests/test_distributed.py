@@ -53,7 +53,7 @@ def test_a_lost_worker_loses_nothing(in_process, tmp_path):
     """Kill a worker process after the first chunk: its work is redone elsewhere, same bits."""
     cluster = distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-        dashboard_address=None,
+        dashboard_address=":0",
     )  # fmt: skip
     killed = []
     try:

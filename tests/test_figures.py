@@ -68,7 +68,11 @@ def test_registry_holds_the_paper_figures():
 def test_shipped_copies_equal_the_example_files():
     for name, text in SHIPPED_SCENARIOS.items():
         assert (ROOT / "examples" / f"{name}.toml").read_text(encoding="utf-8") == text
-    assert display_source(shipped_scenario("circling")) == "examples/circling.toml"
+    # From a checkout the example file itself is read; an installed wheel uses its copy.
+    from beaconpursuit.views._figure_scenarios import source_root
+
+    expected = "examples/circling.toml" if source_root() else "beaconpursuit:circling.toml"
+    assert display_source(shipped_scenario("circling")) == expected
 
 
 @pytest.mark.parametrize("name", NAMES)

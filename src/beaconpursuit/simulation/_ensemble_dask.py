@@ -65,7 +65,7 @@ def _client(distributed: Any, scheduler: Any) -> Iterator[tuple[Any, int | None,
             threads_per_worker=1,
             processes=True,
             host=LOCAL_HOST,
-            dashboard_address=None,
+            dashboard_address=":0",  # a free port: the http server starts even without one
             silence_logs=logging.WARNING,
         )
         with cluster, distributed.Client(cluster, set_as_default=False) as client:

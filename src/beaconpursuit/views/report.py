@@ -83,7 +83,8 @@ def read_errata(path: str | PathLike[str] | None = None) -> tuple[str | None, st
     Parameters
     ----------
     path : path-like, optional
-        Default: ``docs/errata.md`` of the source tree, read at run time.
+        Default: ``docs/errata.md`` of the source tree, else of the working directory, read at
+        run time.
 
     Returns
     -------
@@ -92,12 +93,16 @@ def read_errata(path: str | PathLike[str] | None = None) -> tuple[str | None, st
         path or a note saying why it is missing.
     """
     if path is None:
+        # The source tree of an editable install, else the working directory (a checkout
+        # with the package installed from a wheel): the errata are not installed with it.
         root = source_root()
-        if root is None:
+        candidates = [root / "docs" / "errata.md"] if root is not None else []
+        candidates.append(Path.cwd() / "docs" / "errata.md")
+        path = next((c for c in candidates if c.is_file()), None)
+        if path is None:
             return None, (
                 "docs/errata.md is not installed with the package; see the source repository"
             )
-        path = root / "docs" / "errata.md"
     p = Path(path)
     try:
         return p.read_text(encoding="utf-8"), str(p)
