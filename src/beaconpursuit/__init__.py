@@ -20,6 +20,8 @@ _EXPORTS: dict[str, str] = {
     "InfeasibleDesignError": ".errors",
     "IntegrationError": ".errors",
     "InvalidParameterError": ".errors",
+    "MissingDependencyError": ".errors",
+    "SweepStoreError": ".errors",
     "ScenarioError": ".errors",
     "ShapeError": ".errors",
     # parameters

@@ -14,8 +14,10 @@ __all__ = [
     "InfeasibleDesignError",
     "IntegrationError",
     "InvalidParameterError",
+    "MissingDependencyError",
     "ScenarioError",
     "ShapeError",
+    "SweepStoreError",
 ]
 
 
@@ -48,6 +50,14 @@ class ScenarioError(BeaconPursuitError, ValueError):
 
 class InfeasibleDesignError(BeaconPursuitError, ValueError):
     """No parameters meet a design request; the message says which requirement cannot be met."""
+
+
+class MissingDependencyError(BeaconPursuitError, ImportError):
+    """An optional dependency (zarr, dask.distributed, imageio-ffmpeg) is not installed."""
+
+
+class SweepStoreError(BeaconPursuitError, ValueError):
+    """A path cannot take this sweep's results: it holds another sweep, or is not a store."""
 
 
 class IntegrationError(BeaconPursuitError, RuntimeError):

@@ -37,7 +37,7 @@ import numpy as np
 
 from .. import __version__
 from .._types import SHAPE_NAMES, STATE_NAMES
-from ..errors import BeaconPursuitError, ShapeError
+from ..errors import BeaconPursuitError, MissingDependencyError, ShapeError, SweepStoreError
 from ..params import PursuitParams
 from ..simulation.trajectory import CollisionInfo, Trajectory
 
@@ -233,14 +233,6 @@ SWEEP_STORE_FORMAT = "beaconpursuit-sweep-store/1"
 
 # Keys of a sweep's canonical form that do not change its results.
 _LABEL_KEYS = frozenset({"name", "description"})
-
-
-class SweepStoreError(BeaconPursuitError, ValueError):
-    """A path cannot take this sweep's results: it holds another sweep, or is not a store."""
-
-
-class MissingDependencyError(BeaconPursuitError, ImportError):
-    """An optional dependency (zarr, dask.distributed) is not installed."""
 
 
 def _require(module: str, what: str) -> Any:
