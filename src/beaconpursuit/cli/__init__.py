@@ -12,7 +12,9 @@ place that parses arguments, prints for the user or exits.
 * :mod:`.stability` - ``stability``, ``stability-path``;
 * :mod:`.stability_map` - ``stability-map``;
 * :mod:`.design` - ``design``;
-* :mod:`.robots` - ``export robotarium``, ``robustness``.
+* :mod:`.robots` - ``export robotarium``, ``robustness``;
+* :mod:`.paper` - ``figure``, ``reproduce``, ``report``, ``animate``;
+* :mod:`.ensemble` - ``sweep``, ``basins``, ``sweep-plot``.
 
 Bad input of any kind (a missing file, malformed TOML, an unknown key, a value that breaks a
 rule, a usage error) gives one line ``error: ...`` on stderr and exit status 2, never a
@@ -42,6 +44,7 @@ from . import stability_map as stability_map
 from . import design as design
 from . import robots as robots
 from . import paper as paper
+from . import ensemble as ensemble
 # isort: on
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_OK", "EXIT_STOPPED", "cli", "command", "main"]

@@ -1,5 +1,6 @@
 """Plots: one run (the agents' paths, the shape variables against time), phase portraits,
-stability maps, paths and spectra, robot runs and robustness sweeps.
+stability maps, paths and spectra, robot runs and robustness sweeps, ensembles (outcome maps
+over two swept parameters, basin bars of one point).
 
 Every ``plot_*`` function takes a result and an optional ``ax``/``axes``, draws, and returns
 what it drew on. Without ``ax`` it builds a new :class:`matplotlib.figure.Figure` directly (not
@@ -25,6 +26,8 @@ from ..errors import InvalidParameterError
 if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.trajectory import Trajectory
 
+from ._plot_ensemble import plot_basins as plot_basins
+from ._plot_ensemble import plot_outcome_map as plot_outcome_map
 from ._plot_portrait import plot_phase_portrait as plot_phase_portrait
 from ._plot_robots import plot_robot_run as plot_robot_run
 from ._plot_robots import plot_robustness as plot_robustness
@@ -33,6 +36,8 @@ from ._plot_stability import plot_stability_map as plot_stability_map
 from ._plot_stability import plot_stability_path as plot_stability_path
 
 __all__ = [
+    "plot_basins",
+    "plot_outcome_map",
     "plot_phase_portrait",
     "plot_robot_run",
     "plot_robustness",

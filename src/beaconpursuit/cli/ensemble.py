@@ -1,0 +1,760 @@
+"""Ensembles on the command line: ``sweep``, ``basins``, ``sweep-plot``.
+
+The commands put :mod:`beaconpursuit.simulation.ensemble` (sweeps of parameter grids x random
+starts into a resumable Zarr store, in this process or on Dask) and the ensemble plots of
+:mod:`beaconpursuit.views.plot` on the command line. A running sweep shows a rich progress bar
+on stderr (chunks and runs done, runs and agent-steps per second, time left), fed by the
+library's ``progress`` callback the same way in-process and on Dask; it is erased when done and
+never drawn off a terminal, so stdout holds only the table (or the JSON).
+
+``sweep`` keeps the library's rule on existing stores: without ``--resume`` a store at
+``--out`` is refused, even one of the same sweep, so finished results are never silently
+reused; with ``--resume`` only the chunks its completion mask lacks are computed. Ctrl-C stops
+a sweep with one line saying how many chunks are stored, and exit status
+:data:`EXIT_INTERRUPTED`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os.path
+import warnings
+from collections.abc import Iterator, Mapping
+from typing import TYPE_CHECKING, Any
+
+import click
+
+from ._common import (
+    _CONTEXT,
+    _console,
+    _echo_json,
+    _fail,
+    _figure_suffix_error,
+    _finite_or_none,
+    _options_named,
+    command,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..simulation.ensemble import BasinResult, SweepProgress, SweepRun, SweepSpec
+
+EXIT_INTERRUPTED = 130
+"""``sweep`` and ``basins`` stopped by Ctrl-C (128 + SIGINT, as a shell reports it)."""
+
+# The library's argument names in its messages -> this command line's options.
+_SWEEP_OPTIONS = {"out": "--out", "scheduler": "--scheduler", "resume": "--resume"}
+_BASIN_OPTIONS = {
+    "params_or_scenario": "SCENARIO",
+    "replicates": "--replicates",
+    "seed": "--seed",
+    "scheduler": "--scheduler",
+}
+_SCHEDULER_HELP = (
+    "Where the chunks run: local:N (a Dask cluster of N worker processes on this machine) or "
+    "tcp://HOST:PORT (a running Dask scheduler); needs the [distributed] extra "
+    "[default: in this process, on every core]."
+)
+
+
+def _message(err: BaseException, names: Mapping[str, str]) -> str:
+    # The store's messages say "`out` = 'x.zarr' holds ..."; on the command line: "--out 'x.zarr'".
+    text = str(err).replace("`out` = ", "--out ")
+    return _options_named(text, names)
+
+
+def _check_scheduler(scheduler: str | None) -> None:
+    """Refuse a malformed ``--scheduler`` or a missing Dask before any store is opened.
+
+    Raises
+    ------
+    BeaconPursuitError
+        InvalidParameterError or MissingDependencyError, worded for the command line.
+    """
+    if scheduler is None:
+        return
+    from ..errors import InvalidParameterError
+    from ..files.store import MissingDependencyError
+    from ..simulation._ensemble_dask import check_scheduler
+
+    try:
+        check_scheduler(scheduler)
+    except InvalidParameterError:
+        raise InvalidParameterError(
+            "--scheduler must be local:N (N >= 1 worker processes on this machine) or the "
+            f"address of a running Dask scheduler such as tcp://HOST:8786, got {scheduler!r}"
+        ) from None
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise MissingDependencyError(
+            f"--scheduler {scheduler} needs the optional dependency `distributed`, which is not "
+            "installed: pip install 'beaconpursuit[distributed]' (or leave --scheduler out to "
+            "run in this process)"
+        ) from None
+
+
+@contextlib.contextmanager
+def _quiet_cluster() -> Iterator[None]:
+    # A Dask scheduler always serves HTTP: on 8787, or, when another cluster holds it, on a
+    # free port after a multi-line UserWarning. Nobody reads that dashboard here.
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", r"Port \d+ is already in use", UserWarning)
+        yield
+
+
+def _remove_if_empty(store: str) -> None:
+    """Remove a store that this command created and no chunk reached (Dask never started).
+
+    ``run_sweep`` creates the store before it connects to the scheduler: a mistyped address
+    would otherwise leave an empty store that the next run must ``--resume``.
+    """
+    import shutil
+
+    from ..errors import BeaconPursuitError
+    from ..files.store import read_sweep_store
+
+    try:
+        empty = not read_sweep_store(store).done.any()
+    except (BeaconPursuitError, OSError):
+        return
+    if empty:
+        shutil.rmtree(store, ignore_errors=True)
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "-:--:--"
+    minutes, secs = divmod(round(seconds), 60)
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours}:{minutes:02d}:{secs:02d}"
+
+
+class _SweepBar:
+    """A rich progress bar on stderr, driven by the ``progress`` callback of ``run_sweep``.
+
+    Each :class:`~beaconpursuit.simulation.ensemble.SweepProgress` moves it: chunks and runs
+    stored (earlier sessions included), runs per second of this session (and agent-steps per
+    second on a terminal wide enough), the time left at that rate. Transient, and never drawn
+    off a terminal. It also keeps the last report, which the line of an interrupted sweep reads.
+    """
+
+    def __init__(self, description: str) -> None:
+        self._description = description
+        self._progress: Any = None  # None: not started yet; False: no terminal to draw on
+        self._task: Any = None
+        self._wide = False
+        self.last: SweepProgress | None = None
+
+    def __call__(self, report: SweepProgress) -> None:
+        self.last = report
+        if self._progress is None:
+            self._start(report)
+        if not self._progress:
+            return
+        speed = ""
+        if report.rate:
+            steps = f" ({report.agent_steps_per_s:.2g} agent-steps/s)" if self._wide else ""
+            speed = f"{report.rate:.3g} runs/s{steps}, "
+        # Refresh now: the next chunk may hold the GIL until it ends, starving rich's thread.
+        self._progress.update(
+            self._task,
+            completed=report.runs_done,
+            counts=f"{report.chunks_done}/{report.chunks_total} chunks, "
+            f"{report.runs_done}/{report.runs_total} runs",
+            speed=f"{speed}{_duration(report.eta)} left",
+            refresh=True,
+        )
+
+    def _start(self, report: SweepProgress) -> None:
+        from rich.console import Console
+
+        console = Console(stderr=True)
+        if not console.is_interactive:
+            self._progress = False
+            return
+        from rich.progress import BarColumn, Progress, TextColumn
+
+        # On a narrow terminal the agent-steps/s would crop the line; the summary has them.
+        self._wide = console.width >= 120
+        self._progress = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(bar_width=16),
+            TextColumn("{task.fields[counts]}"),
+            TextColumn("{task.fields[speed]}"),
+            console=console,
+            transient=True,
+        )
+        self._progress.start()
+        self._task = self._progress.add_task(
+            self._description, total=report.runs_total, counts="", speed=""
+        )
+
+    def __enter__(self) -> _SweepBar:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._progress:
+            self._progress.stop()
+
+
+def _interrupted(ctx: click.Context, bar: _SweepBar, store: str | None) -> None:
+    """The one line of a sweep stopped by Ctrl-C, then exit status 130."""
+    last = bar.last
+    done, total = (last.chunks_done, last.chunks_total) if last else (0, None)
+    if store is not None:
+        from ..errors import BeaconPursuitError
+        from ..files.store import read_sweep_store
+
+        with contextlib.suppress(BeaconPursuitError, OSError):  # no store yet: the bar's count
+            mask = read_sweep_store(store).done
+            done, total = int(mask.sum()), int(mask.size)
+    finished = f"{done} of {total} chunks" if done else "no chunk"
+    if store is None:
+        click.echo(f"interrupted: {finished} finished; nothing was stored", err=True)
+    else:
+        click.echo(
+            f"interrupted: {finished} finished and stored in {store}; run the same command "
+            "with --resume to continue",
+            err=True,
+        )
+    ctx.exit(EXIT_INTERRUPTED)
+
+
+# -- sweep ----------------------------------------------------------------------------------------
+
+
+def _point_rows(spec: SweepSpec, ds: Any) -> list[dict[str, Any]]:
+    """Per parameter point (in the sweep's order): its values, runs, and every basin."""
+    dims = [d for d in ds["basin_fraction"].dims if d != "basin"]
+    names = [str(b) for b in ds["basin"].to_numpy()]
+    fields = ("basin_count", "basin_fraction", "basin_ci_low", "basin_ci_high")
+    count, fraction, low, high = (
+        ds[f].transpose(*dims, "basin").to_numpy().reshape(spec.n_points, -1) for f in fields
+    )
+    runs = ds["runs"].transpose(*dims).to_numpy().reshape(spec.n_points)
+    return [
+        {
+            "point": p,
+            "values": {k: float(v) for k, v in spec.point_values(p).items()},
+            "runs": int(runs[p]),
+            "basins": [
+                {
+                    "basin": b,
+                    "count": int(count[p, k]),
+                    "fraction": _finite_or_none(fraction[p, k]),
+                    "ci_low": _finite_or_none(low[p, k]),
+                    "ci_high": _finite_or_none(high[p, k]),
+                }
+                for k, b in enumerate(names)
+            ],
+        }
+        for p in range(spec.n_points)
+    ]
+
+
+def _sweep_summary(run: SweepRun, source: str, files: Mapping[str, str]) -> dict[str, Any]:
+    spec, ds = run.spec, run.dataset
+    return {
+        "sweep": spec.name,
+        "source": source,
+        "digest": spec.digest(),
+        "parameters": list(spec.names),
+        "points": spec.n_points,
+        "replicates": spec.replicates,
+        "seed": spec.seed,
+        "runs": spec.n_runs,
+        "chunks_total": run.chunks_total,
+        "chunks_skipped": run.chunks_skipped,
+        "chunks_computed": len(run.computed),
+        "runs_computed": run.runs_computed,
+        "wall_time": run.wall_time,
+        "agent_steps_per_s": run.agent_steps_per_s,
+        "scheduler": run.scheduler,
+        "complete": bool(ds.attrs["complete"]),
+        "confidence": float(ds.attrs["confidence"]),
+        "basins": [str(b) for b in ds["basin"].to_numpy()],
+        "results": _point_rows(spec, ds),
+        "files": dict(files),
+    }
+
+
+def _interval(row: Mapping[str, Any]) -> str:
+    return f"[{row['ci_low']:.3f}, {row['ci_high']:.3f}]"
+
+
+def _print_sweep(summary: Mapping[str, Any]) -> None:
+    from rich.table import Table
+    from rich.text import Text
+
+    console = _console()
+    names = summary["parameters"]
+    level = f"{summary['confidence']:.0%}"
+    table = Table(title=Text(f"{summary['sweep']}: basin fractions per parameter point"))
+    for name in names:
+        table.add_column(name, justify="right")
+    table.add_column("runs", justify="right")
+    table.add_column("basin", overflow="fold")
+    table.add_column("count", justify="right")
+    table.add_column("fraction", justify="right")
+    table.add_column(f"{level} interval", justify="right")
+    for point in summary["results"]:
+        reached = [b for b in point["basins"] if b["count"] > 0]
+        head = [f"{point['values'][k]:.6g}" for k in names] + [str(point["runs"])]
+        if not reached:
+            table.add_row(*head, "(not computed)", "", "", "", end_section=True)
+            continue
+        for i, row in enumerate(reached):
+            cells = head if i == 0 else [""] * len(head)
+            table.add_row(
+                *cells,
+                Text(row["basin"]),
+                str(row["count"]),
+                f"{row['fraction']:.3f}",
+                _interval(row),
+                end_section=i == len(reached) - 1,
+            )
+    console.print(table)
+    note = (
+        f"Wilson score intervals at confidence {summary['confidence']:g}; a basin that no run "
+        "of a point reached is left out of its rows (--json lists every basin)"
+    )
+    console.print(Text(note), soft_wrap=True)
+
+
+def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
+    computed, total = summary["chunks_computed"], summary["chunks_total"]
+    lines = [
+        f"{summary['sweep']}: {summary['points']} points x {summary['replicates']} replicates = "
+        f"{summary['runs']} runs in {total} chunks, seed {summary['seed']}"
+    ]
+    if computed:
+        lines.append(
+            f"computed {computed} chunks ({summary['runs_computed']} runs) in "
+            f"{summary['wall_time']:.1f} s ({summary['scheduler']}): "
+            f"{summary['runs_computed'] / max(summary['wall_time'], 1e-9):.3g} runs/s, "
+            f"{summary['agent_steps_per_s']:.3g} agent-steps/s"
+        )
+    skipped = summary["chunks_skipped"]
+    if skipped:
+        lines.append(f"{skipped} of {total} chunks were stored already (not computed again)")
+    return lines
+
+
+@command("sweep")
+@click.command(context_settings=_CONTEXT)
+@click.argument("sweep_file", metavar="SWEEP.toml")
+@click.option(
+    "--out",
+    "store",
+    metavar="STORE",
+    required=True,
+    help="The Zarr store (a folder, e.g. results.zarr) the results go to as chunks finish.",
+)
+@click.option("--scheduler", metavar="SCHEDULER", default=None, help=_SCHEDULER_HELP)
+@click.option(
+    "--resume",
+    is_flag=True,
+    help="Continue the store at --out: compute only the chunks it lacks. Without it an "
+    "existing store is refused.",
+)
+@click.option(
+    "--nc", "nc_file", metavar="FILE", default=None, help="Also write the dataset (NetCDF4)."
+)
+@click.option(
+    "--json",
+    "as_json",
+    is_flag=True,
+    help="Print the summary as JSON on stdout (and nothing else on stdout).",
+)
+@click.pass_context
+def sweep_command(
+    ctx: click.Context,
+    sweep_file: str,
+    store: str,
+    scheduler: str | None,
+    resume: bool,
+    nc_file: str | None,
+    as_json: bool,
+) -> None:
+    """Run the sweep SWEEP.toml (a grid of parameter points x random starts) into a store.
+
+    Every run is classified (circling on which equilibrium, spiral, periodic, collision, not
+    settled); at the end a table gives, per parameter point, the fraction of its runs in each
+    basin with its Wilson interval. The results go to the Zarr store --out as chunks finish
+    (read them with read_sweep; --nc also writes NetCDF). The file format is in
+    docs/ensembles.md; see examples/sweep.toml.
+
+    \b
+    The store and --resume:
+      no store at --out       it is created (with or without --resume)
+      a store, no --resume    refused (exit 2, untouched), even a finished one
+      a store and --resume    only the chunks not stored yet are computed; a finished
+                              store computes nothing and prints its table again
+      another sweep's store   refused (exit 2, untouched), naming what changed
+
+    \b
+    Exit status:
+      0    the sweep is complete
+      2    bad input: a bad sweep file, an unknown parameter, an empty range, a store that
+           holds another sweep, a missing [distributed] extra; one line "error: ..."
+      130  interrupted (Ctrl-C): the finished chunks are stored; run the same command with
+           --resume to continue
+    """
+    from ..errors import BeaconPursuitError
+    from ..files._sweep import load_sweep
+    from ..simulation.ensemble import SweepSpec, run_sweep
+
+    try:
+        spec = SweepSpec.from_dict(load_sweep(sweep_file))
+        _check_scheduler(scheduler)
+    except BeaconPursuitError as err:
+        _fail(ctx, _message(err, _SWEEP_OPTIONS))
+        return
+    bar = _SweepBar(f"sweep {spec.name}")
+    existed = os.path.exists(store)
+    try:
+        with bar, _quiet_cluster():
+            run = run_sweep(spec, store, scheduler=scheduler, resume=resume, progress=bar)
+    except KeyboardInterrupt:
+        _interrupted(ctx, bar, store)
+        return
+    except BeaconPursuitError as err:
+        _fail(ctx, _message(err, _SWEEP_OPTIONS))
+        return
+    except (OSError, RuntimeError) as err:
+        if scheduler is not None and not getattr(err, "filename", None):
+            if not existed:
+                _remove_if_empty(store)
+            _fail(ctx, f"--scheduler {scheduler}: Dask failed: {err}")
+        elif isinstance(err, OSError):
+            _fail(ctx, f"cannot write the store --out {store!r}: {err.strerror or err}")
+        else:
+            raise
+        return
+    files = {"store": str(run.path)}
+    if nc_file is not None:
+        from ..simulation.ensemble import sweep_to_netcdf
+
+        try:
+            files["netcdf"] = str(sweep_to_netcdf(run.dataset, nc_file))
+        except (OSError, BeaconPursuitError) as err:
+            _fail(ctx, f"cannot write --nc {nc_file!r}: {getattr(err, 'strerror', None) or err}")
+            return
+    summary = _sweep_summary(run, sweep_file, files)
+    if as_json:
+        _echo_json(summary)
+        return
+    for line in _sweep_header(summary):
+        click.echo(line)
+    _print_sweep(summary)
+    for kind, path in files.items():
+        click.echo(f"wrote {kind}: {path}")
+
+
+# -- basins ---------------------------------------------------------------------------------------
+
+
+def _basins_summary(result: BasinResult, scenario: Any, files: Mapping[str, str]) -> dict[str, Any]:
+    out = result.to_dict()
+    return {
+        "scenario": scenario.name,
+        "source": scenario.source,
+        "t_span": list(scenario.t_span),
+        "initial": scenario.initial.kind,
+        **out,
+        "collided": result.fraction("collision"),
+        "files": dict(files),
+    }
+
+
+def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
+    from rich.table import Table
+    from rich.text import Text
+
+    console = _console()
+    level = f"{summary['confidence']:.0%}"
+    t0, t1 = summary["t_span"]
+    head = (
+        f"{summary['scenario']}: basins of attraction from {summary['replicates']} random "
+        f"starts ({summary['initial']}, seed {summary['seed']}), t = {t0:g}..{t1:g}"
+    )
+    console.print(Text(head), soft_wrap=True)
+    table = Table()
+    table.add_column("basin", overflow="fold")
+    table.add_column("count", justify="right")
+    table.add_column("fraction", justify="right")
+    table.add_column(f"{level} interval", justify="right")
+    table.add_column("mean radius", justify="right")
+    table.add_column("median settle time", justify="right")
+    for row in summary["basins"]:
+        radius, settle = row["radius"], row["settle_time"]
+        table.add_row(
+            Text(row["basin"]),
+            str(row["count"]),
+            f"{row['fraction']:.3f}",
+            _interval(row),
+            "-" if radius is None else f"{radius:.6g}",
+            "-" if settle is None else f"{settle:.4g}",
+        )
+    console.print(table)
+    totals = (
+        f"settled on a circling equilibrium: {summary['settled']:.3f}; never settled "
+        f"(spiral, periodic, not settled): {summary['never_settled']:.3f}; collided: "
+        f"{summary['collided']:.3f}"
+    )
+    console.print(Text(totals), soft_wrap=True)
+    rate = summary["replicates"] / seconds if seconds > 0 else math.inf
+    console.print(Text(f"{summary['replicates']} runs in {seconds:.1f} s ({rate:.3g} runs/s)"))
+    for kind, path in summary["files"].items():
+        console.print(Text(f"wrote {kind}: {path}"), soft_wrap=True)
+
+
+@command("basins")
+@click.command(context_settings=_CONTEXT)
+@click.argument("scenario", metavar="SCENARIO")
+@click.option(
+    "--replicates",
+    type=click.IntRange(min=1),
+    default=1000,
+    show_default=True,
+    help="Random starts.",
+)
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=None,
+    help="Root seed of the starts [default: the scenario's initial.seed, else drawn and printed].",
+)
+@click.option("--scheduler", metavar="SCHEDULER", default=None, help=_SCHEDULER_HELP)
+@click.option(
+    "--out",
+    "out_dir",
+    metavar="DIR",
+    default=None,
+    help="Folder for the bar plot NAME-basins.png [default: output.dir of the scenario, else "
+    "./out/NAME].",
+)
+@click.option(
+    "--json",
+    "as_json",
+    is_flag=True,
+    help="Print the basins (BasinResult.to_dict()) as JSON on stdout (and nothing else).",
+)
+@click.pass_context
+def basins_command(
+    ctx: click.Context,
+    scenario: str,
+    replicates: int,
+    seed: int | None,
+    scheduler: str | None,
+    out_dir: str | None,
+    as_json: bool,
+) -> None:
+    """Basins of attraction of SCENARIO's parameter point, from random starts.
+
+    Runs the scenario's parameters from --replicates random initial conditions (its [initial]
+    recipe: kind "random", or "ring" with jitter, with a fresh seed per start from --seed),
+    over its time span with RK4 at its integrator.dt, classifies each run and prints which
+    fraction settles on which circling equilibrium, which never settles (spirals, periodic,
+    not settled) and which collide, each with its Wilson interval. Writes the bar plot
+    NAME-basins.png. SCENARIO is a TOML scenario file or a shipped one (circling).
+    """
+    from ..errors import BeaconPursuitError
+    from ..files.scenario import load_scenario
+    from ..views.figures import SHIPPED_SCENARIOS, shipped_scenario
+
+    try:
+        if scenario in SHIPPED_SCENARIOS and not os.path.exists(scenario):
+            loaded = shipped_scenario(scenario)
+        else:
+            loaded = load_scenario(scenario)
+        _check_scheduler(scheduler)
+    except BeaconPursuitError as err:
+        _fail(ctx, _message(err, _BASIN_OPTIONS))
+        return
+    import time
+    from pathlib import Path
+
+    from ..simulation.ensemble import basins
+
+    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
+    figure = folder / f"{loaded.output['name']}-basins.png"
+    try:  # before the work, not after it
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        _fail(ctx, f"cannot write the figure to {str(figure)!r}: {err.strerror or err}")
+        return
+    bar = _SweepBar(f"basins {loaded.name}")
+    start = time.perf_counter()
+    try:
+        with bar, _quiet_cluster():
+            result = basins(loaded, replicates, seed=seed, scheduler=scheduler, progress=bar)
+    except KeyboardInterrupt:
+        _interrupted(ctx, bar, None)
+        return
+    except BeaconPursuitError as err:
+        _fail(ctx, _message(err, _BASIN_OPTIONS))
+        return
+    except (OSError, RuntimeError) as err:
+        if scheduler is None:
+            raise
+        _fail(ctx, f"--scheduler {scheduler}: Dask failed: {err}")
+        return
+    seconds = time.perf_counter() - start
+    from ..views.plot import plot_basins, save_figure
+
+    try:
+        save_figure(plot_basins(result).figure, figure)
+    except OSError as err:
+        _fail(ctx, f"cannot write the figure to {str(figure)!r}: {err.strerror or err}")
+        return
+    summary = _basins_summary(result, loaded, {"figure": str(figure)})
+    summary["wall_time"] = seconds
+    if as_json:
+        _echo_json(summary)
+    else:
+        _print_basins(summary, seconds)
+
+
+# -- sweep-plot -----------------------------------------------------------------------------------
+
+
+class _Fixed(click.ParamType):
+    """``NAME=VALUE``: a grid dimension held at (the grid value nearest) VALUE."""
+
+    name = "NAME=VALUE"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        if isinstance(value, tuple):
+            return value
+        name, sep, number = (part.strip() for part in str(value).partition("="))
+        if not sep or not name:
+            self.fail(f"expected NAME=VALUE, got {value!r}", param, ctx)
+        from ..files._toml_values import eval_angle
+
+        try:
+            return name, eval_angle(number)
+        except ValueError as err:
+            self.fail(f"{name}: VALUE must be a number or an angle like pi/4 ({err})", param, ctx)
+
+
+def _read_results(path: str) -> Any:
+    """A sweep's dataset from its store, or from a NetCDF file that ``sweep --nc`` wrote."""
+    if os.path.isfile(path):
+        from ..files.store import read_netcdf
+
+        try:
+            ds = read_netcdf(path)
+        except (OSError, ValueError) as err:
+            raise click.BadParameter(
+                f"cannot read {path!r} as a NetCDF sweep file: {err}"
+            ) from None
+        if "basin_fraction" not in ds:
+            raise click.BadParameter(f"{path!r} is not a sweep's NetCDF file (no basin_fraction)")
+        return ds
+    from ..simulation.ensemble import read_sweep
+
+    return read_sweep(path)
+
+
+@command("sweep-plot")
+@click.command(context_settings=_CONTEXT)
+@click.argument("results", metavar="RESULTS")
+@click.option(
+    "--out",
+    "out_file",
+    metavar="FILE",
+    default="outcome-map.png",
+    show_default=True,
+    help="Figure file (.png, .svg or .pdf).",
+)
+@click.option(
+    "--x",
+    "x",
+    metavar="NAME",
+    default=None,
+    help="Horizontal parameter [default: the first grid axis].",
+)
+@click.option(
+    "--y", "y", metavar="NAME", default=None, help="Vertical parameter [default: the second]."
+)
+@click.option(
+    "--basin",
+    metavar="BASIN",
+    default=None,
+    help='Draw the fraction of this basin (e.g. "collision") instead of the most frequent basin.',
+)
+@click.option(
+    "--at",
+    "fixed",
+    type=_Fixed(),
+    multiple=True,
+    help="Hold a third grid parameter at its grid value nearest VALUE, e.g. --at mu=1 "
+    "(repeat for each parameter besides --x and --y).",
+)
+@click.pass_context
+def sweep_plot_command(
+    ctx: click.Context,
+    results: str,
+    out_file: str,
+    x: str | None,
+    y: str | None,
+    basin: str | None,
+    fixed: tuple[tuple[str, float], ...],
+) -> None:
+    """Draw the outcome map of a sweep over two of its grid parameters.
+
+    RESULTS is the store of "beaconpursuit sweep" (or its --nc file). Each grid point takes
+    the colour of its most frequent basin, paler the smaller that basin's share; --basin
+    draws one basin's fraction instead. A sweep of more than two parameters needs --at for
+    the others; an unfinished store is drawn from the runs computed so far.
+    """
+    bad = _figure_suffix_error("--out", out_file)
+    if bad:
+        _fail(ctx, bad)
+        return
+    from ..errors import BeaconPursuitError
+
+    try:
+        ds = _read_results(results)
+    except click.BadParameter as err:
+        _fail(ctx, err.message)
+        return
+    except BeaconPursuitError as err:
+        _fail(ctx, err)
+        return
+    dims = [d for d in ds["basin_fraction"].dims if d != "basin"]
+    for name, value in fixed:
+        if name not in dims:
+            _fail(ctx, f"--at {name}: not a grid parameter of {results!r}; its grid is {dims}")
+            return
+        ds = ds.sel({name: value}, method="nearest")
+    left = [d for d in dims if d not in dict(fixed)]
+    if dims == ["point"]:
+        _fail(ctx, f"{results!r} is a sweep of listed [[points]], not a grid: it has no map")
+        return
+    if len(left) < 2:
+        after = " after --at" if fixed else ""
+        _fail(ctx, f"a map needs two grid parameters; {results!r} varies {left}{after}")
+        return
+    from ..views.plot import plot_outcome_map, save_figure
+
+    names = {"x": "--x", "y": "--y", "basin": "--basin", "select": "--at", "dataset": "RESULTS"}
+    try:
+        ax = plot_outcome_map(ds, x, y, basin=basin)
+        path = save_figure(ax.figure, out_file)
+    except BeaconPursuitError as err:
+        _fail(ctx, _options_named(str(err), names))
+        return
+    except OSError as err:
+        _fail(ctx, f"cannot write the figure to {out_file!r}: {err.strerror or err}")
+        return
+    # The axes plot_outcome_map chose: x the first grid dimension, y the next other one.
+    x = x or left[0]
+    y = y or next(d for d in left if d != x)
+    runs, total = int(ds["runs"].sum()), int(ds["runs"].size) * int(ds.sizes["replicate"])
+    held = "".join(f", {k} = {float(ds[k]):.6g}" for k, _ in fixed)
+    shown = f"fraction of {basin}" if basin else "most frequent basin"
+    click.echo(f"outcome map ({shown}) over {x} x {y}{held}: {runs} of {total} runs computed")
+    click.echo(f"wrote figure: {path}")
