@@ -19,8 +19,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os.path
-import warnings
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import click
@@ -73,9 +72,8 @@ def _check_scheduler(scheduler: str | None) -> None:
     """
     if scheduler is None:
         return
-    from ..errors import InvalidParameterError
-    from ..files.store import MissingDependencyError
-    from ..simulation._ensemble_dask import check_scheduler
+    from ..errors import InvalidParameterError, MissingDependencyError
+    from ..simulation.ensemble import check_scheduler
 
     try:
         check_scheduler(scheduler)
@@ -92,15 +90,6 @@ def _check_scheduler(scheduler: str | None) -> None:
             "installed: pip install 'beaconpursuit[distributed]' (or leave --scheduler out to "
             "run in this process)"
         ) from None
-
-
-@contextlib.contextmanager
-def _quiet_cluster() -> Iterator[None]:
-    # A Dask scheduler always serves HTTP: on 8787, or, when another cluster holds it, on a
-    # free port after a multi-line UserWarning. Nobody reads that dashboard here.
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", r"Port \d+ is already in use", UserWarning)
-        yield
 
 
 def _remove_if_empty(store: str) -> None:
@@ -414,7 +403,7 @@ def sweep_command(
     bar = _SweepBar(f"sweep {spec.name}")
     existed = os.path.exists(store)
     try:
-        with bar, _quiet_cluster():
+        with bar:
             run = run_sweep(spec, store, scheduler=scheduler, resume=resume, progress=bar)
     except KeyboardInterrupt:
         _interrupted(ctx, bar, store)
@@ -588,7 +577,7 @@ def basins_command(
     bar = _SweepBar(f"basins {loaded.name}")
     start = time.perf_counter()
     try:
-        with bar, _quiet_cluster():
+        with bar:
             result = basins(loaded, replicates, seed=seed, scheduler=scheduler, progress=bar)
     except KeyboardInterrupt:
         _interrupted(ctx, bar, None)
