@@ -58,7 +58,7 @@ FIG2 = PursuitParams.from_common(10, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=AL
 
 
 # -- the machine -------------------------------------------------------------------------------
-@nb.njit(nogil=True, fastmath={"contract"}, cache=True)
+@nb.njit(nogil=True, fastmath={"contract"})
 def _fma_loop(reps):  # pragma: no cover - compiled
     x = np.empty(64)
     for k in range(64):
@@ -69,7 +69,7 @@ def _fma_loop(reps):  # pragma: no cover - compiled
     return x.sum()
 
 
-@nb.njit(nogil=True, cache=True, error_model="numpy")
+@nb.njit(nogil=True, error_model="numpy")
 def _sqrt_loop(reps):  # pragma: no cover - compiled
     x = np.empty(64)
     acc = np.zeros(64)
@@ -81,7 +81,7 @@ def _sqrt_loop(reps):  # pragma: no cover - compiled
     return acc.sum()
 
 
-@nb.njit(nogil=True, cache=True, error_model="numpy")
+@nb.njit(nogil=True, error_model="numpy")
 def _div_loop(reps):  # pragma: no cover - compiled
     x = np.empty(64)
     acc = np.zeros(64)
@@ -93,7 +93,7 @@ def _div_loop(reps):  # pragma: no cover - compiled
     return acc.sum()
 
 
-@nb.njit(nogil=True, cache=True)
+@nb.njit(nogil=True)
 def _copy(src, dst, lo, hi):  # pragma: no cover - compiled
     for i in range(lo, hi):
         dst[i] = src[i]

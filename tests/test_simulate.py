@@ -211,3 +211,22 @@ def test_batch_validation():
         simulate_batch(p, y0, 1.0, dt=-0.1)
     with pytest.raises(CoincidentAgentsError):
         simulate_batch(p, np.zeros((2, 2, 3)), 1.0)
+
+
+def test_large_initial_states_are_checked_without_comparing_every_pair():
+    n = 5000  # above the pairwise limit: as_initial would hold n^2 / 2 index pairs
+    p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=0.3 * np.pi / n)
+    y0 = ring_state(n, n / (2 * np.pi), jitter=0.01, seed=1)
+    assert simulate(p, y0, 0.02).success
+    bad = y0.copy()
+    bad[4000, :2] = bad[17, :2]
+    with pytest.raises(CoincidentAgentsError, match="agents 17 and 4000 coincide"):
+        simulate(p, bad, 0.02)
+    bad = y0.copy()
+    bad[3, :2] = p.beacon
+    with pytest.raises(CoincidentAgentsError, match="agent 3 sits on the beacon"):
+        simulate(p, bad, 0.02)
+    with pytest.raises(ShapeError, match="finite"):
+        simulate(p, np.where(y0 == y0[9, 0], np.nan, y0), 0.02)
+    with pytest.raises(ShapeError, match=r"\(5000, 3\)"):
+        simulate(p, y0[:-1], 0.02)

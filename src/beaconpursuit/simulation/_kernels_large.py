@@ -105,21 +105,26 @@ def _load(sc, ys, cfk, a, cnt):  # pragma: no cover - compiled
     R = _ROW
     n = ys.shape[1]
     cnt = (cnt + _V - 1) // _V * _V + 1
-    for c in range(3):
-        r = 0
-        while r < cnt:
-            i = a + r
-            while i >= n:
-                i -= n
-            run = min(cnt - r, n - i)  # a stretch that does not wrap
+    r = 0
+    while r < cnt:
+        i = a + r
+        while i >= n:
+            i -= n
+        run = min(cnt - r, n - i)  # a stretch that does not wrap
+        for c in range(3):
+            # views, so that the copies index from zero and vectorise
+            src = ys[c, i : i + run]
+            y_dst = sc[c * R + r : c * R + r + run]
+            s_dst = sc[(_S2 + c) * R + r : (_S2 + c) * R + r + run]
             for k in range(run):
-                v = ys[c, i + k]
-                sc[c * R + r + k] = v
-                sc[(_S2 + c) * R + r + k] = v
-            r += run
+                y_dst[k] = src[k]
+                s_dst[k] = src[k]
+        r += run
     for c in range(7):
+        src = cfk[c, :cnt]
+        dst = sc[(_P + c) * R : (_P + c) * R + cnt]
         for k in range(cnt):
-            sc[(_P + c) * R + k] = cfk[c, k]
+            dst[k] = src[k]
     _trig2(sc, cnt)
 
 
@@ -313,8 +318,10 @@ def _block(sc, ys, ynews, cfk, a, m, bx, by, dt, res):  # pragma: no cover - com
     _candidates(sc, m, bx, by)
     _reduce(sc, m, a, n, res)
     for c in range(3):
+        src = sc[(_S2 + c) * R : (_S2 + c) * R + m]
+        dst = ynews[c, a : a + m]
         for r in range(m):
-            ynews[c, a + r] = sc[(_S2 + c) * R + r]
+            dst[r] = src[r]
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")

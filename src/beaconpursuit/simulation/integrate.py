@@ -366,7 +366,11 @@ class MethodOutput:
 
 def _one_member(raw: RawBatch, t0: float, dt: float) -> MethodOutput:
     stop_time = t0 + float(raw.stop_time[0])
-    t, s = truncate_at_stop(t0 + raw.steps * dt, raw.states[:, 0], stop_time)
+    grid = t0 + raw.steps * dt
+    if raw.status[0] == SUCCESS_STATUS:  # every frame is on the grid: a view, not a copy
+        t, s = grid, raw.states[:, 0]
+    else:
+        t, s = truncate_at_stop(grid, raw.states[:, 0], stop_time)
     agents = (int(raw.agents[0, 0]), int(raw.agents[0, 1]))
     status = STATUS_NAMES[int(raw.status[0])]
     stats: dict[str, Any] = {k: int(v[0]) for k, v in raw.stats.items()}

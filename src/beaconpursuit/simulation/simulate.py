@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import CollisionError, IntegrationError, InvalidParameterError
+from ..errors import CoincidentAgentsError, CollisionError, IntegrationError, InvalidParameterError
 from ..params import PursuitParams
 from ..system.dynamics import kernel_coefficients
 from .initial import InitialCondition, as_initial
@@ -90,6 +90,39 @@ def _check_span(t_span: Any, dt: float) -> tuple[float, float, int]:
             f"(to {_STEP_RTOL:g} relative), got {steps:.12g} steps"
         )
     return t0, t1, n_steps
+
+
+_PAIRWISE_MAX_N = 2000
+"""Up to this n the initial state goes through :func:`as_initial`, which compares every pair
+of agents (n^2 / 2 index pairs in memory); above it the same rules are checked by sorting."""
+
+
+def _initial(initial: Any, n: int, beacon: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """:func:`as_initial`'s rules (shape (n, 3), finite, no coincident agents, none on the
+    beacon), in O(n log n) for large n."""
+    if n <= _PAIRWISE_MAX_N:
+        return as_initial(initial, n, beacon=beacon)
+    head = initial.state if isinstance(initial, InitialCondition) else initial
+    try:
+        s = np.array(head, dtype=float)
+    except (TypeError, ValueError):
+        return as_initial(initial, n, beacon=beacon)  # raises its ShapeError
+    if s.shape != (n, 3) or not np.isfinite(s).all():
+        return as_initial(s, n, beacon=beacon)  # raises its ShapeError before comparing pairs
+    r = s[:, :2]
+    order = np.lexsort((r[:, 1], r[:, 0]))
+    same = np.all(r[order[1:]] == r[order[:-1]], axis=-1)
+    if same.any():
+        k = int(np.argmax(same))
+        i, j = sorted((int(order[k]), int(order[k + 1])))
+        raise CoincidentAgentsError(f"`initial`: agents {i} and {j} coincide at {r[i].tolist()}")
+    on_beacon = np.all(r == beacon, axis=-1)
+    if on_beacon.any():
+        raise CoincidentAgentsError(
+            f"`initial`: agent {int(np.argmax(on_beacon))} sits on the beacon "
+            "(kappa_ib is undefined)"
+        )
+    return s
 
 
 def _check_params(params: Any) -> PursuitParams:
@@ -204,7 +237,7 @@ def simulate(
         raise InvalidParameterError(f"`throw` must be True or False, got {throw!r}")
     t0, _, n_steps = _check_span(t_span, dt)
     extra = _check_attrs(attrs)
-    y0 = as_initial(initial, params.n, beacon=params.beacon)
+    y0 = _initial(initial, params.n, params.beacon)
     if isinstance(initial, InitialCondition):
         extra = {"initial": initial.to_dict(), "seed": initial.seed, **extra}
 
@@ -320,7 +353,7 @@ def simulate_batch(
     kernel = check_kernel(method, kernel)
     t0, _, n_steps = _check_span(t_span, dt)
     extra = _check_attrs(attrs)
-    y0 = np.stack([as_initial(arr[b], n, beacon=plist[b].beacon) for b in range(B)])
+    y0 = np.stack([_initial(arr[b], n, plist[b].beacon) for b in range(B)])
     coef = _coefficients(plist)
     beacon = np.stack([p.beacon for p in plist])
     common = {
