@@ -312,3 +312,23 @@ def test_run_names_the_equilibrium_reached(runner, tmp_path):
     assert abs(eq["predicted"]["rho_b"] - eq["simulated_rho_b"]) < 1e-6
     text = runner.invoke(cli, ["run", str(CIRCLING), "--out", str(tmp_path)]).output
     assert "Theorem 1: reached the circling equilibrium ccw" in text
+
+
+def test_bench_finds_the_suite_of_the_checkout(monkeypatch):
+    from beaconpursuit.cli.bench import _find_suite
+
+    monkeypatch.chdir(ROOT)
+    assert _find_suite(None) == str(ROOT / "benchmarks" / "suite.py")
+    assert _find_suite(str(ROOT)) == str(ROOT / "benchmarks" / "suite.py")
+
+
+def test_bench_refuses_a_folder_without_the_suite(monkeypatch, tmp_path):
+    from beaconpursuit.cli import bench
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(bench, "_find_suite", lambda start: None)
+    result = CliRunner().invoke(cli, ["bench", "--quick"])
+    assert result.exit_code == EXIT_BAD_INPUT
+    assert result.output.strip() == (
+        "error: no benchmarks/suite.py here: run from a source checkout or pass --repo DIR"
+    )

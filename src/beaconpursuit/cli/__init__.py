@@ -45,6 +45,7 @@ from . import design as design
 from . import robots as robots
 from . import paper as paper
 from . import ensemble as ensemble
+from . import bench as bench
 # isort: on
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_OK", "EXIT_STOPPED", "cli", "command", "main"]
