@@ -116,12 +116,16 @@ def test_results_do_not_depend_on_batch_size_or_threads():
 def test_auto_choice_follows_ensemble_and_ring_size():
     assert choose_kernel("rk4", 10_000, 10, threads=2) == "lanes"
     assert choose_kernel("rk4", 1, 10, threads=2) == "member"
-    assert choose_kernel("rk4", 500, 200, threads=2) == "member"
+    assert choose_kernel("rk4", 500, 200, threads=2) == "lanes"
+    assert choose_kernel("rk4", 4, 200, threads=2) == "member"  # half-empty group
+    assert choose_kernel("rk4", 500, 10_000, threads=2) == "member"  # beyond the L2 cache
     assert choose_kernel("rk4", 1, 100_000, threads=2) == "blocks"
     assert choose_kernel("rk4", 1, 100_000, threads=1) == "member"
     assert choose_kernel("dopri5", 10_000, 10, threads=2) == "member"
     _, y0, coef, beacon = batch(4, 3)
-    assert run("auto", y0, coef, beacon).kernel == "lanes"
+    assert run("auto", np.concatenate([y0] * 6), np.concatenate([coef] * 6),
+               np.concatenate([beacon] * 6)).kernel == "lanes"  # fmt: skip
+    assert run("auto", y0, coef, beacon).kernel == "member"
     assert run("auto", y0[:1], coef[:1], beacon[:1]).kernel == "member"
     same(run("auto", y0, coef, beacon), run("member", y0, coef, beacon))
 

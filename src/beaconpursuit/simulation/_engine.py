@@ -8,7 +8,8 @@ a thread slowed by another process on a shared machine takes fewer of them.
 Kernels (``KERNELS[method]``):
 
 * ``"lanes"`` - RK4, members innermost in groups of LANES (``_kernels_small``): SIMD across
-  members, threads over groups. For ensembles of small rings.
+  members, threads over groups. For ensembles (it is the fastest per core for every ring size
+  measured, 16 to 1600 agents, once its groups are full).
 * ``"member"`` - RK4 (or Dormand-Prince 5(4)), one member at a time per thread, SIMD across
   agents (``_kernels_large``, ``_adaptive``). For single runs and ensembles of larger rings.
 * ``"blocks"`` - RK4, one member at a time, each step's blocks of agents shared among
@@ -45,6 +46,7 @@ __all__ = [
     "BLOCKS_MIN_N",
     "KERNELS",
     "LANES_MAX_N",
+    "MEMBER_SPEED",
     "choose_kernel",
     "default_threads",
     "run_dopri5",
@@ -57,8 +59,12 @@ KERNELS: dict[str, tuple[str, ...]] = {
 }
 """Compiled kernels of each method; ``kernel="auto"`` lets :func:`choose_kernel` pick."""
 
-LANES_MAX_N = 64
-"""Below this ring size an ensemble runs members innermost ("lanes")."""
+LANES_MAX_N = 4096
+"""Largest ring an ensemble runs members innermost ("lanes"): a group's scratch is 1.6 kB per
+agent, which stays in the L2 cache up to about this size."""
+MEMBER_SPEED = 0.75
+"""Per-core rate of "member" relative to full "lanes" groups, from ``benchmarks/suite.py`` (and
+n = 16..1600 ensembles on the 2-core development machine: 0.68-0.85)."""
 BLOCKS_MIN_N = 20_000
 """From this ring size a run too small an ensemble to occupy the threads shares each step's
 blocks among them ("blocks"); below it, threads cost more than they bring."""
@@ -76,13 +82,18 @@ def choose_kernel(method: str, size: int, n: int, threads: int) -> str:
     --------
     >>> choose_kernel("rk4", 10_000, 10, 2), choose_kernel("rk4", 1, 10, 2)
     ('lanes', 'member')
+    >>> choose_kernel("rk4", 4, 500, 2), choose_kernel("rk4", 16, 500, 2)
+    ('member', 'lanes')
     >>> choose_kernel("rk4", 1, 1_000_000, 2), choose_kernel("dopri5", 500, 10, 2)
     ('blocks', 'member')
     """
     if method != "rk4":
         return KERNELS[method][0]
-    if size > 1 and n < LANES_MAX_N:
-        return "lanes"
+    if size > 1 and n <= LANES_MAX_N:
+        groups = -(-size // LANES)
+        lanes = size / (LANES * groups) * min(groups, threads)  # filled lanes x busy threads
+        if lanes >= MEMBER_SPEED * min(size, threads):
+            return "lanes"
     if threads > 1 and size < threads and n >= BLOCKS_MIN_N:
         return "blocks"
     return "member"

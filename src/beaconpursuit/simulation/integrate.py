@@ -116,15 +116,19 @@ KERNELS: Mapping[str, tuple[str, ...]] = _engine.KERNELS
 def choose_kernel(method: str, size: int, n: int, threads: int | None = None) -> str:
     """The kernel that ``kernel="auto"`` runs for ``size`` members of ``n`` agents.
 
-    Ensembles of rings below ``LANES_MAX_N`` = 64 agents run members innermost ("lanes");
-    one run (or fewer members than threads) of at least ``BLOCKS_MIN_N`` = 20,000 agents shares
-    each step's blocks among the threads ("blocks"); everything else runs a member per thread,
-    SIMD across its agents ("member").
+    An ensemble runs members innermost ("lanes") when its groups of 8 fill enough lanes and
+    threads to beat a member per thread at 3/4 of the speed per core (about 16 members or more
+    on 2 threads), up to rings of ``LANES_MAX_N`` = 4096 agents; one run (or fewer members than
+    threads) of at least ``BLOCKS_MIN_N`` = 20,000 agents shares each step's blocks among the
+    threads ("blocks"); everything else runs a member per thread, SIMD across its agents
+    ("member"). ``threads`` None: ``numba.get_num_threads()``.
 
     Examples
     --------
     >>> choose_kernel("rk4", 10_000, 10, threads=2), choose_kernel("rk4", 1, 10**6, threads=2)
     ('lanes', 'blocks')
+    >>> choose_kernel("rk4", 3, 10, threads=2), choose_kernel("dopri5", 500, 10, threads=2)
+    ('member', 'member')
     """
     return _engine.choose_kernel(method, size, n, _check_threads(threads))
 

@@ -301,9 +301,11 @@ def simulate_batch(
         grid only).
     t_span, dt, save_every, rtol, atol, collision_distance, collision_pairs, kernel, attrs
         As in :func:`simulate`. For "rk4", "auto" runs members innermost ("lanes") for
-        rings below 64 agents, a member per thread ("member") above, and shares one large
-        ring's steps among the threads ("blocks") from 20,000 agents when there are fewer
-        members than threads.
+        ensembles large enough to fill groups of 8 members (about 16 or more on 2 threads,
+        rings up to 4096 agents), a member per thread ("member") otherwise, and shares one
+        large ring's steps among the threads ("blocks") from 20,000 agents when there are
+        fewer members than threads (see
+        :func:`~beaconpursuit.simulation.integrate.choose_kernel`).
 
     Returns
     -------
