@@ -39,3 +39,18 @@ def random_states(rng: np.random.Generator, batch: tuple[int, ...], n: int, scal
     r = rng.normal(size=(*batch, n, 2)) * scale
     h = rng.uniform(-np.pi, np.pi, size=(*batch, n, 1))
     return np.concatenate([r, h], axis=-1)
+
+
+def hetero_params(n: int, seed: int, beacon=(0.3, -0.2)) -> PursuitParams:
+    """Heterogeneous parameters (every per-agent quantity differs) from a seed."""
+    rng = np.random.default_rng(seed)
+    return PursuitParams(
+        n=n,
+        lam=float(rng.uniform(0.2, 0.8)),
+        mu=rng.uniform(0.5, 2.0, n),
+        mu_b=rng.uniform(0.5, 2.0, n),
+        alpha=rng.uniform(-1.0, 1.0, n),
+        alpha_b=rng.uniform(-1.0, 1.0, n),
+        speed=rng.uniform(0.6, 1.5, n),
+        beacon=beacon,
+    )

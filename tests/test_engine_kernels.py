@@ -7,7 +7,6 @@ to rounding and the others bitwise, whatever the batch size and thread count.
 from __future__ import annotations
 
 import ast
-import importlib.util
 import inspect
 import json
 import subprocess
@@ -18,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import reference as ref
 from beaconpursuit.errors import InvalidParameterError
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation import _kernel_math
@@ -35,42 +35,14 @@ from beaconpursuit.simulation.integrate import (
 )
 from beaconpursuit.simulation.simulate import simulate, simulate_batch
 from beaconpursuit.system.dynamics import kernel_coefficients
+from sampling import hetero_params
 
 ROOT = Path(__file__).resolve().parents[1]
 RK4 = KERNELS["rk4"]
 
 
-def _load_reference():
-    name = "_beaconpursuit_tests_reference"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(
-            name, Path(__file__).with_name("reference.py")
-        )
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
-
-
-ref = _load_reference()
-
-
-def hetero(n: int, seed: int, beacon=(0.3, -0.2)) -> PursuitParams:
-    rng = np.random.default_rng(seed)
-    return PursuitParams(
-        n=n,
-        lam=float(rng.uniform(0.2, 0.8)),
-        mu=rng.uniform(0.5, 2.0, n),
-        mu_b=rng.uniform(0.5, 2.0, n),
-        alpha=rng.uniform(-1.0, 1.0, n),
-        alpha_b=rng.uniform(-1.0, 1.0, n),
-        speed=rng.uniform(0.6, 1.5, n),
-        beacon=beacon,
-    )
-
-
 def batch(n: int, size: int, seed: int = 0):
-    plist = [hetero(n, seed + s) for s in range(size)]
+    plist = [hetero_params(n, seed + s) for s in range(size)]
     radius = 2.0 + n / (2 * np.pi)
     y0 = np.stack(
         [ring_state(n, radius, jitter=0.05, seed=s, beacon=(0.3, -0.2)) for s in range(size)]
@@ -131,7 +103,7 @@ def test_auto_choice_follows_ensemble_and_ring_size():
 
 
 def test_kernel_option_is_validated_and_recorded():
-    p = hetero(4, 1)
+    p = hetero_params(4, 1)
     y0 = ring_state(4, 2.0, beacon=p.beacon)
     with pytest.raises(InvalidParameterError, match=r"`kernel` must be one of \['auto', 'lanes'"):
         simulate(p, y0, 0.1, kernel="fast")
@@ -189,7 +161,7 @@ def test_a_colliding_member_stops_and_the_others_carry_on(kernel):
 
 @pytest.mark.parametrize("kernel", RK4)
 def test_non_finite_and_all_pairs_guards(kernel):
-    p = hetero(5, 2)
+    p = hetero_params(5, 2)
     coef = np.stack([kernel_coefficients(p)] * 2)
     coef[1, 2, 2] = np.nan  # member 1's law is not finite
     y0 = np.stack([random_state(5, seed=s, beacon=p.beacon) for s in range(2)])

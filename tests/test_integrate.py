@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+import reference as ref
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation.initial import random_state, ring_state
 from beaconpursuit.simulation.integrate import (
@@ -23,35 +20,7 @@ from beaconpursuit.simulation.integrate import (
 from beaconpursuit.simulation.simulate import simulate, simulate_batch
 from beaconpursuit.simulation.trajectory import STATUS_NAMES
 from beaconpursuit.system.dynamics import field_batch, kernel_coefficients
-
-
-def _load_reference():
-    name = "_beaconpursuit_tests_reference"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(
-            name, Path(__file__).with_name("reference.py")
-        )
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
-
-
-ref = _load_reference()
-
-
-def hetero_params(n: int, seed: int, beacon=(0.3, -0.2)) -> PursuitParams:
-    rng = np.random.default_rng(seed)
-    return PursuitParams(
-        n=n,
-        lam=float(rng.uniform(0.2, 0.8)),
-        mu=rng.uniform(0.5, 2.0, n),
-        mu_b=rng.uniform(0.5, 2.0, n),
-        alpha=rng.uniform(-1.0, 1.0, n),
-        alpha_b=rng.uniform(-1.0, 1.0, n),
-        speed=rng.uniform(0.6, 1.5, n),
-        beacon=beacon,
-    )
+from sampling import hetero_params
 
 
 def smooth_params() -> PursuitParams:
