@@ -41,13 +41,11 @@ from ..simulation.initial import INITIAL_KINDS
 from ._toml_values import (
     Table,
     read_angle,
-    read_angles,
     read_int,
     read_number,
-    read_numbers,
-    read_point,
     read_string,
 )
+from .scenario import read_params_table
 
 __all__ = ["SWEEP_KEYS", "load_sweep", "parse_sweep"]
 
@@ -78,7 +76,6 @@ _SWEPT: dict[str, tuple[str, ...]] = {
     "speed": ("speed",),
 }
 _ANGLES = frozenset({"alpha", "alpha0"})
-_PARAM_KEYS = ("n", "lam", "mu", "mu_b", "alpha", "alpha0", "alpha_b", "speed", "beacon")
 _INTEGRATOR: dict[str, Callable[[Any, str], Any]] = {
     "method": read_string,
     "dt": read_number,
@@ -106,52 +103,9 @@ _STEP_SLACK = 1e-9  # a range {start, stop, step} keeps stop when it is this clo
 _MAX_POINTS = 10**7
 
 
-def _params_key(error: BeaconPursuitError, raw: Mapping[str, Any], path: str) -> ScenarioError:
-    """A PursuitParams error restated with the key the user wrote."""
-    text = str(error)
-    if text.startswith("`") and "`" in text[1:]:
-        name, rest = text[1:].split("`", 1)
-        base = name.split("[")[0]
-        if base == "alpha_b" and "alpha0" in raw:
-            name = "alpha0" + name[len(base) :]
-        elif base == "mu_b" and "mu_b" not in raw:
-            name = "mu" + name[len(base) :]
-        return ScenarioError(rest.strip().lstrip(":").strip(), key=f"{path}.{name}")
-    return ScenarioError(text, key=path)
-
-
 def _read_params(data: Any) -> tuple[PursuitParams, dict[str, Any]]:
-    table = Table(data, "params", _PARAM_KEYS)
-    n = table.get("n", read_int)
-    per_agent = n if n >= 2 else None
-    if "alpha0" in table and "alpha_b" in table:
-        raise ScenarioError("give alpha0 or alpha_b, not both", key="params.alpha_b")
-    if "alpha0" not in table and "alpha_b" not in table:
-        raise ScenarioError("required key is missing (or give alpha_b)", key="params.alpha0")
-
-    def numbers(v: Any, k: str) -> Any:
-        return read_numbers(v, k, per_agent)
-
-    def angles(v: Any, k: str) -> Any:
-        return read_angles(v, k, per_agent)
-
-    mu = table.get("mu", numbers)
-    values = {
-        "n": n,
-        "lam": table.get("lam", read_number),
-        "mu": mu,
-        "mu_b": table.get("mu_b", numbers, mu),
-        "alpha": table.get("alpha", angles),
-        "alpha_b": table.get("alpha0", read_angle)
-        if "alpha0" in table
-        else table.get("alpha_b", angles),
-        "speed": table.get("speed", numbers, 1.0),
-        "beacon": table.get("beacon", read_point, [0.0, 0.0]),
-    }
-    try:
-        params = PursuitParams(**values)
-    except BeaconPursuitError as err:
-        raise _params_key(err, table.data, "params") from None
+    """The base point: the [params] table of a scenario, read by the scenario's own reader."""
+    params = read_params_table(data)
     return params, params.to_dict()
 
 

@@ -299,7 +299,8 @@ def _params_error(error: BeaconPursuitError, raw: Mapping[str, Any]) -> Scenario
     return ScenarioError(match["rest"], key=f"params.{name}{index}")
 
 
-def _read_params(data: Any) -> PursuitParams:
+def read_params_table(data: Any) -> PursuitParams:
+    """The [params] table of a scenario (or of a sweep) as validated parameters."""
     table = Table(data, "params", _PARAM_KEYS)
     n = table.get("n", read_int)
     per_agent = n if n >= 2 else None
@@ -622,7 +623,7 @@ def scenario_from_dict(
     if not _NAME_PATTERN.fullmatch(name):
         raise ScenarioError(_name_rule(name), key="name")
     description = root.get("description", read_string, "")
-    params = _read_params(_required_table(root, "params"))
+    params = read_params_table(_required_table(root, "params"))
     t_span = _read_time(_required_table(root, "time"))
     integrator = _read_integrator(data.get("integrator"))
     _check_whole_steps(t_span, integrator["dt"])
