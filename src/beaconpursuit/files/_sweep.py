@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import inspect
 import math
-import tomllib
 from collections.abc import Callable, Mapping
 from os import PathLike
 from pathlib import Path
@@ -40,10 +39,12 @@ from ..params import PursuitParams
 from ..simulation.initial import INITIAL_KINDS
 from ._toml_values import (
     Table,
+    loads_toml,
     read_angle,
     read_int,
     read_number,
     read_string,
+    read_text_file,
 )
 from .scenario import read_params_table
 
@@ -370,11 +371,7 @@ def parse_sweep(text: str, *, source: str | None = None) -> dict[str, Any]:
     ...
     beaconpursuit.errors.ScenarioError: grid.lamda: unknown parameter (did you mean lam?); ...
     """
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        where = f"{source}: " if source else ""
-        raise ScenarioError(f"{where}malformed TOML: {err}") from None
+    data = loads_toml(text, source=source)
     return sweep_from_dict(data, source=source)
 
 
@@ -387,11 +384,5 @@ def load_sweep(path: str | PathLike[str]) -> dict[str, Any]:
         If the file cannot be read, or as :func:`parse_sweep`.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(f"sweep file not found: {str(p)!r}") from None
-    except (OSError, UnicodeDecodeError) as err:
-        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        raise ScenarioError(f"cannot read sweep file {str(p)!r}: {reason}") from None
+    text = read_text_file(p, "sweep")
     return parse_sweep(text, source=str(p))

@@ -15,6 +15,8 @@ import numbers
 import operator
 import re
 from collections.abc import Callable, Collection, Mapping
+from os import PathLike
+from pathlib import Path
 from typing import Any
 
 from ..errors import ScenarioError
@@ -298,3 +300,26 @@ def _unknown_key_message(name: str, allowed: Collection[str]) -> str:
     close = difflib.get_close_matches(name, choices, n=1)
     hint = f" (did you mean {close[0]}?)" if close else ""
     return f"unknown key{hint}; expected one of {', '.join(choices)}"
+
+
+def loads_toml(text: str, *, source: str | None = None) -> dict[str, Any]:
+    """Parse TOML text; malformed text is a ScenarioError naming the source, line and column."""
+    import tomllib
+
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        where = f"{source}: " if source else ""
+        raise ScenarioError(f"{where}malformed TOML: {err}") from None
+
+
+def read_text_file(path: str | PathLike[str], what: str) -> str:
+    """The text of a scenario or sweep file; a missing or unreadable one is a ScenarioError."""
+    p = Path(path)
+    try:
+        return p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"{what} file not found: {str(p)!r}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        raise ScenarioError(f"cannot read {what} file {str(p)!r}: {reason}") from None

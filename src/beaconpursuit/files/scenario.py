@@ -35,7 +35,6 @@ import inspect
 import math
 import re
 import secrets
-import tomllib
 import types
 from collections.abc import Callable, Mapping
 from os import PathLike
@@ -48,6 +47,7 @@ from ..simulation.initial import INITIAL_KINDS, InitialCondition, initial_from_s
 from ._toml_values import (
     REQUIRED,
     Table,
+    loads_toml,
     read_angle,
     read_angles,
     read_bool,
@@ -58,6 +58,7 @@ from ._toml_values import (
     read_point,
     read_points,
     read_string,
+    read_text_file,
 )
 
 __all__ = [
@@ -677,11 +678,7 @@ def parse_scenario(
     ...
     beaconpursuit.errors.ScenarioError: params.lam: must lie in the open interval (0, 1), got 1.2
     """
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        where = f"{source}: " if source else ""
-        raise ScenarioError(f"{where}malformed TOML: {err}") from None
+    data = loads_toml(text, source=source)
     return scenario_from_dict(data, source=source, default_name=default_name)
 
 
@@ -696,12 +693,6 @@ def load_scenario(path: str | PathLike[str]) -> Scenario:
         If the file cannot be read, or as :func:`parse_scenario`.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(f"scenario file not found: {str(p)!r}") from None
-    except (OSError, UnicodeDecodeError) as err:
-        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        raise ScenarioError(f"cannot read scenario file {str(p)!r}: {reason}") from None
+    text = read_text_file(p, "scenario")
     stem = p.stem if _NAME_PATTERN.fullmatch(p.stem) else "scenario"
     return parse_scenario(text, source=str(p), default_name=stem)
