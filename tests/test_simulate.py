@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 import pytest
 
@@ -16,6 +18,8 @@ from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation import integrate
 from beaconpursuit.simulation.initial import initial_from_spec, random_state, ring_state
 from beaconpursuit.simulation.simulate import simulate, simulate_batch
+
+simulate_module = importlib.import_module("beaconpursuit.simulation.simulate")
 
 FIG2_ALPHA = np.array([np.pi / 6] * 3 + [np.pi / 7] * 3 + [np.pi / 8] * 4)
 FIG2_SEED, FIG2_RADIUS, FIG2_HORIZON = 0, 3.0, 200.0
@@ -109,6 +113,52 @@ def test_solver_failure_is_a_status_or_an_integration_error(monkeypatch):
         simulate(p, y0, 1.0, method="broken", throw=True)
 
 
+def _spy_rk4(monkeypatch):
+    """Record the frames buffer of every compiled RK4 call of simulate and simulate_batch."""
+    seen = []
+    real = integrate.rk4_batch
+
+    def spy(*args, **kwargs):
+        raw = real(*args, **kwargs)
+        seen.append(raw.states)
+        return raw
+
+    monkeypatch.setattr(integrate, "rk4_batch", spy)
+    monkeypatch.setitem(simulate_module._BATCH_METHODS, "rk4", spy)
+    return seen
+
+
+def test_the_trajectory_holds_the_engine_frames_without_a_copy(monkeypatch):
+    seen = _spy_rk4(monkeypatch)
+    tr = simulate(fig2_params(), ring_state(10, 1.0), 1.0, dt=0.1)
+    assert tr.success
+    assert np.shares_memory(tr.states, seen[-1])
+    assert not tr.states.flags.writeable and not seen[-1].flags.writeable
+    # A collision late in the run keeps a view of the frames; an early one a short copy.
+    late = simulate(head_on_params(), HEAD_ON, 0.15, dt=0.01)
+    assert late.status == "collision" and late.times.size == 11
+    assert np.shares_memory(late.states, seen[-1])
+    early = simulate(head_on_params(), HEAD_ON, 1.0, dt=0.01)
+    assert early.status == "collision" and early.times.size == 11
+    assert not np.shares_memory(early.states, seen[-1])
+    np.testing.assert_array_equal(early.states, late.states)
+
+
+def test_a_runner_registered_later_has_its_output_copied(monkeypatch):
+    kept = {}
+
+    def keeps(params, initial, t0, options):
+        kept["states"] = initial[None].copy()
+        return integrate.MethodOutput(np.array([t0]), kept["states"], "success", t0, (0, 1), 0.5)
+
+    monkeypatch.setitem(integrate.METHODS, "keeps", keeps)
+    tr = simulate(head_on_params(), HEAD_ON, 1.0, method="keeps")
+    assert not np.shares_memory(tr.states, kept["states"])
+    assert kept["states"].flags.writeable
+    kept["states"][...] = 0.0
+    np.testing.assert_array_equal(tr.states[0], HEAD_ON)
+
+
 def test_settings_and_provenance_are_recorded():
     p = fig2_params()
     ic = initial_from_spec("random", 10, seed=5, radius=3.0)
@@ -196,6 +246,15 @@ def test_batch_with_one_shared_params_and_mixed_outcomes():
     np.testing.assert_array_equal(hit.states[-1], single.states[-1])
     assert hit.collision == single.collision
     assert res.member(-1).success
+    assert not res.states.flags.writeable
+    assert not np.shares_memory(hit.states, res.states)  # a member is a copy of its column
+
+
+def test_batch_result_holds_the_engine_frames_without_a_copy(monkeypatch):
+    seen = _spy_rk4(monkeypatch)
+    res = simulate_batch(head_on_params(), np.stack([ring_state(2, 1.0)] * 2), 1.0, dt=0.1)
+    assert np.shares_memory(res.states, seen[-1])
+    assert not seen[-1].flags.writeable
 
 
 def test_batch_validation():

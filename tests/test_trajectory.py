@@ -13,7 +13,7 @@ from beaconpursuit.errors import ShapeError
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation.initial import initial_from_spec, ring_state
 from beaconpursuit.simulation.simulate import simulate
-from beaconpursuit.simulation.trajectory import CollisionInfo, Trajectory
+from beaconpursuit.simulation.trajectory import CollisionInfo, Trajectory, truncate_at_stop
 from beaconpursuit.system.control import u_top_level
 from beaconpursuit.system.shape import shape_from_state
 
@@ -55,6 +55,41 @@ def test_results_are_frozen(traj):
         traj.settings["dt"] = 1.0
     with pytest.raises(TypeError):
         traj.attrs["seed"] = 1
+
+
+def test_a_trajectory_of_the_callers_arrays_keeps_a_copy(params):
+    t, s = np.linspace(0.0, 1.0, 3), np.stack([ring_state(5, r) for r in (1.0, 1.1, 1.2)])
+    tr = Trajectory(t, s, params, "success")
+    t[0], s[0, 0, 0] = 9.0, 9.0
+    assert tr.times[0] == 0.0
+    assert tr.states[0, 0, 0] == ring_state(5, 1.0)[0, 0]
+    assert t.flags.writeable and s.flags.writeable
+    again = dataclasses.replace(tr, status="failed")  # re-validated, and copied again
+    assert again.status == "failed"
+    assert not np.shares_memory(again.states, tr.states)
+
+
+def test_owned_arrays_are_kept_without_a_copy_and_frozen(params):
+    frames = np.stack([ring_state(5, r) for r in (1.0, 1.1, 1.2)])
+    t = np.linspace(0.0, 1.0, 3)
+    tr = Trajectory(t, frames[:], params, "success", _owned=True)
+    assert np.shares_memory(tr.states, frames) and np.shares_memory(tr.times, t)
+    assert not frames.flags.writeable  # the buffer itself, so no view of it can write
+    with pytest.raises(ValueError, match="WRITEABLE"):
+        tr.states.setflags(write=True)
+    # A short slice of a long buffer is copied, so the rest of the buffer can be freed.
+    long = np.repeat(frames[:1], 10, axis=0)
+    tr = Trajectory(np.zeros(1), long[:1], params, "success", _owned=True)
+    assert not np.shares_memory(tr.states, long)
+    assert not tr.states.flags.writeable
+
+
+def test_truncate_at_stop_slices_the_frames():
+    frames = np.arange(4.0)
+    t, f = truncate_at_stop(np.arange(4.0), frames, 1.5)
+    assert t.tolist() == [0.0, 1.0, 1.5]
+    assert f.tolist() == [0.0, 1.0, 2.0]
+    assert np.shares_memory(f, frames)
 
 
 def test_derived_quantities(traj, params):

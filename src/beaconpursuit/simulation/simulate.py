@@ -38,6 +38,10 @@ __all__ = ["simulate", "simulate_batch"]
 
 _STEP_RTOL = 1e-9  # t1 - t0 must be a whole number of steps dt to this relative tolerance
 _BATCH_METHODS = {"rk4": rk4_batch, "dopri5": dopri5_batch}
+_BUILTIN_METHODS = dict(METHODS)
+"""The runners this package ships, which return arrays they allocated for the call: their
+output is handed to the Trajectory without a copy. A runner registered later (or put in place
+of one of these) may keep references to what it returns, so its output is copied."""
 
 
 def _positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
@@ -242,10 +246,11 @@ def simulate(
         extra = {"initial": initial.to_dict(), "seed": initial.seed, **extra}
 
     options = RunOptions(dt, n_steps, save_every, rtol, atol, threshold, pairs, kernel)
-    out = METHODS[method](params, y0, t0, options)
+    run = METHODS[method]
+    out = run(params, y0, t0, options)
     settings = {
         "method": method,
-        **dataclasses.asdict(options),
+        **{f.name: getattr(options, f.name) for f in dataclasses.fields(options)},
         "fixed_step": method in FIXED_STEP_METHODS,
         **dict(out.stats),
     }
@@ -269,6 +274,7 @@ def simulate(
         settings=settings,
         collision=collision,
         attrs=extra,
+        _owned=run is _BUILTIN_METHODS.get(method),
     )
 
 
@@ -388,4 +394,5 @@ def simulate_batch(
         params=plist,
         settings=settings,
         attrs=extra,
+        _owned=True,
     )

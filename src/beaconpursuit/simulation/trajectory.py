@@ -44,9 +44,26 @@ _SHAPE_ATTRS: dict[str, tuple[str, str]] = {
 }
 
 
-def _readonly(a: npt.ArrayLike) -> FloatArray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
+def _readonly(a: npt.ArrayLike, *, owned: bool = False) -> FloatArray:
+    """A read-only float array of ``a``: a copy, or with ``owned`` the array itself.
+
+    ``owned`` means the caller hands over an array that nothing else refers to (the
+    integrator's fresh frames): it is kept without a copy, and its buffer is made read-only,
+    unless it is a short slice of a larger buffer, which is copied so that the rest is freed.
+    """
+    if not owned:
+        arr = np.array(a, dtype=float)
+        arr.setflags(write=False)
+        return arr
+    arr = np.asarray(a, dtype=float, order="C")
+    root = arr
+    while isinstance(root.base, np.ndarray):
+        root = root.base
+    if 2 * arr.nbytes < root.nbytes:
+        arr = root = arr.copy()
+    root.setflags(write=False)
+    if arr is not root:
+        arr.setflags(write=False)
     return arr
 
 
@@ -60,7 +77,8 @@ def truncate_at_stop(
     """Frames up to ``stop_time``, ending with the last good state at ``stop_time``.
 
     ``frames`` (S, ...) repeat the last good state after the stop (the integrator's
-    convention), so the first frame at or after ``stop_time`` holds it.
+    convention), so the first frame at or after ``stop_time`` holds it. The frames returned
+    are a view of ``frames`` (a slice, not a copy); the times are a new array.
 
     Examples
     --------
@@ -69,7 +87,7 @@ def truncate_at_stop(
     ([0.0, 1.0, 1.5], [5.0, 6.0, 6.0])
     """
     m = min(int(np.searchsorted(times, stop_time, side="left")), times.size - 1)
-    return np.append(times[:m], stop_time), np.array(frames[: m + 1])
+    return np.append(times[:m], stop_time), frames[: m + 1]
 
 
 def stop_message(
@@ -158,6 +176,13 @@ class Trajectory:
         Set when ``status == "collision"``.
     attrs : Mapping
         Provenance added by the caller (seed, initial condition, scenario).
+
+    Notes
+    -----
+    ``times`` and ``states`` are copied, so a Trajectory never changes when the caller's
+    arrays do. The private keyword ``_owned=True`` (used by :func:`~beaconpursuit.simulate`)
+    hands over arrays nothing else refers to, such as the integrator's fresh frames: they are
+    kept without a copy and made read-only.
     """
 
     times: FloatArray
@@ -169,9 +194,12 @@ class Trajectory:
     settings: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     collision: CollisionInfo | None = None
     attrs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    _: dataclasses.KW_ONLY
+    _owned: dataclasses.InitVar[bool] = False
 
-    def __post_init__(self) -> None:
-        times, states = _readonly(self.times), _readonly(self.states)
+    def __post_init__(self, _owned: bool) -> None:
+        times = _readonly(self.times, owned=_owned)
+        states = _readonly(self.states, owned=_owned)
         n = self.params.n
         if times.ndim != 1 or times.size == 0:
             raise ShapeError(f"`times` must have shape (T,) with T >= 1, got {times.shape}")
@@ -300,6 +328,11 @@ class BatchResult:
         One per member.
     settings, attrs : Mapping
         As in :class:`Trajectory`.
+
+    Notes
+    -----
+    The arrays are copied unless the private keyword ``_owned=True`` (used by
+    :func:`~beaconpursuit.simulate_batch`) hands them over, as for :class:`Trajectory`.
     """
 
     times: FloatArray
@@ -311,11 +344,13 @@ class BatchResult:
     params: Sequence[PursuitParams]
     settings: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     attrs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    _: dataclasses.KW_ONLY
+    _owned: dataclasses.InitVar[bool] = False
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, _owned: bool) -> None:
         set_ = object.__setattr__
         for name in ("times", "states", "stop_time", "distances"):
-            set_(self, name, _readonly(getattr(self, name)))
+            set_(self, name, _readonly(getattr(self, name), owned=_owned))
         for name, dtype in (("status", np.str_), ("agents", np.int64)):
             arr = np.array(getattr(self, name), dtype=dtype)
             arr.setflags(write=False)
