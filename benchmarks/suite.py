@@ -178,16 +178,17 @@ class CpuShare:
 
 # -- operation counts --------------------------------------------------------------------------
 def agent_step_counts() -> dict[str, int]:
-    """Operations of one RK4 agent-step in the compiled kernels.
+    """Operations of one RK4 agent-step in the compiled kernels (the lifted RK4).
 
-    Four field evaluations (`agent_rate`) and four sines and cosines of a stage heading; the
-    stage updates (stage 1: y + h k; 2 and 3: acc + 2 k and y + h k; 4: y + h/6 (acc + k),
-    3 components each: 39 flops); the guard (two swept distances and two fraction compares,
-    2 multiplications each).
+    Four field evaluations (`agent_rate`); one sine and cosine of the new heading and three
+    turns of the heading vector (`turn`, which forms h k of the heading); the other stage
+    updates (stage 1: y + h k; 2 and 3: acc + 2 k and y + h k; 4: y + h/6 (acc + k), 3
+    components each, less the three h k of the heading that `turn` forms: 36 flops); the
+    guard (two swept distances and two fraction compares, 2 multiplications each).
     """
     f = _kernel_math.FLOPS
-    law = 4 * f["agent_rate"]["flops"] + 39
-    trig = 4 * f["sincos"]["flops"]
+    law = 4 * f["agent_rate"]["flops"] + 36
+    trig = f["sincos"]["flops"] + 3 * f["turn"]["flops"]
     guard = 2 * f["sweep_min2"]["flops"] + 4
     return {
         "law_rk4": law,
@@ -536,7 +537,8 @@ def main(argv: list[str] | None = None) -> int:
     lim_mem = limit(m, threads, counts, True)
     print(
         f"\none RK4 agent-step: {counts['flops']} flops ({counts['law_rk4']} law and RK4 "
-        f"updates, {counts['trig']} sine/cosine, {counts['guard']} guard), {counts['sqrt']} "
+        f"updates, {counts['trig']} heading vectors (1 sine/cosine, 3 turns), "
+        f"{counts['guard']} guard), {counts['sqrt']} "
         f"square roots, {counts['div']} divisions, {BYTES_PER_AGENT_STEP:.0f} bytes when not "
         f"cache resident"
     )

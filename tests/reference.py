@@ -74,12 +74,17 @@ def unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def control(states: np.ndarray, bp: BatchParams) -> np.ndarray:
-    """u_i of `u_i_top_level` from the vector forms, states (B, n, 3) -> (B, n)."""
+def control(states: np.ndarray, bp: BatchParams, x: np.ndarray | None = None) -> np.ndarray:
+    """u_i of `u_i_top_level` from the vector forms, states (B, n, 3) -> (B, n).
+
+    ``x`` (B, n, 2) gives the heading vectors x_i instead of (cos h_i, sin h_i): the law is
+    linear in them, which is how the lifted RK4 of :func:`rk4` evaluates it between steps.
+    """
     r = states[..., :2]
     h = states[..., 2]
-    x = np.stack([np.cos(h), np.sin(h)], axis=-1)
-    y = rotate(x, np.pi / 2)  # y_i: x_i turned counter-clockwise by a right angle
+    if x is None:
+        x = np.stack([np.cos(h), np.sin(h)], axis=-1)
+    y = np.stack([-x[..., 1], x[..., 0]], axis=-1)  # y_i: x_i turned counter-clockwise by pi/2
     r_next = np.roll(r, -1, axis=-2)
     x_next = np.roll(x, -1, axis=-2)
     nu, nu_next = bp.speed, np.roll(bp.speed, -1, axis=-1)
@@ -110,14 +115,14 @@ def saved_steps(n_steps: int, save_every: int) -> list[int]:
     return steps
 
 
-def rk4(
+def rk4_classic(
     states0: np.ndarray,
     params: PursuitParams | Sequence[PursuitParams],
     dt: float,
     n_steps: int,
     save_every: int = 1,
 ) -> np.ndarray:
-    """Classical RK4 of :func:`field` for a batch (B, n, 3); frames (S, B, n, 3), time first."""
+    """Classical RK4 of :func:`field` on (x, y, h) for a batch (B, n, 3); frames (S, B, n, 3)."""
     y = np.array(states0, dtype=float)
     bp = BatchParams.of(params, y.shape[0])
     keep = set(saved_steps(n_steps, save_every))
@@ -127,6 +132,46 @@ def rk4(
         k2 = field(y + 0.5 * dt * k1, bp)
         k3 = field(y + 0.5 * dt * k2, bp)
         k4 = field(y + dt * k3, bp)
+        y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if step in keep:
+            frames.append(y.copy())
+    return np.stack(frames)
+
+
+def rk4(
+    states0: np.ndarray,
+    params: PursuitParams | Sequence[PursuitParams],
+    dt: float,
+    n_steps: int,
+    save_every: int = 1,
+) -> np.ndarray:
+    """The engine's RK4: classical RK4 on the lifted state (x, y, h, x_i), projected each step.
+
+    Within a step the heading vector x_i is a state of its own, dx_i/dt = (dh_i/dt) y_i, so a
+    stage needs no sine or cosine; the step ends with x_i = (cos h_i, sin h_i) of the new h_i.
+    Batches (B, n, 3); frames (S, B, n, 3), time first.
+    """
+    y = np.array(states0, dtype=float)
+    bp = BatchParams.of(params, y.shape[0])
+    keep = set(saved_steps(n_steps, save_every))
+    frames = [y.copy()]
+    nu = bp.speed[..., None]
+
+    def rates(state, xv):
+        return np.concatenate([nu * xv, (bp.speed * control(state, bp, xv))[..., None]], -1)
+
+    def turn(x0, xv, t):  # x0 + t * (x turned by a right angle), t = (stage step) * dh/dt
+        return np.stack([x0[..., 0] - xv[..., 1] * t, x0[..., 1] + xv[..., 0] * t], axis=-1)
+
+    for step in range(1, n_steps + 1):
+        x1 = np.stack([np.cos(y[..., 2]), np.sin(y[..., 2])], axis=-1)
+        k1 = rates(y, x1)
+        x2 = turn(x1, x1, 0.5 * dt * k1[..., 2])
+        k2 = rates(y + 0.5 * dt * k1, x2)
+        x3 = turn(x1, x2, 0.5 * dt * k2[..., 2])
+        k3 = rates(y + 0.5 * dt * k2, x3)
+        x4 = turn(x1, x3, dt * k3[..., 2])
+        k4 = rates(y + dt * k3, x4)
         y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if step in keep:
             frames.append(y.copy())

@@ -183,12 +183,15 @@ def test_compiled_window_numbers_match_the_shape_and_pure_shape_modules(fig2_bat
         ang = np.abs(wrap_angle(d[..., [1, 2, 4]])).max()
         scale = sh[-1, :, 3].mean()
         spread = max(ang, np.abs(d[..., [0, 3]]).max() / scale)
-        assert win["shape_spread"][j] == pytest.approx(spread, rel=1e-9, abs=1e-14)
+        # abs: a settled member's spreads are differences of equal numbers, so two orders of
+        # the same arithmetic give them to a few ulp of the shape variables (|z| ~ 10), not
+        # relatively; the classifier compares them with tolerances of 1e-6 and more.
+        assert win["shape_spread"][j] == pytest.approx(spread, rel=1e-9, abs=1e-12)
         z = pure_shape_from_shape(sh)[:, 2:].reshape(40, 10, 5)
         dz = z - z[-1]
         dz[..., :3] = wrap_angle(dz[..., :3])
         dz[..., 3:] /= np.abs(z[-1, :, 3:])
-        assert win["pure_shape_spread"][j] == pytest.approx(np.abs(dz).max(), rel=1e-9, abs=1e-14)
+        assert win["pure_shape_spread"][j] == pytest.approx(np.abs(dz).max(), rel=1e-9, abs=1e-12)
         dist = [float(manifold_distance(sh[-1], k)) for k in range(1, 10)]
         assert win["manifold_k"][j] == 1 + int(np.argmin(dist))
         assert win["manifold_distance"][j] == pytest.approx(min(dist), rel=1e-12)

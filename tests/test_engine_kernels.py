@@ -75,6 +75,21 @@ def test_every_kernel_equals_the_reference_and_the_others_bitwise(n, size):
         same(raw, results["lanes"])
 
 
+def test_the_lifted_rk4_is_classical_rk4_up_to_fourth_order_terms():
+    # The engine turns heading vectors within a step instead of taking sines of stage
+    # headings; the two RK4s must differ like two fourth-order methods: by O(dt^4) over a
+    # fixed time, so halving dt divides the gap by about 16.
+    plist, y0, _, _ = batch(6, 3, seed=5)
+    gaps = []
+    for dt, steps in ((0.04, 25), (0.02, 50), (0.01, 100)):
+        lifted = ref.rk4(y0, plist, dt, steps, steps)[-1]
+        classic = ref.rk4_classic(y0, plist, dt, steps, steps)[-1]
+        gaps.append(np.abs(lifted - classic).max())
+    ratios = np.array(gaps[:-1]) / np.array(gaps[1:])
+    assert gaps[-1] < 1e-7, gaps
+    assert ((ratios > 12.0) & (ratios < 20.0)).all(), (gaps, ratios)
+
+
 def test_results_do_not_depend_on_batch_size_or_threads():
     _, y0, coef, beacon = batch(5, 11, seed=3)
     whole = run("lanes", y0, coef, beacon)

@@ -13,6 +13,11 @@ same order: the kernels agree bitwise with each other, whatever the vector width
 * :func:`agent_rate` - the closed-loop field of one agent, `Explicit_MODEL` with
   `u_i_top_level` written in the form `u_i_shape` with the folded coefficients of
   :func:`folded_coefficients`.
+* :func:`turn` - the heading vector of the next RK4 stage. The engine's RK4 lifts the state
+  to (x, y, h, x_i): within a step the heading vector x_i = (cos h, sin h) is a state of its
+  own with dx_i/dt = (dh/dt) y_i, so a stage costs 5 flops instead of a sine and a cosine, and
+  the step ends by projecting back, x_i = (cos h, sin h) of the new heading (one
+  :func:`sincos` per agent-step instead of four). The method stays fourth order.
 * :func:`sweep_min2` - the smallest squared distance along the straight segment between two
   relative positions, as a fraction (num, den) so that no division or square root is needed.
 
@@ -36,6 +41,7 @@ __all__ = [
     "folded_coefficients",
     "sincos",
     "sweep_min2",
+    "turn",
 ]
 
 N_FOLDED = 7
@@ -48,6 +54,7 @@ FLOPS: dict[str, dict[str, int]] = {
     "sincos": {"flops": 52, "sqrt": 0, "div": 0},
     "agent_rate": {"flops": 44, "sqrt": 2, "div": 1},
     "sweep_min2": {"flops": 19, "sqrt": 0, "div": 0},
+    "turn": {"flops": 5, "sqrt": 0, "div": 0},
 }
 
 _TWO_OVER_PI = 0.6366197723675814
@@ -129,6 +136,18 @@ def agent_rate(
     pursuit = inv * (p3 * a - p4 * bk + p5 * inv * (a + p6 * cth))
     beacon = invb * (p1 * ab - p2 * bb)
     return p0 * ci, p0 * si, pursuit + beacon
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def turn(s0, c0, s, c, h, kh):  # pragma: no cover - compiled
+    """(sin, cos) of the next stage: x_0 + h kh y, with x_0 = (c0, s0), y = (-s, c).
+
+    ``(s, c)`` is the heading vector of the stage that gave the heading rate kh, ``h`` the
+    stage's step. Returns (t, sin, cos) with t = h kh, which the heading update reuses, so
+    the heading itself gets the bits of h + h kh. 5 flops.
+    """
+    t = h * kh
+    return t, s0 + c * t, c0 - s * t
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")

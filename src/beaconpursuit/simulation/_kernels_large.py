@@ -10,6 +10,8 @@ temporary the size of the ring. The new state goes to a second buffer; the block
 the old one, so they are independent, and the step commits by swapping the two buffers.
 A ring of at most BLOCK agents runs as one block that wraps onto itself (a halo copy per
 stage instead of recomputation).
+The RK4 is the lifted one of ``_kernel_math.turn``: the sine and cosine of the headings are
+computed once per step, when a block is loaded; the stages turn the heading vectors.
 
 The guard of a block (closest approach of each pursuit pair and of the beacon along the
 straight step, finiteness) is written per agent by a vectorised pass and reduced in agent
@@ -29,7 +31,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ._kernel_math import agent_rate, sincos, sweep_min2
+from ._kernel_math import agent_rate, sincos, sweep_min2, turn
 
 __all__ = [
     "BLOCK",
@@ -45,19 +47,20 @@ __all__ = [
 ]
 
 BLOCK = 128
-"""Agents per block: a block's scratch (23 rows of 160 numbers) fits a 32 KiB L1 cache."""
+"""Agents per block: a block's scratch (25 rows of 144 numbers) fits a 32 KiB L1 cache."""
 
 _HALO = 5  # successors a block needs: one per stage, and one more for the guard
-_ROW = 160  # >= BLOCK + _HALO rounded up to the vector width, plus one
+_ROW = 144  # >= BLOCK + _HALO rounded up to the vector width, plus one
 # Rows. The stages alternate between two stage states (and their sines and cosines), so that
 # no pass reads a row it writes: agent r reads entry r + 1, and an in-place update would
 # limit the vector width to one entry of distance.
 _YX, _YY, _YH = 0, 1, 2  # state at the step start
 _AX, _AY, _AH = 3, 4, 5  # k1 + 2 k2 + 2 k3
 _S1, _S2 = 6, 9  # stage states (x, y, h); S2 starts as y and ends as the new state
-_T1, _T2 = 12, 14  # (sin, cos) of S1 and S2
+_T1, _T2 = 12, 14  # (sin, cos) of S1 and S2: their heading vectors (lifted RK4)
 _P = 16  # 7 folded coefficients
-_NF = 23
+_TY = 23  # (sin, cos) of the heading at the step start
+_NF = 25
 # The guard's per-agent rows reuse S1 and T1, dead by then.
 _PN, _PD, _BN, _BD, _FL = 6, 7, 8, 12, 13
 _BIG = 1.7976931348623157e308
@@ -84,13 +87,12 @@ def _rate(sc, r, s, t, bx, by):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _put(sc, r, s, t, x, y, h):  # pragma: no cover - compiled
-    """Entry r of the stage state at row s, and its sine and cosine at row t."""
+def _put(sc, r, s, t, x, y, h, sn, cs):  # pragma: no cover - compiled
+    """Entry r of the stage state at row s, and its heading vector (sn, cs) at row t."""
     R = _ROW
     sc[s * R + r] = x
     sc[(s + 1) * R + r] = y
     sc[(s + 2) * R + r] = h
-    sn, cs = sincos(h)
     sc[t * R + r] = sn
     sc[(t + 1) * R + r] = cs
 
@@ -130,7 +132,7 @@ def _load(sc, ys, cfk, a, cnt):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _trig2(sc, cnt):  # pragma: no cover - compiled
-    """T2 = (sin, cos) of the heading of S2, entries 0 .. cnt-1 (in whole vector chunks)."""
+    """T2 = TY = (sin, cos) of the heading of S2, entries 0 .. cnt-1 (whole vector chunks)."""
     R = _ROW
     for c in range((cnt + _V - 1) // _V):
         for v in range(_V):
@@ -138,6 +140,8 @@ def _trig2(sc, cnt):  # pragma: no cover - compiled
             sn, cs = sincos(sc[(_S2 + 2) * R + r])
             sc[_T2 * R + r] = sn
             sc[(_T2 + 1) * R + r] = cs
+            sc[_TY * R + r] = sn
+            sc[(_TY + 1) * R + r] = cs
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -166,9 +170,12 @@ def _stage_pass(sc, cnt, bx, by, h, first, s, t, so, to):  # pragma: no cover - 
             sc[_AX * R + r] = kx if first != 0.0 else ax + 2.0 * kx
             sc[_AY * R + r] = ky if first != 0.0 else ay + 2.0 * ky
             sc[_AH * R + r] = kh if first != 0.0 else ah + 2.0 * kh
+            tt, sn, cs = turn(
+                sc[_TY * R + r], sc[(_TY + 1) * R + r], sc[t * R + r], sc[(t + 1) * R + r], h, kh
+            )
             _put(
             sc, r, so, to, sc[_YX * R + r] + h * kx, sc[_YY * R + r] + h * ky,
-            sc[_YH * R + r] + h * kh,
+            sc[_YH * R + r] + tt, sn, cs,
         )  # fmt: skip
 
 

@@ -8,14 +8,16 @@ Every inner loop runs over the LANES members at offsets that differ by compile-t
 constants, so LLVM proves it free of aliasing and vectorises it across members.
 Threads take whole groups (``prange``).
 
-One step is four passes over the agents, one per stage. Each pass evaluates the field, writes
-the next stage state in place (agent i reads agents i and i + 1 of the old stage, so an
-ascending pass never reads a value it has overwritten) and its sine and cosine, so the
-divider (two square roots and one division per agent and stage) and the adders work in the
-same loop. The last pass also runs the guard: the closest approach of each pursuit pair and
-of the beacon along the straight step, and finiteness, as a running minimum that record
-i + 1 carries for agents 0..i. A member that collides or fails keeps its last good state
-(restored after every step) and stops; the others carry on. Scratch is allocated once per
+One step is four passes over the agents, one per stage. Each pass evaluates the field and
+writes the next stage state in place (agent i reads agents i and i + 1 of the old stage, so an
+ascending pass never reads a value it has overwritten) with its heading vector from
+:func:`~._kernel_math.turn` (the lifted RK4: no sine or cosine within a step). The last pass
+computes the sine and cosine of the new headings, so the divider (two square roots and one
+division per agent and stage) and the adders work in the same loop, and runs the guard: the
+closest approach of each pursuit pair and of the beacon along the straight step, and
+finiteness, as a running minimum that record i + 1 carries for agents 0..i. A member that
+collides or fails keeps its last good state (restored after every step) and stops; the others
+carry on. Scratch is allocated once per
 group, never per step.
 """
 
@@ -26,7 +28,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ._kernel_math import agent_rate, sincos, sweep_min2
+from ._kernel_math import agent_rate, sincos, sweep_min2, turn
 
 __all__ = ["LANES", "rk4_groups"]
 
@@ -37,11 +39,12 @@ LANES = 8
 _YX, _YY, _YH = 0, 1, 2  # state at the start of the step
 _SX, _SY, _SH = 3, 4, 5  # stage state, updated in place; the new state after stage 4
 _AX, _AY, _AH = 6, 7, 8  # k1 + 2 k2 + 2 k3
-_TS, _TC = 9, 10  # sin and cos of the stage heading
+_TS, _TC = 9, 10  # sin and cos of the stage heading (its heading vector, lifted RK4)
 _P = 11  # 7 folded coefficients
 _BX, _BY = 18, 19  # the member's beacon, repeated in every record so its offset is constant
 _GN, _GD, _GI, _GJ, _GP, _GH = 20, 21, 22, 23, 24, 25  # running guard result (see _stage_last)
-_NF = 26
+_XS, _XC = 26, 27  # sin and cos of the heading at the start of the step
+_NF = 28
 _R = _NF * LANES  # one record
 _R0 = 2 * _R  # record 0, after the sentinel records -2 and -1
 _BIG = 1.7976931348623157e308  # |v| <= _BIG is False for inf and nan
@@ -108,46 +111,49 @@ def _trig(w, n):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _trig_tail(w, n):  # pragma: no cover - compiled
-    """sin, cos of record n-1, which the software-pipelined stage passes leave to the end."""
+def _commit(w, n):  # pragma: no cover - compiled
+    """y = S and X = (sin, cos) of S, records 0..n-1: the state at the start of a step.
+
+    A pass of its own, so that the stage passes store only what changes.
+    """
     L = LANES
-    p = (n - 1) * _R + _R0
-    v = w[p : p + _R]  # a view: its offsets are provably non-negative, so the loop vectorises
-    for m in range(L):
-        _put_trig(v, 0, m)
+    for i in range(n):
+        r = i * _R + _R0
+        for m in range(L):
+            w[r + _YX * L + m] = w[r + _SX * L + m]
+            w[r + _YY * L + m] = w[r + _SY * L + m]
+            w[r + _YH * L + m] = w[r + _SH * L + m]
+            w[r + _XS * L + m] = w[r + _TS * L + m]
+            w[r + _XC * L + m] = w[r + _TC * L + m]
 
 
-# The stage passes are software pipelined: pass i evaluates agent i and the sine and cosine of
-# agent i - 1's new stage state, two independent dependency chains that the core overlaps
-# (one chain of field, square roots, division and sine is longer than the reorder window).
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _stage(w, n, h, first):  # pragma: no cover - compiled
     """Stages 1-3: k from the stage state; S = y + h k; acc = k, or acc + 2 k.
 
-    At the first stage (``first != 0``, a float so that one version is compiled) the stage
-    state is the state of the step start, and it is kept as y.
+    ``first != 0`` (a float so that one version is compiled) at the first stage, whose stage
+    state is y, committed by :func:`_commit`.
     """
     L = LANES
     for i in range(n):
         r = i * _R + _R0
         q = r + _R
-        p = r - _R
         for m in range(L):
             kx, ky, kh = _rate(w, r, q, m)
-            sx, sy, sh = w[r + _SX * L + m], w[r + _SY * L + m], w[r + _SH * L + m]
-            x = sx if first != 0.0 else w[r + _YX * L + m]
-            y = sy if first != 0.0 else w[r + _YY * L + m]
-            hd = sh if first != 0.0 else w[r + _YH * L + m]
-            w[r + _YX * L + m] = x
-            w[r + _YY * L + m] = y
-            w[r + _YH * L + m] = hd
             ax, ay, ah = w[r + _AX * L + m], w[r + _AY * L + m], w[r + _AH * L + m]
             w[r + _AX * L + m] = kx if first != 0.0 else ax + 2.0 * kx
             w[r + _AY * L + m] = ky if first != 0.0 else ay + 2.0 * ky
             w[r + _AH * L + m] = kh if first != 0.0 else ah + 2.0 * kh
-            _put_stage(w, r, m, x + h * kx, y + h * ky, hd + h * kh)
-            _put_trig(w, p, m)
-    _trig_tail(w, n)
+            t, sn, cs = turn(
+                w[r + _XS * L + m], w[r + _XC * L + m], w[r + _TS * L + m], w[r + _TC * L + m],
+                h, kh,
+            )  # fmt: skip
+            _put_stage(
+                w, r, m, w[r + _YX * L + m] + h * kx, w[r + _YY * L + m] + h * ky,
+                w[r + _YH * L + m] + t,
+            )  # fmt: skip
+            w[r + _TS * L + m] = sn
+            w[r + _TC * L + m] = cs
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -200,10 +206,13 @@ def _guard_agent(w, r, p, g, m, fi):  # pragma: no cover - compiled
 def _stage_last(w, n, h6):  # pragma: no cover - compiled
     """k4; S = y + h6 (acc + k4), the new state; the guard.
 
-    Pass i also guards agent i - 1 (its beacon and the pair (i-2, i-1)), whose new state the
-    previous pass wrote: record i - 1 receives the running result over agents 0..i-1.
-    Sentinel records -2 and -1 sit at distance inf, so they are never the closest; the
-    last agent and the pair (n-1, 0) follow in :func:`_guard_tail`.
+    The pass is software pipelined: pass i evaluates agent i and the sine and cosine of agent
+    i - 1's new heading, two independent dependency chains that the core overlaps (one chain of
+    field, square roots, division and sine is longer than the reorder window). Pass i also
+    guards agent i - 1 (its beacon and the pair (i-2, i-1)), whose new state the previous pass
+    wrote: record i - 1 receives the running result over agents 0..i-1. Sentinel records -2 and
+    -1 sit at distance inf, so they are never the closest; the last agent and the pair (n-1, 0)
+    follow in :func:`_guard_tail`.
     """
     L = LANES
     for i in range(n):
@@ -387,6 +396,7 @@ def _run_group(
             frame += 1
         if running == 0 or step == n_steps:
             break
+        _commit(w, n)
         _stage(w, n, h2, 1.0)
         _halo_all(w, n)
         _stage(w, n, h2, 0.0)

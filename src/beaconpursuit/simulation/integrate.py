@@ -4,9 +4,14 @@ Every method in :data:`METHODS` has one contract, ``run(params, initial (n, 3), 
 RunOptions) -> MethodOutput``, and saves frames at ``t0 + k dt`` for every ``save_every``-th step
 k (plus the initial state; the last step is always stored).
 
-* ``"rk4"`` - classical fixed-step RK4, compiled (:func:`rk4_batch`): B independent members,
-  each with its own parameters, in one call, on one of the kernels of :data:`KERNELS`
-  (chosen from B and n, or forced with ``kernel=``); they agree bitwise.
+* ``"rk4"`` - fixed-step RK4, compiled (:func:`rk4_batch`): B independent members, each with
+  its own parameters, in one call, on one of the kernels of :data:`KERNELS` (chosen from B and
+  n, or forced with ``kernel=``); they agree bitwise. It is the classical RK4 tableau applied
+  to the lifted state (x, y, h, x_i) in which the heading vector x_i = (cos h, sin h) is a
+  state of its own within a step (dx_i/dt = (dh/dt) y_i), projected back to
+  (cos h, sin h) at every step's end: one sine and cosine per agent-step instead of four.
+  It is fourth order like RK4 on (x, y, h) and differs from it by O(dt^4) (about 2e-9 over
+  one time unit at dt = 0.01; tests/test_engine_kernels.py).
 * ``"dopri5"`` - Dormand-Prince 5(4) with per-member step control and dense output, compiled
   (:func:`dopri5_batch`); accuracy set by ``rtol``/``atol``.
 * ``"dop853"``, ``"rk45"`` - :func:`scipy.integrate.solve_ivp` on the compiled field
@@ -217,7 +222,8 @@ def rk4_batch(
     kernel: str = "auto",
     threads: int | None = None,
 ) -> RawBatch:
-    """Classical fixed-step RK4 for B independent members in one compiled call.
+    """Fixed-step RK4 (the lifted form of the module docstring) for B independent members in
+    one compiled call.
 
     Every kernel evaluates the same IEEE operations in the same order, so the result does not
     depend on the kernel, on B or on the number of threads (bitwise).
