@@ -253,6 +253,22 @@ def scipy_run(method: str, params: PursuitParams, y0: np.ndarray, T: float) -> N
     assert sol.status == 0, sol.message
 
 
+def scipy_run_numpy(ref, method: str, params: PursuitParams, y0: np.ndarray, T: float) -> None:
+    """solve_ivp on the plain-numpy field of tests/reference.py: what a user without the
+    compiled engine writes (vector form of the law, numpy arrays), same grid and tolerances."""
+    from scipy.integrate import solve_ivp
+
+    n = params.n
+    bp = ref.BatchParams.of(params, 1)
+
+    def fun(t: float, y: np.ndarray) -> np.ndarray:
+        return ref.field(y.reshape(1, n, 3), bp).reshape(-1)
+
+    grid = np.linspace(0.0, T, round(T / DT) + 1)
+    sol = solve_ivp(fun, (0.0, T), y0.reshape(-1), method=method, t_eval=grid, rtol=1e-6, atol=1e-9)
+    assert sol.status == 0, sol.message
+
+
 @dataclass
 class Row:
     work: str
@@ -322,11 +338,16 @@ def ensemble(ref, quick: bool, lim: float) -> list[Row]:
     few = 2 if quick else 3
     wall, _ = timed(lambda: [scipy_run("RK45", FIG2, y0[b], T) for b in range(few)], 1)
     scipy_runs = few / wall
+    wall, _ = timed(lambda: [scipy_run_numpy(ref, "RK45", FIG2, y0[b], T) for b in range(few)], 1)
+    scipy_np_runs = few / wall
     rows[0].baseline, rows[0].ratio = "numpy ref (batched)", rows[0].rate / numpy_rate
     rows[0].target = 1.5e8
+    verdict = "met" if per_run / scipy_np_runs >= 1000 else "MISSED"
     rows[0].note = (
-        f"per run: {1e3 / per_run:.3f} ms vs scipy RK45 rtol 1e-6 {1e3 / scipy_runs:.1f} ms = "
-        f"{per_run / scipy_runs:.0f}x (target 1000x); numpy reference {numpy_rate:.3e} "
+        f"per run {1e3 / per_run:.3f} ms; scipy RK45 rtol 1e-6 with the numpy field of "
+        f"tests/reference.py {1e3 / scipy_np_runs:.1f} ms = {per_run / scipy_np_runs:.0f}x "
+        f"(target 1000x: {verdict}), with the compiled field {1e3 / scipy_runs:.1f} ms = "
+        f"{per_run / scipy_runs:.0f}x\n  {'':<38} numpy reference {numpy_rate:.3e} "
         f"agent-steps/s ({ref_steps} steps) = {rows[0].ratio:.1f}x (target 20x)"
     )
     rows[1].baseline, rows[1].ratio = "lanes", rows[1].rate / rows[0].rate
