@@ -10,8 +10,8 @@ k (plus the initial state; the last step is always stored).
   to the lifted state (x, y, h, x_i) in which the heading vector x_i = (cos h, sin h) is a
   state of its own within a step (dx_i/dt = (dh/dt) y_i), projected back to
   (cos h, sin h) at every step's end: one sine and cosine per agent-step instead of four.
-  It is fourth order like RK4 on (x, y, h) and differs from it by O(dt^4) (about 2e-9 over
-  one time unit at dt = 0.01; tests/test_engine_kernels.py).
+  It is fourth order like RK4 on (x, y, h) and differs from it by O(dt^4) (1.6e-9 after one
+  time unit at dt = 0.01 for the six-agent rings of tests/test_engine_kernels.py).
 * ``"dopri5"`` - Dormand-Prince 5(4) with per-member step control and dense output, compiled
   (:func:`dopri5_batch`); accuracy set by ``rtol``/``atol``.
 * ``"dop853"``, ``"rk45"`` - :func:`scipy.integrate.solve_ivp` on the compiled field
