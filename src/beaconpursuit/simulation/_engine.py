@@ -21,6 +21,7 @@ come from ``benchmarks/suite.py`` on a 2-core machine.
 
 from __future__ import annotations
 
+import itertools
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -31,12 +32,15 @@ import numpy as np
 
 from ._adaptive import dopri5_members
 from ._kernels_large import (
+    ARC_STEPS,
     BLOCK,
-    arrange,
+    TILE_BLOCKS,
+    arc_rows,
     guard_begin,
-    guard_step,
+    guard_steps,
+    layout,
+    rk4_arc,
     rk4_members,
-    rk4_part,
     save_rows,
     workspace,
 )
@@ -163,34 +167,65 @@ class _Team:
 
 
 def _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads):
-    """Members one after another; each step's blocks shared among ``threads`` threads."""
+    """Members one after another; each ring in tiles of blocks that the threads share.
+
+    A tile runs up to ARC_STEPS steps at once (``rk4_arc``: it recomputes the successors it
+    needs), so the threads meet once a batch of steps, and the state streams through memory
+    once a batch while a tile's steps stay in the cache. The threads take tiles in turn
+    (one that another process slows takes fewer); the main thread then runs the guard of
+    each step in order. A step that stops the run is found after its batch: the batch runs
+    again from its start, as far as the step before (every step is bitwise reproducible).
+    With extra guarded pairs (they need the whole ring after every step) a batch is one step.
+    """
     frames, status, stop, agents, dist = out
     n = y0.shape[1]
     blocks = -(-n // BLOCK)
-    parts = max(1, min(threads, blocks))
-    bounds = [(blocks * p // parts, blocks * (p + 1) // parts) for p in range(parts)]
-    scratch, res, g, best = workspace(n, parts)
+    size = max(1, min(TILE_BLOCKS, blocks // (4 * threads)))
+    tiles = [(k, min(k + size, blocks)) for k in range(0, blocks, size)]
+    parts = max(1, min(threads, len(tiles)))
+    most = ARC_STEPS if extra.shape[0] == 0 else 1
+    scratch, res, g, best, junk = workspace(n, parts, most)
+    tmp = [arc_rows(size * BLOCK) for _ in range(parts)]
+    bufs = [np.empty((3, n)), np.empty((3, n))]
+    batch = [1]
+    taken = [itertools.count()]  # next() on a shared count is atomic: the tile queue
+
     for b in range(y0.shape[0]):
-        bufs = [np.ascontiguousarray(y0[b].T), np.empty((3, n))]
-        cfb, (bx, by) = arrange(coef[b]), (float(beacon[b, 0]), float(beacon[b, 1]))
+        bufs[0][...] = y0[b].T
+        cfb, (bx, by) = layout(coef[b]), (float(beacon[b, 0]), float(beacon[b, 1]))
         best[:] = (np.inf, 1.0, -1.0, -1.0)
 
-        def work(p: int, bufs=bufs, cfb=cfb, bx=bx, by=by) -> None:
-            lo, hi = bounds[p]
-            rk4_part(scratch[p], bufs[0], bufs[1], cfb, lo, hi, bx, by, dt, res)
+        def work(p: int, cfb=cfb, bx=bx, by=by) -> None:
+            for t in taken[0]:
+                if t >= len(tiles):
+                    return
+                lo, hi = tiles[t]
+                rk4_arc(
+                    scratch[p], bufs[0], bufs[1], tmp[p], cfb, lo, hi, batch[0], bx, by, dt,
+                    res, junk[p],
+                )  # fmt: skip
 
-        s = guard_begin(scratch[0], bufs[0], cfb, bx, by, extra, thr2, res, g, best)
+        s = guard_begin(scratch[0], bufs[0], cfb, bx, by, extra, thr2, res[0], g, best)
         save_rows(bufs[0], n, frames, 0, b)
         frame, step = 1, 0
         team = _Team(work, parts)
         try:
             while s == 0 and step < n_steps:
+                # a batch ends at the next saved step
+                batch[0] = min(most, every - step % every, n_steps - step)
+                taken[0] = itertools.count()
                 team.round()
-                s = guard_step(res, bufs[0], bufs[1], extra, thr2, g, best)
+                s, good = guard_steps(res, batch[0], bufs[0], bufs[1], extra, thr2, g, best)
                 if s != 0:
+                    if good > 0:  # the state before the step that stopped
+                        batch[0] = good
+                        taken[0] = itertools.count()
+                        team.round()
+                        bufs.reverse()
+                        step += good
                     break
                 bufs.reverse()
-                step += 1
+                step += batch[0]
                 if step % every == 0 or step == n_steps:
                     save_rows(bufs[0], n, frames, frame, b)
                     frame += 1

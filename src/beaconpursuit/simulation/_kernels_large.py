@@ -34,14 +34,19 @@ import numpy as np
 from ._kernel_math import agent_rate, sincos, sweep_min2, turn
 
 __all__ = [
+    "ARC_STEPS",
     "BLOCK",
     "SCRATCH",
+    "TILE_BLOCKS",
+    "arc_rows",
     "arrange",
     "field_ring",
     "guard_begin",
     "guard_step",
+    "guard_steps",
+    "layout",
+    "rk4_arc",
     "rk4_members",
-    "rk4_part",
     "save_rows",
     "workspace",
 ]
@@ -69,6 +74,10 @@ _V = 8  # entries per vector: passes run in chunks of _V with a constant trip co
 # model); the chunks may run past the count into padding entries, which are never used.
 # Guard result of a block or a step: (num, den, i, j, bad position, bad heading).
 _RES = 6
+ARC_STEPS = 16
+"""Most steps that :func:`rk4_arc` runs at once (the "blocks" kernel's batch of steps)."""
+TILE_BLOCKS = 4096 // BLOCK
+"""Blocks of a tile of :func:`rk4_arc`: its private rows (2 x 3 x 4.3k numbers) stay in L2."""
 SCRATCH = _NF * _ROW
 """Numbers in one block's scratch array."""
 
@@ -98,12 +107,10 @@ def _put(sc, r, s, t, x, y, h, sn, cs):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _load(sc, ys, cfk, a, cnt):  # pragma: no cover - compiled
-    """Agents a, a+1, ... (mod n) of the state rows ys (3, n) into the rows y and S2, with the
-    sine and cosine T2, and the block's arranged coefficients cfk (7, _ROW) into P.
-
-    At least ``cnt`` entries, and as many more as the vector chunks of the passes read.
-    """
+def _load_state(sc, ys, a, cnt, trig):  # pragma: no cover - compiled
+    """Agents a, a+1, ... (mod n) of the state rows ys (3, n) into the rows y, with their
+    heading vectors TY if ``trig`` != 0; at least ``cnt`` entries, and as many more as the
+    vector chunks of the passes read."""
     R = _ROW
     n = ys.shape[1]
     cnt = (cnt + _V - 1) // _V * _V + 1
@@ -116,32 +123,49 @@ def _load(sc, ys, cfk, a, cnt):  # pragma: no cover - compiled
         for c in range(3):
             # views, so that the copies index from zero and vectorise
             src = ys[c, i : i + run]
-            y_dst = sc[c * R + r : c * R + r + run]
-            s_dst = sc[(_S2 + c) * R + r : (_S2 + c) * R + r + run]
+            dst = sc[c * R + r : c * R + r + run]
             for k in range(run):
-                y_dst[k] = src[k]
-                s_dst[k] = src[k]
+                dst[k] = src[k]
         r += run
+    if trig != 0:
+        _trig_y(sc, cnt)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _load_coef(sc, cfk, cnt):  # pragma: no cover - compiled
+    """A block's arranged coefficients cfk (7, _ROW) into the rows P (as _load_state)."""
+    R = _ROW
+    cnt = min((cnt + _V - 1) // _V * _V + 1, _ROW)
     for c in range(7):
         src = cfk[c, :cnt]
         dst = sc[(_P + c) * R : (_P + c) * R + cnt]
         for k in range(cnt):
             dst[k] = src[k]
-    _trig2(sc, cnt)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _trig2(sc, cnt):  # pragma: no cover - compiled
-    """T2 = TY = (sin, cos) of the heading of S2, entries 0 .. cnt-1 (whole vector chunks)."""
+def _load(sc, ys, cfk, a, cnt):  # pragma: no cover - compiled
+    """:func:`_load_state` and :func:`_load_coef`."""
+    _load_state(sc, ys, a, cnt, 1)
+    _load_coef(sc, cfk, cnt)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _trig_chunk(sc, c):  # pragma: no cover - compiled
+    """TY = (sin, cos) of the heading of y, entries of vector chunk c."""
     R = _ROW
+    for v in range(_V):
+        r = c * _V + v
+        sn, cs = sincos(sc[_YH * R + r])
+        sc[_TY * R + r] = sn
+        sc[(_TY + 1) * R + r] = cs
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _trig_y(sc, cnt):  # pragma: no cover - compiled
+    """TY = (sin, cos) of the heading of y, entries 0 .. cnt-1 (whole vector chunks)."""
     for c in range((cnt + _V - 1) // _V):
-        for v in range(_V):
-            r = c * _V + v
-            sn, cs = sincos(sc[(_S2 + 2) * R + r])
-            sc[_T2 * R + r] = sn
-            sc[(_T2 + 1) * R + r] = cs
-            sc[_TY * R + r] = sn
-            sc[(_TY + 1) * R + r] = cs
+        _trig_chunk(sc, c)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -159,33 +183,49 @@ def arrange(coef):  # pragma: no cover - compiled
     return out
 
 
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def layout(coef):  # pragma: no cover - compiled
+    """The kernels' table of folded coefficients (n, 7): :func:`arrange` of them, or of the
+    first row alone (one block) when every row has the same bits, so that no block copies
+    its coefficients."""
+    bits = coef.view(np.int64)
+    for i in range(1, coef.shape[0]):
+        for c in range(coef.shape[1]):
+            if bits[i, c] != bits[0, c]:
+                return arrange(coef)
+    return arrange(coef[:1])
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _stage_pass(sc, cnt, bx, by, h, first, s, t, so, to):  # pragma: no cover - compiled
+def _stage_chunk(sc, c, bx, by, h, first, s, t, so, to):  # pragma: no cover - compiled
+    """Vector chunk c of a stage from (s, t) to (so, to); acc = k (first != 0) or acc + 2 k."""
     R = _ROW
-    for c in range((cnt + _V - 1) // _V):
-        for v in range(_V):
-            r = c * _V + v
-            kx, ky, kh = _rate(sc, r, s, t, bx, by)
-            ax, ay, ah = sc[_AX * R + r], sc[_AY * R + r], sc[_AH * R + r]
-            sc[_AX * R + r] = kx if first != 0.0 else ax + 2.0 * kx
-            sc[_AY * R + r] = ky if first != 0.0 else ay + 2.0 * ky
-            sc[_AH * R + r] = kh if first != 0.0 else ah + 2.0 * kh
-            tt, sn, cs = turn(
-                sc[_TY * R + r], sc[(_TY + 1) * R + r], sc[t * R + r], sc[(t + 1) * R + r], h, kh
-            )
-            _put(
+    for v in range(_V):
+        r = c * _V + v
+        kx, ky, kh = _rate(sc, r, s, t, bx, by)
+        ax, ay, ah = sc[_AX * R + r], sc[_AY * R + r], sc[_AH * R + r]
+        sc[_AX * R + r] = kx if first != 0.0 else ax + 2.0 * kx
+        sc[_AY * R + r] = ky if first != 0.0 else ay + 2.0 * ky
+        sc[_AH * R + r] = kh if first != 0.0 else ah + 2.0 * kh
+        tt, sn, cs = turn(
+            sc[_TY * R + r], sc[(_TY + 1) * R + r], sc[t * R + r], sc[(t + 1) * R + r], h, kh
+        )
+        _put(
             sc, r, so, to, sc[_YX * R + r] + h * kx, sc[_YY * R + r] + h * ky,
             sc[_YH * R + r] + tt, sn, cs,
         )  # fmt: skip
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def _stage_21(sc, cnt, bx, by, h, first):  # pragma: no cover - compiled
-    """Stages 1 and 3: k from S2; acc = k (first != 0) or acc + 2 k; S1 = y + h k.
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _stage_pass(sc, cnt, bx, by, h, first, s, t, so, to):  # pragma: no cover - compiled
+    for c in range((cnt + _V - 1) // _V):
+        _stage_chunk(sc, c, bx, by, h, first, s, t, so, to)
 
-    ``first`` is a float so that numba compiles one version, not one per literal flag.
-    """
-    _stage_pass(sc, cnt, bx, by, h, first, _S2, _T2, _S1, _T1)
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _stage_1(sc, cnt, bx, by, h):  # pragma: no cover - compiled
+    """Stage 1: k from y (its heading vectors TY); acc = k; S1 = y + h k."""
+    _stage_pass(sc, cnt, bx, by, h, 1.0, _YX, _TY, _S1, _T1)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -195,13 +235,19 @@ def _stage_12(sc, cnt, bx, by, h):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
+def _stage_21(sc, cnt, bx, by, h):  # pragma: no cover - compiled
+    """Stage 3: k from S2; acc += 2 k; S1 = y + h k."""
+    _stage_pass(sc, cnt, bx, by, h, 0.0, _S2, _T2, _S1, _T1)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _field_pass(sc, cnt, bx, by):  # pragma: no cover - compiled
-    """The field alone: acc = k of the loaded state (S2), for entries 0 .. cnt-1."""
+    """The field alone: acc = k of the loaded state (y), for entries 0 .. cnt-1."""
     R = _ROW
     for c in range((cnt + _V - 1) // _V):
         for v in range(_V):
             r = c * _V + v
-            kx, ky, kh = _rate(sc, r, _S2, _T2, bx, by)
+            kx, ky, kh = _rate(sc, r, _YX, _TY, bx, by)
             sc[_AX * R + r] = kx
             sc[_AY * R + r] = ky
             sc[_AH * R + r] = kh
@@ -223,17 +269,22 @@ def field_ring(sc, ys, cfb, bx, by, ks):  # pragma: no cover - compiled
                 ks[c, a + r] = sc[(_AX + c) * R + r]
 
 
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _last_chunk(sc, c, bx, by, h6):  # pragma: no cover - compiled
+    R = _ROW
+    for v in range(_V):
+        r = c * _V + v
+        kx, ky, kh = _rate(sc, r, _S1, _T1, bx, by)
+        sc[_S2 * R + r] = sc[_YX * R + r] + h6 * (sc[_AX * R + r] + kx)
+        sc[(_S2 + 1) * R + r] = sc[_YY * R + r] + h6 * (sc[_AY * R + r] + ky)
+        sc[(_S2 + 2) * R + r] = sc[_YH * R + r] + h6 * (sc[_AH * R + r] + kh)
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _last(sc, cnt, bx, by, h6):  # pragma: no cover - compiled
     """Stage 4: k4 from S1; the new state S2 = y + h6 (acc + k4)."""
-    R = _ROW
     for c in range((cnt + _V - 1) // _V):
-        for v in range(_V):
-            r = c * _V + v
-            kx, ky, kh = _rate(sc, r, _S1, _T1, bx, by)
-            sc[_S2 * R + r] = sc[_YX * R + r] + h6 * (sc[_AX * R + r] + kx)
-            sc[(_S2 + 1) * R + r] = sc[_YY * R + r] + h6 * (sc[_AY * R + r] + ky)
-            sc[(_S2 + 2) * R + r] = sc[_YH * R + r] + h6 * (sc[_AH * R + r] + kh)
+        _last_chunk(sc, c, bx, by, h6)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -245,27 +296,33 @@ def _wrap(sc, n, s):  # pragma: no cover - compiled
         sc[f * R + n] = sc[f * R]
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def _candidates(sc, cnt, bx, by):  # pragma: no cover - compiled
-    """Per agent r < cnt: swept distances of the beacon and of the pair (r, r+1), flags."""
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _cand_chunk(sc, c, bx, by):  # pragma: no cover - compiled
+    """Per agent r of chunk c: swept distances of the beacon and of the pair (r, r+1), flags."""
     R = _ROW
-    for c in range((cnt + _V - 1) // _V):
-        for v in range(_V):
-            r = c * _V + v
-            x0, y0 = sc[_YX * R + r], sc[_YY * R + r]
-            x1, y1 = sc[_S2 * R + r], sc[(_S2 + 1) * R + r]
-            num, den = sweep_min2(bx - x0, by - y0, bx - x1, by - y1)
-            sc[_BN * R + r] = num
-            sc[_BD * R + r] = den
-            num, den = sweep_min2(
+    for v in range(_V):
+        r = c * _V + v
+        x0, y0 = sc[_YX * R + r], sc[_YY * R + r]
+        x1, y1 = sc[_S2 * R + r], sc[(_S2 + 1) * R + r]
+        num, den = sweep_min2(bx - x0, by - y0, bx - x1, by - y1)
+        sc[_BN * R + r] = num
+        sc[_BD * R + r] = den
+        num, den = sweep_min2(
             sc[_YX * R + r + 1] - x0, sc[_YY * R + r + 1] - y0,
             sc[_S2 * R + r + 1] - x1, sc[(_S2 + 1) * R + r + 1] - y1,
         )  # fmt: skip
-            sc[_PN * R + r] = num
-            sc[_PD * R + r] = den
-            bad_pos = not ((abs(x1) <= _BIG) & (abs(y1) <= _BIG))
-            bad_head = not (abs(sc[(_S2 + 2) * R + r]) <= _BIG)
-            sc[_FL * R + r] = (2.0 if bad_pos else 0.0) + (1.0 if bad_head else 0.0)
+        sc[_PN * R + r] = num
+        sc[_PD * R + r] = den
+        bad_pos = not ((abs(x1) <= _BIG) & (abs(y1) <= _BIG))
+        bad_head = not (abs(sc[(_S2 + 2) * R + r]) <= _BIG)
+        sc[_FL * R + r] = (2.0 if bad_pos else 0.0) + (1.0 if bad_head else 0.0)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _candidates(sc, cnt, bx, by):  # pragma: no cover - compiled
+    """Per agent r < cnt: swept distances of the beacon and of the pair (r, r+1), flags."""
+    for c in range((cnt + _V - 1) // _V):
+        _cand_chunk(sc, c, bx, by)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -290,43 +347,40 @@ def _reduce(sc, cnt, a, n, res):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _stages(sc, cnt, ring, bx, by, dt):  # pragma: no cover - compiled
-    """The four stages from (y, S2, T2) to the new state in S2.
-
-    Ring mode (``ring`` = n > 0, the whole ring in one block): every stage over the n agents,
-    the halo entry n wrapped after each. Block mode: ``cnt`` = m + 5 loaded entries, each stage
-    one entry shorter, the new state for m + 1 agents.
-    """
+def _ring_stages(sc, n, bx, by, dt):  # pragma: no cover - compiled
+    """Ring mode (the whole ring of n agents in one block): the four stages from y to the new
+    state in S2, every stage over the n agents, the halo entry n wrapped after each."""
     h2, h6 = 0.5 * dt, dt / 6.0
-    if ring > 0:
-        n = ring
-        _stage_21(sc, n, bx, by, h2, 1.0)
-        _wrap(sc, n, _S1)
-        _stage_12(sc, n, bx, by, h2)
-        _wrap(sc, n, _S2)
-        _stage_21(sc, n, bx, by, dt, 0.0)
-        _wrap(sc, n, _S1)
-        _last(sc, n, bx, by, h6)
-        _wrap(sc, n, _S2)
-    else:
-        _stage_21(sc, cnt - 1, bx, by, h2, 1.0)
-        _stage_12(sc, cnt - 2, bx, by, h2)
-        _stage_21(sc, cnt - 3, bx, by, dt, 0.0)
-        _last(sc, cnt - 4, bx, by, h6)
+    _stage_1(sc, n, bx, by, h2)
+    _wrap(sc, n, _S1)
+    _stage_12(sc, n, bx, by, h2)
+    _wrap(sc, n, _S2)
+    _stage_21(sc, n, bx, by, dt)
+    _wrap(sc, n, _S1)
+    _last(sc, n, bx, by, h6)
+    _wrap(sc, n, _S2)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _block(sc, ys, ynews, cfk, a, m, bx, by, dt, res):  # pragma: no cover - compiled
-    """One RK4 step of agents a .. a+m-1 (block mode): ys -> ynews (3, n), guard into res."""
+def _block(sc, ys, a, ynews, w, cfb, k, m, n, bx, by, dt, res):  # pragma: no cover - compiled
+    """One RK4 step of the m first agents of block k of a ring of n (block mode): their state
+    from the rows ys (3, .) at a, a+1, ... (mod ys.shape[1]; their successors follow), the new
+    state into the rows ynews at w .. w+m-1, the guard into res. A uniform table cfb (one
+    block, see :func:`layout`) is already in the rows P."""
     R = _ROW
-    n = ys.shape[1]
-    _load(sc, ys, cfk, a, m + 5)
-    _stages(sc, m + 5, 0, bx, by, dt)
+    _load_state(sc, ys, a, m + 4, 1)  # stage 1 reads one entry beyond its m + 4
+    if cfb.shape[0] > 1:
+        _load_coef(sc, cfb[k], m + 4)
+    h2, h6 = 0.5 * dt, dt / 6.0
+    _stage_1(sc, m + 4, bx, by, h2)
+    _stage_12(sc, m + 3, bx, by, h2)
+    _stage_21(sc, m + 2, bx, by, dt)
+    _last(sc, m + 1, bx, by, h6)
     _candidates(sc, m, bx, by)
-    _reduce(sc, m, a, n, res)
+    _reduce(sc, m, k * BLOCK, n, res)
     for c in range(3):
         src = sc[(_S2 + c) * R : (_S2 + c) * R + m]
-        dst = ynews[c, a : a + m]
+        dst = ynews[c, w : w + m]
         for r in range(m):
             dst[r] = src[r]
 
@@ -335,13 +389,18 @@ def _block(sc, ys, ynews, cfk, a, m, bx, by, dt, res):  # pragma: no cover - com
 def _start(sc, ys, cfb, bx, by, res):  # pragma: no cover - compiled
     """The guard of the initial state ys (3, n), block by block, into res (blocks, _RES).
 
-    y = S2 after loading: the straight step has length zero.
+    y = S2: the straight step has length zero. cfb from :func:`layout`.
     """
+    R = _ROW
     n = ys.shape[1]
-    for k in range(cfb.shape[0]):
+    for k in range(res.shape[0]):
         a = k * BLOCK
         m = min(BLOCK, n - a)
-        _load(sc, ys, cfb[k], a, m + 1)
+        _load_state(sc, ys, a, m + 1, 0)
+        _load_coef(sc, cfb[k if cfb.shape[0] > 1 else 0], m + 1)
+        for c in range(3):
+            for r in range(m + 1):
+                sc[(_S2 + c) * R + r] = sc[c * R + r]
         _candidates(sc, m, bx, by)
         _reduce(sc, m, a, n, res[k])
 
@@ -409,14 +468,16 @@ def save_rows(rows, n, frames, f, b):  # pragma: no cover - compiled
             frames[f, b, i, c] = rows[c, i]
 
 
-def workspace(n: int, parts: int = 1):
-    """Scratch (parts, ...), block results (blocks, _RES), step result, best (num, den, i, j)."""
+def workspace(n: int, parts: int = 1, steps: int = 1):
+    """Scratch (parts, ...), block results (steps, blocks, _RES), step result, best (num, den,
+    i, j), and a throwaway block result per part (parts, _RES)."""
     blocks = (n + BLOCK - 1) // BLOCK
     return (
         np.zeros((parts, _NF * _ROW)),
-        np.empty((blocks, _RES)),
+        np.empty((steps, blocks, _RES)),
         np.empty(_RES),
         np.array([np.inf, 1.0, -1.0, -1.0]),
+        np.empty((parts, _RES)),
     )
 
 
@@ -441,8 +502,8 @@ def _run_ring(
             for c in range(3):
                 for r in range(n + 1):
                     sc[c * R + r] = sc[(_S2 + c) * R + r]
-            _trig2(sc, n + 1)
-        _stages(sc, 0, n, bx, by, dt)
+        _trig_y(sc, n + 1)
+        _ring_stages(sc, n, bx, by, dt)
         _candidates(sc, n, bx, by)
         _reduce(sc, n, 0, n, res[0])
         s = guard_step(res, y_rows, s_rows, extra, thr2, g, best)
@@ -464,26 +525,43 @@ def _run_ring(
 def _run_blocks(
     b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop, agents, dist
 ):  # pragma: no cover - compiled
-    """One member, block after block on one thread; the state rows ys (3, n) are overwritten."""
+    """One member on one thread; the state rows ys (3, n) are overwritten.
+
+    A ring larger than two tiles runs tile after tile in batches of steps, as the "blocks"
+    kernel (``_engine._rk4_blocks``), so that it streams through memory once a batch; a
+    smaller one (it stays in the cache) one step at a time, without the tiles' private rows.
+    """
     n = ys.shape[1]
-    blocks = cfb.shape[0]
+    blocks = (n + BLOCK - 1) // BLOCK
+    size = min(TILE_BLOCKS, blocks)
+    most = ARC_STEPS if extra.shape[0] == 0 and blocks > 2 * TILE_BLOCKS else 1
     sc = np.zeros(_NF * _ROW)
     ynews = np.empty_like(ys)
-    res = np.empty((blocks, _RES))
+    res = np.empty((most, blocks, _RES))
+    junk = np.empty(_RES)
+    tmp = np.zeros((2, 3, size * BLOCK + 5 * (ARC_STEPS - 1) + _ROW if most > 1 else 1))
     g = np.empty(_RES)
     best = np.array([np.inf, 1.0, -1.0, -1.0])
-    s = guard_begin(sc, ys, cfb, bx, by, extra, thr2, res, g, best)
+    s = guard_begin(sc, ys, cfb, bx, by, extra, thr2, res[0], g, best)
     save_rows(ys, n, frames, 0, b)
     frame, step = 1, 0
     while s == 0 and step < n_steps:
-        for k in range(blocks):
-            a = k * BLOCK
-            _block(sc, ys, ynews, cfb[k], a, min(BLOCK, n - a), bx, by, dt, res[k])
-        s = guard_step(res, ys, ynews, extra, thr2, g, best)
+        batch = min(most, every - step % every, n_steps - step)
+        for k in range(0, blocks, size):
+            rk4_arc(sc, ys, ynews, tmp, cfb, k, min(k + size, blocks), batch, bx, by, dt, res, junk)
+        s, good = guard_steps(res, batch, ys, ynews, extra, thr2, g, best)
         if s != 0:
+            if good > 0:  # the state before the step that stopped
+                for k in range(0, blocks, size):
+                    rk4_arc(
+                        sc, ys, ynews, tmp, cfb, k, min(k + size, blocks), good, bx, by, dt,
+                        res, junk,
+                    )  # fmt: skip
+                ys, ynews = ynews, ys
+                step += good
             break
         ys, ynews = ynews, ys
-        step += 1
+        step += batch
         if step % every == 0 or step == n_steps:
             save_rows(ys, n, frames, frame, b)
             frame += 1
@@ -505,7 +583,7 @@ def rk4_members(
     n = y0.shape[1]
     for b in range(b0, b1):
         ys = np.ascontiguousarray(y0[b].T)
-        cfb = arrange(coef[b])
+        cfb = layout(coef[b])
         bx, by = beacon[b, 0], beacon[b, 1]
         if n <= BLOCK:
             _run_ring(
@@ -519,10 +597,60 @@ def rk4_members(
             )  # fmt: skip
 
 
+def arc_rows(arc: int):
+    """Private rows (2, 3, .) of :func:`rk4_arc` for an arc of ``arc`` agents."""
+    return np.zeros((2, 3, arc + 5 * (ARC_STEPS - 1) + _ROW))
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def rk4_part(sc, ys, ynews, cfb, k0, k1, bx, by, dt, res):  # pragma: no cover - compiled
-    """Blocks k0 .. k1-1 of one step ys -> ynews (3, n) (a thread's share of a ring)."""
+def guard_steps(res, steps, ys, ynews, extra, thr2, g, best):  # pragma: no cover - compiled
+    """:func:`guard_step` of the steps 0 .. steps-1 of res (steps, blocks, _RES) in order, up
+    to the first that stops: (its status, the number of steps before it)."""
+    for s in range(steps):
+        st = guard_step(res[s], ys, ynews, extra, thr2, g, best)
+        if st != 0:
+            return st, s
+    return 0, steps
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def rk4_arc(
+    sc, ys, yout, tmp, cfb, k0, k1, steps, bx, by, dt, res, junk
+):  # pragma: no cover - compiled
+    """``steps`` RK4 steps of the agents of blocks k0 .. k1-1 (a tile, or an arc, of the
+    ring): from the state rows ys (3, n) into yout (3, n), with the guard result of block k
+    at step s in res[s, k]. cfb from :func:`layout`.
+
+    A tile needs no other between its steps: the steps between the first and the last run
+    on the private rows tmp (2, 3, .) of :func:`arc_rows`, the tile followed by the
+    5 (steps - 1) successors that it needs (computed here too, from ys: each step needs 5
+    more than the next), so that tiles are independent for ``steps`` <= ARC_STEPS steps.
+    Every agent's arithmetic is the same wherever it runs: the result is that of one step at
+    a time.
+    """
     n = ys.shape[1]
-    for k in range(k0, k1):
-        a = k * BLOCK
-        _block(sc, ys, ynews, cfb[k], a, min(BLOCK, n - a), bx, by, dt, res[k])
+    nbl = (n + BLOCK - 1) // BLOCK
+    lo = k0 * BLOCK
+    arc = min(k1 * BLOCK, n) - lo
+    if cfb.shape[0] == 1:
+        _load_coef(sc, cfb[0], _ROW)
+    cur = 0
+    for s in range(steps):
+        src, first = tmp[cur], s == 0
+        dst = yout if s == steps - 1 else tmp[1 - cur]
+        for k in range(k0, k1):
+            m = min(BLOCK, n - k * BLOCK)
+            a = k * BLOCK if first else (k - k0) * BLOCK
+            w = k * BLOCK if s == steps - 1 else (k - k0) * BLOCK
+            _block(sc, ys if first else src, a, dst, w, cfb, k, m, n, bx, by, dt, res[s, k])
+        # the successors that the next steps need, block by block from block k1 (mod blocks)
+        left = 5 * (steps - 1 - s)
+        off, k = arc, k1 % nbl
+        while left > 0:
+            m = min(BLOCK, n - k * BLOCK, left)
+            a = k * BLOCK if first else off
+            _block(sc, ys if first else src, a, dst, off, cfb, k, m, n, bx, by, dt, junk)
+            off += m
+            left -= m
+            k = (k + 1) % nbl
+        cur = 1 - cur

@@ -1,0 +1,97 @@
+"""The "blocks" kernel's arcs: threads that run several steps apart still agree bitwise.
+
+Each thread of "blocks" runs up to ARC_STEPS steps on its arc of the ring (with the successors
+it needs recomputed privately) before the threads meet; a batch ends at a saved step, and a
+step that stops the run is found after its batch, which then runs again as far as the step
+before. These tests put batch ends, thread boundaries and a collision where that matters and
+compare with "lanes" (one step at a time, members innermost).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from beaconpursuit.params import PursuitParams
+from beaconpursuit.simulation._kernels_large import (
+    ARC_STEPS,
+    BLOCK,
+    TILE_BLOCKS,
+    arrange,
+    layout,
+)
+from beaconpursuit.simulation.initial import ring_state
+from beaconpursuit.simulation.integrate import COLLISION_STATUS, SUCCESS_STATUS, rk4_batch
+from beaconpursuit.system.dynamics import kernel_coefficients
+from sampling import hetero_params
+
+
+def _same(a, b):
+    for name in ("steps", "states", "status", "stop_step", "agents", "distance", "stop_time"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def _run(kernel, y0, coef, beacon, threads, **kw):
+    return rk4_batch(y0, coef, beacon, dt=0.01, kernel=kernel, threads=threads, **kw)
+
+
+@pytest.mark.parametrize(
+    ("n", "threads", "steps", "every"),
+    [
+        (5 * BLOCK + 37, 2, 2 * ARC_STEPS + 13, 40),  # batches 16, 16, 8, 5; a partial block
+        (6 * BLOCK, 3, 23, 7),  # batches end at saved steps; three arcs
+        (4 * BLOCK + 1, 2, ARC_STEPS + 3, 100),  # the last block has one agent
+        (2 * TILE_BLOCKS * BLOCK + 37, 2, ARC_STEPS + 5, 30),  # "member" in tiles too
+    ],
+)
+def test_arcs_equal_one_step_at_a_time_heterogeneous(n, threads, steps, every):
+    plist = [hetero_params(n, s) for s in range(2)]
+    y0 = np.stack([ring_state(n, 2.0 + n / (2 * np.pi), jitter=0.05, seed=s) for s in range(2)])
+    coef = np.stack([kernel_coefficients(p) for p in plist])
+    beacon = np.stack([p.beacon for p in plist])
+    lanes = _run("lanes", y0, coef, beacon, 1, n_steps=steps, save_every=every)
+    assert (lanes.status == SUCCESS_STATUS).all()
+    for kernel in ("blocks", "member"):
+        _same(_run(kernel, y0, coef, beacon, threads, n_steps=steps, save_every=every), lanes)
+
+
+def test_arcs_equal_one_step_at_a_time_uniform():
+    n = 3 * BLOCK + 5
+    p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=0.3 * np.pi / n)
+    y0 = ring_state(n, n / (2 * np.pi), jitter=0.01, seed=1)[None]
+    coef, beacon = kernel_coefficients(p)[None], p.beacon[None]
+    lanes = _run("lanes", y0, coef, beacon, 1, n_steps=37, save_every=9)
+    for kernel, threads in (("blocks", 2), ("blocks", 1), ("member", 2)):
+        _same(_run(kernel, y0, coef, beacon, threads, n_steps=37, save_every=9), lanes)
+
+
+def test_uniform_coefficients_are_one_block_bit_for_bit():
+    coef = np.tile(np.arange(7.0), (300, 1))
+    assert layout(coef).shape == (1, *arrange(coef).shape[1:])
+    coef[17, 3] = -0.0 if coef[0, 3] == 0.0 else coef[0, 3] * (1 + 2**-52)
+    np.testing.assert_array_equal(layout(coef), arrange(coef))
+    zeros = np.zeros((300, 7))
+    zeros[5, 0] = -0.0  # equal as numbers, not as bits
+    assert layout(zeros).shape[0] == arrange(zeros).shape[0]
+
+
+@pytest.mark.parametrize(
+    ("kernel", "threads", "n"),
+    [("blocks", 2, 6 * BLOCK), ("blocks", 3, 6 * BLOCK), ("member", 1, 3 * TILE_BLOCKS * BLOCK)],
+)
+def test_a_collision_inside_a_batch_stops_at_the_step_before(kernel, threads, n):
+    # Agents n/2 - 1 and n/2 of a large ring (across a boundary of tiles) head on from 0.37
+    # apart: they meet within the second batch of ARC_STEPS steps.
+    p = PursuitParams(
+        n=n, lam=0.1, mu=1.0, mu_b=1.0, alpha=0.0, alpha_b=np.pi / 2, beacon=(0.0, 30.0)
+    )
+    y0 = ring_state(n, 200.0, beacon=(0.0, 30.0))
+    i = n // 2 - 1
+    y0[i] = (-0.185, 0.0, 0.0)
+    y0[i + 1] = (0.185, 0.0, np.pi)
+    coef, beacon = kernel_coefficients(p)[None], p.beacon[None]
+    lanes = _run("lanes", y0[None], coef, beacon, 1, n_steps=60, save_every=50)
+    assert lanes.status[0] == COLLISION_STATUS
+    assert lanes.agents[0].tolist() == [i, i + 1]
+    assert ARC_STEPS < lanes.stop_step[0] < 2 * ARC_STEPS
+    _same(_run(kernel, y0[None], coef, beacon, threads, n_steps=60, save_every=50), lanes)
