@@ -62,6 +62,15 @@ _BIG = 1.7976931348623157e308
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
+def _copy(src, dst):  # pragma: no cover - compiled
+    """dst = src for C-contiguous arrays of one size. A slice assignment would compile numba's
+    shape-mismatch error message (str, join, repr): seconds of cold compile."""
+    s, d = src.reshape(-1), dst.reshape(-1)
+    for q in range(s.size):
+        d[q] = s[q]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _stages(y, k, h, sc, cf, bx, by, yn, tmp):  # pragma: no cover - compiled
     """Stages 2-7 of a step h from y with k[0] = f(y): the fifth-order state into yn and
     k[6] = f(yn). States are rows (3, n), k (7, 3, n); tmp is scratch."""
@@ -226,7 +235,7 @@ def _locate(y, k, h, bx, by, thr2, extra, ya, yb):  # pragma: no cover - compile
                 lo, hi = prev, th
                 inside = True
                 break
-            ya[:] = yb
+            _copy(yb, ya)
             prev = th
         if not inside:
             return -1.0, np.inf, 1.0, -1, -1
@@ -262,108 +271,6 @@ def _first_step(y, f0, sc, cf, bx, by, t_end, rtol, atol, tmp, f1):  # pragma: n
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _run_member(
-    b,
-    y0,
-    coef,
-    beacon,
-    grid,
-    rtol,
-    atol,
-    thr,
-    extra,
-    frames,
-    status,
-    stop_time,
-    counts,
-    agents,
-    dist,
-):  # pragma: no cover - compiled
-    """One member from t = 0 to grid[-1]; frames on the grid (S,), times relative to t0."""
-    n = y0.shape[1]
-    cf = arrange(coef[b])
-    nu = coef[b][:, 0].copy()
-    bx, by = beacon[b, 0], beacon[b, 1]
-    thr2 = thr * thr
-    t_end = grid[-1]
-    sc = np.zeros(SCRATCH)
-    y = np.ascontiguousarray(y0[b].T)
-    yn = np.empty_like(y)
-    tmp = np.empty_like(y)
-    ya = np.empty_like(y)
-    yb = np.empty_like(y)
-    k = np.zeros((7, 3, n))
-    bn, bd, bi, bj = _sweep(y, y, bx, by, extra)
-    save_rows(y, n, frames, 0, b)
-    nfev, nacc, nrej = 0, 0, 0
-    t = 0.0
-    f = 1
-    s = 1 if bn < thr2 * bd else 0
-    h = 0.0
-    if s == 0:
-        field_ring(sc, y, cf, bx, by, k[0])
-        h = _first_step(y, k[0], sc, cf, bx, by, t_end, rtol, atol, tmp, k[1])
-        nfev += 2
-    rejected = False
-    while s == 0 and t < t_end:
-        h = min(h, t_end - t)
-        if h <= 10.0 * _EPS * max(abs(t), 1.0):
-            s = 2
-            break
-        _stages(y, k, h, sc, cf, bx, by, yn, tmp)
-        nfev += 6
-        err = _error_norm(y, yn, k, h, rtol, atol)
-        if not err <= 1.0:
-            nrej += 1
-            h *= max(_MIN_FACTOR, _SAFETY * err**-0.2) if err < np.inf else _MIN_FACTOR
-            rejected = True
-            continue
-        nacc += 1
-        t_new = t_end if t_end - t - h <= 4.0 * _EPS * t_end else t + h
-        theta = 2.0
-        if thr > 0.0 and _may_meet(y, yn, nu, h, bx, by, thr, extra):
-            theta, mn, md, mi, mj = _locate(y, k, h, bx, by, thr2, extra, ya, yb)
-            if theta >= 0.0:
-                s = 1
-                bn, bd, bi, bj = mn, md, mi, mj
-                t_new = t + theta * h
-        if s == 0:
-            sn, sd, si, sj = _sweep(y, yn, bx, by, extra)
-            if sn * bd < bn * sd:
-                bn, bd, bi, bj = sn, sd, si, sj
-        # frames on the grid that this step covers
-        while f < grid.size and grid[f] <= t_new:
-            th = (grid[f] - t) / h
-            if s == 1 and th >= theta:
-                save_rows(ya, n, frames, f, b)
-            elif s == 0 and grid[f] >= t_new:
-                save_rows(yn, n, frames, f, b)
-            else:
-                _dense(y, k, h, th, yb)
-                save_rows(yb, n, frames, f, b)
-            f += 1
-        if s == 1:
-            y[:] = ya
-            t = t_new
-            break
-        factor = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY * err**-0.2)
-        if rejected:
-            factor = min(1.0, factor)
-        rejected = False
-        y, yn = yn, y
-        k[0, :, :] = k[6]
-        t = t_new
-        h *= factor
-    for g in range(f, frames.shape[0]):
-        save_rows(y, n, frames, g, b)
-    status[b] = s
-    stop_time[b] = t
-    counts[b, 0], counts[b, 1], counts[b, 2] = nfev, nacc, nrej
-    agents[b, 0], agents[b, 1] = bi, bj
-    dist[b] = math.sqrt(bn / bd)
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
 def dopri5_members(
     b0,
     b1,
@@ -388,8 +295,87 @@ def dopri5_members(
     (increasing, grid[0] = 0); writes frames (S, B, n, 3), status (B,), stop_time (B,),
     counts (B, 3) = (nfev, accepted, rejected), agents (B, 2), dist (B,).
     """
+    # The member's loop is written here, not in a callee: every compiled level re-optimises
+    # the code it calls, so one level fewer is a second less of cold compile.
     for b in range(b0, b1):
-        _run_member(
-            b, y0, coef, beacon, grid, rtol, atol, thr, extra, frames, status, stop_time,
-            counts, agents, dist,
-        )  # fmt: skip
+        n = y0.shape[1]
+        cf = arrange(coef[b])
+        nu = coef[b][:, 0].copy()
+        bx, by = beacon[b, 0], beacon[b, 1]
+        thr2 = thr * thr
+        t_end = grid[-1]
+        sc = np.zeros(SCRATCH)
+        y = np.ascontiguousarray(y0[b].T)
+        yn = np.empty_like(y)
+        tmp = np.empty_like(y)
+        ya = np.empty_like(y)
+        yb = np.empty_like(y)
+        k = np.zeros((7, 3, n))
+        bn, bd, bi, bj = _sweep(y, y, bx, by, extra)
+        save_rows(y, n, frames, np.int64(0), b)
+        nfev, nacc, nrej = 0, 0, 0
+        t = 0.0
+        f = np.int64(1)  # not a literal: one compiled version of save_rows
+        s = 1 if bn < thr2 * bd else 0
+        h = 0.0
+        if s == 0:
+            field_ring(sc, y, cf, bx, by, k[0])
+            h = _first_step(y, k[0], sc, cf, bx, by, t_end, rtol, atol, tmp, k[1])
+            nfev += 2
+        rejected = False
+        while s == 0 and t < t_end:
+            h = min(h, t_end - t)
+            if h <= 10.0 * _EPS * max(abs(t), 1.0):
+                s = 2
+                break
+            _stages(y, k, h, sc, cf, bx, by, yn, tmp)
+            nfev += 6
+            err = _error_norm(y, yn, k, h, rtol, atol)
+            if not err <= 1.0:
+                nrej += 1
+                h *= max(_MIN_FACTOR, _SAFETY * err**-0.2) if err < np.inf else _MIN_FACTOR
+                rejected = True
+                continue
+            nacc += 1
+            t_new = t_end if t_end - t - h <= 4.0 * _EPS * t_end else t + h
+            theta = 2.0
+            if thr > 0.0 and _may_meet(y, yn, nu, h, bx, by, thr, extra):
+                theta, mn, md, mi, mj = _locate(y, k, h, bx, by, thr2, extra, ya, yb)
+                if theta >= 0.0:
+                    s = 1
+                    bn, bd, bi, bj = mn, md, mi, mj
+                    t_new = t + theta * h
+            if s == 0:
+                sn, sd, si, sj = _sweep(y, yn, bx, by, extra)
+                if sn * bd < bn * sd:
+                    bn, bd, bi, bj = sn, sd, si, sj
+            # frames on the grid that this step covers
+            while f < grid.size and grid[f] <= t_new:
+                th = (grid[f] - t) / h
+                if s == 1 and th >= theta:
+                    save_rows(ya, n, frames, f, b)
+                elif s == 0 and grid[f] >= t_new:
+                    save_rows(yn, n, frames, f, b)
+                else:
+                    _dense(y, k, h, th, yb)
+                    save_rows(yb, n, frames, f, b)
+                f += 1
+            if s == 1:
+                _copy(ya, y)
+                t = t_new
+                break
+            factor = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY * err**-0.2)
+            if rejected:
+                factor = min(1.0, factor)
+            rejected = False
+            y, yn = yn, y
+            _copy(k[6], k[0])
+            t = t_new
+            h *= factor
+        for g in range(f, frames.shape[0]):
+            save_rows(y, n, frames, g, b)
+        status[b] = s
+        stop_time[b] = t
+        counts[b, 0], counts[b, 1], counts[b, 2] = nfev, nacc, nrej
+        agents[b, 0], agents[b, 1] = bi, bj
+        dist[b] = math.sqrt(bn / bd)

@@ -31,6 +31,8 @@ import math
 
 import numba as nb
 import numpy as np
+from numba.core import types
+from numba.extending import intrinsic
 
 from .._types import FloatArray
 
@@ -39,6 +41,7 @@ __all__ = [
     "N_FOLDED",
     "agent_rate",
     "folded_coefficients",
+    "select",
     "sincos",
     "sweep_min2",
     "turn",
@@ -56,6 +59,30 @@ FLOPS: dict[str, dict[str, int]] = {
     "sweep_min2": {"flops": 19, "sqrt": 0, "div": 0},
     "turn": {"flops": 5, "sqrt": 0, "div": 0},
 }
+
+
+@intrinsic
+def select(typingctx, cond, a, b):
+    """``a if cond else b`` as one LLVM select: both operands are evaluated, no branch.
+
+    Numba lowers a conditional expression to branches and basic blocks that LLVM if-converts
+    later; every block is copied again at each inlined call site, which made the conditional
+    expressions of these straight-line functions seconds of cold compile.
+    """
+    if not isinstance(cond, types.Boolean):
+        return None
+    ty = typingctx.unify_pairs(a, b)
+    if ty is None or not isinstance(ty, types.Float | types.Integer):
+        return None
+
+    def codegen(context, builder, signature, args):
+        c, x, y = args
+        x = context.cast(builder, x, signature.args[1], ty)
+        y = context.cast(builder, y, signature.args[2], ty)
+        return builder.select(c, x, y)
+
+    return ty(cond, a, b), codegen
+
 
 _TWO_OVER_PI = 0.6366197723675814
 _ROUND = 6755399441055744.0  # 1.5 * 2^52: x + _ROUND - _ROUND rounds x to the nearest integer
@@ -94,10 +121,10 @@ def sincos(h):  # pragma: no cover - compiled
     one_hz = 1.0 - hz
     cr = one_hz + (((1.0 - one_hz) - hz) + z * pc)
     odd = (quad == 1.0) | (quad == 3.0)
-    s = cr if odd else sr
-    c = sr if odd else cr
-    s = s if quad < 2.0 else -s
-    c = c if ((quad == 0.0) | (quad == 3.0)) else -c
+    s = select(odd, cr, sr)
+    c = select(odd, sr, cr)
+    s = select(quad < 2.0, s, -s)
+    c = select((quad == 0.0) | (quad == 3.0), c, -c)
     return s, c
 
 
@@ -165,8 +192,8 @@ def sweep_min2(ax0, ay0, ax1, ay1):  # pragma: no cover - compiled
     n1 = ax1 * ax1 + ay1 * ay1
     cross = ax0 * ay1 - ay0 * ax1
     inside = (t > 0.0) & (t < ee)
-    num = cross * cross if inside else (n0 if t <= 0.0 else n1)
-    den = ee if inside else 1.0
+    num = select(inside, cross * cross, select(t <= 0.0, n0, n1))
+    den = select(inside, ee, 1.0)
     return num, den
 
 

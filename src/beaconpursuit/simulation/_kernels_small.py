@@ -28,7 +28,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ._kernel_math import agent_rate, sincos, sweep_min2, turn
+from ._kernel_math import agent_rate, select, sincos, sweep_min2, turn
 
 __all__ = ["LANES", "rk4_groups"]
 
@@ -141,9 +141,10 @@ def _stage(w, n, h, first):  # pragma: no cover - compiled
         for m in range(L):
             kx, ky, kh = _rate(w, r, q, m)
             ax, ay, ah = w[r + _AX * L + m], w[r + _AY * L + m], w[r + _AH * L + m]
-            w[r + _AX * L + m] = kx if first != 0.0 else ax + 2.0 * kx
-            w[r + _AY * L + m] = ky if first != 0.0 else ay + 2.0 * ky
-            w[r + _AH * L + m] = kh if first != 0.0 else ah + 2.0 * kh
+            f1 = first != 0.0
+            w[r + _AX * L + m] = select(f1, kx, ax + 2.0 * kx)
+            w[r + _AY * L + m] = select(f1, ky, ay + 2.0 * ky)
+            w[r + _AH * L + m] = select(f1, kh, ah + 2.0 * kh)
             t, sn, cs = turn(
                 w[r + _XS * L + m], w[r + _XC * L + m], w[r + _TS * L + m], w[r + _TC * L + m],
                 h, kh,
@@ -161,9 +162,11 @@ def _closer(num, den, i, j, w, g, m):  # pragma: no cover - compiled
     """The closer of (num/den, i, j) and the running result at record offset g; ties keep it."""
     L = LANES
     bn, bd = w[g + _GN * L + m], w[g + _GD * L + m]
-    if num * bd < bn * den:
-        return num, den, i, j
-    return bn, bd, w[g + _GI * L + m], w[g + _GJ * L + m]
+    c = num * bd < bn * den
+    return (
+        select(c, num, bn), select(c, den, bd), select(c, i, w[g + _GI * L + m]),
+        select(c, j, w[g + _GJ * L + m]),
+    )  # fmt: skip
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -192,13 +195,13 @@ def _guard_agent(w, r, p, g, m, fi):  # pragma: no cover - compiled
     bx, by = w[r + _BX * L + m], w[r + _BY * L + m]
     num, den = sweep_min2(bx - x0, by - y0, bx - x1, by - y1)
     better = num * bd < bn * den
-    bn, bd = (num, den) if better else (bn, bd)
-    bi, bj = (fi, -1.0) if better else (bi, bj)
-    bad_pos = not ((abs(x1) <= _BIG) & (abs(y1) <= _BIG))
-    bad_head = not (abs(w[r + _SH * L + m]) <= _BIG)
+    bn, bd = select(better, num, bn), select(better, den, bd)
+    bi, bj = select(better, fi, bi), select(better, -1.0, bj)
+    good_pos = (abs(x1) <= _BIG) & (abs(y1) <= _BIG)  # False for inf and nan
+    good_head = abs(w[r + _SH * L + m]) <= _BIG
     _put_guard(
         w, r, m, bn, bd, bi, bj,
-        1.0 if bad_pos else w[g + _GP * L + m], 1.0 if bad_head else w[g + _GH * L + m],
+        select(good_pos, w[g + _GP * L + m], 1.0), select(good_head, w[g + _GH * L + m], 1.0),
     )  # fmt: skip
 
 
@@ -326,97 +329,6 @@ def _save(w, n, frames, f, b0, nb_):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _run_group(
-    grp, y0, coef, beacon, dt, n_steps, every, thr2, extra, frames, status, stop, agents, best
-):  # pragma: no cover - compiled
-    L = LANES
-    B, n = y0.shape[0], y0.shape[1]
-    b0 = grp * L
-    nb_ = min(L, B - b0)
-    w = np.zeros((n + 3) * _R)
-    alive = np.zeros(L, dtype=np.bool_)
-    stat = np.zeros(L, dtype=np.int64)
-    last = np.zeros(L, dtype=np.int64)
-    bnum = np.full(L, np.inf)
-    bden = np.ones(L)
-    bi = np.full(L, -1, dtype=np.int64)
-    bj = np.full(L, -1, dtype=np.int64)
-    for m in range(L):
-        b = b0 + min(m, nb_ - 1)  # idle lanes repeat the last member
-        alive[m] = m < nb_
-        for i in range(n):
-            r = i * _R + _R0
-            w[r + _BX * L + m] = beacon[b, 0]
-            w[r + _BY * L + m] = beacon[b, 1]
-            for c in range(3):
-                w[r + (_SX + c) * L + m] = y0[b, i, c]
-                w[r + (_YX + c) * L + m] = y0[b, i, c]
-            for k in range(7):
-                w[r + (_P + k) * L + m] = coef[b, i, k]
-        for c in range(2):
-            for f in (_YX, _SX):
-                w[(f + c) * L + m] = -_FAR
-                w[_R + (f + c) * L + m] = _FAR
-        _put_guard(w, 0, m, np.inf, 1.0, -1.0, -1.0, 0.0, 0.0)
-    _halo_all(w, n)
-    _trig(w, n)
-    h2, h6 = 0.5 * dt, dt / 6.0
-    running = nb_
-    frame = 0
-    step = 0
-    _guard_start(w, n)
-    while True:
-        if extra.shape[0] > 0:
-            _guard_extra(w, n, extra)
-        g = n * _R + _R0
-        for m in range(nb_):
-            if not alive[m]:
-                continue
-            num, den = w[g + _GN * L + m], w[g + _GD * L + m]
-            if w[g + _GP * L + m] != 0.0:
-                s = 2
-            else:
-                if num * bden[m] < bnum[m] * den:
-                    bnum[m], bden[m] = num, den
-                    bi[m] = int(w[g + _GI * L + m])
-                    bj[m] = int(w[g + _GJ * L + m])
-                # A meeting wins over a non-finite heading: the heading blows up because
-                # agents met.
-                s = 1 if num < thr2 * den else (2 if w[g + _GH * L + m] != 0.0 else 0)
-            if s != 0:
-                alive[m] = False
-                stat[m] = s
-                last[m] = step - 1 if step > 0 else 0
-                running -= 1
-        for m in range(L):
-            if not alive[m]:
-                _restore(w, n, m)
-        if step == 0 or step % every == 0 or step == n_steps:
-            _save(w, n, frames, frame, b0, nb_)
-            frame += 1
-        if running == 0 or step == n_steps:
-            break
-        _commit(w, n)
-        _stage(w, n, h2, 1.0)
-        _halo_all(w, n)
-        _stage(w, n, h2, 0.0)
-        _halo_stage(w, n)
-        _stage(w, n, dt, 0.0)
-        _halo_stage(w, n)
-        _stage_last(w, n, h6)
-        _guard_tail(w, n)
-        step += 1
-    for f in range(frame, frames.shape[0]):
-        _save(w, n, frames, f, b0, nb_)
-    for m in range(nb_):
-        b = b0 + m
-        status[b] = stat[m]
-        stop[b] = last[m] if stat[m] != 0 else step
-        agents[b, 0], agents[b, 1] = bi[m], bj[m]
-        best[b] = math.sqrt(bnum[m] / bden[m])
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
 def rk4_groups(
     g0, g1, y0, coef, beacon, dt, n_steps, every, thr2, extra, frames, status, stop, agents, best
 ):  # pragma: no cover - compiled
@@ -427,7 +339,91 @@ def rk4_groups(
     ``extra`` (P, 2) lists guarded pairs beyond the pursuit pairs; thr2 is the squared
     collision distance.
     """
-    for g in range(g0, g1):
-        _run_group(
-            g, y0, coef, beacon, dt, n_steps, every, thr2, extra, frames, status, stop, agents, best
-        )
+    # The group's loop is written here, not in a callee: every compiled level re-optimises
+    # the code it calls, so one level fewer is a second less of cold compile.
+    for grp in range(g0, g1):
+        L = LANES
+        B, n = y0.shape[0], y0.shape[1]
+        b0 = grp * L
+        nb_ = min(L, B - b0)
+        w = np.zeros((n + 3) * _R)
+        alive = np.zeros(L, dtype=np.bool_)
+        stat = np.zeros(L, dtype=np.int64)
+        last = np.zeros(L, dtype=np.int64)
+        bnum = np.full(L, np.inf)
+        bden = np.ones(L)
+        bi = np.full(L, -1, dtype=np.int64)
+        bj = np.full(L, -1, dtype=np.int64)
+        for m in range(L):
+            b = b0 + min(m, nb_ - 1)  # idle lanes repeat the last member
+            alive[m] = m < nb_
+            for i in range(n):
+                r = i * _R + _R0
+                w[r + _BX * L + m] = beacon[b, 0]
+                w[r + _BY * L + m] = beacon[b, 1]
+                for c in range(3):
+                    w[r + (_SX + c) * L + m] = y0[b, i, c]
+                    w[r + (_YX + c) * L + m] = y0[b, i, c]
+                for k in range(7):
+                    w[r + (_P + k) * L + m] = coef[b, i, k]
+            for c in range(2):
+                for f in (_YX, _SX):
+                    w[(f + c) * L + m] = -_FAR
+                    w[_R + (f + c) * L + m] = _FAR
+            _put_guard(w, 0, m, np.inf, 1.0, -1.0, -1.0, 0.0, 0.0)
+        _halo_all(w, n)
+        _trig(w, n)
+        h2, h6 = 0.5 * dt, dt / 6.0
+        running = nb_
+        frame = np.int64(0)  # not a literal: one compiled version of _save
+        step = 0
+        _guard_start(w, n)
+        while True:
+            if extra.shape[0] > 0:
+                _guard_extra(w, n, extra)
+            g = n * _R + _R0
+            for m in range(nb_):
+                if not alive[m]:
+                    continue
+                num, den = w[g + _GN * L + m], w[g + _GD * L + m]
+                if w[g + _GP * L + m] != 0.0:
+                    s = 2
+                else:
+                    if num * bden[m] < bnum[m] * den:
+                        bnum[m], bden[m] = num, den
+                        bi[m] = int(w[g + _GI * L + m])
+                        bj[m] = int(w[g + _GJ * L + m])
+                    # A meeting wins over a non-finite heading: the heading blows up because
+                    # agents met.
+                    s = 1 if num < thr2 * den else (2 if w[g + _GH * L + m] != 0.0 else 0)
+                if s != 0:
+                    alive[m] = False
+                    stat[m] = s
+                    last[m] = step - 1 if step > 0 else 0
+                    running -= 1
+            for m in range(L):
+                if not alive[m]:
+                    _restore(w, n, m)
+            if step == 0 or step % every == 0 or step == n_steps:
+                _save(w, n, frames, frame, b0, nb_)
+                frame += 1
+            if running == 0 or step == n_steps:
+                break
+            _commit(w, n)
+            _stage(w, n, h2, 1.0)
+            _halo_all(w, n)
+            _stage(w, n, h2, 0.0)
+            _halo_stage(w, n)
+            _stage(w, n, dt, 0.0)
+            _halo_stage(w, n)
+            _stage_last(w, n, h6)
+            _guard_tail(w, n)
+            step += 1
+        for f in range(frame, frames.shape[0]):
+            _save(w, n, frames, f, b0, nb_)
+        for m in range(nb_):
+            b = b0 + m
+            status[b] = stat[m]
+            stop[b] = last[m] if stat[m] != 0 else step
+            agents[b, 0], agents[b, 1] = bi[m], bj[m]
+            best[b] = math.sqrt(bnum[m] / bden[m])
