@@ -477,21 +477,23 @@ _COMPILE = textwrap.dedent(
             if getattr(m, "__name__", "").startswith("beaconpursuit")]
     compiled = sum(1 for m in ours for obj in vars(m).values()
                    if isinstance(obj, CPUDispatcher) and obj.signatures)
-    times = {}
+    times, cpu = {}, {}
     for label, n, size, kernel in (("lanes", 4, 3, "lanes"), ("member ring", 4, 1, "member"),
                                    ("member blocks", 200, 1, "member"),
                                    ("blocks", 200, 1, "blocks"), ("dopri5", 4, 1, "dopri5")):
         p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5)
         y0 = np.stack([ring_state(n, 1.0 + b) for b in range(size)])
         coef, beacon = np.stack([kernel_coefficients(p)] * size), np.zeros((size, 2))
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         if kernel == "dopri5":
             dopri5_batch(y0, coef, beacon, dt=0.01, n_steps=2)
         else:
             rk4_batch(y0, coef, beacon, dt=0.01, n_steps=2, kernel=kernel, threads=2)
         times[label] = time.perf_counter() - t
+        cpu[label] = time.process_time() - c
     print(t_import, compiled, *times.values(), sep=" ")
     print(*times, sep="|")
+    print(*cpu.values(), sep=" ")
     """
 )
 
@@ -502,7 +504,7 @@ def _env(**extra: str) -> dict[str, str]:
 
 
 def compile_times(quick: bool) -> None:
-    print("\ncompile: fresh process; first use of each kernel (seconds)")
+    print("\ncompile: fresh process; first use of each kernel, seconds wall (CPU)")
     with tempfile.TemporaryDirectory() as cache:
         labels = ("empty numba cache", "warm numba cache")
         for label in labels[1:] if quick else labels:
@@ -514,12 +516,18 @@ def compile_times(quick: bool) -> None:
             ).stdout.splitlines()  # fmt: skip
             values = [float(v) for v in out[0].split()]
             names = out[1].split("|")
-            parts = "  ".join(f"{k} {v:.2f}" for k, v in zip(names, values[2:], strict=True))
-            total = sum(values[2:])
+            cpu = [float(v) for v in out[2].split()]
+            parts = "  ".join(
+                f"{k} {v:.2f} ({c:.2f})" for k, v, c in zip(names, values[2:], cpu, strict=True)
+            )
+            total, worst = sum(values[2:]), max(values[2:])
             target = 10.0 if label.startswith("empty") else 0.5
-            flag = "met" if total <= target else "MISSED"
             print(f"  {label:<18} import {values[0]:.2f} ({int(values[1])} compiled)  {parts}")
-            print(f"  {'':<18} total {total:.2f} s, target <= {target:g} s: {flag}")
+            print(
+                f"  {'':<18} all kernels together {total:.2f} s wall ({sum(cpu):.2f} s CPU), "
+                f"target <= {target:g} s: {'met' if total <= target else 'MISSED'}; slowest "
+                f"single kernel {worst:.2f} s: {'met' if worst <= target else 'MISSED'}"
+            )
 
 
 # -- main --------------------------------------------------------------------------------------
