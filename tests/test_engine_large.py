@@ -95,3 +95,45 @@ def test_a_collision_inside_a_batch_stops_at_the_step_before(kernel, threads, n)
     assert lanes.agents[0].tolist() == [i, i + 1]
     assert ARC_STEPS < lanes.stop_step[0] < 2 * ARC_STEPS
     _same(_run(kernel, y0[None], coef, beacon, threads, n_steps=60, save_every=50), lanes)
+
+
+def test_the_vectorised_guard_reduction_is_the_scan():
+    # _reduce trusts the last winner (a hint) when every other candidate is decisively
+    # farther; otherwise it scans. Its result must be the scan's whatever the hint, with
+    # exact and near ties, zeros, infinities and NaNs among the candidates.
+    from beaconpursuit.simulation import _kernels_large as kl
+
+    rng = np.random.default_rng(7)
+    R = kl._ROW
+    sc = np.zeros(kl.SCRATCH)
+    for trial in range(400):
+        cnt = int(rng.integers(1, BLOCK + 1))
+        rows = {f: rng.uniform(0.5, 2.0, cnt) for f in (kl._BN, kl._PN)}
+        rows |= {f: np.where(rng.random(cnt) < 0.5, 1.0, rng.uniform(0.1, 3.0, cnt))
+                 for f in (kl._BD, kl._PD)}  # fmt: skip
+        num, den = rows[kl._PN], rows[kl._PD]
+        kind = trial % 5
+        if kind == 1:  # exact ties with the smallest
+            k = int(np.argmin(num / den))
+            num[rng.integers(0, cnt, 3)], den[rng.integers(0, cnt, 3)] = num[k], den[k]
+        elif kind == 2:  # near ties
+            k = int(np.argmin(num / den))
+            num[rng.integers(0, cnt, 3)] = num[k] * (1 + 2.0**-50)
+        elif kind == 3:  # special values
+            num[rng.integers(0, cnt, 2)] = [0.0, np.inf][trial % 2]
+            rows[kl._BN][rng.integers(0, cnt)] = np.nan
+        elif kind == 4:  # a clear winner
+            num[rng.integers(0, cnt)] = 1e-3
+        for f, v in rows.items():
+            sc[f * R : f * R + cnt] = v
+        sc[kl._FL * R : kl._FL * R + cnt] = rng.choice([0.0, 0.0, 0.0, 1.0, 2.0, 3.0], cnt)
+        want = np.full(kl._RES, -1.0)
+        kl._scan(sc, cnt, 1000, 1000 + cnt, want)
+        flags = sc[kl._FL * R : kl._FL * R + cnt]
+        for hint in (want[6], -1.0, np.nan, float(rng.integers(0, 2 * cnt)), 2.0 * cnt + 1):
+            got = np.full(kl._RES, -1.0)
+            got[6] = hint
+            kl._reduce(sc, cnt, 1000, 1000 + cnt, got)
+            np.testing.assert_array_equal(got[:4], want[:4], err_msg=f"{trial} {hint}")
+            assert got[4] == float((flags >= 2).any())
+            assert got[5] == float(((flags == 1) | (flags == 3)).any())

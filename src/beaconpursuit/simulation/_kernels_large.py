@@ -69,11 +69,13 @@ _NF = 25
 # The guard's per-agent rows reuse S1 and T1, dead by then.
 _PN, _PD, _BN, _BD, _FL = 6, 7, 8, 12, 13
 _BIG = 1.7976931348623157e308
+_FAR = 1.0 + 2.0**-40  # "decisively farther" in _reduce
 _V = 8  # entries per vector: passes run in chunks of _V with a constant trip count, which
 # LLVM turns into full-width SIMD (a runtime trip count gets narrower vectors from its cost
 # model); the chunks may run past the count into padding entries, which are never used.
-# Guard result of a block or a step: (num, den, i, j, bad position, bad heading).
-_RES = 6
+# Guard result of a block or a step: (num, den, i, j, bad position, bad heading), and for a
+# block the candidate that won (a hint for the next time, see _reduce).
+_RES = 7
 ARC_STEPS = 16
 """Most steps that :func:`rk4_arc` runs at once (the "blocks" kernel's batch of steps)."""
 TILE_BLOCKS = 4096 // BLOCK
@@ -326,24 +328,61 @@ def _candidates(sc, cnt, bx, by):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _reduce(sc, cnt, a, n, res):  # pragma: no cover - compiled
-    """The closest candidate of agents a .. a+cnt-1 (beacon, then the pair) and the flags."""
+def _scan(sc, cnt, a, n, res):  # pragma: no cover - compiled
+    """The closest candidate of agents a .. a+cnt-1 (beacon, then the pair), in order: a
+    candidate replaces the closest so far if num * bd < bn * den (the first of ties wins)."""
     R = _ROW
-    bn, bd, bi, bj = np.inf, 1.0, -1, -1
-    flags = 0.0
+    bn, bd, bi, bj, key = np.inf, 1.0, -1, -1, -1.0
     for r in range(cnt):
         i = a + r
         num, den = sc[_BN * R + r], sc[_BD * R + r]
         if num * bd < bn * den:
-            bn, bd, bi, bj = num, den, i, -1
+            bn, bd, bi, bj, key = num, den, i, -1, 2.0 * r
         num, den = sc[_PN * R + r], sc[_PD * R + r]
         if num * bd < bn * den:
             j = i + 1 if i + 1 < n else 0
-            bn, bd, bi, bj = num, den, min(i, j), max(i, j)
-        flags = max(flags, sc[_FL * R + r])
-    res[0], res[1], res[2], res[3] = bn, bd, bi, bj
-    res[4] = 1.0 if flags >= 2.0 else 0.0
-    res[5] = 1.0 if (flags == 1.0 or flags == 3.0) else 0.0
+            bn, bd, bi, bj, key = num, den, min(i, j), max(i, j), 2.0 * r + 1.0
+    res[0], res[1], res[2], res[3], res[6] = bn, bd, bi, bj, key
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _reduce(sc, cnt, a, n, res):  # pragma: no cover - compiled
+    """The closest candidate of agents a .. a+cnt-1 and the flags into res: :func:`_scan`'s
+    result, checked in one vectorised pass in the common case.
+
+    res[6] holds the candidate (2 r, or 2 r + 1 for the pair) that won the last time this
+    res was used, w. If every other candidate c is decisively farther as computed,
+    num_c bd > (bn den_c) (1 + 2^-40), then the scan's comparisons of c with w and of w
+    with the closest before it go the same way whatever else happens, and the scan ends
+    at w. Otherwise (another winner, near ties, non-finite values) the scan runs.
+    """
+    R = _ROW
+    hint = res[6]
+    ok = (hint >= 0.0) & (hint < 2.0 * cnt)
+    k = int(hint) if ok else 0
+    r = k // 2
+    wn = sc[(_PN if k % 2 else _BN) * R + r]
+    wd = sc[(_PD if k % 2 else _BD) * R + r]
+    ok = ok & (wn < np.inf) & (wd > 0.0) & (wd < np.inf)
+    near, pos, head = 0, 0, 0
+    for r in range(cnt):
+        far_b = sc[_BN * R + r] * wd > (wn * sc[_BD * R + r]) * _FAR
+        far_p = sc[_PN * R + r] * wd > (wn * sc[_PD * R + r]) * _FAR
+        near += (0 if far_b else 1) + (0 if far_p else 1)
+        fl = sc[_FL * R + r]
+        pos += 1 if fl >= 2.0 else 0
+        head += 1 if (fl == 1.0) | (fl == 3.0) else 0
+    res[4] = 1.0 if pos > 0 else 0.0
+    res[5] = 1.0 if head > 0 else 0.0
+    if not ok or near != 1:
+        _scan(sc, cnt, a, n, res)
+        return
+    i = a + k // 2
+    if k % 2 == 0:
+        res[0], res[1], res[2], res[3] = wn, wd, i, -1
+    else:
+        j = i + 1 if i + 1 < n else 0
+        res[0], res[1], res[2], res[3] = wn, wd, min(i, j), max(i, j)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
