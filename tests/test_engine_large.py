@@ -19,6 +19,7 @@ from beaconpursuit.simulation._kernels_large import (
     TILE_BLOCKS,
     arrange,
     layout,
+    uniform,
 )
 from beaconpursuit.simulation.initial import ring_state
 from beaconpursuit.simulation.integrate import COLLISION_STATUS, SUCCESS_STATUS, rk4_batch
@@ -66,13 +67,14 @@ def test_arcs_equal_one_step_at_a_time_uniform():
 
 
 def test_uniform_coefficients_are_one_block_bit_for_bit():
-    coef = np.tile(np.arange(7.0), (300, 1))
-    assert layout(coef).shape == (1, *arrange(coef).shape[1:])
-    coef[17, 3] = -0.0 if coef[0, 3] == 0.0 else coef[0, 3] * (1 + 2**-52)
-    np.testing.assert_array_equal(layout(coef), arrange(coef))
-    zeros = np.zeros((300, 7))
-    zeros[5, 0] = -0.0  # equal as numbers, not as bits
-    assert layout(zeros).shape[0] == arrange(zeros).shape[0]
+    coef = np.tile(np.arange(7.0), (2, 300, 1))
+    coef[1, 17, 3] *= 1 + 2**-52
+    zeros = np.zeros((1, 300, 7))
+    zeros[0, 5, 0] = -0.0  # equal as numbers, not as bits
+    assert uniform(coef).tolist() == [True, False]
+    assert uniform(zeros).tolist() == [False]
+    assert layout(coef[0], True).shape == (1, *arrange(coef[0]).shape[1:])
+    np.testing.assert_array_equal(layout(coef[1], False), arrange(coef[1]))
 
 
 @pytest.mark.parametrize(

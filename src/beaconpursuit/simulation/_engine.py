@@ -42,6 +42,7 @@ from ._kernels_large import (
     rk4_arc,
     rk4_members,
     save_rows,
+    uniform,
     workspace,
 )
 from ._kernels_small import LANES, rk4_groups
@@ -179,12 +180,13 @@ def _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads)
     """
     frames, status, stop, agents, dist = out
     n = y0.shape[1]
+    same = uniform(coef)
     blocks = -(-n // BLOCK)
     size = max(1, min(TILE_BLOCKS, blocks // (4 * threads)))
     tiles = [(k, min(k + size, blocks)) for k in range(0, blocks, size)]
     parts = max(1, min(threads, len(tiles)))
     most = ARC_STEPS if extra.shape[0] == 0 else 1
-    scratch, res, g, best, junk = workspace(n, parts, most)
+    scratch, res, g, best = workspace(n, parts, most)
     tmp = [arc_rows(size * BLOCK) for _ in range(parts)]
     bufs = [np.empty((3, n)), np.empty((3, n))]
     batch = [1]
@@ -192,7 +194,7 @@ def _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads)
 
     for b in range(y0.shape[0]):
         bufs[0][...] = y0[b].T
-        cfb, (bx, by) = layout(coef[b]), (float(beacon[b, 0]), float(beacon[b, 1]))
+        cfb, (bx, by) = layout(coef[b], same[b]), (float(beacon[b, 0]), float(beacon[b, 1]))
         best[:] = (np.inf, 1.0, -1.0, -1.0)
 
         def work(p: int, cfb=cfb, bx=bx, by=by) -> None:
@@ -201,11 +203,10 @@ def _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads)
                     return
                 lo, hi = tiles[t]
                 rk4_arc(
-                    scratch[p], bufs[0], bufs[1], tmp[p], cfb, lo, hi, batch[0], bx, by, dt,
-                    res, junk[p],
-                )  # fmt: skip
+                    scratch[p], bufs[0], bufs[1], tmp[p], cfb, lo, hi, batch[0], bx, by, dt, res
+                )
 
-        s = guard_begin(scratch[0], bufs[0], cfb, bx, by, extra, thr2, res[0], g, best)
+        s = guard_begin(scratch[0], bufs[0], cfb, bx, by, extra, thr2, res[0, :blocks], g, best)
         save_rows(bufs[0], n, frames, 0, b)
         frame, step = 1, 0
         team = _Team(work, parts)
@@ -243,7 +244,8 @@ def run_rk4(kernel, y0, coef, beacon, dt, n_steps, every, thr2, extra, out, thre
     if kernel == "lanes":
         _over_threads(rk4_groups, -(-y0.shape[0] // LANES), threads, args)
     elif kernel == "member":
-        _over_threads(rk4_members, y0.shape[0], threads, args)
+        member = (y0, coef, uniform(coef), *args[2:])
+        _over_threads(rk4_members, y0.shape[0], threads, member)
     else:
         _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads)
 

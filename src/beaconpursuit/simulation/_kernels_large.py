@@ -31,7 +31,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ._kernel_math import agent_rate, sincos, sweep_min2, turn
+from ._kernel_math import agent_rate, select, sincos, sweep_min2, turn
 
 __all__ = [
     "ARC_STEPS",
@@ -48,6 +48,7 @@ __all__ = [
     "rk4_arc",
     "rk4_members",
     "save_rows",
+    "uniform",
     "workspace",
 ]
 
@@ -109,10 +110,11 @@ def _put(sc, r, s, t, x, y, h, sn, cs):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _load_state(sc, ys, a, cnt, trig):  # pragma: no cover - compiled
-    """Agents a, a+1, ... (mod n) of the state rows ys (3, n) into the rows y, with their
-    heading vectors TY if ``trig`` != 0; at least ``cnt`` entries, and as many more as the
-    vector chunks of the passes read."""
+def _load(sc, ys, a, cnt, cfk, coefs):  # pragma: no cover - compiled
+    """Agents a, a+1, ... (mod n) of the state rows ys (3, n) into the rows y and S2, with
+    the heading vectors T2 = TY, and if ``coefs`` != 0 the block's arranged coefficients cfk
+    (7, _ROW) into P: at least ``cnt`` entries, and as many more as the vector chunks of the
+    passes read."""
     R = _ROW
     n = ys.shape[1]
     cnt = (cnt + _V - 1) // _V * _V + 1
@@ -123,51 +125,37 @@ def _load_state(sc, ys, a, cnt, trig):  # pragma: no cover - compiled
             i -= n
         run = min(cnt - r, n - i)  # a stretch that does not wrap
         for c in range(3):
-            # views, so that the copies index from zero and vectorise
-            src = ys[c, i : i + run]
-            dst = sc[c * R + r : c * R + r + run]
             for k in range(run):
-                dst[k] = src[k]
+                v = ys[c, i + k]
+                sc[c * R + r + k] = v
+                sc[(_S2 + c) * R + r + k] = v
         r += run
-    if trig != 0:
-        _trig_y(sc, cnt)
+    if coefs != 0:
+        _load_coef(sc, cfk, cnt)
+    _trig2(sc, cnt)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _load_coef(sc, cfk, cnt):  # pragma: no cover - compiled
-    """A block's arranged coefficients cfk (7, _ROW) into the rows P (as _load_state)."""
+    """The first ``cnt`` entries of a block's arranged coefficients cfk (7, _ROW) into P."""
     R = _ROW
-    cnt = min((cnt + _V - 1) // _V * _V + 1, _ROW)
     for c in range(7):
-        src = cfk[c, :cnt]
-        dst = sc[(_P + c) * R : (_P + c) * R + cnt]
-        for k in range(cnt):
-            dst[k] = src[k]
+        for k in range(min(cnt, _ROW)):
+            sc[(_P + c) * R + k] = cfk[c, k]
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _load(sc, ys, cfk, a, cnt):  # pragma: no cover - compiled
-    """:func:`_load_state` and :func:`_load_coef`."""
-    _load_state(sc, ys, a, cnt, 1)
-    _load_coef(sc, cfk, cnt)
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _trig_chunk(sc, c):  # pragma: no cover - compiled
-    """TY = (sin, cos) of the heading of y, entries of vector chunk c."""
+def _trig2(sc, cnt):  # pragma: no cover - compiled
+    """T2 = TY = (sin, cos) of the heading of S2, entries 0 .. cnt-1 (whole vector chunks)."""
     R = _ROW
-    for v in range(_V):
-        r = c * _V + v
-        sn, cs = sincos(sc[_YH * R + r])
-        sc[_TY * R + r] = sn
-        sc[(_TY + 1) * R + r] = cs
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def _trig_y(sc, cnt):  # pragma: no cover - compiled
-    """TY = (sin, cos) of the heading of y, entries 0 .. cnt-1 (whole vector chunks)."""
     for c in range((cnt + _V - 1) // _V):
-        _trig_chunk(sc, c)
+        for v in range(_V):
+            r = c * _V + v
+            sn, cs = sincos(sc[(_S2 + 2) * R + r])
+            sc[_T2 * R + r] = sn
+            sc[(_T2 + 1) * R + r] = cs
+            sc[_TY * R + r] = sn
+            sc[(_TY + 1) * R + r] = cs
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -185,17 +173,20 @@ def arrange(coef):  # pragma: no cover - compiled
     return out
 
 
+def uniform(coef) -> np.ndarray:
+    """Per member of coef (B, n, 7): do all its agents' rows have the same bits? Then
+    :func:`layout` arranges one row, and no block copies its coefficients."""
+    bits = np.ascontiguousarray(coef).view(np.int64)
+    return (bits == bits[:, :1]).all(axis=(1, 2))
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def layout(coef):  # pragma: no cover - compiled
+def layout(coef, same):  # pragma: no cover - compiled
     """The kernels' table of folded coefficients (n, 7): :func:`arrange` of them, or of the
-    first row alone (one block) when every row has the same bits, so that no block copies
-    its coefficients."""
-    bits = coef.view(np.int64)
-    for i in range(1, coef.shape[0]):
-        for c in range(coef.shape[1]):
-            if bits[i, c] != bits[0, c]:
-                return arrange(coef)
-    return arrange(coef[:1])
+    first row alone (one block) when they are the same (``same``, from :func:`uniform`)."""
+    if same:
+        return arrange(coef[:1])
+    return arrange(coef)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -225,21 +216,18 @@ def _stage_pass(sc, cnt, bx, by, h, first, s, t, so, to):  # pragma: no cover - 
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _stage_1(sc, cnt, bx, by, h):  # pragma: no cover - compiled
-    """Stage 1: k from y (its heading vectors TY); acc = k; S1 = y + h k."""
-    _stage_pass(sc, cnt, bx, by, h, 1.0, _YX, _TY, _S1, _T1)
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _stage_12(sc, cnt, bx, by, h):  # pragma: no cover - compiled
     """Stage 2: k from S1; acc += 2 k; S2 = y + h k."""
     _stage_pass(sc, cnt, bx, by, h, 0.0, _S1, _T1, _S2, _T2)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _stage_21(sc, cnt, bx, by, h):  # pragma: no cover - compiled
-    """Stage 3: k from S2; acc += 2 k; S1 = y + h k."""
-    _stage_pass(sc, cnt, bx, by, h, 0.0, _S2, _T2, _S1, _T1)
+def _stage_21(sc, cnt, bx, by, h, first):  # pragma: no cover - compiled
+    """Stages 1 and 3: k from S2; acc = k (first != 0) or acc + 2 k; S1 = y + h k.
+
+    ``first`` is a float so that numba compiles one version, not one per literal flag.
+    """
+    _stage_pass(sc, cnt, bx, by, h, first, _S2, _T2, _S1, _T1)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -264,7 +252,7 @@ def field_ring(sc, ys, cfb, bx, by, ks):  # pragma: no cover - compiled
     for b in range(cfb.shape[0]):
         a = b * BLOCK
         m = min(BLOCK, n - a)
-        _load(sc, ys, cfb[b], a, m + 1)
+        _load(sc, ys, a, m + 1, cfb[b], 1)
         _field_pass(sc, m, bx, by)
         for c in range(3):
             for r in range(m):
@@ -390,11 +378,11 @@ def _ring_stages(sc, n, bx, by, dt):  # pragma: no cover - compiled
     """Ring mode (the whole ring of n agents in one block): the four stages from y to the new
     state in S2, every stage over the n agents, the halo entry n wrapped after each."""
     h2, h6 = 0.5 * dt, dt / 6.0
-    _stage_1(sc, n, bx, by, h2)
+    _stage_21(sc, n, bx, by, h2, 1.0)
     _wrap(sc, n, _S1)
     _stage_12(sc, n, bx, by, h2)
     _wrap(sc, n, _S2)
-    _stage_21(sc, n, bx, by, dt)
+    _stage_21(sc, n, bx, by, dt, 0.0)
     _wrap(sc, n, _S1)
     _last(sc, n, bx, by, h6)
     _wrap(sc, n, _S2)
@@ -407,13 +395,12 @@ def _block(sc, ys, a, ynews, w, cfb, k, m, n, bx, by, dt, res):  # pragma: no co
     state into the rows ynews at w .. w+m-1, the guard into res. A uniform table cfb (one
     block, see :func:`layout`) is already in the rows P."""
     R = _ROW
-    _load_state(sc, ys, a, m + 4, 1)  # stage 1 reads one entry beyond its m + 4
-    if cfb.shape[0] > 1:
-        _load_coef(sc, cfb[k], m + 4)
+    # stage 1 reads one entry beyond its m + 4
+    _load(sc, ys, a, m + 4, cfb[k if cfb.shape[0] > 1 else 0], cfb.shape[0] > 1)
     h2, h6 = 0.5 * dt, dt / 6.0
-    _stage_1(sc, m + 4, bx, by, h2)
+    _stage_21(sc, m + 4, bx, by, h2, 1.0)
     _stage_12(sc, m + 3, bx, by, h2)
-    _stage_21(sc, m + 2, bx, by, dt)
+    _stage_21(sc, m + 2, bx, by, dt, 0.0)
     _last(sc, m + 1, bx, by, h6)
     _candidates(sc, m, bx, by)
     _reduce(sc, m, k * BLOCK, n, res)
@@ -428,18 +415,13 @@ def _block(sc, ys, a, ynews, w, cfb, k, m, n, bx, by, dt, res):  # pragma: no co
 def _start(sc, ys, cfb, bx, by, res):  # pragma: no cover - compiled
     """The guard of the initial state ys (3, n), block by block, into res (blocks, _RES).
 
-    y = S2: the straight step has length zero. cfb from :func:`layout`.
+    y = S2 after loading: the straight step has length zero. cfb from :func:`layout`.
     """
-    R = _ROW
     n = ys.shape[1]
     for k in range(res.shape[0]):
         a = k * BLOCK
         m = min(BLOCK, n - a)
-        _load_state(sc, ys, a, m + 1, 0)
-        _load_coef(sc, cfb[k if cfb.shape[0] > 1 else 0], m + 1)
-        for c in range(3):
-            for r in range(m + 1):
-                sc[(_S2 + c) * R + r] = sc[c * R + r]
+        _load(sc, ys, a, m + 1, cfb[k if cfb.shape[0] > 1 else 0], cfb.shape[0] > 0)
         _candidates(sc, m, bx, by)
         _reduce(sc, m, a, n, res[k])
 
@@ -508,15 +490,14 @@ def save_rows(rows, n, frames, f, b):  # pragma: no cover - compiled
 
 
 def workspace(n: int, parts: int = 1, steps: int = 1):
-    """Scratch (parts, ...), block results (steps, blocks, _RES), step result, best (num, den,
-    i, j), and a throwaway block result per part (parts, _RES)."""
+    """Scratch (parts, ...), block results (steps, blocks + 1, _RES) (the last row for the
+    successors that :func:`rk4_arc` recomputes), step result, best (num, den, i, j)."""
     blocks = (n + BLOCK - 1) // BLOCK
     return (
         np.zeros((parts, _NF * _ROW)),
-        np.empty((steps, blocks, _RES)),
+        np.full((steps, blocks + 1, _RES), -1.0),
         np.empty(_RES),
         np.array([np.inf, 1.0, -1.0, -1.0]),
-        np.empty((parts, _RES)),
     )
 
 
@@ -541,7 +522,7 @@ def _run_ring(
             for c in range(3):
                 for r in range(n + 1):
                     sc[c * R + r] = sc[(_S2 + c) * R + r]
-        _trig_y(sc, n + 1)
+            _trig2(sc, n + 1)
         _ring_stages(sc, n, bx, by, dt)
         _candidates(sc, n, bx, by)
         _reduce(sc, n, 0, n, res[0])
@@ -564,43 +545,32 @@ def _run_ring(
 def _run_blocks(
     b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop, agents, dist
 ):  # pragma: no cover - compiled
-    """One member on one thread; the state rows ys (3, n) are overwritten.
+    """One member, block after block on one thread; the state rows ys (3, n) are overwritten.
 
-    A ring larger than two tiles runs tile after tile in batches of steps, as the "blocks"
-    kernel (``_engine._rk4_blocks``), so that it streams through memory once a batch; a
-    smaller one (it stays in the cache) one step at a time, without the tiles' private rows.
+    One step at a time: the batches of steps in tiles of ``rk4_arc`` (the "blocks" kernel)
+    would save memory traffic beyond the cache, at about a second more of cold compile.
     """
     n = ys.shape[1]
     blocks = (n + BLOCK - 1) // BLOCK
-    size = min(TILE_BLOCKS, blocks)
-    most = ARC_STEPS if extra.shape[0] == 0 and blocks > 2 * TILE_BLOCKS else 1
     sc = np.zeros(_NF * _ROW)
     ynews = np.empty_like(ys)
-    res = np.empty((most, blocks, _RES))
-    junk = np.empty(_RES)
-    tmp = np.zeros((2, 3, size * BLOCK + 5 * (ARC_STEPS - 1) + _ROW if most > 1 else 1))
+    res = np.full((blocks, _RES), -1.0)
     g = np.empty(_RES)
     best = np.array([np.inf, 1.0, -1.0, -1.0])
-    s = guard_begin(sc, ys, cfb, bx, by, extra, thr2, res[0], g, best)
+    s = guard_begin(sc, ys, cfb, bx, by, extra, thr2, res, g, best)
     save_rows(ys, n, frames, 0, b)
     frame, step = 1, 0
+    if cfb.shape[0] == 1:
+        _load_coef(sc, cfb[0], _ROW)
     while s == 0 and step < n_steps:
-        batch = min(most, every - step % every, n_steps - step)
-        for k in range(0, blocks, size):
-            rk4_arc(sc, ys, ynews, tmp, cfb, k, min(k + size, blocks), batch, bx, by, dt, res, junk)
-        s, good = guard_steps(res, batch, ys, ynews, extra, thr2, g, best)
+        for k in range(blocks):
+            a = k * BLOCK
+            _block(sc, ys, a, ynews, a, cfb, k, min(BLOCK, n - a), n, bx, by, dt, res[k])
+        s = guard_step(res, ys, ynews, extra, thr2, g, best)
         if s != 0:
-            if good > 0:  # the state before the step that stopped
-                for k in range(0, blocks, size):
-                    rk4_arc(
-                        sc, ys, ynews, tmp, cfb, k, min(k + size, blocks), good, bx, by, dt,
-                        res, junk,
-                    )  # fmt: skip
-                ys, ynews = ynews, ys
-                step += good
             break
         ys, ynews = ynews, ys
-        step += batch
+        step += 1
         if step % every == 0 or step == n_steps:
             save_rows(ys, n, frames, frame, b)
             frame += 1
@@ -613,16 +583,32 @@ def _run_blocks(
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def rk4_members(
-    b0, b1, y0, coef, beacon, dt, n_steps, every, thr2, extra, frames, status, stop, agents, dist
+    b0,
+    b1,
+    y0,
+    coef,
+    same,
+    beacon,
+    dt,
+    n_steps,
+    every,
+    thr2,
+    extra,
+    frames,
+    status,
+    stop,
+    agents,
+    dist,
 ):  # pragma: no cover - compiled
     """Members b0 .. b1-1, one after another (a thread's share of an ensemble).
 
-    Arguments as ``_kernels_small.rk4_groups``: y0 (B, n, 3), folded coef (B, n, 7), ...
+    Arguments as ``_kernels_small.rk4_groups``: y0 (B, n, 3), folded coef (B, n, 7), ...,
+    and ``same`` (B,) from :func:`uniform`.
     """
     n = y0.shape[1]
     for b in range(b0, b1):
         ys = np.ascontiguousarray(y0[b].T)
-        cfb = layout(coef[b])
+        cfb = layout(coef[b], same[b])
         bx, by = beacon[b, 0], beacon[b, 1]
         if n <= BLOCK:
             _run_ring(
@@ -643,22 +629,21 @@ def arc_rows(arc: int):
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def guard_steps(res, steps, ys, ynews, extra, thr2, g, best):  # pragma: no cover - compiled
-    """:func:`guard_step` of the steps 0 .. steps-1 of res (steps, blocks, _RES) in order, up
+    """:func:`guard_step` of the steps 0 .. steps-1 of res (steps, blocks + 1, _RES) in order, up
     to the first that stops: (its status, the number of steps before it)."""
     for s in range(steps):
-        st = guard_step(res[s], ys, ynews, extra, thr2, g, best)
+        st = guard_step(res[s, : res.shape[1] - 1], ys, ynews, extra, thr2, g, best)
         if st != 0:
             return st, s
     return 0, steps
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def rk4_arc(
-    sc, ys, yout, tmp, cfb, k0, k1, steps, bx, by, dt, res, junk
-):  # pragma: no cover - compiled
+def rk4_arc(sc, ys, yout, tmp, cfb, k0, k1, steps, bx, by, dt, res):  # pragma: no cover - compiled
     """``steps`` RK4 steps of the agents of blocks k0 .. k1-1 (a tile, or an arc, of the
     ring): from the state rows ys (3, n) into yout (3, n), with the guard result of block k
-    at step s in res[s, k]. cfb from :func:`layout`.
+    at step s in res[s, k] (res (>= steps, blocks + 1, _RES) from :func:`workspace`). cfb
+    from :func:`layout`.
 
     A tile needs no other between its steps: the steps between the first and the last run
     on the private rows tmp (2, 3, .) of :func:`arc_rows`, the tile followed by the
@@ -668,28 +653,37 @@ def rk4_arc(
     a time.
     """
     n = ys.shape[1]
-    nbl = (n + BLOCK - 1) // BLOCK
-    lo = k0 * BLOCK
-    arc = min(k1 * BLOCK, n) - lo
     if cfb.shape[0] == 1:
         _load_coef(sc, cfb[0], _ROW)
-    cur = 0
+    last = steps - 1
     for s in range(steps):
-        src, first = tmp[cur], s == 0
-        dst = yout if s == steps - 1 else tmp[1 - cur]
-        for k in range(k0, k1):
-            m = min(BLOCK, n - k * BLOCK)
-            a = k * BLOCK if first else (k - k0) * BLOCK
-            w = k * BLOCK if s == steps - 1 else (k - k0) * BLOCK
-            _block(sc, ys if first else src, a, dst, w, cfb, k, m, n, bx, by, dt, res[s, k])
-        # the successors that the next steps need, block by block from block k1 (mod blocks)
-        left = 5 * (steps - 1 - s)
-        off, k = arc, k1 % nbl
-        while left > 0:
-            m = min(BLOCK, n - k * BLOCK, left)
-            a = k * BLOCK if first else off
-            _block(sc, ys if first else src, a, dst, off, cfb, k, m, n, bx, by, dt, junk)
-            off += m
-            left -= m
-            k = (k + 1) % nbl
-        cur = 1 - cur
+        # ys -> tmp[1] -> tmp[0] -> ... -> yout, at one call site
+        src = ys if s == 0 else tmp[s % 2]
+        dst = yout if s == last else tmp[1 - s % 2]
+        left = 5 * (last - s)
+        _arc_step(sc, src, s == 0, dst, s == last, cfb, k0, k1, left, n, bx, by, dt, res[s])
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _arc_step(
+    sc, src, gsrc, dst, gdst, cfb, k0, k1, left, n, bx, by, dt, res
+):  # pragma: no cover - compiled
+    """One step of :func:`rk4_arc` in a ring of n: src -> dst (3, .), at the agents' indices
+    (``gsrc``, ``gdst``) or from the arc's start; then ``left`` successors (from block k1,
+    mod blocks) of the arc into the private rows, their guard into the last row of res.
+
+    One call of _block: each call site would compile the block's code again.
+    """
+    nbl = (n + BLOCK - 1) // BLOCK
+    off, j = min(k1 * BLOCK, n) - k0 * BLOCK, k0
+    while j < k1 or left > 0:
+        arc = j < k1
+        k = select(arc, j, j % nbl)
+        m = min(BLOCK, n - k * BLOCK)
+        m = select(arc, m, min(m, left))
+        a = select(gsrc, k * BLOCK, select(arc, (k - k0) * BLOCK, off))
+        w = select(gdst & arc, k * BLOCK, select(arc, (k - k0) * BLOCK, off))
+        _block(sc, src, a, dst, w, cfb, k, m, n, bx, by, dt, res[select(arc, k, nbl)])
+        off += select(arc, 0, m)
+        left -= select(arc, 0, m)
+        j += 1
