@@ -12,8 +12,10 @@ Kernels (``KERNELS[method]``):
   measured, 16 to 1600 agents, once its groups are full).
 * ``"member"`` - RK4 (or Dormand-Prince 5(4)), one member at a time per thread, SIMD across
   agents (``_kernels_large``, ``_adaptive``). For single runs and ensembles of larger rings.
-* ``"blocks"`` - RK4, one member at a time, each step's blocks of agents shared among
-  threads. For single runs of very large rings.
+* ``"blocks"`` - RK4, one member at a time, its ring in tiles of blocks of agents that the
+  threads share, each tile up to ``ARC_STEPS`` steps at once (``rk4_arc``), so that the
+  threads meet once a batch of steps and the state streams through memory once a batch.
+  For single runs of very large rings.
 
 :func:`choose_kernel` picks one from the ensemble size B and the ring size n; the thresholds
 come from ``benchmarks/suite.py`` on a 2-core machine.
@@ -71,8 +73,8 @@ MEMBER_SPEED = 0.75
 """Per-core rate of "member" relative to full "lanes" groups, from ``benchmarks/suite.py`` (and
 n = 16..1600 ensembles on the 2-core development machine: 0.68-0.85)."""
 BLOCKS_MIN_N = 20_000
-"""From this ring size a run too small an ensemble to occupy the threads shares each step's
-blocks among them ("blocks"); below it, threads cost more than they bring."""
+"""From this ring size a run too small an ensemble to occupy the threads shares its ring's
+tiles among them ("blocks"); below it, threads cost more than they bring."""
 
 
 def default_threads() -> int:
@@ -182,8 +184,10 @@ def _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads)
     n = y0.shape[1]
     same = uniform(coef)
     blocks = -(-n // BLOCK)
-    size = max(1, min(TILE_BLOCKS, blocks // (4 * threads)))
-    tiles = [(k, min(k + size, blocks)) for k in range(0, blocks, size)]
+    # tiles of at most TILE_BLOCKS, as equal as blocks allow, as many for every thread
+    count = min(blocks, threads * -(-blocks // (threads * TILE_BLOCKS)))
+    tiles = [(blocks * t // count, blocks * (t + 1) // count) for t in range(count)]
+    size = max(hi - lo for lo, hi in tiles)
     parts = max(1, min(threads, len(tiles)))
     most = ARC_STEPS if extra.shape[0] == 0 else 1
     scratch, res, g, best = workspace(n, parts, most)
