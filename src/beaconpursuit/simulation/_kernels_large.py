@@ -125,10 +125,13 @@ def _load(sc, ys, a, cnt, cfk, coefs):  # pragma: no cover - compiled
             i -= n
         run = min(cnt - r, n - i)  # a stretch that does not wrap
         for c in range(3):
+            # views, so that the copies index from zero and vectorise
+            src = ys[c, i : i + run]
+            y_dst = sc[c * R + r : c * R + r + run]
+            s_dst = sc[(_S2 + c) * R + r : (_S2 + c) * R + r + run]
             for k in range(run):
-                v = ys[c, i + k]
-                sc[c * R + r + k] = v
-                sc[(_S2 + c) * R + r + k] = v
+                y_dst[k] = src[k]
+                s_dst[k] = src[k]
         r += run
     if coefs != 0:
         _load_coef(sc, cfk, cnt)
