@@ -11,17 +11,25 @@ the old one, so they are independent, and the step commits by swapping the two b
 A ring of at most BLOCK agents runs as one block that wraps onto itself (a halo copy per
 stage instead of recomputation).
 The RK4 is the lifted one of ``_kernel_math.turn``: the sine and cosine of the headings are
-computed once per step, when a block is loaded; the stages turn the heading vectors.
+computed once per step, when a block is loaded; the stages turn the heading vectors. When all
+agents share one row of coefficients (:func:`uniform`, :func:`layout`), the rows P are loaded
+once, not per block.
+
+The "blocks" kernel runs tiles of blocks (:func:`rk4_arc`), each up to :data:`ARC_STEPS`
+steps at once on private rows that hold the tile and the successors it needs (recomputed:
+each step needs 5 more than the next), so that the threads that share the tiles meet once a
+batch of steps and a ring larger than the cache streams through memory once a batch.
 
 The guard of a block (closest approach of each pursuit pair and of the beacon along the
 straight step, finiteness) is written per agent by a vectorised pass and reduced in agent
-order by a scalar pass, then across blocks in block order, so that the result and its ties
-do not depend on the number of threads. The order of candidates is that of ``_kernels_small``
-(beacon 0, pair (0, 1), beacon 1, ..., pair (n-1, 0), then the extra pairs), and every
-arithmetic operation is the same, so all kernels agree bitwise.
+order (:func:`_scan`, or a vectorised check that gives the same result, :func:`_reduce`),
+then across blocks in block order, so that the result and its ties do not depend on the
+number of threads. The order of candidates is that of ``_kernels_small`` (beacon 0, pair
+(0, 1), beacon 1, ..., pair (n-1, 0), then the extra pairs), and every arithmetic operation
+is the same, so all kernels agree bitwise.
 
-Nothing is allocated per step: the scratch, the two state buffers and the per-block guard
-results are allocated once per run (per member).
+Nothing is allocated per step: the scratch, the state buffers, the tiles' private rows and
+the per-block guard results are allocated once per run (per member).
 """
 
 from __future__ import annotations
@@ -53,7 +61,8 @@ __all__ = [
 ]
 
 BLOCK = 128
-"""Agents per block: a block's scratch (25 rows of 144 numbers) fits a 32 KiB L1 cache."""
+"""Agents per block: a block's scratch (25 rows of 144 numbers) fits a 32 KiB L1 cache.
+(256 and 512 measured 3-5 % faster per core; the scratch of a small ring grows with it.)"""
 
 _HALO = 5  # successors a block needs: one per stage, and one more for the guard
 _ROW = 144  # >= BLOCK + _HALO rounded up to the vector width, plus one
