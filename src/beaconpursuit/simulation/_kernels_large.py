@@ -264,7 +264,7 @@ def field_ring(sc, ys, cfb, bx, by, ks):  # pragma: no cover - compiled
     for b in range(cfb.shape[0]):
         a = b * BLOCK
         m = min(BLOCK, n - a)
-        _load(sc, ys, a, m + 1, cfb[b], 1)
+        _load(sc, ys, a, m + 1, cfb[b], True)
         _field_pass(sc, m, bx, by)
         for c in range(3):
             for r in range(m):
@@ -391,13 +391,13 @@ def _ring_stages(sc, n, bx, by, dt):  # pragma: no cover - compiled
     state in S2, every stage over the n agents, the halo entry n wrapped after each."""
     h2, h6 = 0.5 * dt, dt / 6.0
     _stage_21(sc, n, bx, by, h2, 1.0)
-    _wrap(sc, n, _S1)
+    _wrap(sc, n, np.int64(_S1))
     _stage_12(sc, n, bx, by, h2)
-    _wrap(sc, n, _S2)
+    _wrap(sc, n, np.int64(_S2))
     _stage_21(sc, n, bx, by, dt, 0.0)
-    _wrap(sc, n, _S1)
+    _wrap(sc, n, np.int64(_S1))
     _last(sc, n, bx, by, h6)
-    _wrap(sc, n, _S2)
+    _wrap(sc, n, np.int64(_S2))
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -527,8 +527,8 @@ def _run_ring(
     y_rows = sc[: 3 * R].reshape(3, R)
     s_rows = sc[_S2 * R : (_S2 + 3) * R].reshape(3, R)
     s = guard_begin(sc, ys, cfb, bx, by, extra, thr2, res, g, best)
-    save_rows(s_rows, n, frames, 0, b)
-    frame, step = 1, 0
+    save_rows(s_rows, n, frames, np.int64(0), b)
+    frame, step = np.int64(1), 0  # not literals: one compiled save_rows
     while s == 0 and step < n_steps:
         if step > 0:  # y = S2 and its trig; the first step has them from the load
             for c in range(3):
@@ -537,7 +537,7 @@ def _run_ring(
             _trig2(sc, n + 1)
         _ring_stages(sc, n, bx, by, dt)
         _candidates(sc, n, bx, by)
-        _reduce(sc, n, 0, n, res[0])
+        _reduce(sc, n, np.int64(0), n, res[0])
         s = guard_step(res, y_rows, s_rows, extra, thr2, g, best)
         if s != 0:
             break
@@ -570,10 +570,10 @@ def _run_blocks(
     g = np.empty(_RES)
     best = np.array([np.inf, 1.0, -1.0, -1.0])
     s = guard_begin(sc, ys, cfb, bx, by, extra, thr2, res, g, best)
-    save_rows(ys, n, frames, 0, b)
-    frame, step = 1, 0
+    save_rows(ys, n, frames, np.int64(0), b)
+    frame, step = np.int64(1), 0
     if cfb.shape[0] == 1:
-        _load_coef(sc, cfb[0], _ROW)
+        _load_coef(sc, cfb[0], np.int64(_ROW))
     while s == 0 and step < n_steps:
         for k in range(blocks):
             a = k * BLOCK
@@ -666,7 +666,7 @@ def rk4_arc(sc, ys, yout, tmp, cfb, k0, k1, steps, bx, by, dt, res):  # pragma: 
     """
     n = ys.shape[1]
     if cfb.shape[0] == 1:
-        _load_coef(sc, cfb[0], _ROW)
+        _load_coef(sc, cfb[0], np.int64(_ROW))
     last = steps - 1
     for s in range(steps):
         # ys -> tmp[1] -> tmp[0] -> ... -> yout, at one call site
