@@ -46,7 +46,6 @@ if str(ROOT / "src") not in sys.path:  # a source checkout without an installed 
 
 from beaconpursuit.params import PursuitParams  # noqa: E402
 from beaconpursuit.simulation import _kernel_math  # noqa: E402
-from beaconpursuit.simulation._kernels_large import BLOCK  # noqa: E402
 from beaconpursuit.simulation.initial import random_state, ring_state  # noqa: E402
 from beaconpursuit.simulation.integrate import dopri5_batch, rk4_batch  # noqa: E402
 from beaconpursuit.simulation.simulate import simulate  # noqa: E402
@@ -200,10 +199,12 @@ def agent_step_counts() -> dict[str, int]:
     }
 
 
-# Bytes a "blocks" agent-step moves when the ring is not cache resident: the state read and
-# written (3 doubles each, plus a write-allocate read) and the block-arranged coefficients
-# (7 rows of _ROW = 160 entries per BLOCK = 128 agents).
-BYTES_PER_AGENT_STEP = 8 * (3 + 3 + 3 + 7 * 160 / BLOCK)
+# Bytes an agent-step of the "member" kernel (one step at a time) moves when the ring is not
+# cache resident: the state read and written (3 doubles each, plus a write-allocate read); the
+# benchmark's coefficients are the same for every agent, so they are loaded once. The "blocks"
+# kernel runs batches of up to 16 steps per tile in the cache, so the state streams once per
+# batch and its limit is the arithmetic one.
+BYTES_PER_AGENT_STEP = 8 * (3 + 3 + 3)
 
 
 def limit(machine: Machine, threads: int, counts: dict[str, int], memory: bool) -> float:
@@ -410,7 +411,7 @@ def single_large(quick: bool, lim: float, lim_mem: float) -> list[Row]:
             wall, spread = timed(call, 3)
             rate = n * steps / wall
             row = Row(f"single run n={n:,}", "blocks" if kernel == "auto" else kernel, rate, spread)
-            row.limit = lim_mem if n > 200_000 else lim
+            row.limit = lim_mem if n > 200_000 and kernel == "member" else lim
             if base is None:
                 row.target, base = 1.5e8, rate
             else:
@@ -455,7 +456,7 @@ def memory(quick: bool) -> None:
         )  # fmt: skip
         out = json.loads(done.stdout)
         peak = out["peak"] / 1e9
-        what = "rk4_batch" if how == "engine" else "simulate() (Trajectory copies the frames)"
+        what = "rk4_batch" if how == "engine" else "simulate() (Trajectory owns the frames)"
         flag = "met" if peak < 4.0 else "MISSED"
         print(f"  {what:<44} {out['frames']} frames, peak {peak:5.2f} GB   target < 4 GB: {flag}")
 
