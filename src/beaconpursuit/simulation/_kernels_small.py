@@ -112,12 +112,13 @@ def _trig(w, n):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _commit(w, n):  # pragma: no cover - compiled
-    """y = S and X = (sin, cos) of S, records 0..n-1: the state at the start of a step.
+    """y = S and X = (sin, cos) of S, records 0..n: the state at the start of a step.
 
-    A pass of its own, so that the stage passes store only what changes.
+    A pass of its own, so that the stage passes store only what changes. The halo record n
+    holds record 0's stage state and trig already (``_guard_tail``), so its y is record 0's.
     """
     L = LANES
-    for i in range(n):
+    for i in range(n + 1):
         r = i * _R + _R0
         for m in range(L):
             w[r + _YX * L + m] = w[r + _SX * L + m]
@@ -411,7 +412,7 @@ def rk4_groups(
                 break
             _commit(w, n)
             _stage(w, n, h2, 1.0)
-            _halo_all(w, n)
+            _halo_stage(w, n)
             _stage(w, n, h2, 0.0)
             _halo_stage(w, n)
             _stage(w, n, dt, 0.0)
