@@ -593,8 +593,14 @@ def _run_blocks(
     dist[b] = math.sqrt(best[0] / best[1])
 
 
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _member(b, y0, coef, same, beacon):  # pragma: no cover - compiled
+    """Member b's state rows (3, n), coefficient table (:func:`layout`) and beacon."""
+    return np.ascontiguousarray(y0[b].T), layout(coef[b], same[b]), beacon[b, 0], beacon[b, 1]
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def rk4_members(
+def _ring_members(
     b0,
     b1,
     y0,
@@ -612,26 +618,51 @@ def rk4_members(
     agents,
     dist,
 ):  # pragma: no cover - compiled
+    for b in range(b0, b1):
+        ys, cfb, bx, by = _member(b, y0, coef, same, beacon)
+        _run_ring(
+            b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop, agents,
+            dist,
+        )  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _block_members(
+    b0,
+    b1,
+    y0,
+    coef,
+    same,
+    beacon,
+    dt,
+    n_steps,
+    every,
+    thr2,
+    extra,
+    frames,
+    status,
+    stop,
+    agents,
+    dist,
+):  # pragma: no cover - compiled
+    for b in range(b0, b1):
+        ys, cfb, bx, by = _member(b, y0, coef, same, beacon)
+        _run_blocks(
+            b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop, agents,
+            dist,
+        )  # fmt: skip
+
+
+def rk4_members(b0: int, b1: int, y0: np.ndarray, *args) -> None:
     """Members b0 .. b1-1, one after another (a thread's share of an ensemble).
 
     Arguments as ``_kernels_small.rk4_groups``: y0 (B, n, 3), folded coef (B, n, 7), ...,
-    and ``same`` (B,) from :func:`uniform`.
+    and ``same`` (B,) from :func:`uniform`. Rings of at most BLOCK agents stay in one block's
+    scratch, larger ones go block by block; two compiled drivers, chosen here, so that the
+    first run of a small ring does not also compile the block path (and the other way round).
     """
-    n = y0.shape[1]
-    for b in range(b0, b1):
-        ys = np.ascontiguousarray(y0[b].T)
-        cfb = layout(coef[b], same[b])
-        bx, by = beacon[b, 0], beacon[b, 1]
-        if n <= BLOCK:
-            _run_ring(
-                b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop,
-                agents, dist,
-            )  # fmt: skip
-        else:
-            _run_blocks(
-                b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop,
-                agents, dist,
-            )  # fmt: skip
+    run = _ring_members if y0.shape[1] <= BLOCK else _block_members
+    run(b0, b1, y0, *args)
 
 
 def arc_rows(arc: int):
