@@ -599,58 +599,18 @@ def _member(b, y0, coef, same, beacon):  # pragma: no cover - compiled
     return np.ascontiguousarray(y0[b].T), layout(coef[b], same[b]), beacon[b, 0], beacon[b, 1]
 
 
+# The two drivers differ only in the run they call; ``args`` are (dt, n_steps, every, thr2,
+# extra, frames, status, stop, agents, dist) of ``rk4_members``.
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _ring_members(
-    b0,
-    b1,
-    y0,
-    coef,
-    same,
-    beacon,
-    dt,
-    n_steps,
-    every,
-    thr2,
-    extra,
-    frames,
-    status,
-    stop,
-    agents,
-    dist,
-):  # pragma: no cover - compiled
+def _ring_members(b0, b1, y0, coef, same, beacon, *args):  # pragma: no cover - compiled
     for b in range(b0, b1):
-        ys, cfb, bx, by = _member(b, y0, coef, same, beacon)
-        _run_ring(
-            b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop, agents,
-            dist,
-        )  # fmt: skip
+        _run_ring(b, *_member(b, y0, coef, same, beacon), *args)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _block_members(
-    b0,
-    b1,
-    y0,
-    coef,
-    same,
-    beacon,
-    dt,
-    n_steps,
-    every,
-    thr2,
-    extra,
-    frames,
-    status,
-    stop,
-    agents,
-    dist,
-):  # pragma: no cover - compiled
+def _block_members(b0, b1, y0, coef, same, beacon, *args):  # pragma: no cover - compiled
     for b in range(b0, b1):
-        ys, cfb, bx, by = _member(b, y0, coef, same, beacon)
-        _run_blocks(
-            b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop, agents,
-            dist,
-        )  # fmt: skip
+        _run_blocks(b, *_member(b, y0, coef, same, beacon), *args)
 
 
 def rk4_members(b0: int, b1: int, y0: np.ndarray, *args) -> None:
