@@ -6,7 +6,7 @@ and a halo record n that repeats agent 0, so that the pursued agent of record i 
 record i + 1. A record holds :data:`_NF` fields, each a row of LANES numbers, one per member.
 Every inner loop runs over the LANES members at offsets that differ by compile-time
 constants, so LLVM proves it free of aliasing and vectorises it across members.
-Threads take whole groups (``prange``).
+Threads take whole groups (Python threads, ``_engine``).
 
 One step is four passes over the agents, one per stage. Each pass evaluates the field and
 writes the next stage state in place (agent i reads agents i and i + 1 of the old stage, so an
@@ -17,8 +17,7 @@ division per agent and stage) and the adders work in the same loop, and runs the
 closest approach of each pursuit pair and of the beacon along the straight step, and
 finiteness, as a running minimum that record i + 1 carries for agents 0..i. A member that
 collides or fails keeps its last good state (restored after every step) and stops; the others
-carry on. Scratch is allocated once per
-group, never per step.
+carry on. Scratch is allocated once per group, never per step.
 """
 
 from __future__ import annotations
