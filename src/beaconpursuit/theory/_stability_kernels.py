@@ -283,7 +283,6 @@ def conditions_point(L, alpha, alpha0, m, nn):  # pragma: no cover - compiled
     cot = math.cos(beta) / math.sin(beta)
     d = a + (1.0 - L) * ca * cot
     ok = b > 0.0
-    one = 1.0 - L
     s1 = math.sin(math.pi / nn)
     c1 = math.cos(math.pi / nn)
     sk = 0.0
@@ -292,19 +291,8 @@ def conditions_point(L, alpha, alpha0, m, nn):  # pragma: no cover - compiled
         if not ok:
             break
         sk, ck = sk * c1 + ck * s1, ck * c1 - sk * s1
-        s2 = sk * sk
-        sc = sk * ck
-        ct = b + a * one * s2 * cot
-        ch = a * one * sc * cot
-        dt = d * s2 + L * a * ck * ck
-        dh = (L * a - d) * sc
-        et = one * ca * s2
-        eh = one * ca * sc
-        gam = ct * (ct * dt - ch * dh) - a * (dh * dh + ct * et)
-        lmb = ct * (ch * et - ct * eh) + a * dh * et
-        c2 = ct * (ct * dt - a * et) - dh * (ct * ch + a * dh)
-        c3 = gam * gam * et + gam * lmb * dh - lmb * lmb * ct
-        ok = ct > 0.0 and c2 > 0.0 and c3 > 0.0
+        # inlined: LLVM drops the cubic's coefficients, which only the verdict does not need
+        ok = _mode_cubic(sk, ck, a, b, d, L, ca, cot)[3]
     return True, ok
 
 
