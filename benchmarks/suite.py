@@ -396,7 +396,7 @@ def single_small(quick: bool, lim1: float) -> list[Row]:
 
 def single_large(quick: bool, lim: float, lim_mem: float) -> list[Row]:
     rows = []
-    sizes = ((100_000, 20),) if quick else ((100_000, 100), (1_000_000, 30))
+    sizes = ((100_000, 20),) if quick else ((100_000, 100), (1_000_000, 100))
     for n, steps in sizes:
         p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=0.3 * np.pi / n)
         y0 = ring_state(n, n / (2 * np.pi), jitter=0.01, seed=1)[None]

@@ -198,13 +198,22 @@ def test_operation_counts_match_the_source():
     def count(fn):
         tree = ast.parse(textwrap.dedent(inspect.getsource(fn.py_func)))
         flops = sqrt = div = 0
+        # fma(a, b, c) is two flops in one instruction, and a negated operand of it is free
+        # (x86 vfnmadd / vfmsub)
+        fmas = [
+            n
+            for n in ast.walk(tree)
+            if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "fma"
+        ]
+        folded = {id(a) for n in fmas for a in n.args if isinstance(a, ast.UnaryOp)}
+        flops += 2 * len(fmas)
         for node in ast.walk(tree):
             if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add | ast.Sub | ast.Mult):
                 flops += 1
             elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):
                 div += 1
             elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-                flops += 1
+                flops += id(node) not in folded
             elif isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "sqrt":
                 sqrt += 1
         return {"flops": flops, "sqrt": sqrt, "div": div}
@@ -229,16 +238,19 @@ _ALLOCATIONS = textwrap.dedent(
         p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5)
         y0 = np.stack([ring_state(n, n / 6.0 + b) for b in range(size)])
         coef = np.stack([kernel_coefficients(p)] * size)
+        # one thread, except for "blocks": members on two threads would overlap their
+        # scratch in one run and not in another, and the peak would measure that
+        threads = 2 if kernel == "blocks" else 1
         counts = []
         for steps in (5, 5, 60):
             tracemalloc.start()
             before = rtsys.get_allocation_stats().alloc
             if kernel == "dopri5":
                 dopri5_batch(y0, coef, np.zeros((size, 2)), dt=0.1, n_steps=steps,
-                             save_every=steps, rtol=1e-10, atol=1e-10)
+                             save_every=steps, rtol=1e-10, atol=1e-10, threads=threads)
             else:
                 rk4_batch(y0, coef, np.zeros((size, 2)), dt=0.01, n_steps=steps,
-                          save_every=steps, kernel=kernel, threads=2)
+                          save_every=steps, kernel=kernel, threads=threads)
             peak = tracemalloc.get_traced_memory()[1]
             tracemalloc.stop()
             counts.append([rtsys.get_allocation_stats().alloc - before, peak])

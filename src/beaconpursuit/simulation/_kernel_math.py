@@ -40,6 +40,7 @@ __all__ = [
     "FLOPS",
     "N_FOLDED",
     "agent_rate",
+    "fma",
     "folded_coefficients",
     "select",
     "sincos",
@@ -49,10 +50,12 @@ __all__ = [
 
 N_FOLDED = 7
 """Columns of the folded coefficient table, see :func:`folded_coefficients`."""
+_FOLD_ROWS = 4096  # rows that folded_coefficients computes at once
 
 # Operation counts per call, checked against the source by tests/test_engine_kernels.py and
 # used by benchmarks/suite.py: flops are + - * and negations (compares and selects are not
-# counted), square roots and divisions apart.
+# counted), an fma two (a negated operand of it none: the instruction negates), square roots
+# and divisions apart.
 FLOPS: dict[str, dict[str, int]] = {
     "sincos": {"flops": 52, "sqrt": 0, "div": 0},
     "agent_rate": {"flops": 44, "sqrt": 2, "div": 1},
@@ -82,6 +85,27 @@ def select(typingctx, cond, a, b):
         return builder.select(c, x, y)
 
     return ty(cond, a, b), codegen
+
+
+@intrinsic
+def fma(typingctx, a, b, c):
+    """``a * b + c`` rounded once (LLVM's ``llvm.fma``): one instruction, vectorisable.
+
+    An explicit fused multiply-add gives the same bits in scalar and SIMD code and in every
+    kernel, which contraction by a fast-math flag would not (LLVM fuses where its own
+    heuristics find a pattern, and those differ between the kernels' loops).
+    """
+    if not all(isinstance(t, types.Float | types.Integer) for t in (a, b, c)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        x, y, z = (
+            context.cast(builder, v, t, types.float64)
+            for v, t in zip(args, signature.args, strict=True)
+        )
+        return builder.fma(x, y, z)
+
+    return types.float64(a, b, c), codegen
 
 
 _TWO_OVER_PI = 0.6366197723675814
@@ -143,26 +167,27 @@ def agent_rate(
           + \frac{P_1 (y_i\cdot e) - P_2 (x_i\cdot e)}{|e|}
 
     (sin kappa_i = y_i.d/rho_i, cos kappa_i = x_i.d/rho_i, sin theta_{i+1} = (d x x_j)/rho_i),
-    with P as in :func:`folded_coefficients`. 44 flops, 2 square roots, 1 division.
+    with P as in :func:`folded_coefficients`. 44 flops (an :func:`fma` is two), 2 square
+    roots, 1 division.
     """
     dx = xj - xi
     dy = yj - yi
     ex = bx - xi
     ey = by - yi
     # One division for both reciprocals: the divider, not the adders, bounds this function.
-    rho = math.sqrt(dx * dx + dy * dy)
-    rho_b = math.sqrt(ex * ex + ey * ey)
+    rho = math.sqrt(fma(dx, dx, dy * dy))
+    rho_b = math.sqrt(fma(ex, ex, ey * ey))
     both = 1.0 / (rho * rho_b)
     inv = both * rho_b
     invb = both * rho
-    a = ci * dy - si * dx
-    bk = ci * dx + si * dy
-    cth = sj * dx - cj * dy
-    ab = ci * ey - si * ex
-    bb = ci * ex + si * ey
-    pursuit = inv * (p3 * a - p4 * bk + p5 * inv * (a + p6 * cth))
-    beacon = invb * (p1 * ab - p2 * bb)
-    return p0 * ci, p0 * si, pursuit + beacon
+    # a - b c as fma(-b, c, a): the negation folds into the instruction (x86 vfnmadd)
+    a = fma(-si, dx, ci * dy)
+    bk = fma(ci, dx, si * dy)
+    cth = fma(-cj, dy, sj * dx)
+    ab = fma(-si, ex, ci * ey)
+    bb = fma(ci, ex, si * ey)
+    pursuit = inv * fma(p5 * inv, fma(p6, cth, a), fma(-p4, bk, p3 * a))
+    return p0 * ci, p0 * si, fma(invb, fma(-p2, bb, p1 * ab), pursuit)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -174,7 +199,7 @@ def turn(s0, c0, s, c, h, kh):  # pragma: no cover - compiled
     the heading itself gets the bits of h + h kh. 5 flops.
     """
     t = h * kh
-    return t, s0 + c * t, c0 - s * t
+    return t, fma(c, t, s0), fma(-s, t, c0)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -205,18 +230,16 @@ def folded_coefficients(coef: FloatArray) -> FloatArray:
     multiplies are formed once, outside the time loop.
     """
     c = np.asarray(coef, dtype=np.float64)
-    nu = c[..., 0]
-    return np.ascontiguousarray(
-        np.stack(
-            [
-                nu,
-                nu * c[..., 2] * c[..., 3],
-                nu * c[..., 2] * c[..., 4],
-                nu * c[..., 5] * c[..., 6],
-                nu * c[..., 5] * c[..., 7],
-                nu * c[..., 8],
-                c[..., 1],
-            ],
-            axis=-1,
-        )
-    )
+    rows = c.reshape(-1, c.shape[-1])
+    out = np.empty((rows.shape[0], N_FOLDED))
+    # Rows a chunk at a time, so that the column operations stay in the cache (on the whole
+    # table each one would stream it from memory: 2.5x slower at n = 10^6).
+    for a in range(0, rows.shape[0], _FOLD_ROWS):
+        r, o = rows[a : a + _FOLD_ROWS], out[a : a + _FOLD_ROWS]
+        o[:, 0] = r[:, 0]
+        for k, (u, v) in enumerate(((2, 3), (2, 4), (5, 6), (5, 7)), start=1):
+            np.multiply(r[:, 0], r[:, u], out=o[:, k])
+            o[:, k] *= r[:, v]
+        np.multiply(r[:, 0], r[:, 8], out=o[:, 5])
+        o[:, 6] = r[:, 1]
+    return out.reshape((*c.shape[:-1], N_FOLDED))

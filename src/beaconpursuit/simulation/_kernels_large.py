@@ -60,12 +60,14 @@ __all__ = [
     "workspace",
 ]
 
-BLOCK = 128
-"""Agents per block: a block's scratch (25 rows of 144 numbers) fits a 32 KiB L1 cache.
-(256 and 512 measured 3-5 % faster per core; the scratch of a small ring grows with it.)"""
+BLOCK = 256
+"""Agents per block. A block's scratch (25 rows of 272 numbers, 54 KiB) stays in the L2 cache;
+the passes of a stage stream each row once. Against 128 (scratch in the 32 KiB L1), measured
+in interleaved runs: about 5 % faster per core on large rings, about 10 % on a ring of 200
+agents (one block instead of two), the same on n = 10."""
 
 _HALO = 5  # successors a block needs: one per stage, and one more for the guard
-_ROW = 144  # >= BLOCK + _HALO rounded up to the vector width, plus one
+_ROW = 272  # >= BLOCK + _HALO rounded up to the vector width, plus one
 # Rows. The stages alternate between two stage states (and their sines and cosines), so that
 # no pass reads a row it writes: agent r reads entry r + 1, and an in-place update would
 # limit the vector width to one entry of distance.
