@@ -480,8 +480,8 @@ _COMPILE = textwrap.dedent(
                    if isinstance(obj, CPUDispatcher) and obj.signatures)
     times, cpu = {}, {}
     for label, n, size, kernel in (("lanes", 4, 3, "lanes"), ("member ring", 4, 1, "member"),
-                                   ("member blocks", 200, 1, "member"),
-                                   ("blocks", 200, 1, "blocks"), ("dopri5", 4, 1, "dopri5")):
+                                   ("member blocks", 600, 1, "member"),
+                                   ("blocks", 600, 1, "blocks"), ("dopri5", 4, 1, "dopri5")):
         p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5)
         y0 = np.stack([ring_state(n, 1.0 + b) for b in range(size)])
         coef, beacon = np.stack([kernel_coefficients(p)] * size), np.zeros((size, 2))

@@ -12,8 +12,10 @@ import json
 import subprocess
 import sys
 import textwrap
+from fractions import Fraction
 from pathlib import Path
 
+import numba
 import numpy as np
 import pytest
 
@@ -192,6 +194,30 @@ def test_non_finite_and_all_pairs_guards(kernel):
     hit = run(kernel, y[None], c, q.beacon[None], n_steps=30, collision_pairs="all")
     assert hit.status[0] == COLLISION_STATUS
     assert hit.agents[0].tolist() == [0, 2]
+
+
+def test_fma_rounds_once():
+    """The kernels' fma is a*b + c rounded once, in scalar and in vectorised code."""
+    one = numba.njit(lambda a, b, c: _kernel_math.fma(a, b, c))
+
+    @numba.njit
+    def many(a, b, c, out):
+        for i in range(a.size):
+            out[i] = _kernel_math.fma(a[i], b[i], c[i])
+
+    rng = np.random.default_rng(3)
+    a, b, c = rng.normal(size=(3, 4096)) * np.array([[1.0], [1.0], [1e-3]])
+    out = np.empty(a.size)
+    many(a, b, c, out)
+    exact = [
+        float(Fraction(x) * Fraction(y) + Fraction(z)) for x, y, z in zip(a, b, c, strict=True)
+    ]
+    assert out.tolist() == exact  # float(Fraction) rounds to nearest
+    assert one(a[7], b[7], c[7]) == exact[7]
+    # (1 + e)(1 - e) - 1 = -e^2: rounding the product first gives 0
+    e = 2.0**-30
+    assert one(1.0 + e, 1.0 - e, -1.0) == -(e**2)
+    assert (1.0 + e) * (1.0 - e) - 1.0 == 0.0
 
 
 def test_operation_counts_match_the_source():

@@ -5,6 +5,8 @@ their innermost loop (over members in ``_kernels_small``, over agents in ``_kern
 vectorise: LLVM if-converts the selects and turns the loop into SIMD code. Nothing here calls
 libm, and no fast-math flag is set, so every kernel evaluates the same IEEE operations in the
 same order: the kernels agree bitwise with each other, whatever the vector width or the layout.
+Products that feed a sum in the field and the turns are explicit :func:`fma` calls, for the
+same reason.
 
 * :func:`sincos` - sine and cosine of a heading, fdlibm-style (Cody-Waite reduction by pi/2
   in three parts, minimax polynomials on [-pi/4, pi/4]); within 1 ulp of glibc for
@@ -93,7 +95,9 @@ def fma(typingctx, a, b, c):
 
     An explicit fused multiply-add gives the same bits in scalar and SIMD code and in every
     kernel, which contraction by a fast-math flag would not (LLVM fuses where its own
-    heuristics find a pattern, and those differ between the kernels' loops).
+    heuristics find a pattern, and those differ between the kernels' loops). A CPU without
+    FMA instructions (x86 before 2013) gets libm's ``fma``, also rounded once: the same bits,
+    slower.
     """
     if not all(isinstance(t, types.Float | types.Integer) for t in (a, b, c)):
         return None
