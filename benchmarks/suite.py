@@ -202,8 +202,8 @@ def agent_step_counts() -> dict[str, int]:
 # Bytes an agent-step of the "member" kernel (one step at a time) moves when the ring is not
 # cache resident: the state read and written (3 doubles each, plus a write-allocate read); the
 # benchmark's coefficients are the same for every agent, so they are loaded once. The "blocks"
-# kernel runs batches of up to 16 steps per tile in the cache, so the state streams once per
-# batch and its limit is the arithmetic one.
+# kernel runs batches of up to ARC_STEPS (32) steps per tile in the cache, so the state streams
+# once per batch and its limit is the arithmetic one.
 BYTES_PER_AGENT_STEP = 8 * (3 + 3 + 3)
 
 

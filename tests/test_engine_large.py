@@ -39,7 +39,7 @@ def _run(kernel, y0, coef, beacon, threads, **kw):
 @pytest.mark.parametrize(
     ("n", "threads", "steps", "every"),
     [
-        (5 * BLOCK + 37, 2, 2 * ARC_STEPS + 13, 40),  # batches 16, 16, 8, 5; a partial block
+        (5 * BLOCK + 37, 2, 2 * ARC_STEPS + 13, 40),  # batches 32, 8, 32, 5; a partial block
         (6 * BLOCK, 3, 23, 7),  # batches end at saved steps; three arcs
         (4 * BLOCK + 1, 2, ARC_STEPS + 3, 100),  # the last block has one agent
         (2 * TILE_BLOCKS * BLOCK + 37, 2, ARC_STEPS + 5, 30),  # "member" in tiles too
@@ -82,21 +82,22 @@ def test_uniform_coefficients_are_one_block_bit_for_bit():
     [("blocks", 2, 6 * BLOCK), ("blocks", 3, 6 * BLOCK), ("member", 1, 3 * TILE_BLOCKS * BLOCK)],
 )
 def test_a_collision_inside_a_batch_stops_at_the_step_before(kernel, threads, n):
-    # Agents n/2 - 1 and n/2 of a large ring (across a boundary of tiles) head on from 0.37
-    # apart: they meet within the second batch of ARC_STEPS steps.
+    # Agents n/2 - 1 and n/2 of a large ring (across a boundary of tiles) head on from
+    # 0.74 ARC_STEPS / 32 apart: they meet near step 1.16 ARC_STEPS, within the second batch.
     p = PursuitParams(
         n=n, lam=0.1, mu=1.0, mu_b=1.0, alpha=0.0, alpha_b=np.pi / 2, beacon=(0.0, 30.0)
     )
     y0 = ring_state(n, 200.0, beacon=(0.0, 30.0))
     i = n // 2 - 1
-    y0[i] = (-0.185, 0.0, 0.0)
-    y0[i + 1] = (0.185, 0.0, np.pi)
+    y0[i] = (-0.37 * ARC_STEPS / 32, 0.0, 0.0)
+    y0[i + 1] = (0.37 * ARC_STEPS / 32, 0.0, np.pi)
     coef, beacon = kernel_coefficients(p)[None], p.beacon[None]
-    lanes = _run("lanes", y0[None], coef, beacon, 1, n_steps=60, save_every=50)
+    steps, every = 2 * ARC_STEPS + 28, 2 * ARC_STEPS - 14  # the second batch ends at a save
+    lanes = _run("lanes", y0[None], coef, beacon, 1, n_steps=steps, save_every=every)
     assert lanes.status[0] == COLLISION_STATUS
     assert lanes.agents[0].tolist() == [i, i + 1]
     assert ARC_STEPS < lanes.stop_step[0] < 2 * ARC_STEPS
-    _same(_run(kernel, y0[None], coef, beacon, threads, n_steps=60, save_every=50), lanes)
+    _same(_run(kernel, y0[None], coef, beacon, threads, n_steps=steps, save_every=every), lanes)
 
 
 def test_the_vectorised_guard_reduction_is_the_scan():

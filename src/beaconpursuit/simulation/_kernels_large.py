@@ -88,8 +88,11 @@ _V = 8  # entries per vector: passes run in chunks of _V with a constant trip co
 # Guard result of a block or a step: (num, den, i, j, bad position, bad heading), and for a
 # block the candidate that won (a hint for the next time, see _reduce).
 _RES = 7
-ARC_STEPS = 16
-"""Most steps that :func:`rk4_arc` runs at once (the "blocks" kernel's batch of steps)."""
+ARC_STEPS = 32
+"""Most steps that :func:`rk4_arc` runs at once (the "blocks" kernel's batch of steps). Against
+16, in interleaved runs at n = 10^5 on 2 threads: 3-5 % faster (half the rounds in which the
+threads meet, each losing up to a tile to imbalance) for 1 % more recomputed successors;
+64 was no faster."""
 TILE_BLOCKS = 4096 // BLOCK
 """Blocks of a tile of :func:`rk4_arc`: its private rows (2 x 3 x 4.3k numbers) stay in L2."""
 SCRATCH = _NF * _ROW
