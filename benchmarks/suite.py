@@ -180,13 +180,13 @@ def agent_step_counts() -> dict[str, int]:
     """Operations of one RK4 agent-step in the compiled kernels (the lifted RK4).
 
     Four field evaluations (`agent_rate`); one sine and cosine of the new heading and three
-    turns of the heading vector (`turn`, which forms h k of the heading); the other stage
-    updates (stage 1: y + h k; 2 and 3: acc + 2 k and y + h k; 4: y + h/6 (acc + k), 3
-    components each, less the three h k of the heading that `turn` forms: 36 flops); the
-    guard (two swept distances and two fraction compares, 2 multiplications each).
+    turns of the heading vector (`turn`); the other stage updates (stages 1-3: y + h k of the
+    position, 2 components, the stage heading is never formed; 2 and 3: acc + 2 k, 3
+    components; 4: y + h/6 (acc + k), 3 components: 4 + 10 + 10 + 9 = 33 flops); the guard
+    (two swept distances and two fraction compares, 2 multiplications each).
     """
     f = _kernel_math.FLOPS
-    law = 4 * f["agent_rate"]["flops"] + 36
+    law = 4 * f["agent_rate"]["flops"] + 33
     trig = f["sincos"]["flops"] + 3 * f["turn"]["flops"]
     guard = 2 * f["sweep_min2"]["flops"] + 4
     return {

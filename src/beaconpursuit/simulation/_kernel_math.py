@@ -19,7 +19,8 @@ same reason.
   to (x, y, h, x_i): within a step the heading vector x_i = (cos h, sin h) is a state of its
   own with dx_i/dt = (dh/dt) y_i, so a stage costs 5 flops instead of a sine and a cosine, and
   the step ends by projecting back, x_i = (cos h, sin h) of the new heading (one
-  :func:`sincos` per agent-step instead of four). The method stays fourth order.
+  :func:`sincos` per agent-step instead of four). The method stays fourth order. The stage
+  headings are never formed: the field reads a heading only through its vector.
 * :func:`sweep_min2` - the smallest squared distance along the straight segment between two
   relative positions, as a fraction (num, den) so that no division or square root is needed.
 
@@ -199,11 +200,12 @@ def turn(s0, c0, s, c, h, kh):  # pragma: no cover - compiled
     """(sin, cos) of the next stage: x_0 + h kh y, with x_0 = (c0, s0), y = (-s, c).
 
     ``(s, c)`` is the heading vector of the stage that gave the heading rate kh, ``h`` the
-    stage's step. Returns (t, sin, cos) with t = h kh, which the heading update reuses, so
-    the heading itself gets the bits of h + h kh. 5 flops.
+    stage's step. The stage heading itself, h_0 + h kh, is never formed: the field reads the
+    heading only through this vector, and the step's new heading comes from the RK4 sum of
+    the rates. 5 flops.
     """
     t = h * kh
-    return t, fma(c, t, s0), fma(-s, t, c0)
+    return fma(c, t, s0), fma(-s, t, c0)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")

@@ -113,12 +113,12 @@ def _rate(sc, r, s, t, bx, by):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _put(sc, r, s, t, x, y, h, sn, cs):  # pragma: no cover - compiled
-    """Entry r of the stage state at row s, and its heading vector (sn, cs) at row t."""
+def _put(sc, r, s, t, x, y, sn, cs):  # pragma: no cover - compiled
+    """Entry r of the stage state at row s, and its heading vector (sn, cs) at row t. The
+    stage's heading (row s + 2) is never read: the field takes the heading vector."""
     R = _ROW
     sc[s * R + r] = x
     sc[(s + 1) * R + r] = y
-    sc[(s + 2) * R + r] = h
     sc[t * R + r] = sn
     sc[(t + 1) * R + r] = cs
 
@@ -217,13 +217,10 @@ def _stage_chunk(sc, c, bx, by, h, first, s, t, so, to):  # pragma: no cover - c
         sc[_AX * R + r] = kx if first != 0.0 else ax + 2.0 * kx
         sc[_AY * R + r] = ky if first != 0.0 else ay + 2.0 * ky
         sc[_AH * R + r] = kh if first != 0.0 else ah + 2.0 * kh
-        tt, sn, cs = turn(
+        sn, cs = turn(
             sc[_TY * R + r], sc[(_TY + 1) * R + r], sc[t * R + r], sc[(t + 1) * R + r], h, kh
         )
-        _put(
-            sc, r, so, to, sc[_YX * R + r] + h * kx, sc[_YY * R + r] + h * ky,
-            sc[_YH * R + r] + tt, sn, cs,
-        )  # fmt: skip
+        _put(sc, r, so, to, sc[_YX * R + r] + h * kx, sc[_YY * R + r] + h * ky, sn, cs)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")

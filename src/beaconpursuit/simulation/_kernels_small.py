@@ -129,7 +129,8 @@ def _commit(w, n):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _stage(w, n, h, first):  # pragma: no cover - compiled
-    """Stages 1-3: k from the stage state; S = y + h k; acc = k, or acc + 2 k.
+    """Stages 1-3: k from the stage state; S = y + h k (position and heading vector); acc = k,
+    or acc + 2 k.
 
     ``first != 0`` (a float so that one version is compiled) at the first stage, whose stage
     state is y, committed by :func:`_commit`.
@@ -145,14 +146,14 @@ def _stage(w, n, h, first):  # pragma: no cover - compiled
             w[r + _AX * L + m] = select(f1, kx, ax + 2.0 * kx)
             w[r + _AY * L + m] = select(f1, ky, ay + 2.0 * ky)
             w[r + _AH * L + m] = select(f1, kh, ah + 2.0 * kh)
-            t, sn, cs = turn(
+            sn, cs = turn(
                 w[r + _XS * L + m], w[r + _XC * L + m], w[r + _TS * L + m], w[r + _TC * L + m],
                 h, kh,
             )  # fmt: skip
-            _put_stage(
-                w, r, m, w[r + _YX * L + m] + h * kx, w[r + _YY * L + m] + h * ky,
-                w[r + _YH * L + m] + t,
-            )  # fmt: skip
+            # the stage's heading is never read (the field takes the heading vector), so
+            # only the position and the vector are stored; _stage_last forms the new heading
+            w[r + _SX * L + m] = w[r + _YX * L + m] + h * kx
+            w[r + _SY * L + m] = w[r + _YY * L + m] + h * ky
             w[r + _TS * L + m] = sn
             w[r + _TC * L + m] = cs
 
