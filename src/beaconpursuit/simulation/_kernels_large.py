@@ -39,7 +39,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ._kernel_math import agent_rate, select, sincos, sweep_min2, turn
+from ._kernel_math import agent_rate, fma, select, sincos, sweep_min2, turn
 
 __all__ = [
     "ARC_STEPS",
@@ -214,9 +214,12 @@ def _stage_chunk(sc, c, bx, by, h, first, s, t, so, to):  # pragma: no cover - c
         r = c * _V + v
         kx, ky, kh = _rate(sc, r, s, t, bx, by)
         ax, ay, ah = sc[_AX * R + r], sc[_AY * R + r], sc[_AH * R + r]
-        sc[_AX * R + r] = kx if first != 0.0 else ax + 2.0 * kx
-        sc[_AY * R + r] = ky if first != 0.0 else ay + 2.0 * ky
-        sc[_AH * R + r] = kh if first != 0.0 else ah + 2.0 * kh
+        # acc = k at the first stage, acc + 2 k after (2 k is exact: the fma has its bits)
+        f1 = first != 0.0
+        w2 = select(f1, 1.0, 2.0)
+        sc[_AX * R + r] = fma(w2, kx, select(f1, -0.0, ax))
+        sc[_AY * R + r] = fma(w2, ky, select(f1, -0.0, ay))
+        sc[_AH * R + r] = fma(w2, kh, select(f1, -0.0, ah))
         sn, cs = turn(
             sc[_TY * R + r], sc[(_TY + 1) * R + r], sc[t * R + r], sc[(t + 1) * R + r], h, kh
         )

@@ -27,7 +27,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ._kernel_math import agent_rate, select, sincos, sweep_min2, turn
+from ._kernel_math import agent_rate, fma, select, sincos, sweep_min2, turn
 
 __all__ = ["LANES", "rk4_groups"]
 
@@ -142,10 +142,12 @@ def _stage(w, n, h, first):  # pragma: no cover - compiled
         for m in range(L):
             kx, ky, kh = _rate(w, r, q, m)
             ax, ay, ah = w[r + _AX * L + m], w[r + _AY * L + m], w[r + _AH * L + m]
+            # acc = k at the first stage, acc + 2 k after (2 k is exact: the fma has its bits)
             f1 = first != 0.0
-            w[r + _AX * L + m] = select(f1, kx, ax + 2.0 * kx)
-            w[r + _AY * L + m] = select(f1, ky, ay + 2.0 * ky)
-            w[r + _AH * L + m] = select(f1, kh, ah + 2.0 * kh)
+            w2 = select(f1, 1.0, 2.0)
+            w[r + _AX * L + m] = fma(w2, kx, select(f1, -0.0, ax))
+            w[r + _AY * L + m] = fma(w2, ky, select(f1, -0.0, ay))
+            w[r + _AH * L + m] = fma(w2, kh, select(f1, -0.0, ah))
             sn, cs = turn(
                 w[r + _XS * L + m], w[r + _XC * L + m], w[r + _TS * L + m], w[r + _TC * L + m],
                 h, kh,
