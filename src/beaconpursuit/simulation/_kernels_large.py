@@ -223,7 +223,7 @@ def _stage_chunk(sc, c, bx, by, h, first, s, t, so, to):  # pragma: no cover - c
         sn, cs = turn(
             sc[_TY * R + r], sc[(_TY + 1) * R + r], sc[t * R + r], sc[(t + 1) * R + r], h, kh
         )
-        _put(sc, r, so, to, sc[_YX * R + r] + h * kx, sc[_YY * R + r] + h * ky, sn, cs)
+        _put(sc, r, so, to, fma(h, kx, sc[_YX * R + r]), fma(h, ky, sc[_YY * R + r]), sn, cs)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -282,9 +282,9 @@ def _last_chunk(sc, c, bx, by, h6):  # pragma: no cover - compiled
     for v in range(_V):
         r = c * _V + v
         kx, ky, kh = _rate(sc, r, _S1, _T1, bx, by)
-        sc[_S2 * R + r] = sc[_YX * R + r] + h6 * (sc[_AX * R + r] + kx)
-        sc[(_S2 + 1) * R + r] = sc[_YY * R + r] + h6 * (sc[_AY * R + r] + ky)
-        sc[(_S2 + 2) * R + r] = sc[_YH * R + r] + h6 * (sc[_AH * R + r] + kh)
+        sc[_S2 * R + r] = fma(h6, sc[_AX * R + r] + kx, sc[_YX * R + r])
+        sc[(_S2 + 1) * R + r] = fma(h6, sc[_AY * R + r] + ky, sc[_YY * R + r])
+        sc[(_S2 + 2) * R + r] = fma(h6, sc[_AH * R + r] + kh, sc[_YH * R + r])
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")

@@ -154,8 +154,8 @@ def _stage(w, n, h, first):  # pragma: no cover - compiled
             )  # fmt: skip
             # the stage's heading is never read (the field takes the heading vector), so
             # only the position and the vector are stored; _stage_last forms the new heading
-            w[r + _SX * L + m] = w[r + _YX * L + m] + h * kx
-            w[r + _SY * L + m] = w[r + _YY * L + m] + h * ky
+            w[r + _SX * L + m] = fma(h, kx, w[r + _YX * L + m])
+            w[r + _SY * L + m] = fma(h, ky, w[r + _YY * L + m])
             w[r + _TS * L + m] = sn
             w[r + _TC * L + m] = cs
 
@@ -229,9 +229,9 @@ def _stage_last(w, n, h6):  # pragma: no cover - compiled
         fi = float(i - 1)
         for m in range(L):
             kx, ky, kh = _rate(w, r, q, m)
-            x1 = w[r + _YX * L + m] + h6 * (w[r + _AX * L + m] + kx)
-            y1 = w[r + _YY * L + m] + h6 * (w[r + _AY * L + m] + ky)
-            h1 = w[r + _YH * L + m] + h6 * (w[r + _AH * L + m] + kh)
+            x1 = fma(h6, w[r + _AX * L + m] + kx, w[r + _YX * L + m])
+            y1 = fma(h6, w[r + _AY * L + m] + ky, w[r + _YY * L + m])
+            h1 = fma(h6, w[r + _AH * L + m] + kh, w[r + _YH * L + m])
             _put_stage(w, r, m, x1, y1, h1)
             _put_trig(w, p, m)
             _guard_agent(w, p, pp, pp, m, fi)
