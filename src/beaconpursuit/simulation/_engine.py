@@ -33,6 +33,7 @@ import numba
 import numpy as np
 
 from ._adaptive import dopri5_members
+from ._kernel_math import folded_coefficients
 from ._kernels_large import (
     ARC_STEPS,
     BLOCK,
@@ -169,7 +170,7 @@ class _Team:
                 t.join()
 
 
-def _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads):
+def _rk4_blocks(y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads):
     """Members one after another; each ring in tiles of blocks that the threads share.
 
     A tile runs up to ARC_STEPS steps at once (``rk4_arc``: it recomputes the successors it
@@ -182,7 +183,9 @@ def _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads)
     """
     frames, status, stop, agents, dist = out
     n = y0.shape[1]
-    same = uniform(coef)
+    # raw coefficients: a member whose rows are all the same folds one row (at n = 10^6 the
+    # fold of the whole table took longer than a step)
+    same = uniform(raw)
     blocks = -(-n // BLOCK)
     # tiles of at most TILE_BLOCKS, as equal as blocks allow, as many for every thread
     count = min(blocks, threads * -(-blocks // (threads * TILE_BLOCKS)))
@@ -198,7 +201,8 @@ def _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads)
 
     for b in range(y0.shape[0]):
         bufs[0][...] = y0[b].T
-        cfb, (bx, by) = layout(coef[b], same[b]), (float(beacon[b, 0]), float(beacon[b, 1]))
+        folded = folded_coefficients(raw[b, :1] if same[b] else raw[b])
+        cfb, (bx, by) = layout(folded, same[b]), (float(beacon[b, 0]), float(beacon[b, 1]))
         best[:] = (np.inf, 1.0, -1.0, -1.0)
 
         def work(p: int, cfb=cfb, bx=bx, by=by) -> None:
@@ -242,19 +246,23 @@ def _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads)
         dist[b] = np.sqrt(best[0] / best[1])
 
 
-def run_rk4(kernel, y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads) -> None:
-    """RK4 with a named kernel; arguments as ``rk4_groups`` (folded coef (B, n, 7))."""
+def run_rk4(kernel, y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads) -> None:
+    """RK4 with a named kernel; arguments as ``rk4_groups``, but the coefficients ``raw`` are
+    ``kernel_coefficients`` (B, n, 9): each kernel folds what it reads."""
+    if kernel == "blocks":
+        _rk4_blocks(y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads)
+        return
+    coef = folded_coefficients(raw)
     args = (y0, coef, beacon, dt, n_steps, every, thr2, extra, *out)
     if kernel == "lanes":
         _over_threads(rk4_groups, -(-y0.shape[0] // LANES), threads, args)
-    elif kernel == "member":
+    else:
         member = (y0, coef, uniform(coef), *args[2:])
         _over_threads(rk4_members, y0.shape[0], threads, member)
-    else:
-        _rk4_blocks(y0, coef, beacon, dt, n_steps, every, thr2, extra, out, threads)
 
 
-def run_dopri5(y0, coef, beacon, grid, rtol, atol, thr, extra, out, threads) -> None:
-    """Dormand-Prince 5(4); out = (frames, status, stop_time, counts (B, 3), agents, dist)."""
-    args = (y0, coef, beacon, grid, rtol, atol, thr, extra, *out)
+def run_dopri5(y0, raw, beacon, grid, rtol, atol, thr, extra, out, threads) -> None:
+    """Dormand-Prince 5(4); raw coefficients as :func:`run_rk4`; out = (frames, status,
+    stop_time, counts (B, 3), agents, dist)."""
+    args = (y0, folded_coefficients(raw), beacon, grid, rtol, atol, thr, extra, *out)
     _over_threads(dopri5_members, y0.shape[0], threads, args)

@@ -44,7 +44,6 @@ from ..errors import InvalidParameterError
 from ..params import PursuitParams
 from ..system.dynamics import kernel_coefficients, member_field
 from . import _engine
-from ._kernel_math import folded_coefficients
 from .trajectory import STATUS_NAMES, truncate_at_stop
 
 __all__ = [
@@ -204,9 +203,11 @@ class RawBatch:
 def _inputs(
     states0: npt.ArrayLike, coef: npt.ArrayLike, beacon: npt.ArrayLike
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """States, ``kernel_coefficients`` (B, n, 9) as float64 (folded by the engine, per kernel)
+    and beacons."""
     y0 = np.ascontiguousarray(states0, dtype=np.float64)
-    folded = folded_coefficients(np.asarray(coef, dtype=np.float64))
-    return y0, folded, np.ascontiguousarray(beacon, dtype=np.float64)
+    raw = np.asarray(coef, dtype=np.float64)
+    return y0, raw, np.ascontiguousarray(beacon, dtype=np.float64)
 
 
 def rk4_batch(
@@ -256,7 +257,7 @@ def rk4_batch(
     """
     kernel = check_kernel("rk4", kernel)
     nthreads = _check_threads(threads)
-    y0, folded, bc = _inputs(states0, coef, beacon)
+    y0, raw, bc = _inputs(states0, coef, beacon)
     B, n = y0.shape[0], y0.shape[1]
     if kernel == "auto":
         kernel = _engine.choose_kernel("rk4", B, n, nthreads)
@@ -268,7 +269,7 @@ def rk4_batch(
     out = (frames, status, stop, agents, dist)
     extra = _extra_pairs(n, collision_pairs)
     _engine.run_rk4(
-        kernel, y0, folded, bc, float(dt), int(n_steps), int(save_every), eps * eps, extra, out,
+        kernel, y0, raw, bc, float(dt), int(n_steps), int(save_every), eps * eps, extra, out,
         nthreads,
     )  # fmt: skip
     return RawBatch(
@@ -314,7 +315,7 @@ def dopri5_batch(
     """
     check_kernel("dopri5", kernel)
     nthreads = _check_threads(threads)
-    y0, folded, bc = _inputs(states0, coef, beacon)
+    y0, raw, bc = _inputs(states0, coef, beacon)
     B, n = y0.shape[0], y0.shape[1]
     steps = saved_steps(int(n_steps), int(save_every))
     grid = steps * float(dt)
@@ -325,7 +326,7 @@ def dopri5_batch(
     out = (frames, status, stop_time, counts, agents, dist)
     extra = _extra_pairs(n, collision_pairs)
     _engine.run_dopri5(
-        y0, folded, bc, grid, float(rtol), float(atol), float(collision_distance), extra, out,
+        y0, raw, bc, grid, float(rtol), float(atol), float(collision_distance), extra, out,
         nthreads,
     )  # fmt: skip
     stats = {"nfev": counts[:, 0], "accepted": counts[:, 1], "rejected": counts[:, 2]}
