@@ -194,7 +194,20 @@ def uniform(coef) -> np.ndarray:
     """Per member of coef (B, n, 7): do all its agents' rows have the same bits? Then
     :func:`layout` arranges one row, and no block copies its coefficients."""
     bits = np.ascontiguousarray(coef).view(np.int64)
-    return (bits == bits[:, :1]).all(axis=(1, 2))
+    if bits.shape[1] <= _UNIFORM_ROWS:
+        return (bits == bits[:, :1]).all(axis=(1, 2))
+    # a large ring a chunk of rows at a time: no table of booleans as large as its own, and a
+    # mixed ring stops at its first differing chunk
+    same = np.ones(bits.shape[0], dtype=np.bool_)
+    for b in range(bits.shape[0]):
+        for a in range(0, bits.shape[1], _UNIFORM_ROWS):
+            if not (bits[b, a : a + _UNIFORM_ROWS] == bits[b, 0]).all():
+                same[b] = False
+                break
+    return same
+
+
+_UNIFORM_ROWS = 4096
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
