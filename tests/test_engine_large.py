@@ -73,6 +73,11 @@ def test_uniform_coefficients_are_one_block_bit_for_bit():
     zeros[0, 5, 0] = -0.0  # equal as numbers, not as bits
     assert uniform(coef).tolist() == [True, False]
     assert uniform(zeros).tolist() == [False]
+    # a ring larger than uniform()'s chunk of rows: a difference in a later chunk counts
+    big = np.tile(np.arange(9.0), (3, 9000, 1))
+    big[1, 8191, 2] *= 1 + 2**-52
+    big[2, 4097, 0] = -0.0
+    assert uniform(big).tolist() == [True, False, False]
     assert layout(coef[0], True).shape == (1, *arrange(coef[0]).shape[1:])
     np.testing.assert_array_equal(layout(coef[1], False), arrange(coef[1]))
 
