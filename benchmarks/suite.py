@@ -408,7 +408,9 @@ def single_large(quick: bool, lim: float, lim_mem: float) -> list[Row]:
             def call(k=kernel, y0=y0, coef=coef, beacon=p.beacon[None], steps=steps) -> None:
                 rk4_batch(y0, coef, beacon, dt=DT, n_steps=steps, save_every=steps, kernel=k)
 
-            wall, spread = timed(call, 3)
+            # the median of 5 for the target's row: a run of 0.1 s is at the mercy of a burst
+            # of another tenant of the machine
+            wall, spread = timed(call, 5 if kernel == "auto" else 3)
             rate = n * steps / wall
             row = Row(f"single run n={n:,}", "blocks" if kernel == "auto" else kernel, rate, spread)
             row.limit = lim_mem if n > 200_000 and kernel == "member" else lim
