@@ -179,7 +179,7 @@ def agent_rate(
     dy = yj - yi
     ex = bx - xi
     ey = by - yi
-    # One division for both reciprocals: the divider, not the adders, bounds this function.
+    # One division for both reciprocals: a division costs several multiplications.
     rho = math.sqrt(fma(dx, dx, dy * dy))
     rho_b = math.sqrt(fma(ex, ex, ey * ey))
     both = 1.0 / (rho * rho_b)

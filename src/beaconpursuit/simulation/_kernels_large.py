@@ -191,8 +191,9 @@ def arrange(coef):  # pragma: no cover - compiled
 
 
 def uniform(coef) -> np.ndarray:
-    """Per member of coef (B, n, 7): do all its agents' rows have the same bits? Then
-    :func:`layout` arranges one row, and no block copies its coefficients."""
+    """Per member of coef (B, n, k), folded (k = 7) or raw (k = 9, ``kernel_coefficients``):
+    do all its agents' rows have the same bits? Then :func:`layout` arranges one row, and no
+    block copies its coefficients."""
     bits = np.ascontiguousarray(coef).view(np.int64)
     if bits.shape[1] <= _UNIFORM_ROWS:
         return (bits == bits[:, :1]).all(axis=(1, 2))
