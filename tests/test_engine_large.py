@@ -13,14 +13,8 @@ import numpy as np
 import pytest
 
 from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation._kernels_large import (
-    ARC_STEPS,
-    BLOCK,
-    TILE_BLOCKS,
-    arrange,
-    layout,
-    uniform,
-)
+from beaconpursuit.simulation._kernels_large import BLOCK, arrange, layout, uniform
+from beaconpursuit.simulation._kernels_tiles import ARC_STEPS, TILE_BLOCKS
 from beaconpursuit.simulation.initial import ring_state
 from beaconpursuit.simulation.integrate import COLLISION_STATUS, SUCCESS_STATUS, rk4_batch
 from beaconpursuit.system.dynamics import kernel_coefficients

@@ -13,8 +13,8 @@ Kernels (``KERNELS[method]``):
 * ``"member"`` - RK4 (or Dormand-Prince 5(4)), one member at a time per thread, SIMD across
   agents (``_kernels_large``, ``_adaptive``). For single runs and ensembles of larger rings.
 * ``"blocks"`` - RK4, one member at a time, its ring in tiles of blocks of agents that the
-  threads share, each tile up to ``ARC_STEPS`` steps at once (``rk4_arc``), so that the
-  threads meet once a batch of steps and the state streams through memory once a batch.
+  threads share, each tile up to ``ARC_STEPS`` steps at once (``_kernels_tiles``), so that
+  the threads meet once a batch of steps and the state streams through memory once a batch.
   For single runs of very large rings.
 
 :func:`choose_kernel` picks one from the ensemble size B and the ring size n; the thresholds
@@ -35,20 +35,16 @@ import numpy as np
 from ._adaptive import dopri5_members
 from ._kernel_math import folded_coefficients
 from ._kernels_large import (
-    ARC_STEPS,
     BLOCK,
-    TILE_BLOCKS,
-    arc_rows,
     guard_begin,
-    guard_steps,
     layout,
-    rk4_arc,
     rk4_members,
     save_rows,
     uniform,
     workspace,
 )
 from ._kernels_small import LANES, rk4_groups
+from ._kernels_tiles import ARC_STEPS, TILE_BLOCKS, arc_rows, guard_steps, rk4_arc
 
 __all__ = [
     "BLOCKS_MIN_N",
