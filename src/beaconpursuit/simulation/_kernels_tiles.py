@@ -22,7 +22,7 @@ __all__ = ["ARC_STEPS", "TILE_BLOCKS", "arc_rows", "guard_steps", "rk4_arc"]
 
 ARC_STEPS = 32
 """Most steps that :func:`rk4_arc` runs at once (the "blocks" kernel's batch of steps). Against
-16, in interleaved runs at n = 10^5 on 2 threads: 3-5 % faster (half the rounds in which the
+16, in interleaved runs at n = 10^5 on 2 threads: 3-7 % faster (half the rounds in which the
 threads meet, each losing up to a tile to imbalance) for 1 % more recomputed successors;
 64 was no faster."""
 TILE_BLOCKS = 4096 // BLOCK
