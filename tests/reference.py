@@ -21,7 +21,7 @@ The heading h_i with x_i = (cos h_i, sin h_i) then obeys dh_i/dt = nu_i u_i. Bat
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -115,6 +115,17 @@ def saved_steps(n_steps: int, save_every: int) -> list[int]:
     return steps
 
 
+def _march(y: np.ndarray, step: Callable[[np.ndarray], np.ndarray], n_steps: int, every: int):
+    """Frames (S, ...) of y under ``step`` for n_steps steps, kept as :func:`saved_steps`."""
+    keep = set(saved_steps(n_steps, every))
+    frames = [y.copy()]
+    for k in range(1, n_steps + 1):
+        y = step(y)
+        if k in keep:
+            frames.append(y.copy())
+    return np.stack(frames)
+
+
 def rk4_classic(
     states0: np.ndarray,
     params: PursuitParams | Sequence[PursuitParams],
@@ -125,17 +136,15 @@ def rk4_classic(
     """Classical RK4 of :func:`field` on (x, y, h) for a batch (B, n, 3); frames (S, B, n, 3)."""
     y = np.array(states0, dtype=float)
     bp = BatchParams.of(params, y.shape[0])
-    keep = set(saved_steps(n_steps, save_every))
-    frames = [y.copy()]
-    for step in range(1, n_steps + 1):
+
+    def step(y):
         k1 = field(y, bp)
         k2 = field(y + 0.5 * dt * k1, bp)
         k3 = field(y + 0.5 * dt * k2, bp)
         k4 = field(y + dt * k3, bp)
-        y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if step in keep:
-            frames.append(y.copy())
-    return np.stack(frames)
+        return y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    return _march(y, step, n_steps, save_every)
 
 
 def rk4(
@@ -153,8 +162,6 @@ def rk4(
     """
     y = np.array(states0, dtype=float)
     bp = BatchParams.of(params, y.shape[0])
-    keep = set(saved_steps(n_steps, save_every))
-    frames = [y.copy()]
     nu = bp.speed[..., None]
 
     def rates(state, xv):
@@ -163,7 +170,7 @@ def rk4(
     def turn(x0, xv, t):  # x0 + t * (x turned by a right angle), t = (stage step) * dh/dt
         return np.stack([x0[..., 0] - xv[..., 1] * t, x0[..., 1] + xv[..., 0] * t], axis=-1)
 
-    for step in range(1, n_steps + 1):
+    def step(y):
         x1 = np.stack([np.cos(y[..., 2]), np.sin(y[..., 2])], axis=-1)
         k1 = rates(y, x1)
         x2 = turn(x1, x1, 0.5 * dt * k1[..., 2])
@@ -172,7 +179,6 @@ def rk4(
         k3 = rates(y + 0.5 * dt * k2, x3)
         x4 = turn(x1, x3, dt * k3[..., 2])
         k4 = rates(y + dt * k3, x4)
-        y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if step in keep:
-            frames.append(y.copy())
-    return np.stack(frames)
+        return y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    return _march(y, step, n_steps, save_every)
