@@ -26,6 +26,9 @@ def _same(a, b):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
+KINDS = ("blocks", "member")
+
+
 def _run(kernel, y0, coef, beacon, threads, **kw):
     return rk4_batch(y0, coef, beacon, dt=0.01, kernel=kernel, threads=threads, **kw)
 
@@ -46,8 +49,29 @@ def test_arcs_equal_one_step_at_a_time_heterogeneous(n, threads, steps, every):
     beacon = np.stack([p.beacon for p in plist])
     lanes = _run("lanes", y0, coef, beacon, 1, n_steps=steps, save_every=every)
     assert (lanes.status == SUCCESS_STATUS).all()
-    for kernel in ("blocks", "member"):
-        _same(_run(kernel, y0, coef, beacon, threads, n_steps=steps, save_every=every), lanes)
+    # both kept: a freed result's memory, reused by the next run, would hide unwritten rows
+    runs = [_run(k, y0, coef, beacon, threads, n_steps=steps, save_every=every) for k in KINDS]
+    for run in runs:
+        _same(run, lanes)
+
+
+def test_the_shared_start_and_saves_equal_the_main_threads(monkeypatch):
+    # From _SHARED_COPY agent rows the threads share the state's transposes (the start and the
+    # saved frames, tile by tile); below it the main thread copies. Both must give lanes' bits.
+    from beaconpursuit.simulation import _engine
+
+    n, steps, every = 3 * TILE_BLOCKS * BLOCK + 11, ARC_STEPS + 9, 10
+    plist = [hetero_params(n, s) for s in range(2)]
+    y0 = np.stack([ring_state(n, 2.0 + n / (2 * np.pi), jitter=0.05, seed=s) for s in range(2)])
+    coef = np.stack([kernel_coefficients(p) for p in plist])
+    beacon = np.stack([p.beacon for p in plist])
+    lanes = _run("lanes", y0, coef, beacon, 1, n_steps=steps, save_every=every)
+    assert n < _engine._SHARED_COPY
+    runs = []  # kept, as above
+    for shared in (1, _engine._SHARED_COPY):
+        monkeypatch.setattr(_engine, "_SHARED_COPY", shared)
+        runs.append(_run("blocks", y0, coef, beacon, 2, n_steps=steps, save_every=every))
+        _same(runs[-1], lanes)
 
 
 def test_arcs_equal_one_step_at_a_time_uniform():
@@ -56,8 +80,12 @@ def test_arcs_equal_one_step_at_a_time_uniform():
     y0 = ring_state(n, n / (2 * np.pi), jitter=0.01, seed=1)[None]
     coef, beacon = kernel_coefficients(p)[None], p.beacon[None]
     lanes = _run("lanes", y0, coef, beacon, 1, n_steps=37, save_every=9)
-    for kernel, threads in (("blocks", 2), ("blocks", 1), ("member", 2)):
-        _same(_run(kernel, y0, coef, beacon, threads, n_steps=37, save_every=9), lanes)
+    runs = [
+        _run(kernel, y0, coef, beacon, threads, n_steps=37, save_every=9)
+        for kernel, threads in (("blocks", 2), ("blocks", 1), ("member", 2))
+    ]
+    for run in runs:
+        _same(run, lanes)
 
 
 def test_uniform_coefficients_are_one_block_bit_for_bit():

@@ -36,15 +36,23 @@ from ._adaptive import dopri5_members
 from ._kernel_math import folded_coefficients
 from ._kernels_large import (
     BLOCK,
-    guard_begin,
+    guard_blocks,
+    guard_step,
     layout,
     rk4_members,
-    save_rows,
     uniform,
     workspace,
 )
 from ._kernels_small import LANES, rk4_groups
-from ._kernels_tiles import ARC_STEPS, TILE_BLOCKS, arc_rows, guard_steps, rk4_arc
+from ._kernels_tiles import (
+    ARC_STEPS,
+    TILE_BLOCKS,
+    arc_rows,
+    guard_steps,
+    rk4_arc,
+    rows_in,
+    rows_out,
+)
 
 __all__ = [
     "BLOCKS_MIN_N",
@@ -166,6 +174,12 @@ class _Team:
                 t.join()
 
 
+_SHARED_COPY = 1 << 18
+"""Agent rows from which the "blocks" kernel shares a copy of the state (the start, a saved
+step) among its threads: below, a round of the threads costs more than it saves (with every
+step saved at n = 2 x 10^4 the shared saves were 10-15 % slower)."""
+
+
 def _rk4_blocks(y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads):
     """Members one after another; each ring in tiles of blocks that the threads share.
 
@@ -176,6 +190,8 @@ def _rk4_blocks(y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads):
     each step in order. A step that stops the run is found after its batch: the batch runs
     again from its start, as far as the step before (every step is bitwise reproducible).
     With extra guarded pairs (they need the whole ring after every step) a batch is one step.
+    The start (state rows, frame 0, the guard of the initial state) and the saved frames go
+    over the same tiles: at n = 10^6 they took 30 ms on one thread, a twentieth of 100 steps.
     """
     frames, status, stop, agents, dist = out
     n = y0.shape[1]
@@ -192,54 +208,78 @@ def _rk4_blocks(y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads):
     scratch, res, g, best = workspace(n, parts, most)
     tmp = [arc_rows(size * BLOCK) for _ in range(parts)]
     bufs = [np.empty((3, n)), np.empty((3, n))]
-    batch = [1]
+    job: list[Callable[[int, int, int], object]] = [lambda p, lo, hi: None]
     taken = [itertools.count()]  # next() on a shared count is atomic: the tile queue
 
-    for b in range(y0.shape[0]):
-        bufs[0][...] = y0[b].T
+    def work(p: int) -> None:
+        for t in taken[0]:
+            if t >= len(tiles):
+                return
+            lo, hi = tiles[t]
+            job[0](p, lo, hi)
+
+    team = _Team(work, parts)
+
+    def over_tiles(fn: Callable[[int, int, int], object]) -> None:
+        """fn(thread, first block, end block) over the tiles, on the team."""
+        job[0], taken[0] = fn, itertools.count()
+        team.round()
+
+    def save(f0: int, f1: int, b: int) -> None:
+        if n * (f1 - f0) < _SHARED_COPY:
+            rows_out(bufs[0], frames, f0, f1, b, 0, n)
+            return
+        over_tiles(
+            lambda p, lo, hi: rows_out(bufs[0], frames, f0, f1, b, lo * BLOCK, min(hi * BLOCK, n))
+        )
+
+    def member(b: int) -> None:
         folded = folded_coefficients(raw[b, :1] if same[b] else raw[b])
         cfb, (bx, by) = layout(folded, same[b]), (float(beacon[b, 0]), float(beacon[b, 1]))
         best[:] = (np.inf, 1.0, -1.0, -1.0)
-
-        def work(p: int, cfb=cfb, bx=bx, by=by) -> None:
-            for t in taken[0]:
-                if t >= len(tiles):
-                    return
-                lo, hi = tiles[t]
-                rk4_arc(
-                    scratch[p], bufs[0], bufs[1], tmp[p], cfb, lo, hi, batch[0], bx, by, dt, res
-                )
-
-        s = guard_begin(scratch[0], bufs[0], cfb, bx, by, extra, thr2, res[0, :blocks], g, best)
-        save_rows(bufs[0], n, frames, 0, b)
+        yb, first = y0[b], res[0]
+        if n < _SHARED_COPY:
+            rows_in(yb, bufs[0], frames, b, 0, n)
+        else:
+            over_tiles(
+                lambda p, lo, hi: rows_in(yb, bufs[0], frames, b, lo * BLOCK, min(hi * BLOCK, n))
+            )
+        over_tiles(lambda p, lo, hi: guard_blocks(scratch[p], bufs[0], cfb, bx, by, first, lo, hi))
+        s = guard_step(res[0, :blocks], bufs[0], bufs[0], extra, thr2, g, best)
         frame, step = 1, 0
-        team = _Team(work, parts)
-        try:
-            while s == 0 and step < n_steps:
-                # a batch ends at the next saved step
-                batch[0] = min(most, every - step % every, n_steps - step)
-                taken[0] = itertools.count()
-                team.round()
-                s, good = guard_steps(res, batch[0], bufs[0], bufs[1], extra, thr2, g, best)
-                if s != 0:
-                    if good > 0:  # the state before the step that stopped
-                        batch[0] = good
-                        taken[0] = itertools.count()
-                        team.round()
-                        bufs.reverse()
-                        step += good
-                    break
-                bufs.reverse()
-                step += batch[0]
-                if step % every == 0 or step == n_steps:
-                    save_rows(bufs[0], n, frames, frame, b)
-                    frame += 1
-        finally:
-            team.close()
-        frames[frame:, b] = bufs[0].T
+        batch = 0
+
+        def arc(p: int, lo: int, hi: int) -> None:
+            rk4_arc(scratch[p], bufs[0], bufs[1], tmp[p], cfb, lo, hi, batch, bx, by, dt, res)
+
+        while s == 0 and step < n_steps:
+            # a batch ends at the next saved step
+            batch = min(most, every - step % every, n_steps - step)
+            over_tiles(arc)
+            s, good = guard_steps(res, batch, bufs[0], bufs[1], extra, thr2, g, best)
+            if s != 0:
+                if good > 0:  # the state before the step that stopped
+                    batch = good
+                    over_tiles(arc)
+                    bufs.reverse()
+                    step += good
+                break
+            bufs.reverse()
+            step += batch
+            if step % every == 0 or step == n_steps:
+                save(frame, frame + 1, b)
+                frame += 1
+        if frame < frames.shape[0]:
+            save(frame, frames.shape[0], b)
         status[b], stop[b] = s, step
         agents[b] = best[2:4].astype(np.int64)
         dist[b] = np.sqrt(best[0] / best[1])
+
+    try:
+        for b in range(y0.shape[0]):
+            member(b)
+    finally:
+        team.close()
 
 
 def run_rk4(kernel, y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads) -> None:

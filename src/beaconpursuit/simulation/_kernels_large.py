@@ -44,6 +44,7 @@ __all__ = [
     "arrange",
     "field_ring",
     "guard_begin",
+    "guard_blocks",
     "guard_step",
     "layout",
     "rk4_members",
@@ -182,18 +183,31 @@ def uniform(coef) -> np.ndarray:
     bits = np.ascontiguousarray(coef).view(np.int64)
     if bits.shape[1] <= _UNIFORM_ROWS:
         return (bits == bits[:, :1]).all(axis=(1, 2))
-    # a large ring a chunk of rows at a time: no table of booleans as large as its own, and a
+    # a large ring compiled, a chunk of rows at a time: no table of booleans as large as its
+    # own (numpy's chunks took 13 ms at n = 10^6, two steps' time; this takes 4 ms), and a
     # mixed ring stops at its first differing chunk
-    same = np.ones(bits.shape[0], dtype=np.bool_)
-    for b in range(bits.shape[0]):
-        for a in range(0, bits.shape[1], _UNIFORM_ROWS):
-            if not (bits[b, a : a + _UNIFORM_ROWS] == bits[b, 0]).all():
-                same[b] = False
-                break
-    return same
+    return _same_rows(bits)
 
 
 _UNIFORM_ROWS = 4096
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _same_rows(bits):  # pragma: no cover - compiled
+    """:func:`uniform` of the bits (B, n, k) of a table."""
+    B, n, w = bits.shape
+    same = np.ones(B, dtype=np.bool_)
+    for b in range(B):
+        first = bits[b, 0]
+        for a in range(0, n, _UNIFORM_ROWS):
+            diff = 0
+            for i in range(a, min(a + _UNIFORM_ROWS, n)):  # no early exit: it vectorises
+                for c in range(w):
+                    diff |= bits[b, i, c] ^ first[c]
+            if diff != 0:
+                same[b] = False
+                break
+    return same
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -428,13 +442,14 @@ def _block(sc, ys, a, ynews, w, cfb, k, m, n, bx, by, dt, res):  # pragma: no co
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _start(sc, ys, cfb, bx, by, res):  # pragma: no cover - compiled
-    """The guard of the initial state ys (3, n), block by block, into res (blocks, _RES).
+def guard_blocks(sc, ys, cfb, bx, by, res, k0, k1):  # pragma: no cover - compiled
+    """The guard of the initial state ys (3, n) of blocks k0 .. k1-1 into res[k] (blocks,
+    _RES) (a thread's share; :func:`guard_step` with ynews = ys then reduces them).
 
     y = S2 after loading: the straight step has length zero. cfb from :func:`layout`.
     """
     n = ys.shape[1]
-    for k in range(res.shape[0]):
+    for k in range(k0, k1):
         a = k * BLOCK
         m = min(BLOCK, n - a)
         _load(sc, ys, a, m + 1, cfb[k if cfb.shape[0] > 1 else 0], cfb.shape[0] > 0)
@@ -485,7 +500,7 @@ def _verdict(g, thr2, best):  # pragma: no cover - compiled
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def guard_begin(sc, ys, cfb, bx, by, extra, thr2, res, g, best):  # pragma: no cover - compiled
     """Status of the initial state rows ys (3, n); res (blocks, _RES), g, best (4,) out."""
-    _start(sc, ys, cfb, bx, by, res)
+    guard_blocks(sc, ys, cfb, bx, by, res, 0, res.shape[0])
     _combine(res, res.shape[0], ys, ys, extra, g)
     return _verdict(g, thr2, best)
 

@@ -5,6 +5,8 @@ A tile (:func:`rk4_arc`) runs up to :data:`ARC_STEPS` steps of its blocks (the b
 (recomputed: each step needs 5 more than the next), so that the threads that share the tiles
 of a ring meet once a batch of steps, and a ring larger than the cache streams through memory
 once a batch. The guards of a batch's steps are then checked in order (:func:`guard_steps`).
+The state's transposes between the rows (3, n) and the frames (S, B, n, 3) go over the same
+tiles (:func:`rows_in`, :func:`rows_out`) when the ring is large.
 
 Its compiled functions call ``_kernels_large``'s (none is inlined here): numba's cache does not
 notice an edit there in these, so delete ``simulation/__pycache__`` after editing it.
@@ -18,7 +20,7 @@ import numpy as np
 from ._kernel_math import select
 from ._kernels_large import _ROW, BLOCK, _block, _load_coef, guard_step
 
-__all__ = ["ARC_STEPS", "TILE_BLOCKS", "arc_rows", "guard_steps", "rk4_arc"]
+__all__ = ["ARC_STEPS", "TILE_BLOCKS", "arc_rows", "guard_steps", "rk4_arc", "rows_in", "rows_out"]
 
 ARC_STEPS = 32
 """Most steps that :func:`rk4_arc` runs at once (the "blocks" kernel's batch of steps). Against
@@ -32,6 +34,26 @@ TILE_BLOCKS = 4096 // BLOCK
 def arc_rows(arc: int):
     """Private rows (2, 3, .) of :func:`rk4_arc` for an arc of ``arc`` agents."""
     return np.zeros((2, 3, arc + 5 * (ARC_STEPS - 1) + _ROW))
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def rows_in(y, rows, frames, b, a0, a1):  # pragma: no cover - compiled
+    """Agents a0 .. a1-1 of member b's state y (n, 3) into the rows (3, n) and frame 0 of
+    frames (S, B, n, 3) (a thread's share of the run's start)."""
+    for i in range(a0, a1):
+        for c in range(3):
+            rows[c, i] = y[i, c]
+            frames[0, b, i, c] = y[i, c]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def rows_out(rows, frames, f0, f1, b, a0, a1):  # pragma: no cover - compiled
+    """Agents a0 .. a1-1 of the rows (3, n) into frames f0 .. f1-1 of member b (a thread's
+    share of a saved step)."""
+    for f in range(f0, f1):
+        for i in range(a0, a1):
+            for c in range(3):
+                frames[f, b, i, c] = rows[c, i]
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
