@@ -43,7 +43,6 @@ __all__ = [
     "SCRATCH",
     "arrange",
     "field_ring",
-    "guard_begin",
     "guard_blocks",
     "guard_step",
     "layout",
@@ -282,7 +281,7 @@ def field_ring(sc, ys, cfb, bx, by, ks):  # pragma: no cover - compiled
     for b in range(cfb.shape[0]):
         a = b * BLOCK
         m = min(BLOCK, n - a)
-        _load(sc, ys, a, m + 1, cfb[b], True)
+        _load(sc, ys, a, m + 1, cfb[b], cfb.shape[0] > 0)  # not a literal: one _load
         _field_pass(sc, m, bx, by)
         for c in range(3):
             for r in range(m):
@@ -498,14 +497,6 @@ def _verdict(g, thr2, best):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def guard_begin(sc, ys, cfb, bx, by, extra, thr2, res, g, best):  # pragma: no cover - compiled
-    """Status of the initial state rows ys (3, n); res (blocks, _RES), g, best (4,) out."""
-    guard_blocks(sc, ys, cfb, bx, by, res, 0, res.shape[0])
-    _combine(res, res.shape[0], ys, ys, extra, g)
-    return _verdict(g, thr2, best)
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
 def guard_step(res, ys, ynews, extra, thr2, g, best):  # pragma: no cover - compiled
     """Status of a step ys -> ynews from the block results res (blocks, _RES)."""
     _combine(res, res.shape[0], ys, ynews, extra, g)
@@ -532,105 +523,130 @@ def workspace(n: int, parts: int = 1, steps: int = 1):
     )
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def _run_ring(
-    b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop, agents, dist
-):  # pragma: no cover - compiled
-    """One member whose ring fits a block: the state stays in the scratch between steps."""
-    R = _ROW
-    n = ys.shape[1]
-    sc = np.zeros(_NF * _ROW)
-    res = np.empty((1, _RES))
-    g = np.empty(_RES)
-    best = np.array([np.inf, 1.0, -1.0, -1.0])
-    y_rows = sc[: 3 * R].reshape(3, R)
-    s_rows = sc[_S2 * R : (_S2 + 3) * R].reshape(3, R)
-    s = guard_begin(sc, ys, cfb, bx, by, extra, thr2, res, g, best)
-    save_rows(s_rows, n, frames, np.int64(0), b)
-    frame, step = np.int64(1), 0  # not literals: one compiled save_rows
-    while s == 0 and step < n_steps:
-        if step > 0:  # y = S2 and its trig; the first step has them from the load
-            for c in range(3):
-                for r in range(n + 1):
-                    sc[c * R + r] = sc[(_S2 + c) * R + r]
-            _trig2(sc, n + 1)
-        _ring_stages(sc, n, bx, by, dt)
-        _candidates(sc, n, bx, by)
-        _reduce(sc, n, np.int64(0), n, res[0])
-        s = guard_step(res, y_rows, s_rows, extra, thr2, g, best)
-        if s != 0:
-            break
-        step += 1
-        if step % every == 0 or step == n_steps:
-            save_rows(s_rows, n, frames, frame, b)
-            frame += 1
-    last = s_rows if s == 0 else y_rows
-    for f in range(frame, frames.shape[0]):
-        save_rows(last, n, frames, f, b)
-    status[b], stop[b] = s, step
-    agents[b, 0], agents[b, 1] = int(best[2]), int(best[3])
-    dist[b] = math.sqrt(best[0] / best[1])
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def _run_blocks(
-    b, ys, cfb, bx, by, dt, n_steps, every, thr2, extra, frames, status, stop, agents, dist
-):  # pragma: no cover - compiled
-    """One member, block after block on one thread; the state rows ys (3, n) are overwritten.
-
-    One step at a time: the batches of steps in tiles of ``_kernels_tiles`` (the "blocks"
-    kernel) would save memory traffic beyond the cache, at about a second more of cold
-    compile (and a return to Python per batch, which costs 25 % on a ring of 200).
-    """
-    n = ys.shape[1]
-    blocks = (n + BLOCK - 1) // BLOCK
-    sc = np.zeros(_NF * _ROW)
-    ynews = np.empty_like(ys)
-    res = np.full((blocks, _RES), -1.0)
-    g = np.empty(_RES)
-    best = np.array([np.inf, 1.0, -1.0, -1.0])
-    s = guard_begin(sc, ys, cfb, bx, by, extra, thr2, res, g, best)
-    save_rows(ys, n, frames, np.int64(0), b)
-    frame, step = np.int64(1), 0
-    if cfb.shape[0] == 1:
-        _load_coef(sc, cfb[0], np.int64(_ROW))
-    while s == 0 and step < n_steps:
-        for k in range(blocks):
-            a = k * BLOCK
-            _block(sc, ys, a, ynews, a, cfb, k, min(BLOCK, n - a), n, bx, by, dt, res[k])
-        s = guard_step(res, ys, ynews, extra, thr2, g, best)
-        if s != 0:
-            break
-        ys, ynews = ynews, ys
-        step += 1
-        if step % every == 0 or step == n_steps:
-            save_rows(ys, n, frames, frame, b)
-            frame += 1
-    for f in range(frame, frames.shape[0]):
-        save_rows(ys, n, frames, f, b)
-    status[b], stop[b] = s, step
-    agents[b, 0], agents[b, 1] = int(best[2]), int(best[3])
-    dist[b] = math.sqrt(best[0] / best[1])
-
-
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _member(b, y0, coef, same, beacon):  # pragma: no cover - compiled
     """Member b's state rows (3, n), coefficient table (:func:`layout`) and beacon."""
     return np.ascontiguousarray(y0[b].T), layout(coef[b], same[b]), beacon[b, 0], beacon[b, 1]
 
 
-# The two drivers differ only in the run they call; ``args`` are (dt, n_steps, every, thr2,
-# extra, frames, status, stop, agents, dist) of ``rk4_members``.
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _ring_members(b0, b1, y0, coef, same, beacon, *args):  # pragma: no cover - compiled
+def _run_ring(
+    b0,
+    b1,
+    y0,
+    coef,
+    same,
+    beacon,
+    dt,
+    n_steps,
+    every,
+    thr2,
+    extra,
+    frames,
+    status,
+    stop,
+    agents,
+    dist,
+):  # pragma: no cover - compiled
+    """Members b0 .. b1-1 whose rings fit a block: the state stays in the scratch between
+    steps. The loop over members is here, not in a caller: every compiled level optimises
+    and generates again the code it calls (a second of cold compile)."""
+    R = _ROW
+    n = y0.shape[1]
     for b in range(b0, b1):
-        _run_ring(b, *_member(b, y0, coef, same, beacon), *args)
+        ys, cfb, bx, by = _member(b, y0, coef, same, beacon)
+        sc = np.zeros(_NF * _ROW)
+        res = np.empty((1, _RES))
+        g = np.empty(_RES)
+        best = np.array([np.inf, 1.0, -1.0, -1.0])
+        y_rows = sc[: 3 * R].reshape(3, R)
+        s_rows = sc[_S2 * R : (_S2 + 3) * R].reshape(3, R)
+        guard_blocks(sc, ys, cfb, bx, by, res, np.int64(0), res.shape[0])
+        s = guard_step(res, ys, ys, extra, thr2, g, best)
+        save_rows(s_rows, n, frames, np.int64(0), b)
+        frame, step = np.int64(1), 0  # not literals: one compiled save_rows
+        while s == 0 and step < n_steps:
+            if step > 0:  # y = S2 and its trig; the first step has them from the load
+                for c in range(3):
+                    for r in range(n + 1):
+                        sc[c * R + r] = sc[(_S2 + c) * R + r]
+                _trig2(sc, n + 1)
+            _ring_stages(sc, n, bx, by, dt)
+            _candidates(sc, n, bx, by)
+            _reduce(sc, n, np.int64(0), n, res[0])
+            s = guard_step(res, y_rows, s_rows, extra, thr2, g, best)
+            if s != 0:
+                break
+            step += 1
+            if step % every == 0 or step == n_steps:
+                save_rows(s_rows, n, frames, frame, b)
+                frame += 1
+        last = s_rows if s == 0 else y_rows
+        for f in range(frame, frames.shape[0]):
+            save_rows(last, n, frames, f, b)
+        status[b], stop[b] = s, step
+        agents[b, 0], agents[b, 1] = int(best[2]), int(best[3])
+        dist[b] = math.sqrt(best[0] / best[1])
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _block_members(b0, b1, y0, coef, same, beacon, *args):  # pragma: no cover - compiled
+def _run_blocks(
+    b0,
+    b1,
+    y0,
+    coef,
+    same,
+    beacon,
+    dt,
+    n_steps,
+    every,
+    thr2,
+    extra,
+    frames,
+    status,
+    stop,
+    agents,
+    dist,
+):  # pragma: no cover - compiled
+    """Members b0 .. b1-1, each block after block on one thread (the loop over members here,
+    as in :func:`_run_ring`).
+
+    One step at a time: the batches of steps in tiles of ``_kernels_tiles`` (the "blocks"
+    kernel) would save memory traffic beyond the cache, at about a second more of cold
+    compile (and a return to Python per batch, which costs 25 % on a ring of 200).
+    """
+    n = y0.shape[1]
     for b in range(b0, b1):
-        _run_blocks(b, *_member(b, y0, coef, same, beacon), *args)
+        ys, cfb, bx, by = _member(b, y0, coef, same, beacon)
+        blocks = (n + BLOCK - 1) // BLOCK
+        sc = np.zeros(_NF * _ROW)
+        ynews = np.empty_like(ys)
+        res = np.full((blocks, _RES), -1.0)
+        g = np.empty(_RES)
+        best = np.array([np.inf, 1.0, -1.0, -1.0])
+        guard_blocks(sc, ys, cfb, bx, by, res, np.int64(0), res.shape[0])
+        s = guard_step(res, ys, ys, extra, thr2, g, best)
+        save_rows(ys, n, frames, np.int64(0), b)
+        frame, step = np.int64(1), 0
+        if cfb.shape[0] == 1:
+            _load_coef(sc, cfb[0], np.int64(_ROW))
+        while s == 0 and step < n_steps:
+            for k in range(blocks):
+                a = k * BLOCK
+                _block(sc, ys, a, ynews, a, cfb, k, min(BLOCK, n - a), n, bx, by, dt, res[k])
+            s = guard_step(res, ys, ynews, extra, thr2, g, best)
+            if s != 0:
+                break
+            ys, ynews = ynews, ys
+            step += 1
+            if step % every == 0 or step == n_steps:
+                save_rows(ys, n, frames, frame, b)
+                frame += 1
+        for f in range(frame, frames.shape[0]):
+            save_rows(ys, n, frames, f, b)
+        status[b], stop[b] = s, step
+        agents[b, 0], agents[b, 1] = int(best[2]), int(best[3])
+        dist[b] = math.sqrt(best[0] / best[1])
 
 
 def rk4_members(b0: int, b1: int, y0: np.ndarray, *args) -> None:
@@ -641,5 +657,5 @@ def rk4_members(b0: int, b1: int, y0: np.ndarray, *args) -> None:
     scratch, larger ones go block by block; two compiled drivers, chosen here, so that the
     first run of a small ring does not also compile the block path (and the other way round).
     """
-    run = _ring_members if y0.shape[1] <= BLOCK else _block_members
+    run = _run_ring if y0.shape[1] <= BLOCK else _run_blocks
     run(b0, b1, y0, *args)

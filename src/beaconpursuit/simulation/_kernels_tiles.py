@@ -85,34 +85,26 @@ def rk4_arc(sc, ys, yout, tmp, cfb, k0, k1, steps, bx, by, dt, res):  # pragma: 
     if cfb.shape[0] == 1:
         _load_coef(sc, cfb[0], np.int64(_ROW))
     last = steps - 1
+    nbl = (n + BLOCK - 1) // BLOCK
     for s in range(steps):
-        # ys -> tmp[1] -> tmp[0] -> ... -> yout, at one call site
+        # ys -> tmp[1] -> tmp[0] -> ... -> yout. The step: src -> dst (3, .), at the agents'
+        # indices (gsrc, gdst) or from the arc's start; then ``left`` successors (from block
+        # k1, mod blocks) of the arc into the private rows, their guard into res[s, nbl]. One
+        # call site of _block (each would compile the block's code again), and no compiled
+        # level between here and _block (each level compiles again the code it calls).
         src = ys if s == 0 else tmp[s % 2]
         dst = yout if s == last else tmp[1 - s % 2]
+        gsrc, gdst, rs = s == 0, s == last, res[s]
         left = 5 * (last - s)
-        _arc_step(sc, src, s == 0, dst, s == last, cfb, k0, k1, left, n, bx, by, dt, res[s])
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def _arc_step(
-    sc, src, gsrc, dst, gdst, cfb, k0, k1, left, n, bx, by, dt, res
-):  # pragma: no cover - compiled
-    """One step of :func:`rk4_arc` in a ring of n: src -> dst (3, .), at the agents' indices
-    (``gsrc``, ``gdst``) or from the arc's start; then ``left`` successors (from block k1,
-    mod blocks) of the arc into the private rows, their guard into the last row of res.
-
-    One call of _block: each call site would compile the block's code again.
-    """
-    nbl = (n + BLOCK - 1) // BLOCK
-    off, j = min(k1 * BLOCK, n) - k0 * BLOCK, k0
-    while j < k1 or left > 0:
-        arc = j < k1
-        k = select(arc, j, j % nbl)
-        m = min(BLOCK, n - k * BLOCK)
-        m = select(arc, m, min(m, left))
-        a = select(gsrc, k * BLOCK, select(arc, (k - k0) * BLOCK, off))
-        w = select(gdst & arc, k * BLOCK, select(arc, (k - k0) * BLOCK, off))
-        _block(sc, src, a, dst, w, cfb, k, m, n, bx, by, dt, res[select(arc, k, nbl)])
-        off += select(arc, 0, m)
-        left -= select(arc, 0, m)
-        j += 1
+        off, j = min(k1 * BLOCK, n) - k0 * BLOCK, k0
+        while j < k1 or left > 0:
+            arc = j < k1
+            k = select(arc, j, j % nbl)
+            m = min(BLOCK, n - k * BLOCK)
+            m = select(arc, m, min(m, left))
+            a = select(gsrc, k * BLOCK, select(arc, (k - k0) * BLOCK, off))
+            w = select(gdst & arc, k * BLOCK, select(arc, (k - k0) * BLOCK, off))
+            _block(sc, src, a, dst, w, cfb, k, m, n, bx, by, dt, rs[select(arc, k, nbl)])
+            off += select(arc, 0, m)
+            left -= select(arc, 0, m)
+            j += 1
