@@ -111,8 +111,15 @@ def choose_kernel(method: str, size: int, n: int, threads: int) -> str:
     return "member"
 
 
+_CHUNKS = 16
+"""Chunks per thread: the last chunk of one thread runs alone, so the threads' finish times
+differ by up to a chunk. For the 10,000 x 10 ensemble (chunks of about 40 ms at 16), 16
+against 4, alternated in one process: the median of 7 runs 2.4 % faster, 5 of 7 pairs won
+(and 4 of 5 in a first series; 64 no better than 16)."""
+
+
 def _split(units: int, threads: int) -> list[tuple[int, int]]:
-    parts = 1 if threads <= 1 else min(units, 4 * threads)
+    parts = 1 if threads <= 1 else min(units, _CHUNKS * threads)
     return [(units * p // parts, units * (p + 1) // parts) for p in range(parts)]
 
 
