@@ -418,11 +418,16 @@ def _ring_stages(sc, n, bx, by, dt):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _block(sc, ys, a, ynews, w, cfb, k, m, n, bx, by, dt, res):  # pragma: no cover - compiled
+def _block(sc, ys, a, ynews, w, cfb, k, m, n, bx, by, dt, res, guard):  # pragma: no cover
     """One RK4 step of the m first agents of block k of a ring of n (block mode): their state
     from the rows ys (3, .) at a, a+1, ... (mod ys.shape[1]; their successors follow), the new
-    state into the rows ynews at w .. w+m-1, the guard into res. A uniform table cfb (one
-    block, see :func:`layout`) is already in the rows P."""
+    state into the rows ynews at w .. w+m-1, and if ``guard`` the guard into res. A uniform
+    table cfb (one block, see :func:`layout`) is already in the rows P.
+
+    ``guard`` is False for the successors that a tile recomputes (``_kernels_tiles``): the
+    tile that owns them guards them, and their shared result row made every tile's
+    :func:`_reduce` miss its hint and scan.
+    """
     R = _ROW
     # stage 1 reads one entry beyond its m + 4
     _load(sc, ys, a, m + 4, cfb[k if cfb.shape[0] > 1 else 0], cfb.shape[0] > 1)
@@ -431,8 +436,9 @@ def _block(sc, ys, a, ynews, w, cfb, k, m, n, bx, by, dt, res):  # pragma: no co
     _stage_12(sc, m + 3, bx, by, h2)
     _stage_21(sc, m + 2, bx, by, dt, 0.0)
     _last(sc, m + 1, bx, by, h6)
-    _candidates(sc, m, bx, by)
-    _reduce(sc, m, k * BLOCK, n, res)
+    if guard:
+        _candidates(sc, m, bx, by)
+        _reduce(sc, m, k * BLOCK, n, res)
     for c in range(3):
         src = sc[(_S2 + c) * R : (_S2 + c) * R + m]
         dst = ynews[c, w : w + m]
@@ -512,8 +518,9 @@ def save_rows(rows, n, frames, f, b):  # pragma: no cover - compiled
 
 
 def workspace(n: int, parts: int = 1, steps: int = 1):
-    """Scratch (parts, ...), block results (steps, blocks + 1, _RES) (the last row for the
-    successors that ``_kernels_tiles.rk4_arc`` recomputes), step result, best (num, den, i, j)."""
+    """Scratch (parts, ...), block results (steps, blocks + 1, _RES) (the last row stands in
+    for the unguarded successors that ``_kernels_tiles.rk4_arc`` recomputes), step result,
+    best (num, den, i, j)."""
     blocks = (n + BLOCK - 1) // BLOCK
     return (
         np.zeros((parts, _NF * _ROW)),
@@ -628,12 +635,13 @@ def _run_blocks(
         s = guard_step(res, ys, ys, extra, thr2, g, best)
         save_rows(ys, n, frames, np.int64(0), b)
         frame, step = np.int64(1), 0
+        guard = n > 0  # not a literal: the same compiled _block as the tiles'
         if cfb.shape[0] == 1:
             _load_coef(sc, cfb[0], np.int64(_ROW))
         while s == 0 and step < n_steps:
             for k in range(blocks):
                 a = k * BLOCK
-                _block(sc, ys, a, ynews, a, cfb, k, min(BLOCK, n - a), n, bx, by, dt, res[k])
+                _block(sc, ys, a, ynews, a, cfb, k, min(BLOCK, n - a), n, bx, by, dt, res[k], guard)
             s = guard_step(res, ys, ynews, extra, thr2, g, best)
             if s != 0:
                 break

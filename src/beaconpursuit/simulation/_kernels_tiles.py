@@ -89,7 +89,7 @@ def rk4_arc(sc, ys, yout, tmp, cfb, k0, k1, steps, bx, by, dt, res):  # pragma: 
     for s in range(steps):
         # ys -> tmp[1] -> tmp[0] -> ... -> yout. The step: src -> dst (3, .), at the agents'
         # indices (gsrc, gdst) or from the arc's start; then ``left`` successors (from block
-        # k1, mod blocks) of the arc into the private rows, their guard into res[s, nbl]. One
+        # k1, mod blocks) of the arc into the private rows, unguarded (their tile guards them). One
         # call site of _block (each would compile the block's code again), and no compiled
         # level between here and _block (each level compiles again the code it calls).
         src = ys if s == 0 else tmp[s % 2]
@@ -104,7 +104,7 @@ def rk4_arc(sc, ys, yout, tmp, cfb, k0, k1, steps, bx, by, dt, res):  # pragma: 
             m = select(arc, m, min(m, left))
             a = select(gsrc, k * BLOCK, select(arc, (k - k0) * BLOCK, off))
             w = select(gdst & arc, k * BLOCK, select(arc, (k - k0) * BLOCK, off))
-            _block(sc, src, a, dst, w, cfb, k, m, n, bx, by, dt, rs[select(arc, k, nbl)])
+            _block(sc, src, a, dst, w, cfb, k, m, n, bx, by, dt, rs[select(arc, k, nbl)], arc)
             off += select(arc, 0, m)
             left -= select(arc, 0, m)
             j += 1
