@@ -481,9 +481,11 @@ _COMPILE = textwrap.dedent(
     compiled = sum(1 for m in ours for obj in vars(m).values()
                    if isinstance(obj, CPUDispatcher) and obj.signatures)
     times, cpu = {}, {}
-    for label, n, size, kernel in (("lanes", 4, 3, "lanes"), ("member ring", 4, 1, "member"),
-                                   ("member blocks", 600, 1, "member"),
-                                   ("blocks", 600, 1, "blocks"), ("dopri5", 4, 1, "dopri5")):
+    cases = (("lanes", 4, 3, "lanes"), ("member ring", 4, 1, "member"),
+             ("member blocks", 600, 1, "member"), ("blocks", 600, 1, "blocks"),
+             ("dopri5", 4, 1, "dopri5"))
+    only = sys.argv[1:]  # labels to run (default: all, in this order)
+    for label, n, size, kernel in (c for c in cases if not only or c[0] in only):
         p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5)
         y0 = np.stack([ring_state(n, 1.0 + b) for b in range(size)])
         coef, beacon = np.stack([kernel_coefficients(p)] * size), np.zeros((size, 2))
@@ -506,31 +508,60 @@ def _env(**extra: str) -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": path, **extra}
 
 
+KERNEL_LABELS = ("lanes", "member ring", "member blocks", "blocks", "dopri5")
+
+
+def _first_uses(env: dict[str, str], *labels: str) -> tuple[float, int, dict[str, float], list]:
+    """A fresh process's import time, compiled dispatchers after import, and the first use of
+    the kernels ``labels`` (all, in order, if none): wall and CPU seconds."""
+    out = subprocess.run(
+        [sys.executable, "-c", _COMPILE, *labels], env=env, capture_output=True, text=True,
+        check=True,
+    ).stdout.splitlines()  # fmt: skip
+    values = [float(v) for v in out[0].split()]
+    names = out[1].split("|")
+    cpu = [float(v) for v in out[2].split()]
+    return values[0], int(values[1]), dict(zip(names, values[2:], strict=True)), cpu
+
+
 def compile_times(quick: bool) -> None:
     print("\ncompile: fresh process; first use of each kernel, seconds wall (CPU)")
-    with tempfile.TemporaryDirectory() as cache:
-        labels = ("empty numba cache", "warm numba cache")
-        for label in labels[1:] if quick else labels:
-            # the quick suite measures the checkout's own cache, warmed above
-            env = _env() if quick else _env(NUMBA_CACHE_DIR=cache)
-            out = subprocess.run(
-                [sys.executable, "-c", _COMPILE], env=env, capture_output=True, text=True,
-                check=True,
-            ).stdout.splitlines()  # fmt: skip
-            values = [float(v) for v in out[0].split()]
-            names = out[1].split("|")
-            cpu = [float(v) for v in out[2].split()]
-            parts = "  ".join(
-                f"{k} {v:.2f} ({c:.2f})" for k, v, c in zip(names, values[2:], cpu, strict=True)
-            )
-            total, worst = sum(values[2:]), max(values[2:])
-            target = 10.0 if label.startswith("empty") else 0.5
-            print(f"  {label:<18} import {values[0]:.2f} ({int(values[1])} compiled)  {parts}")
-            print(
-                f"  {'':<18} all kernels together {total:.2f} s wall ({sum(cpu):.2f} s CPU), "
-                f"target <= {target:g} s: {'met' if total <= target else 'MISSED'}; slowest "
-                f"single kernel {worst:.2f} s: {'met' if worst <= target else 'MISSED'}"
-            )
+    labels = ("empty numba cache", "warm numba cache")
+    shared = tempfile.TemporaryDirectory()  # empty for the first process, warm for the second
+    for label in labels[1:] if quick else labels:
+        # the quick suite measures the checkout's own cache, warmed above
+        env = _env() if quick else _env(NUMBA_CACHE_DIR=shared.name)
+        t_import, compiled, times, cpu = _first_uses(env)
+        parts = "  ".join(
+            f"{k} {v:.2f} ({c:.2f})" for (k, v), c in zip(times.items(), cpu, strict=True)
+        )
+        total = sum(times.values())
+        target = 10.0 if label.startswith("empty") else 0.5
+        print(f"  {label:<18} import {t_import:.2f} ({compiled} compiled)  {parts}")
+        print(
+            f"  {'':<18} all kernels together, one after another in one process {total:.2f} s "
+            f"wall ({sum(cpu):.2f} s CPU), target <= {target:g} s: "
+            f"{'met' if total <= target else 'MISSED'}"
+        )
+        if label.startswith("warm"):
+            worst = max(times.values())
+            verdict = "met" if worst <= target else "MISSED"
+            print(f"  {'':<18} slowest kernel {worst:.2f} s: {verdict}")
+            continue
+        # A kernel used first pays for the compiled functions it shares with the others (above,
+        # the later kernels found them compiled): each alone, in a process of its own.
+        alone = {}
+        for k in KERNEL_LABELS:
+            with tempfile.TemporaryDirectory() as cache:
+                alone[k] = _first_uses(_env(NUMBA_CACHE_DIR=cache), k)[2][k]
+        worst = max(alone, key=alone.__getitem__)
+        print(
+            f"  {'each alone':<18} "
+            + "  ".join(f"{k} {v:.2f}" for k, v in alone.items())
+            + f"\n  {'':<18} slowest alone {worst} {alone[worst]:.2f} s, target <= 10 s: "
+            f"{'met' if alone[worst] <= target else 'MISSED'}"
+        )
+    shared.cleanup()
 
 
 # -- main --------------------------------------------------------------------------------------

@@ -21,6 +21,11 @@ methods); a straight segment between two samples that dips inside (agents passin
 between samples) is resampled the same way, up to three levels deeper. So agents cannot pass
 through each other unseen, which scipy's event on the point distance can miss. The closest
 approach reported is the smallest distance along the straight segments between step ends.
+
+The functions that :func:`dopri5_members` calls once (the stages, the first step, the error
+norm, the meeting test and its location) are inlined by numba (``inline="always"``): each
+compiled level optimises and code-generates again the code it calls, and without them the
+first use of the kernel, alone in a fresh process, took 11.2 s instead of 8.7 s.
 """
 
 from __future__ import annotations
@@ -70,7 +75,7 @@ def _copy(src, dst):  # pragma: no cover - compiled
         d[q] = s[q]
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _stages(y, k, h, sc, cf, bx, by, yn, tmp):  # pragma: no cover - compiled
     """Stages 2-7 of a step h from y with k[0] = f(y): the fifth-order state into yn and
     k[6] = f(yn). States are rows (3, n), k (7, 3, n); tmp is scratch."""
@@ -106,7 +111,7 @@ def _stages(y, k, h, sc, cf, bx, by, yn, tmp):  # pragma: no cover - compiled
     field_ring(sc, yn, cf, bx, by, k[6])
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _error_norm(y, yn, k, h, rtol, atol):  # pragma: no cover - compiled
     """RMS of h sum_j E_j k_j / (atol + rtol max(|y|, |yn|)); inf if anything is not finite."""
     yf, nf = y.reshape(-1), yn.reshape(-1)
@@ -169,7 +174,7 @@ def _sweep(y0, y1, bx, by, extra):  # pragma: no cover - compiled
     return bn, bd, bi, bj
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _may_meet(y0, y1, nu, h, bx, by, thr, extra):  # pragma: no cover - compiled
     """False when no guarded distance can reach thr within the step (see the module notes)."""
     n = y0.shape[1]
@@ -195,7 +200,7 @@ def _may_meet(y0, y1, nu, h, bx, by, thr, extra):  # pragma: no cover - compiled
     return False
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _locate(y, k, h, bx, by, thr2, extra, ya, yb):  # pragma: no cover - compiled
     """Where in the step the guard first fires: (theta, num, den, i, j), theta < 0 if never.
 
@@ -243,7 +248,7 @@ def _locate(y, k, h, bx, by, thr2, extra, ya, yb):  # pragma: no cover - compile
     return lo, sn, sd, si, sj
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _first_step(y, f0, sc, cf, bx, by, t_end, rtol, atol, tmp, f1):  # pragma: no cover - compiled
     """Hairer's heuristic for the first step (scipy's select_initial_step, order 4)."""
     yf, ff, tf = y.reshape(-1), f0.reshape(-1), tmp.reshape(-1)

@@ -25,6 +25,12 @@ number of threads. The order of candidates is that of ``_kernels_small`` (beacon
 (0, 1), beacon 1, ..., pair (n-1, 0), then the extra pairs), and every arithmetic operation
 is the same, so all kernels agree bitwise.
 
+The small functions called from one or two places (``_block``, ``_load_coef``, ``_trig2``,
+``_scan``, ``_combine``, ``_verdict``) are inlined by numba (``inline="always"``): each
+compiled function's module is linked into every caller and optimised and code-generated again
+there, so a level fewer took the first use of the "blocks" kernel, alone in a fresh process,
+from 10.6 s to 5.7 s.
+
 Nothing is allocated per step: the scratch, the state buffers, the tiles' private rows and
 the per-block guard results are allocated once per run (per member).
 """
@@ -137,7 +143,7 @@ def _load(sc, ys, a, cnt, cfk, coefs):  # pragma: no cover - compiled
     _trig2(sc, cnt)
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _load_coef(sc, cfk, cnt):  # pragma: no cover - compiled
     """The first ``cnt`` entries of a block's arranged coefficients cfk (7, _ROW) into P."""
     R = _ROW
@@ -146,7 +152,7 @@ def _load_coef(sc, cfk, cnt):  # pragma: no cover - compiled
             sc[(_P + c) * R + k] = cfk[c, k]
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _trig2(sc, cnt):  # pragma: no cover - compiled
     """T2 = TY = (sin, cos) of the heading of S2, entries 0 .. cnt-1 (whole vector chunks)."""
     R = _ROW
@@ -344,7 +350,7 @@ def _candidates(sc, cnt, bx, by):  # pragma: no cover - compiled
         _cand_chunk(sc, c, bx, by)
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _scan(sc, cnt, a, n, res):  # pragma: no cover - compiled
     """The closest candidate of agents a .. a+cnt-1 (beacon, then the pair), in order: a
     candidate replaces the closest so far if num * bd < bn * den (the first of ties wins)."""
@@ -417,7 +423,7 @@ def _ring_stages(sc, n, bx, by, dt):  # pragma: no cover - compiled
     _wrap(sc, n, np.int64(_S2))
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _block(sc, ys, a, ynews, w, cfb, k, m, n, bx, by, dt, res, guard):  # pragma: no cover
     """One RK4 step of the m first agents of block k of a ring of n (block mode): their state
     from the rows ys (3, .) at a, a+1, ... (mod ys.shape[1]; their successors follow), the new
@@ -462,7 +468,7 @@ def guard_blocks(sc, ys, cfb, bx, by, res, k0, k1):  # pragma: no cover - compil
         _reduce(sc, m, a, n, res[k])
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _combine(res, blocks, ys, ynews, extra, out):  # pragma: no cover - compiled
     """Reduce the block results in block order, then add the pairs of ``extra`` (P, 2).
 
@@ -486,7 +492,7 @@ def _combine(res, blocks, ys, ynews, extra, out):  # pragma: no cover - compiled
     out[0], out[1], out[2], out[3], out[4], out[5] = bn, bd, bi, bj, pos, head
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _verdict(g, thr2, best):  # pragma: no cover - compiled
     """Status of a step from its guard result g; updates best (num, den, i, j) in place.
 

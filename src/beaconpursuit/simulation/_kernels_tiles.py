@@ -8,8 +8,9 @@ once a batch. The guards of a batch's steps are then checked in order (:func:`gu
 The state's transposes between the rows (3, n) and the frames (S, B, n, 3) go over the same
 tiles (:func:`rows_in`, :func:`rows_out`) when the ring is large.
 
-Its compiled functions call ``_kernels_large``'s (none is inlined here): numba's cache does not
-notice an edit there in these, so delete ``simulation/__pycache__`` after editing it.
+Its compiled functions call ``_kernels_large``'s and inline its ``_block`` (numba's
+``inline="always"``): numba's cache does not notice an edit there in these, so delete
+``simulation/__pycache__`` after editing it.
 """
 
 from __future__ import annotations
