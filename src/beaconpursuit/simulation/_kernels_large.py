@@ -26,10 +26,11 @@ number of threads. The order of candidates is that of ``_kernels_small`` (beacon
 is the same, so all kernels agree bitwise.
 
 The small functions called from one or two places (``_block``, ``_load_coef``, ``_trig2``,
-``_scan``, ``_combine``, ``_verdict``) are inlined by numba (``inline="always"``): each
-compiled function's module is linked into every caller and optimised and code-generated again
-there, so a level fewer took the first use of the "blocks" kernel, alone in a fresh process,
-from 10.6 s to 5.7 s.
+``_scan``, ``_combine``, ``_verdict``, ``_ring_stages``, ``_wrap``) are inlined by numba
+(``inline="always"``): each compiled function's module is linked into every caller and
+optimised and code-generated again there, so a level fewer took the first use of the
+"blocks" kernel, alone in a fresh process, from 10.6 s to 5.7 s, and of "member" on a ring
+in one block from 8.1 s to 6.7-7.0 s.
 
 Nothing is allocated per step: the scratch, the state buffers, the tiles' private rows and
 the per-block guard results are allocated once per run (per member).
@@ -312,7 +313,7 @@ def _last(sc, cnt, bx, by, h6):  # pragma: no cover - compiled
         _last_chunk(sc, c, bx, by, h6)
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _wrap(sc, n, s):  # pragma: no cover - compiled
     """Ring mode: the halo entry n of stage state s (S1 or S2) and its trig repeats entry 0."""
     R = _ROW
@@ -408,7 +409,7 @@ def _reduce(sc, cnt, a, n, res):  # pragma: no cover - compiled
         res[0], res[1], res[2], res[3] = wn, wd, min(i, j), max(i, j)
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _ring_stages(sc, n, bx, by, dt):  # pragma: no cover - compiled
     """Ring mode (the whole ring of n agents in one block): the four stages from y to the new
     state in S2, every stage over the n agents, the halo entry n wrapped after each."""
