@@ -198,7 +198,7 @@ def _rk4_blocks(y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads):
     again from its start, as far as the step before (every step is bitwise reproducible).
     With extra guarded pairs (they need the whole ring after every step) a batch is one step.
     The start (state rows, frame 0, the guard of the initial state) and the saved frames go
-    over the same tiles: at n = 10^6 they took 30 ms on one thread, a twentieth of 100 steps.
+    over the same tiles: at n = 10^6 they took 34 ms on the main thread, a twentieth of 100 steps.
     """
     frames, status, stop, agents, dist = out
     n = y0.shape[1]
@@ -232,25 +232,22 @@ def _rk4_blocks(y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads):
         job[0], taken[0] = fn, itertools.count()
         team.round()
 
+    def copy(fn: Callable[[int, int], object], rows: int) -> None:
+        """fn(first agent, end agent) over the ring: on the threads from _SHARED_COPY rows."""
+        if rows < _SHARED_COPY:
+            fn(0, n)
+        else:
+            over_tiles(lambda p, lo, hi: fn(lo * BLOCK, min(hi * BLOCK, n)))
+
     def save(f0: int, f1: int, b: int) -> None:
-        if n * (f1 - f0) < _SHARED_COPY:
-            rows_out(bufs[0], frames, f0, f1, b, 0, n)
-            return
-        over_tiles(
-            lambda p, lo, hi: rows_out(bufs[0], frames, f0, f1, b, lo * BLOCK, min(hi * BLOCK, n))
-        )
+        copy(lambda a0, a1: rows_out(bufs[0], frames, f0, f1, b, a0, a1), n * (f1 - f0))
 
     def member(b: int) -> None:
         folded = folded_coefficients(raw[b, :1] if same[b] else raw[b])
         cfb, (bx, by) = layout(folded, same[b]), (float(beacon[b, 0]), float(beacon[b, 1]))
         best[:] = (np.inf, 1.0, -1.0, -1.0)
         yb, first = y0[b], res[0]
-        if n < _SHARED_COPY:
-            rows_in(yb, bufs[0], frames, b, 0, n)
-        else:
-            over_tiles(
-                lambda p, lo, hi: rows_in(yb, bufs[0], frames, b, lo * BLOCK, min(hi * BLOCK, n))
-            )
+        copy(lambda a0, a1: rows_in(yb, bufs[0], frames, b, a0, a1), n)
         over_tiles(lambda p, lo, hi: guard_blocks(scratch[p], bufs[0], cfb, bx, by, first, lo, hi))
         s = guard_step(res[0, :blocks], bufs[0], bufs[0], extra, thr2, g, best)
         frame, step = 1, 0
