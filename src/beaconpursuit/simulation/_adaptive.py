@@ -38,7 +38,7 @@ import numpy as np
 from ._kernel_math import sweep_min2
 from ._kernels_large import SCRATCH, arrange, field_ring, save_rows
 
-__all__ = ["dopri5_members"]
+__all__ = ["dopri5_members", "workspace"]
 
 _A21 = 1 / 5
 _A31, _A32 = 3 / 40, 9 / 40
@@ -275,6 +275,11 @@ def _first_step(y, f0, sc, cf, bx, by, t_end, rtol, atol, tmp, f1):  # pragma: n
     return min(100 * h0, h1, t_end)
 
 
+def workspace(n: int) -> tuple[np.ndarray, ...]:
+    """A thread's workspace for :func:`dopri5_members` on rings of n agents."""
+    return np.empty((5, 3, n)), np.empty((7, 3, n)), np.empty(SCRATCH), np.empty(n)
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def dopri5_members(
     b0,
@@ -293,29 +298,38 @@ def dopri5_members(
     counts,
     agents,
     dist,
+    rows,
+    k,
+    sc,
+    nu,
 ):  # pragma: no cover - compiled
     """Members b0 .. b1-1 (a thread's share of an ensemble).
 
     y0 (B, n, 3), folded coef (B, n, 7), beacon (B, 2), grid (S,) output times from t0 = 0
     (increasing, grid[0] = 0); writes frames (S, B, n, 3), status (B,), stop_time (B,),
-    counts (B, 3) = (nfev, accepted, rejected), agents (B, 2), dist (B,).
+    counts (B, 3) = (nfev, accepted, rejected), agents (B, 2), dist (B,). The thread's
+    workspace, from :func:`workspace`: state rows (5, 3, n), stages k (7, 3, n), scratch
+    (SCRATCH,), speeds (n,); allocated by the caller, so that numba compiles no allocation
+    here (their overloads were half a second of the first use).
     """
     # The member's loop is written here, not in a callee: every compiled level re-optimises
     # the code it calls, so one level fewer is a second less of cold compile.
     for b in range(b0, b1):
         n = y0.shape[1]
         cf = arrange(coef[b])
-        nu = coef[b][:, 0].copy()
         bx, by = beacon[b, 0], beacon[b, 1]
         thr2 = thr * thr
         t_end = grid[-1]
-        sc = np.zeros(SCRATCH)
-        y = np.ascontiguousarray(y0[b].T)
-        yn = np.empty_like(y)
-        tmp = np.empty_like(y)
-        ya = np.empty_like(y)
-        yb = np.empty_like(y)
-        k = np.zeros((7, 3, n))
+        y, yn, tmp, ya, yb = rows[0], rows[1], rows[2], rows[3], rows[4]
+        kf = k.reshape(-1)
+        for q in range(kf.size):
+            kf[q] = 0.0
+        for q in range(sc.size):
+            sc[q] = 0.0
+        for i in range(n):
+            nu[i] = coef[b, i, 0]
+            for c in range(3):
+                y[c, i] = y0[b, i, c]
         bn, bd, bi, bj = _sweep(y, y, bx, by, extra)
         save_rows(y, n, frames, np.int64(0), b)
         nfev, nacc, nrej = 0, 0, 0

@@ -33,6 +33,7 @@ import numba
 import numpy as np
 
 from ._adaptive import dopri5_members
+from ._adaptive import workspace as dopri5_workspace
 from ._kernel_math import folded_coefficients
 from ._kernels_large import (
     BLOCK,
@@ -305,4 +306,8 @@ def run_dopri5(y0, raw, beacon, grid, rtol, atol, thr, extra, out, threads) -> N
     """Dormand-Prince 5(4); raw coefficients as :func:`run_rk4`; out = (frames, status,
     stop_time, counts (B, 3), agents, dist)."""
     args = (y0, folded_coefficients(raw), beacon, grid, rtol, atol, thr, extra, *out)
-    _over_threads(dopri5_members, y0.shape[0], threads, args)
+
+    def members(b0: int, b1: int, *args: Any) -> None:  # a workspace for each chunk
+        dopri5_members(b0, b1, *args, *dopri5_workspace(y0.shape[1]))
+
+    _over_threads(members, y0.shape[0], threads, args)
