@@ -196,6 +196,42 @@ def test_interrupted_in_process_resumes(reference, tmp_path):
     xr.testing.assert_identical(run.dataset, reference.dataset)
 
 
+def test_ctrl_c_inside_a_chunk_write_lands_after_it(reference, tmp_path, monkeypatch):
+    # A real SIGINT sent while the second chunk's first array is being written: the chunk is
+    # written whole and marked, then the KeyboardInterrupt stops the sweep.
+    from beaconpursuit.files import store as store_mod
+
+    out = tmp_path / "s.zarr"
+    original = store_mod.SweepStore.write_chunk
+    calls = []
+
+    def write_chunk(self, chunk, arrays):
+        calls.append(chunk)
+        if len(calls) == 2:
+            name = next(iter(self._arrays))
+            target = self._arrays[name]
+
+            class Interrupting:  # sends SIGINT to this process in the middle of the write
+                def __setitem__(self, key, value):
+                    os.kill(os.getpid(), signal.SIGINT)
+                    time.sleep(0.05)  # the signal is delivered here, inside the write
+                    target[key] = value
+
+            self._arrays = {**self._arrays, name: Interrupting()}
+        original(self, chunk, arrays)
+
+    monkeypatch.setattr(store_mod.SweepStore, "write_chunk", write_chunk)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec_of(), out)
+    assert len(calls) == 2
+    done = read_sweep_store(out).done
+    assert done.sum() == 2 and done[calls].all()
+    monkeypatch.setattr(store_mod.SweepStore, "write_chunk", original)
+    run = run_sweep(spec_of(), out, resume=True)
+    assert run.chunks_skipped == 2
+    xr.testing.assert_identical(run.dataset, reference.dataset)
+
+
 KILLABLE = """
 import sys, time
 from beaconpursuit.files._sweep import load_sweep

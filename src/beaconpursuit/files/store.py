@@ -27,6 +27,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import types
 from collections.abc import Mapping
 from os import PathLike
@@ -427,14 +428,40 @@ class SweepStore:
                     f"got {value.shape}"
                 )
             values[name] = value
-        for name, value in values.items():
-            self._arrays[name][ps, rs] = value
-        # The mark goes last: a chunk interrupted before this line is simply computed again.
-        self._done[chunk] = True
+        with _interrupt_after():
+            for name, value in values.items():
+                self._arrays[name][ps, rs] = value
+            # The mark goes last: a chunk stopped before this line is simply computed again.
+            self._done[chunk] = True
 
     def read(self) -> StoredSweep:
         """Everything in the store (see :class:`StoredSweep`)."""
         return read_sweep_store(self.path)
+
+
+@contextlib.contextmanager
+def _interrupt_after() -> Any:
+    """Ctrl-C (SIGINT) within the block takes effect at its end, in the main thread.
+
+    zarr writes through asyncio: a KeyboardInterrupt inside a write left its coroutines never
+    awaited (warnings on stderr as the process exits) and the chunk written but not marked.
+    Elsewhere (another thread, no signal handling) the block runs as it is.
+    """
+    got: list[int] = []
+    try:
+        previous = signal.signal(signal.SIGINT, lambda signum, frame: got.append(signum))
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if got:
+            if callable(previous):
+                previous(signal.SIGINT, None)  # Python's own handler raises KeyboardInterrupt
+            elif previous != signal.SIG_IGN:
+                raise KeyboardInterrupt
 
 
 def _json_attr(value: Any) -> Any:
