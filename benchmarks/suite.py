@@ -26,6 +26,7 @@ import importlib.util
 import json
 import os
 import platform
+import shutil
 import statistics
 import subprocess
 import sys
@@ -562,6 +563,38 @@ def compile_times(quick: bool) -> None:
             f"{'met' if alone[worst] <= target else 'MISSED'}"
         )
     shared.cleanup()
+    if not quick:
+        installed_wheel()
+
+
+_NO_CACHE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc")
+
+
+def installed_wheel() -> None:
+    """First uses as after ``pip install``: the wheel's build hook (``hatch_build.py``) compiles
+    the kernels on a copy of the package (``_precompile --build``), and the wheel carries
+    numba's cache files; here a second copy with new modification times stands for the
+    installed package."""
+    with tempfile.TemporaryDirectory() as tmp:
+        built, installed = Path(tmp, "built"), Path(tmp, "installed")
+        shutil.copytree(ROOT / "src" / "beaconpursuit", built / "beaconpursuit", ignore=_NO_CACHE)
+        env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+        t = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "beaconpursuit.simulation._precompile", "--build"],
+            env={**env, "PYTHONPATH": str(built)}, cwd=built, check=True, capture_output=True,
+        )  # fmt: skip
+        build = time.perf_counter() - t
+        shutil.copytree(built, installed, copy_function=shutil.copy)  # new mtimes, as pip's
+        t_import, compiled, times, _ = _first_uses({**env, "PYTHONPATH": str(installed)})
+    total = sum(times.values())
+    parts = "  ".join(f"{k} {v:.2f}" for k, v in times.items())
+    print(
+        f"  {'after pip install':<18} import {t_import:.2f} ({compiled} compiled)  {parts}\n"
+        f"  {'':<18} all kernels together {total:.2f} s, target <= 10 s: "
+        f"{'met' if total <= 10.0 else 'MISSED'} (the wheel's build compiled them in "
+        f"{build:.1f} s wall)"
+    )
 
 
 # -- main --------------------------------------------------------------------------------------

@@ -62,6 +62,9 @@ __all__ = [
     "MEMBER_SPEED",
     "choose_kernel",
     "default_threads",
+    "dopri5_outputs",
+    "inputs",
+    "rk4_outputs",
     "run_dopri5",
     "run_rk4",
 ]
@@ -81,6 +84,45 @@ n = 16..1600 ensembles on the 2-core development machine: 0.68-0.85)."""
 BLOCKS_MIN_N = 20_000
 """From this ring size a run too small an ensemble to occupy the threads shares its ring's
 tiles among them ("blocks"); below it, threads cost more than they bring."""
+
+
+def inputs(states0: Any, coef: Any, beacon: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """States (B, n, 3), ``kernel_coefficients`` (B, n, 9) and beacons (B, 2) as the kernels
+    take them: float64, the states and beacons C-contiguous and writable.
+
+    A read-only array (a ``Trajectory``'s frames, a broadcast beacon) is a numba type of its
+    own, so it would compile every kernel a second time, and miss the cache that ``pip
+    install`` ships (``_precompile``): it is copied. The coefficients are folded per kernel.
+    """
+    y0 = np.require(states0, np.float64, ("C", "W"))
+    return y0, np.asarray(coef, dtype=np.float64), np.require(beacon, np.float64, ("C", "W"))
+
+
+def rk4_outputs(frames: int, size: int, n: int) -> tuple[np.ndarray, ...]:
+    """What :func:`run_rk4` fills for B = ``size`` members: frames (S, B, n, 3), status,
+    stop step, agents (B, 2) and closest approach."""
+    B = size
+    return (
+        np.empty((frames, B, n, 3)),
+        np.empty(B, np.int64),
+        np.empty(B, np.int64),
+        np.empty((B, 2), np.int64),
+        np.empty(B),
+    )
+
+
+def dopri5_outputs(frames: int, size: int, n: int) -> tuple[np.ndarray, ...]:
+    """What :func:`run_dopri5` fills: frames (S, B, n, 3), status, stop time, counters
+    (B, 3), agents (B, 2) and closest approach."""
+    B = size
+    return (
+        np.empty((frames, B, n, 3)),
+        np.empty(B, np.int64),
+        np.empty(B),
+        np.empty((B, 3), np.int64),
+        np.empty((B, 2), np.int64),
+        np.empty(B),
+    )
 
 
 def default_threads() -> int:

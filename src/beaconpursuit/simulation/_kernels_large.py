@@ -191,8 +191,9 @@ def uniform(coef) -> np.ndarray:
         return (bits == bits[:, :1]).all(axis=(1, 2))
     # a large ring compiled, a chunk of rows at a time: no table of booleans as large as its
     # own (numpy's chunks took 13 ms at n = 10^6, two steps' time; this takes 4 ms), and a
-    # mixed ring stops at its first differing chunk
-    return _same_rows(bits)
+    # mixed ring stops at its first differing chunk; a read-only table is a numba type of its
+    # own (a second compile, and a miss of the cache that `pip install` ships)
+    return _same_rows(bits if bits.flags.writeable else bits.copy())
 
 
 _UNIFORM_ROWS = 4096

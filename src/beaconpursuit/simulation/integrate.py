@@ -200,16 +200,6 @@ class RawBatch:
     stats: Mapping[str, npt.NDArray[np.int64]] = dataclasses.field(default_factory=dict)
 
 
-def _inputs(
-    states0: npt.ArrayLike, coef: npt.ArrayLike, beacon: npt.ArrayLike
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """States, ``kernel_coefficients`` (B, n, 9) as float64 (folded by the engine, per kernel)
-    and beacons."""
-    y0 = np.ascontiguousarray(states0, dtype=np.float64)
-    raw = np.asarray(coef, dtype=np.float64)
-    return y0, raw, np.ascontiguousarray(beacon, dtype=np.float64)
-
-
 def rk4_batch(
     states0: npt.ArrayLike,
     coef: npt.ArrayLike,
@@ -257,16 +247,14 @@ def rk4_batch(
     """
     kernel = check_kernel("rk4", kernel)
     nthreads = _check_threads(threads)
-    y0, raw, bc = _inputs(states0, coef, beacon)
+    y0, raw, bc = _engine.inputs(states0, coef, beacon)
     B, n = y0.shape[0], y0.shape[1]
     if kernel == "auto":
         kernel = _engine.choose_kernel("rk4", B, n, nthreads)
     steps = saved_steps(int(n_steps), int(save_every))
-    frames = np.empty((steps.size, B, n, 3))
-    status, stop, dist = np.empty(B, np.int64), np.empty(B, np.int64), np.empty(B)
-    agents = np.empty((B, 2), dtype=np.int64)
+    out = _engine.rk4_outputs(steps.size, B, n)
+    frames, status, stop, agents, dist = out
     eps = float(collision_distance)
-    out = (frames, status, stop, agents, dist)
     extra = _extra_pairs(n, collision_pairs)
     _engine.run_rk4(
         kernel, y0, raw, bc, float(dt), int(n_steps), int(save_every), eps * eps, extra, out,
@@ -315,15 +303,12 @@ def dopri5_batch(
     """
     check_kernel("dopri5", kernel)
     nthreads = _check_threads(threads)
-    y0, raw, bc = _inputs(states0, coef, beacon)
+    y0, raw, bc = _engine.inputs(states0, coef, beacon)
     B, n = y0.shape[0], y0.shape[1]
     steps = saved_steps(int(n_steps), int(save_every))
     grid = steps * float(dt)
-    frames = np.empty((steps.size, B, n, 3))
-    status, stop_time, dist = np.empty(B, np.int64), np.empty(B), np.empty(B)
-    counts = np.empty((B, 3), dtype=np.int64)
-    agents = np.empty((B, 2), dtype=np.int64)
-    out = (frames, status, stop_time, counts, agents, dist)
+    out = _engine.dopri5_outputs(steps.size, B, n)
+    frames, status, stop_time, counts, agents, dist = out
     extra = _extra_pairs(n, collision_pairs)
     _engine.run_dopri5(
         y0, raw, bc, grid, float(rtol), float(atol), float(collision_distance), extra, out,
