@@ -9,6 +9,7 @@ from __future__ import annotations
 import ast
 import inspect
 import json
+import math
 import subprocess
 import sys
 import textwrap
@@ -218,6 +219,35 @@ def test_fma_rounds_once():
     e = 2.0**-30
     assert one(1.0 + e, 1.0 - e, -1.0) == -(e**2)
     assert (1.0 + e) * (1.0 - e) - 1.0 == 0.0
+
+
+@numba.njit
+def _sincos_many(h, s, c):
+    for i in range(h.size):
+        s[i], c[i] = _kernel_math.sincos(h[i])
+
+
+@pytest.mark.parametrize(("limit", "ulps"), [(1.0, 1), (1e3, 1), (1e6, 2)])
+def test_sincos_is_within_its_ulps_of_libm(limit, ulps):
+    """The kernels' sine and cosine (fused multiply-adds, no libm) against libm's: within 1 ulp
+    for |h| < 1e3 and 2 ulp up to 1e6, as its docstring says. Next to a multiple of pi/2 the
+    result is about 1e-16 and the reduction's pi/2 (three pieces, 119 bits) leaves an
+    absolute error of up to 4e-31 there, 7-10 of those tiny results' ulps."""
+    rng = np.random.default_rng(11)
+    edges = np.arange(-8, 9) * (np.pi / 4)
+    h = np.concatenate([rng.uniform(-limit, limit, 20_000), edges, np.nextafter(edges, 10.0)])
+    s, c = np.empty_like(h), np.empty_like(h)
+    _sincos_many(h, s, c)
+    for got, f in ((s, math.sin), (c, math.cos)):
+        want = np.array([f(x) for x in h])
+        err = np.abs(got - want)
+        tiny = np.abs(want) < 1e-12
+        ulp = np.array([math.ulp(x) for x in want])
+        assert (err[~tiny] / ulp[~tiny]).max() <= ulps, f.__name__
+        assert err[tiny].max(initial=0.0) <= 1e-30, f.__name__
+    # exact where libm is exact
+    _sincos_many(np.zeros(1), s[:1], c[:1])
+    assert (s[0], c[0]) == (0.0, 1.0)
 
 
 def test_operation_counts_match_the_source():

@@ -5,13 +5,16 @@ their innermost loop (over members in ``_kernels_small``, over agents in ``_kern
 vectorise: LLVM if-converts the selects and turns the loop into SIMD code. Nothing here calls
 libm, and no fast-math flag is set, so every kernel evaluates the same IEEE operations in the
 same order: the kernels agree bitwise with each other, whatever the vector width or the layout.
-Products that feed a sum in the field and the turns are explicit :func:`fma` calls, for the
+Products that feed a sum (in the field, the turns, the sine and cosine and the swept distances)
+are explicit :func:`fma` calls, for the
 same reason.
 
 * :func:`sincos` - sine and cosine of a heading, fdlibm-style (Cody-Waite reduction by pi/2
-  in three parts, minimax polynomials on [-pi/4, pi/4]); within 1 ulp of glibc for
-  |h| < 1e3 rad and 2 ulp up to 1e6 rad; beyond 2^20 pi/2 (1.6e6 rad) the reduction loses
-  bits (1e-8 absolute at 1e8 rad).
+  in three parts, minimax polynomials on [-pi/4, pi/4], fused multiply-adds); within 1 ulp of
+  glibc for |h| < 1e3 rad and 2 ulp up to 1e6 rad, except next to a multiple of pi/2, where
+  the result is about 1e-16 and the absolute error up to 4e-31 (7-10 of its ulps: the three
+  pieces of pi/2 hold 119 bits); beyond 2^20 pi/2 (1.6e6 rad) the reduction loses bits
+  (1e-8 absolute at 1e8 rad).
 * :func:`agent_rate` - the closed-loop field of one agent, `Explicit_MODEL` with
   `u_i_top_level` written in the form `u_i_shape` with the folded coefficients of
   :func:`folded_coefficients`.
@@ -137,18 +140,22 @@ _C6 = -1.13596475577881948265e-11
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def sincos(h):  # pragma: no cover - compiled
     """(sin h, cos h) without libm: vectorisable, the same bits in scalar and SIMD code."""
-    q = (h * _TWO_OVER_PI + _ROUND) - _ROUND
-    r = ((h - q * _PIO2_1) - q * _PIO2_2) - q * _PIO2_3
+    # Products that feed a sum are fused multiply-adds (:func:`fma`): a third fewer
+    # instructions than separate products and sums, each rounded once.
+    q = fma(h, _TWO_OVER_PI, _ROUND) - _ROUND
+    # q times the first two pieces is exact, so the first two fmas round as the subtractions
+    # did; the third keeps q * pio2_3 unrounded
+    r = fma(-q, _PIO2_3, fma(-q, _PIO2_2, fma(-q, _PIO2_1, h)))
     # q mod 4, exactly, in {0, 1, 2, 3}: q / 4 - 3/8 is never a tie, so rounding is floor
-    quad = q - 4.0 * (((q * 0.25 - 0.375) + _ROUND) - _ROUND)
+    quad = fma(-4.0, (fma(q, 0.25, -0.375) + _ROUND) - _ROUND, q)
     z = r * r
     w = z * z
-    ps = _S2 + z * (_S3 + z * _S4) + z * w * (_S5 + z * _S6)
-    sr = r + z * r * (_S1 + z * ps)
-    pc = z * (_C1 + z * (_C2 + z * _C3)) + w * w * (_C4 + z * (_C5 + z * _C6))
+    ps = fma(z * w, fma(z, _S6, _S5), fma(z, fma(z, _S4, _S3), _S2))
+    sr = fma(z * r, fma(z, ps, _S1), r)
+    pc = fma(w * w, fma(z, fma(z, _C6, _C5), _C4), z * fma(z, fma(z, _C3, _C2), _C1))
     hz = 0.5 * z
     one_hz = 1.0 - hz
-    cr = one_hz + (((1.0 - one_hz) - hz) + z * pc)
+    cr = one_hz + fma(z, pc, (1.0 - one_hz) - hz)
     odd = (quad == 1.0) | (quad == 3.0)
     s = select(odd, cr, sr)
     c = select(odd, sr, cr)
@@ -217,11 +224,11 @@ def sweep_min2(ax0, ay0, ax1, ay1):  # pragma: no cover - compiled
     """
     ex = ax1 - ax0
     ey = ay1 - ay0
-    ee = ex * ex + ey * ey
-    t = -(ax0 * ex + ay0 * ey)
-    n0 = ax0 * ax0 + ay0 * ay0
-    n1 = ax1 * ax1 + ay1 * ay1
-    cross = ax0 * ay1 - ay0 * ax1
+    ee = fma(ex, ex, ey * ey)
+    t = -fma(ax0, ex, ay0 * ey)
+    n0 = fma(ax0, ax0, ay0 * ay0)
+    n1 = fma(ax1, ax1, ay1 * ay1)
+    cross = fma(-ay0, ax1, ax0 * ay1)
     inside = (t > 0.0) & (t < ee)
     num = select(inside, cross * cross, select(t <= 0.0, n0, n1))
     den = select(inside, ee, 1.0)
