@@ -581,7 +581,7 @@ def installed_wheel() -> None:
         env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
         t = time.perf_counter()
         subprocess.run(
-            [sys.executable, "-m", "beaconpursuit.simulation._precompile", "--build"],
+            [sys.executable, "-m", "beaconpursuit.cli._precompile", "--build"],
             env={**env, "PYTHONPATH": str(built)}, cwd=built, check=True, capture_output=True,
         )  # fmt: skip
         build = time.perf_counter() - t

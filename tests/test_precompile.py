@@ -1,4 +1,4 @@
-"""The compiled kernels that the wheel carries (numba's cache, ``simulation/_precompile.py``).
+"""The compiled kernels that the wheel carries (numba's cache, ``cli/_precompile.py``).
 
 ``hatch_build.py`` compiles the kernels on a copy of the package when the wheel is built, and
 the wheel carries numba's cache files: after ``pip install`` a kernel's first use loads it.
@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 import beaconpursuit
+from beaconpursuit.cli._precompile import compiled_twice
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation import _engine
 from beaconpursuit.simulation import _kernels_large as kl
@@ -42,6 +43,17 @@ ENTRIES = (
     "simulation._adaptive.dopri5_members",
     "system.dynamics.member_field",
     "system.dynamics.field_batch",
+    "theory._stability_kernels.margin_kernel",
+    "theory._stability_kernels.margin_serial",
+    "theory._stability_kernels.conditions_kernel",
+    "theory._stability_kernels.conditions_serial",
+    "theory._stability_kernels.margin_scalar",
+    "theory._stability_kernels.cubic_roots_batch",
+    "theory._pure_shape_flow._reduced_batch_kernel",
+    "simulation._classify_signals._window",
+    "simulation._classify_signals._settle",
+    "simulation._classify_signals._min_pairs",
+    "simulation._classify_signals._periods",
 )
 
 # The public API's first uses in a fresh process; then, per compiled function, how many
@@ -71,6 +83,26 @@ _FIRST_USES = textwrap.dedent(
     for method in ("rk4", "dopri5", "dop853"):
         simulate(p, y0[0], (0.0, 0.05), dt=0.01, method=method)
     full_rhs(0.0, y0, p)
+    # the theory and the classifier
+    from beaconpursuit.simulation.classify import classify, classify_batch
+    from beaconpursuit.simulation.simulate import simulate_batch
+    from beaconpursuit.theory.design import design_orbit
+    from beaconpursuit.theory.equilibria import leftmost_equilibria
+    from beaconpursuit.theory.pure_shape import figure5_params, reduced_outcomes
+    from beaconpursuit.theory.stability import stability_map, stability_report
+    for size, margin in ((8, True), (70, True), (8, False), (70, False)):
+        axis = np.linspace(-3.0, 3.0, size)
+        stability_map(("alpha", axis), ("alpha0", axis), n=4, m=1, lam=0.5, margin=margin)
+    stability_report(p, m=1)
+    design_orbit(5, 3.0)
+    reduced_outcomes([figure5_params()] * 3, 2, (3.0, 0.5), s_final=2.0)
+    q = PursuitParams.from_common(3, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
+    y_eq = leftmost_equilibria(q)[0].place(q.beacon)
+    classify(simulate(q, y_eq, 5.0, dt=0.05))
+    classify_batch(simulate_batch(q, np.stack([y_eq] * 3), 5.0, dt=0.05))
+    from beaconpursuit.simulation.initial import random_state
+    moving = np.stack([random_state(3, seed=s, radius=3.0) for s in range(3)])
+    classify_batch(simulate_batch(q, moving, 5.0, dt=0.05))  # not settled: their periods
     stats = {}
     for name, module in list(sys.modules.items()):
         if name.startswith("beaconpursuit"):
@@ -110,7 +142,7 @@ def test_a_copy_installed_elsewhere_loads_every_kernel_the_public_api_uses(tmp_p
     shutil.copytree(SOURCE, built / "beaconpursuit", ignore=shutil.ignore_patterns(
         "__pycache__", "*.pyc", "*.nbi", "*.nbc"))  # fmt: skip
     done = subprocess.run(
-        [sys.executable, "-m", "beaconpursuit.simulation._precompile", "--build"],
+        [sys.executable, "-m", "beaconpursuit.cli._precompile", "--build"],
         env=_env(built), cwd=built, capture_output=True, text=True, timeout=1200,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
@@ -146,6 +178,16 @@ def test_without_the_cache_the_same_first_uses_compile(tmp_path):
         check=True, timeout=600,
     )  # fmt: skip
     assert int(done.stdout.split()[-1]) == 1
+
+
+def test_build_refuses_parts_that_compile_the_same_function():
+    """Two processes writing one function's cache index would lose one's entries: ``--build``
+    fails when two of its parts compiled the same function (each part's last line names what
+    it compiled)."""
+    outs = ["lanes 1.0 s\ncompiled a.f a.g\n", "blocks 2.0 s\ncompiled b.h\n", "compiled a.g b.h\n"]
+    assert compiled_twice(outs) == ["a.g", "b.h"]
+    assert compiled_twice(outs[:2]) == []
+    assert compiled_twice(["compiled\n", "compiled a.f\n", ""]) == []
 
 
 def _installed_from_wheel() -> metadata.Distribution | None:

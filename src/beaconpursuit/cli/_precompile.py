@@ -1,12 +1,13 @@
 r"""The first use of every compiled kernel, for the cache that the wheel ships (private).
 
-``python -m beaconpursuit.simulation._precompile [LABEL ...]`` makes the first call of the
+``python -m beaconpursuit.cli._precompile [LABEL ...]`` makes the first call of the
 kernels named (all of :data:`CASES` by default) through the engine's own entry points, with
 the argument types of the public API (``integrate.rk4_batch`` and ``dopri5_batch`` build their
 arguments with the same ``_engine`` helpers; ``system.dynamics.full_rhs`` and the scipy
 methods' ``member_field``), and prints each one's seconds. With ``--build`` it runs them in
-processes of its own, :data:`PARTS`, in parallel, then all of them again in one process, which
-then must find every kernel compiled (it exits 1 if one was not).
+processes of its own, :data:`PARTS`, in parallel (it exits 1 if two of them compiled the same
+function), then all of them again in one process, which then must find every kernel compiled
+(it exits 1 if one was not).
 
 The wheel's build hook (``hatch_build.py``) runs ``--build`` on a copy of the package, and the
 wheel carries numba's cache files (``__pycache__/*.nbi``, ``*.nbc``) beside the sources, so
@@ -17,8 +18,13 @@ Python version, and by the CPU: a wheel installed elsewhere, or with another num
 entry and compiles on first use as before, and so does a run with ``NUMBA_CACHE_DIR`` set
 (numba then looks there only).
 
-Only numpy, numba and the standard library are imported (besides this package's light
-modules), so that the build environment needs nothing else.
+Besides the engine, the first uses cover the compiled parts of the theory (the closed-form
+stability margin and conditions, serial and parallel, the factored spectrum, the orbit
+design, the reduced flow on the pure-shape manifolds) and of the classifier's signals: the
+module lives with the command line, the one wing that may import both theory and simulation
+(DESIGN.md); ``cli/__init__`` does not import it, so ``beaconpursuit --help`` never loads
+numpy for it. The build hook's environment installs numpy, scipy, numba and click (which
+``beaconpursuit.cli`` imports).
 """
 
 from __future__ import annotations
@@ -31,9 +37,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["CASES", "PARTS", "first_use", "main"]
+__all__ = ["CASES", "PARTS", "compiled_twice", "first_use", "main"]
 
-_MODULE = "beaconpursuit.simulation._precompile"  # as run with -m (its __name__ is "__main__")
+_MODULE = "beaconpursuit.cli._precompile"  # as run with -m (its __name__ is "__main__")
 
 CASES: dict[str, tuple[int, int, str]] = {
     # label: (agents n, members B, what runs)
@@ -45,16 +51,22 @@ CASES: dict[str, tuple[int, int, str]] = {
     "dopri5": (4, 1, "dopri5"),
     # one state and a batch: a broadcast table of one member is C-contiguous, of more not
     "field": (4, 2, "field"),
+    # the compiled parts of the theory and of the classifier (scipy: a build dependency)
+    "theory": (4, 1, "theory"),
+    "classify": (4, 3, "classify"),
 }
 """The first uses, by label."""
 
 PARTS: tuple[tuple[str, ...], ...] = (
-    ("lanes", "field"),
+    ("lanes", "field", "classify"),
     ("member ring", "member blocks", "blocks", "dopri5"),
+    ("theory",),
 )
-"""Labels compiled in one process each by ``--build``. The parts share no compiled function
-(the lanes kernel's and the field's helpers are inlined by numba), so that no two processes
-write the cache index of the same function."""
+"""Labels compiled in one process each by ``--build`` (about 15-20 s each on the development
+machine). The parts share no compiled function (the lanes kernel's and the field's helpers are
+inlined by numba; "classify" runs its batch on the lanes kernel), so that no two processes
+write the cache index of the same function: ``--build`` checks that the sets of functions
+they compiled are disjoint."""
 
 
 def _ring(n: int, radius: float) -> np.ndarray:
@@ -66,8 +78,8 @@ def _ring(n: int, radius: float) -> np.ndarray:
 def first_use(label: str) -> float:
     """The first call of the kernel ``label`` (a key of :data:`CASES`); its seconds."""
     from ..params import PursuitParams
+    from ..simulation import _engine
     from ..system.dynamics import full_rhs, kernel_coefficients, member_field
-    from . import _engine
 
     n, B, what = CASES[label]
     p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5)
@@ -78,7 +90,11 @@ def first_use(label: str) -> float:
     extra = np.zeros((0, 2), dtype=np.int64)
     steps = np.array([0, 1, 2], dtype=np.int64)
     start = time.perf_counter()
-    if what == "field":
+    if what == "theory":
+        _theory(p)
+    elif what == "classify":
+        _classify(p, y0)
+    elif what == "field":
         full_rhs(0.0, y0[0], p)
         full_rhs(0.0, y0, p)
         member_field(y0[0].copy(), kernel_coefficients(p), 0.0, 0.0, np.empty((n, 2)),
@@ -96,15 +112,65 @@ def first_use(label: str) -> float:
     return time.perf_counter() - start
 
 
+def _theory(p) -> None:
+    """The public API's first calls of the theory's compiled functions."""
+    from ..theory import _stability_kernels as kern
+    from ..theory.design import design_orbit
+    from ..theory.pure_shape import figure5_params, reduced_outcomes
+    from ..theory.stability import stability_margin, stability_report, theorem_holds
+
+    for size in (3, kern.PARALLEL_MIN):  # the serial and the parallel kernels
+        alpha = np.linspace(-3.0, 3.0, size)
+        stability_margin(0.5, 1.0, alpha, 0.7, 1, 4)
+        theorem_holds(0.5, alpha, 0.7, 1, 4)
+    stability_report(p, m=1)  # the factored spectrum
+    design_orbit(4, 2.0)
+    q = figure5_params()
+    reduced_outcomes([q, q], 2, (3.0, 0.5), s_final=1.0)
+
+
+def _classify(p, y0: np.ndarray) -> None:
+    """The public API's first calls of the classifier's compiled signals."""
+    from ..simulation import _classify_signals as sig
+    from ..simulation.classify import classify_batch
+    from ..simulation.simulate import simulate_batch
+
+    batch = simulate_batch(p, y0, 0.05, dt=0.01, kernel="lanes")
+    classify_batch(batch)
+    # the signals that this batch does not reach (its members do not settle in 5 steps)
+    st, bc = batch.states, np.stack([p.beacon] * y0.shape[0])
+    members = np.arange(y0.shape[0], dtype=np.int64)
+    sig.settle_index(st, bc, members, np.ones(members.size), 1e-3)
+    sig.period_of(st, bc, members, 0.01)
+
+
 def _dispatchers() -> list:
     """Every compiled dispatcher of this package that the process has loaded."""
     from numba.core.registry import CPUDispatcher
 
-    found = []
+    found = {}
     for name, module in list(sys.modules.items()):
         if name.startswith("beaconpursuit"):
-            found += [obj for obj in vars(module).values() if isinstance(obj, CPUDispatcher)]
-    return found
+            for obj in vars(module).values():
+                if isinstance(obj, CPUDispatcher):
+                    found[id(obj)] = obj
+    return list(found.values())
+
+
+def _compiled() -> list[str]:
+    """The names of this package's compiled functions that missed the cache in this process."""
+    return sorted(
+        f"{d.py_func.__module__}.{d.py_func.__qualname__}"
+        for d in _dispatchers()
+        if sum(d.stats.cache_misses.values())
+    )
+
+
+def compiled_twice(outs: Sequence[str]) -> list[str]:
+    """The functions that more than one part compiled, from the parts' outputs (their last
+    lines: "compiled" and the names)."""
+    names = [set(out.splitlines()[-1].split()[1:]) if out.strip() else set() for out in outs]
+    return sorted({f for i, a in enumerate(names) for b in names[i + 1 :] for f in a & b})
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -114,13 +180,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         start = time.perf_counter()
         command = [sys.executable, "-m", _MODULE]
         procs = [
-            subprocess.Popen([*command, *part], stdout=subprocess.PIPE, text=True) for part in PARTS
+            subprocess.Popen([*command, "--part", *part], stdout=subprocess.PIPE, text=True)
+            for part in PARTS
         ]
         outs = [proc.communicate()[0] for proc in procs]
         if any(proc.returncode != 0 for proc in procs):
             print("a first use failed:\n" + "".join(outs), file=sys.stderr)
             return 1
         compiled = time.perf_counter() - start
+        shared = compiled_twice(outs)
+        outs = ["".join(out.splitlines(keepends=True)[:-1]) for out in outs]
+        if shared:
+            print(f"compiled by two parts: {', '.join(shared)}", file=sys.stderr)
+            return 1
         # all again in one process: every kernel must load from the cache now
         times = {label: first_use(label) for label in CASES}
         missed = sum(sum(d.stats.cache_misses.values()) for d in _dispatchers())
@@ -130,13 +202,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"in {sum(times.values()):.2f} s, {missed} compiled again"
         )
         return 0 if missed == 0 else 1
-    labels = args or list(CASES)
+    part = args[:1] == ["--part"]  # and a last line: "compiled" and the functions' names
+    labels = args[part:] or list(CASES)
     unknown = [a for a in labels if a not in CASES]
     if unknown:
         print(f"unknown kernel {unknown[0]!r}; one of {', '.join(CASES)}", file=sys.stderr)
         return 2
     for label in labels:
         print(f"{label} {first_use(label):.2f} s")
+    if part:
+        print(" ".join(["compiled", *_compiled()]))
     return 0
 
 
