@@ -18,7 +18,8 @@ calls :func:`main`). It prints
    and then warm numba cache; ``import beaconpursuit`` must compile nothing).
 
 Rates are medians of repeats; ``spread`` is (max - min) / median of the repeats.
-``--quick`` runs smaller problems (about a minute); the full suite takes a few minutes.
+``--quick`` runs smaller problems (about 10 s once the kernels are compiled); the full suite
+takes about 2-3 minutes.
 """
 
 import argparse
@@ -48,7 +49,7 @@ if str(ROOT / "src") not in sys.path:  # a source checkout without an installed 
 from beaconpursuit.params import PursuitParams  # noqa: E402
 from beaconpursuit.simulation import _kernel_math  # noqa: E402
 from beaconpursuit.simulation.initial import random_state, ring_state  # noqa: E402
-from beaconpursuit.simulation.integrate import dopri5_batch, rk4_batch  # noqa: E402
+from beaconpursuit.simulation.integrate import choose_kernel, dopri5_batch, rk4_batch  # noqa: E402
 from beaconpursuit.simulation.simulate import simulate  # noqa: E402
 from beaconpursuit.system.dynamics import kernel_coefficients, member_field  # noqa: E402
 
@@ -178,26 +179,10 @@ class CpuShare:
 
 # -- operation counts --------------------------------------------------------------------------
 def agent_step_counts() -> dict[str, int]:
-    """Operations of one RK4 agent-step in the compiled kernels (the lifted RK4).
-
-    Four field evaluations (`agent_rate`); one sine and cosine of the new heading and three
-    turns of the heading vector (`turn`); the other stage updates (stages 1-3: y + h k of the
-    position, 2 components, the stage heading is never formed; 2 and 3: acc + 2 k, 3
-    components; 4: y + h/6 (acc + k), 3 components: 4 + 10 + 10 + 9 = 33 flops); the guard
-    (two swept distances and two fraction compares, 2 multiplications each).
-    """
-    f = _kernel_math.FLOPS
-    law = 4 * f["agent_rate"]["flops"] + 33
-    trig = f["sincos"]["flops"] + 3 * f["turn"]["flops"]
-    guard = 2 * f["sweep_min2"]["flops"] + 4
-    return {
-        "law_rk4": law,
-        "trig": trig,
-        "guard": guard,
-        "flops": law + trig + guard,
-        "sqrt": 4 * f["agent_rate"]["sqrt"],
-        "div": 4 * f["agent_rate"]["div"],
-    }
+    """Operations of one RK4 agent-step in the compiled kernels (the lifted RK4):
+    ``_kernel_math.agent_step_counts`` (the helpers' counts, checked against their source, and
+    how many calls and own flops a step has, checked against the lanes kernel's source)."""
+    return _kernel_math.agent_step_counts()
 
 
 # Bytes an agent-step of the "member" kernel (one step at a time) moves when the ring is not
@@ -324,15 +309,9 @@ def ensemble(ref, quick: bool, lim: float) -> list[Row]:
             ),
             reps if kernel == "auto" else 1 + reps // 2,
         )
-        rows.append(
-            Row(
-                work,
-                "lanes" if kernel == "auto" else kernel,
-                B * 10 * steps / wall,
-                spread,
-                limit=lim,
-            )
-        )
+        # the kernel that "auto" ran, as rk4_batch chooses it
+        label = choose_kernel("rk4", B, 10) if kernel == "auto" else kernel
+        rows.append(Row(work, label, B * 10 * steps / wall, spread, limit=lim))
     per_run = B / (B * 10 * steps / rows[0].rate)  # runs per second
     ref_steps = 10 if quick else 20
     wall, spread = timed(lambda: ref.rk4(y0, FIG2, DT, ref_steps, save_every=ref_steps), 3)
@@ -350,9 +329,10 @@ def ensemble(ref, quick: bool, lim: float) -> list[Row]:
         f"tests/reference.py {1e3 / scipy_np_runs:.1f} ms = {per_run / scipy_np_runs:.0f}x "
         f"(target 1000x: {verdict}), with the compiled field {1e3 / scipy_runs:.1f} ms = "
         f"{per_run / scipy_runs:.0f}x\n  {'':<38} numpy reference {numpy_rate:.3e} "
-        f"agent-steps/s ({ref_steps} steps) = {rows[0].ratio:.1f}x (target 20x)"
+        f"agent-steps/s ({ref_steps} steps) = {rows[0].ratio:.1f}x (target 20x: "
+        f"{'met' if rows[0].ratio >= 20 else 'MISSED'})"
     )
-    rows[1].baseline, rows[1].ratio = "lanes", rows[1].rate / rows[0].rate
+    rows[1].baseline, rows[1].ratio = rows[0].kernel, rows[1].rate / rows[0].rate
     return rows
 
 
@@ -413,12 +393,13 @@ def single_large(quick: bool, lim: float, lim_mem: float) -> list[Row]:
             # of another tenant of the machine
             wall, spread = timed(call, 5 if kernel == "auto" else 3)
             rate = n * steps / wall
-            row = Row(f"single run n={n:,}", "blocks" if kernel == "auto" else kernel, rate, spread)
+            label = choose_kernel("rk4", 1, n) if kernel == "auto" else kernel
+            row = Row(f"single run n={n:,}", label, rate, spread)
             row.limit = lim_mem if n > 200_000 and kernel == "member" else lim
             if base is None:
                 row.target, base = 1.5e8, rate
             else:
-                row.baseline, row.ratio = "blocks", rate / base
+                row.baseline, row.ratio = rows[-1].kernel, rate / base
             rows.append(row)
     return rows
 
@@ -601,7 +582,7 @@ def installed_wheel() -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run the suite and print the table; returns 0."""
     parser = argparse.ArgumentParser(prog="beaconpursuit bench", description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="smaller problems, about a minute")
+    parser.add_argument("--quick", action="store_true", help="smaller problems, about 10 s once compiled")
     args = parser.parse_args(argv)
     quick = args.quick
     start = time.perf_counter()

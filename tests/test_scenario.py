@@ -379,5 +379,26 @@ def test_simulate_errors_map_back_to_keys():
     with pytest.raises(ValueError, match="collision_pairs") as info:
         simulate(**s.simulate_arguments())
     assert scenario_error(info.value).key == "integrator.collision_pairs"
+    s = scenario_from_dict(variant(integrator={"kernel": "fastest"}))
+    with pytest.raises(ValueError, match="kernel") as info:
+        simulate(**s.simulate_arguments())
+    assert scenario_error(info.value).key == "integrator.kernel"
+    s = scenario_from_dict(variant(integrator={"method": "dopri5", "kernel": "lanes"}))
+    with pytest.raises(ValueError, match="'member'"):
+        simulate(**s.simulate_arguments())
     plain = scenario_error(ScenarioError("x", key="a.b"))
     assert plain.key == "a.b"
+
+
+def test_the_kernel_can_be_forced_from_the_scenario():
+    """integrator.kernel reaches simulate: the run records the kernel it ran, and every RK4
+    kernel gives the same bits."""
+    runs = {}
+    for kernel in ("auto", "lanes", "member"):
+        s = scenario_from_dict(variant(integrator={"kernel": kernel}))
+        assert s.integrator["kernel"] == kernel
+        runs[kernel] = simulate(**s.simulate_arguments())
+    assert runs["lanes"].settings["kernel"] == "lanes"
+    assert runs["member"].settings["kernel"] == "member"
+    np.testing.assert_array_equal(runs["lanes"].states, runs["member"].states)
+    np.testing.assert_array_equal(runs["auto"].states, runs["member"].states)

@@ -9,7 +9,8 @@ key in ``docs/scenario.md``; in short::
     [params]      n, lam, mu, mu_b, alpha, alpha0 | alpha_b, speed, beacon
     [initial]     kind = "random" | "ring" | "explicit", and that kind's arguments
     [time]        t0, t_end
-    [integrator]  method, dt, save_every, rtol, atol, collision_distance, collision_pairs
+    [integrator]  method, dt, save_every, rtol, atol, collision_distance, collision_pairs,
+                  kernel
     [output]      dir, name, netcdf, png, svg, csv
     [robustness]  seed, period, noise, delay, speed_spread | speeds, los_filter, window,
                   tolerance; [robustness.beacon], [robustness.limits], [robustness.sweep]
@@ -85,6 +86,7 @@ INTEGRATOR_DEFAULTS: Mapping[str, Any] = types.MappingProxyType(
         "atol": 1e-12,
         "collision_distance": 1e-3,
         "collision_pairs": "pursuit",
+        "kernel": "auto",
     }
 )
 """Defaults of the ``[integrator]`` table (those of ``simulate``)."""
@@ -97,8 +99,9 @@ _INTEGRATOR_READERS: dict[str, Callable[[Any, str], Any]] = {
     "atol": read_number,
     "collision_distance": read_number,
     "collision_pairs": read_string,
+    "kernel": read_string,
 }
-# Rules checked here; the method and collision_pairs names are checked by simulate and mapped
+# Rules checked here; the method, collision_pairs and kernel names are checked by simulate and mapped
 # back to their keys by scenario_error.
 _INTEGRATOR_RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "dt": (lambda v: v > 0, "must be > 0"),
@@ -149,7 +152,7 @@ class Scenario:
     t_span : tuple of float
         (t0, t_end), t_end > t0.
     integrator : Mapping
-        method, dt, save_every, rtol, atol, collision_distance, collision_pairs.
+        method, dt, save_every, rtol, atol, collision_distance, collision_pairs, kernel.
     output : Mapping
         dir (str or None), name (str), netcdf, png, svg, csv (bool).
     source : str or None

@@ -43,9 +43,11 @@ from numba.extending import intrinsic
 from .._types import FloatArray
 
 __all__ = [
+    "AGENT_STEP",
     "FLOPS",
     "N_FOLDED",
     "agent_rate",
+    "agent_step_counts",
     "fma",
     "folded_coefficients",
     "select",
@@ -68,6 +70,36 @@ FLOPS: dict[str, dict[str, int]] = {
     "sweep_min2": {"flops": 19, "sqrt": 0, "div": 0},
     "turn": {"flops": 5, "sqrt": 0, "div": 0},
 }
+
+# How one RK4 agent-step of the kernels (the lifted RK4; every kernel does the same arithmetic,
+# bit for bit) is made of the helpers above and of the kernels' own arithmetic, as in
+# _kernels_small (checked against its source by tests/test_agent_step_counts.py): calls of
+# each helper, and the flops outside them.
+AGENT_STEP: dict[str, dict[str, int]] = {
+    # 4 field evaluations; stage updates 4 (stage 1: S = y + h k, the position; acc = k is a
+    # copy) + 10 + 10 (stages 2, 3: S and acc + 2 k, 3 components) + 9 (y + h/6 (acc + k))
+    "law_rk4": {"agent_rate": 4, "own": 33},
+    # one sine and cosine of the new heading, three turns of the heading vector
+    "trig": {"sincos": 1, "turn": 3},
+    # two swept distances (the pursuit pair, the beacon), the 8 subtractions forming their
+    # relative positions, and two fraction compares (2 multiplications each)
+    "guard": {"sweep_min2": 2, "own": 12},
+}
+
+
+def agent_step_counts() -> dict[str, int]:
+    """Flops, square roots and divisions of one RK4 agent-step, from :data:`AGENT_STEP` and
+    :data:`FLOPS`: ``law_rk4``, ``trig``, ``guard`` and ``flops`` (their sum), ``sqrt``, ``div``."""
+    out = {"sqrt": 0, "div": 0}
+    for part, calls in AGENT_STEP.items():
+        out[part] = calls.get("own", 0)
+        for name, k in calls.items():
+            if name != "own":
+                out[part] += k * FLOPS[name]["flops"]
+                out["sqrt"] += k * FLOPS[name]["sqrt"]
+                out["div"] += k * FLOPS[name]["div"]
+    out["flops"] = sum(out[part] for part in AGENT_STEP)
+    return out
 
 
 @intrinsic
