@@ -582,7 +582,7 @@ def installed_wheel() -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run the suite and print the table; returns 0."""
     parser = argparse.ArgumentParser(prog="beaconpursuit bench", description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="smaller problems, about 10 s once compiled")
+    parser.add_argument("--quick", action="store_true", help="smaller problems, about 10 s")
     args = parser.parse_args(argv)
     quick = args.quick
     start = time.perf_counter()

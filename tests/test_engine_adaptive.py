@@ -1,14 +1,27 @@
 """The compiled Dormand-Prince 5(4) ("dopri5"): accuracy against tolerance and DOP853,
-per-member step control in a batch, decimation, collisions."""
+per-member step control in a batch, decimation, collisions, and a step loop that ends for any
+input."""
 
 from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
 
 from beaconpursuit.params import PursuitParams
+from beaconpursuit.simulation._engine import STEP_NOT_FINITE, STEP_TOO_SMALL
 from beaconpursuit.simulation.initial import random_state, ring_state
-from beaconpursuit.simulation.integrate import COLLISION_STATUS, SUCCESS_STATUS, dopri5_batch
+from beaconpursuit.simulation.integrate import (
+    COLLISION_STATUS,
+    FAILED_STATUS,
+    FAILURES,
+    SUCCESS_STATUS,
+    dopri5_batch,
+)
 from beaconpursuit.simulation.simulate import simulate, simulate_batch
 from beaconpursuit.system.dynamics import kernel_coefficients
 
@@ -117,3 +130,147 @@ def test_agents_passing_between_samples_are_caught_and_the_others_carry_on():
     assert np.isfinite(raw.states).all()
     alone = dopri5_batch(y0[:1], coef[:1], p.beacon[None], dt=0.1, n_steps=10, rtol=1e-6, atol=1e-6)
     np.testing.assert_array_equal(raw.states[:, 0], alone.states[:, 0])
+
+
+# Inputs that made the step loop run forever (a NaN step size times 0.2 is NaN, and "h <= hmin"
+# is false for NaN), run in a child process: compiled code cannot be interrupted, so a hang
+# must fail the test (TimeoutExpired), not block the suite. The kernel runs without the
+# boundary's checks (integrate._dopri5_raw); the public calls must raise before it.
+_TERMINATION = textwrap.dedent(
+    """
+    import json
+    import numpy as np
+    from beaconpursuit import PursuitParams, simulate
+    from beaconpursuit.simulation import integrate
+    from beaconpursuit.simulation.initial import ring_state
+    from beaconpursuit.system.dynamics import kernel_coefficients
+
+    p = PursuitParams.from_common(4, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5)
+    y0 = np.stack([ring_state(4, 2.0), ring_state(4, 3.0)])
+    coef = np.stack([kernel_coefficients(p)] * 2)
+    beacon = np.zeros((2, 2))
+    grid = integrate.saved_steps(10, 1)
+    out = {}
+
+    def run(y=y0, c=coef, dt=0.01, tol=(1e-9, 1e-12)):
+        with np.errstate(all="ignore"):  # 0 * inf in the grid of dt = inf
+            return integrate._dopri5_raw(
+                y, c, beacon[: len(y)], steps=grid, dt=dt, rtol=tol[0], atol=tol[1], thr=1e-3,
+                extra=np.zeros((0, 2), np.int64), threads=1)
+
+    def first(value, where):  # member 0 gets a non-finite value, member 1 is as before
+        a = (y0 if where == "state" else coef).copy()
+        a[0, 2, 0] = value
+        return {"y" if where == "state" else "c": a}
+
+    alone = run(y0[1:], coef[1:])
+    cases = {
+        "tol 1e-200": {"tol": (1e-200, 1e-200)},
+        "tol 0": {"tol": (0.0, 0.0)},
+        "tol 1e-150": {"tol": (1e-150, 1e-150)},
+        "state nan": first(np.nan, "state"),
+        "state inf": first(np.inf, "state"),
+        "coef nan": first(np.nan, "coef"),
+        "dt nan": {"dt": np.nan},
+        "dt inf": {"dt": np.inf},
+    }
+    for name, kw in cases.items():
+        r = run(**kw)
+        out[name] = {
+            "status": r.status.tolist(),
+            "failure": r.failure.tolist(),
+            "stop_time": r.stop_time.tolist(),
+            "accepted": r.stats["accepted"].tolist(),
+            "same": bool(np.array_equal(r.states[:, 1], alone.states[:, 0])),
+            "finite": bool(np.isfinite(r.states[:, 0]).all()),
+            "message": integrate._one_member(r, 0.0, 0.01).message,
+        }
+    errors = {}
+    calls = {
+        "simulate tol 1e-200": lambda: simulate(
+            p, ring_state(4, 2.0), 0.1, method="dopri5", rtol=1e-200, atol=1e-200),
+        "batch tol 0": lambda: integrate.dopri5_batch(
+            y0, coef, beacon, dt=0.01, n_steps=10, rtol=0.0, atol=0.0),
+        "batch state nan": lambda: integrate.dopri5_batch(
+            first(np.nan, "state")["y"], coef, beacon, dt=0.01, n_steps=10),
+        "batch coef nan": lambda: integrate.dopri5_batch(
+            y0, first(np.nan, "coef")["c"], beacon, dt=0.01, n_steps=10),
+    }
+    for name, call in calls.items():
+        try:
+            call()
+            errors[name] = None
+        except Exception as exc:
+            errors[name] = type(exc).__name__
+    print(json.dumps({"runs": out, "errors": errors}))
+    """
+)
+
+
+@pytest.fixture(scope="module")
+def formerly_hanging():
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", _TERMINATION], capture_output=True, text=True, timeout=120
+        )
+    except subprocess.TimeoutExpired:
+        pytest.fail("a dopri5 member's step loop did not end within 120 s")
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+@pytest.mark.parametrize(
+    ("case", "status", "failure"),
+    [
+        ("tol 1e-200", [FAILED_STATUS] * 2, [STEP_NOT_FINITE] * 2),  # the first step is NaN
+        ("tol 0", [FAILED_STATUS] * 2, [STEP_NOT_FINITE] * 2),  # 0 / 0 in the error scale
+        ("tol 1e-150", [FAILED_STATUS] * 2, [STEP_TOO_SMALL] * 2),
+        ("state nan", [FAILED_STATUS, SUCCESS_STATUS], [STEP_NOT_FINITE, 0]),
+        ("state inf", [FAILED_STATUS, SUCCESS_STATUS], [STEP_NOT_FINITE, 0]),
+        ("coef nan", [FAILED_STATUS, SUCCESS_STATUS], [STEP_NOT_FINITE, 0]),
+        ("dt nan", [FAILED_STATUS] * 2, [STEP_NOT_FINITE] * 2),  # the end time is NaN
+        ("dt inf", [FAILED_STATUS] * 2, [STEP_NOT_FINITE] * 2),
+    ],
+)
+def test_every_member_stops_with_a_reason_and_the_others_carry_on(
+    formerly_hanging, case, status, failure
+):
+    run = formerly_hanging["runs"][case]
+    assert run["status"] == status
+    assert run["failure"] == failure
+    assert run["message"] == FAILURES[failure[0]]  # what simulate adds to its message
+    for b, s in enumerate(status):
+        if s == FAILED_STATUS:  # it stopped where it started
+            assert run["stop_time"][b] == 0.0 and run["accepted"][b] == 0
+    if status[1] == SUCCESS_STATUS:
+        assert run["same"], "member 1 changed with a failing member beside it"
+        assert run["stop_time"][1] == pytest.approx(0.1)
+    if not case.startswith("state"):
+        assert run["finite"]  # the last good state (the initial one) fills the frames
+
+
+def test_the_failure_messages_say_what_happened(formerly_hanging):
+    runs = formerly_hanging["runs"]
+    small = runs["tol 1e-150"]["message"]
+    assert small.startswith("step size too small") and "10 eps max(1, |t|)" in small
+    assert "non-finite" not in small.split("(")[0]
+    assert runs["state nan"]["message"].startswith("the step size is not finite (NaN or inf")
+
+
+def test_the_public_calls_raise_before_the_kernel(formerly_hanging):
+    assert formerly_hanging["errors"] == {
+        "simulate tol 1e-200": "InvalidParameterError",
+        "batch tol 0": "InvalidParameterError",
+        "batch state nan": "ShapeError",
+        "batch coef nan": "InvalidParameterError",
+    }
+
+
+def test_a_successful_member_has_no_failure():
+    p = fig2()
+    y0 = np.stack([random_state(10, seed=s, radius=3.0) for s in range(2)])
+    coef = np.stack([kernel_coefficients(p)] * 2)
+    raw = dopri5_batch(y0, coef, np.zeros((2, 2)), dt=0.1, n_steps=5, rtol=1e-8, atol=1e-8)
+    assert raw.status.tolist() == [SUCCESS_STATUS] * 2
+    assert raw.failure.tolist() == [0, 0]
+    assert FAILURES[0] == ""

@@ -181,9 +181,11 @@ def test_a_colliding_member_stops_and_the_others_carry_on(kernel):
 def test_non_finite_and_all_pairs_guards(kernel):
     p = hetero_params(5, 2)
     coef = np.stack([kernel_coefficients(p)] * 2)
-    coef[1, 2, 2] = np.nan  # member 1's law is not finite
     y0 = np.stack([random_state(5, seed=s, beacon=p.beacon) for s in range(2)])
-    raw = run(kernel, y0, coef, np.stack([p.beacon] * 2), n_steps=20, save_every=5)
+    # member 1's agents 2 and 3 coincide and no distance is too small: its field is 0/0
+    y0[1, 3, :2] = y0[1, 2, :2]
+    raw = run(kernel, y0, coef, np.stack([p.beacon] * 2), n_steps=20, save_every=5,
+              collision_distance=0.0)  # fmt: skip
     assert raw.status.tolist() == [SUCCESS_STATUS, FAILED_STATUS]
     assert raw.stop_step[1] == 0
     assert np.isfinite(raw.states).all()
@@ -280,36 +282,57 @@ def test_operation_counts_match_the_source():
 
 _ALLOCATIONS = textwrap.dedent(
     """
-    import json, tracemalloc
+    import json, threading, tracemalloc
     import numpy as np
+    from numba.core.registry import CPUDispatcher
     from numba.core.runtime import _nrt_python, rtsys
     from beaconpursuit.params import PursuitParams
+    from beaconpursuit.simulation import _engine
     from beaconpursuit.simulation.initial import ring_state
     from beaconpursuit.simulation.integrate import rk4_batch, dopri5_batch
     from beaconpursuit.system.dynamics import kernel_coefficients
     _nrt_python.memsys_enable_stats()
+    # numba unboxes every array argument of a call from Python into a MemInfo of its own,
+    # which NRT counts as an allocation (freed when the call returns): count the array
+    # arguments of the engine's calls of compiled functions
+    unboxed, lock = [0], threading.Lock()
+    def arrays(args):
+        return sum(arrays(a) if isinstance(a, (tuple, list)) else isinstance(a, np.ndarray)
+                   for a in args)
+    def counted(fn):
+        def call(*args):
+            with lock:
+                unboxed[0] += arrays(args)
+            return fn(*args)
+        return call
+    for name, obj in list(vars(_engine).items()):
+        if isinstance(obj, CPUDispatcher):
+            setattr(_engine, name, counted(obj))
     out = {}
     for kernel, n, size in (("lanes", 6, 9), ("member", 6, 2), ("member", 300, 2),
                             ("blocks", 3000, 1), ("dopri5", 6, 2)):
         p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5)
         y0 = np.stack([ring_state(n, n / 6.0 + b) for b in range(size)])
         coef = np.stack([kernel_coefficients(p)] * size)
-        # one thread, except for "blocks": members on two threads would overlap their
-        # scratch in one run and not in another, and the peak would measure that
+        # one thread, except for "blocks" (12 blocks, in 2 tiles): members on two threads
+        # would overlap their scratch in one run and not in another, and the peak would
+        # measure that
         threads = 2 if kernel == "blocks" else 1
         counts = []
-        for steps in (5, 5, 60):
+        for steps in (5, 5, 100):
             tracemalloc.start()
-            before = rtsys.get_allocation_stats().alloc
+            before, unboxed[0] = rtsys.get_allocation_stats().alloc, 0
             if kernel == "dopri5":
-                dopri5_batch(y0, coef, np.zeros((size, 2)), dt=0.1, n_steps=steps,
-                             save_every=steps, rtol=1e-10, atol=1e-10, threads=threads)
+                raw = dopri5_batch(y0, coef, np.zeros((size, 2)), dt=0.1, n_steps=steps,
+                                   save_every=steps, rtol=1e-10, atol=1e-10, threads=threads)
             else:
-                rk4_batch(y0, coef, np.zeros((size, 2)), dt=0.01, n_steps=steps,
-                          save_every=steps, kernel=kernel, threads=threads)
+                raw = rk4_batch(y0, coef, np.zeros((size, 2)), dt=0.01, n_steps=steps,
+                                save_every=steps, kernel=kernel, threads=threads)
             peak = tracemalloc.get_traced_memory()[1]
             tracemalloc.stop()
-            counts.append([rtsys.get_allocation_stats().alloc - before, peak])
+            alloc = rtsys.get_allocation_stats().alloc - before
+            counts.append({"alloc": alloc, "unboxed": unboxed[0], "peak": peak,
+                           "status": raw.status.tolist()})
         out[f"{kernel}-{n}"] = counts[1:]
     print(json.dumps(out))
     """
@@ -319,18 +342,23 @@ _ALLOCATIONS = textwrap.dedent(
 def test_the_state_update_allocates_nothing_per_step():
     """Compiled allocations (numba's NRT counter) and Python's peak do not grow with steps.
 
-    The "blocks" kernel synchronises its threads in Python once a step; each step then boxes
-    its array arguments for the compiled calls (counted by NRT, freed at once), so only its
-    Python peak is compared.
+    The "blocks" kernel returns to Python once a batch of up to ARC_STEPS steps (100 steps:
+    4 batches, 5 steps: 1), and each batch's calls (a tile's ``rk4_arc``, ``guard_steps``)
+    unbox their array arguments, each into a MemInfo that NRT counts (freed at once): for it
+    the allocations beyond those unboxed arrays are compared; for the others, all of them.
     """
-    done = subprocess.run(
-        [sys.executable, "-c", _ALLOCATIONS], capture_output=True, text=True, check=True
-    )
-    for name, ((short, peak_short), (long, peak_long)) in json.loads(done.stdout).items():
-        if not name.startswith("blocks"):
-            assert short == long, f"{name}: {short} compiled allocations for 5 steps, {long} for 60"
-        assert peak_long - peak_short < 64 * 1024, (
-            f"{name}: Python peak {peak_short} -> {peak_long}"
+    done = subprocess.run([sys.executable, "-c", _ALLOCATIONS], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-4000:]
+    for name, (short, long) in json.loads(done.stdout).items():
+        assert short["status"] == long["status"] == [SUCCESS_STATUS] * len(long["status"]), name
+        counts = [
+            r["alloc"] - (r["unboxed"] if name.startswith("blocks") else 0) for r in (short, long)
+        ]
+        assert counts[0] == counts[1], (
+            f"{name}: {counts[0]} compiled allocations for 5 steps, {counts[1]} for 100"
+        )
+        assert long["peak"] - short["peak"] < 64 * 1024, (
+            f"{name}: Python peak {short['peak']} -> {long['peak']}"
         )
 
 

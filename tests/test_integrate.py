@@ -183,9 +183,12 @@ def test_collision_pairs_all_checks_non_neighbours():
 def test_non_finite_field_gives_failed_status_and_finite_output():
     p = hetero_params(3, seed=1)
     coef = kernel_coefficients(p)[None].copy()
-    coef[0, 1, 2] = np.nan
     y0 = random_state(3, seed=2, beacon=p.beacon)[None]
-    raw = rk4_batch(y0, coef, p.beacon[None], dt=0.01, n_steps=20, save_every=5)
+    # agents 0 and 1 coincide and no distance is too small: the field is 0/0
+    y0[0, 1, :2] = y0[0, 0, :2]
+    raw = rk4_batch(
+        y0, coef, p.beacon[None], dt=0.01, n_steps=20, save_every=5, collision_distance=0.0
+    )
     assert raw.status[0] == FAILED_STATUS
     assert raw.stop_step[0] == 0
     assert np.isfinite(raw.states).all()

@@ -289,3 +289,20 @@ def test_large_initial_states_are_checked_without_comparing_every_pair():
         simulate(p, np.where(y0 == y0[9, 0], np.nan, y0), 0.02)
     with pytest.raises(ShapeError, match=r"\(5000, 3\)"):
         simulate(p, y0[:-1], 0.02)
+
+
+def test_a_failed_run_says_why_it_failed():
+    """dopri5's step control gives up (an atol far below any state's scale): the message names
+    that cause, not a state that left the finite range, for a run and for a batch member."""
+    p = PursuitParams.from_common(4, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5)
+    y0 = ring_state(4, 2.0)
+    tr = simulate(p, y0, 0.1, method="dopri5", rtol=1e-13, atol=1e-300)
+    assert tr.status == "failed"
+    assert tr.message.startswith("failed after t = 0: dopri5: step size too small")
+    assert "the state left the finite range" not in tr.message
+    batch = simulate_batch(p, np.stack([y0, y0]), 0.1, method="dopri5", rtol=1e-13, atol=1e-300)
+    assert batch.reasons[0] == integrate.FAILURES[int(integrate._engine.STEP_TOO_SMALL)]
+    assert batch.member(1).message.startswith("failed after t = 0: step size too small")
+    # RK4 fails only when the state leaves the finite range, and says so
+    ok = simulate_batch(p, np.stack([y0, y0]), 0.1)
+    assert ok.reasons == ("", "") and ok.member(0).message == "reached t = 0.1"

@@ -30,7 +30,9 @@ def _find_suite(start: str | None) -> str | None:
 
 @command("bench")
 @click.command(context_settings=_CONTEXT)
-@click.option("--quick", is_flag=True, help="Smaller problems: about 10 s once the kernels are compiled.")
+@click.option(
+    "--quick", is_flag=True, help="Smaller problems: about 10 s once the kernels are compiled."
+)
 @click.option(
     "--repo",
     metavar="DIR",

@@ -101,8 +101,8 @@ _INTEGRATOR_READERS: dict[str, Callable[[Any, str], Any]] = {
     "collision_pairs": read_string,
     "kernel": read_string,
 }
-# Rules checked here; the method, collision_pairs and kernel names are checked by simulate and mapped
-# back to their keys by scenario_error.
+# Rules checked here; the method, collision_pairs and kernel names are checked by simulate and
+# mapped back to their keys by scenario_error.
 _INTEGRATOR_RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "dt": (lambda v: v > 0, "must be > 0"),
     "save_every": (lambda v: v >= 1, "must be >= 1"),

@@ -7,7 +7,15 @@ embedded fourth-order error estimate, and the free-parameter dense output of ord
 scipy's ``RK45`` uses. Step control follows scipy: error norm the RMS of
 err / (atol + rtol max(|y|, |y_new|)), safety 0.9, factors clipped to [0.2, 10] (at most 1
 right after a rejection), first step by Hairer's heuristic. Non-finite trial steps are
-rejected like too large ones; a step below 10 eps |t| fails the member.
+rejected like too large ones; a step below 10 eps max(1, |t|) fails the member, and so does a
+step size or end time that is not finite (from a non-finite state, coefficient or tolerance).
+
+Termination. Every comparison that ends the loop is written so that NaN fails it. Then each
+attempt either stops the member, or is accepted (t grows by h > 10 eps max(1, |t|), so by at
+least one ulp of t), or is rejected (h shrinks by 0.9 or more: at most ~7,100 rejections in a
+row take the largest float below the smallest step): the loop ends for any input. A bound on
+the attempts would only duplicate this argument, and one low enough to matter could stop an
+ordinary long run.
 
 The field is :func:`~._kernels_large.field_ring` (vectorised over agents), so this kernel
 shares its arithmetic with the RK4 kernels.
@@ -38,7 +46,12 @@ import numpy as np
 from ._kernel_math import sweep_min2
 from ._kernels_large import SCRATCH, arrange, field_ring, save_rows
 
-__all__ = ["dopri5_members", "workspace"]
+__all__ = ["STEP_NOT_FINITE", "STEP_TOO_SMALL", "dopri5_members", "workspace"]
+
+STEP_TOO_SMALL, STEP_NOT_FINITE = 2, 3
+"""Why a member failed, in the kernel's ``why`` output (keys of ``integrate.FAILURES``; 0: it
+did not fail, 1 is RK4's non-finite state): the step control took the step below
+10 eps max(1, |t|); the step size or the end time is not finite."""
 
 _A21 = 1 / 5
 _A31, _A32 = 3 / 40, 9 / 40
@@ -298,6 +311,7 @@ def dopri5_members(
     counts,
     agents,
     dist,
+    why,
     rows,
     k,
     sc,
@@ -307,7 +321,8 @@ def dopri5_members(
 
     y0 (B, n, 3), folded coef (B, n, 7), beacon (B, 2), grid (S,) output times from t0 = 0
     (increasing, grid[0] = 0); writes frames (S, B, n, 3), status (B,), stop_time (B,),
-    counts (B, 3) = (nfev, accepted, rejected), agents (B, 2), dist (B,). The thread's
+    counts (B, 3) = (nfev, accepted, rejected), agents (B, 2), dist (B,), why (B,) (0, or
+    STEP_TOO_SMALL or STEP_NOT_FINITE where status is 2). The thread's
     workspace, from :func:`workspace`: state rows (5, 3, n), stages k (7, 3, n), scratch
     (SCRATCH,), speeds (n,); allocated by the caller, so that numba compiles no allocation
     here (their overloads were half a second of the first use).
@@ -342,10 +357,16 @@ def dopri5_members(
             h = _first_step(y, k[0], sc, cf, bx, by, t_end, rtol, atol, tmp, k[1])
             nfev += 2
         rejected = False
+        w = 0
+        if s == 0 and not t_end <= _BIG:  # NaN or inf: no step reaches it
+            s, w = 2, STEP_NOT_FINITE
         while s == 0 and t < t_end:
+            if not abs(h) <= _BIG:  # NaN or inf (a first step from non-finite input)
+                s, w = 2, STEP_NOT_FINITE
+                break
             h = min(h, t_end - t)
-            if h <= 10.0 * _EPS * max(abs(t), 1.0):
-                s = 2
+            if not h > 10.0 * _EPS * max(abs(t), 1.0):
+                s, w = 2, STEP_TOO_SMALL
                 break
             _stages(y, k, h, sc, cf, bx, by, yn, tmp)
             nfev += 6
@@ -394,6 +415,7 @@ def dopri5_members(
         for g in range(f, frames.shape[0]):
             save_rows(y, n, frames, g, b)
         status[b] = s
+        why[b] = w
         stop_time[b] = t
         counts[b, 0], counts[b, 1], counts[b, 2] = nfev, nacc, nrej
         agents[b, 0], agents[b, 1] = bi, bj

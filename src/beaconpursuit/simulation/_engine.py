@@ -32,7 +32,8 @@ from typing import Any
 import numba
 import numpy as np
 
-from ._adaptive import dopri5_members
+from ..errors import InvalidParameterError, ShapeError
+from ._adaptive import STEP_NOT_FINITE, STEP_TOO_SMALL, dopri5_members
 from ._adaptive import workspace as dopri5_workspace
 from ._kernel_math import folded_coefficients
 from ._kernels_large import (
@@ -60,6 +61,8 @@ __all__ = [
     "KERNELS",
     "LANES_MAX_N",
     "MEMBER_SPEED",
+    "STEP_NOT_FINITE",
+    "STEP_TOO_SMALL",
     "choose_kernel",
     "default_threads",
     "dopri5_outputs",
@@ -88,14 +91,64 @@ tiles among them ("blocks"); below it, threads cost more than they bring."""
 
 def inputs(states0: Any, coef: Any, beacon: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """States (B, n, 3), ``kernel_coefficients`` (B, n, 9) and beacons (B, 2) as the kernels
-    take them: float64, the states and beacons C-contiguous and writable.
+    take them: float64, the states and beacons C-contiguous and writable; checked, so that no
+    kernel reads out of bounds or starts from NaN or inf.
 
     A read-only array (a ``Trajectory``'s frames, a broadcast beacon) is a numba type of its
     own, so it would compile every kernel a second time, and miss the cache that ``pip
     install`` ships (``_precompile``): it is copied. The coefficients are folded per kernel.
+    The checks are one pass over each array (6 ms for n = 10^6 agents), nothing per step.
+
+    Raises
+    ------
+    ShapeError
+        If an array does not convert to float64, ``states0`` is not (B, n, 3) with B >= 1 and
+        n >= 2, ``coef`` is not (B, n, 9) or ``beacon`` not (B, 2), or a state is not finite.
+    InvalidParameterError
+        If a coefficient or a beacon coordinate is not finite.
     """
-    y0 = np.require(states0, np.float64, ("C", "W"))
-    return y0, np.asarray(coef, dtype=np.float64), np.require(beacon, np.float64, ("C", "W"))
+    try:
+        y0 = np.require(states0, np.float64, ("C", "W"))
+        raw = np.asarray(coef, dtype=np.float64)
+        bc = np.require(beacon, np.float64, ("C", "W"))
+    except (TypeError, ValueError):
+        for name, value in (("states0", states0), ("coef", coef), ("beacon", beacon)):
+            try:
+                np.asarray(value, dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                got = type(value).__name__
+                msg = f"`{name}` must be an array of real numbers, got {got}: {exc}"
+                raise ShapeError(msg) from None
+        raise
+    if y0.ndim != 3 or y0.shape[2] != 3:
+        raise ShapeError(
+            f"`states0` must have shape (B, n, 3) = (member, agent, (x, y, heading)), "
+            f"got shape {y0.shape}"
+        )
+    B, n = y0.shape[0], y0.shape[1]
+    if B < 1 or n < 2:
+        raise ShapeError(
+            f"`states0` must hold B >= 1 members of n >= 2 agents, got shape {y0.shape}"
+        )
+    if raw.shape != (B, n, 9):
+        raise ShapeError(
+            f"`coef` must have shape (B, n, 9) = ({B}, {n}, 9) to match `states0` (a "
+            f"kernel_coefficients table per member), got shape {raw.shape}"
+        )
+    if bc.shape != (B, 2):
+        raise ShapeError(
+            f"`beacon` must have shape (B, 2) = ({B}, 2) to match `states0`, got shape {bc.shape}"
+        )
+    for name, arr, error in (
+        ("states0", y0, ShapeError),
+        ("coef", raw, InvalidParameterError),
+        ("beacon", bc, InvalidParameterError),
+    ):
+        finite = np.isfinite(arr)
+        if not finite.all():
+            where = tuple(int(i) for i in np.unravel_index(np.argmin(finite), arr.shape))
+            raise error(f"`{name}` must be finite, got {arr[where]} at index {where}")
+    return y0, raw, bc
 
 
 def rk4_outputs(frames: int, size: int, n: int) -> tuple[np.ndarray, ...]:
@@ -113,7 +166,8 @@ def rk4_outputs(frames: int, size: int, n: int) -> tuple[np.ndarray, ...]:
 
 def dopri5_outputs(frames: int, size: int, n: int) -> tuple[np.ndarray, ...]:
     """What :func:`run_dopri5` fills: frames (S, B, n, 3), status, stop time, counters
-    (B, 3), agents (B, 2) and closest approach."""
+    (B, 3), agents (B, 2), closest approach and why a member failed (B,) (0,
+    ``STEP_TOO_SMALL`` or ``STEP_NOT_FINITE``)."""
     B = size
     return (
         np.empty((frames, B, n, 3)),
@@ -122,6 +176,7 @@ def dopri5_outputs(frames: int, size: int, n: int) -> tuple[np.ndarray, ...]:
         np.empty((B, 3), np.int64),
         np.empty((B, 2), np.int64),
         np.empty(B),
+        np.empty(B, np.int64),
     )
 
 
@@ -346,7 +401,7 @@ def run_rk4(kernel, y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threa
 
 def run_dopri5(y0, raw, beacon, grid, rtol, atol, thr, extra, out, threads) -> None:
     """Dormand-Prince 5(4); raw coefficients as :func:`run_rk4`; out = (frames, status,
-    stop_time, counts (B, 3), agents, dist)."""
+    stop_time, counts (B, 3), agents, dist, why) from :func:`dopri5_outputs`."""
     args = (y0, folded_coefficients(raw), beacon, grid, rtol, atol, thr, extra, *out)
 
     def members(b0: int, b1: int, *args: Any) -> None:  # a workspace for each chunk

@@ -8,6 +8,12 @@ once a batch. The guards of a batch's steps are then checked in order (:func:`gu
 The state's transposes between the rows (3, n) and the frames (S, B, n, 3) go over the same
 tiles (:func:`rows_in`, :func:`rows_out`) when the ring is large.
 
+The compiled functions here allocate nothing: rows, scratch and results come from the caller,
+allocated once per run. Each call from Python (:func:`rk4_arc` once a tile and a batch,
+:func:`guard_steps` once a batch) has numba unbox its array arguments, one NRT MemInfo each,
+freed on return: NRT's allocation counter grows by those (``tests/test_engine_kernels.py``
+subtracts them).
+
 Its compiled functions call ``_kernels_large``'s and inline its ``_block`` (numba's
 ``inline="always"``): numba's cache does not notice an edit there in these, so delete
 ``simulation/__pycache__`` after editing it.

@@ -31,8 +31,10 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 import numbers
 from collections.abc import Callable, Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -41,7 +43,7 @@ from scipy.integrate import solve_ivp
 
 from .._types import FloatArray
 from ..errors import InvalidParameterError
-from ..params import PursuitParams
+from ..params import PursuitParams, _check_int
 from ..system.dynamics import kernel_coefficients, member_field
 from . import _engine
 from .trajectory import STATUS_NAMES, truncate_at_stop
@@ -50,6 +52,7 @@ __all__ = [
     "COLLISION_PAIRS",
     "COLLISION_STATUS",
     "FAILED_STATUS",
+    "FAILURES",
     "FIXED_STEP_METHODS",
     "KERNELS",
     "METHODS",
@@ -66,6 +69,26 @@ __all__ = [
 
 SUCCESS_STATUS, COLLISION_STATUS, FAILED_STATUS = 0, 1, 2
 """Integer status codes of the compiled kernel; ``STATUS_NAMES[code]`` is the name."""
+
+_STATE_NOT_FINITE = 1
+FAILURES: Mapping[int, str] = MappingProxyType(
+    {
+        0: "",
+        _STATE_NOT_FINITE: "the state left the finite range",
+        _engine.STEP_TOO_SMALL: "step size too small: the step control took the step below "
+        "10 eps max(1, |t|) without meeting the tolerances (too tight for this state, or trial "
+        "steps that left the finite range)",
+        _engine.STEP_NOT_FINITE: "the step size is not finite (NaN or inf, from a non-finite "
+        "initial state, coefficient, tolerance or end time)",
+    }
+)
+"""Why a member stopped with :data:`FAILED_STATUS`: code (``RawBatch.failure``) -> reason (0: it
+did not fail). RK4 fails only when its state leaves the finite range; Dormand-Prince when its
+step control gives up."""
+
+_RTOL_MIN = 100 * np.finfo(np.float64).eps
+"""Smallest ``rtol`` of "dopri5", scipy's floor (which scipy clamps to, with a warning): below
+it the error estimate is rounding error, which no step size brings under the tolerance."""
 
 
 def _pursuit_pairs(n: int) -> npt.NDArray[np.int64]:
@@ -161,6 +184,39 @@ def _check_threads(threads: Any) -> int:
     return int(threads)
 
 
+# -- validation of the batch functions' arguments (the rules and messages of simulate) --------
+def _check_real(name: str, value: Any, minimum: float, *, strict: bool, why: str = "") -> float:
+    """``value`` as a float, finite and > ``minimum`` (``strict``) or >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}")
+    v = float(value)
+    if not (math.isfinite(v) and (v > minimum if strict else v >= minimum)):
+        rule = f"{'>' if strict else '>='} {minimum:.3g}{why}"
+        raise InvalidParameterError(f"`{name}` must be finite and {rule}, got {value!r}")
+    return v
+
+
+def _check_pairs(collision_pairs: Any) -> str:
+    if not isinstance(collision_pairs, str) or collision_pairs not in COLLISION_PAIRS:
+        raise InvalidParameterError(
+            f"`collision_pairs` must be one of {sorted(COLLISION_PAIRS)}, got {collision_pairs!r}"
+        )
+    return collision_pairs
+
+
+def _check_grid(dt: Any, n_steps: Any, save_every: Any) -> tuple[float, int, int]:
+    """(dt, n_steps, save_every): dt finite and > 0, integers n_steps >= 0 and save_every >= 1,
+    and a finite end time n_steps dt."""
+    dt = _check_real("dt", dt, 0.0, strict=True)
+    n_steps = _check_int("n_steps", n_steps, 0)
+    save_every = _check_int("save_every", save_every, 1)
+    if not math.isfinite(n_steps * dt):
+        raise InvalidParameterError(
+            f"`n_steps * dt` (the end time) must be finite, got {n_steps} * {dt!r}"
+        )
+    return dt, n_steps, save_every
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class RawBatch:
     """What :func:`rk4_batch` and :func:`dopri5_batch` return.
@@ -182,6 +238,9 @@ class RawBatch:
     stop_time : ndarray, shape (B,)
         Time of the last good state after t0 (RK4: ``stop_step * dt``; Dormand-Prince: the
         crossing time of a collision).
+    failure : ndarray of int, shape (B,)
+        Why a member with :data:`FAILED_STATUS` failed, a key of :data:`FAILURES` (0 for the
+        others).
     kernel : str
         The kernel that ran (a name in ``KERNELS[method]``).
     stats : Mapping
@@ -196,6 +255,7 @@ class RawBatch:
     agents: npt.NDArray[np.int64]
     distance: FloatArray
     stop_time: FloatArray
+    failure: npt.NDArray[np.int64]
     kernel: str
     stats: Mapping[str, npt.NDArray[np.int64]] = dataclasses.field(default_factory=dict)
 
@@ -219,9 +279,11 @@ def rk4_batch(
     Every kernel evaluates the same IEEE operations in the same order, so the result does not
     depend on the kernel, on B or on the number of threads (bitwise).
 
-    Inputs are not validated here beyond ``kernel`` and ``threads`` (that is
-    :func:`beaconpursuit.simulation.simulate_batch`'s job); they are converted to contiguous
-    float64 arrays.
+    The arguments are validated (shapes, finiteness, the options' rules, as in
+    :func:`~beaconpursuit.simulation.simulate_batch`) in one pass over the arrays; they are then
+    converted to contiguous float64 arrays (any real dtype and layout is accepted). Initial
+    states are not checked for coincident agents: a guarded pair that starts within
+    ``collision_distance`` stops at step 0 with status "collision".
 
     Parameters
     ----------
@@ -231,9 +293,11 @@ def rk4_batch(
         Per-member coefficient tables (:func:`~beaconpursuit.system.dynamics.kernel_coefficients`)
         and beacon positions.
     dt, n_steps, save_every : float, int, int
-        Step size, number of steps; save every ``save_every``-th step (and always the last).
+        Step size (finite, > 0), number of steps (>= 0; 0 gives the initial frame only); save
+        every ``save_every``-th step (>= 1; and always the last). ``n_steps * dt`` must be
+        finite.
     collision_distance : float
-        Guard threshold on pair and agent-beacon distances.
+        Guard threshold on pair and agent-beacon distances, finite and >= 0.
     collision_pairs : {"pursuit", "all"}
         Key of :data:`COLLISION_PAIRS`.
     kernel : {"auto", "lanes", "member", "blocks"}
@@ -244,24 +308,34 @@ def rk4_batch(
     Returns
     -------
     RawBatch
+
+    Raises
+    ------
+    ShapeError
+        If an array does not convert to float64, ``states0`` is not (B, n, 3) with B >= 1 and
+        n >= 2, ``coef`` not (B, n, 9) or ``beacon`` not (B, 2) (the same B and n), or
+        ``states0`` holds NaN or inf.
+    InvalidParameterError
+        If ``coef`` or ``beacon`` holds NaN or inf, or an option breaks its rule above (or
+        ``kernel``, ``threads``); the message names the argument, the rule and the value.
     """
     kernel = check_kernel("rk4", kernel)
     nthreads = _check_threads(threads)
+    dt, n_steps, save_every = _check_grid(dt, n_steps, save_every)
+    eps = _check_real("collision_distance", collision_distance, 0.0, strict=False)
+    extra_pairs = _check_pairs(collision_pairs)
     y0, raw, bc = _engine.inputs(states0, coef, beacon)
     B, n = y0.shape[0], y0.shape[1]
     if kernel == "auto":
         kernel = _engine.choose_kernel("rk4", B, n, nthreads)
-    steps = saved_steps(int(n_steps), int(save_every))
+    steps = saved_steps(n_steps, save_every)
     out = _engine.rk4_outputs(steps.size, B, n)
     frames, status, stop, agents, dist = out
-    eps = float(collision_distance)
-    extra = _extra_pairs(n, collision_pairs)
-    _engine.run_rk4(
-        kernel, y0, raw, bc, float(dt), int(n_steps), int(save_every), eps * eps, extra, out,
-        nthreads,
-    )  # fmt: skip
+    extra = _extra_pairs(n, extra_pairs)
+    _engine.run_rk4(kernel, y0, raw, bc, dt, n_steps, save_every, eps * eps, extra, out, nthreads)
+    failure = np.where(status == FAILED_STATUS, _STATE_NOT_FINITE, 0).astype(np.int64)
     return RawBatch(
-        steps, frames, status, stop, agents, dist, stop * float(dt), kernel, {"nfev": 4 * stop}
+        steps, frames, status, stop, agents, dist, stop * dt, failure, kernel, {"nfev": 4 * stop}
     )
 
 
@@ -287,12 +361,19 @@ def dopri5_batch(
     ``save_every`` set the grid only). A colliding member stops at the time its guarded
     distance crosses ``collision_distance`` (located on the dense output).
 
+    A member whose step control gives up stops with :data:`FAILED_STATUS` at its last
+    accepted state, its reason in ``failure`` (:data:`FAILURES`): the step fell below
+    10 eps max(1, |t|), or is not finite. Every member's loop ends, whatever the input.
+
     Parameters
     ----------
     states0, coef, beacon, dt, n_steps, save_every, collision_distance, collision_pairs
         As in :func:`rk4_batch`.
     rtol, atol : float
-        Relative and absolute tolerances of the local error, per component.
+        Relative and absolute tolerances of the local error, per component: ``rtol`` finite
+        and >= 100 eps = 2.2e-14 (scipy's floor; it clamps a smaller ``rtol`` with a warning,
+        here it is an error), ``atol`` finite and > 0 (as in :func:`~beaconpursuit.simulate`:
+        with ``atol = 0`` a component that is exactly 0 makes the error scale 0 / 0).
     kernel : {"auto", "member"}
     threads : int or None
 
@@ -300,24 +381,50 @@ def dopri5_batch(
     -------
     RawBatch
         ``stop_step`` holds the number of accepted steps; ``stats`` the counters.
+
+    Raises
+    ------
+    ShapeError, InvalidParameterError
+        As in :func:`rk4_batch`, and for ``rtol`` or ``atol`` outside the rules above.
     """
     check_kernel("dopri5", kernel)
     nthreads = _check_threads(threads)
+    dt, n_steps, save_every = _check_grid(dt, n_steps, save_every)
+    rtol = _check_real("rtol", rtol, _RTOL_MIN, strict=False, why=" (100 eps)")
+    atol = _check_real("atol", atol, 0.0, strict=True)
+    thr = _check_real("collision_distance", collision_distance, 0.0, strict=False)
+    extra_pairs = _check_pairs(collision_pairs)
     y0, raw, bc = _engine.inputs(states0, coef, beacon)
-    B, n = y0.shape[0], y0.shape[1]
-    steps = saved_steps(int(n_steps), int(save_every))
-    grid = steps * float(dt)
-    out = _engine.dopri5_outputs(steps.size, B, n)
-    frames, status, stop_time, counts, agents, dist = out
-    extra = _extra_pairs(n, collision_pairs)
-    _engine.run_dopri5(
-        y0, raw, bc, grid, float(rtol), float(atol), float(collision_distance), extra, out,
-        nthreads,
+    steps, extra = saved_steps(n_steps, save_every), _extra_pairs(y0.shape[1], extra_pairs)
+    return _dopri5_raw(
+        y0, raw, bc, steps=steps, dt=dt, rtol=rtol, atol=atol, thr=thr, extra=extra,
+        threads=nthreads,
     )  # fmt: skip
+
+
+def _dopri5_raw(
+    y0: FloatArray,
+    raw: FloatArray,
+    bc: FloatArray,
+    *,
+    steps: npt.NDArray[np.int64],
+    dt: float,
+    rtol: float,
+    atol: float,
+    thr: float,
+    extra: npt.NDArray[np.int64],
+    threads: int,
+) -> RawBatch:
+    """:func:`dopri5_batch` on arrays as :func:`_engine.inputs` returns them, unchecked."""
+    B, n = y0.shape[0], y0.shape[1]
+    out = _engine.dopri5_outputs(steps.size, B, n)
+    frames, status, stop_time, counts, agents, dist, failure = out
+    _engine.run_dopri5(y0, raw, bc, steps * dt, rtol, atol, thr, extra, out, threads)
     stats = {"nfev": counts[:, 0], "accepted": counts[:, 1], "rejected": counts[:, 2]}
     return RawBatch(
-        steps, frames, status, counts[:, 1].copy(), agents, dist, stop_time, "member", stats
-    )
+        steps, frames, status, counts[:, 1].copy(), agents, dist, stop_time, failure, "member",
+        stats,
+    )  # fmt: skip
 
 
 # -- one contract for every method ----------------------------------------------------------
@@ -371,7 +478,9 @@ def _one_member(raw: RawBatch, t0: float, dt: float) -> MethodOutput:
     status = STATUS_NAMES[int(raw.status[0])]
     stats: dict[str, Any] = {k: int(v[0]) for k, v in raw.stats.items()}
     stats["kernel"] = raw.kernel
-    message = "step size too small" if status == "failed" and "accepted" in raw.stats else ""
+    # RK4's one failure, a non-finite state, is what the stop message says already
+    code = int(raw.failure[0])
+    message = FAILURES[code] if code != _STATE_NOT_FINITE else ""
     return MethodOutput(t, s, status, stop_time, agents, float(raw.distance[0]), message, stats)
 
 

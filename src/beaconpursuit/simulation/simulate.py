@@ -25,6 +25,7 @@ from ..system.dynamics import kernel_coefficients
 from .initial import InitialCondition, as_initial
 from .integrate import (
     COLLISION_PAIRS,
+    FAILURES,
     FIXED_STEP_METHODS,
     METHODS,
     RunOptions,
@@ -254,9 +255,8 @@ def simulate(
         "fixed_step": method in FIXED_STEP_METHODS,
         **dict(out.stats),
     }
-    message = stop_message(out.status, out.stop_time, out.agents, out.distance, threshold)
-    if out.status == "failed" and out.message:
-        message = f"{message} ({method}: {out.message})"
+    reason = f"{method}: {out.message}" if out.status == "failed" and out.message else ""
+    message = stop_message(out.status, out.stop_time, out.agents, out.distance, threshold, reason)
     collision = None
     if out.status == "collision":
         collision = CollisionInfo(out.stop_time, out.agents, out.distance)
@@ -394,5 +394,6 @@ def simulate_batch(
         params=plist,
         settings=settings,
         attrs=extra,
+        reasons=tuple(FAILURES[int(c)] for c in raw.failure),
         _owned=True,
     )

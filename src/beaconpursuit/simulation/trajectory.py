@@ -91,9 +91,15 @@ def truncate_at_stop(
 
 
 def stop_message(
-    status: str, stop_time: float, agents: tuple[int, int], distance: float, threshold: float
+    status: str,
+    stop_time: float,
+    agents: tuple[int, int],
+    distance: float,
+    threshold: float,
+    reason: str = "",
 ) -> str:
-    """One readable line on how a run ended."""
+    """One readable line on how a run ended; ``reason`` says why a failed run failed (default:
+    its state left the finite range)."""
     if status == "success":
         return f"reached t = {stop_time:g}"
     i, j = agents
@@ -103,9 +109,10 @@ def stop_message(
             f"collision: {who} came within {distance:.3g} (collision_distance = {threshold:g}); "
             f"stopped at t = {stop_time:.6g}, the last good state"
         )
+    why = reason or "the state left the finite range"
     return (
-        f"failed: the solution left the finite range after t = {stop_time:.6g} (closest "
-        f"approach so far: {who} at {distance:.3g}); stopped at the last good state"
+        f"failed after t = {stop_time:.6g}: {why} (closest approach so far: {who} at "
+        f"{distance:.3g}); stopped at the last good state"
     )
 
 
@@ -328,6 +335,9 @@ class BatchResult:
         One per member.
     settings, attrs : Mapping
         As in :class:`Trajectory`.
+    reasons : sequence of str, optional
+        Per member, why a failed member failed ("" for the others, and for a state that left
+        the finite range); empty: no reasons given.
 
     Notes
     -----
@@ -344,11 +354,13 @@ class BatchResult:
     params: Sequence[PursuitParams]
     settings: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     attrs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    reasons: Sequence[str] = ()
     _: dataclasses.KW_ONLY
     _owned: dataclasses.InitVar[bool] = False
 
     def __post_init__(self, _owned: bool) -> None:
         set_ = object.__setattr__
+        set_(self, "reasons", tuple(str(r) for r in self.reasons))
         for name in ("times", "states", "stop_time", "distances"):
             set_(self, name, _readonly(getattr(self, name), owned=_owned))
         for name, dtype in (("status", np.str_), ("agents", np.int64)):
@@ -400,7 +412,9 @@ class BatchResult:
             states=states,
             params=self.params[b],
             status=status,
-            message=stop_message(status, stop, agents, dist, threshold),
+            message=stop_message(
+                status, stop, agents, dist, threshold, self.reasons[b] if self.reasons else ""
+            ),
             method=str(self.settings.get("method", "rk4")),
             settings=self.settings,
             collision=collision,
