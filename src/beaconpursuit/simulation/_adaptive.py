@@ -7,11 +7,11 @@ embedded fourth-order error estimate, and the free-parameter dense output of ord
 scipy's ``RK45`` uses. Step control follows scipy: error norm the RMS of
 err / (atol + rtol max(|y|, |y_new|)), safety 0.9, factors clipped to [0.2, 10] (at most 1
 right after a rejection), first step by Hairer's heuristic. Non-finite trial steps are
-rejected like too large ones; a step below 10 eps max(1, |t|) fails the member, and so does a
+rejected like too large ones; a step below ``10 eps max(1, |t|)`` fails the member, and so does a
 step size or end time that is not finite (from a non-finite state, coefficient or tolerance).
 
 Termination. Every comparison that ends the loop is written so that NaN fails it. Then each
-attempt either stops the member, or is accepted (t grows by h > 10 eps max(1, |t|), so by at
+attempt either stops the member, or is accepted (t grows by ``h > 10 eps max(1, |t|)``, so by at
 least one ulp of t), or is rejected (h shrinks by 0.9 or more: at most ~7,100 rejections in a
 row take the largest float below the smallest step): the loop ends for any input. A bound on
 the attempts would only duplicate this argument, and one low enough to matter could stop an
@@ -51,7 +51,7 @@ __all__ = ["STEP_NOT_FINITE", "STEP_TOO_SMALL", "dopri5_members", "workspace"]
 STEP_TOO_SMALL, STEP_NOT_FINITE = 2, 3
 """Why a member failed, in the kernel's ``why`` output (keys of ``integrate.FAILURES``; 0: it
 did not fail, 1 is RK4's non-finite state): the step control took the step below
-10 eps max(1, |t|); the step size or the end time is not finite."""
+``10 eps max(1, |t|)``; the step size or the end time is not finite."""
 
 _A21 = 1 / 5
 _A31, _A32 = 3 / 40, 9 / 40

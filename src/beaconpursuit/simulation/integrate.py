@@ -363,7 +363,7 @@ def dopri5_batch(
 
     A member whose step control gives up stops with :data:`FAILED_STATUS` at its last
     accepted state, its reason in ``failure`` (:data:`FAILURES`): the step fell below
-    10 eps max(1, |t|), or is not finite. Every member's loop ends, whatever the input.
+    ``10 eps max(1, |t|)``, or is not finite. Every member's loop ends, whatever the input.
 
     Parameters
     ----------
