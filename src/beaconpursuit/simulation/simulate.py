@@ -20,15 +20,16 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import CoincidentAgentsError, CollisionError, IntegrationError, InvalidParameterError
-from ..params import PursuitParams
+from ..params import PursuitParams, _check_int
 from ..system.dynamics import kernel_coefficients
 from .initial import InitialCondition, as_initial
 from .integrate import (
-    COLLISION_PAIRS,
     FAILURES,
     FIXED_STEP_METHODS,
     METHODS,
     RunOptions,
+    _check_pairs,
+    _check_real,
     check_kernel,
     dopri5_batch,
     rk4_batch,
@@ -45,31 +46,18 @@ output is handed to the Trajectory without a copy. A runner registered later (or
 of one of these) may keep references to what it returns, so its output is copied."""
 
 
-def _positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}")
-    v = float(value)
-    ok = v >= 0 if allow_zero else v > 0
-    if not (np.isfinite(v) and ok):
-        rule = ">= 0" if allow_zero else "> 0"
-        raise InvalidParameterError(f"`{name}` must be finite and {rule}, got {value!r}")
-    return v
-
-
-def _check_save_every(save_every: Any) -> int:
-    if isinstance(save_every, bool) or not isinstance(save_every, numbers.Integral):
-        raise InvalidParameterError(f"`save_every` must be an integer >= 1, got {save_every!r}")
-    if save_every < 1:
-        raise InvalidParameterError(f"`save_every` must be an integer >= 1, got {save_every}")
-    return int(save_every)
-
-
-def _check_pairs(collision_pairs: Any) -> str:
-    if collision_pairs not in COLLISION_PAIRS:
-        raise InvalidParameterError(
-            f"`collision_pairs` must be one of {sorted(COLLISION_PAIRS)}, got {collision_pairs!r}"
-        )
-    return str(collision_pairs)
+def _check_settings(
+    dt: Any, save_every: Any, rtol: Any, atol: Any, collision_distance: Any, collision_pairs: Any
+) -> tuple[float, int, float, float, float, str]:
+    """The settings of simulate and simulate_batch, checked by the engine's own rules."""
+    return (
+        _check_real("dt", dt, 0.0, strict=True),
+        _check_int("save_every", save_every, 1),
+        _check_real("rtol", rtol, 0.0, strict=True),
+        _check_real("atol", atol, 0.0, strict=True),
+        _check_real("collision_distance", collision_distance, 0.0, strict=False),
+        _check_pairs(collision_pairs),
+    )
 
 
 def _check_span(t_span: Any, dt: float) -> tuple[float, float, int]:
@@ -231,12 +219,9 @@ def simulate(
     params = _check_params(params)
     if method not in METHODS:
         raise InvalidParameterError(f"`method` must be one of {sorted(METHODS)}, got {method!r}")
-    dt = _positive("dt", dt)
-    save_every = _check_save_every(save_every)
-    rtol = _positive("rtol", rtol)
-    atol = _positive("atol", atol)
-    threshold = _positive("collision_distance", collision_distance, allow_zero=True)
-    pairs = _check_pairs(collision_pairs)
+    dt, save_every, rtol, atol, threshold, pairs = _check_settings(
+        dt, save_every, rtol, atol, collision_distance, collision_pairs
+    )
     kernel = check_kernel(method, kernel)
     if not isinstance(throw, bool):
         raise InvalidParameterError(f"`throw` must be True or False, got {throw!r}")
@@ -352,12 +337,9 @@ def simulate_batch(
         raise InvalidParameterError(
             f"`method` must be one of {sorted(_BATCH_METHODS)} for simulate_batch, got {method!r}"
         )
-    dt = _positive("dt", dt)
-    save_every = _check_save_every(save_every)
-    rtol = _positive("rtol", rtol)
-    atol = _positive("atol", atol)
-    threshold = _positive("collision_distance", collision_distance, allow_zero=True)
-    pairs = _check_pairs(collision_pairs)
+    dt, save_every, rtol, atol, threshold, pairs = _check_settings(
+        dt, save_every, rtol, atol, collision_distance, collision_pairs
+    )
     kernel = check_kernel(method, kernel)
     t0, _, n_steps = _check_span(t_span, dt)
     extra = _check_attrs(attrs)
