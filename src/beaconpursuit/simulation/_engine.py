@@ -97,7 +97,7 @@ def inputs(states0: Any, coef: Any, beacon: Any) -> tuple[np.ndarray, np.ndarray
     A read-only array (a ``Trajectory``'s frames, a broadcast beacon) is a numba type of its
     own, so it would compile every kernel a second time, and miss the cache that ``pip
     install`` ships (``_precompile``): it is copied. The coefficients are folded per kernel.
-    The checks are one pass over each array (6 ms for n = 10^6 agents), nothing per step.
+    The checks are one pass over each array (4-5 ms for n = 10^6 agents), nothing per step.
 
     Raises
     ------
