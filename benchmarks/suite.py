@@ -493,12 +493,15 @@ def _env(**extra: str) -> dict[str, str]:
 KERNEL_LABELS = ("lanes", "member ring", "member blocks", "blocks", "dopri5")
 
 
-def _first_uses(env: dict[str, str], *labels: str) -> tuple[float, int, dict[str, float], list]:
+def _first_uses(
+    env: dict[str, str], *labels: str, prefix: tuple[str, ...] = ()
+) -> tuple[float, int, dict[str, float], list]:
     """A fresh process's import time, compiled dispatchers after import, and the first use of
-    the kernels ``labels`` (all, in order, if none): wall and CPU seconds."""
+    the kernels ``labels`` (all, in order, if none): wall and CPU seconds. ``prefix`` runs the
+    process as another account (``setpriv``)."""
     out = subprocess.run(
-        [sys.executable, "-c", _COMPILE, *labels], env=env, capture_output=True, text=True,
-        check=True,
+        [*prefix, sys.executable, "-c", _COMPILE, *labels], env=env, capture_output=True,
+        text=True, check=True,
     ).stdout.splitlines()  # fmt: skip
     values = [float(v) for v in out[0].split()]
     names = out[1].split("|")
@@ -568,13 +571,46 @@ def installed_wheel() -> None:
         build = time.perf_counter() - t
         shutil.copytree(built, installed, copy_function=shutil.copy)  # new mtimes, as pip's
         t_import, compiled, times, _ = _first_uses({**env, "PYTHONPATH": str(installed)})
+        total = sum(times.values())
+        parts = "  ".join(f"{k} {v:.2f}" for k, v in times.items())
+        print(
+            f"  {'after pip install':<18} import {t_import:.2f} ({compiled} compiled)  {parts}\n"
+            f"  {'':<18} all kernels together {total:.2f} s, target <= 10 s: "
+            f"{'met' if total <= 10.0 else 'MISSED'} (the wheel's build compiled them in "
+            f"{build:.1f} s wall)"
+        )
+        print(f"  {'read-only install':<18} " + _read_only_install(Path(tmp), built, env))
+
+
+def _read_only_install(tmp: Path, built: Path, env: dict[str, str]) -> str:
+    """The first uses as an account that may not write to the installed copy (numba caches in
+    its own folder, which the package seeds with the shipped files: ``_numba_cache``)."""
+    prefix: tuple[str, ...] = ()
+    if os.geteuid() == 0:  # file modes do not stop root: run as nobody
+        if shutil.which("setpriv") is None:
+            return "not measured: running as root without setpriv"
+        prefix = ("setpriv", "--reuid=65534", "--regid=65534", "--clear-groups")
+    ro, home = tmp / "read-only", tmp / "home"
+    shutil.copytree(built, ro, copy_function=shutil.copy)
+    for p in [ro, *ro.rglob("*")]:
+        p.chmod(0o555 if p.is_dir() else 0o444)
+    home.mkdir()
+    for p in (tmp, home):
+        p.chmod(0o755 if p == tmp else 0o777)
+    user = {**env, "PYTHONPATH": str(ro), "HOME": str(home), "XDG_CACHE_HOME": str(home / "c")}
+    try:
+        t_import, compiled, times, _ = _first_uses(user, prefix=prefix)
+    except subprocess.CalledProcessError as exc:
+        return f"not measured: {(exc.stderr or '').strip().splitlines()[-1:]}"
+    finally:
+        for p in [ro, *ro.rglob("*")]:
+            if p.is_dir():
+                p.chmod(0o755)  # removable again
     total = sum(times.values())
-    parts = "  ".join(f"{k} {v:.2f}" for k, v in times.items())
-    print(
-        f"  {'after pip install':<18} import {t_import:.2f} ({compiled} compiled)  {parts}\n"
-        f"  {'':<18} all kernels together {total:.2f} s, target <= 10 s: "
-        f"{'met' if total <= 10.0 else 'MISSED'} (the wheel's build compiled them in "
-        f"{build:.1f} s wall)"
+    who = "as nobody" if prefix else "as the owner of a read-only copy"
+    return (
+        f"import {t_import:.2f} ({compiled} compiled)  all kernels together {total:.2f} s "
+        f"{who}, target <= 10 s: {'met' if total <= 10.0 else 'MISSED'}"
     )
 
 

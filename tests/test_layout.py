@@ -11,12 +11,13 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "beaconpursuit"
 
-BASE = {"", "_types", "errors"}
+BASE = {"", "_types", "errors", "_numba_cache"}
 # Which wings a wing may import (DESIGN.md, "Which wing may import which"); prefixes of
 # dotted module paths inside the package; "" is the package root (the lazy API table).
 ALLOWED: dict[str, set[str]] = {
     "_types": {""},
     "errors": {""},
+    "_numba_cache": set(),
     "params": BASE,
     "system": BASE | {"params", "system"},
     "theory": BASE | {"params", "system", "theory"},
@@ -31,7 +32,7 @@ ALLOWED: dict[str, set[str]] = {
 }
 EXTRA = {"simulation.ensemble": {"files.store"}}
 # Rule 3: these wings import only numpy, scipy, numba and the standard library at module level.
-LEAN_WINGS = {"system", "theory", "simulation", "params", "errors", "_types"}
+LEAN_WINGS = {"system", "theory", "simulation", "params", "errors", "_types", "_numba_cache"}
 LEAN_THIRD_PARTY = {"numpy", "scipy", "numba"}
 
 
@@ -72,7 +73,14 @@ def imports(path: Path, module: str):
                 target = ".".join(name.split(".")[1:]) if internal else name
                 yield target, internal, id(node) in top_level
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
+            if node.level and node.module is None:  # from .. import a: a module, or a name
+                base = resolve(node, module, is_package)
+                for alias in node.names:
+                    sub = ".".join(filter(None, (base, alias.name)))
+                    where = SRC.joinpath(*sub.split("."))
+                    is_module = where.is_dir() or where.with_suffix(".py").is_file()
+                    yield sub if is_module else base, True, id(node) in top_level
+            elif node.level:
                 yield resolve(node, module, is_package), True, id(node) in top_level
             elif node.module and node.module.split(".")[0] == "beaconpursuit":
                 yield ".".join(node.module.split(".")[1:]), True, id(node) in top_level

@@ -15,7 +15,9 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import textwrap
+from collections.abc import Sequence
 from importlib import metadata
 from pathlib import Path
 
@@ -23,6 +25,7 @@ import numpy as np
 import pytest
 
 import beaconpursuit
+from accounts import check_interpreter, non_writer, read_only, writable_again
 from beaconpursuit.cli._precompile import compiled_twice
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation import _engine
@@ -122,10 +125,10 @@ def _env(path: Path | None) -> dict[str, str]:
     return env
 
 
-def _first_uses(path: Path | None) -> dict:
+def _first_uses(path: Path | None, prefix: Sequence[str] = (), **extra: str) -> dict:
     done = subprocess.run(
-        [sys.executable, "-c", _FIRST_USES], env=_env(path), capture_output=True, text=True,
-        check=True, timeout=600,
+        [*prefix, sys.executable, "-c", _FIRST_USES], env={**_env(path), **extra},
+        capture_output=True, text=True, check=True, timeout=600,
     )  # fmt: skip
     return json.loads(done.stdout.splitlines()[-1])
 
@@ -155,6 +158,26 @@ def test_a_copy_installed_elsewhere_loads_every_kernel_the_public_api_uses(tmp_p
     assert compiled == {}, f"compiled on first use despite the shipped cache: {compiled}"
     for name in ENTRIES:
         assert stats[name][1] >= 1, f"{name} did not load from the cache"
+    # installed where this account may not write (a system-wide install, a shared
+    # environment): numba caches in the account's own folder, which _numba_cache seeds
+    shared = Path(tempfile.mkdtemp(prefix="bp-ro-"))
+    try:
+        shared.chmod(0o755)
+        _copy(built / "beaconpursuit", shared / "site" / "beaconpursuit")
+        read_only(shared / "site")
+        home = shared / "home"
+        home.mkdir(mode=0o777)
+        home.chmod(0o777)
+        env = {"HOME": str(home), "XDG_CACHE_HOME": str(home / ".cache")}
+        check_interpreter({**_env(shared / "site"), **env})
+        out = _first_uses(shared / "site", non_writer(), **env)
+        assert Path(out["file"]).is_relative_to(shared / "site")
+        compiled = {name: miss for name, (miss, _) in out["stats"].items() if miss}
+        assert compiled == {}, f"compiled on a read-only install: {compiled}"
+        assert any((home / ".cache" / "numba").rglob("*.nbi")), "numba's folder was not used"
+    finally:
+        writable_again(shared)
+        shutil.rmtree(shared, ignore_errors=True)
 
 
 def test_without_the_cache_the_same_first_uses_compile(tmp_path):

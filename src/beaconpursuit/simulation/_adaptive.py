@@ -43,6 +43,7 @@ import math
 import numba as nb
 import numpy as np
 
+from .. import _numba_cache
 from ._kernel_math import sweep_min2
 from ._kernels_large import SCRATCH, arrange, field_ring, save_rows
 
@@ -420,3 +421,7 @@ def dopri5_members(
         counts[b, 0], counts[b, 1], counts[b, 2] = nfev, nacc, nrej
         agents[b, 0], agents[b, 1] = bi, bj
         dist[b] = math.sqrt(bn / bd)
+
+
+# the wheel's compiled files, where numba looks for them when the install is read-only
+_numba_cache.seed(globals())

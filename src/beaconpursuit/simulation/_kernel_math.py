@@ -40,6 +40,7 @@ import numpy as np
 from numba.core import types
 from numba.extending import intrinsic
 
+from .. import _numba_cache
 from .._types import FloatArray
 
 __all__ = [
@@ -288,3 +289,7 @@ def folded_coefficients(coef: FloatArray) -> FloatArray:
         np.multiply(r[:, 0], r[:, 8], out=o[:, 5])
         o[:, 6] = r[:, 1]
     return out.reshape((*c.shape[:-1], N_FOLDED))
+
+
+# the wheel's compiled files, where numba looks for them when the install is read-only
+_numba_cache.seed(globals())

@@ -43,6 +43,7 @@ import math
 import numba as nb
 import numpy as np
 
+from .. import _numba_cache
 from ._kernel_math import agent_rate, fma, select, sincos, sweep_min2, turn
 
 __all__ = [
@@ -675,3 +676,7 @@ def rk4_members(b0: int, b1: int, y0: np.ndarray, *args) -> None:
     """
     run = _run_ring if y0.shape[1] <= BLOCK else _run_blocks
     run(b0, b1, y0, *args)
+
+
+# the wheel's compiled files, where numba looks for them when the install is read-only
+_numba_cache.seed(globals())

@@ -27,6 +27,7 @@ import math
 import numba as nb
 import numpy as np
 
+from .. import _numba_cache
 from ._kernel_math import agent_rate, fma, select, sincos, sweep_min2, turn
 
 __all__ = ["LANES", "rk4_groups"]
@@ -430,3 +431,7 @@ def rk4_groups(
             stop[b] = last[m] if stat[m] != 0 else step
             agents[b, 0], agents[b, 1] = bi[m], bj[m]
             best[b] = math.sqrt(bnum[m] / bden[m])
+
+
+# the wheel's compiled files, where numba looks for them when the install is read-only
+_numba_cache.seed(globals())

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .. import _numba_cache
 from ._kernel_math import select
 from ._kernels_large import _ROW, BLOCK, _block, _load_coef, guard_step
 
@@ -115,3 +116,7 @@ def rk4_arc(sc, ys, yout, tmp, cfb, k0, k1, steps, bx, by, dt, res):  # pragma: 
             off += select(arc, 0, m)
             left -= select(arc, 0, m)
             j += 1
+
+
+# the wheel's compiled files, where numba looks for them when the install is read-only
+_numba_cache.seed(globals())

@@ -1,0 +1,107 @@
+"""The wheel's compiled kernels, where numba looks when the install is read-only (private).
+
+The wheel carries numba's cache files beside the sources (``__pycache__/*.nbi``, ``*.nbc``;
+``hatch_build.py``). numba uses a package's own ``__pycache__`` only where the process may
+also write there; otherwise (a system-wide or shared install by another account, a
+read-only container image, a cluster's shared environment) it caches under the user's cache
+directory (``~/.cache/numba/<folder>_<hash of the path>``), finds nothing there, and compiles
+every kernel on its first use: seconds each, in every account and on every worker node.
+
+:func:`seed` copies a module's shipped files to the folder that numba chose for each of its
+compiled functions, before their first use, so that numba loads them there. It copies nothing
+when numba caches beside the sources (the usual install), when ``NUMBA_CACHE_DIR`` is set
+(the user chose where numba looks), when there is no shipped index, or when the folder
+already holds an index for the same sources (seeded before, or compiled there). The index is
+written last and every file atomically (a temporary name, then a rename), so that another
+process seeding the same folder at the same time never reads half a file. Any failure leaves
+numba to compile as it would have: a cache is only ever a saving of time.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import uuid
+from collections.abc import Mapping
+from typing import Any
+
+__all__ = ["seed"]
+
+
+def seed(namespace: Mapping[str, Any]) -> list[str]:
+    """Copy the shipped cache files of the compiled functions defined in a module.
+
+    Parameters
+    ----------
+    namespace
+        The module's globals (``globals()`` at the end of the module): its ``__file__``, its
+        ``__name__`` and its numba dispatchers (``cache=True``).
+
+    Returns
+    -------
+    list of str
+        The index files copied (empty where there was nothing to do).
+    """
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return []
+    shipped = os.path.join(os.path.dirname(os.path.abspath(namespace["__file__"])), "__pycache__")
+    copied = []
+    for obj in list(namespace.values()):
+        py_func = getattr(obj, "py_func", None)
+        cache = getattr(obj, "_cache", None)
+        if py_func is None or getattr(py_func, "__module__", None) != namespace["__name__"]:
+            continue  # not a dispatcher, or one imported from another module
+        try:
+            folder = os.path.abspath(cache.cache_path)
+            # numba's name for it: <module>.<qualname>-<line>.pyXY.nbi
+            index = cache._cache_file._index_name
+        except AttributeError:
+            continue  # a dispatcher without a file cache (cache=False)
+        if folder == shipped:
+            return copied  # numba caches beside the sources: the usual install, nothing to do
+        try:
+            if _copy_entry(shipped, folder, index):
+                copied.append(os.path.join(folder, index))
+        except (OSError, pickle.UnpicklingError, EOFError, ValueError, TypeError):
+            continue  # numba compiles this one as it would have
+    return copied
+
+
+def _stamp(path: str) -> tuple[Any, Any] | None:
+    """(numba version, source stamp) of a cache index; None if there is none."""
+    try:
+        with open(path, "rb") as f:
+            version = pickle.load(f)
+            stamp, _ = pickle.loads(f.read())
+    except FileNotFoundError:
+        return None
+    return version, stamp
+
+
+def _copy_entry(shipped: str, folder: str, index: str) -> bool:
+    """Copy one function's index and data files from shipped to folder; True if copied."""
+    source = os.path.join(shipped, index)
+    with open(source, "rb") as f:
+        version = pickle.load(f)
+        stamp, overloads = pickle.loads(f.read())
+    if _stamp(os.path.join(folder, index)) == (version, stamp):
+        return False  # seeded before, or numba compiled these sources there
+    os.makedirs(folder, exist_ok=True)
+    for name in sorted(set(overloads.values())):
+        _atomic_copy(os.path.join(shipped, name), os.path.join(folder, name))
+    _atomic_copy(source, os.path.join(folder, index))  # last: it names the data files
+    return True
+
+
+def _atomic_copy(source: str, target: str) -> None:
+    """Copy source to target under a temporary name first, then rename it into place."""
+    with open(source, "rb") as f:
+        data = f.read()
+    tmp = f"{target}.tmp.{uuid.uuid4().hex[:16]}"
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)

@@ -1,0 +1,158 @@
+"""The shipped cache on a read-only install (``beaconpursuit._numba_cache``).
+
+numba uses a package's ``__pycache__`` only where the process may write there; elsewhere it
+caches under the user's cache directory and would compile every kernel again. ``seed`` copies
+the shipped files there first. These tests compile a one-function module beside its source,
+make the tree read-only, and import it as an account that may not write to it (``nobody``
+through ``setpriv`` when the tests run as root): it must load, not compile; without the seed
+(the negative control) and with a stale index in the user's folder it must behave as stated.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import shutil
+import subprocess
+import sys
+import tempfile
+import textwrap
+from pathlib import Path
+
+import pytest
+
+import beaconpursuit
+from accounts import check_interpreter, non_writer, read_only, writable_again
+from beaconpursuit import _numba_cache
+from beaconpursuit.simulation import _kernels_small
+
+MODULE = textwrap.dedent(
+    """
+    import numba as nb
+    from beaconpursuit import _numba_cache
+
+    @nb.njit(cache=True)
+    def twice(x):
+        return 2.0 * x
+
+    COPIED = _numba_cache.seed(globals())
+    """
+)
+
+# import the module, call it once; print misses, hits, where numba looked, what was copied
+RUN = textwrap.dedent(
+    """
+    import json, sys
+    if sys.argv[1] == "no-seed":
+        import beaconpursuit._numba_cache as c
+        c.seed = lambda namespace: []
+    import seeded
+    assert seeded.twice(3.0) == 6.0
+    d = seeded.twice
+    print(json.dumps([sum(d.stats.cache_misses.values()), sum(d.stats.cache_hits.values()),
+                      d._cache.cache_path, seeded.COPIED]))
+    """
+)
+
+
+@pytest.fixture
+def tree():
+    """A folder other accounts may read: the module, an empty home; removed afterwards."""
+    root = Path(tempfile.mkdtemp(prefix="bp-ro-"))
+    root.chmod(0o755)
+    (root / "pkg").mkdir(mode=0o755)
+    (root / "pkg" / "seeded.py").write_text(MODULE)
+    try:
+        yield root
+    finally:
+        writable_again(root)
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def _run(root: Path, home: Path, *, as_writer: bool, mode: str = "seed", **extra: str) -> list:
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "PYTHONPATH")}
+    env.update(extra)
+    src = str(Path(beaconpursuit.__file__).parents[1])  # this beaconpursuit, as others see it
+    env.update(PYTHONPATH=f"{root / 'pkg'}{os.pathsep}{src}", HOME=str(home),
+               XDG_CACHE_HOME=str(home / ".cache"))  # fmt: skip
+    if not as_writer:
+        check_interpreter(env)
+    prefix = [] if as_writer else non_writer()
+    done = subprocess.run(
+        [*prefix, sys.executable, "-c", RUN, mode], env=env, cwd=root, capture_output=True,
+        text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+def _home(root: Path, name: str) -> Path:
+    home = root / name
+    home.mkdir()
+    home.chmod(0o777)  # the other account writes its cache here
+    return home
+
+
+@pytest.mark.slow
+def test_a_read_only_install_loads_the_shipped_files(tree):
+    # the owner compiles beside the source, as the wheel's build does
+    miss, hit, folder, copied = _run(tree, _home(tree, "owner"), as_writer=True)
+    assert (miss, copied) == (1, [])
+    assert Path(folder) == tree / "pkg" / "__pycache__"
+    read_only(tree / "pkg")
+    home = _home(tree, "user")
+    miss, hit, folder, copied = _run(tree, home, as_writer=False)
+    assert Path(folder).is_relative_to(home), "numba cached beside the read-only source"
+    assert (miss, hit) == (0, 1), "compiled despite the shipped file"
+    assert len(copied) == 1 and Path(copied[0]).parent == Path(folder)
+    # a second process finds the folder seeded: copies nothing, loads
+    again = _run(tree, home, as_writer=False)
+    assert (again[0], again[1], again[3]) == (0, 1, [])
+
+
+@pytest.mark.slow
+def test_without_the_seed_a_read_only_install_compiles(tree):
+    """The negative control: the check above can fail."""
+    _run(tree, _home(tree, "owner"), as_writer=True)
+    read_only(tree / "pkg")
+    miss, hit, folder, copied = _run(tree, _home(tree, "user"), as_writer=False, mode="no-seed")
+    assert (miss, hit, copied) == (1, 0, [])
+    # NUMBA_CACHE_DIR set: numba looks there only, and the seed leaves it to the user
+    home = _home(tree, "chose")
+    chosen = home / "numba-cache"
+    miss, hit, folder, copied = _run(tree, home, as_writer=False, NUMBA_CACHE_DIR=str(chosen))
+    assert (miss, hit, copied) == (1, 0, [])
+    assert Path(folder).is_relative_to(chosen)
+
+
+@pytest.mark.slow
+def test_a_stale_index_in_the_user_folder_is_replaced(tree):
+    _run(tree, _home(tree, "owner"), as_writer=True)
+    read_only(tree / "pkg")
+    home = _home(tree, "user")
+    folder = Path(_run(tree, home, as_writer=False)[2])
+    (index,) = folder.glob("seeded.twice-*.nbi")
+    with open(index, "rb") as f:  # numba's layout: its version, then (source stamp, entries)
+        version = pickle.load(f)
+        _, entries = pickle.loads(f.read())
+    index.chmod(0o666)
+    with open(index, "wb") as f:  # the index of an older release of the sources
+        pickle.dump(version, f)
+        f.write(pickle.dumps((b"older sources", entries)))
+    miss, hit, _, copied = _run(tree, home, as_writer=False)
+    assert (miss, hit) == (0, 1)
+    assert copied == [str(index)]
+
+
+def test_nothing_is_copied_where_numba_caches_beside_the_sources():
+    # this checkout (or install) is writable: numba's folder is the package's own
+    folder = Path(_kernels_small.rk4_groups._cache.cache_path)
+    if not os.access(folder.parent, os.W_OK):
+        pytest.skip("this install is read-only")
+    assert folder == Path(_kernels_small.__file__).parent / "__pycache__"
+    assert _numba_cache.seed(vars(_kernels_small)) == []
+
+
+def test_a_namespace_without_dispatchers_copies_nothing():
+    assert _numba_cache.seed({"__file__": __file__, "__name__": __name__, "x": 1}) == []
