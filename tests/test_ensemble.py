@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -9,11 +10,12 @@ import pytest
 import xarray as xr
 
 from beaconpursuit.errors import InvalidParameterError
-from beaconpursuit.files._sweep import _SWEPT
+from beaconpursuit.files._sweep import _METHODS, _SWEPT
 from beaconpursuit.files.scenario import load_scenario
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation.classify import ClassifyOptions, classify
 from beaconpursuit.simulation.ensemble import (
+    SWEEP_METHODS,
     SWEEP_PARAMETERS,
     SweepSpec,
     basins,
@@ -117,6 +119,7 @@ def test_mu_sets_both_gains_unless_mu_b_is_swept_too():
     p = both.point_params(0)
     assert float(p.mu[0]) == 2.0 and float(p.mu_b[0]) == 3.0
     assert dict(SWEEP_PARAMETERS) == _SWEPT  # the file reader knows the same parameters
+    assert SWEEP_METHODS == _METHODS  # and the same methods
 
 
 def test_bad_specs_name_the_key():
@@ -212,3 +215,98 @@ def test_plots_of_a_sweep_and_of_basins(reference):
     one = basins(BASE, 6, seed=2, t_end=20.0, dt=0.02, initial={"kind": "random", "radius": 2.0})
     ax = plot_basins(one)
     assert len(ax.patches) == int((one.fractions > 0).sum())
+
+
+# -- dopri5 sweeps -----------------------------------------------------------------------------
+
+
+def test_an_rk4_sweep_keeps_the_canonical_form_of_earlier_releases():
+    """Stores written before sweeps could run dopri5 keep their digest, so they still resume."""
+    p = PursuitParams.from_common(3, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5)
+    spec = SweepSpec(p, axes=[("lam", [0.4, 0.6])], replicates=3, seed=5, t_span=(0.0, 10.0),
+                     dt=0.05)  # fmt: skip
+    # printed by the release before this change (2d774d4) for the same spec
+    assert spec.digest() == "748fc8ff296a0a9840017be196ab3cd20d3698732dd164928ecd4138829eaf91"
+    assert "method" not in spec.to_dict()["integrator"]
+    adaptive = SweepSpec.from_dict({**spec.to_dict(), "integrator": {
+        **spec.to_dict()["integrator"], "method": "dopri5"}})  # fmt: skip
+    assert adaptive.digest() != spec.digest()
+    assert adaptive.to_dict()["integrator"] == {
+        **spec.to_dict()["integrator"],
+        "method": "dopri5",
+        "rtol": 1e-9,
+        "atol": 1e-12,
+    }
+    assert SweepSpec.from_dict(adaptive.to_dict()).digest() == adaptive.digest()
+
+
+def test_bad_adaptive_settings_name_the_key():
+    with pytest.raises(InvalidParameterError, match=r"`integrator.method` sweeps run on the"):
+        small(method="dop853")
+    with pytest.raises(InvalidParameterError, match=r"`integrator.rtol` applies to method"):
+        small(rtol=1e-6)
+    with pytest.raises(InvalidParameterError, match=r"`integrator.rtol` must be >= 2.22e-14"):
+        small(method="dopri5", rtol=1e-15)
+    with pytest.raises(InvalidParameterError, match=r"`integrator.atol` must be > 0"):
+        small(method="dopri5", atol=0.0)
+    with pytest.raises(InvalidParameterError, match=r"`integrator.atol` must be finite"):
+        small(method="dopri5", atol=float("nan"))
+
+
+def test_a_dopri5_sweep_runs_each_member_on_dopri5_and_agrees_with_rk4(reference):
+    spec = small(method="dopri5", rtol=1e-8, atol=1e-10)
+    run = run_sweep(spec)
+    ds, ref = run.dataset, reference.dataset
+    # a run of the sweep is the dopri5 run of its recorded seed, classified
+    point = run.dataset.isel(lam=1, alpha0=0, replicate=3)
+    p = spec.point_params(3)
+    start = initial_from_spec("random", 4, seed=int(point["seed"]), radius=2.0).state
+    traj = simulate(p, start, 40.0, method="dopri5", rtol=1e-8, atol=1e-10, dt=0.02,
+                    save_every=spec.save_every)  # fmt: skip
+    out = classify(traj, ClassifyOptions())
+    assert out.label == str(point["outcome"].item())
+    assert out.final_radius == pytest.approx(float(point["final_radius"]), rel=1e-12)
+    # not the RK4 numbers bit for bit, but the same outcomes and radii to the tolerance of both
+    np.testing.assert_array_equal(ds["seed"], ref["seed"])
+    assert not np.array_equal(ds["final_radius"], ref["final_radius"])
+    # the same outcomes, but where RK4's step misjudged a close encounter: there dopri5 agrees
+    # with DOP853 at rtol 1e-12 (one run here: RK4 at dt 0.02 came to 0.995e-3 of an agent,
+    # under the 1e-3 guard; the accurate closest approach is 1.02e-3)
+    differ = np.argwhere(ds["outcome"].to_numpy() != ref["outcome"].to_numpy())
+    assert len(differ) <= 2, differ
+    for i, j, r in differ:
+        q = spec.point_params(int(np.ravel_multi_index((i, j), spec.grid_shape)))
+        seed = int(ds["seed"][i, j, r])
+        start = initial_from_spec("random", 4, seed=seed, radius=2.0).state
+        tight = simulate(q, start, 40.0, method="dop853", rtol=1e-12, atol=1e-14, dt=0.02)
+        assert str(ds["status"][i, j, r].item()) == tight.status
+        assert tight.status != str(ref["status"][i, j, r].item())
+    # radii at t = 40, still in the transient: 23 of 27 agree to 5e-6, four by 0.02-0.3 %
+    ok = np.isfinite(ref["final_radius"].to_numpy())
+    ok &= ds["outcome"].to_numpy() == ref["outcome"].to_numpy()
+    np.testing.assert_allclose(ds["final_radius"].to_numpy()[ok],
+                               ref["final_radius"].to_numpy()[ok], rtol=1e-2)  # fmt: skip
+    stored = SweepSpec.from_dict(json.loads(ds.attrs["sweep"]))  # the provenance says so
+    assert (stored.method, stored.rtol, stored.atol) == ("dopri5", 1e-8, 1e-10)
+    # the same numbers however the work is split
+    again = run_sweep(small(method="dopri5", rtol=1e-8, atol=1e-10, chunk_size=7))
+    np.testing.assert_array_equal(again.dataset["final_radius"], ds["final_radius"])
+
+
+def test_basins_of_a_dopri5_scenario_run_on_dopri5(tmp_path):
+    text = (ROOT / "examples" / "circling.toml").read_text()
+    assert "[integrator]" in text
+    path = tmp_path / "adaptive.toml"
+    adaptive = text.replace('method = "rk4"', 'method = "dopri5"\nrtol = 1e-7')
+    assert adaptive != text
+    path.write_text(adaptive)
+    scenario = load_scenario(path)
+    res = basins(scenario, 4, t_end=20.0)
+    spec = SweepSpec.from_dict(json.loads(res.dataset.attrs["sweep"]))
+    assert (spec.method, spec.rtol, spec.atol) == ("dopri5", 1e-7, 1e-12)
+    rk4 = basins(load_scenario(ROOT / "examples" / "circling.toml"), 4, t_end=20.0)
+    np.testing.assert_array_equal(res.dataset["seed"], rk4.dataset["seed"])
+    assert not np.array_equal(res.dataset["final_radius"], rk4.dataset["final_radius"])
+    path.write_text(text.replace('method = "rk4"', 'method = "RK45"'))
+    with pytest.raises(InvalidParameterError, match=r"integrator.method 'RK45' is not one of"):
+        basins(load_scenario(path), 4)

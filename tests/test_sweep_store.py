@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from beaconpursuit.errors import ScenarioError
+from beaconpursuit.errors import InvalidParameterError, ScenarioError
 from beaconpursuit.files._sweep import load_sweep, parse_sweep
 from beaconpursuit.files.store import SweepStoreError, read_sweep_store
 from beaconpursuit.params import PursuitParams
@@ -120,6 +120,8 @@ def test_ranges_and_points():
         (('"pi/4"]', '"pi/4 +"]'), r"^grid.alpha0\[1\]: angle expression"),
         (("radius = 2.0", "radius = 2.0\nseed = 3"), r"^initial.seed: the seed of each run"),
         (("dt = 0.02", 'dt = 0.02\nmethod = "dop853"'), r"^integrator.method: sweeps run"),
+        (("dt = 0.02", "dt = 0.02\nrtol = 1e-6"), r"^integrator.rtol: applies to method 'dopri5'"),
+        (("dt = 0.02", 'dt = 0.02\nmethod = "dopri5"\natol = 0'), r"^integrator.atol: must be > 0"),
         (("replicates = 4", "replicates = 0"), r"^replicates: must be >= 1"),
         (("dt = 0.02", "dt = 0.03"), r"^time.t_end: t_end - t0 = 40 must be a whole number"),
         (("[run]", "[runs]"), r"^runs: unknown key"),
@@ -131,6 +133,14 @@ def test_bad_sweep_files_give_one_clear_line(change, message):
     with pytest.raises(ScenarioError, match=message) as info:
         parse_sweep(SWEEP.replace(old, new))
     assert "\n" not in str(info.value)
+
+
+def test_a_dopri5_sweep_file_reads():
+    spec = spec_of(SWEEP.replace("dt = 0.02", 'dt = 0.02\nmethod = "dopri5"\nrtol = 1e-7'))
+    assert (spec.method, spec.rtol, spec.atol) == ("dopri5", 1e-7, 1e-12)
+    assert spec_of().method == "rk4" and spec_of().rtol is None
+    with pytest.raises(InvalidParameterError, match=r"`integrator.rtol` must be >= 2.22e-14"):
+        spec_of(SWEEP.replace("dt = 0.02", 'dt = 0.02\nmethod = "dopri5"\nrtol = 1e-15'))
 
 
 def test_missing_sweep_file():

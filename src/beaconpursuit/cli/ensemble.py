@@ -143,7 +143,8 @@ class _SweepBar:
             return
         speed = ""
         if report.rate:
-            steps = f" ({report.agent_steps_per_s:.2g} agent-steps/s)" if self._wide else ""
+            wide = self._wide and report.agent_steps_per_run  # none for dopri5
+            steps = f" ({report.agent_steps_per_s:.2g} agent-steps/s)" if wide else ""
             speed = f"{report.rate:.3g} runs/s{steps}, "
         # Refresh now: the next chunk may hold the GIL until it ends, starving rich's thread.
         self._progress.update(
@@ -259,6 +260,7 @@ def _sweep_summary(run: SweepRun, source: str, files: Mapping[str, str]) -> dict
         "runs_computed": run.runs_computed,
         "wall_time": run.wall_time,
         "agent_steps_per_s": run.agent_steps_per_s,
+        "solver": spec.solver_options,
         "scheduler": run.scheduler,
         "complete": bool(ds.attrs["complete"]),
         "confidence": float(ds.attrs["confidence"]),
@@ -311,6 +313,14 @@ def _print_sweep(summary: Mapping[str, Any]) -> None:
     console.print(Text(note), soft_wrap=True)
 
 
+def _rate(summary: Mapping[str, Any]) -> str:
+    """Agent-steps per second for RK4; for dopri5 (whose steps are its own) the method."""
+    solver = summary.get("solver", {"method": "rk4"})
+    if solver["method"] == "rk4":
+        return f"{summary['agent_steps_per_s']:.3g} agent-steps/s"
+    return f"on {solver['method']} (rtol {solver['rtol']:g}, atol {solver['atol']:g})"
+
+
 def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
     computed, total = summary["chunks_computed"], summary["chunks_total"]
     lines = [
@@ -322,7 +332,7 @@ def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
             f"computed {computed} chunks ({summary['runs_computed']} runs) in "
             f"{summary['wall_time']:.1f} s ({summary['scheduler']}): "
             f"{summary['runs_computed'] / max(summary['wall_time'], 1e-9):.3g} runs/s, "
-            f"{summary['agent_steps_per_s']:.3g} agent-steps/s"
+            + _rate(summary)
         )
     skipped = summary["chunks_skipped"]
     if skipped:

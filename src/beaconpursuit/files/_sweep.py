@@ -77,8 +77,13 @@ _SWEPT: dict[str, tuple[str, ...]] = {
     "speed": ("speed",),
 }
 _ANGLES = frozenset({"alpha", "alpha0"})
+# The batched engine's methods, as beaconpursuit.simulation.ensemble.SWEEP_METHODS (a test
+# keeps the two equal); the tolerances are of "dopri5" only.
+_METHODS = ("rk4", "dopri5")
 _INTEGRATOR: dict[str, Callable[[Any, str], Any]] = {
     "method": read_string,
+    "rtol": read_number,
+    "atol": read_number,
     "dt": read_number,
     "save_every": read_int,
     "collision_distance": read_number,
@@ -279,12 +284,19 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str | None = None) -> di
     if not t_end > t0:
         raise ScenarioError(f"must be greater than t0 = {t0:g}, got {t_end:g}", key="time.t_end")
     integrator = _read_section(data.get("integrator"), "integrator", _INTEGRATOR)
-    method = integrator.pop("method", "rk4")
-    if method != "rk4":
+    method = integrator.get("method", "rk4")
+    if method not in _METHODS:
         raise ScenarioError(
-            f"sweeps run on the batched RK4 engine: must be 'rk4', got {method!r}",
+            f"sweeps run on the batched engine: must be one of {list(_METHODS)}, got {method!r}",
             key="integrator.method",
         )
+    if method == "rk4":
+        integrator.pop("method", None)  # the canonical form of an RK4 sweep names no method
+    for key in ("rtol", "atol"):
+        if key in integrator and method == "rk4":
+            raise ScenarioError("applies to method 'dopri5' only", key=f"integrator.{key}")
+        if key in integrator and not integrator[key] > 0:
+            raise ScenarioError(f"must be > 0, got {integrator[key]!r}", key=f"integrator.{key}")
     dt = integrator.get("dt", 0.01)
     if not dt > 0:
         raise ScenarioError(f"must be > 0, got {dt!r}", key="integrator.dt")

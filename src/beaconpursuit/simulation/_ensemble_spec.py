@@ -26,11 +26,12 @@ from ..errors import BeaconPursuitError, InvalidParameterError
 from ..params import PursuitParams
 from .classify import ClassifyOptions
 from .initial import INITIAL_KINDS, initial_from_spec
-from .integrate import COLLISION_PAIRS
+from .integrate import _RTOL_MIN, COLLISION_PAIRS
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",
     "DEFAULT_FRAMES",
+    "SWEEP_METHODS",
     "SWEEP_PARAMETERS",
     "SweepSpec",
     "run_seed",
@@ -143,6 +144,13 @@ def _check_points(names: Any, values: Any) -> tuple[tuple[str, ...], tuple[tuple
 
 
 _INTEGRATOR_KEYS = ("dt", "save_every", "collision_distance", "collision_pairs")
+# Of "dopri5" only, in the canonical form: an RK4 sweep's form (and digest) is as it was before
+# sweeps could run "dopri5", so that stores written then still resume.
+_ADAPTIVE_KEYS = ("method", "rtol", "atol")
+SWEEP_METHODS = ("rk4", "dopri5")
+"""The batched engine's methods that a sweep may run
+(:func:`~beaconpursuit.simulation.simulate.simulate_batch`)."""
+_ADAPTIVE_DEFAULTS = {"rtol": 1e-9, "atol": 1e-12}  # simulate_batch's
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -168,9 +176,16 @@ class SweepSpec:
         kind's keyword arguments except ``n``, ``beacon`` and ``seed`` (which the sweep sets).
     t_span : (float, float)
         (t0, t_end).
+    method : {"rk4", "dopri5"}
+        Fixed-step RK4 (``dt`` the step), or Dormand-Prince 5(4) with each run's own step
+        control (accuracy set by ``rtol`` and ``atol``; ``dt`` and ``save_every`` then set the
+        frames the classifier sees only).
     dt, save_every, collision_distance, collision_pairs
         Of :func:`~beaconpursuit.simulation.simulate.simulate_batch`; ``save_every`` None keeps
         about :data:`DEFAULT_FRAMES` frames.
+    rtol, atol : float or None
+        Tolerances of "dopri5" (None: ``simulate_batch``'s, 1e-9 and 1e-12; ``rtol`` >= 100
+        machine epsilons, ``atol`` > 0); "rk4" takes none.
     classify : ClassifyOptions
     chunk_size : int or None
         Runs per chunk (the unit of work, of storage and of resumption); None: the default.
@@ -193,6 +208,9 @@ class SweepSpec:
     save_every: int | None = None
     collision_distance: float = 1e-3
     collision_pairs: str = "pursuit"
+    method: str = "rk4"
+    rtol: float | None = None
+    atol: float | None = None
     classify: ClassifyOptions = dataclasses.field(default_factory=ClassifyOptions)
     chunk_size: int | None = None
     name: str = "sweep"
@@ -234,6 +252,7 @@ class SweepSpec:
                 f"must be one of {sorted(COLLISION_PAIRS)}",
                 self.collision_pairs,
             )
+        self._check_method()
         if not isinstance(self.classify, ClassifyOptions):
             raise _bad("classify", "must be a ClassifyOptions", self.classify)
         set_(self, "initial", types.MappingProxyType(self._check_initial(self.initial)))
@@ -288,6 +307,33 @@ class SweepSpec:
         except BeaconPursuitError as err:
             raise InvalidParameterError(f"`initial`: {err}") from None
         return {"kind": kind, **args}
+
+    def _check_method(self) -> None:
+        if self.method not in SWEEP_METHODS:
+            raise _bad(
+                "integrator.method",
+                f"sweeps run on the batched engine: must be one of {list(SWEEP_METHODS)}",
+                self.method,
+            )
+        for key, default in _ADAPTIVE_DEFAULTS.items():
+            value = getattr(self, key)
+            if self.method == "rk4":
+                if value is not None:
+                    raise _bad(f"integrator.{key}", "applies to method 'dopri5' only", value)
+                continue
+            value = default if value is None else _real(f"integrator.{key}", value)
+            if key == "rtol" and not value >= _RTOL_MIN:
+                raise _bad("integrator.rtol", f"must be >= {_RTOL_MIN:.3g} (100 eps)", value)
+            if key == "atol" and not value > 0:
+                raise _bad("integrator.atol", "must be > 0", value)
+            object.__setattr__(self, key, value)
+
+    @property
+    def solver_options(self) -> dict[str, Any]:
+        """The method and its tolerances, as ``simulate_batch`` keywords."""
+        if self.method == "rk4":
+            return {"method": "rk4"}
+        return {"method": self.method, "rtol": self.rtol, "atol": self.atol}
 
     @staticmethod
     def _seed_argument(kind: str, seed: int) -> dict[str, int]:
@@ -419,7 +465,10 @@ class SweepSpec:
             "seed": self.seed,
             "initial": initial,
             "time": {"t0": self.t_span[0], "t_end": self.t_span[1]},
-            "integrator": {k: getattr(self, k) for k in _INTEGRATOR_KEYS},
+            "integrator": {
+                **{k: getattr(self, k) for k in _INTEGRATOR_KEYS},
+                **({k: getattr(self, k) for k in _ADAPTIVE_KEYS} if self.method != "rk4" else {}),
+            },
             "classify": self.classify.to_dict(),
             "run": {"chunk_size": self.chunk_size},
         }
@@ -481,9 +530,10 @@ class SweepSpec:
             raise _bad("grid.kind", "must be 'grid' or 'points'", kind)
         time = data.get("time", {})
         integ = dict(data.get("integrator", {}))
-        unknown = sorted(set(integ) - set(_INTEGRATOR_KEYS))
+        keys = [*_INTEGRATOR_KEYS, *_ADAPTIVE_KEYS]
+        unknown = sorted(set(integ) - set(keys))
         if unknown:
-            raise _bad(f"integrator.{unknown[0]}", f"is not one of {list(_INTEGRATOR_KEYS)}", 0)
+            raise _bad(f"integrator.{unknown[0]}", f"is not one of {keys}", 0)
         try:
             options = ClassifyOptions(**dict(data.get("classify", {})))
         except TypeError as err:

@@ -1,4 +1,5 @@
-"""The unit of work of a sweep: one chunk of runs, simulated on the batched engine, classified.
+"""The unit of work of a sweep: one chunk of runs, simulated on the batched engine (RK4 or
+Dormand-Prince 5(4)), classified.
 
 Private: :func:`run_chunk` is what a Dask worker (or the local loop) executes. It lives in an
 importable module and takes only plain data (the sweep's canonical JSON and a chunk index), so a
@@ -114,6 +115,7 @@ def run_chunk(spec_json: str, chunk: int, threads: int | None = None) -> dict[st
         save_every=spec.save_every,
         collision_distance=spec.collision_distance,
         collision_pairs=spec.collision_pairs,
+        **spec.solver_options,
     )
     out = classify_batch(batch, spec.classify)
     B = len(plist)

@@ -51,6 +51,7 @@ from ._ensemble_results import PENDING as PENDING
 from ._ensemble_results import results_dataset
 from ._ensemble_results import wilson_interval as wilson_interval
 from ._ensemble_spec import DEFAULT_CHUNK_SIZE as DEFAULT_CHUNK_SIZE
+from ._ensemble_spec import SWEEP_METHODS as SWEEP_METHODS
 from ._ensemble_spec import SWEEP_PARAMETERS as SWEEP_PARAMETERS
 from ._ensemble_spec import SweepSpec as SweepSpec
 from ._ensemble_spec import run_seed as run_seed
@@ -62,6 +63,7 @@ __all__ = [
     "DEFAULT_CHUNK_SIZE",
     "PENDING",
     "RESULT_FIELDS",
+    "SWEEP_METHODS",
     "SWEEP_PARAMETERS",
     "BasinResult",
     "SweepProgress",
@@ -93,7 +95,7 @@ class SweepProgress:
     elapsed : float
         Seconds since this session started.
     agent_steps_per_run : int
-        n x fixed steps of one run.
+        n x fixed steps of one run (0 for "dopri5", whose steps are each run's own).
     """
 
     chunks_done: int
@@ -163,9 +165,14 @@ class SweepRun:
 
     @property
     def agent_steps_per_s(self) -> float:
-        """Agent-steps computed per wall second in this session."""
-        steps = self.runs_computed * self.spec.base.n * self.spec.n_steps
+        """Agent-steps computed per wall second in this session: n x (t_end - t0) / dt per run
+        (0 for "dopri5", whose steps are each run's own)."""
+        steps = self.runs_computed * _agent_steps_per_run(self.spec)
         return steps / self.wall_time if self.wall_time > 0 else 0.0
+
+
+def _agent_steps_per_run(spec: SweepSpec) -> int:
+    return spec.base.n * spec.n_steps if spec.method == "rk4" else 0
 
 
 def _chunk_runs(spec: SweepSpec, chunk: int) -> int:
@@ -296,7 +303,7 @@ def run_sweep(
         "computed": 0,
     }
     finished: list[int] = []
-    per_run = spec.base.n * spec.n_steps
+    per_run = _agent_steps_per_run(spec)
 
     def report() -> None:
         if progress is not None:
@@ -492,9 +499,18 @@ def _from_scenario(obj: Any) -> dict[str, Any]:
             "for every replicate; basins need a random one (kind 'random', or 'ring' with jitter)"
         )
     integ = dict(obj.integrator)
+    method = integ.get("method", "rk4")
+    if method not in SWEEP_METHODS:
+        raise InvalidParameterError(
+            f"`params_or_scenario`: the scenario's integrator.method {method!r} is not one of the "
+            f"batched engine's {list(SWEEP_METHODS)}, which basins run on"
+        )
+    tolerances = {k: integ[k] for k in ("rtol", "atol") if k in integ and method != "rk4"}
     return {
         "params": obj.params,
         "t_span": tuple(obj.t_span),
+        "method": method,
+        **tolerances,
         "dt": integ.get("dt", 0.01),
         "collision_distance": integ.get("collision_distance", 1e-3),
         "collision_pairs": integ.get("collision_pairs", "pursuit"),
@@ -526,15 +542,17 @@ def basins(
     Parameters
     ----------
     params_or_scenario : PursuitParams or Scenario
-        The point. A scenario also gives the time span, dt, collision guard, the initial
-        condition's recipe (kind "random" or a jittered "ring", with its radius ...) and the seed.
+        The point. A scenario also gives the time span, dt, collision guard, the method ("rk4"
+        or "dopri5" with its tolerances), the initial condition's recipe (kind "random" or a
+        jittered "ring", with its radius ...) and the seed.
     replicates : int
         Random starts, >= 1.
     seed : int or None
         Root seed; None: the scenario's seed, else fresh entropy (recorded in the result).
     t_end, dt, save_every : optional
-        Override the time span end (default 200 for bare parameters), the RK4 step (0.01) and
-        the frames kept for classification (default: about 400 per run).
+        Override the time span end (default 200 for bare parameters), the RK4 step or the
+        dopri5 output step (0.01) and the frames kept for classification (default: about 400
+        per run).
     initial : Mapping or None
         Initial-condition recipe, e.g. ``{"kind": "random", "radius": 3.0}`` (default: the
         scenario's, or ``random_state``'s defaults).
@@ -583,6 +601,9 @@ def basins(
         save_every=save_every,
         collision_distance=base.get("collision_distance", 1e-3),
         collision_pairs=base.get("collision_pairs", "pursuit"),
+        method=base.get("method", "rk4"),
+        rtol=base.get("rtol"),
+        atol=base.get("atol"),
         classify=classify if classify is not None else ClassifyOptions(),
         chunk_size=chunk_size,
         name=base["name"],
