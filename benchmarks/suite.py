@@ -336,7 +336,14 @@ def ensemble(ref, quick: bool, lim: float) -> list[Row]:
     return rows
 
 
-def adaptive(quick: bool) -> list[Row]:
+def field_counts() -> dict[str, int]:
+    """One agent's field evaluation as dopri5 makes it (``field_ring``: the heading's sine and
+    cosine, then the rate): flops, square roots, divisions."""
+    parts = ("sincos", "agent_rate")
+    return {k: sum(_kernel_math.FLOPS[p][k] for p in parts) for k in ("flops", "sqrt", "div")}
+
+
+def adaptive(quick: bool, field_lim: float) -> list[Row]:
     B, T = (200, 5.0) if quick else (1000, 20.0)
     steps = round(T / DT)
     y0 = np.stack([random_state(10, seed=s, radius=3.0) for s in range(B)])
@@ -344,8 +351,12 @@ def adaptive(quick: bool) -> list[Row]:
     beacon = np.zeros((B, 2))
     opts = {"dt": DT, "n_steps": steps, "save_every": 100, "rtol": 1e-6, "atol": 1e-9}
     dopri5_batch(y0[:2], coef[:2], beacon[:2], **{**opts, "n_steps": 10})
-    wall, spread = timed(lambda: dopri5_batch(y0, coef, beacon, **opts), 3)
+    last = []
+    wall, spread = timed(lambda: last.append(dopri5_batch(y0, coef, beacon, **opts)), 3)
     rate = B * 10 * steps / wall
+    stats = last[-1].stats
+    taken = int(stats["accepted"].sum() + stats["rejected"].sum())
+    evals = 10 * int(stats["nfev"].sum()) / wall  # agent field evaluations per second
     few = 2 if quick else 3
     wall_s, _ = timed(lambda: [scipy_run("DOP853", FIG2, y0[b], T) for b in range(few)], 1)
     scipy_rate = few * 10 * steps / wall_s
@@ -356,7 +367,12 @@ def adaptive(quick: bool) -> list[Row]:
     note = (
         f"per run {1e3 * wall / B:.3f} ms vs scipy DOP853 {1e3 * wall_s / few:.1f} ms; final-state "
         f"error vs rtol 1e-12: dopri5 {np.abs(ours - tight).max():.1e}, DOP853 "
-        f"{np.abs(theirs - tight).max():.1e}"
+        f"{np.abs(theirs - tight).max():.1e}\n  {'':<38} {taken / B:.0f} steps a run "
+        f"({stats['rejected'].sum() / B:.1f} rejected), {stats['nfev'].sum() / taken:.2f} field "
+        f"evaluations a step: {evals:.3e} agent field evaluations/s = "
+        f"{100 * evals / field_lim:.0f}% of the machine limit for the field alone "
+        f"({field_counts()['flops']} flops, 2 sqrt, 1 div; the stage sums, error norm and guard "
+        f"not counted)"
     )
     work = f"dopri5 {B:,} x 10, T={T:g}, rtol 1e-6"
     return [
@@ -661,7 +677,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ref = load_reference()
     rows = ensemble(ref, quick, lim)
-    rows += adaptive(quick)
+    rows += adaptive(quick, limit(m, threads, field_counts(), False))
     rows += single_small(quick, lim1)
     rows += single_large(quick, lim, lim_mem)
     print()

@@ -274,3 +274,39 @@ def test_a_successful_member_has_no_failure():
     assert raw.status.tolist() == [SUCCESS_STATUS] * 2
     assert raw.failure.tolist() == [0, 0]
     assert FAILURES[0] == ""
+
+
+def _may_meet_rule(y0, y1, nu, h, bx, by, thr, extra):
+    """The meeting pre-test as the module notes state it, pair by pair (plain Python)."""
+    n = y0.shape[1]
+    pairs = [(i, (i + 1) % n) for i in range(n)] + [tuple(p) for p in extra]
+    for ya in (y0, y1):
+        for i in range(n):  # the beacon: agent i alone can close in on it
+            if (bx - ya[0, i]) ** 2 + (by - ya[1, i]) ** 2 < (thr + 0.5 * h * nu[i]) ** 2:
+                return True
+        for i, j in pairs:
+            reach = thr + 0.5 * h * (nu[i] + nu[j])
+            if (ya[0, j] - ya[0, i]) ** 2 + (ya[1, j] - ya[1, i]) ** 2 < reach**2:
+                return True
+    return False
+
+
+def test_the_meeting_pre_test_is_the_stated_rule():
+    """The compiled test (counting, so that it vectorises) decides as the rule does, on
+    states placed so that some steps come near a beacon, a neighbour or an extra pair."""
+    from beaconpursuit.simulation._adaptive import _may_meet
+
+    rng = np.random.default_rng(7)
+    decided = set()
+    for trial in range(400):
+        n = int(rng.integers(2, 12))
+        y0 = rng.uniform(-1.0, 1.0, (3, n)) * rng.choice([0.3, 1.0, 3.0])
+        y1 = y0 + rng.normal(0.0, 0.2, (3, n))
+        nu = rng.uniform(0.5, 1.5, n)
+        extra = rng.integers(0, n, (int(rng.integers(0, 3)), 2)).astype(np.int64)
+        h, thr = float(rng.uniform(0.0, 0.5)), float(rng.choice([0.0, 1e-3, 0.1]))
+        bx, by = rng.uniform(-1.0, 1.0, 2)
+        want = _may_meet_rule(y0, y1, nu, h, bx, by, thr, extra)
+        assert _may_meet(y0, y1, nu, h, bx, by, thr, extra) == want, trial
+        decided.add(want)
+    assert decided == {True, False}  # both answers were tested

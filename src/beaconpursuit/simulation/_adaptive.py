@@ -190,28 +190,37 @@ def _sweep(y0, y1, bx, by, extra):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _may_meet(y0, y1, nu, h, bx, by, thr, extra):  # pragma: no cover - compiled
-    """False when no guarded distance can reach thr within the step (see the module notes)."""
+    """False when no guarded distance can reach thr within the step (see the module notes).
+
+    The tests are counted, not returned at the first that holds: a loop without an exit and
+    with its neighbour at i + 1 (the pair (n-1, 0) apart) vectorises."""
     n = y0.shape[1]
+    half = 0.5 * h
+    hits = 0
     for i in range(n):
-        reach = thr + 0.5 * h * nu[i]
-        for ya in (y0, y1):
-            dx, dy = bx - ya[0, i], by - ya[1, i]
-            if dx * dx + dy * dy < reach * reach:
-                return True
-        j = i + 1 if i + 1 < n else 0
-        reach = thr + 0.5 * h * (nu[i] + nu[j])
-        for ya in (y0, y1):
-            dx, dy = ya[0, j] - ya[0, i], ya[1, j] - ya[1, i]
-            if dx * dx + dy * dy < reach * reach:
-                return True
-    for p in range(extra.shape[0]):
-        i, j = extra[p, 0], extra[p, 1]
-        reach = thr + 0.5 * h * (nu[i] + nu[j])
-        for ya in (y0, y1):
-            dx, dy = ya[0, j] - ya[0, i], ya[1, j] - ya[1, i]
-            if dx * dx + dy * dy < reach * reach:
-                return True
-    return False
+        reach = thr + half * nu[i]
+        r2 = reach * reach
+        dx, dy = bx - y0[0, i], by - y0[1, i]
+        hits += dx * dx + dy * dy < r2
+        dx, dy = bx - y1[0, i], by - y1[1, i]
+        hits += dx * dx + dy * dy < r2
+    for i in range(n - 1):
+        reach = thr + half * (nu[i] + nu[i + 1])
+        r2 = reach * reach
+        dx, dy = y0[0, i + 1] - y0[0, i], y0[1, i + 1] - y0[1, i]
+        hits += dx * dx + dy * dy < r2
+        dx, dy = y1[0, i + 1] - y1[0, i], y1[1, i + 1] - y1[1, i]
+        hits += dx * dx + dy * dy < r2
+    pairs = extra.shape[0]
+    for p in range(-1, pairs):  # -1: the pair (n-1, 0) that closes the ring
+        i, j = (n - 1, 0) if p < 0 else (extra[p, 0], extra[p, 1])
+        reach = thr + half * (nu[i] + nu[j])
+        r2 = reach * reach
+        dx, dy = y0[0, j] - y0[0, i], y0[1, j] - y0[1, i]
+        hits += dx * dx + dy * dy < r2
+        dx, dy = y1[0, j] - y1[0, i], y1[1, j] - y1[1, i]
+        hits += dx * dx + dy * dy < r2
+    return hits > 0
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
