@@ -82,58 +82,59 @@ _BIG = 1.7976931348623157e308
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _copy(src, dst):  # pragma: no cover - compiled
-    """dst = src for C-contiguous arrays of one size. A slice assignment would compile numba's
+    """dst = src for flat arrays of one size. A slice assignment would compile numba's
     shape-mismatch error message (str, join, repr): seconds of cold compile."""
-    s, d = src.reshape(-1), dst.reshape(-1)
-    for q in range(s.size):
-        d[q] = s[q]
+    for q in range(src.size):
+        dst[q] = src[q]
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _stages(y, k, h, sc, cf, bx, by, yn, tmp):  # pragma: no cover - compiled
-    """Stages 2-7 of a step h from y with k[0] = f(y): the fifth-order state into yn and
-    k[6] = f(yn). States are rows (3, n), k (7, 3, n); tmp is scratch."""
-    yf, tf, nf = y.reshape(-1), tmp.reshape(-1), yn.reshape(-1)
-    k0, k1, k2, k3, k4 = (
-        k[0].reshape(-1),
-        k[1].reshape(-1),
-        k[2].reshape(-1),
-        k[3].reshape(-1),
-        k[4].reshape(-1),
-    )
-    k5 = k[5].reshape(-1)
+def _stages(
+    yf, kf, h, sc, cf, bx, by, nf, tf, tmp, yn, k1, k2, k3, k4, k5, k6
+):  # pragma: no cover - compiled
+    """Stages 2-7 of a step h from the state yf (3n,) with kf[0] = f(y): the fifth-order
+    state into nf and kf[6] = f(yn). kf (7, 3n) holds the stages flat, k1 .. k6 are the
+    (3, n) views of its rows 1-6 and tmp, yn those of tf, nf (made once, by the caller: a view
+    made in the step loop costs two atomic reference counts, a reshape a C call)."""
     N = yf.size
     for q in range(N):
-        tf[q] = yf[q] + h * (_A21 * k0[q])
-    field_ring(sc, tmp, cf, bx, by, k[1])
+        tf[q] = yf[q] + h * (_A21 * kf[0, q])
+    field_ring(sc, tmp, cf, bx, by, k1)
     for q in range(N):
-        tf[q] = yf[q] + h * (_A31 * k0[q] + _A32 * k1[q])
-    field_ring(sc, tmp, cf, bx, by, k[2])
+        tf[q] = yf[q] + h * (_A31 * kf[0, q] + _A32 * kf[1, q])
+    field_ring(sc, tmp, cf, bx, by, k2)
     for q in range(N):
-        tf[q] = yf[q] + h * (_A41 * k0[q] + _A42 * k1[q] + _A43 * k2[q])
-    field_ring(sc, tmp, cf, bx, by, k[3])
+        tf[q] = yf[q] + h * (_A41 * kf[0, q] + _A42 * kf[1, q] + _A43 * kf[2, q])
+    field_ring(sc, tmp, cf, bx, by, k3)
     for q in range(N):
-        tf[q] = yf[q] + h * (_A51 * k0[q] + _A52 * k1[q] + _A53 * k2[q] + _A54 * k3[q])
-    field_ring(sc, tmp, cf, bx, by, k[4])
+        tf[q] = yf[q] + h * (_A51 * kf[0, q] + _A52 * kf[1, q] + _A53 * kf[2, q] + _A54 * kf[3, q])
+    field_ring(sc, tmp, cf, bx, by, k4)
     for q in range(N):
         tf[q] = yf[q] + h * (
-            _A61 * k0[q] + _A62 * k1[q] + _A63 * k2[q] + _A64 * k3[q] + _A65 * k4[q]
+            _A61 * kf[0, q] + _A62 * kf[1, q] + _A63 * kf[2, q] + _A64 * kf[3, q] + _A65 * kf[4, q]
         )
-    field_ring(sc, tmp, cf, bx, by, k[5])
+    field_ring(sc, tmp, cf, bx, by, k5)
     for q in range(N):
-        nf[q] = yf[q] + h * (_B1 * k0[q] + _B3 * k2[q] + _B4 * k3[q] + _B5 * k4[q] + _B6 * k5[q])
-    field_ring(sc, yn, cf, bx, by, k[6])
+        nf[q] = yf[q] + h * (
+            _B1 * kf[0, q] + _B3 * kf[2, q] + _B4 * kf[3, q] + _B5 * kf[4, q] + _B6 * kf[5, q]
+        )
+    field_ring(sc, yn, cf, bx, by, k6)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _error_norm(y, yn, k, h, rtol, atol):  # pragma: no cover - compiled
-    """RMS of h sum_j E_j k_j / (atol + rtol max(|y|, |yn|)); inf if anything is not finite."""
-    yf, nf = y.reshape(-1), yn.reshape(-1)
-    k0, k2, k3 = k[0].reshape(-1), k[2].reshape(-1), k[3].reshape(-1)
-    k4, k5, k6 = k[4].reshape(-1), k[5].reshape(-1), k[6].reshape(-1)
+def _error_norm(yf, nf, kf, h, rtol, atol):  # pragma: no cover - compiled
+    """RMS of h sum_j E_j k_j / (atol + rtol max(|y|, |yn|)); inf if anything is not finite.
+    States flat (3n,), kf (7, 3n)."""
     acc = 0.0
     for q in range(yf.size):
-        e = h * (_E1 * k0[q] + _E3 * k2[q] + _E4 * k3[q] + _E5 * k4[q] + _E6 * k5[q] + _E7 * k6[q])
+        e = h * (
+            _E1 * kf[0, q]
+            + _E3 * kf[2, q]
+            + _E4 * kf[3, q]
+            + _E5 * kf[4, q]
+            + _E6 * kf[5, q]
+            + _E7 * kf[6, q]
+        )
         s = atol + rtol * max(abs(yf[q]), abs(nf[q]))
         acc += (e / s) ** 2
     norm = math.sqrt(acc / yf.size)
@@ -141,8 +142,9 @@ def _error_norm(y, yn, k, h, rtol, atol):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _dense(y, k, h, theta, out):  # pragma: no cover - compiled
-    """The dense output at t + theta h of the step from y with stages k, into out (3, n)."""
+def _dense(yf, kf, h, theta, of):  # pragma: no cover - compiled
+    """The dense output at t + theta h of the step from yf (3n,) with stages kf (7, 3n), into
+    of (3n,)."""
     t = theta
     b1 = t * (_P10 + t * (_P11 + t * (_P12 + t * _P13)))
     b3 = t * t * (_P31 + t * (_P32 + t * _P33))
@@ -150,12 +152,14 @@ def _dense(y, k, h, theta, out):  # pragma: no cover - compiled
     b5 = t * t * (_P51 + t * (_P52 + t * _P53))
     b6 = t * t * (_P61 + t * (_P62 + t * _P63))
     b7 = t * t * (_P71 + t * (_P72 + t * _P73))
-    yf, of = y.reshape(-1), out.reshape(-1)
-    k0, k2, k3 = k[0].reshape(-1), k[2].reshape(-1), k[3].reshape(-1)
-    k4, k5, k6 = k[4].reshape(-1), k[5].reshape(-1), k[6].reshape(-1)
     for q in range(yf.size):
         of[q] = yf[q] + h * (
-            b1 * k0[q] + b3 * k2[q] + b4 * k3[q] + b5 * k4[q] + b6 * k5[q] + b7 * k6[q]
+            b1 * kf[0, q]
+            + b3 * kf[2, q]
+            + b4 * kf[3, q]
+            + b5 * kf[4, q]
+            + b6 * kf[5, q]
+            + b7 * kf[6, q]
         )
 
 
@@ -224,24 +228,25 @@ def _may_meet(y0, y1, nu, h, bx, by, thr, extra):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _locate(y, k, h, bx, by, thr2, extra, ya, yb):  # pragma: no cover - compiled
+def _locate(yf, kf, h, bx, by, thr2, extra, ya, yb, af, bf):  # pragma: no cover - compiled
     """Where in the step the guard first fires: (theta, num, den, i, j), theta < 0 if never.
 
     The step is sampled at _SAMPLES points of the dense output. A sample inside the threshold
     is narrowed by bisection to the crossing; a straight segment between two samples that
     dips inside it (agents passing each other) is resampled the same way, three levels deep,
     and if still no sample is inside, the member stops at the segment's start. The member's
-    last good state is left in ya.
+    last good state is left in ya. yf (3n,) and kf (7, 3n) as in :func:`_dense`; af, bf
+    are the flat views of ya, yb (3, n).
     """
     lo, hi = 0.0, 1.0
     sn, sd, si, sj = np.inf, 1.0, -1, -1
     for _ in range(4):
         prev = lo
-        _dense(y, k, h, prev, ya)
+        _dense(yf, kf, h, prev, af)
         inside = False
         for s in range(1, _SAMPLES + 1):
             th = lo + (hi - lo) * s / _SAMPLES
-            _dense(y, k, h, th, yb)
+            _dense(yf, kf, h, th, bf)
             pn, pd, _, _ = _sweep(yb, yb, bx, by, extra)
             if pn < thr2 * pd:  # the distance crosses thr in (prev, th]: bisect on it
                 a, b = prev, th
@@ -249,13 +254,13 @@ def _locate(y, k, h, bx, by, thr2, extra, ya, yb):  # pragma: no cover - compile
                     mid = 0.5 * (a + b)
                     if mid <= a or mid >= b:
                         break
-                    _dense(y, k, h, mid, yb)
+                    _dense(yf, kf, h, mid, bf)
                     mn, md, _, _ = _sweep(yb, yb, bx, by, extra)
                     if mn < thr2 * md:
                         b = mid
                     else:
                         a = mid
-                _dense(y, k, h, a, ya)
+                _dense(yf, kf, h, a, af)
                 mn, md, mi, mj = _sweep(ya, ya, bx, by, extra)
                 return a, mn, md, mi, mj
             sn, sd, si, sj = _sweep(ya, yb, bx, by, extra)
@@ -263,11 +268,11 @@ def _locate(y, k, h, bx, by, thr2, extra, ya, yb):  # pragma: no cover - compile
                 lo, hi = prev, th
                 inside = True
                 break
-            _copy(yb, ya)
+            _copy(bf, af)
             prev = th
         if not inside:
             return -1.0, np.inf, 1.0, -1, -1
-    _dense(y, k, h, lo, ya)
+    _dense(yf, kf, h, lo, af)
     return lo, sn, sd, si, sj
 
 
@@ -339,16 +344,23 @@ def dopri5_members(
     """
     # The member's loop is written here, not in a callee: every compiled level re-optimises
     # the code it calls, so one level fewer is a second less of cold compile.
+    n = y0.shape[1]
+    # Every view of the workspace is made here, once: in the step loop each view cost two
+    # atomic reference counts and each reshape a C call, as much time as the arithmetic for
+    # rings of 10 agents. The accepted state is copied into y (no swap of y and yn).
+    y, yn, tmp, ya, yb = rows[0], rows[1], rows[2], rows[3], rows[4]
+    flat = rows.reshape(5, 3 * n)
+    yf, nf, tf, af, bf = flat[0], flat[1], flat[2], flat[3], flat[4]
+    kf = k.reshape(7, 3 * n)
+    k0, k1, k2, k3, k4, k5, k6 = k[0], k[1], k[2], k[3], k[4], k[5], k[6]
     for b in range(b0, b1):
-        n = y0.shape[1]
         cf = arrange(coef[b])
         bx, by = beacon[b, 0], beacon[b, 1]
         thr2 = thr * thr
         t_end = grid[-1]
-        y, yn, tmp, ya, yb = rows[0], rows[1], rows[2], rows[3], rows[4]
-        kf = k.reshape(-1)
-        for q in range(kf.size):
-            kf[q] = 0.0
+        for j in range(7):
+            for q in range(3 * n):
+                kf[j, q] = 0.0
         for q in range(sc.size):
             sc[q] = 0.0
         for i in range(n):
@@ -363,8 +375,8 @@ def dopri5_members(
         s = 1 if bn < thr2 * bd else 0
         h = 0.0
         if s == 0:
-            field_ring(sc, y, cf, bx, by, k[0])
-            h = _first_step(y, k[0], sc, cf, bx, by, t_end, rtol, atol, tmp, k[1])
+            field_ring(sc, y, cf, bx, by, k0)
+            h = _first_step(y, k0, sc, cf, bx, by, t_end, rtol, atol, tmp, k1)
             nfev += 2
         rejected = False
         w = 0
@@ -378,9 +390,9 @@ def dopri5_members(
             if not h > 10.0 * _EPS * max(abs(t), 1.0):
                 s, w = 2, STEP_TOO_SMALL
                 break
-            _stages(y, k, h, sc, cf, bx, by, yn, tmp)
+            _stages(yf, kf, h, sc, cf, bx, by, nf, tf, tmp, yn, k1, k2, k3, k4, k5, k6)
             nfev += 6
-            err = _error_norm(y, yn, k, h, rtol, atol)
+            err = _error_norm(yf, nf, kf, h, rtol, atol)
             if not err <= 1.0:
                 nrej += 1
                 h *= max(_MIN_FACTOR, _SAFETY * err**-0.2) if err < np.inf else _MIN_FACTOR
@@ -390,7 +402,7 @@ def dopri5_members(
             t_new = t_end if t_end - t - h <= 4.0 * _EPS * t_end else t + h
             theta = 2.0
             if thr > 0.0 and _may_meet(y, yn, nu, h, bx, by, thr, extra):
-                theta, mn, md, mi, mj = _locate(y, k, h, bx, by, thr2, extra, ya, yb)
+                theta, mn, md, mi, mj = _locate(yf, kf, h, bx, by, thr2, extra, ya, yb, af, bf)
                 if theta >= 0.0:
                     s = 1
                     bn, bd, bi, bj = mn, md, mi, mj
@@ -407,19 +419,20 @@ def dopri5_members(
                 elif s == 0 and grid[f] >= t_new:
                     save_rows(yn, n, frames, f, b)
                 else:
-                    _dense(y, k, h, th, yb)
+                    _dense(yf, kf, h, th, bf)
                     save_rows(yb, n, frames, f, b)
                 f += 1
             if s == 1:
-                _copy(ya, y)
+                _copy(af, yf)
                 t = t_new
                 break
             factor = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY * err**-0.2)
             if rejected:
                 factor = min(1.0, factor)
             rejected = False
-            y, yn = yn, y
-            _copy(k[6], k[0])
+            _copy(nf, yf)
+            for q in range(3 * n):
+                kf[0, q] = kf[6, q]
             t = t_new
             h *= factor
         for g in range(f, frames.shape[0]):
