@@ -273,7 +273,7 @@ def test_a_dopri5_sweep_runs_each_member_on_dopri5_and_agrees_with_rk4(reference
     # with DOP853 at rtol 1e-12 (one run here: RK4 at dt 0.02 came to 0.995e-3 of an agent,
     # under the 1e-3 guard; the accurate closest approach is 1.02e-3)
     differ = np.argwhere(ds["outcome"].to_numpy() != ref["outcome"].to_numpy())
-    assert len(differ) <= 2, differ
+    assert len(differ) == 1, differ  # so the check below runs
     for i, j, r in differ:
         q = spec.point_params(int(np.ravel_multi_index((i, j), spec.grid_shape)))
         seed = int(ds["seed"][i, j, r])

@@ -36,6 +36,10 @@ MODULE = textwrap.dedent(
     def twice(x):
         return 2.0 * x
 
+    @nb.njit  # no file cache: the seed passes it by
+    def thrice(x):
+        return 3.0 * x
+
     COPIED = _numba_cache.seed(globals())
     """
 )
@@ -48,7 +52,7 @@ RUN = textwrap.dedent(
         import beaconpursuit._numba_cache as c
         c.seed = lambda namespace: []
     import seeded
-    assert seeded.twice(3.0) == 6.0
+    assert seeded.twice(3.0) == 6.0 and seeded.thrice(1.0) == 3.0
     d = seeded.twice
     print(json.dumps([sum(d.stats.cache_misses.values()), sum(d.stats.cache_hits.values()),
                       d._cache.cache_path, seeded.COPIED]))
@@ -126,6 +130,46 @@ def test_without_the_seed_a_read_only_install_compiles(tree):
     assert Path(folder).is_relative_to(chosen)
 
 
+def _rewrite_index(index: Path, version=None, stamp=None) -> None:
+    """Rewrite a numba index (its layout: the numba version, then (source stamp, entries))."""
+    with open(index, "rb") as f:
+        old_version = pickle.load(f)
+        old_stamp, entries = pickle.loads(f.read())
+    index.chmod(0o666)
+    with open(index, "wb") as f:
+        pickle.dump(old_version if version is None else version, f)
+        f.write(pickle.dumps((old_stamp if stamp is None else stamp, entries)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("change", [{"version": "0.0.1"}, {"stamp": b"other sources"}])
+def test_a_shipped_index_numba_would_not_use_is_not_copied(tree, change):
+    """Built by another numba, or from sources changed since: copying it would make numba
+    compile on every import (and, over a folder it had compiled, pair its index with foreign
+    data files). Instead numba compiles once into the account's folder, then loads."""
+    _run(tree, _home(tree, "owner"), as_writer=True)
+    (index,) = (tree / "pkg" / "__pycache__").glob("seeded.twice-*.nbi")
+    _rewrite_index(index, **change)
+    read_only(tree / "pkg")
+    home = _home(tree, "user")
+    assert _run(tree, home, as_writer=False)[0::3] == [1, []]  # compiled, nothing copied
+    miss, hit, _, copied = _run(tree, home, as_writer=False)
+    assert (miss, hit, copied) == (0, 1, []), "numba's own index was overwritten"
+
+
+@pytest.mark.slow
+def test_an_unreadable_index_in_the_user_folder_is_replaced(tree):
+    _run(tree, _home(tree, "owner"), as_writer=True)
+    read_only(tree / "pkg")
+    home = _home(tree, "user")
+    folder = Path(_run(tree, home, as_writer=False)[2])
+    (index,) = folder.glob("seeded.twice-*.nbi")
+    index.chmod(0o666)
+    index.write_bytes(b"\x80\x04truncat")  # numba itself would fail to read it
+    miss, hit, _, copied = _run(tree, home, as_writer=False)
+    assert (miss, hit, copied) == (0, 1, [str(index)])
+
+
 @pytest.mark.slow
 def test_a_stale_index_in_the_user_folder_is_replaced(tree):
     _run(tree, _home(tree, "owner"), as_writer=True)
@@ -133,13 +177,7 @@ def test_a_stale_index_in_the_user_folder_is_replaced(tree):
     home = _home(tree, "user")
     folder = Path(_run(tree, home, as_writer=False)[2])
     (index,) = folder.glob("seeded.twice-*.nbi")
-    with open(index, "rb") as f:  # numba's layout: its version, then (source stamp, entries)
-        version = pickle.load(f)
-        _, entries = pickle.loads(f.read())
-    index.chmod(0o666)
-    with open(index, "wb") as f:  # the index of an older release of the sources
-        pickle.dump(version, f)
-        f.write(pickle.dumps((b"older sources", entries)))
+    _rewrite_index(index, stamp=b"older sources")  # the index of an older release
     miss, hit, _, copied = _run(tree, home, as_writer=False)
     assert (miss, hit) == (0, 1)
     assert copied == [str(index)]

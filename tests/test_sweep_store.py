@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from beaconpursuit.errors import InvalidParameterError, ScenarioError
+from beaconpursuit.errors import ScenarioError
 from beaconpursuit.files._sweep import load_sweep, parse_sweep
 from beaconpursuit.files.store import SweepStoreError, read_sweep_store
 from beaconpursuit.params import PursuitParams
@@ -139,8 +139,12 @@ def test_a_dopri5_sweep_file_reads():
     spec = spec_of(SWEEP.replace("dt = 0.02", 'dt = 0.02\nmethod = "dopri5"\nrtol = 1e-7'))
     assert (spec.method, spec.rtol, spec.atol) == ("dopri5", 1e-7, 1e-12)
     assert spec_of().method == "rk4" and spec_of().rtol is None
-    with pytest.raises(InvalidParameterError, match=r"`integrator.rtol` must be >= 2.22e-14"):
+    with pytest.raises(ScenarioError, match=r"^integrator.rtol: must be >= 2.22e-14"):
         spec_of(SWEEP.replace("dt = 0.02", 'dt = 0.02\nmethod = "dopri5"\nrtol = 1e-15'))
+    from beaconpursuit.files._sweep import _RTOL_MIN
+    from beaconpursuit.simulation.integrate import _RTOL_MIN as engine_floor
+
+    assert engine_floor == _RTOL_MIN  # the file reader's floor is the engine's
 
 
 def test_missing_sweep_file():

@@ -9,12 +9,20 @@ every kernel on its first use: seconds each, in every account and on every worke
 
 :func:`seed` copies a module's shipped files to the folder that numba chose for each of its
 compiled functions, before their first use, so that numba loads them there. It copies nothing
-when numba caches beside the sources (the usual install), when ``NUMBA_CACHE_DIR`` is set
-(the user chose where numba looks), when there is no shipped index, or when the folder
-already holds an index for the same sources (seeded before, or compiled there). The index is
-written last and every file atomically (a temporary name, then a rename), so that another
-process seeding the same folder at the same time never reads half a file. Any failure leaves
-numba to compile as it would have: a cache is only ever a saving of time.
+when numba caches beside the sources (the usual install), when numba looks in a folder the
+user chose (``NUMBA_CACHE_DIR``, a numba config file), when there is no shipped index or it
+is one numba would not use (built by another numba version, or from sources that changed
+since), or when the folder already holds an index numba would use (seeded before, or
+compiled there: never overwritten, so its data files never change under it). A stale or
+unreadable index there is replaced. The index is written last and every file atomically (a
+temporary name, then a rename), so that another process seeding the same folder at the same
+time never reads half a file. Any failure leaves numba to compile as it would have: a cache
+is only ever a saving of time.
+
+numba needs a writable folder for the account (``~/.cache/numba``, or ``XDG_CACHE_HOME``):
+where there is none (an account whose home does not exist, in a read-only image), numba
+itself refuses ``cache=True`` functions at import, before this module runs; set
+``NUMBA_CACHE_DIR`` to a writable folder there (the shipped files are then not used).
 """
 
 from __future__ import annotations
@@ -24,6 +32,8 @@ import pickle
 import uuid
 from collections.abc import Mapping
 from typing import Any
+
+import numba
 
 __all__ = ["seed"]
 
@@ -48,43 +58,65 @@ def seed(namespace: Mapping[str, Any]) -> list[str]:
     copied = []
     for obj in list(namespace.values()):
         py_func = getattr(obj, "py_func", None)
-        cache = getattr(obj, "_cache", None)
         if py_func is None or getattr(py_func, "__module__", None) != namespace["__name__"]:
             continue  # not a dispatcher, or one imported from another module
         try:
-            folder = os.path.abspath(cache.cache_path)
+            cache = obj._cache
+            locator = cache._impl.locator
+            folder = cache.cache_path
             # numba's name for it: <module>.<qualname>-<line>.pyXY.nbi
             index = cache._cache_file._index_name
         except AttributeError:
             continue  # a dispatcher without a file cache (cache=False)
-        if folder == shipped:
+        if not isinstance(folder, str):
+            continue
+        if os.path.abspath(folder) == shipped:
             return copied  # numba caches beside the sources: the usual install, nothing to do
+        if type(locator).__name__ not in _USER_WIDE:
+            continue  # a folder the user chose (NUMBA_CACHE_DIR, a config file), IPython, ...
         try:
-            if _copy_entry(shipped, folder, index):
+            current = (numba.__version__, locator.get_source_stamp())
+            if _copy_entry(shipped, folder, index, current):
                 copied.append(os.path.join(folder, index))
         except (OSError, pickle.UnpicklingError, EOFError, ValueError, TypeError):
             continue  # numba compiles this one as it would have
     return copied
 
 
-def _stamp(path: str) -> tuple[Any, Any] | None:
-    """(numba version, source stamp) of a cache index; None if there is none."""
+# numba's locator of the per-account folder (a leading underscore before numba 0.68)
+_USER_WIDE = frozenset({"UserWideCacheLocator", "_UserWideCacheLocator"})
+_UNREADABLE = object()
+
+
+def _stamp(path: str) -> object:
+    """(numba version, source stamp) of a cache index; None if there is none, _UNREADABLE if
+    it cannot be read (a truncated or foreign file: numba would fail on it)."""
     try:
         with open(path, "rb") as f:
             version = pickle.load(f)
             stamp, _ = pickle.loads(f.read())
     except FileNotFoundError:
         return None
+    except Exception:  # anything unpickling may raise: numba would fail too, so replace it
+        return _UNREADABLE
     return version, stamp
 
 
-def _copy_entry(shipped: str, folder: str, index: str) -> bool:
-    """Copy one function's index and data files from shipped to folder; True if copied."""
+def _copy_entry(shipped: str, folder: str, index: str, current: tuple[Any, Any]) -> bool:
+    """Copy one function's index and data files from shipped to folder; True if copied.
+
+    Only a shipped index that numba would use now (its version and the sources' current
+    stamp) is copied, and only over an index that numba would not use (missing, stale or
+    unreadable): an index valid now (seeded before, or compiled in that folder) is never
+    touched, so its data files never change under it.
+    """
     source = os.path.join(shipped, index)
     with open(source, "rb") as f:
         version = pickle.load(f)
         stamp, overloads = pickle.loads(f.read())
-    if _stamp(os.path.join(folder, index)) == (version, stamp):
+    if (version, stamp) != current:
+        return False  # built by another numba or from other sources: numba would ignore it
+    if _stamp(os.path.join(folder, index)) == current:
         return False  # seeded before, or numba compiled these sources there
     os.makedirs(folder, exist_ok=True)
     for name in sorted(set(overloads.values())):

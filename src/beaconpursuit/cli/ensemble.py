@@ -554,7 +554,8 @@ def basins_command(
 
     Runs the scenario's parameters from --replicates random initial conditions (its [initial]
     recipe: kind "random", or "ring" with jitter, with a fresh seed per start from --seed),
-    over its time span with RK4 at its integrator.dt, classifies each run and prints which
+    over its time span with its integrator (RK4 at integrator.dt, or dopri5 at its rtol and
+    atol; a scipy method is refused), classifies each run and prints which
     fraction settles on which circling equilibrium, which never settles (spirals, periodic,
     not settled) and which collide, each with its Wilson interval. Writes the bar plot
     NAME-basins.png. SCENARIO is a TOML scenario file or a shipped one (circling).

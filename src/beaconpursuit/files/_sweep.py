@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import sys
 from collections.abc import Callable, Mapping
 from os import PathLike
 from pathlib import Path
@@ -80,6 +81,7 @@ _ANGLES = frozenset({"alpha", "alpha0"})
 # The batched engine's methods, as beaconpursuit.simulation.ensemble.SWEEP_METHODS (a test
 # keeps the two equal); the tolerances are of "dopri5" only.
 _METHODS = ("rk4", "dopri5")
+_RTOL_MIN = 100 * sys.float_info.epsilon
 _INTEGRATOR: dict[str, Callable[[Any, str], Any]] = {
     "method": read_string,
     "rtol": read_number,
@@ -297,6 +299,11 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str | None = None) -> di
             raise ScenarioError("applies to method 'dopri5' only", key=f"integrator.{key}")
         if key in integrator and not integrator[key] > 0:
             raise ScenarioError(f"must be > 0, got {integrator[key]!r}", key=f"integrator.{key}")
+    if integrator.get("rtol", 1.0) < _RTOL_MIN:  # the engine's floor (integrate._RTOL_MIN)
+        raise ScenarioError(
+            f"must be >= {_RTOL_MIN:.3g} (100 eps), got {integrator['rtol']!r}",
+            key="integrator.rtol",
+        )
     dt = integrator.get("dt", 0.01)
     if not dt > 0:
         raise ScenarioError(f"must be > 0, got {dt!r}", key="integrator.dt")
