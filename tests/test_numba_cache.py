@@ -157,30 +157,26 @@ def test_a_shipped_index_numba_would_not_use_is_not_copied(tree, change):
     assert (miss, hit, copied) == (0, 1, []), "numba's own index was overwritten"
 
 
-@pytest.mark.slow
-def test_an_unreadable_index_in_the_user_folder_is_replaced(tree):
-    _run(tree, _home(tree, "owner"), as_writer=True)
-    read_only(tree / "pkg")
-    home = _home(tree, "user")
-    folder = Path(_run(tree, home, as_writer=False)[2])
-    (index,) = folder.glob("seeded.twice-*.nbi")
+def _older(index: Path) -> None:
+    _rewrite_index(index, stamp=b"older sources")  # the index of an older release
+
+
+def _truncated(index: Path) -> None:
     index.chmod(0o666)
     index.write_bytes(b"\x80\x04truncat")  # numba itself would fail to read it
-    miss, hit, _, copied = _run(tree, home, as_writer=False)
-    assert (miss, hit, copied) == (0, 1, [str(index)])
 
 
 @pytest.mark.slow
-def test_a_stale_index_in_the_user_folder_is_replaced(tree):
+@pytest.mark.parametrize("spoil", [_older, _truncated], ids=["stale", "unreadable"])
+def test_a_stale_or_unreadable_index_in_the_user_folder_is_replaced(tree, spoil):
     _run(tree, _home(tree, "owner"), as_writer=True)
     read_only(tree / "pkg")
     home = _home(tree, "user")
     folder = Path(_run(tree, home, as_writer=False)[2])
     (index,) = folder.glob("seeded.twice-*.nbi")
-    _rewrite_index(index, stamp=b"older sources")  # the index of an older release
+    spoil(index)
     miss, hit, _, copied = _run(tree, home, as_writer=False)
-    assert (miss, hit) == (0, 1)
-    assert copied == [str(index)]
+    assert (miss, hit, copied) == (0, 1, [str(index)])
 
 
 def test_nothing_is_copied_where_numba_caches_beside_the_sources():

@@ -27,6 +27,7 @@ from ..params import PursuitParams
 from .classify import ClassifyOptions
 from .initial import INITIAL_KINDS, initial_from_spec
 from .integrate import _RTOL_MIN, COLLISION_PAIRS
+from .simulate import simulate_batch
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",
@@ -150,7 +151,9 @@ _ADAPTIVE_KEYS = ("method", "rtol", "atol")
 SWEEP_METHODS = ("rk4", "dopri5")
 """The batched engine's methods that a sweep may run
 (:func:`~beaconpursuit.simulation.simulate.simulate_batch`)."""
-_ADAPTIVE_DEFAULTS = {"rtol": 1e-9, "atol": 1e-12}  # simulate_batch's
+_ADAPTIVE_DEFAULTS = {  # simulate_batch's
+    k: inspect.signature(simulate_batch).parameters[k].default for k in ("rtol", "atol")
+}
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
