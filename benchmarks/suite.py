@@ -303,16 +303,20 @@ def ensemble(ref, quick: bool, lim: float) -> list[Row]:
     work = f"ensemble {B:,} x 10, T={T:g}"
     rk4_batch(y0[:16], coef[:16], beacon[:16], dt=DT, n_steps=2)
     for kernel in ("auto", "member"):
+        last = []
         wall, spread = timed(
-            lambda k=kernel: rk4_batch(
-                y0, coef, beacon, dt=DT, n_steps=steps, save_every=100, kernel=k
+            lambda k=kernel, out=last: out.append(
+                rk4_batch(y0, coef, beacon, dt=DT, n_steps=steps, save_every=100, kernel=k)
             ),
             reps if kernel == "auto" else 1 + reps // 2,
         )
+        # the agent-steps the runs covered: a run stopped by a collision covers fewer
+        covered = 10 * int(last[-1].stop_step.sum())
         # the kernel that "auto" ran, as rk4_batch chooses it
         label = choose_kernel("rk4", B, 10) if kernel == "auto" else kernel
-        rows.append(Row(work, label, B * 10 * steps / wall, spread, limit=lim))
-    per_run = B / (B * 10 * steps / rows[0].rate)  # runs per second
+        rows.append(Row(work, label, covered / wall, spread, limit=lim))
+    stopped = int((last[-1].status != 0).sum())
+    per_run = rows[0].rate / (10 * steps)  # whole runs' worth per second
     ref_steps = 10 if quick else 20
     wall, spread = timed(lambda: ref.rk4(y0, FIG2, DT, ref_steps, save_every=ref_steps), 3)
     numpy_rate = B * 10 * ref_steps / wall
@@ -325,6 +329,8 @@ def ensemble(ref, quick: bool, lim: float) -> list[Row]:
     rows[0].target = 1.5e8
     verdict = "met" if per_run / scipy_np_runs >= 1000 else "MISSED"
     rows[0].note = (
+        f"{stopped:,} of {B:,} runs stop at a collision ({covered / (B * 10 * steps):.1%} of "
+        f"the steps covered, the rate counts those)\n  {'':<38} "
         f"per run {1e3 / per_run:.3f} ms; scipy RK45 rtol 1e-6 with the numpy field of "
         f"tests/reference.py {1e3 / scipy_np_runs:.1f} ms = {per_run / scipy_np_runs:.0f}x "
         f"(target 1000x: {verdict}), with the compiled field {1e3 / scipy_runs:.1f} ms = "
@@ -353,7 +359,7 @@ def adaptive(quick: bool, field_lim: float) -> list[Row]:
     dopri5_batch(y0[:2], coef[:2], beacon[:2], **{**opts, "n_steps": 10})
     last = []
     wall, spread = timed(lambda: last.append(dopri5_batch(y0, coef, beacon, **opts)), 3)
-    rate = B * 10 * steps / wall
+    rate = 10 * float(last[-1].stop_time.sum()) / DT / wall  # the steps of dt it covered
     stats = last[-1].stats
     taken = int(stats["accepted"].sum() + stats["rejected"].sum())
     evals = 10 * int(stats["nfev"].sum()) / wall  # agent field evaluations per second
