@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from beaconpursuit.params import PursuitParams
+from beaconpursuit.simulation import _kernels_large as kl
 from beaconpursuit.simulation._kernels_large import BLOCK, arrange, layout, uniform
 from beaconpursuit.simulation._kernels_tiles import ARC_STEPS, TILE_BLOCKS
 from beaconpursuit.simulation.initial import ring_state
@@ -100,8 +101,17 @@ def test_uniform_coefficients_are_one_block_bit_for_bit():
     big[1, 8191, 2] *= 1 + 2**-52
     big[2, 4097, 0] = -0.0
     assert uniform(big).tolist() == [True, False, False]
-    assert layout(coef[0], True).shape == (1, *arrange(coef[0]).shape[1:])
-    np.testing.assert_array_equal(layout(coef[1], False), arrange(coef[1]))
+    # the block rows: entry r of block k is agent (k BLOCK + r) mod n, or the first row alone
+    rows = np.arange(2)[:, None] * BLOCK + np.arange(kl._ROW)
+    np.testing.assert_array_equal(layout(coef[1], False), coef[1][rows % 300].transpose(0, 2, 1))
+    one = layout(coef[0], True)
+    assert one.shape == (1, 7, kl._ROW)
+    np.testing.assert_array_equal(one, np.broadcast_to(coef[0, 0][None, :, None], one.shape))
+    # arrange fills what it is given, and only that
+    out = np.full((3, 7, kl._ROW), np.nan)
+    arrange(coef[1], 300, out[:2])
+    np.testing.assert_array_equal(out[:2], layout(coef[1], False))
+    assert np.isnan(out[2]).all()
 
 
 @pytest.mark.parametrize(
@@ -131,8 +141,6 @@ def test_the_vectorised_guard_reduction_is_the_scan():
     # _reduce trusts the last winner (a hint) when every other candidate is decisively
     # farther; otherwise it scans. Its result must be the scan's whatever the hint, with
     # exact and near ties, zeros, infinities and NaNs among the candidates.
-    from beaconpursuit.simulation import _kernels_large as kl
-
     rng = np.random.default_rng(7)
     R = kl._ROW
     sc = np.zeros(kl.SCRATCH)

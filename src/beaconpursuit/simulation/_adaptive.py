@@ -45,7 +45,7 @@ import numpy as np
 
 from .. import _numba_cache
 from ._kernel_math import sweep_min2
-from ._kernels_large import SCRATCH, arrange, field_ring, save_rows
+from ._kernels_large import _ROW, SCRATCH, arrange, blocks_of, field_ring, save_rows
 
 __all__ = ["STEP_NOT_FINITE", "STEP_TOO_SMALL", "dopri5_members", "workspace"]
 
@@ -305,7 +305,13 @@ def _first_step(y, f0, sc, cf, bx, by, t_end, rtol, atol, tmp, f1):  # pragma: n
 
 def workspace(n: int) -> tuple[np.ndarray, ...]:
     """A thread's workspace for :func:`dopri5_members` on rings of n agents."""
-    return np.empty((5, 3, n)), np.empty((7, 3, n)), np.empty(SCRATCH), np.empty(n)
+    return (
+        np.empty((5, 3, n)),
+        np.empty((7, 3, n)),
+        np.empty(SCRATCH),
+        np.empty(n),
+        np.empty((blocks_of(n), 7, _ROW)),
+    )
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -331,6 +337,7 @@ def dopri5_members(
     k,
     sc,
     nu,
+    cf,
 ):  # pragma: no cover - compiled
     """Members b0 .. b1-1 (a thread's share of an ensemble).
 
@@ -339,8 +346,9 @@ def dopri5_members(
     counts (B, 3) = (nfev, accepted, rejected), agents (B, 2), dist (B,), why (B,) (0, or
     STEP_TOO_SMALL or STEP_NOT_FINITE where status is 2). The thread's
     workspace, from :func:`workspace`: state rows (5, 3, n), stages k (7, 3, n), scratch
-    (SCRATCH,), speeds (n,); allocated by the caller, so that numba compiles no allocation
-    here (their overloads were half a second of the first use).
+    (SCRATCH,), speeds (n,), arranged coefficients (blocks, 7, _ROW) (:func:`arrange`);
+    allocated by the caller, so that numba compiles no allocation here (their overloads were
+    half a second of the first use).
     """
     # The member's loop is written here, not in a callee: every compiled level re-optimises
     # the code it calls, so one level fewer is a second less of cold compile.
@@ -354,7 +362,7 @@ def dopri5_members(
     kf = k.reshape(7, 3 * n)
     k0, k1, k2, k3, k4, k5, k6 = k[0], k[1], k[2], k[3], k[4], k[5], k[6]
     for b in range(b0, b1):
-        cf = arrange(coef[b])
+        arrange(coef[b], n, cf)
         bx, by = beacon[b, 0], beacon[b, 1]
         thr2 = thr * thr
         t_end = grid[-1]

@@ -46,6 +46,7 @@ from ._kernels_large import (
     workspace,
 )
 from ._kernels_small import LANES, rk4_groups
+from ._kernels_small import workspace as lanes_workspace
 from ._kernels_tiles import (
     ARC_STEPS,
     TILE_BLOCKS,
@@ -393,7 +394,11 @@ def run_rk4(kernel, y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threa
     coef = folded_coefficients(raw)
     args = (y0, coef, beacon, dt, n_steps, every, thr2, extra, *out)
     if kernel == "lanes":
-        _over_threads(rk4_groups, -(-y0.shape[0] // LANES), threads, args)
+
+        def groups(g0: int, g1: int, *args: Any) -> None:  # a workspace for each chunk
+            rk4_groups(g0, g1, *args, *lanes_workspace(y0.shape[1]))
+
+        _over_threads(groups, -(-y0.shape[0] // LANES), threads, args)
     else:
         member = (y0, coef, uniform(coef), *args[2:])
         _over_threads(rk4_members, y0.shape[0], threads, member)

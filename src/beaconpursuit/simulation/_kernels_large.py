@@ -32,8 +32,9 @@ optimised and code-generated again there, so a level fewer took the first use of
 "blocks" kernel, alone in a fresh process, from 10.6 s to 5.7 s, and of "member" on a ring
 in one block from 8.1 s to 6.7-7.0 s.
 
-Nothing is allocated per step: the scratch, the state buffers, the tiles' private rows and
-the per-block guard results are allocated once per run (per member).
+Nothing is allocated per step, and nothing in compiled code: the scratch, the state
+buffers, the tiles' private rows and the per-block guard results are allocated in Python,
+once per run or per thread's share of members (:func:`member_workspace`).
 """
 
 from __future__ import annotations
@@ -50,10 +51,12 @@ __all__ = [
     "BLOCK",
     "SCRATCH",
     "arrange",
+    "blocks_of",
     "field_ring",
     "guard_blocks",
     "guard_step",
     "layout",
+    "member_workspace",
     "rk4_members",
     "save_rows",
     "uniform",
@@ -169,18 +172,15 @@ def _trig2(sc, cnt):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def arrange(coef):  # pragma: no cover - compiled
-    """Folded coefficients (n, 7) as block rows (blocks, 7, _ROW): entry r of block k is agent
-    (k BLOCK + r) mod n, so that a block reads its halo without wrapping."""
-    n = coef.shape[0]
-    blocks = (n + BLOCK - 1) // BLOCK
-    out = np.empty((blocks, 7, _ROW))
-    for k in range(blocks):
+def arrange(coef, rows, out):  # pragma: no cover - compiled
+    """Folded coefficients coef (>= rows, 7) as block rows into out (blocks, 7, _ROW): entry r
+    of block k is agent (k BLOCK + r) mod rows, so that a block reads its halo without
+    wrapping (rows = 1 and one block: the first row alone, see :func:`layout`)."""
+    for k in range(out.shape[0]):
         for r in range(_ROW):
-            i = (k * BLOCK + r) % n
+            i = (k * BLOCK + r) % rows
             for c in range(7):
                 out[k, c, r] = coef[i, c]
-    return out
 
 
 def uniform(coef) -> np.ndarray:
@@ -194,17 +194,19 @@ def uniform(coef) -> np.ndarray:
     # own (numpy's chunks took 13 ms at n = 10^6, two steps' time; this takes 4 ms), and a
     # mixed ring stops at its first differing chunk; a read-only table is a numba type of its
     # own (a second compile, and a miss of the cache that `pip install` ships)
-    return _same_rows(bits if bits.flags.writeable else bits.copy())
+    same = np.ones(bits.shape[0], dtype=np.bool_)
+    _same_rows(bits if bits.flags.writeable else bits.copy(), same)
+    return same
 
 
 _UNIFORM_ROWS = 4096
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _same_rows(bits):  # pragma: no cover - compiled
-    """:func:`uniform` of the bits (B, n, k) of a table."""
+def _same_rows(bits, same):  # pragma: no cover - compiled
+    """:func:`uniform` of the bits (B, n, k) of a table: same (B,), all True on entry, is
+    cleared where a member's rows differ."""
     B, n, w = bits.shape
-    same = np.ones(B, dtype=np.bool_)
     for b in range(B):
         first = bits[b, 0]
         for a in range(0, n, _UNIFORM_ROWS):
@@ -215,16 +217,21 @@ def _same_rows(bits):  # pragma: no cover - compiled
             if diff != 0:
                 same[b] = False
                 break
-    return same
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def layout(coef, same):  # pragma: no cover - compiled
-    """The kernels' table of folded coefficients (n, 7): :func:`arrange` of them, or of the
-    first row alone (one block) when they are the same (``same``, from :func:`uniform`)."""
-    if same:
-        return arrange(coef[:1])
-    return arrange(coef)
+def blocks_of(n: int) -> int:
+    """Blocks of a ring of n agents."""
+    return -(-n // BLOCK)
+
+
+def layout(coef: np.ndarray, same: bool) -> np.ndarray:
+    """The kernels' table of folded coefficients coef (n, 7) in block rows (blocks, 7,
+    _ROW) (:func:`arrange`), or of the first row alone (one block) when all rows are the same
+    (``same``, from :func:`uniform`)."""
+    n = coef.shape[0]
+    out = np.empty((1 if same else blocks_of(n), 7, _ROW))
+    arrange(coef, 1 if same else n, out)
+    return out
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -539,10 +546,41 @@ def workspace(n: int, parts: int = 1, steps: int = 1):
     )
 
 
+def member_workspace(n: int) -> tuple[np.ndarray, ...]:
+    """A thread's workspace for :func:`rk4_members` on rings of n agents: scratch, state rows
+    (2, 3, n), arranged coefficients (blocks, 7, _ROW), block results (blocks, _RES), step
+    result (_RES,), best (4,). Allocated by the caller, so that numba compiles no allocation
+    in the kernels (one overload for each kind of array, as in ``_kernels_small``)."""
+    blocks = blocks_of(n)
+    return (
+        np.empty(SCRATCH),
+        np.empty((2, 3, n)),
+        np.empty((blocks, 7, _ROW)),
+        np.empty((blocks, _RES)),
+        np.empty(_RES),
+        np.empty(4),
+    )
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _member(b, y0, coef, same, beacon):  # pragma: no cover - compiled
-    """Member b's state rows (3, n), coefficient table (:func:`layout`) and beacon."""
-    return np.ascontiguousarray(y0[b].T), layout(coef[b], same[b]), beacon[b, 0], beacon[b, 1]
+def _member(b, y0, coef, same, beacon, sc, ys, cfw, res, best):  # pragma: no cover - compiled
+    """Set up member b in the workspace: its state rows ys (3, n), its coefficient table
+    (:func:`layout`, a view of cfw), a zero scratch, res without hints, best reset; returns
+    the table and the beacon."""
+    n = y0.shape[1]
+    for i in range(n):
+        for c in range(3):
+            ys[c, i] = y0[b, i, c]
+    rows = 1 if same[b] else n
+    cfb = cfw[: 1 if same[b] else cfw.shape[0]]
+    arrange(coef[b], rows, cfb)
+    for q in range(sc.size):
+        sc[q] = 0.0
+    for k in range(res.shape[0]):
+        for c in range(_RES):
+            res[k, c] = -1.0
+    best[0], best[1], best[2], best[3] = np.inf, 1.0, -1.0, -1.0
+    return cfb, beacon[b, 0], beacon[b, 1]
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -563,18 +601,22 @@ def _run_ring(
     stop,
     agents,
     dist,
+    sc,
+    rows,
+    cfw,
+    res,
+    g,
+    best,
 ):  # pragma: no cover - compiled
     """Members b0 .. b1-1 whose rings fit a block: the state stays in the scratch between
     steps. The loop over members is here, not in a caller: every compiled level optimises
-    and generates again the code it calls (a second of cold compile)."""
+    and generates again the code it calls (a second of cold compile). The workspace from
+    :func:`member_workspace` follows the outputs."""
     R = _ROW
     n = y0.shape[1]
+    ys = rows[0]
     for b in range(b0, b1):
-        ys, cfb, bx, by = _member(b, y0, coef, same, beacon)
-        sc = np.zeros(_NF * _ROW)
-        res = np.empty((1, _RES))
-        g = np.empty(_RES)
-        best = np.array([np.inf, 1.0, -1.0, -1.0])
+        cfb, bx, by = _member(b, y0, coef, same, beacon, sc, ys, cfw, res, best)
         y_rows = sc[: 3 * R].reshape(3, R)
         s_rows = sc[_S2 * R : (_S2 + 3) * R].reshape(3, R)
         guard_blocks(sc, ys, cfb, bx, by, res, np.int64(0), res.shape[0])
@@ -623,23 +665,25 @@ def _run_blocks(
     stop,
     agents,
     dist,
+    sc,
+    rows,
+    cfw,
+    res,
+    g,
+    best,
 ):  # pragma: no cover - compiled
     """Members b0 .. b1-1, each block after block on one thread (the loop over members here,
-    as in :func:`_run_ring`).
+    as in :func:`_run_ring`; the workspace as there).
 
     One step at a time: the batches of steps in tiles of ``_kernels_tiles`` (the "blocks"
     kernel) would save memory traffic beyond the cache, at about a second more of cold
     compile (and a return to Python per batch, which costs 25 % on a ring of 200).
     """
     n = y0.shape[1]
+    blocks = res.shape[0]
     for b in range(b0, b1):
-        ys, cfb, bx, by = _member(b, y0, coef, same, beacon)
-        blocks = (n + BLOCK - 1) // BLOCK
-        sc = np.zeros(_NF * _ROW)
-        ynews = np.empty_like(ys)
-        res = np.full((blocks, _RES), -1.0)
-        g = np.empty(_RES)
-        best = np.array([np.inf, 1.0, -1.0, -1.0])
+        ys, ynews = rows[0], rows[1]
+        cfb, bx, by = _member(b, y0, coef, same, beacon, sc, ys, cfw, res, best)
         guard_blocks(sc, ys, cfb, bx, by, res, np.int64(0), res.shape[0])
         s = guard_step(res, ys, ys, extra, thr2, g, best)
         save_rows(ys, n, frames, np.int64(0), b)
@@ -675,7 +719,7 @@ def rk4_members(b0: int, b1: int, y0: np.ndarray, *args) -> None:
     first run of a small ring does not also compile the block path (and the other way round).
     """
     run = _run_ring if y0.shape[1] <= BLOCK else _run_blocks
-    run(b0, b1, y0, *args)
+    run(b0, b1, y0, *args, *member_workspace(y0.shape[1]))
 
 
 # the wheel's compiled files, where numba looks for them when the install is read-only

@@ -30,7 +30,7 @@ import numpy as np
 from .. import _numba_cache
 from ._kernel_math import agent_rate, fma, select, sincos, sweep_min2, turn
 
-__all__ = ["LANES", "rk4_groups"]
+__all__ = ["LANES", "rk4_groups", "workspace"]
 
 LANES = 8
 """Members per SIMD group: one AVX-512 register of doubles, two AVX2 ones."""
@@ -332,35 +332,63 @@ def _save(w, n, frames, f, b0, nb_):  # pragma: no cover - compiled
                 frames[f, b0 + m, i, c] = w[r + (_SX + c) * L + m]
 
 
+def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A thread's workspace for :func:`rk4_groups` on rings of n agents: the group's scratch,
+    and per lane (best num, den) (2, LANES) and (alive, status, last step, i, j) (5, LANES).
+    Allocated by the caller, so that numba compiles no allocation in the kernel: its seven
+    allocation overloads took 0.3-0.7 s of its first use (3.7-4.1 s against 4.4-4.6 s
+    alternately, in fresh processes)."""
+    return (
+        np.empty((n + 3) * _R),
+        np.empty((2, LANES)),
+        np.empty((5, LANES), dtype=np.int64),
+    )
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def rk4_groups(
-    g0, g1, y0, coef, beacon, dt, n_steps, every, thr2, extra, frames, status, stop, agents, best
+    g0,
+    g1,
+    y0,
+    coef,
+    beacon,
+    dt,
+    n_steps,
+    every,
+    thr2,
+    extra,
+    frames,
+    status,
+    stop,
+    agents,
+    best,
+    w,
+    lane_f,
+    lane_i,
 ):  # pragma: no cover - compiled
     """Groups g0 .. g1-1 of LANES members (a thread's share of an ensemble).
 
     y0 (B, n, 3), folded coef (B, n, 7), beacon (B, 2); frames (S, B, n, 3), status, stop
     step, agents (B, 2) and closest approach (B,) are written for the members of the groups.
     ``extra`` (P, 2) lists guarded pairs beyond the pursuit pairs; thr2 is the squared
-    collision distance.
+    collision distance. w, lane_f, lane_i: the thread's :func:`workspace`.
     """
     # The group's loop is written here, not in a callee: every compiled level re-optimises
     # the code it calls, so one level fewer is a second less of cold compile.
+    bnum, bden = lane_f[0], lane_f[1]
+    alive, stat, last, bi, bj = lane_i[0], lane_i[1], lane_i[2], lane_i[3], lane_i[4]
     for grp in range(g0, g1):
         L = LANES
         B, n = y0.shape[0], y0.shape[1]
         b0 = grp * L
         nb_ = min(L, B - b0)
-        w = np.zeros((n + 3) * _R)
-        alive = np.zeros(L, dtype=np.bool_)
-        stat = np.zeros(L, dtype=np.int64)
-        last = np.zeros(L, dtype=np.int64)
-        bnum = np.full(L, np.inf)
-        bden = np.ones(L)
-        bi = np.full(L, -1, dtype=np.int64)
-        bj = np.full(L, -1, dtype=np.int64)
+        for k in range(w.size):
+            w[k] = 0.0
         for m in range(L):
             b = b0 + min(m, nb_ - 1)  # idle lanes repeat the last member
-            alive[m] = m < nb_
+            alive[m] = 1 if m < nb_ else 0
+            stat[m], last[m], bi[m], bj[m] = 0, 0, -1, -1
+            bnum[m], bden[m] = np.inf, 1.0
             for i in range(n):
                 r = i * _R + _R0
                 w[r + _BX * L + m] = beacon[b, 0]
@@ -387,7 +415,7 @@ def rk4_groups(
                 _guard_extra(w, n, extra)
             g = n * _R + _R0
             for m in range(nb_):
-                if not alive[m]:
+                if alive[m] == 0:
                     continue
                 num, den = w[g + _GN * L + m], w[g + _GD * L + m]
                 if w[g + _GP * L + m] != 0.0:
@@ -401,12 +429,12 @@ def rk4_groups(
                     # agents met.
                     s = 1 if num < thr2 * den else (2 if w[g + _GH * L + m] != 0.0 else 0)
                 if s != 0:
-                    alive[m] = False
+                    alive[m] = 0
                     stat[m] = s
                     last[m] = step - 1 if step > 0 else 0
                     running -= 1
             for m in range(L):
-                if not alive[m]:
+                if alive[m] == 0:
                     _restore(w, n, m)
             if step == 0 or step % every == 0 or step == n_steps:
                 _save(w, n, frames, frame, b0, nb_)
