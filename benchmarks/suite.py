@@ -321,9 +321,11 @@ def ensemble(ref, quick: bool, lim: float) -> list[Row]:
     wall, spread = timed(lambda: ref.rk4(y0, FIG2, DT, ref_steps, save_every=ref_steps), 3)
     numpy_rate = B * 10 * ref_steps / wall
     few = 2 if quick else 3
-    wall, _ = timed(lambda: [scipy_run("RK45", FIG2, y0[b], T) for b in range(few)], 1)
+    # scipy's calls, median of 3 as the engine's is of 5: one sample is at the mercy of the
+    # machine's noise (scipy's time a run read 86.7-143.4 ms in one round's four suites)
+    wall, _ = timed(lambda: [scipy_run("RK45", FIG2, y0[b], T) for b in range(few)], 3)
     scipy_runs = few / wall
-    wall, _ = timed(lambda: [scipy_run_numpy(ref, "RK45", FIG2, y0[b], T) for b in range(few)], 1)
+    wall, _ = timed(lambda: [scipy_run_numpy(ref, "RK45", FIG2, y0[b], T) for b in range(few)], 3)
     scipy_np_runs = few / wall
     rows[0].baseline, rows[0].ratio = "numpy ref (batched)", rows[0].rate / numpy_rate
     rows[0].target = 1.5e8
@@ -364,7 +366,7 @@ def adaptive(quick: bool, field_lim: float) -> list[Row]:
     taken = int(stats["accepted"].sum() + stats["rejected"].sum())
     evals = 10 * int(stats["nfev"].sum()) / wall  # agent field evaluations per second
     few = 2 if quick else 3
-    wall_s, _ = timed(lambda: [scipy_run("DOP853", FIG2, y0[b], T) for b in range(few)], 1)
+    wall_s, _ = timed(lambda: [scipy_run("DOP853", FIG2, y0[b], T) for b in range(few)], 3)
     scipy_rate = few * 10 * steps / wall_s
     # accuracy of both against a tight run, on the first member
     tight = simulate(FIG2, y0[0], T, method="dop853", dt=1.0, rtol=1e-12, atol=1e-12).final_state
