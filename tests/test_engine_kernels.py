@@ -177,6 +177,40 @@ def test_a_colliding_member_stops_and_the_others_carry_on(kernel):
     np.testing.assert_array_equal(raw.states[:, [0, 2]], alone.states)
 
 
+def test_a_lane_freed_by_a_stopped_member_takes_the_next_with_the_numbers_of_a_run_alone():
+    """The lanes kernel refills a lane whose member stops: members then start at other steps
+    than their neighbours in the vector, and each must still get exactly its own run."""
+    n, size = 6, 3 * LANES + 5
+    p = PursuitParams(n=n, lam=0.1, mu=1.0, mu_b=1.0, alpha=0.0, alpha_b=np.pi / 2, beacon=(0, 30))
+    # head-on pairs from 0.1 to 0.9 apart meet between steps 5 and 45; every third member
+    # runs on a ring; member 4's agents coincide at the start (it stops at step 0)
+    y0 = np.stack(
+        [
+            ring_state(n, 3.0 + 0.01 * b, beacon=(0, 30))
+            if b % 3 == 2
+            else _head_on(0.1 + 0.03 * b, n)
+            for b in range(size)
+        ]
+    )
+    y0[4, 3, :2] = y0[4, 2, :2]
+    coef = np.stack([kernel_coefficients(p)] * size)
+    beacon = np.stack([p.beacon] * size)
+    opts = {"n_steps": 60, "save_every": 7, "collision_distance": 0.01}
+    whole = run("lanes", y0, coef, beacon, threads=1, **opts)
+    stopped = whole.status != SUCCESS_STATUS
+    assert whole.status[4] == COLLISION_STATUS and whole.stop_step[4] == 0
+    # members stop throughout the run, the first ones early (their lanes take others)
+    assert stopped[:LANES].sum() >= 4 and len(set(whole.stop_step[stopped].tolist())) >= 10
+    for b in range(size):
+        alone = run("lanes", y0[b : b + 1], coef[:1], beacon[:1], threads=1, **opts)
+        for name in ("states", "status", "stop_step", "agents", "distance", "stop_time"):
+            got, want = getattr(whole, name), getattr(alone, name)
+            got = got[:, b : b + 1] if name == "states" else got[b : b + 1]
+            np.testing.assert_array_equal(got, want, err_msg=f"member {b}: {name}")
+    # and the same bits as the member kernel, for all of them at once
+    same(whole, run("member", y0, coef, beacon, **opts))
+
+
 @pytest.mark.parametrize("kernel", RK4)
 def test_non_finite_and_all_pairs_guards(kernel):
     p = hetero_params(5, 2)

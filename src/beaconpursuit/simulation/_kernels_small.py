@@ -1,12 +1,13 @@
 r"""RK4 for ensembles of small rings, members innermost (private; the "lanes" kernel).
 
-Members are processed in groups of :data:`LANES`. A group's working set lives in one flat
+Members run :data:`LANES` at a time, one per lane. The lanes' working set lives in one flat
 scratch array laid out record by record: a sentinel record -1, one record per agent 0..n-1
 and a halo record n that repeats agent 0, so that the pursued agent of record i is always
-record i + 1. A record holds :data:`_NF` fields, each a row of LANES numbers, one per member.
-Every inner loop runs over the LANES members at offsets that differ by compile-time
+record i + 1. A record holds :data:`_NF` fields, each a row of LANES numbers, one per lane.
+Every inner loop runs over the LANES lanes at offsets that differ by compile-time
 constants, so LLVM proves it free of aliasing and vectorises it across members.
-Threads take whole groups (Python threads, ``_engine``).
+Threads take shares of whole groups of LANES members (Python threads, ``_engine``); within a
+share, a lane whose member stops or ends takes the next member.
 
 One step is four passes over the agents, one per stage. Each pass evaluates the field and
 writes the next stage state in place (agent i reads agents i and i + 1 of the old stage, so an
@@ -16,8 +17,8 @@ computes the sine and cosine of the new headings, so the divider (two square roo
 division per agent and stage) and the adders work in the same loop, and runs the guard: the
 closest approach of each pursuit pair and of the beacon along the straight step, and
 finiteness, as a running minimum that record i + 1 carries for agents 0..i. A member that
-collides or fails keeps its last good state (restored after every step) and stops; the others
-carry on. Scratch is allocated once per group, never per step.
+collides or fails keeps its last good state and stops, and its lane takes the next member;
+the others carry on. The scratch is allocated once per thread's share, never per step.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ _BX, _BY = 18, 19  # the member's beacon, repeated in every record so its offset
 _GN, _GD, _GI, _GJ, _GP, _GH = 20, 21, 22, 23, 24, 25  # running guard result (see _stage_last)
 _XS, _XC = 26, 27  # sin and cos of the heading at the start of the step
 _NF = 28
+# _commit and _halo_stage copy y, S, T and X as blocks of adjacent rows
+assert (_YY, _YH, _SY, _SH, _TC, _XC) == (_YX + 1, _YX + 2, _SX + 1, _SX + 2, _TS + 1, _XS + 1)
 _R = _NF * LANES  # one record
 _R0 = 2 * _R  # record 0, after the sentinel records -2 and -1
 _BIG = 1.7976931348623157e308  # |v| <= _BIG is False for inf and nan
@@ -56,10 +59,12 @@ def _halo_stage(w, n):  # pragma: no cover - compiled
     """The halo record n repeats record 0's stage state and its sine and cosine."""
     L = LANES
     h = n * _R + _R0
-    for f in range(_SX, _TC + 1):
-        if f < _AX or f > _AH:
-            for m in range(L):
-                w[h + f * L + m] = w[_R0 + f * L + m]
+    # whole rows at once (S, then T, each adjacent fields): one loop per row block becomes
+    # vector moves, where a loop over the lanes field by field stayed scalar
+    for k in range(3 * L):
+        w[h + _SX * L + k] = w[_R0 + _SX * L + k]
+    for k in range(2 * L):
+        w[h + _TS * L + k] = w[_R0 + _TS * L + k]
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -120,12 +125,12 @@ def _commit(w, n):  # pragma: no cover - compiled
     L = LANES
     for i in range(n + 1):
         r = i * _R + _R0
-        for m in range(L):
-            w[r + _YX * L + m] = w[r + _SX * L + m]
-            w[r + _YY * L + m] = w[r + _SY * L + m]
-            w[r + _YH * L + m] = w[r + _SH * L + m]
-            w[r + _XS * L + m] = w[r + _TS * L + m]
-            w[r + _XC * L + m] = w[r + _TC * L + m]
+        # y = S and X = T as two blocks of adjacent rows: vector moves (the loop over the
+        # lanes field by field compiled to scalar ones)
+        for k in range(3 * L):
+            w[r + _YX * L + k] = w[r + _SX * L + k]
+        for k in range(2 * L):
+            w[r + _XS * L + k] = w[r + _TS * L + k]
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -323,25 +328,48 @@ def _restore(w, n, m):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _save(w, n, frames, f, b0, nb_):  # pragma: no cover - compiled
+def _save(w, n, frames, f0, f1, b, m):  # pragma: no cover - compiled
+    """frames[f0:f1, b] = the stage state of lane m (its member b)."""
     L = LANES
-    for m in range(nb_):
+    for f in range(f0, f1):
         for i in range(n):
             r = i * _R + _R0
             for c in range(3):
-                frames[f, b0 + m, i, c] = w[r + (_SX + c) * L + m]
+                frames[f, b, i, c] = w[r + (_SX + c) * L + m]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _load_lane(w, m, b, y0, coef, beacon):  # pragma: no cover - compiled
+    """Member b into lane m: its state (y and S), coefficients and beacon in records 0..n-1,
+    the sentinels' far positions, and the empty guard result that the steps start from."""
+    L = LANES
+    for i in range(y0.shape[1]):
+        r = i * _R + _R0
+        w[r + _BX * L + m] = beacon[b, 0]
+        w[r + _BY * L + m] = beacon[b, 1]
+        for c in range(3):
+            w[r + (_SX + c) * L + m] = y0[b, i, c]
+            w[r + (_YX + c) * L + m] = y0[b, i, c]
+        for k in range(7):
+            w[r + (_P + k) * L + m] = coef[b, i, k]
+    for c in range(2):
+        for f in (_YX, _SX):
+            w[(f + c) * L + m] = -_FAR
+            w[_R + (f + c) * L + m] = _FAR
+    _put_guard(w, 0, m, np.inf, 1.0, -1.0, -1.0, 0.0, 0.0)
 
 
 def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A thread's workspace for :func:`rk4_groups` on rings of n agents: the group's scratch,
-    and per lane (best num, den) (2, LANES) and (alive, status, last step, i, j) (5, LANES).
+    """A thread's workspace for :func:`rk4_groups` on rings of n agents: the scratch, and per
+    lane (best num, den) (2, LANES) and (member, step, next frame, unread, i, j, steps to the
+    next saved one) (7, LANES).
     Allocated by the caller, so that numba compiles no allocation in the kernel: its seven
     allocation overloads took 0.3-0.7 s of its first use (3.7-4.1 s against 4.4-4.6 s
     alternately, in fresh processes)."""
     return (
         np.empty((n + 3) * _R),
         np.empty((2, LANES)),
-        np.empty((5, LANES), dtype=np.int64),
+        np.empty((7, LANES), dtype=np.int64),
     )
 
 
@@ -366,99 +394,108 @@ def rk4_groups(
     lane_f,
     lane_i,
 ):  # pragma: no cover - compiled
-    """Groups g0 .. g1-1 of LANES members (a thread's share of an ensemble).
+    """Members g0 LANES .. g1 LANES - 1 (a thread's share of an ensemble, in groups of LANES).
 
     y0 (B, n, 3), folded coef (B, n, 7), beacon (B, 2); frames (S, B, n, 3), status, stop
     step, agents (B, 2) and closest approach (B,) are written for the members of the groups.
     ``extra`` (P, 2) lists guarded pairs beyond the pursuit pairs; thr2 is the squared
     collision distance. w, lane_f, lane_i: the thread's :func:`workspace`.
+
+    The lanes take the members in turn: a lane whose member stops (a collision, a failure)
+    or ends takes the next member of the share at once, so that no lane steps a member
+    that has stopped while others run (764 of the 10,000 random starts of the benchmark
+    collide: their lanes did 5.8 % of the work for nothing). Each lane has its own step
+    count and frames; the lanes' arithmetic is independent, so every member's numbers are
+    those of a run alone.
     """
-    # The group's loop is written here, not in a callee: every compiled level re-optimises
-    # the code it calls, so one level fewer is a second less of cold compile.
+    # The loop over members is written here, not in a callee: every compiled level
+    # re-optimises the code it calls, so one level fewer is a second less of cold compile.
+    L = LANES
+    B, n = y0.shape[0], y0.shape[1]
     bnum, bden = lane_f[0], lane_f[1]
-    alive, stat, last, bi, bj = lane_i[0], lane_i[1], lane_i[2], lane_i[3], lane_i[4]
-    for grp in range(g0, g1):
-        L = LANES
-        B, n = y0.shape[0], y0.shape[1]
-        b0 = grp * L
-        nb_ = min(L, B - b0)
-        for k in range(w.size):
-            w[k] = 0.0
+    mem, st, fr, unread, bi, bj, due = (
+        lane_i[0], lane_i[1], lane_i[2], lane_i[3], lane_i[4], lane_i[5], lane_i[6],
+    )  # fmt: skip
+    nxt, end = g0 * L, min(g1 * L, B)  # the next member to load, the end of the share
+    for k in range(w.size):
+        w[k] = 0.0
+    for m in range(L):
+        mem[m], unread[m] = -1, 0
+        _load_lane(w, m, end - 1, y0, coef, beacon)  # a lane left idle steps a real ring
+    h2, h6 = 0.5 * dt, dt / 6.0
+    g = n * _R + _R0  # the halo record: the guard result over every agent and pair
+    while True:
+        # 1. The results not read yet: of the step for the lanes that ran it, of the initial
+        # state for the lanes just loaded.
+        if extra.shape[0] > 0:
+            _guard_extra(w, n, extra)
         for m in range(L):
-            b = b0 + min(m, nb_ - 1)  # idle lanes repeat the last member
-            alive[m] = 1 if m < nb_ else 0
-            stat[m], last[m], bi[m], bj[m] = 0, 0, -1, -1
-            bnum[m], bden[m] = np.inf, 1.0
-            for i in range(n):
-                r = i * _R + _R0
-                w[r + _BX * L + m] = beacon[b, 0]
-                w[r + _BY * L + m] = beacon[b, 1]
-                for c in range(3):
-                    w[r + (_SX + c) * L + m] = y0[b, i, c]
-                    w[r + (_YX + c) * L + m] = y0[b, i, c]
-                for k in range(7):
-                    w[r + (_P + k) * L + m] = coef[b, i, k]
-            for c in range(2):
-                for f in (_YX, _SX):
-                    w[(f + c) * L + m] = -_FAR
-                    w[_R + (f + c) * L + m] = _FAR
-            _put_guard(w, 0, m, np.inf, 1.0, -1.0, -1.0, 0.0, 0.0)
-        _halo_all(w, n)
-        _trig(w, n)
-        h2, h6 = 0.5 * dt, dt / 6.0
-        running = nb_
-        frame = np.int64(0)  # not a literal: one compiled version of _save
-        step = 0
-        _guard_start(w, n)
-        while True:
-            if extra.shape[0] > 0:
-                _guard_extra(w, n, extra)
-            g = n * _R + _R0
-            for m in range(nb_):
-                if alive[m] == 0:
-                    continue
-                num, den = w[g + _GN * L + m], w[g + _GD * L + m]
-                if w[g + _GP * L + m] != 0.0:
-                    s = 2
-                else:
-                    if num * bden[m] < bnum[m] * den:
-                        bnum[m], bden[m] = num, den
-                        bi[m] = int(w[g + _GI * L + m])
-                        bj[m] = int(w[g + _GJ * L + m])
-                    # A meeting wins over a non-finite heading: the heading blows up because
-                    # agents met.
-                    s = 1 if num < thr2 * den else (2 if w[g + _GH * L + m] != 0.0 else 0)
-                if s != 0:
-                    alive[m] = 0
-                    stat[m] = s
-                    last[m] = step - 1 if step > 0 else 0
-                    running -= 1
-            for m in range(L):
-                if alive[m] == 0:
-                    _restore(w, n, m)
-            if step == 0 or step % every == 0 or step == n_steps:
-                _save(w, n, frames, frame, b0, nb_)
-                frame += 1
-            if running == 0 or step == n_steps:
-                break
-            _commit(w, n)
-            _stage(w, n, h2, 1.0)
-            _halo_stage(w, n)
-            _stage(w, n, h2, 0.0)
-            _halo_stage(w, n)
-            _stage(w, n, dt, 0.0)
-            _halo_stage(w, n)
-            _stage_last(w, n, h6)
-            _guard_tail(w, n)
-            step += 1
-        for f in range(frame, frames.shape[0]):
-            _save(w, n, frames, f, b0, nb_)
-        for m in range(nb_):
-            b = b0 + m
-            status[b] = stat[m]
-            stop[b] = last[m] if stat[m] != 0 else step
+            if unread[m] == 0:
+                continue
+            unread[m] = 0
+            b, step = mem[m], st[m]
+            num, den = w[g + _GN * L + m], w[g + _GD * L + m]
+            if w[g + _GP * L + m] != 0.0:
+                s = 2
+            else:
+                if num * bden[m] < bnum[m] * den:
+                    bnum[m], bden[m] = num, den
+                    bi[m] = int(w[g + _GI * L + m])
+                    bj[m] = int(w[g + _GJ * L + m])
+                # A meeting wins over a non-finite heading: the heading blows up because
+                # agents met.
+                s = 1 if num < thr2 * den else (2 if w[g + _GH * L + m] != 0.0 else 0)
+            # due[m] counts down to the next multiple of every (no division per lane and step)
+            if s == 0 and (step == 0 or due[m] == 0 or step == n_steps):
+                _save(w, n, frames, fr[m], fr[m] + 1, b, m)
+                fr[m] += 1
+            if due[m] == 0:
+                due[m] = every
+            if s == 0 and step < n_steps:
+                continue
+            if s != 0:  # it keeps its last good state, the start of the step
+                _restore(w, n, m)
+            _save(w, n, frames, fr[m], frames.shape[0], b, m)
+            status[b], stop[b] = s, n_steps if s == 0 else max(step - 1, 0)
             agents[b, 0], agents[b, 1] = bi[m], bj[m]
             best[b] = math.sqrt(bnum[m] / bden[m])
+            mem[m] = -1
+        # 2. Free lanes take the next members, and their initial guard is read first.
+        loaded = False
+        for m in range(L):
+            if mem[m] < 0 and nxt < end:
+                _load_lane(w, m, nxt, y0, coef, beacon)
+                mem[m], st[m], fr[m], unread[m], due[m] = nxt, 0, 0, 1, every
+                bnum[m], bden[m], bi[m], bj[m] = np.inf, 1.0, -1, -1
+                nxt += 1
+                loaded = True
+        if loaded:
+            # Over every lane: the others are at the end of a step whose result was read,
+            # so their guard rows are dead and their sines and cosines the same bits.
+            _halo_all(w, n)
+            _trig(w, n)
+            _guard_start(w, n)
+            continue
+        running = 0
+        for m in range(L):
+            running += 1 if mem[m] >= 0 else 0
+        if running == 0:
+            break
+        # 3. One step of every lane.
+        _commit(w, n)
+        _stage(w, n, h2, 1.0)
+        _halo_stage(w, n)
+        _stage(w, n, h2, 0.0)
+        _halo_stage(w, n)
+        _stage(w, n, dt, 0.0)
+        _halo_stage(w, n)
+        _stage_last(w, n, h6)
+        _guard_tail(w, n)
+        for m in range(L):
+            if mem[m] >= 0:
+                st[m] += 1
+                due[m] -= 1
+                unread[m] = 1
 
 
 # the wheel's compiled files, where numba looks for them when the install is read-only
