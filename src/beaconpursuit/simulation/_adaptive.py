@@ -304,7 +304,7 @@ def _first_step(y, f0, sc, cf, bx, by, t_end, rtol, atol, tmp, f1):  # pragma: n
 
 
 def workspace(n: int) -> tuple[np.ndarray, ...]:
-    """A thread's workspace for :func:`dopri5_members` on rings of n agents."""
+    """The workspace of one :func:`dopri5_members` call on rings of n agents."""
     return (
         np.empty((5, 3, n)),
         np.empty((7, 3, n)),

@@ -80,8 +80,8 @@ KERNELS: dict[str, tuple[str, ...]] = {
 """Compiled kernels of each method; ``kernel="auto"`` lets :func:`choose_kernel` pick."""
 
 LANES_MAX_N = 4096
-"""Largest ring an ensemble runs members innermost ("lanes"): a group's scratch is 1.6 kB per
-agent, which stays in the L2 cache up to about this size."""
+"""Largest ring an ensemble runs members innermost ("lanes"): a group's scratch is 1.8 kB (28 x 8
+numbers) per agent, which stays in the L2 cache up to about this size."""
 MEMBER_SPEED = 0.75
 """Per-core rate of "member" relative to full "lanes" groups, from ``benchmarks/suite.py`` (and
 n = 16..1600 ensembles on the 2-core development machine: 0.68-0.85)."""

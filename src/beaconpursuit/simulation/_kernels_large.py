@@ -34,7 +34,7 @@ in one block from 8.1 s to 6.7-7.0 s.
 
 Nothing is allocated per step, and nothing in compiled code: the scratch, the state
 buffers, the tiles' private rows and the per-block guard results are allocated in Python,
-once per run or per thread's share of members (:func:`member_workspace`).
+once per run or per chunk of members (:func:`member_workspace`).
 """
 
 from __future__ import annotations
@@ -547,7 +547,7 @@ def workspace(n: int, parts: int = 1, steps: int = 1):
 
 
 def member_workspace(n: int) -> tuple[np.ndarray, ...]:
-    """A thread's workspace for :func:`rk4_members` on rings of n agents: scratch, state rows
+    """The workspace of one :func:`rk4_members` call on rings of n agents: scratch, state rows
     (2, 3, n), arranged coefficients (blocks, 7, _ROW), block results (blocks, _RES), step
     result (_RES,), best (4,). Allocated by the caller, so that numba compiles no allocation
     in the kernels (one overload for each kind of array, as in ``_kernels_small``)."""
@@ -713,7 +713,8 @@ def _run_blocks(
 def rk4_members(b0: int, b1: int, y0: np.ndarray, *args) -> None:
     """Members b0 .. b1-1, one after another (a thread's share of an ensemble).
 
-    Arguments as ``_kernels_small.rk4_groups``: y0 (B, n, 3), folded coef (B, n, 7), ...,
+    Arguments as ``_kernels_small.rk4_groups`` up to its outputs (not its workspace): y0
+    (B, n, 3), folded coef (B, n, 7), ...,
     and ``same`` (B,) from :func:`uniform`. Rings of at most BLOCK agents stay in one block's
     scratch, larger ones go block by block; two compiled drivers, chosen here, so that the
     first run of a small ring does not also compile the block path (and the other way round).

@@ -6,8 +6,9 @@ and a halo record n that repeats agent 0, so that the pursued agent of record i 
 record i + 1. A record holds :data:`_NF` fields, each a row of LANES numbers, one per lane.
 Every inner loop runs over the LANES lanes at offsets that differ by compile-time
 constants, so LLVM proves it free of aliasing and vectorises it across members.
-Threads take shares of whole groups of LANES members (Python threads, ``_engine``); within a
-share, a lane whose member stops or ends takes the next member.
+The engine splits an ensemble into chunks of whole groups of LANES members, which Python
+threads take in turn (``_engine``); within a chunk, a lane whose member stops or ends takes
+the chunk's next member.
 
 One step is four passes over the agents, one per stage. Each pass evaluates the field and
 writes the next stage state in place (agent i reads agents i and i + 1 of the old stage, so an
@@ -18,7 +19,7 @@ division per agent and stage) and the adders work in the same loop, and runs the
 closest approach of each pursuit pair and of the beacon along the straight step, and
 finiteness, as a running minimum that record i + 1 carries for agents 0..i. A member that
 collides or fails keeps its last good state and stops, and its lane takes the next member;
-the others carry on. The scratch is allocated once per thread's share, never per step.
+the others carry on. The scratch is allocated in Python once per chunk, never per step.
 """
 
 from __future__ import annotations
@@ -319,7 +320,8 @@ def _guard_extra(w, n, extra):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _restore(w, n, m):  # pragma: no cover - compiled
-    """S = y for member m: it stopped, and its last good state is the start of the step."""
+    """S = y for lane m: its member stopped, and its last good state is the start of the
+    step."""
     L = LANES
     for i in range(n + 1):
         r = i * _R + _R0
@@ -360,7 +362,7 @@ def _load_lane(w, m, b, y0, coef, beacon):  # pragma: no cover - compiled
 
 
 def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A thread's workspace for :func:`rk4_groups` on rings of n agents: the scratch, and per
+    """The workspace of one :func:`rk4_groups` call on rings of n agents: the scratch, and per
     lane (best num, den) (2, LANES) and (member, step, next frame, unread, i, j, steps to the
     next saved one) (7, LANES).
     Allocated by the caller, so that numba compiles no allocation in the kernel: its seven
@@ -394,7 +396,7 @@ def rk4_groups(
     lane_f,
     lane_i,
 ):  # pragma: no cover - compiled
-    """Members g0 LANES .. g1 LANES - 1 (a thread's share of an ensemble, in groups of LANES).
+    """Groups g0 .. g1-1 of LANES members, the last cut at B (a chunk of an ensemble).
 
     y0 (B, n, 3), folded coef (B, n, 7), beacon (B, 2); frames (S, B, n, 3), status, stop
     step, agents (B, 2) and closest approach (B,) are written for the members of the groups.
@@ -402,7 +404,7 @@ def rk4_groups(
     collision distance. w, lane_f, lane_i: the thread's :func:`workspace`.
 
     The lanes take the members in turn: a lane whose member stops (a collision, a failure)
-    or ends takes the next member of the share at once, so that no lane steps a member
+    or ends takes the next member of the chunk at once, so that no lane steps a member
     that has stopped while others run (764 of the 10,000 random starts of the benchmark
     collide: their lanes did 5.8 % of the work for nothing). Each lane has its own step
     count and frames; the lanes' arithmetic is independent, so every member's numbers are
@@ -416,7 +418,7 @@ def rk4_groups(
     mem, st, fr, unread, bi, bj, due = (
         lane_i[0], lane_i[1], lane_i[2], lane_i[3], lane_i[4], lane_i[5], lane_i[6],
     )  # fmt: skip
-    nxt, end = g0 * L, min(g1 * L, B)  # the next member to load, the end of the share
+    nxt, end = g0 * L, min(g1 * L, B)  # the next member to load, the end of the chunk
     for k in range(w.size):
         w[k] = 0.0
     for m in range(L):
@@ -470,8 +472,9 @@ def rk4_groups(
                 nxt += 1
                 loaded = True
         if loaded:
-            # Over every lane: the others are at the end of a step whose result was read,
-            # so their guard rows are dead and their sines and cosines the same bits.
+            # Over every lane: the running ones are at the end of a step whose result was
+            # read, so their guard rows are dead and their sines and cosines the same bits
+            # (idle lanes' numbers are never read).
             _halo_all(w, n)
             _trig(w, n)
             _guard_start(w, n)
