@@ -38,6 +38,7 @@ from ._adaptive import workspace as dopri5_workspace
 from ._kernel_math import folded_coefficients
 from ._kernels_large import (
     BLOCK,
+    blocks_of,
     guard_blocks,
     guard_step,
     layout,
@@ -304,7 +305,7 @@ def _rk4_blocks(y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads):
     # raw coefficients: a member whose rows are all the same folds one row (at n = 10^6 the
     # fold of the whole table took longer than a step)
     same = uniform(raw)
-    blocks = -(-n // BLOCK)
+    blocks = blocks_of(n)
     # tiles of at most TILE_BLOCKS, as equal as blocks allow, as many for every thread
     count = min(blocks, threads * -(-blocks // (threads * TILE_BLOCKS)))
     tiles = [(blocks * t // count, blocks * (t + 1) // count) for t in range(count)]

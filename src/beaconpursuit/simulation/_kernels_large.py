@@ -537,7 +537,7 @@ def workspace(n: int, parts: int = 1, steps: int = 1):
     """Scratch (parts, ...), block results (steps, blocks + 1, _RES) (the last row stands in
     for the unguarded successors that ``_kernels_tiles.rk4_arc`` recomputes), step result,
     best (num, den, i, j)."""
-    blocks = (n + BLOCK - 1) // BLOCK
+    blocks = blocks_of(n)
     return (
         np.zeros((parts, _NF * _ROW)),
         np.full((steps, blocks + 1, _RES), -1.0),
@@ -571,9 +571,9 @@ def _member(b, y0, coef, same, beacon, sc, ys, cfw, res, best):  # pragma: no co
     for i in range(n):
         for c in range(3):
             ys[c, i] = y0[b, i, c]
-    rows = 1 if same[b] else n
-    cfb = cfw[: 1 if same[b] else cfw.shape[0]]
-    arrange(coef[b], rows, cfb)
+    one = same[b]  # every row the same: one block of the first row
+    cfb = cfw[: 1 if one else cfw.shape[0]]
+    arrange(coef[b], 1 if one else n, cfb)
     for q in range(sc.size):
         sc[q] = 0.0
     for k in range(res.shape[0]):
