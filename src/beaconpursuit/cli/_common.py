@@ -19,6 +19,11 @@ EXIT_STOPPED = 1
 """``run``: the run stopped early (collision or solver failure); its results were written."""
 EXIT_BAD_INPUT = 2
 """Bad input: missing file, malformed TOML, unknown key, bad value, usage error."""
+EXIT_UNFINISHED = 3
+"""The work could not finish for a reason outside the input (a lost Dask scheduler, a worker
+that died again and again); what was finished is stored and can be resumed."""
+EXIT_INTERRUPTED = 130
+"""Stopped by Ctrl-C (SIGINT), as shells report it (128 + 2); what was finished is kept."""
 
 COMMANDS: dict[str, click.Command] = {}
 """The subcommands of ``beaconpursuit``: name -> click command."""

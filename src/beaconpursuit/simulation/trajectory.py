@@ -32,8 +32,12 @@ __all__ = [
     "truncate_at_stop",
 ]
 
-STATUS_NAMES: tuple[str, str, str] = ("success", "collision", "failed")
-"""Run outcomes; the index is the integer status code of the compiled integrator."""
+STATUS_NAMES: tuple[str, ...] = ("success", "collision", "failed", "step_too_large", "interrupted")
+"""Run outcomes; the index is the integer status code of the compiled integrator.
+
+"step_too_large": a fixed step under-resolved the motion (the run stopped before it turned to
+garbage); "interrupted": the caller stopped the run (Ctrl-C) and it holds what was integrated.
+"""
 
 _SHAPE_ATTRS: dict[str, tuple[str, str]] = {
     "rho": ("distance to the pursued agent i+1, |r_{i+1,i}|", "length"),
