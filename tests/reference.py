@@ -182,3 +182,37 @@ def rk4(
         return y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
     return _march(y, step, n_steps, save_every)
+
+
+def random_state_quadratic(
+    n: int,
+    *,
+    seed: int | None = None,
+    rng: np.random.Generator | None = None,
+    radius: float = 5.0,
+    beacon: Sequence[float] = (0.0, 0.0),
+    min_separation: float = 0.1,
+    max_tries: int = 1000,
+) -> np.ndarray:
+    """The first ``random_state``: one draw at a time, each checked against every agent placed.
+
+    O(n^2); kept as the reference that the grid-based ``random_state`` must match bit for bit
+    (same draws, same order, same accepted points, same generator state afterwards).
+    """
+    gen = rng if rng is not None else np.random.default_rng(seed)
+    b = np.asarray(beacon, dtype=float)
+    sep = float(min_separation)
+    pos = np.empty((n, 2))
+    for i in range(n):
+        for _ in range(int(max_tries)):
+            r = radius * np.sqrt(gen.random())
+            phi = 2.0 * np.pi * gen.random()
+            p = b + r * np.array([np.cos(phi), np.sin(phi)])
+            d_agents = np.hypot(*(pos[:i] - p).T) if i else np.array([np.inf])
+            if d_agents.min() >= sep and np.hypot(*(p - b)) >= max(sep, 1e-12):
+                pos[i] = p
+                break
+        else:
+            raise ValueError(f"could not place agent {i} of n={n}")
+    headings = gen.uniform(-np.pi, np.pi, size=n)
+    return np.column_stack([pos, headings])

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import time
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -17,6 +20,9 @@ from beaconpursuit.simulation.initial import (
     ring_state,
 )
 from beaconpursuit.system.shape import shape_from_state
+from reference import random_state_quadratic
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def test_random_state_is_reproducible_and_seed_dependent():
@@ -43,6 +49,107 @@ def test_random_state_respects_min_separation(seed, n):
     d = np.hypot(*(r[:, None] - r[None]).transpose(2, 0, 1))
     assert d[np.triu_indices(n, 1)].min() >= 0.3
     assert np.hypot(r[:, 0], r[:, 1]).min() >= 0.3
+
+
+def _both(n, **kwargs):
+    """(new, reference) states and the next draw of each generator; a failure as its message."""
+    out = []
+    for fn, error in ((random_state, InvalidParameterError), (random_state_quadratic, ValueError)):
+        gen = np.random.default_rng(kwargs["seed"])
+        args = {k: v for k, v in kwargs.items() if k != "seed"}
+        try:
+            state = fn(n, rng=gen, **args)
+        except error as exc:
+            state = str(exc).split(" in a disc")[0]
+        out.append((state, gen.random()))
+    return out
+
+
+@pytest.mark.parametrize(
+    ("radius", "sep"),
+    [(5.0, 0.1), (3.0, 0.3), (1.0, 0.25), (0.5, 0.0), (2.0, 1e-9), (10.0, 2.0), (0.3, 0.12)],
+)
+def test_random_state_matches_the_quadratic_reference_bit_for_bit(radius, sep):
+    # Same draws in the same order, same accepted points, same generator state afterwards,
+    # and the same agent where a crowded disc gives up.
+    for seed in range(12):
+        for n in (2, 3, 9, 40, 150):
+            (new, next_new), (ref, next_ref) = _both(
+                n, seed=seed, radius=radius, min_separation=sep, max_tries=60
+            )
+            if isinstance(ref, str):
+                assert new == ref, (seed, n)
+            else:
+                assert isinstance(new, np.ndarray), (seed, n, new)
+                np.testing.assert_array_equal(new, ref)
+            assert next_new == next_ref
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**63 - 1),
+    n=st.integers(2, 400),
+    radius=st.floats(0.05, 50.0),
+    crowding=st.floats(0.0, 1.2),
+    beacon=st.tuples(st.floats(-1e3, 1e3), st.floats(-1e3, 1e3)),
+)
+def test_random_state_matches_the_reference_for_any_disc(seed, n, radius, crowding, beacon):
+    # crowding 1 puts n discs of diameter `sep` on half the disc's area: near jamming.
+    sep = crowding * radius * np.sqrt(0.5 / n)
+    (new, next_new), (ref, next_ref) = _both(
+        n, seed=seed, radius=radius, min_separation=sep, beacon=beacon, max_tries=100
+    )
+    if isinstance(ref, str):
+        assert new == ref
+    else:
+        np.testing.assert_array_equal(new, ref)
+    assert next_new == next_ref
+
+
+def test_random_state_is_the_reference_on_the_shipped_examples():
+    from beaconpursuit.files.scenario import load_scenario
+
+    checked = 0
+    for path in sorted(EXAMPLES.glob("*.toml")):
+        try:
+            scenario = load_scenario(path)
+        except Exception:  # sweep and robustness files are not single-run scenarios
+            continue
+        ic = scenario.initial
+        if ic.kind != "random":
+            continue
+        ref = random_state_quadratic(ic.n, seed=ic.seed, **ic.arguments)
+        np.testing.assert_array_equal(ic.state, ref)
+        checked += 1
+    assert checked >= 1
+
+
+def test_random_state_is_the_reference_on_the_shipped_sweep_seeds():
+    import tomllib
+
+    from beaconpursuit.simulation.ensemble import run_seed
+
+    sweep = tomllib.loads((EXAMPLES / "sweep.toml").read_text())
+    initial = dict(sweep["initial"])
+    assert initial.pop("kind") == "random"
+    n = sweep["params"]["n"]
+    for point in range(4):
+        for replicate in range(3):
+            seed = run_seed(sweep["seed"], point, replicate)
+            np.testing.assert_array_equal(
+                random_state(n, seed=seed, **initial),
+                random_state_quadratic(n, seed=seed, **initial),
+            )
+
+
+def test_random_state_is_not_quadratic():
+    # The reference takes about a second here; the grid a few hundredths.
+    n = 20_000
+    t0 = time.perf_counter()
+    s = random_state(n, seed=3, radius=0.5 * np.sqrt(n))
+    elapsed = time.perf_counter() - t0
+    assert s.shape == (n, 3)
+    assert elapsed < 1.0
 
 
 def test_random_state_bad_arguments():
@@ -106,6 +213,20 @@ def test_as_initial_validates():
         as_initial(good, 3, beacon=good[1, :2])
     with pytest.raises(ShapeError):
         as_initial("three agents", 3)
+
+
+def test_as_initial_finds_the_first_coincident_pair_without_comparing_every_pair():
+    # 2e5 agents: comparing every pair needs 2e10 index pairs (hundreds of GB).
+    n = 200_000
+    state = np.random.default_rng(4).random((n, 3))
+    np.testing.assert_array_equal(as_initial(state, n), state)
+    state[[150_000, 7, 90_000], :2] = state[199_999, :2]
+    state[[5, 160_000], :2] = (-0.0, 2.0), (0.0, 2.0)  # -0.0 == 0.0, as numpy compares
+    with pytest.raises(CoincidentAgentsError, match="agents 5 and 160000 coincide"):
+        as_initial(state, n)
+    state[5, 1] = 3.0
+    with pytest.raises(CoincidentAgentsError, match="agents 7 and 90000 coincide"):
+        as_initial(state, n)
 
 
 def test_initial_from_spec_registry_and_provenance():

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import math
 import types
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -131,13 +132,10 @@ def as_initial(initial: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0)) -> F
     if not np.isfinite(s).all():
         raise ShapeError("`initial` must be finite, got NaN or inf")
     r = s[:, :2]
-    i, j = np.triu_indices(n, k=1)
-    same = np.all(r[i] == r[j], axis=-1)
-    if same.any():
-        k = int(np.argmax(same))
-        raise CoincidentAgentsError(
-            f"`initial`: agents {i[k]} and {j[k]} coincide at {r[i[k]].tolist()}"
-        )
+    pair = _first_coincident_pair(r)
+    if pair is not None:
+        i, j = pair
+        raise CoincidentAgentsError(f"`initial`: agents {i} and {j} coincide at {r[i].tolist()}")
     on_beacon = np.all(r == _check_beacon(beacon), axis=-1)
     if on_beacon.any():
         raise CoincidentAgentsError(
@@ -145,6 +143,24 @@ def as_initial(initial: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0)) -> F
             "(kappa_ib is undefined)"
         )
     return s
+
+
+def _first_coincident_pair(r: FloatArray) -> tuple[int, int] | None:
+    """The first pair (i < j, in row-major order of i then j) of equal rows of r, or None.
+
+    Sorting the rows (ties by index) puts equal ones side by side, in increasing index
+    (O(n log n), where comparing every pair is O(n^2) in time and memory). The first pair is
+    (i, j) with i the smallest index that has a twin and j the smallest of its twins: the
+    first two entries of a run of equal rows.
+    """
+    order = np.lexsort((np.arange(len(r)), r[:, 1], r[:, 0]))
+    rs = r[order]
+    dup = np.all(rs[1:] == rs[:-1], axis=-1)
+    starts = np.flatnonzero(dup & np.concatenate([[True], ~dup[:-1]]))
+    if starts.size == 0:
+        return None
+    k = starts[np.argmin(order[starts])]
+    return int(order[k]), int(order[k + 1])
 
 
 def _resolve_rng(seed: int | None, rng: np.random.Generator | None) -> np.random.Generator:
@@ -172,7 +188,11 @@ def random_state(
     """Positions uniform in a disc about the beacon, headings uniform in [-pi, pi).
 
     Agents are placed one by one; a draw closer than ``min_separation`` to an agent already
-    placed, or to the beacon, is drawn again. The same ``seed`` gives the same state.
+    placed, or to the beacon, is drawn again. The same ``seed`` gives the same state. Each
+    draw takes two uniforms from the generator (radius, then angle) and the headings follow,
+    so a generator passed as ``rng`` is left just after the draws that were used. The cost
+    is O(n) for a disc that is not crowded (a grid of cells of the separation's size finds
+    the agents that a draw must keep away from).
 
     Parameters
     ----------
@@ -214,23 +234,105 @@ def random_state(
     sep = _check_positive("min_separation", min_separation, allow_zero=True)
     b = _check_beacon(beacon)
     gen = _resolve_rng(seed, rng)
-    pos = np.empty((n, 2))
-    for i in range(n):
-        for _ in range(int(max_tries)):
-            r = radius * np.sqrt(gen.random())
-            phi = 2.0 * np.pi * gen.random()
-            p = b + r * np.array([np.cos(phi), np.sin(phi)])
-            d_agents = np.hypot(*(pos[:i] - p).T) if i else np.array([np.inf])
-            if d_agents.min() >= sep and np.hypot(*(p - b)) >= max(sep, 1e-12):
-                pos[i] = p
-                break
-        else:
-            raise InvalidParameterError(
-                f"could not place agent {i} of n={n} in a disc of `radius`={radius:g} at "
-                f"`min_separation`={sep:g} in `max_tries`={max_tries} draws"
-            )
+    pos = _place(gen, n, radius, b, sep, int(max_tries))
     headings = gen.uniform(-np.pi, np.pi, size=n)
     return np.column_stack([pos, headings])
+
+
+_BAND = 1e-9
+"""Relative half-width of the band about ``min_separation`` where a squared distance cannot
+decide and the distance itself is computed (as ``np.hypot``, the rule's reference)."""
+
+
+def _place(
+    gen: np.random.Generator, n: int, radius: float, b: FloatArray, sep: float, tries: int
+) -> FloatArray:
+    """Positions (n, 2) by sequential rejection, the draws taken in blocks.
+
+    A block of draws is made at once (``gen.random(size=k)`` gives the same numbers as k
+    calls of ``gen.random()``, and numpy's elementwise functions give the same values on an
+    array as on each number); the walk through the block accepts or rejects each draw in
+    order. Where the walk stops inside a block, the generator is set back and moved on by the
+    draws used, so that it ends where drawing one by one would have left it.
+
+    The agents placed so far are bucketed in square cells at least ``2 sep`` wide, so that
+    the agents within ``sep`` of a draw lie in the 2 x 2 block of cells nearest to it. The
+    cells are no smaller than the disc's diameter over ``2 sqrt(n)`` (at most about 4n
+    cells); a dict maps each occupied cell to its last agent, and ``nxt`` links each agent
+    to the one placed before it in the same cell.
+    """
+    out_x: list[float] = []
+    out_y: list[float] = []
+    floor_b = max(sep, 1e-12)
+    x0 = float(b[0]) - radius
+    y0 = float(b[1]) - radius
+    h = max(2.0 * sep * (1.0 + 1e-6), radius / math.sqrt(n))
+    lo2 = (sep * (1.0 - _BAND)) ** 2
+    hi2 = (sep * (1.0 + _BAND)) ** 2
+    stride = math.ceil(2.0 * radius / h) + 5
+    head: dict[int, int] = {}
+    nxt: list[int] = []
+    hypot = np.hypot
+    floor = math.floor
+    placed = 0
+    misses = 0
+    while placed < n:
+        if misses >= tries:
+            raise InvalidParameterError(
+                f"could not place agent {placed} of n={n} in a disc of `radius`={radius:g} at "
+                f"`min_separation`={sep:g} in `max_tries`={tries} draws"
+            )
+        k = min(n - placed + (n - placed) // 4 + 16, 1 << 18)
+        before = gen.bit_generator.state
+        u = gen.random(2 * k)
+        r = radius * np.sqrt(u[0::2])
+        phi = 2.0 * np.pi * u[1::2]
+        px = b[0] + r * np.cos(phi)
+        py = b[1] + r * np.sin(phi)
+        clear = (np.hypot(px - b[0], py - b[1]) >= floor_b).tolist()
+        used = k
+        for j, (x, y) in enumerate(zip(px.tolist(), py.tolist(), strict=True)):
+            ok = clear[j]
+            if ok and sep > 0:
+                fx = (x - x0) / h
+                fy = (y - y0) / h
+                ix = floor(fx)
+                iy = floor(fy)
+                sx = 1 if fx - ix >= 0.5 else -1
+                sy = 1 if fy - iy >= 0.5 else -1
+                c = ix * stride + iy
+                for key in (c, c + sx * stride, c + sy, c + sx * stride + sy):
+                    q = head.get(key, -1)
+                    while q >= 0:
+                        dx = out_x[q] - x
+                        dy = out_y[q] - y
+                        d2 = dx * dx + dy * dy
+                        if d2 < lo2 or (d2 <= hi2 and hypot(dx, dy) < sep):
+                            ok = False
+                            break
+                        q = nxt[q]
+                    if not ok:
+                        break
+                if ok:
+                    nxt.append(head.get(c, -1))
+                    head[c] = placed
+            if ok:
+                out_x.append(x)
+                out_y.append(y)
+                placed += 1
+                misses = 0
+                if placed == n:
+                    used = j + 1
+                    break
+            else:
+                misses += 1
+                if misses == tries:
+                    used = j + 1
+                    break
+        if used < k:
+            gen.bit_generator.state = before
+            gen.random(2 * used)
+    return np.column_stack([out_x, out_y])
 
 
 def ring_state(
