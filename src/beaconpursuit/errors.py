@@ -2,12 +2,13 @@
 
 Every error derives from :class:`BeaconPursuitError` and from the matching built-in, so callers
 may catch either ``BeaconPursuitError`` or, say, ``ValueError``. Messages name the argument, the
-rule and the value received.
+rule and the value received; :func:`show_value` renders that value, cut to a line.
 """
 
 from __future__ import annotations
 
 __all__ = [
+    "SHOWN_CHARACTERS",
     "BeaconPursuitError",
     "CoincidentAgentsError",
     "CollisionError",
@@ -18,7 +19,65 @@ __all__ = [
     "ScenarioError",
     "ShapeError",
     "SweepStoreError",
+    "show_value",
 ]
+
+SHOWN_CHARACTERS = 80
+"""How many characters of a value an error message shows (then an ellipsis and its size)."""
+
+_CLOSERS = {"'": "'", '"': '"', "[": "]", "(": ")", "{": "}"}
+
+
+def show_value(value: object, limit: int = SHOWN_CHARACTERS) -> str:
+    """The value as an error message shows it: its repr on one line, cut to about ``limit``.
+
+    A longer repr keeps its first ``limit`` characters, then ``...``, the closing quote or
+    bracket, and the size of the value: characters of a string, items of a sized container,
+    the shape of an array, else characters of the repr.
+
+    Parameters
+    ----------
+    value : object
+    limit : int
+        Characters of the repr kept, > 0.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> show_value(0.5)
+    '0.5'
+    >>> show_value("x" * 5000, limit=8)
+    "'xxxxxxx...' (5000 characters)"
+    >>> show_value(list(range(1000)), limit=12)
+    '[0, 1, 2, 3,...] (1000 items)'
+    """
+    if isinstance(value, str):
+        text = repr(value[: limit + 1])  # bounded work for a long string
+        if len(value) <= limit and len(text) <= limit + 2:
+            return text
+        return f"{text[:limit]}...{text[0]} ({len(value)} characters)"
+    text = " ".join(repr(value).split())
+    shape = getattr(value, "shape", None)
+    if len(text) > limit and type(value).__module__ == "numpy" and isinstance(shape, tuple):
+        import numpy as np
+
+        with np.printoptions(threshold=8, edgeitems=2):
+            text = " ".join(repr(value).split())
+        if len(text) <= limit:
+            return text if "shape=" in text else f"{text} (shape {shape})"
+        size = f"shape {shape}"
+    elif len(text) <= limit:
+        return text
+    else:
+        try:
+            count = len(value)  # type: ignore[arg-type]
+            size = f"{count} item{'' if count == 1 else 's'}"
+        except TypeError:
+            size = f"{len(text)} characters"
+    return f"{text[:limit].rstrip()}...{_CLOSERS.get(text[0], '')} ({size})"
 
 
 class BeaconPursuitError(Exception):

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._types import FloatArray
-from .errors import InvalidParameterError
+from .errors import InvalidParameterError, show_value
 
 __all__ = ["PursuitParams"]
 
@@ -25,7 +25,9 @@ _HOMOGENEOUS_ATOL = 1e-12
 
 def _check_int(name: str, value: Any, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise InvalidParameterError(f"`{name}` must be an integer >= {minimum}, got {value!r}")
+        raise InvalidParameterError(
+            f"`{name}` must be an integer >= {minimum}, got {show_value(value)}"
+        )
     if int(value) < minimum:
         raise InvalidParameterError(f"`{name}` must be an integer >= {minimum}, got {int(value)}")
     return int(value)
@@ -33,11 +35,13 @@ def _check_int(name: str, value: Any, minimum: int) -> int:
 
 def _as_float(name: str, value: Any) -> float:
     if isinstance(value, bool):
-        raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be a real number, got {show_value(value)}")
     try:
         out = float(value)
     except (TypeError, ValueError):
-        raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}") from None
+        raise InvalidParameterError(
+            f"`{name}` must be a real number, got {show_value(value)}"
+        ) from None
     if not np.isfinite(out):
         raise InvalidParameterError(f"`{name}` must be finite, got {out}")
     return out
@@ -46,12 +50,14 @@ def _as_float(name: str, value: Any) -> float:
 def _per_agent(name: str, value: Any, n: int, *, positive: bool) -> FloatArray:
     """Broadcast a scalar or length-n sequence to a read-only (n,) float array."""
     if isinstance(value, bool):
-        raise InvalidParameterError(f"`{name}` must be a real number or {n} of them, got {value!r}")
+        raise InvalidParameterError(
+            f"`{name}` must be a real number or {n} of them, got {show_value(value)}"
+        )
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError):
         raise InvalidParameterError(
-            f"`{name}` must be a real number or {n} of them, got {value!r}"
+            f"`{name}` must be a real number or {n} of them, got {show_value(value)}"
         ) from None
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
@@ -137,7 +143,7 @@ class PursuitParams:
             beacon = np.array(self.beacon, dtype=float)
         except (TypeError, ValueError):
             raise InvalidParameterError(
-                f"`beacon` must be a point (x, y), got {self.beacon!r}"
+                f"`beacon` must be a point (x, y), got {show_value(self.beacon)}"
             ) from None
         if beacon.shape != (2,) or not np.isfinite(beacon).all():
             raise InvalidParameterError(f"`beacon` must be a finite point (x, y), got {beacon}")

@@ -13,6 +13,8 @@ from typing import Any
 
 import click
 
+from ..errors import SHOWN_CHARACTERS, show_value
+
 EXIT_OK = 0
 """The command did what was asked (for ``run``: the run reached t_end)."""
 EXIT_STOPPED = 1
@@ -44,8 +46,19 @@ def command(name: str) -> Callable[[click.Command], click.Command]:
     return register
 
 
+_LONG_TOKEN = 120
+"""A word of an error line longer than this is cut (a value that no message cut before)."""
+
+
+def _cut_token(token: str) -> str:
+    if len(token) <= _LONG_TOKEN:
+        return token
+    return f"{token[:SHOWN_CHARACTERS]}... ({len(token)} characters)"
+
+
 def _error_line(message: str) -> None:
-    click.echo(f"error: {' '.join(str(message).split())}", err=True)
+    """Print ``error: MESSAGE`` on one line of stderr, every over-long word cut."""
+    click.echo(f"error: {' '.join(map(_cut_token, str(message).split()))}", err=True)
 
 
 def _fail(ctx: click.Context, error: BaseException) -> None:
@@ -104,7 +117,7 @@ class _Angle(click.ParamType):
         try:
             return eval_angle(str(value))
         except ValueError as err:
-            self.fail(f"{value!r} is not an angle ({err})", param, ctx)
+            self.fail(f"{show_value(value)} is not an angle ({err})", param, ctx)
 
 
 # A map's grid is held in memory several times over (margin, mode, frequency, verdict, ...).
@@ -138,10 +151,11 @@ class _Axis(click.ParamType):
         text = str(value)
         name, sep, spec = (part.strip() for part in text.partition("="))
         if not sep or not name:
-            self.fail(f"expected NAME=LO:HI:COUNT, got {text!r}", param, ctx)
+            self.fail(f"expected NAME=LO:HI:COUNT, got {show_value(text)}", param, ctx)
         if name not in self.names:
             self.fail(
-                f"unknown parameter {name!r} in {text!r}: choose one of {', '.join(self.names)}",
+                f"unknown parameter {show_value(name)} in {show_value(text)}: choose one of "
+                f"{', '.join(self.names)}",
                 param,
                 ctx,
             )
@@ -149,7 +163,7 @@ class _Axis(click.ParamType):
         parts = spec.split(":")
         if len(parts) not in ((2, 3) if integer else (3,)):
             form = "LO:HI or LO:HI:COUNT" if integer else "LO:HI:COUNT"
-            self.fail(f"{name}: expected {name}={form}, got {text!r}", param, ctx)
+            self.fail(f"{name}: expected {name}={form}, got {show_value(text)}", param, ctx)
         from ..files._toml_values import eval_angle
 
         try:
@@ -161,24 +175,28 @@ class _Axis(click.ParamType):
             try:
                 count = int(parts[2])
             except ValueError:
-                self.fail(f"{name}: COUNT must be an integer, got {parts[2]!r}", param, ctx)
+                self.fail(
+                    f"{name}: COUNT must be an integer, got {show_value(parts[2])}", param, ctx
+                )
         import numpy as np
 
         if integer:
             if not (lo.is_integer() and hi.is_integer()):
-                self.fail(f"{name} takes integers, got {text!r}", param, ctx)
+                self.fail(f"{name} takes integers, got {show_value(text)}", param, ctx)
             if count is None:
                 count = int(hi - lo) + 1 if hi >= lo else 0
         if count is None or count < 2 or lo == hi:
             self.fail(
-                f"{text!r} is an empty range: it needs LO != HI and at least 2 values", param, ctx
+                f"{show_value(text)} is an empty range: it needs LO != HI and at least 2 values",
+                param,
+                ctx,
             )
         if count > _MAX_MAP_POINTS:
-            self.fail(f"{text!r}: COUNT must be at most {_MAX_MAP_POINTS}", param, ctx)
+            self.fail(f"{show_value(text)}: COUNT must be at most {_MAX_MAP_POINTS}", param, ctx)
         values = np.linspace(lo, hi, count)
         if integer:
             if not np.all(values == np.round(values)):
-                self.fail(f"{text!r} gives values that are not integers", param, ctx)
+                self.fail(f"{show_value(text)} gives values that are not integers", param, ctx)
             values = np.round(values).astype(np.int64)
         low, high = float(min(lo, hi)), float(max(lo, hi))
         rule = {
@@ -187,7 +205,7 @@ class _Axis(click.ParamType):
             "n": (low >= 2, "must be >= 2"),
         }.get(name, (True, ""))
         if not rule[0]:
-            self.fail(f"{name} {rule[1]}, got the range {text!r}", param, ctx)
+            self.fail(f"{name} {rule[1]}, got the range {show_value(text)}", param, ctx)
         return name, values
 
 
@@ -200,7 +218,7 @@ def _figure_suffix_error(option: str, file: str | None) -> str | None:
 
     if file is None or os.path.splitext(file)[1].lower() in _FIGURE_SUFFIXES:
         return None
-    return f"{option} must end in {', '.join(_FIGURE_SUFFIXES)}, got {file!r}"
+    return f"{option} must end in {', '.join(_FIGURE_SUFFIXES)}, got {show_value(file)}"
 
 
 _FLOAT_OPEN_UNIT = click.FloatRange(0.0, 1.0, min_open=True, max_open=True)

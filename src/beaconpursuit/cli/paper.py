@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from ..errors import show_value
 from ._common import (
     _CONTEXT,
     _FLOAT_POSITIVE,
@@ -141,7 +142,7 @@ def _print_files(paths: list[Path]) -> None:
 
 
 def _write_error(what: str, where: Any, err: OSError) -> str:
-    return f"cannot write {what} to {str(where)!r}: {err.strerror or err}"
+    return f"cannot write {what} to {show_value(str(where))}: {err.strerror or err}"
 
 
 # -- figure ---------------------------------------------------------------------------------------
@@ -163,11 +164,13 @@ def _figure_target(name: str, out_file: str | None, fmt: str | None) -> tuple[st
         if suffix not in _FIGURE_FORMATS:
             raise click.BadParameter(
                 f"--out must end in {', '.join('.' + f for f in _FIGURE_FORMATS)} (or give "
-                f"--format), got {out_file!r}"
+                f"--format), got {show_value(out_file)}"
             )
         return out_file, suffix
     if suffix in _FIGURE_FORMATS and suffix != fmt:
-        raise click.BadParameter(f"--format {fmt} disagrees with the suffix of --out {out_file!r}")
+        raise click.BadParameter(
+            f"--format {fmt} disagrees with the suffix of --out {show_value(out_file)}"
+        )
     return (out_file if suffix == fmt else f"{out_file}.{fmt}"), fmt
 
 
@@ -383,11 +386,13 @@ def _movie_target(option: str, file: str | None, default: Path, *, need_video: b
     suffix = os.path.splitext(file)[1].lower().lstrip(".")
     if suffix not in _MOVIE_FORMATS:
         raise click.BadParameter(
-            f"{option} must end in {' or '.join('.' + f for f in _MOVIE_FORMATS)}, got {file!r}"
+            f"{option} must end in {' or '.join('.' + f for f in _MOVIE_FORMATS)}, got "
+            f"{show_value(file)}"
         )
     if need_video and suffix == "mp4" and not video_available():
         raise click.BadParameter(
-            f"{option} {file!r}: MP4 needs the ffmpeg binary of the imageio-ffmpeg wheel, "
+            f"{option} {show_value(file)}: MP4 needs the ffmpeg binary of the imageio-ffmpeg "
+            f"wheel, "
             "which is not installed: pip install 'beaconpursuit[video]' (or write a .gif)"
         )
     return Path(file)
@@ -492,10 +497,10 @@ def animate_command(
     try:
         traj = read_trajectory(result)
     except FileNotFoundError:
-        _fail(ctx, f"result file not found: {result!r}")
+        _fail(ctx, f"result file not found: {show_value(result)}")
         return
     except (OSError, ValueError) as err:
-        _fail(ctx, f"cannot read {result!r} as a NetCDF result file: {err}")
+        _fail(ctx, f"cannot read {show_value(result)} as a NetCDF result file: {err}")
         return
     except BeaconPursuitError as err:
         _fail(ctx, err)

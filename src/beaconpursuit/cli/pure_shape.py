@@ -6,6 +6,7 @@ from typing import Any
 
 import click
 
+from ..errors import show_value
 from ._common import _CONTEXT, _Angle, _echo_json, _fail, _finite_or_none, command
 
 
@@ -14,7 +15,7 @@ def _parse_pair(text: str, what: str) -> tuple[float, float]:
 
     parts = text.split(",")
     if len(parts) != 2:
-        raise click.BadParameter(f"{what} must be two values 'A,B', got {text!r}")
+        raise click.BadParameter(f"{what} must be two values 'A,B', got {show_value(text)}")
     try:
         return eval_angle(parts[0]), eval_angle(parts[1])
     except ValueError as err:
@@ -93,7 +94,7 @@ def portrait_command(
     try:
         path = save_figure(plot_phase_portrait(portrait).figure, Path(out_file))
     except (OSError, BeaconPursuitError) as err:
-        _fail(ctx, f"cannot write {out_file!r}: {err}")
+        _fail(ctx, f"cannot write {show_value(out_file)}: {err}")
         return
     summary = {
         "k": k,

@@ -6,6 +6,7 @@ from typing import Any
 
 import click
 
+from ..errors import show_value
 from ._common import (
     _CONTEXT,
     _FLOAT_POSITIVE,
@@ -184,7 +185,7 @@ def export_robotarium_command(
         _fail(ctx, message)
         return
     except OSError as err:
-        _fail(ctx, f"cannot write to {out_dir!r}: {err.strerror or err}")
+        _fail(ctx, f"cannot write to {show_value(out_dir)}: {err.strerror or err}")
         return
     import json
 
@@ -389,7 +390,9 @@ def robustness_command(
     try:
         save_figure(plot_robustness(result)[0].figure, figure)
     except (OSError, BeaconPursuitError) as err:
-        _fail(ctx, f"cannot write {str(figure)!r}: {getattr(err, 'strerror', None) or err}")
+        _fail(
+            ctx, f"cannot write {show_value(str(figure))}: {getattr(err, 'strerror', None) or err}"
+        )
         return
     files = {"figure": str(figure)}
     if as_json:

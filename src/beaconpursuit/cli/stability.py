@@ -6,6 +6,7 @@ from typing import Any
 
 import click
 
+from ..errors import show_value
 from ._common import (
     _CONTEXT,
     _Axis,
@@ -268,7 +269,9 @@ def stability_path_command(
         try:
             files["figure"] = str(save_figure(plot_stability_path(path).figure, Path(out_file)))
         except (OSError, BeaconPursuitError) as err:
-            _fail(ctx, f"cannot write {out_file!r}: {getattr(err, 'strerror', None) or err}")
+            _fail(
+                ctx, f"cannot write {show_value(out_file)}: {getattr(err, 'strerror', None) or err}"
+            )
             return
     if as_json:
         document = {"scenario": loaded.name, "source": loaded.source, **path.to_dict()}

@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from ..errors import show_value
 from ._common import (
     _CONTEXT,
     _FLOAT_OPEN_UNIT,
@@ -132,7 +133,7 @@ def stability_map_command(
         _fail(ctx, bad_out)
         return
     if xname == yname:
-        _fail(ctx, f"--x and --y must name different parameters, both are {xname!r}")
+        _fail(ctx, f"--x and --y must name different parameters, both are {show_value(xname)}")
         return
     fixed = {"n": n, "m": m, "lam": lam, "alpha": alpha, "alpha0": alpha0, "mu": mu}
     for name, value in fixed.items():
@@ -185,7 +186,7 @@ def stability_map_command(
             else:
                 _write_dataset(ds, Path(file))
         except (OSError, BeaconPursuitError) as err:
-            _fail(ctx, f"cannot write {file!r}: {getattr(err, 'strerror', None) or err}")
+            _fail(ctx, f"cannot write {show_value(file)}: {getattr(err, 'strerror', None) or err}")
             return
         files[kind] = file
     verdict = np.asarray(ds["verdict"].values)

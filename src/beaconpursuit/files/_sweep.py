@@ -35,7 +35,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from ..errors import BeaconPursuitError, ScenarioError
+from ..errors import BeaconPursuitError, ScenarioError, show_value
 from ..params import PursuitParams
 from ..simulation.initial import INITIAL_KINDS
 from ._toml_values import (
@@ -126,7 +126,7 @@ def _axis_values(name: str, raw: Any, key: str) -> list[float]:
     if not isinstance(raw, Mapping):
         raise ScenarioError(
             f"must be a list of values or a range {{ start, stop, num }} / {{ start, stop, step }}"
-            f", got {raw!r}",
+            f", got {show_value(raw)}",
             key=key,
         )
     table = Table(raw, key, _RANGE_KEYS)
@@ -178,7 +178,7 @@ def _check_value(params: PursuitParams, values: Mapping[str, float], key: str) -
 
 def _read_grid(data: Any, params: PursuitParams) -> dict[str, Any]:
     if not isinstance(data, Mapping):
-        raise ScenarioError(f"must be a table [grid], got {data!r}", key="grid")
+        raise ScenarioError(f"must be a table [grid], got {show_value(data)}", key="grid")
     axes = []
     for name, raw in data.items():
         key = f"grid.{name}"
@@ -203,7 +203,7 @@ def _read_points(data: Any, params: PursuitParams) -> dict[str, Any]:
     for i, raw in enumerate(data):
         key = f"points[{i}]"
         if not isinstance(raw, Mapping):
-            raise ScenarioError(f"must be a table [[points]], got {raw!r}", key=key)
+            raise ScenarioError(f"must be a table [[points]], got {show_value(raw)}", key=key)
         for name in raw:
             if name not in _SWEPT:
                 raise _unknown_parameter(name, f"{key}.{name}")
@@ -225,11 +225,13 @@ def _read_points(data: Any, params: PursuitParams) -> dict[str, Any]:
 def _read_initial(data: Any) -> dict[str, Any]:
     raw = {"kind": "random"} if data is None else data
     if not isinstance(raw, Mapping):
-        raise ScenarioError(f"must be a table [initial], got {raw!r}", key="initial")
+        raise ScenarioError(f"must be a table [initial], got {show_value(raw)}", key="initial")
     kind = Table({"kind": raw.get("kind", "random")}, "initial", ("kind",)).get("kind", read_string)
     if kind not in ("random", "ring"):
         hint = " (every replicate would start the same)" if kind in INITIAL_KINDS else ""
-        raise ScenarioError(f"must be 'random' or 'ring', got {kind!r}{hint}", key="initial.kind")
+        raise ScenarioError(
+            f"must be 'random' or 'ring', got {show_value(kind)}{hint}", key="initial.kind"
+        )
     signature = inspect.signature(INITIAL_KINDS[kind]).parameters
     allowed = [k for k in signature if k not in ("n", "beacon", "seed", "rng")]
     if "seed" in raw:
@@ -289,7 +291,8 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str | None = None) -> di
     method = integrator.get("method", "rk4")
     if method not in _METHODS:
         raise ScenarioError(
-            f"sweeps run on the batched engine: must be one of {list(_METHODS)}, got {method!r}",
+            f"sweeps run on the batched engine: must be one of {list(_METHODS)}, got "
+            f"{show_value(method)}",
             key="integrator.method",
         )
     if method == "rk4":
@@ -298,15 +301,17 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str | None = None) -> di
         if key in integrator and method == "rk4":
             raise ScenarioError("applies to method 'dopri5' only", key=f"integrator.{key}")
         if key in integrator and not integrator[key] > 0:
-            raise ScenarioError(f"must be > 0, got {integrator[key]!r}", key=f"integrator.{key}")
+            raise ScenarioError(
+                f"must be > 0, got {show_value(integrator[key])}", key=f"integrator.{key}"
+            )
     if integrator.get("rtol", 1.0) < _RTOL_MIN:  # the engine's floor (integrate._RTOL_MIN)
         raise ScenarioError(
-            f"must be >= {_RTOL_MIN:.3g} (100 eps), got {integrator['rtol']!r}",
+            f"must be >= {_RTOL_MIN:.3g} (100 eps), got {show_value(integrator['rtol'])}",
             key="integrator.rtol",
         )
     dt = integrator.get("dt", 0.01)
     if not dt > 0:
-        raise ScenarioError(f"must be > 0, got {dt!r}", key="integrator.dt")
+        raise ScenarioError(f"must be > 0, got {show_value(dt)}", key="integrator.dt")
     steps = (t_end - t0) / dt
     if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
         raise ScenarioError(

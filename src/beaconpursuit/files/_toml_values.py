@@ -19,7 +19,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, show_value
 
 __all__ = [
     "REQUIRED",
@@ -66,11 +66,11 @@ def _evaluate(node: ast.AST) -> float:
         return _evaluate(node.body)
     if isinstance(node, ast.Constant):
         if isinstance(node.value, bool) or not isinstance(node.value, int | float):
-            raise ValueError(f"{node.value!r} is not a number")
+            raise ValueError(f"{show_value(node.value)} is not a number")
         return float(node.value)
     if isinstance(node, ast.Name):
         if node.id not in _NAMES:
-            raise ValueError(f"unknown name {node.id!r} (only pi is known)")
+            raise ValueError(f"unknown name {show_value(node.id)} (only pi is known)")
         return _NAMES[node.id]
     if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
         left, right = _evaluate(node.left), _evaluate(node.right)
@@ -133,7 +133,9 @@ def eval_angle(text: str) -> float:
 def read_number(value: Any, key: str) -> float:
     """A finite real number (TOML integer or float; booleans refused)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ScenarioError(f"must be a number, got {_type_name(value)} {value!r}", key=key)
+        raise ScenarioError(
+            f"must be a number, got {_type_name(value)} {show_value(value)}", key=key
+        )
     out = float(value)
     if not math.isfinite(out):
         raise ScenarioError(f"must be finite, got {out}", key=key)
@@ -143,7 +145,9 @@ def read_number(value: Any, key: str) -> float:
 def read_int(value: Any, key: str) -> int:
     """An integer (TOML integer; floats such as ``10.0`` refused)."""
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ScenarioError(f"must be an integer, got {_type_name(value)} {value!r}", key=key)
+        raise ScenarioError(
+            f"must be an integer, got {_type_name(value)} {show_value(value)}", key=key
+        )
     return int(value)
 
 
@@ -151,7 +155,8 @@ def read_bool(value: Any, key: str) -> bool:
     """A TOML boolean, ``true`` or ``false``."""
     if not isinstance(value, bool):
         raise ScenarioError(
-            f"must be a boolean (true or false), got {_type_name(value)} {value!r}", key=key
+            f"must be a boolean (true or false), got {_type_name(value)} {show_value(value)}",
+            key=key,
         )
     return value
 
@@ -159,7 +164,9 @@ def read_bool(value: Any, key: str) -> bool:
 def read_string(value: Any, key: str) -> str:
     """A TOML string."""
     if not isinstance(value, str):
-        raise ScenarioError(f"must be a string, got {_type_name(value)} {value!r}", key=key)
+        raise ScenarioError(
+            f"must be a string, got {_type_name(value)} {show_value(value)}", key=key
+        )
     return value
 
 
@@ -170,14 +177,15 @@ def read_angle(value: Any, key: str) -> float:
             return eval_angle(value)
         except ValueError as err:
             raise ScenarioError(
-                f"angle expression {value!r} is invalid: {err}; write a number or an expression "
+                f"angle expression {show_value(value)} is invalid: {err}; write a number or an "
+                f"expression "
                 'in pi such as "7*pi/12"',
                 key=key,
             ) from None
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ScenarioError(
             f'must be an angle (a number or a string such as "pi/6"), got '
-            f"{_type_name(value)} {value!r}",
+            f"{_type_name(value)} {show_value(value)}",
             key=key,
         )
     return read_number(value, key)
@@ -210,14 +218,16 @@ def read_angles(value: Any, key: str, n: int | None = None) -> float | list[floa
 def read_point(value: Any, key: str) -> list[float]:
     """A point ``[x, y]`` of two numbers."""
     if not isinstance(value, list) or len(value) != 2:
-        raise ScenarioError(f"must be a point [x, y], got {value!r}", key=key)
+        raise ScenarioError(f"must be a point [x, y], got {show_value(value)}", key=key)
     return [read_number(v, f"{key}[{i}]") for i, v in enumerate(value)]
 
 
 def read_points(value: Any, key: str) -> list[list[float]]:
     """A non-empty list of points ``[[x, y], ...]``."""
     if not isinstance(value, list) or not value:
-        raise ScenarioError(f"must be a non-empty list of points [x, y], got {value!r}", key=key)
+        raise ScenarioError(
+            f"must be a non-empty list of points [x, y], got {show_value(value)}", key=key
+        )
     return [read_point(v, f"{key}[{i}]") for i, v in enumerate(value)]
 
 
@@ -239,7 +249,8 @@ def read_levels(value: Any, key: str) -> list[float]:
                 raise ValueError
         except ValueError:
             raise ScenarioError(
-                f"must be a list of numbers or 'start:stop:count' (count >= 1), got {value!r}",
+                f"must be a list of numbers or 'start:stop:count' (count >= 1), got "
+                f"{show_value(value)}",
                 key=key,
             ) from None
         if count == 1:
@@ -248,7 +259,8 @@ def read_levels(value: Any, key: str) -> list[float]:
         return [start + i * step if i < count - 1 else stop for i in range(count)]
     if not isinstance(value, list) or not value:
         raise ScenarioError(
-            f"must be a list of numbers or 'start:stop:count', got {_type_name(value)} {value!r}",
+            f"must be a list of numbers or 'start:stop:count', got {_type_name(value)} "
+            f"{show_value(value)}",
             key=key,
         )
     return [read_number(v, f"{key}[{i}]") for i, v in enumerate(value)]
@@ -271,7 +283,7 @@ class Table:
         where = path or "scenario"
         if not isinstance(data, Mapping):
             raise ScenarioError(
-                f"must be a table ([{path}]), got {_type_name(data)} {data!r}", key=where
+                f"must be a table ([{path}]), got {_type_name(data)} {show_value(data)}", key=where
             )
         self.data: Mapping[str, Any] = data
         self.path = path
@@ -319,7 +331,7 @@ def read_text_file(path: str | PathLike[str], what: str) -> str:
     try:
         return p.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ScenarioError(f"{what} file not found: {str(p)!r}") from None
+        raise ScenarioError(f"{what} file not found: {show_value(str(p))}") from None
     except (OSError, UnicodeDecodeError) as err:
         reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        raise ScenarioError(f"cannot read {what} file {str(p)!r}: {reason}") from None
+        raise ScenarioError(f"cannot read {what} file {show_value(str(p))}: {reason}") from None

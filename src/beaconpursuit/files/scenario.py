@@ -42,7 +42,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from ..errors import BeaconPursuitError, ScenarioError
+from ..errors import BeaconPursuitError, ScenarioError, show_value
 from ..params import PursuitParams
 from ..simulation.initial import INITIAL_KINDS, InitialCondition, initial_from_spec
 from ._toml_values import (
@@ -351,7 +351,7 @@ def _read_initial(data: Any, params: PursuitParams) -> InitialCondition:
     kind = Table({"kind": raw.get("kind", "random")}, "initial", ("kind",)).get("kind", read_string)
     if kind not in INITIAL_KINDS:
         raise ScenarioError(
-            f"must be one of {', '.join(repr(k) for k in INITIAL_KINDS)}, got {kind!r}",
+            f"must be one of {', '.join(repr(k) for k in INITIAL_KINDS)}, got {show_value(kind)}",
             key="initial.kind",
         )
     signature = inspect.signature(INITIAL_KINDS[kind]).parameters
@@ -385,7 +385,9 @@ def _read_state(value: Any, key: str, n: int) -> list[list[float]]:
     rows = []
     for i, row in enumerate(value):
         if not isinstance(row, list) or len(row) != 3:
-            raise ScenarioError(f"must be a row [x, y, heading], got {row!r}", key=f"{key}[{i}]")
+            raise ScenarioError(
+                f"must be a row [x, y, heading], got {show_value(row)}", key=f"{key}[{i}]"
+            )
         rows.append(
             [
                 read_number(row[0], f"{key}[{i}][0]"),
@@ -423,7 +425,7 @@ def _read_integrator(data: Any) -> dict[str, Any]:
         value = table.get(name, _INTEGRATOR_READERS[name], default)
         rule = _INTEGRATOR_RULES.get(name)
         if rule is not None and not rule[0](value):
-            raise ScenarioError(f"{rule[1]}, got {value!r}", key=table.key(name))
+            raise ScenarioError(f"{rule[1]}, got {show_value(value)}", key=table.key(name))
         out[name] = value
     return out
 
@@ -444,7 +446,7 @@ def _read_output(data: Any, name: str) -> dict[str, Any]:
 def _name_rule(value: str) -> str:
     return (
         "must start with a letter or digit and hold only letters, digits and _ . + - "
-        f"(it names files), got {value!r}"
+        f"(it names files), got {show_value(value)}"
     )
 
 
@@ -483,7 +485,7 @@ def _checked(table: Table, name: str, read: Callable[[Any, str], Any], default: 
              rule: Callable[[Any], bool], text: str) -> Any:  # fmt: skip
     value = table.get(name, read, default)
     if value is not None and not rule(value):
-        raise ScenarioError(f"{text}, got {value!r}", key=table.key(name))
+        raise ScenarioError(f"{text}, got {show_value(value)}", key=table.key(name))
     return value
 
 
@@ -517,7 +519,9 @@ def _read_robustness(
         speeds = speeds if isinstance(speeds, list) else [speeds] * params.n
         for i, v in enumerate(speeds):
             if not v > 0:
-                raise ScenarioError(f"must be > 0, got {v!r}", key=f"robustness.speeds[{i}]")
+                raise ScenarioError(
+                    f"must be > 0, got {show_value(v)}", key=f"robustness.speeds[{i}]"
+                )
         out["speeds"] = speeds
         del out["speed_spread"]  # the resolved table names one of the two
     out["beacon"] = _read_beacon_motion(table.data.get("beacon", {}), duration)
@@ -528,7 +532,7 @@ def _read_robustness(
         kind = sweep.get("disturbance", read_string)
         if kind not in SWEEP_KINDS:
             raise ScenarioError(
-                f"must be one of {', '.join(map(repr, SWEEP_KINDS))}, got {kind!r}",
+                f"must be one of {', '.join(map(repr, SWEEP_KINDS))}, got {show_value(kind)}",
                 key="robustness.sweep.disturbance",
             )
         levels = sweep.get("levels", read_levels)
@@ -537,7 +541,7 @@ def _read_robustness(
             if v < low:
                 rule = "> 0" if kind == "period" else ">= 0"
                 raise ScenarioError(
-                    f"must be {rule}, got {v!r}", key=f"robustness.sweep.levels[{i}]"
+                    f"must be {rule}, got {show_value(v)}", key=f"robustness.sweep.levels[{i}]"
                 )
         out["sweep"] = {"disturbance": kind, "levels": levels}
     return out
@@ -573,7 +577,7 @@ def _read_limits(data: Any) -> dict[str, Any]:
     preset = table.get("preset", read_string, "none")
     if preset not in _LIMIT_PRESETS:
         raise ScenarioError(
-            f"must be one of {', '.join(map(repr, _LIMIT_PRESETS))}, got {preset!r}",
+            f"must be one of {', '.join(map(repr, _LIMIT_PRESETS))}, got {show_value(preset)}",
             key="robustness.limits.preset",
         )
     out: dict[str, Any] = {"preset": preset}

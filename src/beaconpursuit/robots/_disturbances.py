@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from .controller import ActuatorLimits
 
 __all__ = ["BeaconMotion", "Disturbances"]
@@ -24,13 +24,15 @@ __all__ = ["BeaconMotion", "Disturbances"]
 
 def _nonneg(name: str, value: Any) -> float:
     if isinstance(value, bool):
-        raise InvalidParameterError(f"`{name}` must be a number >= 0, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be a number >= 0, got {show_value(value)}")
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise InvalidParameterError(f"`{name}` must be a number >= 0, got {value!r}") from None
+        raise InvalidParameterError(
+            f"`{name}` must be a number >= 0, got {show_value(value)}"
+        ) from None
     if not (math.isfinite(v) and v >= 0):
-        raise InvalidParameterError(f"`{name}` must be finite and >= 0, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be finite and >= 0, got {show_value(value)}")
     return v
 
 
@@ -38,9 +40,13 @@ def _point(name: str, value: Any) -> FloatArray:
     try:
         p = np.array(value, dtype=float)
     except (TypeError, ValueError):
-        raise InvalidParameterError(f"`{name}` must be a point (x, y), got {value!r}") from None
+        raise InvalidParameterError(
+            f"`{name}` must be a point (x, y), got {show_value(value)}"
+        ) from None
     if p.shape != (2,) or not np.isfinite(p).all():
-        raise InvalidParameterError(f"`{name}` must be a finite point (x, y), got {value!r}")
+        raise InvalidParameterError(
+            f"`{name}` must be a finite point (x, y), got {show_value(value)}"
+        )
     p.setflags(write=False)
     return p
 
@@ -75,13 +81,16 @@ class BeaconMotion:
         set_(self, "waypoint_speed", _nonneg("waypoint_speed", self.waypoint_speed))
         t = float(self.jump_time)
         if not math.isfinite(t):
-            raise InvalidParameterError(f"`jump_time` must be finite, got {self.jump_time!r}")
+            raise InvalidParameterError(
+                f"`jump_time` must be finite, got {show_value(self.jump_time)}"
+            )
         set_(self, "jump_time", t)
         if self.waypoints is not None:
             w = np.array(self.waypoints, dtype=float)
             if w.ndim != 2 or w.shape[1] != 2 or len(w) == 0 or not np.isfinite(w).all():
                 raise InvalidParameterError(
-                    f"`waypoints` must be a list of finite points [x, y], got {self.waypoints!r}"
+                    f"`waypoints` must be a list of finite points [x, y], got "
+                    f"{show_value(self.waypoints)}"
                 )
             if self.waypoint_speed <= 0:
                 raise InvalidParameterError(
@@ -190,7 +199,7 @@ class Disturbances:
             s = np.array(self.speeds, dtype=float)
             if s.ndim != 1 or not np.isfinite(s).all() or (s <= 0).any():
                 raise InvalidParameterError(
-                    f"`speeds` must be a list of finite speeds > 0, got {self.speeds!r}"
+                    f"`speeds` must be a list of finite speeds > 0, got {show_value(self.speeds)}"
                 )
             s.setflags(write=False)
             set_(self, "speeds", s)
@@ -246,7 +255,7 @@ class Disturbances:
                 lim = dataclasses.replace(base, **fields)
             elif preset not in (None, "none"):
                 raise InvalidParameterError(
-                    f"`limits.preset` must be 'robotarium' or 'none', got {preset!r}"
+                    f"`limits.preset` must be 'robotarium' or 'none', got {show_value(preset)}"
                 )
             elif fields:
                 lim = ActuatorLimits(**fields)

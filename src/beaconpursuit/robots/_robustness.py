@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray, wrap_angle
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ._disturbances import Disturbances
 from ._unicycle import RobotRun, simulate_robots
@@ -143,10 +143,10 @@ def parse_levels(text: str) -> FloatArray:
             levels = np.array([float(x) for x in raw.split(",") if x.strip()])
     except ValueError:
         raise InvalidParameterError(
-            f"`levels` must be 'start:stop:count' (count >= 1) or 'a,b,c', got {text!r}"
+            f"`levels` must be 'start:stop:count' (count >= 1) or 'a,b,c', got {show_value(text)}"
         ) from None
     if levels.size == 0 or not np.isfinite(levels).all():
-        raise InvalidParameterError(f"`levels` must be finite numbers, got {text!r}")
+        raise InvalidParameterError(f"`levels` must be finite numbers, got {show_value(text)}")
     return levels
 
 
@@ -264,7 +264,9 @@ def _scenario_parts(scenario: Any) -> dict[str, Any]:
             f"got {type(scenario).__name__}: {err}"
         ) from None
     if not isinstance(params, PursuitParams):
-        raise InvalidParameterError(f"`scenario.params` must be PursuitParams, got {params!r}")
+        raise InvalidParameterError(
+            f"`scenario.params` must be PursuitParams, got {show_value(params)}"
+        )
     return {
         "params": params,
         "initial": np.asarray(initial, dtype=float),
@@ -358,16 +360,18 @@ def robustness_sweep(
     if disturbance not in DISTURBANCE_KINDS:
         raise InvalidParameterError(
             f"`disturbance` must be one of {', '.join(map(repr, DISTURBANCE_KINDS))}, "
-            f"got {disturbance!r}"
+            f"got {show_value(disturbance)}"
         )
     kind = DISTURBANCE_KINDS[disturbance]
     lv = parse_levels(levels) if isinstance(levels, str) else np.array(levels, dtype=float)
     if lv.ndim != 1 or lv.size == 0 or not np.isfinite(lv).all():
-        raise InvalidParameterError(f"`levels` must be a non-empty list of numbers, got {levels!r}")
+        raise InvalidParameterError(
+            f"`levels` must be a non-empty list of numbers, got {show_value(levels)}"
+        )
     if (lv < 0).any() or (kind.positive and (lv <= 0).any()):
         rule = "> 0" if kind.positive else ">= 0"
         raise InvalidParameterError(
-            f"`levels` of {disturbance!r} must be {rule}, got {lv.tolist()}"
+            f"`levels` of {show_value(disturbance)} must be {rule}, got {lv.tolist()}"
         )
     parts = _scenario_parts(scenario)
     rob = parts["robustness"]
@@ -378,7 +382,7 @@ def robustness_sweep(
     tol = float(tolerance) if tolerance is not None else rob.get("tolerance") or _TOLERANCE
     for name, value in (("duration", dur), ("period", T), ("window", win), ("tolerance", tol)):
         if not (math.isfinite(value) and value > 0):
-            raise InvalidParameterError(f"`{name}` must be finite and > 0, got {value!r}")
+            raise InvalidParameterError(f"`{name}` must be finite and > 0, got {show_value(value)}")
     if seed is None:
         seed = rob.get("seed")
     if seed is None:
@@ -396,7 +400,7 @@ def robustness_sweep(
     )
     if not reference.success:
         raise InvalidParameterError(
-            f"the undisturbed run of `scenario` {parts['name']!r} does not complete "
+            f"the undisturbed run of `scenario` {show_value(parts['name'])} does not complete "
             f"({reference.message}): nothing to measure against"
         )
     late = reference.times >= reference.times[-1] - win - 1e-12

@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray, wrap_angle
-from ..errors import InvalidParameterError, ShapeError
+from ..errors import InvalidParameterError, ShapeError, show_value
 from ..params import PursuitParams
 from ..system.model import as_state
 from ._disturbances import Disturbances
@@ -209,7 +209,9 @@ def simulate_robots(
     RobotRun
     """
     if not isinstance(params, PursuitParams):
-        raise InvalidParameterError(f"`params` must be a PursuitParams, got {type(params)!r}")
+        raise InvalidParameterError(
+            f"`params` must be a PursuitParams, got {show_value(type(params))}"
+        )
     dist = Disturbances() if disturbances is None else disturbances
     if not isinstance(dist, Disturbances):
         raise InvalidParameterError(
@@ -220,15 +222,19 @@ def simulate_robots(
         raise ShapeError(f"`initial` must have shape (n, 3), got {s0.shape}")
     T = float(period)
     if not (math.isfinite(T) and T > 0):
-        raise InvalidParameterError(f"`period` must be finite and > 0, got {period!r}")
+        raise InvalidParameterError(f"`period` must be finite and > 0, got {show_value(period)}")
     dur = float(duration)
     if not (math.isfinite(dur) and dur > 0):
-        raise InvalidParameterError(f"`duration` must be finite and > 0, got {duration!r}")
+        raise InvalidParameterError(
+            f"`duration` must be finite and > 0, got {show_value(duration)}"
+        )
     if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
-        raise InvalidParameterError(f"`record_every` must be an integer >= 1, got {record_every!r}")
+        raise InvalidParameterError(
+            f"`record_every` must be an integer >= 1, got {show_value(record_every)}"
+        )
     if collision_pairs not in ("pursuit", "all"):
         raise InvalidParameterError(
-            f"`collision_pairs` must be 'pursuit' or 'all', got {collision_pairs!r}"
+            f"`collision_pairs` must be 'pursuit' or 'all', got {show_value(collision_pairs)}"
         )
     guard = float(collision_distance)
     rng = np.random.default_rng(seed)

@@ -37,7 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray, wrap_angle
-from ..errors import InvalidParameterError, ShapeError
+from ..errors import InvalidParameterError, ShapeError, show_value
 from ..params import PursuitParams
 from ..system.control import u_top_level
 from ..system.model import as_state
@@ -84,10 +84,10 @@ def _optional_limit(name: str, value: Any) -> float | None:
         v = float(value)
     except (TypeError, ValueError):
         raise InvalidParameterError(
-            f"`{name}` must be a number > 0 or None, got {value!r}"
+            f"`{name}` must be a number > 0 or None, got {show_value(value)}"
         ) from None
     if isinstance(value, bool) or not (math.isfinite(v) and v > 0):
-        raise InvalidParameterError(f"`{name}` must be finite and > 0, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be finite and > 0, got {show_value(value)}")
     return v
 
 
@@ -360,7 +360,9 @@ class ActuatorLimits:
             )
         vmin = float(self.min_speed)
         if not (math.isfinite(vmin) and vmin >= 0):
-            raise InvalidParameterError(f"`min_speed` must be finite and >= 0, got {vmin!r}")
+            raise InvalidParameterError(
+                f"`min_speed` must be finite and >= 0, got {show_value(vmin)}"
+            )
         top = self.speed_limit
         if vmin > 0 and top is not None and not vmin < top:
             raise InvalidParameterError(
@@ -600,7 +602,9 @@ class BeaconController:
         object.__setattr__(self, "period", T)
         tau = float(self.los_filter)
         if not (math.isfinite(tau) and tau >= 0):
-            raise InvalidParameterError(f"`los_filter` must be finite and >= 0, got {tau!r}")
+            raise InvalidParameterError(
+                f"`los_filter` must be finite and >= 0, got {show_value(tau)}"
+            )
         object.__setattr__(self, "los_filter", tau)
         if self.limits is not None and not isinstance(self.limits, ActuatorLimits):
             raise InvalidParameterError(

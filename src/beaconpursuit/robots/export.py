@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..errors import InfeasibleDesignError, InvalidParameterError
+from ..errors import InfeasibleDesignError, InvalidParameterError, show_value
 from ..params import PursuitParams
 from ..theory.design import Design
 from .robotarium import ROBOTARIUM, RobotariumSpec, design_for_robotarium, fit_to_arena
@@ -93,7 +93,7 @@ def robotarium_design(
     """The design an export would use for ``source`` (see :func:`export_robotarium`)."""
     if isinstance(source, bool):
         raise InvalidParameterError(
-            f"`source` must be a scenario, params, design or n, got {source!r}"
+            f"`source` must be a scenario, params, design or n, got {show_value(source)}"
         )
     if isinstance(source, int | np.integer):
         return design_for_robotarium(int(source), radius=radius, speed=speed, m=m, spec=spec)
@@ -200,7 +200,9 @@ def export_robotarium(
     """
     dur = float(duration)
     if not (math.isfinite(dur) and dur > 0):
-        raise InvalidParameterError(f"`duration` must be finite and > 0, got {duration!r}")
+        raise InvalidParameterError(
+            f"`duration` must be finite and > 0, got {show_value(duration)}"
+        )
     design = robotarium_design(source, radius=radius, speed=speed, m=m, spec=spec)
     out = Path(out_dir)
     paths = [out / SCRIPT_FILE, out / CONTROLLER_FILE, out / DESIGN_FILE]
@@ -208,7 +210,8 @@ def export_robotarium(
         for p in paths:
             if p.exists():
                 raise InvalidParameterError(
-                    f"`out_dir` already holds {str(p)!r}: pass overwrite=True to replace it"
+                    f"`out_dir` already holds {show_value(str(p))}: pass overwrite=True to "
+                    f"replace it"
                 )
     state = design.initial_state(perturbation=perturbation, seed=seed)
     _check_start(state, spec)

@@ -26,7 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
-from ..errors import InfeasibleDesignError, InvalidParameterError, ShapeError
+from ..errors import InfeasibleDesignError, InvalidParameterError, ShapeError, show_value
 from ..params import PursuitParams
 from ..theory.design import Design, design_orbit
 from .controller import ActuatorLimits, BeaconController, ControllerMemory, SaturationStats
@@ -156,17 +156,18 @@ def design_for_robotarium(
     (0.5, 0.0901, 'stable')
     """
     if not 0.0 < float(headroom) <= 1.0:
-        raise InvalidParameterError(f"`headroom` must lie in (0, 1], got {headroom!r}")
+        raise InvalidParameterError(f"`headroom` must lie in (0, 1], got {show_value(headroom)}")
     room = spec.half_extent - spec.robot_diameter / 2 - _WALL_CLEARANCE
     R = min(0.5, room) if radius is None else float(radius)
     if not (math.isfinite(R) and R > 0):
-        raise InvalidParameterError(f"`radius` must be finite and > 0, got {radius!r}")
+        raise InvalidParameterError(f"`radius` must be finite and > 0, got {show_value(radius)}")
     v = _orbit_speed(R, spec, float(headroom)) if speed is None else float(speed)
     lim = spec.limits
     top = lim.speed_limit or math.inf
     if not (math.isfinite(v) and 0 < v < top):
         raise InvalidParameterError(
-            f"`speed` must lie in (0, {top:g}) m/s (the wheels' straight-line limit), got {v!r}"
+            f"`speed` must lie in (0, {top:g}) m/s (the wheels' straight-line limit), got "
+            f"{show_value(v)}"
         )
     w_max = float(lim.turn_rate_limit(v))
     d = design_orbit(n, R, speed=v, max_turn_rate=w_max, beacon=spec.center, **design)
@@ -337,7 +338,9 @@ def run_robotarium(
     which prints the simulator's error report and is required on the testbed.
     """
     if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
-        raise InvalidParameterError(f"`iterations` must be an integer >= 1, got {iterations!r}")
+        raise InvalidParameterError(
+            f"`iterations` must be an integer >= 1, got {show_value(iterations)}"
+        )
     n = adapter.params.n
     ids = np.arange(n)
     memory = adapter.start()

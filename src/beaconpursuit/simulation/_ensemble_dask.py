@@ -18,7 +18,7 @@ import re
 from collections.abc import Callable, Iterator
 from typing import Any
 
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ._ensemble_spec import SweepSpec
 from ._ensemble_tasks import run_chunk
 
@@ -39,12 +39,15 @@ def check_scheduler(scheduler: Any) -> str | None:
     if isinstance(scheduler, str):
         match = _LOCAL.match(scheduler)
         if match and int(match[1]) < 1:
-            raise InvalidParameterError(f"`scheduler` local:N needs N >= 1, got {scheduler!r}")
+            raise InvalidParameterError(
+                f"`scheduler` local:N needs N >= 1, got {show_value(scheduler)}"
+            )
         if match or _ADDRESS.match(scheduler):
             return scheduler
     raise InvalidParameterError(
         "`scheduler` must be None (in-process), 'local:N' (N worker processes on this machine), "
-        f"an address such as 'tcp://host:8786', or a distributed.Client, got {scheduler!r}"
+        f"an address such as 'tcp://host:8786', or a distributed.Client, got "
+        f"{show_value(scheduler)}"
     )
 
 

@@ -20,7 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .. import __version__
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ._ensemble_spec import SweepSpec
 from ._ensemble_tasks import RESULT_FIELDS, STATUS_CODES
 from .classify import LABELS
@@ -77,7 +77,9 @@ def wilson_interval(
     (0.2366, 0.7634)
     """
     if not 0.0 < float(confidence) < 1.0:
-        raise InvalidParameterError(f"`confidence` must lie in (0, 1), got {confidence!r}")
+        raise InvalidParameterError(
+            f"`confidence` must lie in (0, 1), got {show_value(confidence)}"
+        )
     z = statistics.NormalDist().inv_cdf(0.5 + 0.5 * float(confidence))
     k = np.asarray(count, dtype=float)
     n = np.asarray(total, dtype=float)

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import BeaconPursuitError, InvalidParameterError
+from ..errors import BeaconPursuitError, InvalidParameterError, show_value
 from ..params import PursuitParams
 from .classify import ClassifyOptions
 from .initial import INITIAL_KINDS, initial_from_spec
@@ -87,7 +87,7 @@ def run_seed(root: int, point: int, replicate: int) -> int:
 
 
 def _bad(key: str, rule: str, value: Any) -> InvalidParameterError:
-    return InvalidParameterError(f"`{key}` {rule}, got {value!r}")
+    return InvalidParameterError(f"`{key}` {rule}, got {show_value(value)}")
 
 
 def _int(key: str, value: Any, minimum: int) -> int:
@@ -302,7 +302,9 @@ class SweepSpec:
         if spec:
             allowed = sorted(k for k in fn if k not in ("n", "beacon", "seed", "rng"))
             key = sorted(spec)[0]
-            raise _bad(f"initial.{key}", f"is not an argument of kind {kind!r}; {allowed}", key)
+            raise _bad(
+                f"initial.{key}", f"is not an argument of kind {show_value(kind)}; {allowed}", key
+            )
         try:
             initial_from_spec(
                 kind, self.base.n, beacon=self.base.beacon, **self._seed_argument(kind, 0), **args

@@ -47,7 +47,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ..theory.equilibria import Equilibrium
 from ._classify_signals import (
@@ -97,19 +97,21 @@ def label_code(label: str) -> int:
     try:
         return _CODE[label]
     except KeyError:
-        raise InvalidParameterError(f"`label` must be one of {LABELS}, got {label!r}") from None
+        raise InvalidParameterError(
+            f"`label` must be one of {LABELS}, got {show_value(label)}"
+        ) from None
 
 
 def _number(name: str, value: Any, *, low: float, high: float = math.inf, closed=False) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be a real number, got {show_value(value)}")
     v = float(value)
     ok = (low < v or (closed and v == low)) and v <= high
     if not (math.isfinite(v) and ok):
         lo = "[" if closed else "("
         hi = "]" if math.isfinite(high) else ")"
         rule = f"{lo}{low:g}, {high:g}{hi}"
-        raise InvalidParameterError(f"`{name}` must lie in {rule}, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must lie in {rule}, got {show_value(value)}")
     return v
 
 
@@ -158,7 +160,9 @@ class ClassifyOptions:
         set_(self, "pure_shape_tol", _number("pure_shape_tol", self.pure_shape_tol, low=0.0))
         mf = self.min_frames
         if isinstance(mf, bool) or not isinstance(mf, numbers.Integral) or mf < 6:
-            raise InvalidParameterError(f"`min_frames` must be an integer >= 6, got {mf!r}")
+            raise InvalidParameterError(
+                f"`min_frames` must be an integer >= 6, got {show_value(mf)}"
+            )
         set_(self, "min_frames", int(mf))
 
     def to_dict(self) -> dict[str, Any]:
@@ -420,7 +424,9 @@ def _check_options(options: ClassifyOptions | None) -> ClassifyOptions:
     if options is None:
         return ClassifyOptions()
     if not isinstance(options, ClassifyOptions):
-        raise InvalidParameterError(f"`options` must be a ClassifyOptions, got {options!r}")
+        raise InvalidParameterError(
+            f"`options` must be a ClassifyOptions, got {show_value(options)}"
+        )
     return options
 
 
@@ -449,7 +455,9 @@ def classify(trajectory: Trajectory, options: ClassifyOptions | None = None) -> 
     ('circling', 'ccw sigma=(+,+,+) m=1')
     """
     if not isinstance(trajectory, Trajectory):
-        raise InvalidParameterError(f"`trajectory` must be a Trajectory, got {trajectory!r}")
+        raise InvalidParameterError(
+            f"`trajectory` must be a Trajectory, got {show_value(trajectory)}"
+        )
     opt = _check_options(options)
     c = trajectory.collision
     agents = np.array([c.agents if c is not None else (-1, -1)], dtype=np.int64)
@@ -482,7 +490,7 @@ def classify_batch(batch: BatchResult, options: ClassifyOptions | None = None) -
         ``member(b)`` is what :func:`classify` gives for ``batch.member(b)``.
     """
     if not isinstance(batch, BatchResult):
-        raise InvalidParameterError(f"`batch` must be a BatchResult, got {batch!r}")
+        raise InvalidParameterError(f"`batch` must be a BatchResult, got {show_value(batch)}")
     opt = _check_options(options)
     return _classify_arrays(
         batch.times,

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ..files.store import (
     MissingDependencyError,
     SweepLayout,
@@ -186,7 +186,8 @@ def _as_spec(spec: Any) -> SweepSpec:
     if isinstance(spec, Mapping):
         return SweepSpec.from_dict(spec)
     raise InvalidParameterError(
-        f"`spec` must be a SweepSpec or a mapping in the sweep layout (load_sweep), got {spec!r}"
+        f"`spec` must be a SweepSpec or a mapping in the sweep layout (load_sweep), got "
+        f"{show_value(spec)}"
     )
 
 
@@ -279,9 +280,11 @@ def run_sweep(
     spec = _as_spec(spec)
     where = check_scheduler(scheduler)
     if not isinstance(resume, bool):
-        raise InvalidParameterError(f"`resume` must be True or False, got {resume!r}")
+        raise InvalidParameterError(f"`resume` must be True or False, got {show_value(resume)}")
     if progress is not None and not callable(progress):
-        raise InvalidParameterError(f"`progress` must be callable or None, got {progress!r}")
+        raise InvalidParameterError(
+            f"`progress` must be callable or None, got {show_value(progress)}"
+        )
     start = time.perf_counter()
     layout = sweep_layout(spec)
     store = None
@@ -495,14 +498,16 @@ def _from_scenario(obj: Any) -> dict[str, Any]:
     args = {k: v for k, v in dict(initial.arguments).items() if k not in ("beacon", "state")}
     if kind == "explicit" or (kind == "ring" and not args.get("jitter")):
         raise InvalidParameterError(
-            f"`params_or_scenario`: the scenario's initial condition (kind {kind!r}) is the same "
+            f"`params_or_scenario`: the scenario's initial condition (kind {show_value(kind)}) "
+            f"is the same "
             "for every replicate; basins need a random one (kind 'random', or 'ring' with jitter)"
         )
     integ = dict(obj.integrator)
     method = integ.get("method", "rk4")
     if method not in SWEEP_METHODS:
         raise InvalidParameterError(
-            f"`params_or_scenario`: the scenario's integrator.method {method!r} is not one of the "
+            f"`params_or_scenario`: the scenario's integrator.method {show_value(method)} is not "
+            f"one of the "
             f"batched engine's {list(SWEEP_METHODS)}, which basins run on"
         )
     tolerances = {k: integ[k] for k in ("rtol", "atol") if k in integ and method != "rk4"}
@@ -584,7 +589,7 @@ def basins(
     else:
         raise InvalidParameterError(
             "`params_or_scenario` must be a PursuitParams or a Scenario, got "
-            f"{params_or_scenario!r}"
+            f"{show_value(params_or_scenario)}"
         )
     if seed is None:
         seed = base["seed"]

@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
-from ..errors import CoincidentAgentsError, InvalidParameterError, ShapeError
+from ..errors import CoincidentAgentsError, InvalidParameterError, ShapeError, show_value
 
 __all__ = [
     "INITIAL_KINDS",
@@ -78,24 +78,28 @@ def _check_positive(name: str, value: Any, *, allow_zero: bool = False) -> float
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}") from None
+        raise InvalidParameterError(
+            f"`{name}` must be a real number, got {show_value(value)}"
+        ) from None
     ok = v >= 0 if allow_zero else v > 0
     if not (np.isfinite(v) and ok):
         rule = ">= 0" if allow_zero else "> 0"
-        raise InvalidParameterError(f"`{name}` must be finite and {rule}, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be finite and {rule}, got {show_value(value)}")
     return v
 
 
 def _check_n(n: Any) -> int:
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
-        raise InvalidParameterError(f"`n` must be an integer >= 2, got {n!r}")
+        raise InvalidParameterError(f"`n` must be an integer >= 2, got {show_value(n)}")
     return int(n)
 
 
 def _check_beacon(beacon: npt.ArrayLike) -> FloatArray:
     b = np.asarray(beacon, dtype=float)
     if b.shape != (2,) or not np.isfinite(b).all():
-        raise InvalidParameterError(f"`beacon` must be a finite point (x, y), got {beacon!r}")
+        raise InvalidParameterError(
+            f"`beacon` must be a finite point (x, y), got {show_value(beacon)}"
+        )
     return b
 
 
@@ -126,7 +130,9 @@ def as_initial(initial: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0)) -> F
     try:
         s = np.array(initial, dtype=float)
     except (TypeError, ValueError):
-        raise ShapeError(f"`initial` must be an array of shape ({n}, 3), got {initial!r}") from None
+        raise ShapeError(
+            f"`initial` must be an array of shape ({n}, 3), got {show_value(initial)}"
+        ) from None
     if s.shape != (n, 3):
         raise ShapeError(f"`initial` must have shape ({n}, 3) = (x, y, heading), got {s.shape}")
     if not np.isfinite(s).all():
@@ -168,10 +174,10 @@ def _resolve_rng(seed: int | None, rng: np.random.Generator | None) -> np.random
         raise InvalidParameterError("give `seed` or `rng`, not both")
     if rng is not None:
         if not isinstance(rng, np.random.Generator):
-            raise InvalidParameterError(f"`rng` must be a numpy Generator, got {rng!r}")
+            raise InvalidParameterError(f"`rng` must be a numpy Generator, got {show_value(rng)}")
         return rng
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)):
-        raise InvalidParameterError(f"`seed` must be an integer or None, got {seed!r}")
+        raise InvalidParameterError(f"`seed` must be an integer or None, got {show_value(seed)}")
     return np.random.default_rng(seed)
 
 
@@ -382,7 +388,7 @@ def ring_state(
     radius = _check_positive("radius", radius)
     jitter = _check_positive("jitter", jitter, allow_zero=True)
     if direction not in (1, -1):
-        raise InvalidParameterError(f"`direction` must be +1 or -1, got {direction!r}")
+        raise InvalidParameterError(f"`direction` must be +1 or -1, got {show_value(direction)}")
     b = _check_beacon(beacon)
     ang = float(phase) + direction * 2.0 * np.pi * np.arange(n) / n
     pos = b + radius * np.column_stack([np.cos(ang), np.sin(ang)])
@@ -436,14 +442,14 @@ def initial_from_spec(kind: str, n: int, **kwargs: Any) -> InitialCondition:
         fn = INITIAL_KINDS[kind]
     except (KeyError, TypeError):
         raise InvalidParameterError(
-            f"`kind` must be one of {sorted(INITIAL_KINDS)}, got {kind!r}"
+            f"`kind` must be one of {sorted(INITIAL_KINDS)}, got {show_value(kind)}"
         ) from None
     params = inspect.signature(fn).parameters
     for key in kwargs:
         if key not in params or key == "n":
             allowed = sorted(k for k in params if k not in ("n", "rng"))
             raise InvalidParameterError(
-                f"unknown argument `{key}` for initial kind {kind!r}; allowed: {allowed}"
+                f"unknown argument `{key}` for initial kind {show_value(kind)}; allowed: {allowed}"
             )
     if "rng" in kwargs:
         raise InvalidParameterError("`rng` cannot be recorded; give `seed` to initial_from_spec")
@@ -457,7 +463,7 @@ def initial_from_spec(kind: str, n: int, **kwargs: Any) -> InitialCondition:
     try:
         state = fn(n, **kwargs)
     except TypeError as exc:
-        raise InvalidParameterError(f"initial kind {kind!r}: {exc}") from None
+        raise InvalidParameterError(f"initial kind {show_value(kind)}: {exc}") from None
     args = {k: v for k, v in kwargs.items() if k not in ("seed", "state")}
     beacon = kwargs.get("beacon", (0.0, 0.0))
     return InitialCondition(kind, as_initial(state, _check_n(n), beacon=beacon), seed, args)

@@ -42,7 +42,7 @@ import numpy.typing as npt
 from scipy.integrate import solve_ivp
 
 from .._types import FloatArray
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams, _check_int
 from ..system.dynamics import kernel_coefficients, member_field
 from . import _engine
@@ -171,7 +171,8 @@ def check_kernel(method: str, kernel: Any) -> str:
     allowed = ("auto", *KERNELS.get(method, ()))
     if not isinstance(kernel, str) or kernel not in allowed:
         raise InvalidParameterError(
-            f"`kernel` must be one of {list(allowed)} for method {method!r}, got {kernel!r}"
+            f"`kernel` must be one of {list(allowed)} for method {show_value(method)}, got "
+            f"{show_value(kernel)}"
         )
     return kernel
 
@@ -180,7 +181,9 @@ def _check_threads(threads: Any) -> int:
     if threads is None:
         return _engine.default_threads()
     if isinstance(threads, bool) or not isinstance(threads, numbers.Integral) or threads < 1:
-        raise InvalidParameterError(f"`threads` must be an integer >= 1 or None, got {threads!r}")
+        raise InvalidParameterError(
+            f"`threads` must be an integer >= 1 or None, got {show_value(threads)}"
+        )
     return int(threads)
 
 
@@ -188,18 +191,19 @@ def _check_threads(threads: Any) -> int:
 def _check_real(name: str, value: Any, minimum: float, *, strict: bool, why: str = "") -> float:
     """``value`` as a float, finite and > ``minimum`` (``strict``) or >= ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be a real number, got {show_value(value)}")
     v = float(value)
     if not (math.isfinite(v) and (v > minimum if strict else v >= minimum)):
         rule = f"{'>' if strict else '>='} {minimum:.3g}{why}"
-        raise InvalidParameterError(f"`{name}` must be finite and {rule}, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be finite and {rule}, got {show_value(value)}")
     return v
 
 
 def _check_pairs(collision_pairs: Any) -> str:
     if not isinstance(collision_pairs, str) or collision_pairs not in COLLISION_PAIRS:
         raise InvalidParameterError(
-            f"`collision_pairs` must be one of {sorted(COLLISION_PAIRS)}, got {collision_pairs!r}"
+            f"`collision_pairs` must be one of {sorted(COLLISION_PAIRS)}, got "
+            f"{show_value(collision_pairs)}"
         )
     return collision_pairs
 
@@ -212,7 +216,7 @@ def _check_grid(dt: Any, n_steps: Any, save_every: Any) -> tuple[float, int, int
     save_every = _check_int("save_every", save_every, 1)
     if not math.isfinite(n_steps * dt):
         raise InvalidParameterError(
-            f"`n_steps * dt` (the end time) must be finite, got {n_steps} * {dt!r}"
+            f"`n_steps * dt` (the end time) must be finite, got {n_steps} * {show_value(dt)}"
         )
     return dt, n_steps, save_every
 

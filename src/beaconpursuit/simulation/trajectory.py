@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import SHAPE_NAMES, FloatArray
-from ..errors import ShapeError
+from ..errors import ShapeError, show_value
 from ..params import PursuitParams
 from ..system.control import u_top_level
 from ..system.shape import shape_from_state
@@ -219,7 +219,9 @@ class Trajectory:
                 f"`states` must have shape (T, n, 3) = {(times.size, n, 3)}, got {states.shape}"
             )
         if self.status not in STATUS_NAMES:
-            raise ShapeError(f"`status` must be one of {STATUS_NAMES}, got {self.status!r}")
+            raise ShapeError(
+                f"`status` must be one of {STATUS_NAMES}, got {show_value(self.status)}"
+            )
         set_ = object.__setattr__
         set_(self, "times", times)
         set_(self, "states", states)

@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, FloatArray, wrap_angle
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 
 #: Margin for the strict inequalities: a value within DEFAULT_ATOL of 0 is on the boundary
@@ -49,7 +49,9 @@ class _Ctx(NamedTuple):
 
 def _context(params: PursuitParams) -> _Ctx:
     if not isinstance(params, PursuitParams):
-        raise InvalidParameterError(f"`params` must be a PursuitParams, got {type(params)!r}")
+        raise InvalidParameterError(
+            f"`params` must be a PursuitParams, got {show_value(type(params))}"
+        )
     failed = [
         name
         for name, ok in (
@@ -79,27 +81,27 @@ def _as_sigma(sigma: Any, n: int) -> tuple[int, ...]:
         values = tuple(sigma)
     except TypeError:
         raise InvalidParameterError(
-            f"`sigma` must be a sequence of {n} entries in {{-1, 1}}, got {sigma!r}"
+            f"`sigma` must be a sequence of {n} entries in {{-1, 1}}, got {show_value(sigma)}"
         ) from None
     if len(values) != n or any(
         isinstance(v, bool) or not isinstance(v, numbers.Real) or v not in (-1, 1) for v in values
     ):
         raise InvalidParameterError(
-            f"`sigma` must be a sequence of {n} entries in {{-1, 1}}, got {sigma!r}"
+            f"`sigma` must be a sequence of {n} entries in {{-1, 1}}, got {show_value(sigma)}"
         )
     return tuple(int(v) for v in values)
 
 
 def _as_int(name: str, value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise InvalidParameterError(f"`{name}` must be an integer, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be an integer, got {show_value(value)}")
     return int(value)
 
 
 def _as_direction(value: Any) -> int:
     if isinstance(value, bool) or value not in (1, -1):
         raise InvalidParameterError(
-            f"`direction` must be +1 (counter-clockwise) or -1 (clockwise), got {value!r}"
+            f"`direction` must be +1 (counter-clockwise) or -1 (clockwise), got {show_value(value)}"
         )
     return int(value)
 
@@ -113,7 +115,7 @@ def _check_limit(name: str, limit: int | None) -> int | None:
         return None
     if isinstance(limit, bool) or not isinstance(limit, numbers.Integral) or limit < 0:
         raise InvalidParameterError(
-            f"`{name}` must be a non-negative integer or None, got {limit!r}"
+            f"`{name}` must be a non-negative integer or None, got {show_value(limit)}"
         )
     return int(limit)
 
@@ -485,7 +487,9 @@ class Equilibrium:
         """
         b = np.asarray(beacon, dtype=float)
         if b.shape != (2,) or not np.isfinite(b).all():
-            raise InvalidParameterError(f"`beacon` must be a finite point (x, y), got {beacon!r}")
+            raise InvalidParameterError(
+                f"`beacon` must be a finite point (x, y), got {show_value(beacon)}"
+            )
         phi = self.positions_angles(float(phase))
         xy = b + self.rho_b * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
         heading = wrap_angle(phi + self.direction * 0.5 * math.pi)

@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 from .. import _numba_cache
 from .._types import FloatArray, wrap_angle
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ..system.shape import shape_from_state
 from ._pure_shape_manifold import manifold_membership
@@ -122,9 +122,13 @@ def _positive(name: str, value: Any) -> float:
     try:
         out = float(value)
     except (TypeError, ValueError):
-        raise InvalidParameterError(f"`{name}` must be a number > 0, got {value!r}") from None
+        raise InvalidParameterError(
+            f"`{name}` must be a number > 0, got {show_value(value)}"
+        ) from None
     if not (math.isfinite(out) and out > 0):
-        raise InvalidParameterError(f"`{name}` must be a finite number > 0, got {value!r}")
+        raise InvalidParameterError(
+            f"`{name}` must be a finite number > 0, got {show_value(value)}"
+        )
     return out
 
 

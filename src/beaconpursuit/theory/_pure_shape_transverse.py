@@ -46,7 +46,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ._pure_shape_flow import reduced_outcomes
 from ._pure_shape_manifold import manifold_values
@@ -555,7 +555,9 @@ def transverse_exponents(
 def _check_clock(s_final: float, ds: float, rho1_min: float) -> None:
     for name, value in (("s_final", s_final), ("ds", ds), ("rho1_min", rho1_min)):
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-            raise InvalidParameterError(f"`{name}` must be a finite number > 0, got {value!r}")
+            raise InvalidParameterError(
+                f"`{name}` must be a finite number > 0, got {show_value(value)}"
+            )
     if ds > s_final:
         raise InvalidParameterError(f"`ds` must be <= `s_final` = {s_final}, got {ds}")
 
@@ -655,7 +657,9 @@ def attractivity_map(
     lm = np.atleast_1d(np.asarray(lam, dtype=float))
     for name, arr in (("alpha0", a0), ("alpha", al), ("lam", lm)):
         if arr.ndim != 1 or not np.isfinite(arr).all():
-            raise InvalidParameterError(f"`{name}` must be a finite 1-D grid, got {arr!r}")
+            raise InvalidParameterError(
+                f"`{name}` must be a finite 1-D grid, got {show_value(arr)}"
+            )
     LL, AA, BB = np.meshgrid(lm, a0, al, indexing="ij")
     grid = [
         PursuitParams.from_common(n, lam=float(x), mu=float(mu), alpha0=float(y), alpha=float(z))

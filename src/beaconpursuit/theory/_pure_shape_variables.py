@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray, wrap_angle
-from ..errors import CoincidentAgentsError, InvalidParameterError, ShapeError
+from ..errors import CoincidentAgentsError, InvalidParameterError, ShapeError, show_value
 from ..params import PursuitParams
 from ..system.shape import as_shape
 
@@ -67,7 +67,7 @@ def check_manifold_index(n: Any, k: Any) -> tuple[int, int]:
     """
     for name, value in (("n", n), ("k", k)):
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-            raise InvalidParameterError(f"`{name}` must be an integer, got {value!r}")
+            raise InvalidParameterError(f"`{name}` must be an integer, got {show_value(value)}")
     n, k = int(n), int(k)
     if n < 2:
         raise InvalidParameterError(f"`n` must be an integer >= 2, got {n}")
@@ -81,7 +81,9 @@ def check_manifold_index(n: Any, k: Any) -> tuple[int, int]:
 def _homogeneous(params: PursuitParams, what: str) -> tuple[float, float, float, float, float]:
     """(mu, lam, alpha, alpha0, nu) under A1-A4, or raise naming the assumption."""
     if not isinstance(params, PursuitParams):
-        raise InvalidParameterError(f"`params` must be a PursuitParams, got {type(params)!r}")
+        raise InvalidParameterError(
+            f"`params` must be a PursuitParams, got {show_value(type(params))}"
+        )
     if not params.is_homogeneous():
         failed = [
             name

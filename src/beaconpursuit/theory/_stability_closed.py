@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
-from ..errors import InvalidParameterError, ShapeError
+from ..errors import InvalidParameterError, ShapeError, show_value
 from . import _stability_kernels as _kern
 
 # Mirror of the shape variables: (rho, kappa, theta, rho_b, kappa_b) -> (rho, -kappa, ...).
@@ -29,7 +29,7 @@ def _lam(lam: npt.ArrayLike) -> FloatArray:
     bad = ~((arr > 0.0) & (arr < 1.0))
     if bad.any():
         raise InvalidParameterError(
-            f"`lam` must lie in the open interval (0, 1), got {arr[bad].flat[0]!r}"
+            f"`lam` must lie in the open interval (0, 1), got {show_value(arr[bad].flat[0])}"
         )
     return arr
 
@@ -38,14 +38,16 @@ def _positive(name: str, value: npt.ArrayLike) -> FloatArray:
     arr = np.asarray(value, dtype=float)
     bad = ~(arr > 0.0) | ~np.isfinite(arr)
     if bad.any():
-        raise InvalidParameterError(f"`{name}` must be finite and > 0, got {arr[bad].flat[0]!r}")
+        raise InvalidParameterError(
+            f"`{name}` must be finite and > 0, got {show_value(arr[bad].flat[0])}"
+        )
     return arr
 
 
 def _angle(name: str, value: npt.ArrayLike) -> FloatArray:
     arr = np.asarray(value, dtype=float)
     if not np.isfinite(arr).all():
-        raise InvalidParameterError(f"`{name}` must be finite (radians), got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be finite (radians), got {show_value(value)}")
     return arr
 
 
@@ -55,7 +57,7 @@ def _integer(name: str, value: npt.ArrayLike, minimum: int | None = None) -> npt
         np.issubdtype(arr.dtype, np.integer)
         or (np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr)))
     ):
-        raise InvalidParameterError(f"`{name}` must be an integer, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be an integer, got {show_value(value)}")
     out = arr.astype(np.int64)
     if minimum is not None and (out < minimum).any():
         raise InvalidParameterError(
@@ -826,7 +828,7 @@ def block_spectrum(
         constraint[:, 3:] = True
         constraint[0, int(np.argmin(np.abs(ev[0, :3])))] = True
     else:
-        raise InvalidParameterError(f"`method` must be 'eig' or 'factor', got {method!r}")
+        raise InvalidParameterError(f"`method` must be 'eig' or 'factor', got {show_value(method)}")
     return BlockSpectrum(_readonly(ev), _readonly(constraint), method)
 
 

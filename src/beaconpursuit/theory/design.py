@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy import optimize
 
-from ..errors import InfeasibleDesignError, InvalidParameterError
+from ..errors import InfeasibleDesignError, InvalidParameterError, show_value
 from ..params import PursuitParams
 from . import _stability_kernels as _kern
 from .equilibria import Equilibrium, evaluate_candidate
@@ -199,16 +199,18 @@ def _check_positive(name: str, value: Any) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise InvalidParameterError(f"`{name}` must be a real number > 0, got {value!r}") from None
+        raise InvalidParameterError(
+            f"`{name}` must be a real number > 0, got {show_value(value)}"
+        ) from None
     if not (math.isfinite(v) and v > 0):
-        raise InvalidParameterError(f"`{name}` must be finite and > 0, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be finite and > 0, got {show_value(value)}")
     return v
 
 
 def _candidate_ms(n: int, m: int | None, direction: int | None) -> list[int]:
     if m is not None:
         if isinstance(m, bool) or not isinstance(m, int | np.integer):
-            raise InvalidParameterError(f"`m` must be an integer, got {m!r}")
+            raise InvalidParameterError(f"`m` must be an integer, got {show_value(m)}")
         mm = int(m) % (2 * n)
         if mm in (0, n):
             raise InvalidParameterError(
@@ -229,7 +231,7 @@ def _candidate_ms(n: int, m: int | None, direction: int | None) -> list[int]:
     if direction is None:
         direction = 1
     if direction not in (1, -1):
-        raise InvalidParameterError(f"`direction` must be +1 or -1, got {direction!r}")
+        raise InvalidParameterError(f"`direction` must be +1 or -1, got {show_value(direction)}")
     base = [k for k in range(1, n) if math.gcd(k, n) == 1]
     return base if direction > 0 else [2 * n - k for k in base]
 
@@ -298,7 +300,7 @@ def design_orbit(
     (2.0, 'stable', True)
     """
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
-        raise InvalidParameterError(f"`n` must be an integer >= 2, got {n!r}")
+        raise InvalidParameterError(f"`n` must be an integer >= 2, got {show_value(n)}")
     n = int(n)
     R = _check_positive("radius", radius)
     nu = _check_positive("speed", speed)
@@ -314,14 +316,16 @@ def design_orbit(
     lo, hi = (float(v) for v in lam_bounds)
     if not 0.0 < lo < hi < 1.0:
         raise InvalidParameterError(
-            f"`lam_bounds` must satisfy 0 < lo < hi < 1, got {tuple(lam_bounds)!r}"
+            f"`lam_bounds` must satisfy 0 < lo < hi < 1, got {show_value(tuple(lam_bounds))}"
         )
     fixed = {"lam": lam, "alpha0": alpha0, "alpha": alpha}
     for key, val in fixed.items():
         if val is not None and not math.isfinite(float(val)):
-            raise InvalidParameterError(f"`{key}` must be finite, got {val!r}")
+            raise InvalidParameterError(f"`{key}` must be finite, got {show_value(val)}")
     if lam is not None and not 0.0 < float(lam) < 1.0:
-        raise InvalidParameterError(f"`lam` must lie in the open interval (0, 1), got {lam!r}")
+        raise InvalidParameterError(
+            f"`lam` must lie in the open interval (0, 1), got {show_value(lam)}"
+        )
     free = tuple(k for k in ("alpha", "alpha0", "lam") if fixed[k] is None)
     a_min = 0.0 if mu_max is None else 1.0 / (R * mu_max)
     ms = _candidate_ms(n, m, direction)

@@ -44,7 +44,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, FloatArray, wrap_angle
-from ..errors import BeaconPursuitError, InvalidParameterError
+from ..errors import BeaconPursuitError, InvalidParameterError, show_value
 from ..params import PursuitParams
 from ..system.shape import shape_from_state
 from ._equilibrium_core import (
@@ -391,7 +391,9 @@ def find_equilibria(
     (0, True)
     """
     if branch not in _BRANCHES:
-        raise InvalidParameterError(f"`branch` must be one of {_BRANCHES}, got {branch!r}")
+        raise InvalidParameterError(
+            f"`branch` must be one of {_BRANCHES}, got {show_value(branch)}"
+        )
     ctx = _context(params)
     limit = _check_limit("limit", limit)
     Ms = _full_range(ctx, limit) if branch == "all" else range(ctx.n, ctx.n - 1, -1)

@@ -45,7 +45,7 @@ import numpy.typing as npt
 from scipy import optimize
 
 from .._types import FloatArray
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from . import _stability_kernels as _kern
 from ._stability_closed import (
@@ -316,7 +316,7 @@ def stability_report(
     ('stable', (14,), (11,))
     """
     if method not in _METHODS:
-        raise InvalidParameterError(f"`method` must be one of {_METHODS}, got {method!r}")
+        raise InvalidParameterError(f"`method` must be one of {_METHODS}, got {show_value(method)}")
     tol = float(_positive("tol", tol))
     eq = _resolve_equilibrium(params, equilibrium, m)
     eq_obj = eq if isinstance(eq, Equilibrium) else None
@@ -512,7 +512,9 @@ def _codes(margin: FloatArray, tol: float) -> npt.NDArray[np.int8]:
 
 def _homogeneous(params: PursuitParams) -> dict[str, float]:
     if not isinstance(params, PursuitParams):
-        raise InvalidParameterError(f"`params` must be a PursuitParams, got {type(params)!r}")
+        raise InvalidParameterError(
+            f"`params` must be a PursuitParams, got {show_value(type(params))}"
+        )
     if not params.is_homogeneous():
         raise InvalidParameterError(
             "`params` must satisfy A1-A4 (common speed, mu_i = mu_i^b, common alpha_0 and alpha) "
@@ -572,7 +574,7 @@ def stability_along_path(
     base = _homogeneous(params)
     if parameter not in PATH_PARAMETERS:
         raise InvalidParameterError(
-            f"`parameter` must be one of {PATH_PARAMETERS}, got {parameter!r}"
+            f"`parameter` must be one of {PATH_PARAMETERS}, got {show_value(parameter)}"
         )
     v = np.asarray(values, dtype=float)
     if v.ndim != 1 or v.size < 2 or not np.isfinite(v).all():
@@ -691,11 +693,11 @@ def stability_map(
             name, vals = axis
         except (TypeError, ValueError):
             raise InvalidParameterError(
-                f"`{label}` must be a pair (name, values), got {axis!r}"
+                f"`{label}` must be a pair (name, values), got {show_value(axis)}"
             ) from None
         if name not in MAP_PARAMETERS:
             raise InvalidParameterError(
-                f"`{label}` must name one of {MAP_PARAMETERS}, got {name!r}"
+                f"`{label}` must name one of {MAP_PARAMETERS}, got {show_value(name)}"
             )
         vals = np.asarray(vals)
         if vals.ndim != 1 or vals.size < 1:
@@ -703,7 +705,9 @@ def stability_map(
         axes.append((name, vals))
     (xn, xv), (yn, yv) = axes
     if xn == yn:
-        raise InvalidParameterError(f"`x` and `y` must name different parameters, got {xn!r}")
+        raise InvalidParameterError(
+            f"`x` and `y` must name different parameters, got {show_value(xn)}"
+        )
     grid = dict(fixed)
     grid[xn] = xv[None, :]
     grid[yn] = yv[:, None]

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 
 __all__ = [
     "FIGURE_FORMATS",
@@ -104,7 +104,7 @@ class NumberTable:
     def add(self, key: str, value: Any, meaning: str) -> Any:
         """Record one number (returned unchanged, so it can be drawn in the same line)."""
         if key in self._values:
-            raise KeyError(f"number {key!r} recorded twice")
+            raise KeyError(f"number {show_value(key)} recorded twice")
         self._values[key] = _frozen_value(value)
         self._meanings[key] = meaning
         return value
@@ -184,7 +184,7 @@ class FigureResult:
             fmt = str(format).lower().lstrip(".")
             if fmt not in FIGURE_FORMATS:
                 raise InvalidParameterError(
-                    f"`format` must be one of {', '.join(FIGURE_FORMATS)}, got {format!r}"
+                    f"`format` must be one of {', '.join(FIGURE_FORMATS)}, got {show_value(format)}"
                 )
             if out.suffix.lower() != f".{fmt}":
                 out = out.with_name(out.name + f".{fmt}")

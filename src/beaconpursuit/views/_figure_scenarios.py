@@ -14,7 +14,7 @@ from os import PathLike
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..files.scenario import Scenario
@@ -138,7 +138,7 @@ def shipped_scenario(name: str) -> Scenario:
     if name not in SHIPPED_SCENARIOS:
         raise InvalidParameterError(
             f"`scenario` must be one of the shipped scenarios {sorted(SHIPPED_SCENARIOS)}, "
-            f"got {name!r}"
+            f"got {show_value(name)}"
         )
     root = source_root()
     path = None if root is None else root / "examples" / f"{name}.toml"
@@ -161,7 +161,7 @@ def resolve_scenario(scenario: Any, default: str) -> Scenario:
         return load_scenario(scenario)
     raise InvalidParameterError(
         f"`scenario` must be a Scenario, a path to a TOML file or one of "
-        f"{sorted(SHIPPED_SCENARIOS)}, got {scenario!r}"
+        f"{sorted(SHIPPED_SCENARIOS)}, got {show_value(scenario)}"
     )
 
 
@@ -179,9 +179,12 @@ def check_run(trajectory: Trajectory | None, scenario: Scenario) -> Trajectory:
     if trajectory is None:
         return run_scenario(scenario)
     if not isinstance(trajectory, Trajectory):
-        raise InvalidParameterError(f"`trajectory` must be a Trajectory, got {trajectory!r}")
+        raise InvalidParameterError(
+            f"`trajectory` must be a Trajectory, got {show_value(trajectory)}"
+        )
     if trajectory.params != scenario.params:
         raise InvalidParameterError(
-            f"`trajectory` was run with other parameters than the scenario {scenario.name!r}"
+            f"`trajectory` was run with other parameters than the scenario "
+            f"{show_value(scenario.name)}"
         )
     return trajectory

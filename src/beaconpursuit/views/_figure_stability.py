@@ -22,7 +22,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ._figure_circling import circling_prediction
 from ._figure_result import FigureResult, NumberTable, extend_legend
 from ._figure_scenarios import check_run, display_source, resolve_scenario
@@ -89,14 +89,17 @@ def stability_map_figure(
     from .plot import plot_stability_map
 
     if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 3:
-        raise InvalidParameterError(f"`resolution` must be an integer >= 3, got {resolution!r}")
+        raise InvalidParameterError(
+            f"`resolution` must be an integer >= 3, got {show_value(resolution)}"
+        )
     left = resolve_scenario(scenario, "circling")
     traj = check_run(trajectory, left)
     right = resolve_scenario(spiral_scenario, "spiral")
     pred = circling_prediction(traj)
     if pred.equilibrium is None:
         raise InvalidParameterError(
-            f"the run of {left.name!r} reaches no circling equilibrium: {pred.match.reason}"
+            f"the run of {show_value(left.name)} reaches no circling equilibrium: "
+            f"{pred.match.reason}"
         )
     eq = pred.equilibrium
     p2 = traj.params

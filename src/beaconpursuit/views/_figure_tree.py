@@ -22,7 +22,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ._figure_result import FigureResult, NumberTable
 from ._figure_scenarios import display_source, resolve_scenario
@@ -87,7 +87,9 @@ def tree_params(scenario: Any = None, n: int = _DEFAULT_TREE_N) -> PursuitParams
     lambda, mu and alpha_0 are the scenario's; alpha_i are those of its agents 1..n.
     """
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 2 <= n <= MAX_TREE_N:
-        raise InvalidParameterError(f"`n` must be an integer in 2..{MAX_TREE_N}, got {n!r}")
+        raise InvalidParameterError(
+            f"`n` must be an integer in 2..{MAX_TREE_N}, got {show_value(n)}"
+        )
     scen = resolve_scenario(scenario, "circling")
     p = scen.params
     if not p.satisfies_a1_a3():

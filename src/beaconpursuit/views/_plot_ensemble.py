@@ -20,7 +20,7 @@ from matplotlib.colors import LinearSegmentedColormap, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 
 __all__ = ["plot_basins", "plot_outcome_map"]
 
@@ -130,7 +130,9 @@ def plot_outcome_map(
         x, y = (x or dims[0]), (y or next(d for d in dims if d != (x or dims[0])))
     for name in (x, y):
         if name not in dims:
-            raise InvalidParameterError(f"`x`/`y` must be grid dimensions {dims}, got {name!r}")
+            raise InvalidParameterError(
+                f"`x`/`y` must be grid dimensions {dims}, got {show_value(name)}"
+            )
     if set(dims) != {x, y}:
         extra = sorted(set(dims) - {x, y})
         raise InvalidParameterError(f"`select` must fix the other grid dimensions {extra}")
@@ -141,7 +143,7 @@ def plot_outcome_map(
         ax = _new_axes((6.8, 5.0))
     if basin is not None:
         if basin not in basins:
-            raise InvalidParameterError(f"`basin` must be one of {basins}, got {basin!r}")
+            raise InvalidParameterError(f"`basin` must be one of {basins}, got {show_value(basin)}")
         values = frac.sel(basin=basin).to_numpy()
         mesh = ax.pcolormesh(
             _edges(xs),

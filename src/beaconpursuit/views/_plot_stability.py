@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..theory.stability import StabilityPath, StabilityReport
@@ -145,10 +145,13 @@ def plot_stability_map(ds: Any, ax: Axes | None = None, *, variable: str = "marg
     ['existence boundary', 'margin = 0']
     """
     if variable not in _MAP_VARIABLES:
-        raise InvalidParameterError(f"`variable` must be one of {_MAP_VARIABLES}, got {variable!r}")
+        raise InvalidParameterError(
+            f"`variable` must be one of {_MAP_VARIABLES}, got {show_value(variable)}"
+        )
     if variable not in ds:
         raise InvalidParameterError(
-            f"the Dataset has no {variable!r} (a map made with margin=False holds only the "
+            f"the Dataset has no {show_value(variable)} (a map made with margin=False holds only "
+            f"the "
             "verdict); use variable='verdict'"
         )
     if ax is None:

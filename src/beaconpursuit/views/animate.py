@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from .._types import FloatArray
-from ..errors import BeaconPursuitError, InvalidParameterError
+from ..errors import BeaconPursuitError, InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.trajectory import Trajectory
@@ -128,7 +128,7 @@ def _load(trajectory_or_path: Any) -> Trajectory:
         return read_trajectory(trajectory_or_path)
     raise InvalidParameterError(
         "`trajectory_or_path` must be a Trajectory or the path of a NetCDF result file, "
-        f"got {trajectory_or_path!r}"
+        f"got {show_value(trajectory_or_path)}"
     )
 
 
@@ -137,17 +137,17 @@ def _movie_format(out: Path, format: str | None) -> str:
     if fmt not in MOVIE_FORMATS:
         raise InvalidParameterError(
             f"the movie format must be one of {', '.join(MOVIE_FORMATS)} (from `format` or the "
-            f"suffix of `out`), got {fmt or str(out)!r}"
+            f"suffix of `out`), got {show_value(fmt or str(out))}"
         )
     return fmt
 
 
 def _positive_number(name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise InvalidParameterError(f"`{name}` must be a number > 0, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be a number > 0, got {show_value(value)}")
     v = float(value)
     if not (math.isfinite(v) and v > 0):
-        raise InvalidParameterError(f"`{name}` must be finite and > 0, got {value!r}")
+        raise InvalidParameterError(f"`{name}` must be finite and > 0, got {show_value(value)}")
     return v
 
 
@@ -173,10 +173,12 @@ def _check_size(size: Any) -> tuple[int, int]:
         w, h = (int(v) for v in size)
     except (TypeError, ValueError):
         raise InvalidParameterError(
-            f"`size` must be (width, height) in pixels, got {size!r}"
+            f"`size` must be (width, height) in pixels, got {show_value(size)}"
         ) from None
     if w < 64 or h < 64 or w % 2 or h % 2:
-        raise InvalidParameterError(f"`size` must be even and at least 64 pixels, got {size!r}")
+        raise InvalidParameterError(
+            f"`size` must be even and at least 64 pixels, got {show_value(size)}"
+        )
     return w, h
 
 
@@ -303,7 +305,9 @@ def _write_mp4(path: Path, frames: Iterator[np.ndarray], size: tuple[int, int], 
         message = proc.stderr.read().decode(errors="replace").strip()
         code = proc.wait()
     if code != 0:
-        raise MovieError(f"ffmpeg could not write {str(path)!r} (exit status {code}): {message}")
+        raise MovieError(
+            f"ffmpeg could not write {show_value(str(path))} (exit status {code}): {message}"
+        )
     return count
 
 
@@ -379,15 +383,23 @@ def animate(
     fps = _positive_number("fps", fps)
     if trail is not None:
         if isinstance(trail, bool) or not isinstance(trail, int | float):
-            raise InvalidParameterError(f"`trail` must be a duration >= 0 or None, got {trail!r}")
+            raise InvalidParameterError(
+                f"`trail` must be a duration >= 0 or None, got {show_value(trail)}"
+            )
         if not (math.isfinite(float(trail)) and trail >= 0):
-            raise InvalidParameterError(f"`trail` must be a duration >= 0 or None, got {trail!r}")
+            raise InvalidParameterError(
+                f"`trail` must be a duration >= 0 or None, got {show_value(trail)}"
+            )
         trail = float(trail)
     if isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 1:
-        raise InvalidParameterError(f"`max_frames` must be an integer >= 1, got {max_frames!r}")
+        raise InvalidParameterError(
+            f"`max_frames` must be an integer >= 1, got {show_value(max_frames)}"
+        )
     dims = _check_size(_DEFAULT_SIZE[fmt] if size is None else size)
     if progress is not None and not callable(progress):
-        raise InvalidParameterError(f"`progress` must be callable or None, got {progress!r}")
+        raise InvalidParameterError(
+            f"`progress` must be callable or None, got {show_value(progress)}"
+        )
     if fmt == "mp4":
         _ffmpeg_exe()  # fail before rendering anything
     reached = _reached_orbit(traj) if orbit else None

@@ -35,7 +35,7 @@ import types
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ._figure_circling import circling_figure, shape_variables_figure
 from ._figure_pure_shape import phase_portrait_figure, pure_shape_trajectories_figure
 from ._figure_result import FIGURE_FORMATS as FIGURE_FORMATS
@@ -131,7 +131,7 @@ def _spec(name: str) -> FigureSpec:
         return FIGURES[name]
     except (KeyError, TypeError):
         raise InvalidParameterError(
-            f"`name` must be one of the paper figures {', '.join(FIGURES)}, got {name!r}"
+            f"`name` must be one of the paper figures {', '.join(FIGURES)}, got {show_value(name)}"
         ) from None
 
 
@@ -171,13 +171,13 @@ def build_figure(
     spec = _spec(name)
     if trajectory is not None and not spec.uses_run:
         raise InvalidParameterError(
-            f"figure {name!r} draws no simulation; do not pass `trajectory`"
+            f"figure {show_value(name)} draws no simulation; do not pass `trajectory`"
         )
     allowed = [p for p in inspect.signature(spec.build).parameters if p not in _COMMON]
     unknown = sorted(set(options) - set(allowed))
     if unknown:
         raise InvalidParameterError(
-            f"figure {name!r} takes the options {allowed or 'none'}, got {unknown}"
+            f"figure {show_value(name)} takes the options {allowed or 'none'}, got {unknown}"
         )
     kwargs: dict[str, Any] = dict(options, scenario=scenario)
     if spec.uses_run:

@@ -21,7 +21,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.trajectory import Trajectory
@@ -231,7 +231,7 @@ def save_figure(fig: Figure, path: str | PathLike[str], *, dpi: int = 120, **kwa
     if fmt not in _SAVE_FORMATS:
         raise InvalidParameterError(
             f"`path` must end in one of {', '.join('.' + f for f in sorted(_SAVE_FORMATS))}, "
-            f"got {str(out)!r}"
+            f"got {show_value(str(out))}"
         )
     out.parent.mkdir(parents=True, exist_ok=True)
     # Fixed metadata keeps the files reproducible (no creation date in PNG/SVG/PDF).

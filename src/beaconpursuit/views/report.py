@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ._figure_claims import (
     Claim,
     asymptote_claim,
@@ -162,7 +162,9 @@ def paper_claims(
     scen = dict(scenarios or {})
     for name in ("circling", "spiral"):
         if name not in runs:
-            raise InvalidParameterError(f"`runs` must hold a {name!r} run, got {sorted(runs)}")
+            raise InvalidParameterError(
+                f"`runs` must hold a {show_value(name)} run, got {sorted(runs)}"
+            )
         scen.setdefault(name, shipped_scenario(name))
     return (
         theorem1_claim(runs["circling"], scen["circling"]),
