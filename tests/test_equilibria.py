@@ -339,13 +339,15 @@ def test_root_finding_finds_nothing_the_enumeration_misses(p, seed_, generic):
 
 def test_root_finding_on_a_family():
     # n = 4, sum alpha = pi: a continuum (2M = n) beside the isolated equilibria.
+    # The theorem is complete at every distance: the roots include an orbit with rho_3 below
+    # the collision distance (7.4e-5), so nothing is left out here (min_distance=0).
     p = common(4, [0.3, 1.2, -0.5, PI - 1.0], lam=0.7, alpha0=0.0)
-    res = find_equilibria(p, branch="all")
+    res = find_equilibria(p, branch="all", min_distance=0.0)
     assert res.families
     rng = np.random.default_rng(11)
     members = 0
     for state in _rigid_rotation_roots(p, 60, rng):
-        match = identify_equilibrium(state, p, tol=1e-7)
+        match = identify_equilibrium(state, p, tol=1e-7, min_distance=0.0)
         assert match.matched, match.reason
         if match.equilibrium.in_family:
             members += 1

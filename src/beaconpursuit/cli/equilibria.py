@@ -32,9 +32,32 @@ def _print_equilibria(title: str, found: Any) -> None:
     for family in found.families:
         console.print(f"continuum (2M = n): {family.to_dict()}", soft_wrap=True)
     if not found.equilibria and not found.families:
-        console.print(f"no circling equilibrium: {found.reason}", soft_wrap=True)
-    elif not found.complete:
-        console.print(f"incomplete: {found.reason}", soft_wrap=True)
+        console.print(no_equilibrium_line(found), soft_wrap=True)
+    else:
+        if found.too_close:
+            console.print(left_out_line(found), soft_wrap=True)
+        if not found.complete:
+            console.print(f"incomplete: {found.reason}", soft_wrap=True)
+
+
+_LIST_THEM = "; set integrator.collision_distance = 0 to list them"
+
+
+def left_out_line(found: Any) -> str:
+    """The line that says how many equilibria were left out as too close, and why."""
+    return f"{found.left_out}{_LIST_THEM}" if found.too_close else ""
+
+
+def no_equilibrium_line(found: Any) -> str:
+    """The line that says why there is no equilibrium to list."""
+    return f"no circling equilibrium: {found.reason}{_LIST_THEM if found.too_close else ''}"
+
+
+def scenario_min_distance(loaded: Any) -> float:
+    """The scenario's collision distance: equilibria closer than it are left out."""
+    from ..theory.equilibria import DEFAULT_MIN_DISTANCE
+
+    return float(loaded.integrator.get("collision_distance", DEFAULT_MIN_DISTANCE))
 
 
 @command("equilibria")
@@ -62,7 +85,9 @@ def equilibria_command(
 
     Each row: direction (ccw: kappa_ib = +pi/2, cw: -pi/2), sign pattern sigma, integer m,
     alpha*, the orbit radius rho_b, the inter-agent distances rho_i and the angular speed.
-    Needs assumptions A1-A3 (common speed, mu_i = mu_i^b, common alpha_0).
+    Needs assumptions A1-A3 (common speed, mu_i = mu_i^b, common alpha_0). An equilibrium
+    whose rho_b or rho_i is below the scenario's [integrator] collision_distance (default
+    0.001) is left out, and one line says how many were and why (on stderr with --json).
     """
     from ..errors import BeaconPursuitError
     from ..files.scenario import load_scenario
@@ -70,11 +95,15 @@ def equilibria_command(
 
     try:
         loaded = load_scenario(scenario)
-        found = find_equilibria(loaded.params, branch=branch, limit=limit)
+        found = find_equilibria(
+            loaded.params, branch=branch, limit=limit, min_distance=scenario_min_distance(loaded)
+        )
     except BeaconPursuitError as err:
         _fail(ctx, err)
         return
     if as_json:
         _echo_json(found.to_dicts())
+        if found.too_close:
+            click.echo(f"note: {left_out_line(found)}", err=True)
     else:
         _print_equilibria(f"{loaded.name}: circling equilibria ({branch} branch)", found)

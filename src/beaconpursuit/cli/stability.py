@@ -70,15 +70,20 @@ def stability_command(
     only), its frequency |Im| (the Hopf frequency where stability changes) and the method:
     the closed form of Theorem THM:MAIN_Stability (A1-A4, leftmost branch), or finite
     differences of the full dynamics in minimal coordinates (any alpha_i, any branch).
+    Equilibria closer than the scenario's [integrator] collision_distance are left out, as in
+    ``equilibria``.
     """
     from ..errors import BeaconPursuitError
     from ..files.scenario import load_scenario
     from ..theory.equilibria import find_equilibria
     from ..theory.stability import stability_report
+    from .equilibria import left_out_line, no_equilibrium_line, scenario_min_distance
 
     try:
         loaded = load_scenario(scenario)
-        found = find_equilibria(loaded.params, branch=branch, limit=limit)
+        found = find_equilibria(
+            loaded.params, branch=branch, limit=limit, min_distance=scenario_min_distance(loaded)
+        )
         reports = [stability_report(loaded.params, eq, method=method) for eq in found]
     except BeaconPursuitError as err:
         _fail(ctx, _options_named(str(err), {"method": "--method"}))
@@ -96,6 +101,8 @@ def stability_command(
             "branch": branch,
             "complete": found.complete,
             "reason": found.reason,
+            "min_distance": found.min_distance,
+            "left_out": found.left_out,
             "equilibria": rows,
         }
         _echo_json(document)
@@ -147,8 +154,10 @@ def stability_command(
     for family in found.families:
         console.print(f"continuum (2M = n), not analysed: {family.to_dict()}", soft_wrap=True)
     if not reports and not found.families:
-        console.print(f"no circling equilibrium: {found.reason}", soft_wrap=True)
-    elif not found.complete:
+        console.print(no_equilibrium_line(found), soft_wrap=True)
+    elif found.too_close:
+        console.print(left_out_line(found), soft_wrap=True)
+    if (reports or found.families) and not found.complete:
         console.print(
             f"incomplete: stopped after --limit {limit} equilibria {found.reason}".rstrip(),
             soft_wrap=True,

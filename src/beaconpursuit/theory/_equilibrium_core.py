@@ -29,6 +29,12 @@ from ..params import PursuitParams
 #: are dimensionless: rho_i / (2 rho_b), lambda / (mu rho_b), angle gaps about the beacon.
 DEFAULT_ATOL = 1e-9
 
+#: Smallest distance an equilibrium may have between an agent and the beacon (rho_b) or its
+#: successor (rho_i): the collision distance of ``simulate`` (its ``collision_distance``
+#: default). A run started closer stops at once with a collision, so the listing functions leave
+#: such a candidate out (code ``too_close``) unless they are given ``min_distance=0``.
+DEFAULT_MIN_DISTANCE = 1e-3
+
 #: Largest n for which ``branch="all"`` runs without a ``limit`` (2^(n-1) sign patterns).
 MAX_FULL_ENUMERATION_N = 20
 
@@ -118,6 +124,19 @@ def _check_limit(name: str, limit: int | None) -> int | None:
             f"`{name}` must be a non-negative integer or None, got {show_value(limit)}"
         )
     return int(limit)
+
+
+def _check_min_distance(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidParameterError(
+            f"`min_distance` must be a real number >= 0, got {show_value(value)}"
+        )
+    v = float(value)
+    if not (math.isfinite(v) and v >= 0):
+        raise InvalidParameterError(
+            f"`min_distance` must be finite and >= 0, got {show_value(value)}"
+        )
+    return v
 
 
 def _full_range(ctx: _Ctx, limit: int | None) -> range:
@@ -519,6 +538,12 @@ class RejectedCandidate:
     ``direction`` is 0 when both directions fail; ``m``/``alpha_star`` are None for a record
     about 2M = n. ``boundary`` is True when the candidate fails only by equality (rho_i = 0,
     rho_b -> infinity, or two agents at one point): the limit of equilibria, never one.
+
+    Codes: ``rho_b_negative``, ``rho_negative``, ``rho_b_infinite``, ``rho_zero`` (see
+    :class:`ExistenceCheck`), ``coincident`` (two agents at one point of the orbit),
+    ``too_close`` (an equilibrium of Theorem 1 whose rho_b or some rho_i is below
+    ``min_distance``: the agents would start within the collision distance of the beacon or of
+    each other), ``family_empty`` and ``no_closure`` (2M = n).
     """
 
     direction: int
@@ -597,19 +622,40 @@ def _canonical(ctx: _Ctx, sigma: tuple[int, ...], m: int, atol: float):
     return sigma, M, m, a
 
 
-def _assess(ctx, sigma, M, m, a, s, atol, allow_coincident, family=False):
+def _too_close(eq: Equilibrium, min_distance: float) -> str:
+    """Why ``eq`` lies within ``min_distance`` of the beacon or of a successor ("" if not)."""
+    if not eq.rho_b >= min_distance:
+        return (
+            f"rho_b = {eq.rho_b:.3g} < min_distance = {min_distance:g}: every agent would sit "
+            "within the collision distance of the beacon"
+        )
+    rho = np.abs(eq.rho)
+    i = int(np.argmin(rho))
+    if not rho[i] >= min_distance:
+        return (
+            f"rho_{i} = {rho[i]:.3g} < min_distance = {min_distance:g}: agents {i} and "
+            f"{(i + 1) % eq.n} would sit within the collision distance of each other"
+        )
+    return ""
+
+
+def _assess(ctx, sigma, M, m, a, s, atol, allow_coincident, family=False, min_distance=0.0):
     """Equilibrium or RejectedCandidate for one fully named candidate."""
     _, _, code, reason = _check(ctx, np.array(sigma, float), M, m, a, s, atol)
     if not code:
         eq = _make(ctx, sigma, M, m, a, s, family)
         pair = None if allow_coincident else _coincident_pair(eq.shape[:, KAPPA], atol)
-        if pair is None:
-            return eq
-        code = "coincident"
-        reason = (
-            f"agents {pair[0]} and {pair[1]} sit at one point of the orbit (a collision; "
-            "the shape dynamics, blind to non-neighbours, still have a fixed point there)"
-        )
+        if pair is not None:
+            code = "coincident"
+            reason = (
+                f"agents {pair[0]} and {pair[1]} sit at one point of the orbit (a collision; "
+                "the shape dynamics, blind to non-neighbours, still have a fixed point there)"
+            )
+        else:
+            reason = _too_close(eq, min_distance)
+            if not reason:
+                return eq
+            code = "too_close"
     return RejectedCandidate(s, sigma, M, m, a, code, reason)
 
 
@@ -621,6 +667,7 @@ def evaluate_candidate(
     direction: int | None = None,
     atol: float = DEFAULT_ATOL,
     allow_coincident: bool = False,
+    min_distance: float = DEFAULT_MIN_DISTANCE,
 ) -> Equilibrium | RejectedCandidate:
     """The equilibrium named (direction, sigma, m), or the reason it does not exist.
 
@@ -642,6 +689,10 @@ def evaluate_candidate(
     allow_coincident : bool
         Accept an orbit on which two non-neighbouring agents share a point (a collision in the
         plane, though the shape dynamics have a fixed point there).
+    min_distance : float
+        Smallest rho_b and rho_i accepted, >= 0 (default :data:`DEFAULT_MIN_DISTANCE`, the
+        collision distance of ``simulate``); a closer equilibrium is rejected with the code
+        ``too_close``. 0 accepts every equilibrium of Theorem 1.
 
     Returns
     -------
@@ -658,9 +709,13 @@ def evaluate_candidate(
     ctx = _context(params)
     sig = _as_sigma(sigma, ctx.n)
     m = _as_int("m", m)
+    min_distance = _check_min_distance(min_distance)
     sig, M, m, a = _canonical(ctx, sig, m, atol)
     dirs = (1, -1) if direction is None else (_as_direction(direction),)
-    results = [_assess(ctx, sig, M, m, a, s, atol, allow_coincident) for s in dirs]
+    results = [
+        _assess(ctx, sig, M, m, a, s, atol, allow_coincident, min_distance=min_distance)
+        for s in dirs
+    ]
     for r in results:
         if isinstance(r, Equilibrium):
             return r

@@ -54,6 +54,7 @@ from ._equilibrium_core import (
     _canonical,
     _check,
     _check_limit,
+    _check_min_distance,
     _context,
     _Ctx,
     _full_range,
@@ -61,6 +62,7 @@ from ._equilibrium_core import (
     _sigma_str,
 )
 from ._equilibrium_core import DEFAULT_ATOL as DEFAULT_ATOL
+from ._equilibrium_core import DEFAULT_MIN_DISTANCE as DEFAULT_MIN_DISTANCE
 from ._equilibrium_core import MAX_FULL_ENUMERATION_N as MAX_FULL_ENUMERATION_N
 from ._equilibrium_core import Equilibrium as Equilibrium
 from ._equilibrium_core import ExistenceCheck as ExistenceCheck
@@ -76,6 +78,7 @@ from ._equilibrium_families import equilibrium_families as equilibrium_families
 
 __all__ = [
     "DEFAULT_ATOL",
+    "DEFAULT_MIN_DISTANCE",
     "MAX_FULL_ENUMERATION_N",
     "Equilibrium",
     "EquilibriumFamily",
@@ -109,7 +112,7 @@ def _pick(plus: np.ndarray, free: np.ndarray, M: int, n: int) -> tuple[int, ...]
     return tuple(int(v) for v in sig)
 
 
-def _group(ctx: _Ctx, M: int, m: int, s: int, atol: float, allow_coincident: bool):
+def _group(ctx: _Ctx, M: int, m: int, s: int, atol: float, allow_coincident: bool, floor: float):
     """Every canonical equilibrium with this (M, m, direction), then rejections, lazily.
 
     With alpha* fixed by (M, m), agent i may take sigma_i = +1 iff s sin(alpha* + alpha_i) > 0
@@ -141,7 +144,8 @@ def _group(ctx: _Ctx, M: int, m: int, s: int, atol: float, allow_coincident: boo
         for chosen in itertools.combinations(free.tolist(), need):
             sig = np.where(plus, 1, -1)
             sig[list(chosen)] = 1
-            yield _assess(ctx, tuple(int(v) for v in sig), M, m, a, s, atol, allow_coincident)
+            sigma = tuple(int(v) for v in sig)
+            yield _assess(ctx, sigma, M, m, a, s, atol, allow_coincident, min_distance=floor)
     if n_boundary:
         example = None
         for j in np.flatnonzero((np.abs(vp) <= atol) | (np.abs(vm) <= atol)):
@@ -187,11 +191,11 @@ def _count(ok_p: np.ndarray, ok_m: np.ndarray, M: int) -> int:
     return math.comb(free, need) if 0 <= need <= free else 0
 
 
-def _candidates(ctx: _Ctx, Ms: range, atol: float, allow_coincident: bool):
+def _candidates(ctx: _Ctx, Ms: range, atol: float, allow_coincident: bool, floor: float):
     for M in Ms:
         for m in range(m_period(ctx.n, M)):
             for s in (1, -1):
-                yield from _group(ctx, M, m, s, atol, allow_coincident)
+                yield from _group(ctx, M, m, s, atol, allow_coincident, floor)
 
 
 def iter_equilibria(
@@ -200,6 +204,7 @@ def iter_equilibria(
     limit: int | None = None,
     atol: float = DEFAULT_ATOL,
     allow_coincident: bool = False,
+    min_distance: float = DEFAULT_MIN_DISTANCE,
 ) -> Iterator[Equilibrium]:
     """Every isolated circling equilibrium, lazily, grouped by M from n (leftmost) down.
 
@@ -217,6 +222,9 @@ def iter_equilibria(
         Margin for the strict inequalities.
     allow_coincident : bool
         See :func:`evaluate_candidate`.
+    min_distance : float
+        Leave out an equilibrium whose rho_b or some rho_i is below this, >= 0 (default: the
+        collision distance of ``simulate``); see :func:`evaluate_candidate`.
 
     Yields
     ------
@@ -236,11 +244,12 @@ def iter_equilibria(
     """
     ctx = _context(params)
     limit = _check_limit("limit", limit)
+    floor = _check_min_distance(min_distance)
     Ms = _full_range(ctx, limit)
     if limit == 0:
         return
     count = 0
-    for item in _candidates(ctx, Ms, atol, allow_coincident):
+    for item in _candidates(ctx, Ms, atol, allow_coincident, floor):
         if isinstance(item, Equilibrium):
             yield item
             count += 1
@@ -249,7 +258,11 @@ def iter_equilibria(
 
 
 def leftmost_equilibria(
-    params: PursuitParams, *, atol: float = DEFAULT_ATOL, allow_coincident: bool = False
+    params: PursuitParams,
+    *,
+    atol: float = DEFAULT_ATOL,
+    allow_coincident: bool = False,
+    min_distance: float = DEFAULT_MIN_DISTANCE,
 ) -> tuple[Equilibrium, ...]:
     r"""The equilibria of the leftmost branch (sigma = (1, ..., 1)), `remark:leftbranch`.
 
@@ -266,6 +279,9 @@ def leftmost_equilibria(
     atol : float
     allow_coincident : bool
         See :func:`evaluate_candidate`.
+    min_distance : float
+        Leave out an equilibrium whose rho_b or some rho_i is below this, >= 0 (default: the
+        collision distance of ``simulate``); see :func:`evaluate_candidate`.
 
     Returns
     -------
@@ -278,7 +294,8 @@ def leftmost_equilibria(
     [(1, 1), (1, 2), (-1, 4), (-1, 5)]
     """
     ctx = _context(params)
-    items = _candidates(ctx, range(ctx.n, ctx.n - 1, -1), atol, allow_coincident)
+    floor = _check_min_distance(min_distance)
+    items = _candidates(ctx, range(ctx.n, ctx.n - 1, -1), atol, allow_coincident, floor)
     return tuple(x for x in items if isinstance(x, Equilibrium))
 
 
@@ -300,6 +317,11 @@ class EquilibriumSet:
         False when ``limit`` stopped the search early.
     reason : str
         Why there is no equilibrium ("" when there is one).
+    min_distance : float
+        The smallest rho_b and rho_i accepted.
+    left_out : str
+        How many equilibria of Theorem 1 were left out for a distance below ``min_distance``
+        (:attr:`too_close`), and why; "" when none was.
     """
 
     equilibria: tuple[Equilibrium, ...]
@@ -308,12 +330,19 @@ class EquilibriumSet:
     branch: str
     complete: bool
     reason: str
+    min_distance: float = 0.0
+    left_out: str = ""
 
     def __len__(self) -> int:
         return len(self.equilibria)
 
     def __iter__(self) -> Iterator[Equilibrium]:
         return iter(self.equilibria)
+
+    @property
+    def too_close(self) -> tuple[RejectedCandidate, ...]:
+        """The rejected candidates that are equilibria closer than ``min_distance``."""
+        return tuple(r for r in self.rejected if r.code == "too_close")
 
     def to_dicts(self) -> list[dict[str, Any]]:
         """The equilibria in JSON-ready form (:meth:`Equilibrium.to_dict`)."""
@@ -325,13 +354,33 @@ class EquilibriumSet:
             "branch": self.branch,
             "complete": self.complete,
             "reason": self.reason,
+            "min_distance": self.min_distance,
+            "too_close": len(self.too_close),
+            "left_out": self.left_out,
             "equilibria": self.to_dicts(),
             "families": [f.to_dict() for f in self.families],
             "rejected": [r.to_dict() for r in self.rejected],
         }
 
 
-def _why_empty(rejected: list[RejectedCandidate], branch: str) -> str:
+def _left_out(rejected: list[RejectedCandidate], min_distance: float) -> str:
+    close = [r for r in rejected if r.code == "too_close"]
+    if not close:
+        return ""
+    r = close[0]
+    return (
+        f"left out {len(close)} equilibri{'um' if len(close) == 1 else 'a'} closer than "
+        f"min_distance = {min_distance:g} (the collision distance), e.g. "
+        f"{_DIRECTION_NAME[r.direction]} sigma={_sigma_str(r.sigma)} m={r.m}: {r.reason}"
+    )
+
+
+def _why_empty(rejected: list[RejectedCandidate], branch: str, min_distance: float) -> str:
+    if any(r.code == "too_close" for r in rejected):
+        where = "any branch" if branch == "all" else "the leftmost branch"
+        return f"no circling equilibrium on {where} that a run can reach: " + _left_out(
+            rejected, min_distance
+        )
     boundary = [r for r in rejected if r.boundary]
     text = (
         "no circling equilibrium on "
@@ -358,6 +407,7 @@ def find_equilibria(
     limit: int | None = None,
     atol: float = DEFAULT_ATOL,
     allow_coincident: bool = False,
+    min_distance: float = DEFAULT_MIN_DISTANCE,
 ) -> EquilibriumSet:
     """Circling equilibria of ``params`` with the rejected candidates and any families.
 
@@ -375,6 +425,11 @@ def find_equilibria(
         Margin for the strict inequalities.
     allow_coincident : bool
         See :func:`evaluate_candidate`.
+    min_distance : float
+        Leave out an equilibrium whose rho_b or some rho_i is below this, >= 0 (default: the
+        collision distance of ``simulate``). What was left out is counted in
+        :attr:`EquilibriumSet.left_out` and listed with the code ``too_close`` among the
+        rejected candidates.
 
     Returns
     -------
@@ -389,6 +444,16 @@ def find_equilibria(
     >>> res = find_equilibria(p, branch="all")
     >>> len(res), res.reason.startswith("no circling equilibrium")
     (0, True)
+
+    With lambda = 1e-300 the orbits of Theorem 1 have rho_b of about 1e-300: the agents would
+    sit on the beacon, so they are left out:
+
+    >>> p = PursuitParams.from_common(3, lam=1e-300, mu=1.0, alpha0=0.5, alpha=0.2)
+    >>> res = find_equilibria(p)
+    >>> len(res), len(res.too_close), res.left_out.startswith("left out 4 equilibria")
+    (0, 4, True)
+    >>> len(find_equilibria(p, min_distance=0.0))
+    4
     """
     if branch not in _BRANCHES:
         raise InvalidParameterError(
@@ -396,11 +461,12 @@ def find_equilibria(
         )
     ctx = _context(params)
     limit = _check_limit("limit", limit)
+    floor = _check_min_distance(min_distance)
     Ms = _full_range(ctx, limit) if branch == "all" else range(ctx.n, ctx.n - 1, -1)
     equilibria: list[Equilibrium] = []
     rejected: list[RejectedCandidate] = []
     complete = True
-    for item in _candidates(ctx, Ms, atol, allow_coincident):
+    for item in _candidates(ctx, Ms, atol, allow_coincident, floor):
         if isinstance(item, Equilibrium):
             if limit is not None and len(equilibria) >= limit:
                 complete = False
@@ -445,8 +511,17 @@ def find_equilibria(
             )
     reason = ""
     if not equilibria and not families:
-        reason = _why_empty(rejected, branch)
-    return EquilibriumSet(tuple(equilibria), tuple(rejected), families, branch, complete, reason)
+        reason = _why_empty(rejected, branch, floor)
+    return EquilibriumSet(
+        tuple(equilibria),
+        tuple(rejected),
+        families,
+        branch,
+        complete,
+        reason,
+        floor,
+        _left_out(rejected, floor),
+    )
 
 
 # -- which equilibrium is this state? ------------------------------------------------------------
@@ -498,6 +573,7 @@ def identify_equilibrium(
     tol: float = 1e-6,
     atol: float = DEFAULT_ATOL,
     allow_coincident: bool = False,
+    min_distance: float = DEFAULT_MIN_DISTANCE,
 ) -> EquilibriumMatch:
     """Which circling equilibrium, if any, a physical state is (close to).
 
@@ -519,6 +595,8 @@ def identify_equilibrium(
         Margin for the strict inequalities.
     allow_coincident : bool
         See :func:`evaluate_candidate`.
+    min_distance : float
+        See :func:`evaluate_candidate`: a candidate closer than this is no match.
 
     Returns
     -------
@@ -533,6 +611,7 @@ def identify_equilibrium(
     (True, True)
     """
     ctx = _context(params)
+    floor = _check_min_distance(min_distance)
     s0 = np.asarray(state, dtype=float)
     if s0.shape != (ctx.n, 3):
         raise InvalidParameterError(
@@ -561,14 +640,16 @@ def identify_equilibrium(
                 sigma, a_est = tuple(-v for v in sigma), math.pi - a_est
             if m_fam is not None:
                 tried[(sigma, "family")] = _assess(
-                    ctx, sigma, M, m_fam, a_est, s, atol, allow_coincident, True
+                    ctx, sigma, M, m_fam, a_est, s, atol, allow_coincident, True, floor
                 )
             continue
         m0 = round(((2 * M - n) * a_est + ctx.total) / math.pi) - M + n
         for m in (m0, m0 - 1, m0 + 1):
             csig, cM, cm, a = _canonical(ctx, sigma, m, atol)
             if (csig, cm) not in tried:
-                tried[(csig, cm)] = _assess(ctx, csig, cM, cm, a, s, atol, allow_coincident)
+                tried[(csig, cm)] = _assess(
+                    ctx, csig, cM, cm, a, s, atol, allow_coincident, min_distance=floor
+                )
     valid = [r for r in tried.values() if isinstance(r, Equilibrium)]
     if not valid:
         first = next(iter(tried.values()), None)
@@ -580,4 +661,7 @@ def identify_equilibrium(
     dist = _shape_distance(shape, best)
     ok = dist <= tol
     reason = "" if ok else f"nearest equilibrium {best.label} is {dist:.3g} away (> tol={tol:g})"
+    own = next(iter(tried.values()))
+    if not ok and isinstance(own, RejectedCandidate) and own.code == "too_close":
+        reason += f"; the state's own candidate m={own.m} is left out: {own.reason}"
     return EquilibriumMatch(ok, best, dist, tol, reason)

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -98,6 +99,7 @@ __all__ = [
     "DEFAULT_TOL",
     "MAP_PARAMETERS",
     "PATH_PARAMETERS",
+    "SMALLEST_RADIUS",
     "VERDICTS",
     "BlockSpectrum",
     "Blocks",
@@ -306,7 +308,8 @@ def stability_report(
     ------
     InvalidParameterError
         If the equilibrium does not exist, or the closed form is asked for where it does not
-        apply.
+        apply, or its spectrum is beyond floating point (rho_b below
+        :data:`SMALLEST_RADIUS`: the eigenvalues grow like 1 / rho_b).
 
     Examples
     --------
@@ -320,6 +323,40 @@ def stability_report(
     tol = float(_positive("tol", tol))
     eq = _resolve_equilibrium(params, equilibrium, m)
     eq_obj = eq if isinstance(eq, Equilibrium) else None
+    if eq_obj is not None and not eq_obj.rho_b >= SMALLEST_RADIUS:
+        raise InvalidParameterError(_unrepresentable(eq_obj))
+    try:
+        with np.errstate(over="raise"):
+            report = _report(params, eq, eq_obj, method, tol, step)
+    except (OverflowError, FloatingPointError):
+        raise InvalidParameterError(_unrepresentable(eq_obj)) from None
+    if not (np.isfinite(report.spectrum).all() and math.isfinite(report.margin)):
+        raise InvalidParameterError(_unrepresentable(eq_obj))
+    return report
+
+
+#: Smallest orbit radius whose spectrum :func:`stability_report` computes: the Jacobian's
+#: entries grow like 1 / rho_b^2 (mu^3 a^2 in the closed form, a = 1 / rho_b), which overflows
+#: floating point below about 1e-154.
+SMALLEST_RADIUS = 1e-150
+
+
+def _unrepresentable(eq: Equilibrium | None) -> str:
+    what = "the equilibrium" if eq is None else f"{eq.label} (rho_b = {eq.rho_b:.3g})"
+    return (
+        f"the spectrum of {what} overflows floating point: its eigenvalues grow like "
+        f"1 / rho_b, and rho_b must be >= {SMALLEST_RADIUS:g}"
+    )
+
+
+def _report(
+    params: PursuitParams,
+    eq: Any,
+    eq_obj: Equilibrium | None,
+    method: str,
+    tol: float,
+    step: float,
+) -> StabilityReport:
     closed_ok = (
         eq_obj is not None
         and params.is_homogeneous()
