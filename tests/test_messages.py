@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -18,6 +20,7 @@ from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation.initial import random_state
 from beaconpursuit.simulation.integrate import check_kernel
 
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 LONG = "x" * 5000
 # A message names the argument, the rule and a value or two of at most about 80 characters.
 SHORT_MESSAGE = 5 * SHOWN_CHARACTERS
@@ -122,6 +125,25 @@ def test_scenario_errors_cut_long_values(old, new, key):
         parse_scenario(SMALL.replace(old, new))
     message = str(info.value)
     assert message.startswith(key)
+    assert len(message) < SHORT_MESSAGE, message[:300]
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        ("replicates = 40", f'replicates = "{LONG}"', "replicates"),
+        ('kind = "random"', f'kind = "{LONG}"', "initial.kind"),
+    ],
+)
+def test_sweep_file_errors_cut_long_values(old, new, key):
+    from beaconpursuit.files._sweep import parse_sweep
+
+    text = (EXAMPLES / "sweep.toml").read_text()
+    assert old in text
+    with pytest.raises(ScenarioError) as info:
+        parse_sweep(text.replace(old, new, 1))
+    message = str(info.value)
+    assert message.startswith(key) and "(5000 characters)" in message
     assert len(message) < SHORT_MESSAGE, message[:300]
 
 
