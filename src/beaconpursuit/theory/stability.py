@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -45,7 +46,7 @@ import numpy.typing as npt
 from scipy import optimize
 
 from .._types import FloatArray
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from . import _stability_kernels as _kern
 from ._stability_closed import (
@@ -98,6 +99,7 @@ __all__ = [
     "DEFAULT_TOL",
     "MAP_PARAMETERS",
     "PATH_PARAMETERS",
+    "SMALLEST_RADIUS",
     "VERDICTS",
     "BlockSpectrum",
     "Blocks",
@@ -306,7 +308,8 @@ def stability_report(
     ------
     InvalidParameterError
         If the equilibrium does not exist, or the closed form is asked for where it does not
-        apply.
+        apply, or its spectrum is beyond floating point (rho_b below
+        :data:`SMALLEST_RADIUS`: the eigenvalues grow like 1 / rho_b).
 
     Examples
     --------
@@ -316,10 +319,44 @@ def stability_report(
     ('stable', (14,), (11,))
     """
     if method not in _METHODS:
-        raise InvalidParameterError(f"`method` must be one of {_METHODS}, got {method!r}")
+        raise InvalidParameterError(f"`method` must be one of {_METHODS}, got {show_value(method)}")
     tol = float(_positive("tol", tol))
     eq = _resolve_equilibrium(params, equilibrium, m)
     eq_obj = eq if isinstance(eq, Equilibrium) else None
+    if eq_obj is not None and not eq_obj.rho_b >= SMALLEST_RADIUS:
+        raise InvalidParameterError(_unrepresentable(eq_obj))
+    try:
+        with np.errstate(over="raise"):
+            report = _report(params, eq, eq_obj, method, tol, step)
+    except (OverflowError, FloatingPointError):
+        raise InvalidParameterError(_unrepresentable(eq_obj)) from None
+    if not (np.isfinite(report.spectrum).all() and math.isfinite(report.margin)):
+        raise InvalidParameterError(_unrepresentable(eq_obj))
+    return report
+
+
+#: Smallest orbit radius whose spectrum :func:`stability_report` computes: the Jacobian's
+#: entries grow like 1 / rho_b^2 (mu^3 a^2 in the closed form, a = 1 / rho_b), which overflows
+#: floating point below about 1e-154.
+SMALLEST_RADIUS = 1e-150
+
+
+def _unrepresentable(eq: Equilibrium | None) -> str:
+    what = "the equilibrium" if eq is None else f"{eq.label} (rho_b = {eq.rho_b:.3g})"
+    return (
+        f"the spectrum of {what} overflows floating point: its eigenvalues grow like "
+        f"1 / rho_b, and rho_b must be >= {SMALLEST_RADIUS:g}"
+    )
+
+
+def _report(
+    params: PursuitParams,
+    eq: Any,
+    eq_obj: Equilibrium | None,
+    method: str,
+    tol: float,
+    step: float,
+) -> StabilityReport:
     closed_ok = (
         eq_obj is not None
         and params.is_homogeneous()
@@ -512,7 +549,9 @@ def _codes(margin: FloatArray, tol: float) -> npt.NDArray[np.int8]:
 
 def _homogeneous(params: PursuitParams) -> dict[str, float]:
     if not isinstance(params, PursuitParams):
-        raise InvalidParameterError(f"`params` must be a PursuitParams, got {type(params)!r}")
+        raise InvalidParameterError(
+            f"`params` must be a PursuitParams, got {show_value(type(params))}"
+        )
     if not params.is_homogeneous():
         raise InvalidParameterError(
             "`params` must satisfy A1-A4 (common speed, mu_i = mu_i^b, common alpha_0 and alpha) "
@@ -572,7 +611,7 @@ def stability_along_path(
     base = _homogeneous(params)
     if parameter not in PATH_PARAMETERS:
         raise InvalidParameterError(
-            f"`parameter` must be one of {PATH_PARAMETERS}, got {parameter!r}"
+            f"`parameter` must be one of {PATH_PARAMETERS}, got {show_value(parameter)}"
         )
     v = np.asarray(values, dtype=float)
     if v.ndim != 1 or v.size < 2 or not np.isfinite(v).all():
@@ -691,11 +730,11 @@ def stability_map(
             name, vals = axis
         except (TypeError, ValueError):
             raise InvalidParameterError(
-                f"`{label}` must be a pair (name, values), got {axis!r}"
+                f"`{label}` must be a pair (name, values), got {show_value(axis)}"
             ) from None
         if name not in MAP_PARAMETERS:
             raise InvalidParameterError(
-                f"`{label}` must name one of {MAP_PARAMETERS}, got {name!r}"
+                f"`{label}` must name one of {MAP_PARAMETERS}, got {show_value(name)}"
             )
         vals = np.asarray(vals)
         if vals.ndim != 1 or vals.size < 1:
@@ -703,7 +742,9 @@ def stability_map(
         axes.append((name, vals))
     (xn, xv), (yn, yv) = axes
     if xn == yn:
-        raise InvalidParameterError(f"`x` and `y` must name different parameters, got {xn!r}")
+        raise InvalidParameterError(
+            f"`x` and `y` must name different parameters, got {show_value(xn)}"
+        )
     grid = dict(fixed)
     grid[xn] = xv[None, :]
     grid[yn] = yv[:, None]
