@@ -257,6 +257,8 @@ def _sweep_summary(run: SweepRun, source: str, files: Mapping[str, str]) -> dict
         "chunks_total": run.chunks_total,
         "chunks_skipped": run.chunks_skipped,
         "chunks_computed": len(run.computed),
+        "chunks_repaired": len(run.repaired),
+        "store_notes": list(run.notes),
         "runs_computed": run.runs_computed,
         "wall_time": run.wall_time,
         "agent_steps_per_s": run.agent_steps_per_s,
@@ -268,6 +270,16 @@ def _sweep_summary(run: SweepRun, source: str, files: Mapping[str, str]) -> dict
         "results": _point_rows(spec, ds),
         "files": dict(files),
     }
+
+
+def _store_lines(run: SweepRun) -> list[str]:
+    """What opening the store did besides opening it, one line each (stderr): a stale lock
+    taken over, leftovers removed, metadata rebuilt, and chunks computed again."""
+    lines = [f"note: {text}" for text in run.notes]
+    k = len(run.repaired)
+    if k:
+        lines.append(f"note: recomputed {k} chunk{'s' * (k > 1)} whose data was missing or damaged")
+    return lines
 
 
 def _interval(row: Mapping[str, Any]) -> str:
@@ -431,6 +443,8 @@ def sweep_command(
         else:
             raise
         return
+    for line in _store_lines(run):
+        click.echo(line, err=True)
     files = {"store": str(run.path)}
     if nc_file is not None:
         from ..simulation.ensemble import sweep_to_netcdf

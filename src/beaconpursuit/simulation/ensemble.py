@@ -39,7 +39,9 @@ from .. import __version__
 from ..errors import InvalidParameterError
 from ..files.store import (
     MissingDependencyError,
+    StoredSweep,
     SweepLayout,
+    SweepStoreError,
     open_sweep_store,
     read_sweep_store,
     write_dataset,
@@ -147,6 +149,12 @@ class SweepRun:
         Seconds this session took.
     scheduler : str
         "in-process", "local:N", or the scheduler's address.
+    repaired : tuple of int
+        Chunks that were marked done in the store but whose data was missing or damaged (their
+        checksum failed): computed again in this session (they are also in ``computed``).
+    notes : tuple of str
+        One line each for what opening the store did besides opening it and checking its
+        chunks: metadata rebuilt, a stale lock taken over, leftovers of a killed driver removed.
     """
 
     dataset: Any
@@ -157,6 +165,8 @@ class SweepRun:
     computed: tuple[int, ...]
     wall_time: float
     scheduler: str
+    repaired: tuple[int, ...] = ()
+    notes: tuple[str, ...] = ()
 
     @property
     def runs_computed(self) -> int:
@@ -246,7 +256,9 @@ def run_sweep(
         127.0.0.1, closed at the end. ``"tcp://host:port"``: a running Dask scheduler (e.g. one
         started by dask-jobqueue on a cluster). A Client: used as it is, left open.
     resume : bool
-        Continue the store at ``out`` (finished chunks are not computed again); without it an
+        Continue the store at ``out``: chunks stored and matching their checksum are not
+        computed again; chunks whose data is missing or damaged are, and metadata the sweep
+        contradicts is rebuilt (see ``SweepRun.repaired`` and ``notes``). Without it an
         existing store is refused. A missing store is created either way.
     progress : callable or None
         Called with a :class:`SweepProgress` at start and after every chunk is stored.
@@ -262,8 +274,10 @@ def run_sweep(
     InvalidParameterError
         For a bad spec, scheduler or option; or when a worker runs another version.
     SweepStoreError
-        When ``out`` holds another sweep, is not a store, or (without ``resume``) already holds
-        this one. The store is left untouched.
+        When ``out`` holds another sweep, is not a store, is being written by another driver
+        (it holds the store's lock), or (without ``resume``) already holds this one. The store
+        is left untouched. The lock is taken for the whole call and released at its end,
+        whether it returns or raises (Ctrl-C included).
     MissingDependencyError
         When zarr (for ``out``) or distributed (for a scheduler) is not installed.
 
@@ -283,10 +297,25 @@ def run_sweep(
     if progress is not None and not callable(progress):
         raise InvalidParameterError(f"`progress` must be callable or None, got {progress!r}")
     start = time.perf_counter()
-    layout = sweep_layout(spec)
-    store = None
     if out is not None:
-        store = open_sweep_store(out, layout, resume=resume)
+        # The store's lock is held until the sweep ends, however it ends.
+        with open_sweep_store(out, sweep_layout(spec), resume=resume) as store:
+            return _run(spec, store, scheduler, where, progress, confidence, start)
+    return _run(spec, None, scheduler, where, progress, confidence, start)
+
+
+def _run(
+    spec: SweepSpec,
+    store: Any,
+    scheduler: Any,
+    where: str | None,
+    progress: Callable[[SweepProgress], None] | None,
+    confidence: float,
+    start: float,
+) -> SweepRun:
+    """The body of :func:`run_sweep`: the pending chunks into ``store`` (or memory)."""
+    layout = store.layout if store is not None else sweep_layout(spec)
+    if store is not None:
         done = store.done()
         memory: dict[str, np.ndarray] | None = None
     else:
@@ -347,8 +376,10 @@ def run_sweep(
                 sink(run_chunk(payload, chunk))
         else:
             description = run_on_dask(_distributed(), scheduler, spec, pending, sink)
-    arrays = store.read().arrays if store is not None else memory
-    dataset = results_dataset(spec, arrays, confidence=confidence)
+    if store is not None:
+        dataset = _stored_dataset(spec, store.read(), confidence)
+    else:
+        dataset = results_dataset(spec, memory, confidence=confidence)
     return SweepRun(
         dataset=dataset,
         spec=spec,
@@ -358,11 +389,25 @@ def run_sweep(
         computed=tuple(finished),
         wall_time=time.perf_counter() - start,
         scheduler=description,
+        repaired=() if store is None else store.repaired,
+        notes=() if store is None else store.notes,
     )
+
+
+def _stored_dataset(spec: SweepSpec, stored: StoredSweep, confidence: float) -> Any:
+    """The dataset of a store's verified chunks; damaged ones are named in ``damaged_chunks``."""
+    attrs = {"damaged_chunks": list(stored.damaged)} if stored.damaged else None
+    return results_dataset(spec, stored.arrays, confidence=confidence, attrs=attrs)
 
 
 def read_sweep(path: str | PathLike[str], *, confidence: float = 0.95) -> Any:
     """The dataset of a sweep store, finished or not (runs not computed yet are ``PENDING``).
+
+    Every chunk is checked against its checksum first: only chunks whose stored data matches
+    count as computed. A chunk marked done whose data is missing or damaged reads as not
+    computed (``PENDING``, fill values), never as results; ``complete`` is then 0 and the
+    attribute ``damaged_chunks`` (JSON list) names them. ``run_sweep(..., resume=True)``
+    computes them again.
 
     Returns
     -------
@@ -372,16 +417,27 @@ def read_sweep(path: str | PathLike[str], *, confidence: float = 0.95) -> Any:
         ``settle_time``, ``min_distance`` and the rest of :data:`RESULT_FIELDS`; per point and
         basin: ``basin_count``, ``basin_fraction``, ``basin_ci_low``, ``basin_ci_high``; per
         point: ``runs``. Attributes: the version, the sweep's canonical form (JSON), its digest,
-        the root seed and ``complete``.
+        the root seed, ``complete`` (1 when every chunk is stored and matches its checksum) and,
+        for a damaged store, ``damaged_chunks``.
 
     Raises
     ------
     SweepStoreError
-        If there is no sweep store at ``path``.
+        If there is no sweep store at ``path``, or its metadata is damaged beyond reading (the
+        stored sweep does not match its own digest): resume it to repair it.
     """
     stored = read_sweep_store(path)
-    spec = SweepSpec.from_dict(stored.spec)
-    return results_dataset(spec, stored.arrays, confidence=confidence)
+    try:
+        spec = SweepSpec.from_dict(stored.spec)
+        same = spec.digest() == stored.digest
+    except (InvalidParameterError, TypeError, KeyError):
+        same = False
+    if not same:
+        raise SweepStoreError(
+            f"`out` = {str(path)!r} is a sweep store whose metadata is damaged (its sweep does "
+            "not match its digest); resume the sweep (--resume) to repair it"
+        )
+    return _stored_dataset(spec, stored, confidence)
 
 
 def sweep_to_netcdf(source: Any, path: str | PathLike[str]) -> Path:
