@@ -190,7 +190,7 @@ def flip_last_bit(path: Path) -> None:
     path.write_bytes(bytes(data))
 
 
-# (what is damaged, how, the note that resume prints, whether reading refuses outright)
+# What is damaged -> (how, the note that resume prints: None for none).
 DAMAGE = {
     "chunk deleted": (
         lambda s: (s / "final_radius/c/2/0").unlink(),
@@ -216,6 +216,7 @@ DAMAGE = {
         lambda s: truncate(s / "checksum/c/2/0"),
         "recomputed 1 chunk whose data was missing or damaged",
     ),
+    "mask deleted": (lambda s: (s / "checksum/c/1/0").unlink(), None),
     "group zarr.json truncated": (
         lambda s: truncate(s / "zarr.json"),
         "rebuilt damaged metadata of the store from the sweep: the group",
@@ -267,14 +268,15 @@ def test_damage_is_never_read_as_complete_and_resume_repairs_it(reference, tmp_p
         if ds.attrs["complete"]:
             xr.testing.assert_identical(ds, ds_ref)
         else:
-            damaged = json.loads(ds.attrs["damaged_chunks"])
-            assert damaged and int(ds["runs"].sum()) == 3 * (CHUNKS - len(damaged))
+            damaged = json.loads(ds.attrs.get("damaged_chunks", "[]"))
+            assert bool(damaged) == bool(note)  # a deleted mark is only an unfinished chunk
+            assert int(ds["runs"].sum()) == 3 * (CHUNKS - max(len(damaged), 1))
     # Resuming: repaired, one note line, the reference dataset.
     nc = tmp_path / "s.nc"
     args = ["sweep", str(sweep_file), "--out", str(out), "--resume", "--nc", str(nc)]
     result = CliRunner().invoke(cli, args)
     assert result.exit_code == 0, result.output
-    assert cli_lines(result) == [f"note: {note}"]
+    assert cli_lines(result) == ([f"note: {note}"] if note else [])
     xr.testing.assert_identical(load_nc(nc), load_nc(nc_ref))
     xr.testing.assert_identical(read_sweep(out), ds_ref)
     assert raw(out) == raw(store)

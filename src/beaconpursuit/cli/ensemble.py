@@ -9,7 +9,8 @@ never drawn off a terminal, so stdout holds only the table (or the JSON).
 
 ``sweep`` keeps the library's rule on existing stores: without ``--resume`` a store at
 ``--out`` is refused, even one of the same sweep, so finished results are never silently
-reused; with ``--resume`` only the chunks its completion mask lacks are computed. Ctrl-C stops
+reused; with ``--resume`` only the chunks not stored (or whose data fails its checksum) are
+computed, and what the store's repair did is one ``note:`` line each on stderr. Ctrl-C stops
 a sweep with one line saying how many chunks are stored, and exit status
 :data:`EXIT_INTERRUPTED`.
 """
@@ -401,8 +402,11 @@ def sweep_command(
       no store at --out       it is created (with or without --resume)
       a store, no --resume    refused (exit 2, untouched), even a finished one
       a store and --resume    only the chunks not stored yet are computed; a finished
-                              store computes nothing and prints its table again
+                              store computes nothing and prints its table again;
+                              chunks whose data is missing or damaged are computed
+                              again and damaged metadata is rebuilt (a note each)
       another sweep's store   refused (exit 2, untouched), naming what changed
+      a store being written   refused (exit 2): one driver writes a store at a time
 
     \b
     Exit status:

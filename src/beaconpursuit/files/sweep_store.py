@@ -374,11 +374,8 @@ def _flock(fd: int) -> bool | None:
 
 
 def _remove_leftovers(path: Path) -> list[str]:
-    """Remove what killed drivers left (called under the lock, so nobody else is writing).
-
-    ``.NAME.creating-PID`` folders of a creation or repair whose process is gone, and zarr's
-    temporary ``*.partial`` files inside the store.
-    """
+    """Remove the ``.NAME.creating-PID`` folders of a creation or repair whose process is gone
+    (called under the lock, so nobody else is creating the store)."""
     notes = []
     gone = []
     for tmp in path.parent.glob(f".{glob_escape(path.name)}.creating-*"):
@@ -391,13 +388,17 @@ def _remove_leftovers(path: Path) -> list[str]:
             f"removed {len(gone)} folder{'s' * (len(gone) > 1)} left by an interrupted store "
             f"creation ({', '.join(gone)})"
         )
-    if path.is_dir():
-        for folder, _, files in os.walk(path):
-            for name in files:
-                if _PARTIAL.search(name):
-                    with contextlib.suppress(OSError):
-                        os.unlink(os.path.join(folder, name))
     return notes
+
+
+def _remove_partials(path: Path) -> None:
+    """Remove zarr's temporary ``*.partial`` files that a killed driver left in the store
+    (called under the lock, so no write is in flight)."""
+    for folder, _, files in os.walk(path):
+        for name in files:
+            if _PARTIAL.search(name):
+                with contextlib.suppress(OSError):
+                    os.unlink(os.path.join(folder, name))
 
 
 def glob_escape(name: str) -> str:
@@ -886,6 +887,7 @@ def open_sweep_store(
                     f"{where} already holds this sweep ({marks}/{layout.n_chunks} chunks "
                     "done); resume it (--resume) or choose another output path"
                 )
+            _remove_partials(p)
             notes += _repair_metadata(p, layout)
         store = SweepStore(p, layout, zarr.open_group(str(p), mode="r+"), lock)
         store._verify()
