@@ -451,3 +451,27 @@ def test_a_failed_creation_leaves_no_folder_and_a_stale_one_is_removed(
     assert not stale.exists()
     assert run.notes == (f"removed 1 folder left by an interrupted store creation ({stale.name})",)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.zarr"]
+
+
+def test_without_flock_the_recorded_pid_decides(tmp_path, monkeypatch):
+    import socket
+
+    monkeypatch.setattr(sweep_store, "_flock", lambda fd: None)  # e.g. a file system without it
+    out = tmp_path / "s.zarr"
+    lock = lock_path(out)
+    host = socket.gethostname()
+    lock.write_text(json.dumps({"pid": os.getppid(), "host": host, "since": "then"}))
+    with pytest.raises(SweepStoreError, match=rf"in use: another driver \(pid {os.getppid()} on"):
+        run_sweep(spec(), out)
+    lock.write_text(json.dumps({"pid": 1, "host": "elsewhere"}))
+    with pytest.raises(SweepStoreError, match=r"in use: another driver \(pid 1 on elsewhere\)"):
+        run_sweep(spec(), out)
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    lock.write_text(json.dumps({"pid": int(dead.stdout), "host": host}))
+    run = run_sweep(spec(), out)
+    assert run.notes == (
+        f"took over the stale lock .s.zarr.lock of pid {int(dead.stdout)} on {host}, a driver "
+        "that stopped without releasing it",
+    )
+    assert not lock.exists()

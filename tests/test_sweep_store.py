@@ -291,6 +291,27 @@ def test_sigkill_mid_sweep_then_rerun_completes_identically(reference, tmp_path)
     xr.testing.assert_identical(read_sweep(out), reference.dataset)
 
 
+def test_a_checksum_does_not_depend_on_how_nan_is_spelled(tmp_path):
+    # The kernels' NaN (sign bit set on x86) and zarr's fill NaN differ in their bits; zarr
+    # writes no file for a chunk all NaN and reads the fill back. The chunk must verify.
+    from beaconpursuit.files.store import open_sweep_store
+    from beaconpursuit.simulation.ensemble import RESULT_FIELDS, sweep_layout
+
+    spec = spec_of()
+    layout = sweep_layout(spec)
+    ps, rs = layout.region(0)
+    shape = (ps.stop - ps.start, rs.stop - rs.start)
+    negative_nan = np.frombuffer(np.uint64(0xFFF8000000000000).tobytes(), np.float64)[0]
+    arrays = {name: np.full(shape, negative_nan if dtype == "float64" else 1, dtype=dtype)
+              for name, (dtype, _) in RESULT_FIELDS.items()}  # fmt: skip
+    with open_sweep_store(tmp_path / "s.zarr", layout) as store:
+        store.write_chunk(0, arrays)
+    assert not (tmp_path / "s.zarr" / "final_radius" / "c" / "0" / "0").exists()
+    stored = read_sweep_store(tmp_path / "s.zarr")
+    assert stored.done[0] and stored.damaged == ()
+    assert np.isnan(stored.arrays["final_radius"][ps, rs]).all()
+
+
 def _raw(run, name):
     """The stored (integer-coded) form of one field of an in-memory sweep, (points, reps)."""
     from beaconpursuit.simulation._ensemble_tasks import RESULT_FIELDS, STATUS_CODES

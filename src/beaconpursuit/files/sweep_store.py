@@ -66,6 +66,7 @@ __all__ = [
     "SweepLayout",
     "SweepStore",
     "chunk_checksum",
+    "lock_path",
     "open_sweep_store",
     "read_sweep_store",
 ]
@@ -318,6 +319,12 @@ class _StoreLock:
                     and bool(holder)
                     and (host != me["host"] or (_alive(pid) and pid != me["pid"]))
                 )
+                if busy and locked is False and host == me["host"] and not _alive(pid):
+                    raise SweepStoreError(
+                        f"{where} is locked by a process that outlived its driver (pid {pid}, "
+                        f"gone{since}), such as a worker it forked: stop that process, then "
+                        "run again"
+                    )
                 if busy:
                     who = f" (pid {pid} on {host}{since})" if holder else ""
                     raise SweepStoreError(
@@ -378,7 +385,7 @@ def _remove_leftovers(path: Path) -> list[str]:
     (called under the lock, so nobody else is creating the store)."""
     notes = []
     gone = []
-    for tmp in path.parent.glob(f".{glob_escape(path.name)}.creating-*"):
+    for tmp in path.parent.glob(f".{_glob_escape(path.name)}.creating-*"):
         pid = tmp.name.rpartition("-")[2]
         if pid.isdigit() and (int(pid) == os.getpid() or not _alive(int(pid))):
             shutil.rmtree(tmp, ignore_errors=True)
@@ -401,7 +408,7 @@ def _remove_partials(path: Path) -> None:
                     os.unlink(os.path.join(folder, name))
 
 
-def glob_escape(name: str) -> str:
+def _glob_escape(name: str) -> str:
     """``name`` with the glob metacharacters ``*?[`` escaped."""
     return re.sub(r"([*?\[])", r"[\1]", name)
 
@@ -621,9 +628,9 @@ def _decode(attrs: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _identify(path: Path, digest: str | None = None) -> tuple[dict[str, Any], bool]:
-    """The group's attributes (or their copy with the checksums), and whether the group's
-    own metadata could be read.
+def _identify(path: Path, digest: str | None = None) -> dict[str, Any]:
+    """The group's attributes, or their copy with the checksums where the group's own
+    metadata cannot be read.
 
     Raises
     ------
@@ -635,11 +642,11 @@ def _identify(path: Path, digest: str | None = None) -> tuple[dict[str, Any], bo
     meta = _read_json(path / "zarr.json")
     attrs = meta.get("attributes") if isinstance(meta, dict) else None
     if isinstance(attrs, dict) and "format" in attrs and meta.get("node_type") == "group":
-        return attrs, True
+        return attrs
     backup = _read_json(path / _CHECKSUM / "zarr.json")
     copy = backup.get("attributes", {}).get("group") if isinstance(backup, dict) else None
     if isinstance(copy, dict) and "format" in copy:
-        return copy, False
+        return copy
     named = set()
     with contextlib.suppress(OSError):
         for child in path.iterdir():
@@ -649,7 +656,7 @@ def _identify(path: Path, digest: str | None = None) -> tuple[dict[str, Any], bo
                 if isinstance(found, str):
                     named.add(found)
     if digest is not None and digest in named:
-        return {"format": SWEEP_STORE_FORMAT, "sweep_digest": digest, "_rebuild": True}, False
+        return {"format": SWEEP_STORE_FORMAT, "sweep_digest": digest}
     if named:
         raise SweepStoreError(
             f"{where} is a sweep store whose metadata is damaged beyond reading; resume it "
@@ -862,7 +869,7 @@ def open_sweep_store(
         if not p.exists():
             _create_store(p, layout)
         else:
-            attrs, _ = _identify(p, layout.digest)
+            attrs = _identify(p, layout.digest)
             _check_format(p, attrs)
             if attrs.get("sweep_digest") != layout.digest:
                 try:
@@ -932,7 +939,7 @@ def read_sweep_store(path: str | PathLike[str]) -> StoredSweep:
     p = Path(path)
     if not p.exists():
         raise SweepStoreError(f"no sweep store at {str(p)!r}")
-    attrs, _ = _identify(p)
+    attrs = _identify(p)
     _check_format(p, attrs)
     decoded = _decode(attrs)
 
