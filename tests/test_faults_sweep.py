@@ -25,7 +25,7 @@ import xarray as xr
 from click.testing import CliRunner
 
 from beaconpursuit.cli import cli
-from beaconpursuit.files import sweep_store
+from beaconpursuit.files import store_lock, sweep_store
 from beaconpursuit.files.store import SweepStoreError, read_sweep_store
 from beaconpursuit.files.sweep_store import lock_path
 from beaconpursuit.simulation.ensemble import PENDING, SweepSpec, read_sweep, run_sweep
@@ -456,7 +456,7 @@ def test_a_failed_creation_leaves_no_folder_and_a_stale_one_is_removed(
 def test_without_flock_the_recorded_pid_decides(tmp_path, monkeypatch):
     import socket
 
-    monkeypatch.setattr(sweep_store, "_flock", lambda fd: None)  # e.g. a file system without it
+    monkeypatch.setattr(store_lock, "_flock", lambda fd: None)  # e.g. a file system without it
     out = tmp_path / "s.zarr"
     lock = lock_path(out)
     host = socket.gethostname()

@@ -21,10 +21,10 @@ metadata, coordinates) and clears the marks of damaged chunks, so they are compu
 The group's attributes hold the sweep's canonical form and its digest: a store is only ever
 continued by the same sweep. A copy of them sits in the attributes of the ``checksum`` array,
 and every array names the sweep's digest, so a store whose group metadata is damaged is still
-known. While a driver writes a store it holds a lock, the file ``.NAME.lock`` beside the store
-(an exclusive ``flock`` on it, and the holder's pid and host inside): a second driver is
-refused. The lock is removed when the driver closes the store; a driver killed with SIGKILL
-leaves the file, which the next driver takes over.
+known. While a driver writes a store it holds its lock (:mod:`.store_lock`: the file
+``.NAME.lock`` beside the store, an exclusive ``flock`` with the holder's pid and host inside):
+a second driver is refused. The lock is removed when the driver closes the store; a driver
+killed with SIGKILL leaves the file, which the next driver takes over.
 
 zarr is imported inside the functions that need it, so importing this module stays cheap.
 """
@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import errno
 import hashlib
 import importlib
 import json
@@ -42,8 +41,6 @@ import os
 import re
 import shutil
 import signal
-import socket
-import time
 import types
 from collections.abc import Mapping
 from os import PathLike
@@ -54,11 +51,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import MissingDependencyError, ShapeError, SweepStoreError
-
-try:  # POSIX; elsewhere the lock falls back to the pid and host it records
-    import fcntl
-except ImportError:  # pragma: no cover
-    fcntl = None  # type: ignore[assignment]
+from .store_lock import StoreLock, lock_path, pid_alive
 
 __all__ = [
     "SWEEP_STORE_FORMAT",
@@ -257,127 +250,7 @@ def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
     return [] if old == new else [prefix or "sweep"]
 
 
-# -- the lock ------------------------------------------------------------------------------
-
-
-def _alive(pid: int) -> bool:
-    """Whether a process with this pid runs on this host."""
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def lock_path(path: str | PathLike[str]) -> Path:
-    """The lock file of the store at ``path``: ``.NAME.lock`` in the same folder."""
-    p = Path(path)
-    return p.with_name(f".{p.name}.lock")
-
-
-class _StoreLock:
-    """An exclusive lock on a store: ``flock`` on ``.NAME.lock``, which records pid and host.
-
-    The kernel drops a ``flock`` when its process dies (SIGKILL included), so a lock file that
-    can be locked belongs to a driver that is gone: it is taken over, with a note. Where
-    ``flock`` is not available the recorded pid decides: a live pid on this host, or any pid on
-    another host, holds the store.
-    """
-
-    def __init__(self, path: Path, fd: int, note: str | None) -> None:
-        self.path = path
-        self._fd: int | None = fd
-        self.note = note
-
-    @staticmethod
-    def _holder(fd: int) -> dict[str, Any]:
-        with contextlib.suppress(OSError, ValueError):
-            data = json.loads(os.pread(fd, 4096, 0).decode() or "{}")
-            if isinstance(data, dict):
-                return data
-        return {}
-
-    @classmethod
-    def acquire(cls, store: Path) -> _StoreLock:
-        path = lock_path(store)
-        where = f"`out` = {str(store)!r}"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        me = {"pid": os.getpid(), "host": socket.gethostname()}
-        for _ in range(20):
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-            try:
-                locked = _flock(fd)
-                holder = cls._holder(fd)
-                pid, host = int(holder.get("pid", 0) or 0), str(holder.get("host", "?"))
-                since = f", since {holder['since']}" if holder.get("since") else ""
-                busy = locked is False or (
-                    locked is None
-                    and bool(holder)
-                    and (host != me["host"] or (_alive(pid) and pid != me["pid"]))
-                )
-                if busy and locked is False and host == me["host"] and not _alive(pid):
-                    raise SweepStoreError(
-                        f"{where} is locked by a process that outlived its driver (pid {pid}, "
-                        f"gone{since}), such as a worker it forked: stop that process, then "
-                        "run again"
-                    )
-                if busy:
-                    who = f" (pid {pid} on {host}{since})" if holder else ""
-                    raise SweepStoreError(
-                        f"{where} is in use: another driver{who} is writing it, and one driver "
-                        "writes a store at a time; wait for it to finish, or stop it"
-                    )
-                try:  # released and removed by its holder between our open and our lock
-                    same = os.fstat(fd).st_ino == os.stat(path).st_ino
-                except FileNotFoundError:
-                    same = False
-                if not same:
-                    os.close(fd)
-                    continue
-                note = None
-                if holder and (pid, host) != (me["pid"], me["host"]):
-                    note = (
-                        f"took over the stale lock {path.name} of pid {pid} on {host}{since}, "
-                        "a driver that stopped without releasing it"
-                    )
-                stamp = {**me, "since": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
-                os.ftruncate(fd, 0)
-                os.pwrite(fd, json.dumps(stamp).encode(), 0)
-                os.fsync(fd)
-                return cls(path, fd, note)
-            except BaseException:
-                os.close(fd)
-                raise
-        raise SweepStoreError(f"{where}: could not take the lock {str(path)!r}; try again")
-
-    def release(self) -> None:
-        """Remove the lock file and drop the lock (idempotent)."""
-        fd, self._fd = self._fd, None
-        if fd is None:
-            return
-        try:
-            with contextlib.suppress(OSError):
-                if os.fstat(fd).st_ino == os.stat(self.path).st_ino:
-                    os.unlink(self.path)
-        finally:
-            os.close(fd)
-
-
-def _flock(fd: int) -> bool | None:
-    """True: locked; False: another process holds it; None: this file system has no flock."""
-    if fcntl is None:  # pragma: no cover
-        return None
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError as err:
-        if err.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            return False
-        return None
-    return True
+# -- what killed drivers left ----------------------------------------------------------
 
 
 def _remove_leftovers(path: Path) -> list[str]:
@@ -387,7 +260,7 @@ def _remove_leftovers(path: Path) -> list[str]:
     gone = []
     for tmp in path.parent.glob(f".{_glob_escape(path.name)}.creating-*"):
         pid = tmp.name.rpartition("-")[2]
-        if pid.isdigit() and (int(pid) == os.getpid() or not _alive(int(pid))):
+        if pid.isdigit() and (int(pid) == os.getpid() or not pid_alive(int(pid))):
             shutil.rmtree(tmp, ignore_errors=True)
             gone.append(tmp.name)
     if gone:
@@ -435,7 +308,7 @@ class SweepStore:
     """
 
     def __init__(
-        self, path: Path, layout: SweepLayout, group: Any, lock: _StoreLock | None = None
+        self, path: Path, layout: SweepLayout, group: Any, lock: StoreLock | None = None
     ) -> None:
         self.path = path
         self.layout = layout
@@ -862,7 +735,7 @@ def open_sweep_store(
     zarr = _zarr()
     p = Path(path)
     where = f"`out` = {str(p)!r}"
-    lock = _StoreLock.acquire(p)
+    lock = StoreLock.acquire(p, f"`out` = {str(p)!r}")
     try:
         notes = [lock.note] if lock.note else []
         notes += _remove_leftovers(p)
