@@ -9,7 +9,8 @@ never drawn off a terminal, so stdout holds only the table (or the JSON).
 
 ``sweep`` keeps the library's rule on existing stores: without ``--resume`` a store at
 ``--out`` is refused, even one of the same sweep, so finished results are never silently
-reused; with ``--resume`` only the chunks its completion mask lacks are computed. Ctrl-C stops
+reused; with ``--resume`` only the chunks not stored (or whose data fails its checksum) are
+computed, and what the store's repair did is one ``note:`` line each on stderr. Ctrl-C stops
 a sweep with one line saying how many chunks are stored, and exit status
 :data:`EXIT_INTERRUPTED`.
 """
@@ -257,6 +258,8 @@ def _sweep_summary(run: SweepRun, source: str, files: Mapping[str, str]) -> dict
         "chunks_total": run.chunks_total,
         "chunks_skipped": run.chunks_skipped,
         "chunks_computed": len(run.computed),
+        "chunks_repaired": len(run.repaired),
+        "store_notes": list(run.notes),
         "runs_computed": run.runs_computed,
         "wall_time": run.wall_time,
         "agent_steps_per_s": run.agent_steps_per_s,
@@ -268,6 +271,16 @@ def _sweep_summary(run: SweepRun, source: str, files: Mapping[str, str]) -> dict
         "results": _point_rows(spec, ds),
         "files": dict(files),
     }
+
+
+def _store_lines(run: SweepRun) -> list[str]:
+    """What opening the store did besides opening it, one line each (stderr): a stale lock
+    taken over, leftovers removed, metadata rebuilt, and chunks computed again."""
+    lines = [f"note: {text}" for text in run.notes]
+    k = len(run.repaired)
+    if k:
+        lines.append(f"note: recomputed {k} chunk{'s' * (k > 1)} whose data was missing or damaged")
+    return lines
 
 
 def _interval(row: Mapping[str, Any]) -> str:
@@ -389,8 +402,11 @@ def sweep_command(
       no store at --out       it is created (with or without --resume)
       a store, no --resume    refused (exit 2, untouched), even a finished one
       a store and --resume    only the chunks not stored yet are computed; a finished
-                              store computes nothing and prints its table again
+                              store computes nothing and prints its table again;
+                              chunks whose data is missing or damaged are computed
+                              again and damaged metadata is rebuilt (a note each)
       another sweep's store   refused (exit 2, untouched), naming what changed
+      a store being written   refused (exit 2): one driver writes a store at a time
 
     \b
     Exit status:
@@ -431,6 +447,8 @@ def sweep_command(
         else:
             raise
         return
+    for line in _store_lines(run):
+        click.echo(line, err=True)
     files = {"store": str(run.path)}
     if nc_file is not None:
         from ..simulation.ensemble import sweep_to_netcdf
