@@ -49,6 +49,9 @@ def test_frozen():
         ({"mu_b": [1.0, 1.0, 0.0, 1.0]}, "`mu_b[2]` must be > 0, got 0.0"),
         ({"alpha": [0.1, 0.2]}, "`alpha` must be a scalar or have shape (4,)"),
         ({"alpha_b": np.inf}, "`alpha_b[0]` must be finite"),
+        # used modulo 2 pi: beyond 1e6 rad an angle names no direction to the model's accuracy
+        ({"alpha": 1e308}, "`alpha[0]` must be an angle within +-1e+06 rad"),
+        ({"alpha_b": [0.0, 0.0, -1.5e6, 0.0]}, "`alpha_b[2]` must be an angle within"),
         ({"speed": 0.0}, "`speed[0]` must be > 0"),
         ({"beacon": (1.0, 2.0, 3.0)}, "`beacon` must be a finite point"),
         ({"beacon": "here"}, "`beacon` must be a point"),
@@ -59,6 +62,11 @@ def test_invalid_parameters_name_argument_rule_value(kw, needle):
         make(**kw)
     assert needle in str(info.value)
     assert isinstance(info.value, ValueError)
+
+
+def test_angles_up_to_the_bound_are_kept_as_given():
+    p = make(alpha=1e6, alpha_b=-1e6)
+    assert p.alpha[0] == 1e6 and p.alpha_b[0] == -1e6
 
 
 def test_replace_revalidates():

@@ -12,12 +12,14 @@ from beaconpursuit.errors import (
     CollisionError,
     IntegrationError,
     InvalidParameterError,
+    ResourceError,
     ShapeError,
 )
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation import integrate
 from beaconpursuit.simulation.initial import initial_from_spec, random_state, ring_state
 from beaconpursuit.simulation.simulate import simulate, simulate_batch
+from beaconpursuit.system.dynamics import kernel_coefficients
 
 simulate_module = importlib.import_module("beaconpursuit.simulation.simulate")
 
@@ -306,3 +308,33 @@ def test_a_failed_run_says_why_it_failed():
     # RK4 fails only when the state leaves the finite range, and says so
     ok = simulate_batch(p, np.stack([y0, y0]), 0.1)
     assert ok.reasons == ("", "") and ok.member(0).message == "reached t = 0.1"
+
+
+def test_frames_beyond_the_memory_available_are_refused_before_allocating(monkeypatch):
+    p = head_on_params()
+    # 10^11 frames of 2 agents, 64 bytes each (6.4 TB): more than any machine has
+    with pytest.raises(
+        ResourceError, match=r"the saved frames need 6\.4 TB \(1e\+11 frames"
+    ) as info:
+        simulate(p, HEAD_ON, 1e9, dt=0.01)
+    assert isinstance(info.value, MemoryError)
+    assert "raise `save_every` (now 1), shorten `t_span` or take a larger `dt`" in str(info.value)
+    # the same for every entry point, with the memory the machine reports
+    monkeypatch.setattr(integrate, "available_memory", lambda: 50_000)
+    simulate(p, HEAD_ON, 1.0, dt=0.01)  # 101 frames: 6.5 kB
+    with pytest.raises(ResourceError, match="more than the 50 kB of memory available"):
+        simulate(p, HEAD_ON, 10.0, dt=0.01, method="dop853")  # scipy holds 3 copies
+    batch = np.stack([HEAD_ON] * 8)
+    with pytest.raises(ResourceError, match=r"\(1001 frames of 8 x 2 agents\)"):
+        simulate_batch(p, batch, 10.0, dt=0.01)
+    coef = np.stack([kernel_coefficients(p)] * 8)
+    beacon = np.stack([p.beacon] * 8)
+    for run in (integrate.rk4_batch, integrate.dopri5_batch):
+        with pytest.raises(ResourceError):
+            run(batch, coef, beacon, dt=0.01, n_steps=1000)
+
+
+@pytest.mark.parametrize(("t_span", "dt"), [(10.0, 1e-300), (1e300, 1e-300), (1e9, 1e-9)])
+def test_an_absurd_step_count_is_refused_before_any_loop(t_span, dt):
+    with pytest.raises(InvalidParameterError, match=r"steps over `t_span` .* more than 2\^53"):
+        simulate(head_on_params(), HEAD_ON, t_span, dt=dt, save_every=10**300)

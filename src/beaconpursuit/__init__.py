@@ -21,6 +21,8 @@ _EXPORTS: dict[str, str] = {
     "IntegrationError": ".errors",
     "InvalidParameterError": ".errors",
     "MissingDependencyError": ".errors",
+    "ResourceError": ".errors",
+    "RunInterrupted": ".errors",
     "SweepStoreError": ".errors",
     "ScenarioError": ".errors",
     "ShapeError": ".errors",

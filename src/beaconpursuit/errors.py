@@ -15,6 +15,8 @@ __all__ = [
     "IntegrationError",
     "InvalidParameterError",
     "MissingDependencyError",
+    "ResourceError",
+    "RunInterrupted",
     "ScenarioError",
     "ShapeError",
     "SweepStoreError",
@@ -74,4 +76,23 @@ class CollisionError(BeaconPursuitError, RuntimeError):
     def __init__(self, message: str, *, time: float, agents: tuple[int, int]) -> None:
         self.time = time
         self.agents = agents
+        super().__init__(message)
+
+
+class ResourceError(BeaconPursuitError, MemoryError):
+    """A request is valid but needs more memory than the machine has available (the saved
+    frames of a run); the message names the size and the settings that reduce it."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) stopped a run between two slices of its integration.
+
+    ``trajectory`` holds what was integrated: status "interrupted" and ``t_final`` the time
+    reached (or, when the signal came during the last slice, the finished run). It derives
+    from :class:`KeyboardInterrupt` only, not from :class:`BeaconPursuitError`: an interrupt is
+    not an error of the input, and ``except Exception`` must not swallow it.
+    """
+
+    def __init__(self, message: str, *, trajectory: object) -> None:
+        self.trajectory = trajectory
         super().__init__(message)

@@ -17,10 +17,16 @@ import numpy.typing as npt
 from ._types import FloatArray
 from .errors import InvalidParameterError
 
-__all__ = ["PursuitParams"]
+__all__ = ["ANGLE_MAX", "PursuitParams"]
 
 # Tolerance for the homogeneity predicates (A1-A4): parameters that differ by less are equal.
 _HOMOGENEOUS_ATOL = 1e-12
+
+ANGLE_MAX = 1e6
+"""Largest magnitude of an angle parameter (alpha_i, alpha_ib), in radians. The law uses an
+angle only modulo 2 pi; one float step (ulp) of 1e6 is 1.2e-10 rad, and beyond about 1e16 it
+exceeds 2 pi, so an angle of larger magnitude no longer names a direction to the accuracy of
+the model (and the theory's branch counts, angle / pi, overflow for 1e308)."""
 
 
 def _check_int(name: str, value: Any, minimum: int) -> int:
@@ -43,8 +49,9 @@ def _as_float(name: str, value: Any) -> float:
     return out
 
 
-def _per_agent(name: str, value: Any, n: int, *, positive: bool) -> FloatArray:
-    """Broadcast a scalar or length-n sequence to a read-only (n,) float array."""
+def _per_agent(name: str, value: Any, n: int, *, positive: bool, angle: bool = False) -> FloatArray:
+    """Broadcast a scalar or length-n sequence to a read-only (n,) float array; an ``angle``
+    must lie within +-:data:`ANGLE_MAX`."""
     if isinstance(value, bool):
         raise InvalidParameterError(f"`{name}` must be a real number or {n} of them, got {value!r}")
     try:
@@ -66,6 +73,12 @@ def _per_agent(name: str, value: Any, n: int, *, positive: bool) -> FloatArray:
     if positive and (arr <= 0).any():
         i = int(np.argmax(arr <= 0))
         raise InvalidParameterError(f"`{name}[{i}]` must be > 0, got {arr[i]}")
+    if angle and (np.abs(arr) > ANGLE_MAX).any():
+        i = int(np.argmax(np.abs(arr) > ANGLE_MAX))
+        raise InvalidParameterError(
+            f"`{name}[{i}]` must be an angle within +-{ANGLE_MAX:g} rad (it is used modulo 2 pi; "
+            f"give it wrapped, e.g. in [-pi, pi)), got {arr[i]:g}"
+        )
     arr.setflags(write=False)
     return arr
 
@@ -89,9 +102,10 @@ class PursuitParams:
     mu_b : float or array_like, shape (n,)
         Beacon gains mu_i^b > 0.
     alpha : float or array_like, shape (n,)
-        Bearing offsets alpha_i to the pursued agent i+1 (radians).
+        Bearing offsets alpha_i to the pursued agent i+1 (radians, magnitude at most
+        :data:`ANGLE_MAX` = 1e6).
     alpha_b : float or array_like, shape (n,)
-        Bearing offsets alpha_ib to the beacon (radians); alpha_0 under A3.
+        Bearing offsets alpha_ib to the beacon (radians, as ``alpha``); alpha_0 under A3.
     speed : float or array_like, shape (n,)
         Speeds nu_i > 0.
     beacon : array_like, shape (2,)
@@ -130,8 +144,8 @@ class PursuitParams:
         set_(self, "lam", lam)
         set_(self, "mu", _per_agent("mu", self.mu, n, positive=True))
         set_(self, "mu_b", _per_agent("mu_b", self.mu_b, n, positive=True))
-        set_(self, "alpha", _per_agent("alpha", self.alpha, n, positive=False))
-        set_(self, "alpha_b", _per_agent("alpha_b", self.alpha_b, n, positive=False))
+        set_(self, "alpha", _per_agent("alpha", self.alpha, n, positive=False, angle=True))
+        set_(self, "alpha_b", _per_agent("alpha_b", self.alpha_b, n, positive=False, angle=True))
         set_(self, "speed", _per_agent("speed", self.speed, n, positive=True))
         try:
             beacon = np.array(self.beacon, dtype=float)

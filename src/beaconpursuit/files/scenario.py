@@ -408,6 +408,13 @@ def _read_time(data: Any) -> tuple[float, float]:
 def _check_whole_steps(t_span: tuple[float, float], dt: float) -> None:
     """simulate's rule: every method saves on the grid t0 + k dt, so t_end - t0 = N dt."""
     steps = (t_span[1] - t_span[0]) / dt
+    if not steps <= 2.0**53:  # also inf; simulate's own bound on the steps
+        raise ScenarioError(
+            f"(t_end - t0) / integrator.dt = {steps:.3g} steps, more than 2^53 = 9.01e+15 (the "
+            "float64 grid t0 + k dt cannot count them): take a larger integrator.dt or a "
+            "shorter t_end",
+            key="time.t_end",
+        )
     if abs(steps - round(steps)) > _STEP_RTOL * max(1.0, steps):
         raise ScenarioError(
             f"t_end - t0 = {t_span[1] - t_span[0]:g} must be a whole number of steps "

@@ -42,7 +42,7 @@ import numpy.typing as npt
 from scipy.integrate import solve_ivp
 
 from .._types import FloatArray
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, ResourceError
 from ..params import PursuitParams, _check_int
 from ..system.dynamics import kernel_coefficients, member_field
 from . import _engine
@@ -60,10 +60,13 @@ __all__ = [
     "MethodOutput",
     "RawBatch",
     "RunOptions",
+    "available_memory",
+    "check_frames_memory",
     "check_kernel",
     "choose_kernel",
     "dopri5_batch",
     "rk4_batch",
+    "saved_count",
     "saved_steps",
 ]
 
@@ -122,6 +125,70 @@ def saved_steps(n_steps: int, save_every: int) -> npt.NDArray[np.int64]:
     if steps[-1] != n_steps:
         steps = np.append(steps, np.int64(n_steps))
     return steps
+
+
+def saved_count(n_steps: int, save_every: int) -> int:
+    """How many frames :func:`saved_steps` gives, without building them.
+
+    Examples
+    --------
+    >>> saved_count(7, 3), saved_count(6, 3), saved_count(0, 1)
+    (4, 3, 1)
+    """
+    return n_steps // save_every + 1 + (n_steps % save_every != 0)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory the system can give a process now without swapping: ``MemAvailable``
+    of ``/proc/meminfo`` (Linux), else the free physical pages (``os.sysconf``), else None."""
+    import os
+
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def _size(nbytes: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.3g} {unit}"
+    return f"{nbytes:.3g} bytes"
+
+
+def check_frames_memory(
+    n_steps: int, save_every: int, members: int, n: int, *, copies: int = 1
+) -> int:
+    """The bytes of a run's saved frames (S, B, n, 3) and their times; raises if they exceed
+    the memory available (:func:`available_memory`; no check where it is unknown).
+
+    ``copies`` counts the frames held at once (the scipy methods hold their solution and
+    its reshaped copy). Returns the number of frames S.
+
+    Raises
+    ------
+    ResourceError
+        Naming the size, the memory available and the settings that reduce it (`save_every`,
+        `t_span`, `dt`).
+    """
+    frames = saved_count(n_steps, save_every)
+    need = copies * frames * (members * n * 3 * 8 + 16)
+    free = available_memory()
+    if free is not None and need > free:
+        who = f"{members} x {n} agents" if members > 1 else f"{n} agents"
+        raise ResourceError(
+            f"`save_every`: the saved frames need {_size(need)} ({frames:.4g} frames of {who}), "
+            f"more than the {_size(free)} of memory available; raise `save_every` (now "
+            f"{save_every}), shorten `t_span` or take a larger `dt`"
+        )
+    return frames
 
 
 def _extra_pairs(n: int, collision_pairs: str) -> npt.NDArray[np.int64]:
@@ -318,6 +385,9 @@ def rk4_batch(
     InvalidParameterError
         If ``coef`` or ``beacon`` holds NaN or inf, or an option breaks its rule above (or
         ``kernel``, ``threads``); the message names the argument, the rule and the value.
+    ResourceError
+        If the saved frames would not fit in the memory available
+        (:func:`check_frames_memory`).
     """
     kernel = check_kernel("rk4", kernel)
     nthreads = _check_threads(threads)
@@ -328,6 +398,7 @@ def rk4_batch(
     B, n = y0.shape[0], y0.shape[1]
     if kernel == "auto":
         kernel = _engine.choose_kernel("rk4", B, n, nthreads)
+    check_frames_memory(n_steps, save_every, B, n)
     steps = saved_steps(n_steps, save_every)
     out = _engine.rk4_outputs(steps.size, B, n)
     frames, status, stop, agents, dist = out
@@ -384,7 +455,7 @@ def dopri5_batch(
 
     Raises
     ------
-    ShapeError, InvalidParameterError
+    ShapeError, InvalidParameterError, ResourceError
         As in :func:`rk4_batch`, and for ``rtol`` or ``atol`` outside the rules above.
     """
     check_kernel("dopri5", kernel)
@@ -395,6 +466,7 @@ def dopri5_batch(
     thr = _check_real("collision_distance", collision_distance, 0.0, strict=False)
     extra_pairs = _check_pairs(collision_pairs)
     y0, raw, bc = _engine.inputs(states0, coef, beacon)
+    check_frames_memory(n_steps, save_every, y0.shape[0], y0.shape[1])
     steps, extra = saved_steps(n_steps, save_every), _extra_pairs(y0.shape[1], extra_pairs)
     return _dopri5_raw(
         y0, raw, bc, steps=steps, dt=dt, rtol=rtol, atol=atol, thr=thr, extra=extra,
