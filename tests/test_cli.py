@@ -64,6 +64,16 @@ BAD_INPUT = [
     (SMALL.replace("save_every = 10", "stepsize = 10"), "integrator.stepsize: unknown key"),
     (SMALL.replace("dt = 0.01", 'method = "euler"'), "integrator.method: must be one of"),
     (SMALL.replace("t_end = 1.0", "t_end = -1.0"), "time.t_end: must be greater than t0"),
+    # frames beyond any machine's memory (10^11 x 3 agents), an absurd step count, angles
+    # of absurd magnitude: refused before any allocation, loop or file
+    (SMALL.replace("t_end = 1.0", "t_end = 1e10"), "integrator.save_every: the saved frames"),
+    (
+        SMALL.replace("t_end = 1.0", "t_end = 100.0").replace("dt = 0.01", "dt = 1e-9"),
+        "integrator.save_every: the saved frames need",
+    ),
+    (SMALL.replace("dt = 0.01", "dt = 1e-300"), "time.t_end: (t_end - t0) / integrator.dt"),
+    (SMALL.replace('alpha = "pi/6"', "alpha = 1e308"), "params.alpha: must be an angle within"),
+    (SMALL.replace('alpha0 = "pi/4"', "alpha0 = -1e308"), "params.alpha0: must be an angle"),
     (
         CRASH.replace("[0.9, 0.0, 0.0]", "[1.0, 0.0, 0.0]"),
         "initial.state: agents 0 and 1 coincide",
@@ -173,6 +183,37 @@ def test_bad_input_is_one_line_and_exit_code_2(runner, scenario_file, tmp_path, 
     assert len(lines) == 1 and lines[0].startswith("error: ")
     assert words in lines[0]
     assert not list(tmp_path.glob("*.nc"))
+
+
+def test_run_checks_everything_before_it_writes_a_file(
+    runner, scenario_file, tmp_path, monkeypatch
+):
+    from beaconpursuit.errors import InvalidParameterError
+    from beaconpursuit.theory import equilibria
+
+    def fails(*args, **kwargs):
+        raise InvalidParameterError("`state` cannot be matched")
+
+    monkeypatch.setattr(equilibria, "identify_equilibrium", fails)
+    result = runner.invoke(cli, ["run", str(scenario_file(SMALL)), "--out", str(tmp_path / "o")])
+    assert result.exit_code == EXIT_BAD_INPUT
+    assert result.stderr.splitlines() == ["error: `state` cannot be matched"]
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_size_error_names_the_memory_and_how_to_reduce_it(runner, scenario_file, monkeypatch):
+    from beaconpursuit.simulation import integrate
+
+    monkeypatch.setattr(integrate, "available_memory", lambda: 10**5)
+    text = SMALL.replace("t_end = 1.0", "t_end = 100.0").replace("save_every = 10", "")
+    result = runner.invoke(cli, ["run", str(scenario_file(text))])
+    assert result.exit_code == EXIT_BAD_INPUT
+    # 10,001 frames of 3 agents: 8 bytes x 3 x 3 a frame, and 16 for its time and step
+    assert result.stderr.splitlines() == [
+        "error: integrator.save_every: the saved frames need 880 kB (1e+04 frames of 3 agents), "
+        "more than the 100 kB of memory available; raise integrator.save_every (now 1), shorten "
+        "time.t_end or take a larger integrator.dt"
+    ]
 
 
 def test_missing_file_and_usage_errors(runner, tmp_path):

@@ -58,8 +58,17 @@ class _Group(click.Group):
 
     Called with no arguments at all it prints its help on stdout and exits with 0: click
     raises that as a usage error (``NoArgsIsHelpError``), which would otherwise be squashed
-    into one ``error:`` line.
+    into one ``error:`` line. Ctrl-C (``KeyboardInterrupt``) in any command that does not
+    handle it itself is one line ``error: interrupted`` and exit status 130.
     """
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:
+            # caught here, before click's main turns it into Abort after an empty line
+            _error_line("interrupted")
+            raise click.exceptions.Exit(EXIT_INTERRUPTED) from None
 
     def main(  # type: ignore[override]
         self,
@@ -81,9 +90,15 @@ class _Group(click.Group):
                 message = f"{message} (see '{ctx.command_path} --help')"
             _error_line(message)
             code = err.exit_code
-        except click.Abort:
-            _error_line("aborted")
-            code = EXIT_STOPPED
+        except click.Abort as err:
+            # Ctrl-C while click parses (the commands' own are caught in invoke); an end of
+            # input at a prompt
+            eof = isinstance(err.__cause__, EOFError)
+            _error_line("aborted: end of input" if eof else "interrupted")
+            code = EXIT_BAD_INPUT if eof else EXIT_INTERRUPTED
+        except KeyboardInterrupt:
+            _error_line("interrupted")
+            code = EXIT_INTERRUPTED
         else:
             code = result if isinstance(result, int) else EXIT_OK
         if standalone_mode:
@@ -102,9 +117,23 @@ class _Angle(click.ParamType):
         from ..files._toml_values import eval_angle
 
         try:
-            return eval_angle(str(value))
+            angle = eval_angle(str(value))
         except ValueError as err:
             self.fail(f"{value!r} is not an angle ({err})", param, ctx)
+        bound = _angle_bound_error(angle, angle)
+        if bound:
+            self.fail(f"{value!r} {bound}", param, ctx)
+        return angle
+
+
+def _angle_bound_error(low: float, high: float) -> str:
+    """Why angles from ``low`` to ``high`` break the rule of ``PursuitParams`` (magnitude at
+    most ``ANGLE_MAX``), or ""."""
+    from ..params import ANGLE_MAX
+
+    if max(abs(low), abs(high)) <= ANGLE_MAX:
+        return ""
+    return f"must be an angle within +-{ANGLE_MAX:g} rad (it is used modulo 2 pi)"
 
 
 # A map's grid is held in memory several times over (margin, mode, frequency, verdict, ...).
@@ -185,6 +214,8 @@ class _Axis(click.ParamType):
             "lam": (low > 0.0 and high < 1.0, "must lie in the open interval (0, 1)"),
             "mu": (low > 0.0, "must be > 0"),
             "n": (low >= 2, "must be >= 2"),
+            "alpha": (not _angle_bound_error(low, high), _angle_bound_error(low, high)),
+            "alpha0": (not _angle_bound_error(low, high), _angle_bound_error(low, high)),
         }.get(name, (True, ""))
         if not rule[0]:
             self.fail(f"{name} {rule[1]}, got the range {text!r}", param, ctx)

@@ -9,17 +9,21 @@ import click
 
 from ._common import (
     _CONTEXT,
+    EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_STOPPED,
     _echo_json,
+    _error_line,
     _fail,
     _finite_or_none,
     command,
 )
+from .progress import ProgressBar, quiet_option
 
 if TYPE_CHECKING:  # pragma: no cover
     from pathlib import Path
 
+    from ..errors import BeaconPursuitError
     from ..files.scenario import Scenario
     from ..simulation.trajectory import Trajectory
 
@@ -108,6 +112,24 @@ def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
     }
 
 
+_KEYS = {"`t_span`": "time.t_end", "`dt`": "integrator.dt", "`save_every`": "integrator.save_every"}
+"""Arguments of ``simulate`` that the integrator's size and step-count rules name, and their
+scenario keys (``scenario_error`` knows only the [integrator] section)."""
+
+
+def _run_error(err: BeaconPursuitError) -> str:
+    """A ``simulate`` error on a scenario's values, with the scenario's key paths."""
+    from ..errors import ResourceError
+    from ..files.scenario import scenario_error
+
+    text = str(err)
+    if isinstance(err, ResourceError) or text.startswith("`dt` = "):
+        for arg, key in _KEYS.items():
+            text = text.replace(arg, key)
+        return text
+    return str(scenario_error(err, "integrator"))
+
+
 def _print_summary(summary: Mapping[str, Any]) -> None:
     from rich.console import Console
     from rich.table import Table
@@ -179,9 +201,15 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
     help="Also write a movie of the run: FILE (.mp4 or .gif) [default: NAME.mp4 in the "
     "output folder when the video extra is installed, else NAME.gif]. Put it after SCENARIO.",
 )
+@quiet_option
 @click.pass_context
 def run_command(
-    ctx: click.Context, scenario: str, out_dir: str | None, as_json: bool, movie: str | None
+    ctx: click.Context,
+    scenario: str,
+    out_dir: str | None,
+    as_json: bool,
+    movie: str | None,
+    quiet: bool,
 ) -> None:
     """Simulate the TOML scenario file SCENARIO and write its results.
 
@@ -196,10 +224,15 @@ def run_command(
       1  the run stopped early (a collision, or a solver failure); the table, the JSON and
          the files still report it, with status "collision" or "failed"
       2  bad input: missing or unreadable file, malformed TOML, unknown key, bad value,
-         coincident agents in an explicit start; one line "error: ..." on stderr
+         coincident agents in an explicit start, saved frames too large for the memory
+         available; one line "error: ..." on stderr
+      130 interrupted (Ctrl-C): the files hold the run up to the time reached, with status
+         "interrupted"; one line "error: ..." on stderr
+
+    A long run shows a progress bar on stderr when it is a terminal (not with --quiet).
     """
-    from ..errors import BeaconPursuitError
-    from ..files.scenario import load_scenario, scenario_error
+    from ..errors import BeaconPursuitError, RunInterrupted
+    from ..files.scenario import load_scenario
 
     try:
         loaded = load_scenario(scenario)
@@ -222,12 +255,22 @@ def run_command(
             return
     from ..simulation.simulate import simulate
 
+    interrupted = False
     try:
-        traj = simulate(**loaded.simulate_arguments())
+        with ProgressBar(loaded.name, quiet=quiet, unit="time units") as bar:
+            traj = simulate(**loaded.simulate_arguments(), progress=bar.time)
     except BeaconPursuitError as err:
-        _fail(ctx, scenario_error(err, "integrator"))
+        _fail(ctx, _run_error(err))
         return
-    files: dict[str, str] = {}
+    except RunInterrupted as stop:
+        traj, interrupted = stop.trajectory, True
+    # everything that can fail on the values comes before the first file is written
+    try:
+        summary = _summary(loaded, traj, {})
+    except BeaconPursuitError as err:
+        _fail(ctx, err)
+        return
+    files: dict[str, str] = summary["files"]
     try:
         for switch, (suffix, write) in _WRITERS.items():
             if loaded.output[switch]:
@@ -245,9 +288,12 @@ def run_command(
         except (BeaconPursuitError, OSError) as err:
             _fail(ctx, _movie_error(err, movie_path))
             return
-    summary = _summary(loaded, traj, files)
     if as_json:
         _echo_json(summary)
     else:
         _print_summary(summary)
+    if interrupted:
+        where = f"; wrote what it reached to {str(folder)!r}" if files else ""
+        _error_line(f"interrupted at t = {traj.t_final:.6g} of t_end = {loaded.t_span[1]:g}{where}")
+        ctx.exit(EXIT_INTERRUPTED)
     ctx.exit(EXIT_OK if traj.success else EXIT_STOPPED)

@@ -13,13 +13,21 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
-from collections.abc import Mapping, Sequence
+import signal
+import threading
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import CoincidentAgentsError, CollisionError, IntegrationError, InvalidParameterError
+from ..errors import (
+    CoincidentAgentsError,
+    CollisionError,
+    IntegrationError,
+    InvalidParameterError,
+    RunInterrupted,
+)
 from ..params import PursuitParams, _check_int
 from ..system.dynamics import kernel_coefficients
 from .initial import InitialCondition, as_initial
@@ -27,18 +35,32 @@ from .integrate import (
     FAILURES,
     FIXED_STEP_METHODS,
     METHODS,
+    MethodOutput,
     RunOptions,
     _check_pairs,
     _check_real,
+    check_frames_memory,
     check_kernel,
     dopri5_batch,
     rk4_batch,
+    saved_steps,
 )
 from .trajectory import STATUS_NAMES, BatchResult, CollisionInfo, Trajectory, stop_message
 
 __all__ = ["simulate", "simulate_batch"]
 
 _STEP_RTOL = 1e-9  # t1 - t0 must be a whole number of steps dt to this relative tolerance
+_MAX_STEPS = 2**53
+"""Most steps of one run: beyond 2^53 the float64 grid t0 + k dt no longer tells consecutive
+steps apart (and no machine finishes that many)."""
+SLICE_WORK = 20_000_000
+"""Work of one slice of a long run, in steps x (n + 16): the cost of a step is about that of
+n + 16 agents (a fixed part per step), so a slice takes 0.1-0.4 s on one core of the
+development machine, and Ctrl-C stops a run that soon. A run of at most this much work is
+one compiled call."""
+_SLICED_METHODS = frozenset({"rk4", "dopri5"})
+"""Methods whose compiled calls :func:`simulate` cuts into slices (the scipy methods run
+Python code at every step, where Ctrl-C arrives at once)."""
 _BATCH_METHODS = {"rk4": rk4_batch, "dopri5": dopri5_batch}
 _BUILTIN_METHODS = dict(METHODS)
 """The runners this package ships, which return arrays they allocated for the call: their
@@ -76,6 +98,12 @@ def _check_span(t_span: Any, dt: float) -> tuple[float, float, int]:
             f"`t_span` must be finite with t1 > t0, got (t0, t1) = ({t0!r}, {t1!r})"
         )
     steps = (t1 - t0) / dt
+    if not steps <= _MAX_STEPS:  # also inf
+        raise InvalidParameterError(
+            f"`dt` = {dt:g} gives {steps:.3g} steps over `t_span` ({t0:g}, {t1:g}), more than "
+            f"2^53 = {_MAX_STEPS:.3g} (the float64 grid t0 + k dt cannot count them): take a "
+            "larger `dt` or shorten `t_span`"
+        )
     n_steps = round(steps)
     if n_steps < 1 or abs(steps - n_steps) > _STEP_RTOL * max(1.0, steps):
         raise InvalidParameterError(
@@ -141,6 +169,121 @@ def _coefficients(plist: Sequence[PursuitParams]) -> npt.NDArray[np.float64]:
     return np.stack([tables[id(p)] for p in plist])
 
 
+class _CtrlC:
+    """Ctrl-C noted, not raised, while a sliced run is inside its compiled calls.
+
+    On the main thread, while Python's own SIGINT handler is in place, a handler that sets
+    ``hit`` replaces it for the duration of the ``with`` block; the run checks ``hit``
+    between slices. Elsewhere (another thread, a handler of the caller's) nothing changes.
+    """
+
+    def __init__(self) -> None:
+        self.hit = False
+        self._previous: Any = None
+
+    def _note(self, signum: int, frame: Any) -> None:
+        self.hit = True
+
+    def __enter__(self) -> _CtrlC:
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        ):
+            self._previous = signal.signal(signal.SIGINT, self._note)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
+def _slice_steps(n: int, save_every: int) -> int:
+    """Steps of one slice: :data:`SLICE_WORK` / (n + 16), a whole number of ``save_every``
+    when it is longer than that."""
+    length = max(1, SLICE_WORK // (n + 16))
+    return length - length % save_every if length >= save_every else length
+
+
+def _grid_time(t0: float, dt: float, base: int, tau: float) -> tuple[float, int | None]:
+    """The absolute time of ``tau`` after grid step ``base`` and its grid step (None off the
+    grid): on the grid it is ``t0 + step * dt``, the bits of an unsliced run."""
+    k = round(tau / dt)
+    if k * dt == tau:
+        return t0 + (base + k) * dt, base + k
+    return t0 + (base * dt + tau), None
+
+
+def _run_sliced(
+    run: Callable[[PursuitParams, Any, float, RunOptions], MethodOutput],
+    params: PursuitParams,
+    y0: npt.NDArray[np.float64],
+    t0: float,
+    opt: RunOptions,
+    progress: Callable[[float, float], None] | None,
+) -> tuple[MethodOutput, bool]:
+    """``run`` in slices of :func:`_slice_steps` steps; (its output, whether Ctrl-C cut it).
+
+    Each slice starts from the last state of the one before, at relative time 0 (the field is
+    autonomous); its boundaries are whole numbers of ``save_every`` (or lie between two saved
+    steps), so the saved frames and their times are those of one call. For "rk4" the states
+    are the same bits too; "dopri5" restarts its step control at each boundary. The closest
+    approach is the smallest of the slices' (the first on a tie).
+    """
+    n, every, total, dt = params.n, opt.save_every, opt.n_steps, opt.dt
+    grid = saved_steps(total, every)
+    frames = np.empty((grid.size, n, 3))
+    length = _slice_steps(n, every)
+    count, s0, y = 0, 0, y0
+    best: tuple[float, tuple[int, int]] | None = None
+    stats: dict[str, Any] = {}
+    final: tuple[float, npt.NDArray[np.float64], int | None] | None = None
+    out: MethodOutput | None = None
+    t_end = t0 + total * dt
+    with _CtrlC() as ctrl_c:
+        while True:
+            s1 = min(total, s0 + length)
+            if length < every:
+                s1 = min(s1, (s0 // every + 1) * every)
+            out = run(params, y, 0.0, dataclasses.replace(opt, n_steps=s1 - s0))
+            ended = out.status != "success"
+            on = saved_steps(s1 - s0, every)[: out.times.size - ended] + s0
+            last = grid[count - 1] if count else -1
+            keep = ((on % every == 0) | (on == total)) & (on > last)
+            picked = out.states[: on.size][keep]
+            frames[count : count + picked.shape[0]] = picked
+            count += picked.shape[0]
+            if best is None or out.distance < best[0]:
+                best = (out.distance, out.agents)
+            for key, value in out.stats.items():
+                stats[key] = stats.get(key, 0) + value if key != "kernel" else value
+            if ended:
+                t_stop, step = _grid_time(t0, dt, s0, out.stop_time)
+                if step is None or step > (grid[count - 1] if count else -1):
+                    final = (t_stop, out.states[-1], step)
+                break
+            y = np.array(out.states[-1])
+            s0 = s1
+            if progress is not None:
+                progress(t0 + s0 * dt, t_end)
+            if s0 == total or ctrl_c.hit:
+                break
+    assert out is not None and best is not None
+    interrupted = ctrl_c.hit and s0 < total and not ended
+    if interrupted and s0 > grid[count - 1]:
+        final = (t0 + s0 * dt, y, s0)
+    times = t0 + grid[:count] * dt
+    if final is not None:
+        frames[count] = final[1]
+        times = np.append(times, final[0])
+        count += 1
+    status = "interrupted" if interrupted else out.status
+    stop_time = float(times[-1])
+    result = MethodOutput(
+        times, frames[:count], status, stop_time, best[1], best[0], out.message, stats
+    )
+    return result, ctrl_c.hit
+
+
 def simulate(
     params: PursuitParams,
     initial: npt.ArrayLike | InitialCondition,
@@ -156,6 +299,7 @@ def simulate(
     kernel: str = "auto",
     throw: bool = False,
     attrs: Mapping[str, Any] | None = None,
+    progress: Callable[[float, float], None] | None = None,
 ) -> Trajectory:
     """Integrate the closed loop `Explicit_MODEL` + `u_i_top_level` from one initial state.
 
@@ -191,6 +335,9 @@ def simulate(
         Raise instead of returning a collision or failure status.
     attrs : Mapping or None
         Provenance to attach (scenario name, ...).
+    progress : callable or None
+        ``progress(t, t1)`` after each slice of a long run, with the time reached (a run of
+        one slice never calls it).
 
     Returns
     -------
@@ -207,6 +354,26 @@ def simulate(
         With ``throw=True``, on a collision (``.time``, ``.agents``).
     IntegrationError
         With ``throw=True``, when the solver fails.
+    ResourceError
+        When the saved frames would not fit in the memory available (the message names their
+        size; raise ``save_every``, shorten ``t_span`` or take a larger ``dt``).
+    RunInterrupted
+        On Ctrl-C (SIGINT); a :class:`KeyboardInterrupt` whose ``trajectory`` holds what was
+        integrated, with status "interrupted" and ``t_final`` the time reached.
+
+    Notes
+    -----
+    Long runs of the compiled methods go in slices of about :data:`SLICE_WORK` steps x (n +
+    16) (0.1-0.4 s each), so that Ctrl-C stops them within a slice: between slices the
+    run stops and raises :class:`~beaconpursuit.errors.RunInterrupted`. A slice starts from
+    the last state of the one before; its boundaries fall on saved steps (or between two of
+    them), so the frames and times are those of one call. For "rk4" (fixed step, an
+    autonomous field) the states are the same bits as one call. "dopri5" starts its step
+    control afresh at each boundary (the first step by its heuristic, the last step of a slice
+    cut to the boundary), so a run longer than one slice differs from one call within the
+    tolerances; the slices depend only on n, ``save_every`` and the grid, so a run repeats
+    bit for bit. The scipy methods are not sliced: Ctrl-C reaches their Python code at once,
+    and their interrupted trajectory holds the initial state only.
 
     Examples
     --------
@@ -225,15 +392,29 @@ def simulate(
     kernel = check_kernel(method, kernel)
     if not isinstance(throw, bool):
         raise InvalidParameterError(f"`throw` must be True or False, got {throw!r}")
-    t0, _, n_steps = _check_span(t_span, dt)
+    if progress is not None and not callable(progress):
+        raise InvalidParameterError(f"`progress` must be callable or None, got {progress!r}")
+    t0, t1, n_steps = _check_span(t_span, dt)
     extra = _check_attrs(attrs)
+    check_frames_memory(
+        n_steps, save_every, 1, params.n, copies=1 if method in _SLICED_METHODS else 3
+    )
     y0 = _initial(initial, params.n, params.beacon)
     if isinstance(initial, InitialCondition):
         extra = {"initial": initial.to_dict(), "seed": initial.seed, **extra}
 
     options = RunOptions(dt, n_steps, save_every, rtol, atol, threshold, pairs, kernel)
     run = METHODS[method]
-    out = run(params, y0, t0, options)
+    sliced = method in _SLICED_METHODS and run is _BUILTIN_METHODS.get(method)
+    ctrl_c = False
+    if sliced and n_steps > _slice_steps(params.n, save_every):
+        out, ctrl_c = _run_sliced(run, params, y0, t0, options, progress)
+    else:
+        try:
+            out = run(params, y0, t0, options)
+        except KeyboardInterrupt:
+            out = MethodOutput(np.array([t0]), y0[None].copy(), "interrupted", t0, (-1, -1), np.nan)
+            ctrl_c = True
     settings = {
         "method": method,
         **{f.name: getattr(options, f.name) for f in dataclasses.fields(options)},
@@ -242,6 +423,8 @@ def simulate(
     }
     reason = f"{method}: {out.message}" if out.status == "failed" and out.message else ""
     message = stop_message(out.status, out.stop_time, out.agents, out.distance, threshold, reason)
+    if out.status == "interrupted":
+        message = f"interrupted (Ctrl-C) at t = {out.stop_time:.6g} of t1 = {t1:g}"
     collision = None
     if out.status == "collision":
         collision = CollisionInfo(out.stop_time, out.agents, out.distance)
@@ -249,7 +432,7 @@ def simulate(
             raise CollisionError(message, time=out.stop_time, agents=out.agents)
     elif out.status == "failed" and throw:
         raise IntegrationError(message)
-    return Trajectory(
+    traj = Trajectory(
         times=out.times,
         states=out.states,
         params=params,
@@ -261,6 +444,9 @@ def simulate(
         attrs=extra,
         _owned=run is _BUILTIN_METHODS.get(method),
     )
+    if ctrl_c:
+        raise RunInterrupted(f"interrupted at t = {traj.t_final:.6g}", trajectory=traj)
+    return traj
 
 
 def simulate_batch(
@@ -306,6 +492,11 @@ def simulate_batch(
         the other members carry on. ``settings["kernel"]`` names the kernel that ran;
         ``settings["nfev"]`` (and for "dopri5" ``"accepted"``, ``"rejected"``) are totals.
 
+    Raises
+    ------
+    InvalidParameterError, ShapeError, CoincidentAgentsError, ResourceError
+        As in :func:`simulate`.
+
     Examples
     --------
     >>> from beaconpursuit.simulation.initial import ring_state
@@ -343,6 +534,7 @@ def simulate_batch(
     kernel = check_kernel(method, kernel)
     t0, _, n_steps = _check_span(t_span, dt)
     extra = _check_attrs(attrs)
+    check_frames_memory(n_steps, save_every, B, n)
     y0 = np.stack([_initial(arr[b], n, plist[b].beacon) for b in range(B)])
     coef = _coefficients(plist)
     beacon = np.stack([p.beacon for p in plist])
