@@ -278,3 +278,102 @@ def test_run_draws_a_progress_bar_on_a_terminal_only(tmp_path):
         _beaconpursuit("run", str(path)), cwd=tmp_path, env=_env(), capture_output=True, text=True
     )
     assert piped.returncode == 0 and piped.stderr == ""
+
+
+SWEEP = """
+name = "bar-test"
+replicates = 4
+seed = 5
+[params]
+n = 3
+lam = 0.5
+mu = 1.0
+alpha = "pi/6"
+alpha0 = "pi/4"
+[grid]
+lam = [0.4, 0.6]
+alpha0 = ["pi/5", "pi/4"]
+[initial]
+radius = 2.0
+[time]
+t_end = 20.0
+[integrator]
+dt = 0.05
+[run]
+chunk_size = 4
+"""
+
+
+def test_every_long_command_takes_quiet():
+    from click.testing import CliRunner
+
+    from beaconpursuit.cli import cli
+
+    for command in ("run", "sweep", "basins", "reproduce", "robustness", "stability-map"):
+        result = CliRunner().invoke(cli, [command, "--help"])
+        assert result.exit_code == 0 and "--quiet" in result.stdout, command
+
+
+MAP = ["stability-map", "--x", "alpha=-pi:pi:1200", "--y", "alpha0=-pi:pi:1000", "--n", "10"]
+MAP += ["--lam", "0.5", "--m", "3", "--out", "map.png"]
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (MAP, ["stability map", "steps", "left"]),
+        (["sweep", "bar.toml", "--out", "{out}"], ["sweep bar-test", "chunks", "runs"]),
+    ],
+    ids=["stability-map", "sweep"],
+)
+def test_long_commands_draw_a_bar_on_a_terminal_only(tmp_path, args, words):
+    (tmp_path / "bar.toml").write_text(SWEEP)
+    for k, flags in enumerate(([], ["--quiet"], None)):
+        command = [a.replace("{out}", f"s{k}.zarr") for a in args]
+        if flags is None:  # piped: nothing on stderr
+            piped = subprocess.run(
+                _beaconpursuit(*command), cwd=tmp_path, env=_env(), capture_output=True, text=True
+            )
+            assert piped.returncode == 0 and piped.stderr == "", piped.stderr
+            continue
+        code, seen = _on_a_pty(_beaconpursuit(*command, *flags), tmp_path)
+        assert code == 0
+        if flags:
+            assert seen == ""
+        else:
+            for word in words:
+                assert word in seen, (word, seen[-400:])
+
+
+def test_a_map_in_bands_is_the_map_of_one_pass(monkeypatch, tmp_path):
+    import xarray as xr
+    from click.testing import CliRunner
+
+    from beaconpursuit.cli import cli, stability_map
+
+    args = [*MAP[:-1], str(tmp_path / "map.png")]
+    args[2], args[4] = "alpha=-pi:pi:60", "alpha0=-pi:pi:50"
+    monkeypatch.setattr(stability_map, "_BAND_POINTS", 10**9)
+    assert CliRunner().invoke(cli, [*args, "--nc", str(tmp_path / "one.nc")]).exit_code == 0
+    monkeypatch.setattr(stability_map, "_BAND_POINTS", 700)  # 4 bands of 12 or 13 rows
+    assert CliRunner().invoke(cli, [*args, "--nc", str(tmp_path / "bands.nc")]).exit_code == 0
+    with xr.open_dataset(tmp_path / "one.nc") as one, xr.open_dataset(tmp_path / "bands.nc") as b:
+        one, b = one.load(), b.load()
+    # the compiled kernel's serial and parallel paths may differ in the last bit
+    xr.testing.assert_allclose(one, b, rtol=1e-13, atol=1e-15)
+    for name in ("exists", "verdict", "theorem_holds", "mode", "collision_free"):
+        xr.testing.assert_identical(one[name], b[name])
+    assert one.attrs == b.attrs
+
+
+def test_robustness_reports_each_run(monkeypatch):
+    from beaconpursuit.files.scenario import load_scenario
+    from beaconpursuit.robots import robustness_sweep
+
+    root = os.path.join(os.path.dirname(__file__), "..", "examples", "robotarium.toml")
+    reports = []
+    robustness_sweep(
+        load_scenario(root), "delay", [0.0, 1.0], duration=5.0,
+        progress=lambda done, total: reports.append((done, total)),
+    )  # fmt: skip
+    assert reports == [(1, 3), (2, 3), (3, 3)]

@@ -34,6 +34,7 @@ from ._common import (
     _options_named,
     command,
 )
+from .progress import ProgressBar, quiet_option
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.ensemble import BasinResult, SweepProgress, SweepRun, SweepSpec
@@ -111,81 +112,36 @@ def _remove_if_empty(store: str) -> None:
         shutil.rmtree(store, ignore_errors=True)
 
 
-def _duration(seconds: float) -> str:
-    if not math.isfinite(seconds):
-        return "-:--:--"
-    minutes, secs = divmod(round(seconds), 60)
-    hours, minutes = divmod(minutes, 60)
-    return f"{hours}:{minutes:02d}:{secs:02d}"
-
-
-class _SweepBar:
-    """A rich progress bar on stderr, driven by the ``progress`` callback of ``run_sweep``.
+class _SweepBar(ProgressBar):
+    """The progress bar (:class:`~.progress.ProgressBar`) driven by ``run_sweep``'s callback.
 
     Each :class:`~beaconpursuit.simulation.ensemble.SweepProgress` moves it: chunks and runs
     stored (earlier sessions included), runs per second of this session (and agent-steps per
-    second on a terminal wide enough), the time left at that rate. Transient, and never drawn
-    off a terminal. It also keeps the last report, which the line of an interrupted sweep reads.
+    second), the time left at that rate. It also keeps the last report, which the line of an
+    interrupted sweep reads.
     """
 
-    def __init__(self, description: str) -> None:
-        self._description = description
-        self._progress: Any = None  # None: not started yet; False: no terminal to draw on
-        self._task: Any = None
-        self._wide = False
+    def __init__(self, description: str, *, quiet: bool = False) -> None:
+        super().__init__(description, quiet=quiet)
         self.last: SweepProgress | None = None
 
     def __call__(self, report: SweepProgress) -> None:
         self.last = report
-        if self._progress is None:
-            self._start(report)
-        if not self._progress:
+        if not self.start():
             return
         speed = ""
         if report.rate:
-            wide = self._wide and report.agent_steps_per_run  # none for dopri5
-            steps = f" ({report.agent_steps_per_s:.2g} agent-steps/s)" if wide else ""
-            speed = f"{report.rate:.3g} runs/s{steps}, "
-        # Refresh now: the next chunk may hold the GIL until it ends, starving rich's thread.
-        self._progress.update(
-            self._task,
-            completed=report.runs_done,
-            counts=f"{report.chunks_done}/{report.chunks_total} chunks, "
+            wide = self.wide and report.agent_steps_per_run  # none for dopri5
+            extra = f" ({report.agent_steps_per_s:.2g} agent-steps/s)" if wide else ""
+            speed = f"{report.rate:.3g} runs/s{extra},"
+        self.update(
+            report.runs_done,
+            report.runs_total,
+            f"{report.chunks_done}/{report.chunks_total} chunks, "
             f"{report.runs_done}/{report.runs_total} runs",
-            speed=f"{speed}{_duration(report.eta)} left",
-            refresh=True,
+            speed,
+            eta=report.eta if report.rate else None,
         )
-
-    def _start(self, report: SweepProgress) -> None:
-        from rich.console import Console
-
-        console = Console(stderr=True)
-        if not console.is_interactive:
-            self._progress = False
-            return
-        from rich.progress import BarColumn, Progress, TextColumn
-
-        # On a narrow terminal the agent-steps/s would crop the line; the summary has them.
-        self._wide = console.width >= 120
-        self._progress = Progress(
-            TextColumn("{task.description}"),
-            BarColumn(bar_width=16),
-            TextColumn("{task.fields[counts]}"),
-            TextColumn("{task.fields[speed]}"),
-            console=console,
-            transient=True,
-        )
-        self._progress.start()
-        self._task = self._progress.add_task(
-            self._description, total=report.runs_total, counts="", speed=""
-        )
-
-    def __enter__(self) -> _SweepBar:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self._progress:
-            self._progress.stop()
 
 
 def _interrupted(ctx: click.Context, bar: _SweepBar, store: str | None) -> None:
@@ -366,6 +322,7 @@ def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
     is_flag=True,
     help="Print the summary as JSON on stdout (and nothing else on stdout).",
 )
+@quiet_option
 @click.pass_context
 def sweep_command(
     ctx: click.Context,
@@ -375,6 +332,7 @@ def sweep_command(
     resume: bool,
     nc_file: str | None,
     as_json: bool,
+    quiet: bool,
 ) -> None:
     """Run the sweep SWEEP.toml (a grid of parameter points x random starts) into a store.
 
@@ -410,7 +368,7 @@ def sweep_command(
     except BeaconPursuitError as err:
         _fail(ctx, _message(err, _SWEEP_OPTIONS))
         return
-    bar = _SweepBar(f"sweep {spec.name}")
+    bar = _SweepBar(f"sweep {spec.name}", quiet=quiet)
     existed = os.path.exists(store)
     try:
         with bar:
@@ -540,6 +498,7 @@ def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
     is_flag=True,
     help="Print the basins (BasinResult.to_dict()) as JSON on stdout (and nothing else).",
 )
+@quiet_option
 @click.pass_context
 def basins_command(
     ctx: click.Context,
@@ -549,6 +508,7 @@ def basins_command(
     scheduler: str | None,
     out_dir: str | None,
     as_json: bool,
+    quiet: bool,
 ) -> None:
     """Basins of attraction of SCENARIO's parameter point, from random starts.
 
@@ -585,7 +545,7 @@ def basins_command(
     except OSError as err:
         _fail(ctx, f"cannot write the figure to {str(figure)!r}: {err.strerror or err}")
         return
-    bar = _SweepBar(f"basins {loaded.name}")
+    bar = _SweepBar(f"basins {loaded.name}", quiet=quiet)
     start = time.perf_counter()
     try:
         with bar:

@@ -28,6 +28,7 @@ from ._common import (
     _options_named,
     command,
 )
+from .progress import ProgressBar, quiet_option
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.trajectory import Trajectory
@@ -64,74 +65,8 @@ _FILE_KINDS = {
 }
 
 
-class _Bar:
-    """A rich progress bar on stderr, driven by a library's ``progress`` callback.
-
-    It starts at the first report, so bad input found before any work still gives its one
-    ``error:`` line alone, and it is transient: erased when done. Off a terminal it is never
-    drawn (rich would still end it with an empty line on stderr).
-    """
-
-    def __init__(self, description: str, total: int | None = None) -> None:
-        self._description = description
-        self._total = total
-        self._progress: Any = None  # None: not started yet; False: no terminal to draw on
-        self._task: Any = None
-        self._steps = 0
-
-    def _bar(self) -> Any:
-        """The started rich ``Progress``, or None off a terminal."""
-        if self._progress is None:
-            from rich.console import Console
-
-            console = Console(stderr=True)
-            if not console.is_interactive:
-                self._progress = False
-                return None
-            from rich.progress import (
-                BarColumn,
-                MofNCompleteColumn,
-                Progress,
-                TextColumn,
-                TimeElapsedColumn,
-            )
-
-            self._progress = Progress(
-                TextColumn("{task.description}"),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TimeElapsedColumn(),
-                console=console,
-                transient=True,
-            )
-            self._progress.start()
-            self._task = self._progress.add_task(self._description, total=self._total)
-        return self._progress or None
-
-    def step(self, message: str) -> None:
-        """``progress(message)`` of :mod:`~beaconpursuit.views.report`: the next step starts."""
-        bar = self._bar()
-        if bar is None:
-            return
-        done, self._steps = self._steps, self._steps + 1
-        # More steps than expected: keep the bar short of full until the work ends.
-        total = self._total if self._total is None or done < self._total else done + 1
-        bar.update(
-            self._task, completed=done, total=total, description=f"{self._description}: {message}"
-        )
-
-    def frames(self, done: int, total: int) -> None:
-        """``progress(done, total)`` of :func:`~beaconpursuit.views.animate.animate`."""
-        bar = self._bar()
-        if bar is not None:
-            bar.update(self._task, completed=done, total=total)
-
-    def __enter__(self) -> _Bar:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self._progress:
-            self._progress.stop()
+_Bar = ProgressBar
+"""The progress bar of the long paper commands (the one helper of :mod:`.progress`)."""
 
 
 def _print_files(paths: list[Path]) -> None:
@@ -280,8 +215,9 @@ def _print_claims(numbers_json: Path) -> None:
     required=True,
     help="Folder for the figures and the report (created if missing).",
 )
+@quiet_option
 @click.pass_context
-def reproduce_command(ctx: click.Context, out_dir: str) -> None:
+def reproduce_command(ctx: click.Context, out_dir: str, quiet: bool) -> None:
     """Rebuild every paper figure and write the theory-beside-simulation report.
 
     Writes DIR/figures/NAME.png for each figure of "beaconpursuit figure", DIR/report.md
@@ -298,7 +234,7 @@ def reproduce_command(ctx: click.Context, out_dir: str) -> None:
     start = time.perf_counter()
     # reproduce reports one step per shipped run (2), per figure, and one for the claims.
     try:
-        with _Bar("reproducing", total=2 + len(FIGURES) + 1) as bar:
+        with _Bar("reproducing", total=2 + len(FIGURES) + 1, quiet=quiet) as bar:
             written = reproduce(out_dir, progress=bar.step)
     except BeaconPursuitError as err:
         _fail(ctx, err)
@@ -403,14 +339,14 @@ def _write_movie(
     """
     from ..views.animate import animate
 
-    with _Bar(f"movie {out.name}") as bar:
+    with _Bar(f"movie {out.name}", unit="frames") as bar:
         return animate(
             traj,
             out,
             fps=fps,
             trail=None if math.isinf(trail) else trail,
             max_frames=max_frames,
-            progress=bar.frames,
+            progress=bar.count,
         )
 
 

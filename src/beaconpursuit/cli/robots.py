@@ -15,6 +15,7 @@ from ._common import (
     _options_named,
     command,
 )
+from .progress import ProgressBar, quiet_option
 
 # The sweepable disturbances (robots.DISTURBANCE_KINDS, in its order; spelled out here so that
 # --help imports nothing heavy, and held equal by a test): name -> what a level is.
@@ -312,6 +313,7 @@ def _print_robustness(name: str, result: Any, files: dict[str, str]) -> None:
     help="Folder for the figure [default: output.dir of the scenario, else ./out/NAME].",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the sweep as JSON on stdout.")
+@quiet_option
 @click.pass_context
 def robustness_command(
     ctx: click.Context,
@@ -322,6 +324,7 @@ def robustness_command(
     tolerance: float | None,
     out_dir: str | None,
     as_json: bool,
+    quiet: bool,
     **levels: str | None,
 ) -> None:
     """Sweep one disturbance over SCENARIO's robots and measure what it does to the orbit.
@@ -374,9 +377,11 @@ def robustness_command(
             return
         (kind, values), where = sweep, "robustness.sweep.levels"
     try:
-        result = robustness_sweep(
-            loaded, kind, values, seed=seed, duration=duration, window=window, tolerance=tolerance
-        )
+        with ProgressBar(f"robustness {kind}", quiet=quiet, unit="runs") as bar:
+            result = robustness_sweep(
+                loaded, kind, values, seed=seed, duration=duration, window=window,
+                tolerance=tolerance, progress=bar.count,
+            )  # fmt: skip
     except BeaconPursuitError as err:
         names = {k: f"--{k}" for k in ("seed", "duration", "window", "tolerance")}
         message = str(err).replace(f"`levels` of {kind!r}", "`levels`")

@@ -257,7 +257,9 @@ def run_command(
 
     interrupted = False
     try:
-        with ProgressBar(loaded.name, quiet=quiet, unit="time units") as bar:
+        with ProgressBar(
+            loaded.name, quiet=quiet, unit="time units", origin=loaded.t_span[0]
+        ) as bar:
             traj = simulate(**loaded.simulate_arguments(), progress=bar.time)
     except BeaconPursuitError as err:
         _fail(ctx, _run_error(err))

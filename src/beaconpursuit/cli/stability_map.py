@@ -19,6 +19,7 @@ from ._common import (
     _options_named,
     command,
 )
+from .progress import ProgressBar, quiet_option
 
 if TYPE_CHECKING:  # pragma: no cover
     from pathlib import Path
@@ -32,6 +33,11 @@ _INTEGER_AXES = ("m", "n")
 def _write_dataset(ds: Any, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     ds.to_netcdf(path, engine="h5netcdf")
+
+
+_BAND_POINTS = 500_000
+"""Grid points of one band of rows of a large map (about a quarter second): the bar moves
+once a band."""
 
 
 @command("stability-map")
@@ -97,6 +103,7 @@ def _write_dataset(ds: Any, path: Path) -> None:
 )
 @click.option("--nc", "nc_file", metavar="FILE", default=None, help="Also write the map (NetCDF).")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@quiet_option
 @click.pass_context
 def stability_map_command(
     ctx: click.Context,
@@ -114,6 +121,7 @@ def stability_map_command(
     out_file: str,
     nc_file: str | None,
     as_json: bool,
+    quiet: bool,
 ) -> None:
     """Map the stability of the leftmost equilibrium over two parameters (closed form).
 
@@ -125,6 +133,8 @@ def stability_map_command(
     \b
       beaconpursuit stability-map --x alpha=-pi:pi:400 --y alpha0=-pi:pi:400 \\
           --n 10 --m 1 --lam 0.5 --out map.png --nc map.nc
+
+    A large map shows a progress bar on stderr when it is a terminal (not with --quiet).
     """
     (xname, xv), (yname, yv) = x_axis, y_axis
     bad_out = _figure_suffix_error("--out", out_file)
@@ -160,12 +170,27 @@ def stability_map_command(
     # Load the compiled kernels first (from numba's cache, or compile them), so that the rate
     # printed is the map's own; 64 x 64 reaches the kernels' parallel threshold.
     warm = (np.resize(xv, 64), np.resize(yv, 64)) if points >= 64 * 64 else (xv, yv)
+    bands = max(1, min(int(yv.size), points // _BAND_POINTS))
+    targets = [("figure", out_file)] + ([("netcdf", nc_file)] if nc_file else [])
+    bar = ProgressBar("stability map", quiet=quiet, unit="steps")
     try:
         stability_map((xname, warm[0]), (yname, warm[1]), speed=speed, tol=tol, **kwargs)
         start = time.perf_counter()
-        ds = stability_map((xname, xv), (yname, yv), speed=speed, tol=tol, **kwargs)
+        parts = []
+        for k in range(bands):  # bands of rows, so that the bar moves; each point is its own
+            rows = yv[int(yv.size) * k // bands : int(yv.size) * (k + 1) // bands]
+            parts.append(stability_map((xname, xv), (yname, rows), speed=speed, tol=tol, **kwargs))
+            if bands > 1:
+                bar.count(k + 1, bands + len(targets))
+        if bands > 1:
+            import xarray as xr
+
+            ds = xr.concat(parts, dim=yname, combine_attrs="override")
+        else:
+            ds = parts[0]
         seconds = time.perf_counter() - start
     except BeaconPursuitError as err:
+        bar.close()
         names = {k: f"--{k}" for k in fixed}
         names.update({xname: f"--x {xname}", yname: f"--y {yname}"})
         _fail(ctx, _options_named(str(err), names))
@@ -177,17 +202,20 @@ def stability_map_command(
 
     ds.attrs.update(beaconpursuit_version=__version__, command=ctx.command_path)
     files: dict[str, str] = {}
-    targets = [("figure", out_file)] + ([("netcdf", nc_file)] if nc_file else [])
-    for kind, file in targets:
+    for done, (kind, file) in enumerate(targets, start=bands + 1):
         try:
             if kind == "figure":
                 save_figure(plot_stability_map(ds, variable=variable).figure, Path(file))
             else:
                 _write_dataset(ds, Path(file))
         except (OSError, BeaconPursuitError) as err:
+            bar.close()
             _fail(ctx, f"cannot write {file!r}: {getattr(err, 'strerror', None) or err}")
             return
         files[kind] = file
+        if bands > 1:
+            bar.count(done, bands + len(targets))
+    bar.close()
     verdict = np.asarray(ds["verdict"].values)
     fractions = {name: float(np.mean(verdict == code)) for code, name in VERDICTS.items()}
     summary = {

@@ -322,6 +322,7 @@ def robustness_sweep(
     tolerance: float | None = None,
     record_every: int = 1,
     keep_runs: bool = False,
+    progress: Callable[[int, int], None] | None = None,
 ) -> RobustnessResult:
     """Run a scenario at each level of one disturbance and measure it against the ideal run.
 
@@ -345,6 +346,9 @@ def robustness_sweep(
         Keep every k-th sample of each run (the metrics use the kept samples).
     keep_runs : bool
         Keep every :class:`RobotRun` in the result (for plots of the paths).
+    progress : callable or None
+        ``progress(done, total)`` after each run: the undisturbed one, then one per level
+        (``total`` = levels + 1).
 
     Returns
     -------
@@ -360,6 +364,8 @@ def robustness_sweep(
             f"`disturbance` must be one of {', '.join(map(repr, DISTURBANCE_KINDS))}, "
             f"got {disturbance!r}"
         )
+    if progress is not None and not callable(progress):
+        raise InvalidParameterError(f"`progress` must be callable or None, got {progress!r}")
     kind = DISTURBANCE_KINDS[disturbance]
     lv = parse_levels(levels) if isinstance(levels, str) else np.array(levels, dtype=float)
     if lv.ndim != 1 or lv.size == 0 or not np.isfinite(lv).all():
@@ -394,6 +400,9 @@ def robustness_sweep(
     reference = simulate_robots(
         p, s0, dur, period=ref_T, disturbances=Disturbances(limits=base.limits), **run_kw
     )
+    total = lv.size + 1
+    if progress is not None:
+        progress(1, total)
     if not reference.success:
         raise InvalidParameterError(
             f"the undisturbed run of `scenario` {parts['name']!r} does not complete "
@@ -406,9 +415,11 @@ def robustness_sweep(
     spacing = reference.spacings()[-1]
     out: dict[str, list[Any]] = {k: [] for k in ("re", "mre", "se", "st", "sat", "status", "msg")}
     runs = []
-    for level in lv:
+    for done, level in enumerate(lv, start=2):  # the undisturbed run was the first
         dist = kind.apply(base, float(level), dur)
         run = simulate_robots(p, s0, dur, period=dist.period or T, disturbances=dist, **run_kw)
+        if progress is not None:
+            progress(done, total)
         if keep_runs:
             runs.append(run)
         if run.success:
