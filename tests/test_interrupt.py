@@ -32,6 +32,7 @@ def one_call_and_sliced(monkeypatch, params, y0, t_span, steps_per_slice, **opti
     monkeypatch.setattr(simulate_module, "SLICE_WORK", 10**15)
     whole = simulate(params, y0, t_span, **options)
     monkeypatch.setattr(simulate_module, "SLICE_WORK", steps_per_slice * (params.n + 16))
+    monkeypatch.setattr(simulate_module, "_SLICE_MIN_STEPS", 1)
     reports = []
     sliced = simulate(params, y0, t_span, progress=lambda t, t1: reports.append((t, t1)), **options)
     return whole, sliced, reports
@@ -86,16 +87,27 @@ def test_a_collision_at_the_start_of_a_sliced_run(monkeypatch):
 
 
 def test_a_short_run_is_one_call_without_reports(monkeypatch):
+    from beaconpursuit.simulation import integrate
+
     calls = []
-    real = simulate_module.METHODS["rk4"]
-    monkeypatch.setitem(simulate_module.METHODS, "rk4", lambda *a: calls.append(1) or real(*a))
-    monkeypatch.setitem(simulate_module._BUILTIN_METHODS, "rk4", simulate_module.METHODS["rk4"])
+    real = integrate.rk4_batch
+
+    def counted(*args, **kwargs):
+        calls.append(kwargs["n_steps"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(integrate, "rk4_batch", counted)
+    monkeypatch.setattr(simulate_module, "rk4_batch", counted)
     reports = []
     simulate(P5, Y5, 10.0, progress=lambda t, t1: reports.append(t))
-    assert calls == [1] and reports == []
+    assert calls == [1000] and reports == []
     monkeypatch.setattr(simulate_module, "SLICE_WORK", 100 * (5 + 16))
+    monkeypatch.setattr(simulate_module, "_SLICE_MIN_STEPS", 1)
     simulate(P5, Y5, 10.0, progress=lambda t, t1: reports.append(t))
-    assert len(calls) == 11 and len(reports) == 10
+    assert calls[1:] == [100] * 10 and len(reports) == 10
+    monkeypatch.setattr(simulate_module, "_SLICE_MIN_STEPS", 120)  # large rings: long slices
+    simulate(P5, Y5, 10.0)
+    assert calls[11:] == [120] * 8 + [40]
 
 
 def test_a_sliced_dopri5_run_agrees_within_its_tolerance_and_repeats(monkeypatch):

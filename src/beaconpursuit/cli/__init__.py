@@ -6,6 +6,7 @@ registering it with :func:`command`, and importing that module below. This packa
 place that parses arguments, prints for the user or exits.
 
 * :mod:`._common` - exit codes, the registry, one-line errors, option types, output helpers;
+* :mod:`.progress` - the progress bar of the long commands and their ``--quiet``;
 * :mod:`.run` - ``run``;
 * :mod:`.equilibria` - ``equilibria``;
 * :mod:`.pure_shape` - ``portrait``, ``manifold``;
@@ -61,7 +62,8 @@ def cli() -> None:
       beaconpursuit run examples/circling.toml
 
     Bad input gives one line "error: ..." on stderr and exit status 2; a run that stops early
-    (collision) exits with 1. Run "beaconpursuit COMMAND --help" for a command's options.
+    (collision) exits with 1; Ctrl-C exits with 130. Run "beaconpursuit COMMAND --help" for a
+    command's options.
     """
 
 

@@ -65,6 +65,7 @@ __all__ = [
     "check_kernel",
     "choose_kernel",
     "dopri5_batch",
+    "member_output",
     "rk4_batch",
     "saved_count",
     "saved_steps",
@@ -554,6 +555,12 @@ def _one_member(raw: RawBatch, t0: float, dt: float) -> MethodOutput:
     code = int(raw.failure[0])
     message = FAILURES[code] if code != _STATE_NOT_FINITE else ""
     return MethodOutput(t, s, status, stop_time, agents, float(raw.distance[0]), message, stats)
+
+
+def member_output(raw: RawBatch, t0: float, dt: float) -> MethodOutput:
+    """Member 0 of ``raw`` (from :func:`rk4_batch` or :func:`dopri5_batch`, started at t0)
+    as the output of a method of :data:`METHODS`, truncated at its stop."""
+    return _one_member(raw, t0, dt)
 
 
 def _run_rk4(

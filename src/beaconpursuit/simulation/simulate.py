@@ -42,6 +42,7 @@ from .integrate import (
     check_frames_memory,
     check_kernel,
     dopri5_batch,
+    member_output,
     rk4_batch,
     saved_steps,
 )
@@ -58,6 +59,10 @@ SLICE_WORK = 20_000_000
 n + 16 agents (a fixed part per step), so a slice takes 0.1-0.4 s on one core of the
 development machine, and Ctrl-C stops a run that soon. A run of at most this much work is
 one compiled call."""
+_SLICE_MIN_STEPS = 120
+"""Fewest steps of a slice: each call costs about 6 steps' worth of set-up for large rings
+(reading the state into the kernel's rows, guarding it, checking the coefficients), so a
+slice of 120 steps or more keeps that under 5 % (at 10^6 agents a slice then takes 1-2 s)."""
 _SLICED_METHODS = frozenset({"rk4", "dopri5"})
 """Methods whose compiled calls :func:`simulate` cuts into slices (the scipy methods run
 Python code at every step, where Ctrl-C arrives at once)."""
@@ -198,9 +203,9 @@ class _CtrlC:
 
 
 def _slice_steps(n: int, save_every: int) -> int:
-    """Steps of one slice: :data:`SLICE_WORK` / (n + 16), a whole number of ``save_every``
-    when it is longer than that."""
-    length = max(1, SLICE_WORK // (n + 16))
+    """Steps of one slice: :data:`SLICE_WORK` / (n + 16), at least ``_SLICE_MIN_STEPS``, a
+    whole number of ``save_every`` when it is longer than that."""
+    length = max(_SLICE_MIN_STEPS, SLICE_WORK // (n + 16))
     return length - length % save_every if length >= save_every else length
 
 
@@ -211,6 +216,26 @@ def _grid_time(t0: float, dt: float, base: int, tau: float) -> tuple[float, int 
     if k * dt == tau:
         return t0 + (base + k) * dt, base + k
     return t0 + (base * dt + tau), None
+
+
+def _slice_runner(
+    method: str, params: PursuitParams
+) -> Callable[[PursuitParams, Any, float, RunOptions], MethodOutput]:
+    """The runner of ``method`` ("rk4" or "dopri5") with the coefficient table computed once
+    for all the slices (at n = 2 x 10^5 it takes as long as 10 steps)."""
+    coef, beacon = kernel_coefficients(params)[None], params.beacon[None]
+
+    def run(params: PursuitParams, y: Any, t0: float, opt: RunOptions) -> MethodOutput:
+        grid = {"dt": opt.dt, "n_steps": opt.n_steps, "save_every": opt.save_every}
+        guard = {"collision_distance": opt.collision_distance, "kernel": opt.kernel}
+        guard["collision_pairs"] = opt.collision_pairs
+        if method == "rk4":
+            raw = rk4_batch(y[None], coef, beacon, **grid, **guard)
+        else:
+            raw = dopri5_batch(y[None], coef, beacon, **grid, **guard, rtol=opt.rtol, atol=opt.atol)
+        return member_output(raw, t0, opt.dt)
+
+    return run
 
 
 def _run_sliced(
@@ -364,8 +389,9 @@ def simulate(
     Notes
     -----
     Long runs of the compiled methods go in slices of about :data:`SLICE_WORK` steps x (n +
-    16) (0.1-0.4 s each), so that Ctrl-C stops them within a slice: between slices the
-    run stops and raises :class:`~beaconpursuit.errors.RunInterrupted`. A slice starts from
+    16) (0.1-0.4 s each; at least 120 steps), so that Ctrl-C stops them within a slice: on
+    Ctrl-C the run stops after the running slice and raises
+    :class:`~beaconpursuit.errors.RunInterrupted`. A slice starts from
     the last state of the one before; its boundaries fall on saved steps (or between two of
     them), so the frames and times are those of one call. For "rk4" (fixed step, an
     autonomous field) the states are the same bits as one call. "dopri5" starts its step
@@ -408,7 +434,7 @@ def simulate(
     sliced = method in _SLICED_METHODS and run is _BUILTIN_METHODS.get(method)
     ctrl_c = False
     if sliced and n_steps > _slice_steps(params.n, save_every):
-        out, ctrl_c = _run_sliced(run, params, y0, t0, options, progress)
+        out, ctrl_c = _run_sliced(_slice_runner(method, params), params, y0, t0, options, progress)
     else:
         try:
             out = run(params, y0, t0, options)
