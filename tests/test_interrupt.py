@@ -150,6 +150,17 @@ def test_ctrl_c_stops_a_long_run_between_slices_and_keeps_what_it_reached(method
         np.testing.assert_array_equal(traj.times, head.times)
 
 
+def test_ctrl_c_during_a_run_of_one_call_keeps_the_finished_run(monkeypatch):
+    monkeypatch.setattr(simulate_module, "SLICE_WORK", 10**15)
+    simulate(P5, Y5, 1.0)
+    timer = _interrupt_after(0.3)
+    with pytest.raises(RunInterrupted) as info:
+        simulate(P5, Y5, 3e4, save_every=100)  # 3 x 10^6 steps: one call of a second or more
+    timer.join()
+    traj = info.value.trajectory
+    assert traj.status == "success" and traj.t_final == 3e4
+
+
 def test_ctrl_c_in_a_scipy_method_keeps_the_initial_state():
     timer = _interrupt_after(0.5)
     with pytest.raises(RunInterrupted) as info:

@@ -384,7 +384,8 @@ def simulate(
         size; raise ``save_every``, shorten ``t_span`` or take a larger ``dt``).
     RunInterrupted
         On Ctrl-C (SIGINT); a :class:`KeyboardInterrupt` whose ``trajectory`` holds what was
-        integrated, with status "interrupted" and ``t_final`` the time reached.
+        integrated, with status "interrupted" and ``t_final`` the time reached (the finished
+        run, with its own status, when the signal came during the last slice).
 
     Notes
     -----
@@ -435,6 +436,10 @@ def simulate(
     ctrl_c = False
     if sliced and n_steps > _slice_steps(params.n, save_every):
         out, ctrl_c = _run_sliced(_slice_runner(method, params), params, y0, t0, options, progress)
+    elif sliced:  # one compiled call: a Ctrl-C during it keeps the finished run
+        with _CtrlC() as noted:
+            out = run(params, y0, t0, options)
+        ctrl_c = noted.hit
     else:
         try:
             out = run(params, y0, t0, options)
