@@ -205,16 +205,17 @@ def _env():
 def test_sigint_to_run_writes_the_partial_run_and_exits_130(tmp_path):
     warm = tmp_path / "warm.toml"
     warm.write_text(LONG.format(t_end=1.0))  # loads (or compiles) the kernel first
-    assert (
-        subprocess.run(_beaconpursuit("run", str(warm)), cwd=tmp_path, env=_env()).returncode == 0
-    )
+    start = time.perf_counter()
+    warm_up = subprocess.run(_beaconpursuit("run", str(warm)), cwd=tmp_path, env=_env())
+    assert warm_up.returncode == 0
+    startup = time.perf_counter() - start  # the signal must come once the run integrates
     path = tmp_path / "long.toml"
     path.write_text(LONG.format(t_end=1e7))  # 10^9 steps: minutes of work
     child = subprocess.Popen(
         _beaconpursuit("run", str(path), "--json"), cwd=tmp_path, env=_env(),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
-    time.sleep(4.0)
+    time.sleep(max(4.0, 2 * startup))
     os.kill(child.pid, signal.SIGINT)
     start = time.perf_counter()
     out, err = child.communicate(timeout=60)

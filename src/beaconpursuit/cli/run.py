@@ -272,7 +272,7 @@ def run_command(
     except BeaconPursuitError as err:
         _fail(ctx, err)
         return
-    files: dict[str, str] = summary["files"]
+    files: dict[str, str] = summary["files"]  # filled in as the files are written
     try:
         for switch, (suffix, write) in _WRITERS.items():
             if loaded.output[switch]:
