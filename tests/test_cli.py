@@ -373,3 +373,24 @@ def test_bench_refuses_a_folder_without_the_suite(monkeypatch, tmp_path):
     assert result.output.strip() == (
         "error: no benchmarks/suite.py here: run from a source checkout or pass --repo DIR"
     )
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["design", "--n", "3", "--radius", "1", "--alpha", "1e308", "--out", "d.toml"],
+        ["design", "--n", "3", "--radius", "1", "--alpha0", "-1e7", "--out", "d.toml"],
+        ["stability-map", "--x", "lam=0.1:0.9:5", "--y", "mu=1:2:4", "--n", "3", "--m", "1",
+         "--alpha", "1e308", "--alpha0", "1"],
+        ["stability-map", "--x", "alpha=0:1e308:5", "--y", "alpha0=-pi:pi:4", "--n", "3",
+         "--m", "1", "--lam", "0.5"],
+    ],
+    ids=["design-alpha", "design-alpha0", "map-alpha", "map-axis"],
+)  # fmt: skip
+def test_angle_options_beyond_the_bound_are_one_line(runner, tmp_path, monkeypatch, args):
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(cli, args)
+    assert result.exit_code == EXIT_BAD_INPUT
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and "must be an angle within +-1e+06 rad" in lines[0]
+    assert list(tmp_path.iterdir()) == []
