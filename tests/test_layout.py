@@ -11,13 +11,14 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "beaconpursuit"
 
-BASE = {"", "_types", "errors", "_numba_cache"}
+BASE = {"", "_types", "errors", "_numba_cache", "_atomic"}
 # Which wings a wing may import (DESIGN.md, "Which wing may import which"); prefixes of
 # dotted module paths inside the package; "" is the package root (the lazy API table).
 ALLOWED: dict[str, set[str]] = {
     "_types": {""},
     "errors": {""},
     "_numba_cache": set(),
+    "_atomic": set(),
     "params": BASE,
     "system": BASE | {"params", "system"},
     "theory": BASE | {"params", "system", "theory"},
@@ -32,7 +33,16 @@ ALLOWED: dict[str, set[str]] = {
 }
 EXTRA = {"simulation.ensemble": {"files.store"}}
 # Rule 3: these wings import only numpy, scipy, numba and the standard library at module level.
-LEAN_WINGS = {"system", "theory", "simulation", "params", "errors", "_types", "_numba_cache"}
+LEAN_WINGS = {
+    "system",
+    "theory",
+    "simulation",
+    "params",
+    "errors",
+    "_types",
+    "_numba_cache",
+    "_atomic",
+}
 LEAN_THIRD_PARTY = {"numpy", "scipy", "numba"}
 
 

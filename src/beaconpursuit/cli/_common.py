@@ -203,6 +203,37 @@ def _figure_suffix_error(option: str, file: str | None) -> str | None:
     return f"{option} must end in {', '.join(_FIGURE_SUFFIXES)}, got {file!r}"
 
 
+def _force_option(func: Callable[..., Any]) -> Callable[..., Any]:
+    """The ``--force`` flag of every command that writes files (parameter ``force``)."""
+    return click.option(
+        "--force",
+        is_flag=True,
+        help="Replace output files that exist already (without it, they are refused).",
+    )(func)
+
+
+def _refuse_existing(ctx: click.Context, paths: Any, force: bool, option: str = "--out") -> bool:
+    """Fail with one line (exit 2) if an output file exists and ``--force`` is not given.
+
+    Called before the work, so that a rerun is refused at once, not after it has computed.
+    ``paths`` are the files the command will write; ``option`` the option that moves them.
+    Returns True when the command was refused (the caller then returns).
+    """
+    if force:
+        return False
+    import os
+
+    for path in paths:
+        if path is not None and os.path.lexists(path):
+            _fail(
+                ctx,
+                f"output file {str(path)!r} exists already: pass --force to replace it, or "
+                f"choose another {option}",
+            )
+            return True
+    return False
+
+
 _FLOAT_OPEN_UNIT = click.FloatRange(0.0, 1.0, min_open=True, max_open=True)
 _FLOAT_POSITIVE = click.FloatRange(min=0.0, min_open=True)
 

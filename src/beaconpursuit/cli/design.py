@@ -11,7 +11,9 @@ from ._common import (
     _Angle,
     _echo_json,
     _fail,
+    _force_option,
     _options_named,
+    _refuse_existing,
     command,
 )
 
@@ -48,6 +50,7 @@ _DESIGN_NAME = "designed-orbit"
     help=f"Scenario name [default: FILE's stem, else {_DESIGN_NAME!r}].",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the design as JSON.")
+@_force_option
 @click.pass_context
 def design_command(
     ctx: click.Context,
@@ -64,6 +67,7 @@ def design_command(
     out_file: str,
     name: str | None,
     as_json: bool,
+    force: bool,
 ) -> None:
     """Design stable parameters for a circling orbit of radius R, and write its scenario.
 
@@ -80,6 +84,7 @@ def design_command(
     import re
     from pathlib import Path
 
+    from .._atomic import write_text
     from ..errors import BeaconPursuitError
     from ..files.scenario import parse_scenario
     from ..theory.design import design_orbit
@@ -94,6 +99,8 @@ def design_command(
             f"--name must start with a letter or digit and hold only letters, digits "
             f"and _ . + - (it names files), got {name!r}",
         )
+        return
+    if _refuse_existing(ctx, [out], force):
         return
     sense = None if direction is None else (1 if direction == "ccw" else -1)
     try:
@@ -133,8 +140,7 @@ def design_command(
         _fail(ctx, message)
         return
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(text, encoding="utf-8")
+        write_text(out, text)
     except OSError as err:
         _fail(ctx, f"cannot write {out_file!r}: {err.strerror or err}")
         return

@@ -16,7 +16,9 @@ from ._common import (
     _echo_json,
     _fail,
     _figure_suffix_error,
+    _force_option,
     _options_named,
+    _refuse_existing,
     command,
 )
 
@@ -30,8 +32,9 @@ _INTEGER_AXES = ("m", "n")
 
 
 def _write_dataset(ds: Any, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    ds.to_netcdf(path, engine="h5netcdf")
+    from ..files.store import write_dataset
+
+    write_dataset(ds, path)
 
 
 @command("stability-map")
@@ -97,6 +100,7 @@ def _write_dataset(ds: Any, path: Path) -> None:
 )
 @click.option("--nc", "nc_file", metavar="FILE", default=None, help="Also write the map (NetCDF).")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@_force_option
 @click.pass_context
 def stability_map_command(
     ctx: click.Context,
@@ -114,6 +118,7 @@ def stability_map_command(
     out_file: str,
     nc_file: str | None,
     as_json: bool,
+    force: bool,
 ) -> None:
     """Map the stability of the leftmost equilibrium over two parameters (closed form).
 
@@ -130,6 +135,10 @@ def stability_map_command(
     bad_out = _figure_suffix_error("--out", out_file)
     if bad_out:
         _fail(ctx, bad_out)
+        return
+    if _refuse_existing(ctx, [out_file], force):
+        return
+    if _refuse_existing(ctx, [nc_file], force, "--nc"):
         return
     if xname == yname:
         _fail(ctx, f"--x and --y must name different parameters, both are {xname!r}")

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from .._atomic import atomic_path, write_bytes
 from .._types import SHAPE_NAMES, STATE_NAMES
 from ..errors import BeaconPursuitError, MissingDependencyError, ShapeError, SweepStoreError
 from ..params import PursuitParams
@@ -72,10 +73,11 @@ _RUN_ATTRS = frozenset(
 )
 
 
-def _prepare(path: str | PathLike[str]) -> Path:
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    return out
+def _write_netcdf_bytes(dataset: Any, path: str | PathLike[str]) -> Path:
+    # The file is built in memory and then written atomically (beaconpursuit._atomic): HDF5
+    # never meets a full disk itself, because a failed close of an HDF5 file leaves an object
+    # whose later clean-up crashes the interpreter (h5py 3.16, HDF5 2.0).
+    return write_bytes(path, dataset.to_netcdf(engine=ENGINE))
 
 
 def write_netcdf(trajectory: Trajectory, path: str | PathLike[str]) -> Path:
@@ -88,7 +90,7 @@ def write_netcdf(trajectory: Trajectory, path: str | PathLike[str]) -> Path:
         and the shape variables (T, n, 5) are stored beside them.
     path : path-like
         The file (conventionally ``.nc``); missing folders are created, an existing file is
-        replaced.
+        replaced atomically: a failed or interrupted write leaves it as it was.
 
     Returns
     -------
@@ -105,10 +107,7 @@ def write_netcdf(trajectory: Trajectory, path: str | PathLike[str]) -> Path:
     >>> ds.sizes["time"], ds.sizes["agent"], int(ds.attrs["seed"])
     (2, 2, 7)
     """
-    out = _prepare(path)
-    dataset = trajectory.to_xarray()
-    dataset.to_netcdf(out, mode="w", engine=ENGINE)
-    return out
+    return _write_netcdf_bytes(trajectory.to_xarray(), path)
 
 
 def read_netcdf(path: str | PathLike[str]) -> Any:
@@ -210,9 +209,9 @@ def write_csv(trajectory: Trajectory, path: str | PathLike[str]) -> Path:
     ----------
     trajectory : Trajectory
     path : path-like
-        Missing folders are created; an existing file is replaced.
+        Missing folders are created; an existing file is replaced atomically: a failed or
+        interrupted write leaves it as it was.
     """
-    out = _prepare(path)
     T, n = trajectory.times.size, trajectory.n
     table = np.empty((T, n, len(CSV_COLUMNS)))
     table[..., 0] = trajectory.times[:, None]
@@ -220,11 +219,12 @@ def write_csv(trajectory: Trajectory, path: str | PathLike[str]) -> Path:
     table[..., 2:5] = trajectory.states
     table[..., 5:] = trajectory.shape_variables()
     fmt = ["%.17g", "%d"] + ["%.17g"] * (len(CSV_COLUMNS) - 2)
-    np.savetxt(
-        out, table.reshape(T * n, -1), fmt=fmt, delimiter=",", header=",".join(CSV_COLUMNS),
-        comments="",
-    )  # fmt: skip
-    return out
+    with atomic_path(path) as part:
+        np.savetxt(
+            part, table.reshape(T * n, -1), fmt=fmt, delimiter=",",
+            header=",".join(CSV_COLUMNS), comments="",
+        )  # fmt: skip
+    return Path(path)
 
 
 # -- ensembles: NetCDF export and the resumable Zarr sweep store ------------------------------
@@ -257,11 +257,10 @@ def write_dataset(dataset: Any, path: str | PathLike[str]) -> Path:
         Attributes must be strings or numbers (JSON strings for structures), as the datasets
         of beaconpursuit are.
     path : path-like
-        Missing folders are created; an existing file is replaced.
+        Missing folders are created; an existing file is replaced atomically: a failed or
+        interrupted write leaves it as it was.
     """
-    out = _prepare(path)
-    dataset.to_netcdf(out, mode="w", engine=ENGINE)
-    return out
+    return _write_netcdf_bytes(dataset, path)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from .._atomic import write_text
 from ..errors import InfeasibleDesignError, InvalidParameterError
 from ..params import PursuitParams
 from ..theory.design import Design
@@ -167,7 +168,9 @@ def export_robotarium(
         A scenario or parameters: their (lambda, alpha, alpha0) are kept and put on the arena
         (A1-A4 needed); a design: likewise, with its m; an int: n robots, designed afresh.
     out_dir : path
-        Created if missing.
+        Created if missing. Each file is replaced atomically: a failed or interrupted write
+        leaves the file it would replace as it was (the three files together are not one
+        transaction: an interrupted export may leave some new files beside some old ones).
     radius, speed : float, optional
         Orbit radius (m) and cruise speed (m/s); defaults of
         :func:`~beaconpursuit.robots.robotarium.design_for_robotarium` (0.5 m, 0.09 m/s).
@@ -274,8 +277,8 @@ def export_robotarium(
             "arena": list(spec.arena),
         },
     }
-    out.mkdir(parents=True, exist_ok=True)
-    paths[0].write_text(script, encoding="utf-8")
-    paths[1].write_text(controller, encoding="utf-8")
-    paths[2].write_text(json.dumps(provenance, indent=2) + "\n", encoding="utf-8")
+    # Each file is replaced atomically; design.json, which names the others, goes last.
+    write_text(paths[0], script)
+    write_text(paths[1], controller)
+    write_text(paths[2], json.dumps(provenance, indent=2) + "\n")
     return paths

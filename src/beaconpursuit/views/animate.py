@@ -26,6 +26,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from .._atomic import atomic_path
 from .._types import FloatArray
 from ..errors import BeaconPursuitError, InvalidParameterError
 
@@ -271,8 +272,12 @@ def _ffmpeg_exe() -> str:
         raise VideoUnavailableError(f"{_NO_VIDEO} ({err})") from None
 
 
-def _write_mp4(path: Path, frames: Iterator[np.ndarray], size: tuple[int, int], fps: float) -> int:
+def _write_mp4(
+    path: Path, frames: Iterator[np.ndarray], size: tuple[int, int], fps: float, target: Path
+) -> int:
     """Pipe raw RGB frames into the ffmpeg binary of imageio-ffmpeg (H.264, yuv420p).
+
+    ``path`` is the file ffmpeg writes; ``target`` the name errors give (the file it becomes).
 
     ffmpeg is driven directly rather than through ``imageio_ffmpeg.write_frames``, whose
     clean-up can leave the pipes to the garbage collector when ffmpeg has already exited.
@@ -303,7 +308,7 @@ def _write_mp4(path: Path, frames: Iterator[np.ndarray], size: tuple[int, int], 
         message = proc.stderr.read().decode(errors="replace").strip()
         code = proc.wait()
     if code != 0:
-        raise MovieError(f"ffmpeg could not write {str(path)!r} (exit status {code}): {message}")
+        raise MovieError(f"ffmpeg could not write {str(target)!r} (exit status {code}): {message}")
     return count
 
 
@@ -342,7 +347,8 @@ def animate(
         :func:`~beaconpursuit.files.store.read_trajectory`).
     out : path-like
         The movie file; its suffix (``.mp4`` or ``.gif``) picks the format unless ``format``
-        is given. Missing folders are created; an existing file is replaced.
+        is given. Missing folders are created; an existing file is replaced atomically: a
+        failed or interrupted write leaves it as it was.
     fps : float
         Frames per second of the movie.
     trail : float or None
@@ -393,14 +399,14 @@ def animate(
     reached = _reached_orbit(traj) if orbit else None
     indices = _frame_indices(traj.times.size, max_frames)
     scene = _Scene(traj, dims, reached)
-    path.parent.mkdir(parents=True, exist_ok=True)
     frames = _frames(scene, indices, trail, progress)
-    if fmt == "mp4":
-        count = _write_mp4(path, frames, dims, fps)
-        writer = "ffmpeg (imageio-ffmpeg binary)"
-    else:
-        count = _write_gif(path, frames, fps)
-        writer = "Pillow"
+    with atomic_path(path) as part:
+        if fmt == "mp4":
+            count = _write_mp4(part, frames, dims, fps, path)
+            writer = "ffmpeg (imageio-ffmpeg binary)"
+        else:
+            count = _write_gif(part, frames, fps)
+            writer = "Pillow"
     times = np.array(traj.times[indices], dtype=float)
     times.setflags(write=False)
     return Animation(path, fmt, count, dims, fps, times, reached, writer)

@@ -20,6 +20,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from .._atomic import atomic_path
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray
 from ..errors import InvalidParameterError
 
@@ -215,7 +216,8 @@ def save_figure(fig: Figure, path: str | PathLike[str], *, dpi: int = 120, **kwa
         The figure.
     path : path-like
         Where to write; the suffix (``.png``, ``.svg``, ``.pdf``) picks the format. Missing
-        parent folders are created.
+        parent folders are created; an existing file is replaced atomically: a failed or
+        interrupted write leaves it as it was.
     dpi : int
         Resolution of raster output.
     **kwargs
@@ -233,8 +235,11 @@ def save_figure(fig: Figure, path: str | PathLike[str], *, dpi: int = 120, **kwa
             f"`path` must end in one of {', '.join('.' + f for f in sorted(_SAVE_FORMATS))}, "
             f"got {str(out)!r}"
         )
-    out.parent.mkdir(parents=True, exist_ok=True)
-    # Fixed metadata keeps the files reproducible (no creation date in PNG/SVG/PDF).
+    import matplotlib
+
+    # Fixed metadata and SVG ids keep the files reproducible (no creation date in PNG/SVG/PDF,
+    # no random salt in the SVG element ids).
     metadata = {"png": {"Software": None}, "svg": {"Date": None}, "pdf": {"CreationDate": None}}
-    fig.savefig(out, format=fmt, dpi=dpi, metadata=metadata[fmt], **kwargs)
+    with atomic_path(out) as part, matplotlib.rc_context({"svg.hashsalt": "beaconpursuit"}):
+        fig.savefig(part, format=fmt, dpi=dpi, metadata=metadata[fmt], **kwargs)
     return out

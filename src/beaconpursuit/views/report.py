@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._atomic import write_text
 from ..errors import InvalidParameterError
 from ._figure_claims import (
     Claim,
@@ -257,14 +258,14 @@ def reproduce(
     _errata_block(doc, errata)
 
     paths = {name: out / name for name in REPORT_FILES}
-    paths["report.md"].write_text(render_markdown(doc), encoding="utf-8")
-    paths["report.html"].write_text(render_html(doc), encoding="utf-8")
+    write_text(paths["report.md"], render_markdown(doc))
+    write_text(paths["report.html"], render_html(doc))
     numbers = {
         "version": __version__,
         "figures": {name: r.to_dict() for name, r in figures.items()},
         "claims": [c.to_dict() for c in claims],
     }
-    paths["numbers.json"].write_text(json.dumps(numbers, indent=1) + "\n", encoding="utf-8")
+    write_text(paths["numbers.json"], json.dumps(numbers, indent=1) + "\n")
     return [*written, *paths.values()]
 
 
@@ -408,6 +409,6 @@ def scenario_report(
     _manifold_block(doc, traj)
     md = out / f"{scen.name}-report.md"
     page = out / f"{scen.name}-report.html"
-    md.write_text(render_markdown(doc), encoding="utf-8")
-    page.write_text(render_html(doc), encoding="utf-8")
+    write_text(md, render_markdown(doc))
+    write_text(page, render_html(doc))
     return [png, md, page]
