@@ -160,7 +160,7 @@ def test_collision_is_reported_with_exit_code_1(runner, scenario_file, tmp_path)
     assert summary["status"] == "collision"
     assert summary["collision"]["agents"] == [0, 1]
     assert (tmp_path / "crash.nc").is_file()  # the partial run is still written
-    table = runner.invoke(cli, ["run", str(path), "--out", str(tmp_path)])
+    table = runner.invoke(cli, ["run", str(path), "--out", str(tmp_path), "--force"])
     assert table.exit_code == EXIT_STOPPED and "status: collision" in table.stdout
 
 
@@ -310,7 +310,7 @@ def test_run_names_the_equilibrium_reached(runner, tmp_path):
     assert eq["reached"] is True
     assert eq["predicted"]["m"] == 2 and eq["predicted"]["direction"] == 1
     assert abs(eq["predicted"]["rho_b"] - eq["simulated_rho_b"]) < 1e-6
-    text = runner.invoke(cli, ["run", str(CIRCLING), "--out", str(tmp_path)]).output
+    text = runner.invoke(cli, ["run", str(CIRCLING), "--out", str(tmp_path), "--force"]).output
     assert "Theorem 1: reached the circling equilibrium ccw" in text
 
 

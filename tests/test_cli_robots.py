@@ -159,7 +159,7 @@ def test_export_options_reach_the_design(runner, tmp_path):
     assert meta["controller"]["speed"] == 0.08 and meta["controller"]["n"] == 4
     assert meta["perturbation"] == 0.05 and meta["seed"] == 3 and meta["iterations"] == 304
     again = runner.invoke(cli, args)
-    one_error_line(again, "--out already holds", "pass --force to replace it")
+    one_error_line(again, "main.py' exists already", "pass --force to replace it")
     assert runner.invoke(cli, [*args, "--force"]).exit_code == EXIT_OK
 
 
@@ -230,7 +230,7 @@ def test_robustness_exits_0_when_a_level_collides(runner, tmp_path):
     rows = json.loads(result.stdout)["rows"]
     assert [r["status"] for r in rows] == ["ok", "collision"]
     assert rows[1]["radius_error"] is None and "robot-beacon" in rows[1]["message"]
-    table = runner.invoke(cli, args)
+    table = runner.invoke(cli, [*args, "--force"])
     assert table.exit_code == EXIT_OK
     assert "collision" in table.stdout and "breaks at beacon_jump = 1" in table.stdout
 

@@ -31,7 +31,9 @@ from ._common import (
     _fail,
     _figure_suffix_error,
     _finite_or_none,
+    _force_option,
     _options_named,
+    _refuse_existing,
     command,
 )
 
@@ -366,6 +368,7 @@ def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
     is_flag=True,
     help="Print the summary as JSON on stdout (and nothing else on stdout).",
 )
+@_force_option
 @click.pass_context
 def sweep_command(
     ctx: click.Context,
@@ -375,6 +378,7 @@ def sweep_command(
     resume: bool,
     nc_file: str | None,
     as_json: bool,
+    force: bool,
 ) -> None:
     """Run the sweep SWEEP.toml (a grid of parameter points x random starts) into a store.
 
@@ -409,6 +413,8 @@ def sweep_command(
         _check_scheduler(scheduler)
     except BeaconPursuitError as err:
         _fail(ctx, _message(err, _SWEEP_OPTIONS))
+        return
+    if _refuse_existing(ctx, [nc_file], force, "--nc"):  # the store's rule is --resume
         return
     bar = _SweepBar(f"sweep {spec.name}")
     existed = os.path.exists(store)
@@ -540,6 +546,7 @@ def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
     is_flag=True,
     help="Print the basins (BasinResult.to_dict()) as JSON on stdout (and nothing else).",
 )
+@_force_option
 @click.pass_context
 def basins_command(
     ctx: click.Context,
@@ -549,6 +556,7 @@ def basins_command(
     scheduler: str | None,
     out_dir: str | None,
     as_json: bool,
+    force: bool,
 ) -> None:
     """Basins of attraction of SCENARIO's parameter point, from random starts.
 
@@ -580,6 +588,8 @@ def basins_command(
 
     folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
     figure = folder / f"{loaded.output['name']}-basins.png"
+    if _refuse_existing(ctx, [figure], force):
+        return
     try:  # before the work, not after it
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as err:
@@ -693,6 +703,7 @@ def _read_results(path: str) -> Any:
     help="Hold a third grid parameter at its grid value nearest VALUE, e.g. --at mu=1 "
     "(repeat for each parameter besides --x and --y).",
 )
+@_force_option
 @click.pass_context
 def sweep_plot_command(
     ctx: click.Context,
@@ -702,6 +713,7 @@ def sweep_plot_command(
     y: str | None,
     basin: str | None,
     fixed: tuple[tuple[str, float], ...],
+    force: bool,
 ) -> None:
     """Draw the outcome map of a sweep over two of its grid parameters.
 
@@ -713,6 +725,8 @@ def sweep_plot_command(
     bad = _figure_suffix_error("--out", out_file)
     if bad:
         _fail(ctx, bad)
+        return
+    if _refuse_existing(ctx, [out_file], force):
         return
     from ..errors import BeaconPursuitError
 

@@ -25,7 +25,9 @@ from ._common import (
     _console,
     _echo_json,
     _fail,
+    _force_option,
     _options_named,
+    _refuse_existing,
     command,
 )
 
@@ -213,9 +215,15 @@ def _print_figure(result: FigureResult, path: Path) -> None:
     is_flag=True,
     help="Print the figure's numbers (FigureResult.to_dict()) and file as JSON on stdout.",
 )
+@_force_option
 @click.pass_context
 def figure_command(
-    ctx: click.Context, name: str, out_file: str | None, fmt: str | None, as_json: bool
+    ctx: click.Context,
+    name: str,
+    out_file: str | None,
+    fmt: str | None,
+    as_json: bool,
+    force: bool,
 ) -> None:
     """Rebuild the paper figure NAME and print every number it shows.
 
@@ -236,6 +244,8 @@ def figure_command(
         target, fmt = _figure_target(name, out_file, fmt)
     except click.BadParameter as err:
         _fail(ctx, err.message)
+        return
+    if _refuse_existing(ctx, [target], force):
         return
     from ..errors import BeaconPursuitError
     from ..views.figures import build_figure
@@ -280,8 +290,9 @@ def _print_claims(numbers_json: Path) -> None:
     required=True,
     help="Folder for the figures and the report (created if missing).",
 )
+@_force_option
 @click.pass_context
-def reproduce_command(ctx: click.Context, out_dir: str) -> None:
+def reproduce_command(ctx: click.Context, out_dir: str, force: bool) -> None:
     """Rebuild every paper figure and write the theory-beside-simulation report.
 
     Writes DIR/figures/NAME.png for each figure of "beaconpursuit figure", DIR/report.md
@@ -293,8 +304,12 @@ def reproduce_command(ctx: click.Context, out_dir: str) -> None:
 
     from ..errors import BeaconPursuitError
     from ..views.figures import FIGURES
-    from ..views.report import reproduce
+    from ..views.report import REPORT_FILES, reproduce
 
+    out = Path(out_dir)
+    targets = [out / "figures" / f"{name}.png" for name in FIGURES]
+    if _refuse_existing(ctx, [*targets, *(out / name for name in REPORT_FILES)], force):
+        return
     start = time.perf_counter()
     # reproduce reports one step per shipped run (2), per figure, and one for the claims.
     try:
@@ -325,8 +340,9 @@ def reproduce_command(ctx: click.Context, out_dir: str) -> None:
     default=None,
     help="Folder for the report [default: output.dir of the scenario, else ./out/NAME].",
 )
+@_force_option
 @click.pass_context
-def report_command(ctx: click.Context, scenario: str, out_dir: str | None) -> None:
+def report_command(ctx: click.Context, scenario: str, out_dir: str | None, force: bool) -> None:
     """Run SCENARIO and write its report: theory beside simulation.
 
     SCENARIO is a TOML scenario file, or the name of a shipped one (circling, spiral). Writes
@@ -348,6 +364,9 @@ def report_command(ctx: click.Context, scenario: str, out_dir: str | None) -> No
         _fail(ctx, err)
         return
     folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
+    names = (".png", "-report.md", "-report.html")  # views.report.scenario_report's files
+    if _refuse_existing(ctx, [folder / f"{loaded.name}{end}" for end in names], force):
+        return
     try:
         # scenario_report reports three steps: the run, Theorems 1-2, the manifolds.
         with _Bar(f"report {loaded.name}", total=3) as bar:
@@ -463,6 +482,7 @@ def _movie_line(movie: Animation) -> str:
     show_default=True,
     help="At most this many frames, evenly spaced over the saved times.",
 )
+@_force_option
 @click.pass_context
 def animate_command(
     ctx: click.Context,
@@ -471,6 +491,7 @@ def animate_command(
     fps: float,
     trail: float,
     max_frames: int,
+    force: bool,
 ) -> None:
     """Write a movie of the run in RESULT.nc (a NetCDF file of "beaconpursuit run").
 
@@ -486,6 +507,8 @@ def animate_command(
         target = _movie_target("--out", out_file, Path(result).with_suffix(""), need_video=False)
     except click.BadParameter as err:
         _fail(ctx, err.message)
+        return
+    if _refuse_existing(ctx, [target], force):
         return
     from ..files.store import read_trajectory
 

@@ -6,7 +6,16 @@ from typing import Any
 
 import click
 
-from ._common import _CONTEXT, _Angle, _echo_json, _fail, _finite_or_none, command
+from ._common import (
+    _CONTEXT,
+    _Angle,
+    _echo_json,
+    _fail,
+    _finite_or_none,
+    _force_option,
+    _refuse_existing,
+    command,
+)
 
 
 def _parse_pair(text: str, what: str) -> tuple[float, float]:
@@ -47,6 +56,7 @@ def _parse_pair(text: str, what: str) -> tuple[float, float]:
     help="Figure file (.png, .svg or .pdf).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the portrait's summary as JSON.")
+@_force_option
 @click.pass_context
 def portrait_command(
     ctx: click.Context,
@@ -61,6 +71,7 @@ def portrait_command(
     rho_range: str | None,
     out_file: str,
     as_json: bool,
+    force: bool,
 ) -> None:
     """Draw the (kappa_1, rho_1) phase portrait of the reduced flow on M_k (Figure 5).
 
@@ -70,6 +81,8 @@ def portrait_command(
     \b
       beaconpursuit portrait --n 3 --k 2 --mu 2 --lam 0.5 --alpha0 11pi/12 --alpha 7pi/12
     """
+    if _refuse_existing(ctx, [out_file], force):
+        return
     from ..errors import BeaconPursuitError
     from ..params import PursuitParams
     from ..theory.pure_shape import phase_portrait

@@ -12,7 +12,9 @@ from ._common import (
     _console,
     _echo_json,
     _fail,
+    _force_option,
     _options_named,
+    _refuse_existing,
     command,
 )
 
@@ -111,7 +113,7 @@ def export_group() -> None:
     metavar="TAU",
     help="Time constant (s) of the line-of-sight rate filter; 0: none.",
 )
-@click.option("--force", is_flag=True, help="Replace the files if DIR holds them already.")
+@_force_option
 @click.pass_context
 def export_robotarium_command(
     ctx: click.Context,
@@ -149,8 +151,11 @@ def export_robotarium_command(
     from pathlib import Path
 
     from ..errors import BeaconPursuitError
-    from ..robots.export import export_robotarium
+    from ..robots.export import CONTROLLER_FILE, DESIGN_FILE, SCRIPT_FILE, export_robotarium
 
+    files = (SCRIPT_FILE, CONTROLLER_FILE, DESIGN_FILE)
+    if _refuse_existing(ctx, [Path(out_dir) / name for name in files], force):
+        return
     try:
         if scenario is not None:
             from ..files.scenario import load_scenario
@@ -312,6 +317,7 @@ def _print_robustness(name: str, result: Any, files: dict[str, str]) -> None:
     help="Folder for the figure [default: output.dir of the scenario, else ./out/NAME].",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the sweep as JSON on stdout.")
+@_force_option
 @click.pass_context
 def robustness_command(
     ctx: click.Context,
@@ -322,6 +328,7 @@ def robustness_command(
     tolerance: float | None,
     out_dir: str | None,
     as_json: bool,
+    force: bool,
     **levels: str | None,
 ) -> None:
     """Sweep one disturbance over SCENARIO's robots and measure what it does to the orbit.
@@ -373,6 +380,10 @@ def robustness_command(
             _fail(ctx, f"{scenario}: name a disturbance ({options}) or add [robustness.sweep]")
             return
         (kind, values), where = sweep, "robustness.sweep.levels"
+    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
+    figure = folder / f"{loaded.name}-robustness-{kind}.png"
+    if _refuse_existing(ctx, [figure], force):
+        return
     try:
         result = robustness_sweep(
             loaded, kind, values, seed=seed, duration=duration, window=window, tolerance=tolerance
@@ -382,8 +393,6 @@ def robustness_command(
         message = str(err).replace(f"`levels` of {kind!r}", "`levels`")
         _fail(ctx, _options_named(message, {"levels": where, "scenario": "SCENARIO", **names}))
         return
-    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
-    figure = folder / f"{loaded.name}-robustness-{kind}.png"
     from ..views.plot import plot_robustness, save_figure
 
     try:

@@ -14,6 +14,8 @@ from ._common import (
     _echo_json,
     _fail,
     _finite_or_none,
+    _force_option,
+    _refuse_existing,
     command,
 )
 
@@ -179,9 +181,15 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
     help="Also write a movie of the run: FILE (.mp4 or .gif) [default: NAME.mp4 in the "
     "output folder when the video extra is installed, else NAME.gif]. Put it after SCENARIO.",
 )
+@_force_option
 @click.pass_context
 def run_command(
-    ctx: click.Context, scenario: str, out_dir: str | None, as_json: bool, movie: str | None
+    ctx: click.Context,
+    scenario: str,
+    out_dir: str | None,
+    as_json: bool,
+    movie: str | None,
+    force: bool,
 ) -> None:
     """Simulate the TOML scenario file SCENARIO and write its results.
 
@@ -220,6 +228,13 @@ def run_command(
         except click.BadParameter as err:
             _fail(ctx, err.message)
             return
+    targets = [
+        folder / f"{loaded.output['name']}{suffix}"
+        for switch, (suffix, _) in _WRITERS.items()
+        if loaded.output[switch]
+    ]
+    if _refuse_existing(ctx, [*targets, movie_path], force):
+        return
     from ..simulation.simulate import simulate
 
     try:

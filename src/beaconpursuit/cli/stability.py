@@ -13,7 +13,9 @@ from ._common import (
     _echo_json,
     _fail,
     _figure_suffix_error,
+    _force_option,
     _options_named,
+    _refuse_existing,
     command,
 )
 
@@ -192,6 +194,7 @@ def _assumption_failures(params: Any) -> list[str]:
     help="Write the margin plot to FILE (.png, .svg or .pdf).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the path as JSON.")
+@_force_option
 @click.pass_context
 def stability_path_command(
     ctx: click.Context,
@@ -200,6 +203,7 @@ def stability_path_command(
     m: int | None,
     out_file: str | None,
     as_json: bool,
+    force: bool,
 ) -> None:
     """Follow a leftmost equilibrium of SCENARIO along one parameter; where does stability change?
 
@@ -217,6 +221,8 @@ def stability_path_command(
     bad_out = _figure_suffix_error("--out", out_file)
     if bad_out:
         _fail(ctx, bad_out)
+        return
+    if _refuse_existing(ctx, [out_file], force):
         return
     try:
         loaded = load_scenario(scenario)
