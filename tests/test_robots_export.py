@@ -87,7 +87,7 @@ def test_export_writes_the_script_the_controller_and_the_provenance(exported):
             for a in n.names
         }
         assert roots <= {"numpy", "math", "sys", "rps", "beacon_controller"}, roots
-    with pytest.raises(InvalidParameterError, match="already holds"):
+    with pytest.raises(InvalidParameterError, match="exists already"):
         export_robotarium(4, out)
     assert export_robotarium(4, out, overwrite=True, duration=60.0, seed=2) == paths
 

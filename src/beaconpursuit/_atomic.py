@@ -6,7 +6,7 @@ paths on one file system), and the folder is fsynced so the rename survives a cr
 that fails (a full disk, a bad value) or is interrupted (Ctrl-C) leaves the old file as it
 was and removes its temporary file.
 
-A process killed outright (SIGKILL, a power cut) cannot remove its temporary file. The
+A process killed outright (SIGKILL, SIGTERM, a power cut) cannot remove its temporary file. The
 temporaries are named ``.NAME.tmp-HOST-PID-TOKEN.SUFFIX`` (hidden, beside ``NAME``, keeping
 its suffix so that writers which pick a format by suffix still do); the next write of the
 same target on the same host removes those whose process is gone.
@@ -61,6 +61,8 @@ def _alive(pid: int) -> bool:
 
 def _remove_stale(target: Path) -> None:
     """Remove the temporaries of ``target`` left by processes of this host that are gone."""
+    if os.name != "posix":  # os.kill(pid, 0) probes a process only on POSIX
+        return
     prefix = f".{target.name}{_MARK}{_HOST}-"
     try:
         entries = list(os.scandir(target.parent))

@@ -151,11 +151,10 @@ def export_robotarium_command(
     from pathlib import Path
 
     from ..errors import BeaconPursuitError
-    from ..robots.export import CONTROLLER_FILE, DESIGN_FILE, SCRIPT_FILE, export_robotarium
+    from ..robots.export import export_robotarium
 
-    files = (SCRIPT_FILE, CONTROLLER_FILE, DESIGN_FILE)
-    if _refuse_existing(ctx, [Path(out_dir) / name for name in files], force):
-        return
+    # export_robotarium refuses existing files itself (overwrite=False), after the design has
+    # checked the input and before it writes, in the words of _refuse_existing.
     try:
         if scenario is not None:
             from ..files.scenario import load_scenario

@@ -211,7 +211,8 @@ def export_robotarium(
         for p in paths:
             if p.exists():
                 raise InvalidParameterError(
-                    f"`out_dir` already holds {str(p)!r}: pass overwrite=True to replace it"
+                    f"output file {str(p)!r} exists already: pass overwrite=True to replace "
+                    "it, or choose another `out_dir`"
                 )
     state = design.initial_state(perturbation=perturbation, seed=seed)
     _check_start(state, spec)
