@@ -28,10 +28,11 @@ import numpy as np
 # One process imports the package once, then forks a child per command (so that a child
 # costs its run, not the imports). Each child sets its file size limit (bytes; -1: none) and
 # what SIGXFSZ does ("kill": the default action, the process dies at the write; "error": the
-# write fails with EFBIG), then runs the command line. Its exit status, stdout and stderr go
-# back as JSON, a signal as a negative status (as subprocess reports it).
+# write fails with EFBIG), then runs the command line; "sigkill:SECONDS" instead has the
+# parent send SIGKILL that long after the fork. Its exit status, stdout, stderr and wall time
+# go back as JSON, a signal as a negative status (as subprocess reports it).
 ZYGOTE = """
-import json, os, resource, signal, sys, tempfile
+import json, os, resource, signal, sys, tempfile, time
 import beaconpursuit.cli, beaconpursuit.cli.run, beaconpursuit.cli.robots
 import beaconpursuit.files.store, beaconpursuit.views.plot, beaconpursuit.simulation.simulate
 import xarray, h5netcdf
@@ -48,6 +49,7 @@ results = []
 for limit, on_limit, *args in json.loads(sys.argv[1]):
     out, err = tempfile.TemporaryFile(), tempfile.TemporaryFile()
     sys.stdout.flush(); sys.stderr.flush()
+    start = time.monotonic()
     pid = os.fork()
     if pid == 0:
         os.dup2(out.fileno(), 1); os.dup2(err.fileno(), 2)
@@ -63,20 +65,25 @@ for limit, on_limit, *args in json.loads(sys.argv[1]):
         finally:
             sys.stdout.flush(); sys.stderr.flush()
             os._exit(code)
+    if on_limit.startswith("sigkill:"):
+        time.sleep(float(on_limit[8:]))
+        os.kill(pid, signal.SIGKILL)  # a child that has exited is a zombie until waited for
     status = os.waitpid(pid, 0)[1]
+    seconds = time.monotonic() - start
     code = -os.WTERMSIG(status) if os.WIFSIGNALED(status) else os.WEXITSTATUS(status)
     texts = []
     for f in (out, err):
         f.seek(0)
         texts.append(f.read().decode(errors="replace"))
-    results.append([code, *texts])
+    results.append([code, *texts, seconds])
 print(json.dumps(results))
 """
 
 
 class Outcome:
-    def __init__(self, returncode, stdout, stderr):
+    def __init__(self, returncode, stdout, stderr, seconds):
         self.returncode, self.stdout, self.stderr = returncode, stdout, stderr
+        self.seconds = seconds
 
 
 def children(plans, warm):
@@ -171,7 +178,11 @@ def same(got, want):
 
 
 def test_a_kill_mid_write_keeps_every_earlier_good_file(tmp_path):
-    """24 kills at seeded random bytes of one output each; the other outputs stand by."""
+    """24 kills at seeded random bytes of one output each, 8 SIGKILLs at seeded random times.
+
+    The outputs a kill does not reach stand by; the one it reaches is the old file or the
+    complete new one.
+    """
     every = tmp_path / "every.toml"
     every.write_text(scenario(20.0, KINDS))
     good = tmp_path / "good"
@@ -186,34 +197,43 @@ def test_a_kill_mid_write_keeps_every_earlier_good_file(tmp_path):
     plans = []
     for i in range(24):
         kind = list(KINDS)[i % len(KINDS)]
-        limit = int(rng.integers(0, sizes[kind]))
-        folder = tmp_path / f"kill{i}"
-        shutil.copytree(good, folder)
-        plans.append((kind, limit, folder))
+        plans.append((kind, int(rng.integers(0, sizes[kind])), "kill", tmp_path / f"kill{i}"))
 
+    def line(kind, folder):  # kind "all": every output, as the reference run wrote them
+        return ["run", every if kind == "all" else tmp_path / f"{kind}.toml", "--out", folder,
+                "--force"]  # fmt: skip
+
+    for *_, folder in plans:
+        shutil.copytree(good, folder)
     # A rewrite gives the same bytes (the run and its files are reproducible), so "the old
     # file" and "the complete new one" read the same, and anything else is damage.
     again, *results = children(
         [(-1, "kill", ["run", every, "--out", good, "--force", "--json"])]
-        + [
-            (limit, "kill", ["run", tmp_path / f"{kind}.toml", "--out", folder, "--force"])
-            for kind, limit, folder in plans
-        ],
+        + [(limit, how, line(kind, folder)) for kind, limit, how, folder in plans],
         every,
     )
     assert again.returncode == 0, again.stderr
     same(snapshot(good), reference)
+    # SIGKILL from outside at seeded random times over a whole run that writes every output.
+    late = []
+    for i, delay in enumerate(rng.uniform(0.0, again.seconds, size=8)):
+        late.append(("all", -1, f"sigkill:{delay:.3f}", tmp_path / f"sigkill{i}"))
+        shutil.copytree(good, late[-1][-1])
+    results += children([(-1, how, line(kind, folder)) for kind, _, how, folder in late], every)
+    plans += late
     killed = 0
-    for (kind, limit, folder), proc in zip(plans, results, strict=True):
-        assert proc.returncode in (0, -signal.SIGXFSZ), (kind, limit, proc.stderr[-2000:])
-        killed += proc.returncode == -signal.SIGXFSZ
+    for (kind, limit, how, folder), proc in zip(plans, results, strict=True):
+        signals = (-signal.SIGXFSZ, -signal.SIGKILL)
+        assert proc.returncode in (0, *signals), (kind, limit, how, proc.stderr[-2000:])
+        killed += proc.returncode in signals and how == "kill"
         same(snapshot(folder), reference)
         # A killed write cannot remove its temporary: it is hidden, named after its target,
         # and the next write of that target removes it.
         for name in temporaries(folder):
-            assert name.startswith(f".faulty{KINDS[kind]}.tmp-"), name
+            suffixes = tuple(KINDS.values()) if kind == "all" else (KINDS[kind],)
+            assert name.startswith(tuple(f".faulty{s}.tmp-" for s in suffixes)), name
     assert killed >= 20
-    folder = plans[0][2]
+    folder = plans[0][-1]
     assert child(["run", every, "--out", folder, "--force", "--json"], every).returncode == 0
     same(snapshot(folder), reference)
     assert temporaries(folder) == []
