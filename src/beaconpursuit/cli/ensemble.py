@@ -32,7 +32,9 @@ from ._common import (
     _fail,
     _figure_suffix_error,
     _finite_or_none,
+    _force_option,
     _options_named,
+    _refuse_existing,
     command,
 )
 from .progress import ProgressBar, quiet_option
@@ -336,6 +338,7 @@ def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
     help="Print the summary as JSON on stdout (and nothing else on stdout).",
 )
 @quiet_option
+@_force_option
 @click.pass_context
 def sweep_command(
     ctx: click.Context,
@@ -346,6 +349,7 @@ def sweep_command(
     nc_file: str | None,
     as_json: bool,
     quiet: bool,
+    force: bool,
 ) -> None:
     """Run the sweep SWEEP.toml (a grid of parameter points x random starts) into a store.
 
@@ -383,6 +387,8 @@ def sweep_command(
         _check_scheduler(scheduler)
     except BeaconPursuitError as err:
         _fail(ctx, _message(err, _SWEEP_OPTIONS))
+        return
+    if _refuse_existing(ctx, [nc_file], force, "--nc"):  # the store's rule is --resume
         return
     bar = _SweepBar(f"sweep {spec.name}", quiet=quiet)
     existed = os.path.exists(store)
@@ -517,6 +523,7 @@ def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
     help="Print the basins (BasinResult.to_dict()) as JSON on stdout (and nothing else).",
 )
 @quiet_option
+@_force_option
 @click.pass_context
 def basins_command(
     ctx: click.Context,
@@ -527,6 +534,7 @@ def basins_command(
     out_dir: str | None,
     as_json: bool,
     quiet: bool,
+    force: bool,
 ) -> None:
     """Basins of attraction of SCENARIO's parameter point, from random starts.
 
@@ -558,6 +566,8 @@ def basins_command(
 
     folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
     figure = folder / f"{loaded.output['name']}-basins.png"
+    if _refuse_existing(ctx, [figure], force):
+        return
     try:  # before the work, not after it
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as err:
@@ -671,6 +681,7 @@ def _read_results(path: str) -> Any:
     help="Hold a third grid parameter at its grid value nearest VALUE, e.g. --at mu=1 "
     "(repeat for each parameter besides --x and --y).",
 )
+@_force_option
 @click.pass_context
 def sweep_plot_command(
     ctx: click.Context,
@@ -680,6 +691,7 @@ def sweep_plot_command(
     y: str | None,
     basin: str | None,
     fixed: tuple[tuple[str, float], ...],
+    force: bool,
 ) -> None:
     """Draw the outcome map of a sweep over two of its grid parameters.
 
@@ -691,6 +703,8 @@ def sweep_plot_command(
     bad = _figure_suffix_error("--out", out_file)
     if bad:
         _fail(ctx, bad)
+        return
+    if _refuse_existing(ctx, [out_file], force):
         return
     from ..errors import BeaconPursuitError
 

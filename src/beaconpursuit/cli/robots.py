@@ -13,7 +13,9 @@ from ._common import (
     _console,
     _echo_json,
     _fail,
+    _force_option,
     _options_named,
+    _refuse_existing,
     command,
 )
 from .progress import ProgressBar, quiet_option
@@ -113,7 +115,7 @@ def export_group() -> None:
     metavar="TAU",
     help="Time constant (s) of the line-of-sight rate filter; 0: none.",
 )
-@click.option("--force", is_flag=True, help="Replace the files if DIR holds them already.")
+@_force_option
 @click.pass_context
 def export_robotarium_command(
     ctx: click.Context,
@@ -153,6 +155,8 @@ def export_robotarium_command(
     from ..errors import BeaconPursuitError
     from ..robots.export import export_robotarium
 
+    # export_robotarium refuses existing files itself (overwrite=False), after the design has
+    # checked the input and before it writes, in the words of _refuse_existing.
     try:
         if scenario is not None:
             from ..files.scenario import load_scenario
@@ -315,6 +319,7 @@ def _print_robustness(name: str, result: Any, files: dict[str, str]) -> None:
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the sweep as JSON on stdout.")
 @quiet_option
+@_force_option
 @click.pass_context
 def robustness_command(
     ctx: click.Context,
@@ -326,6 +331,7 @@ def robustness_command(
     out_dir: str | None,
     as_json: bool,
     quiet: bool,
+    force: bool,
     **levels: str | None,
 ) -> None:
     """Sweep one disturbance over SCENARIO's robots and measure what it does to the orbit.
@@ -377,6 +383,10 @@ def robustness_command(
             _fail(ctx, f"{scenario}: name a disturbance ({options}) or add [robustness.sweep]")
             return
         (kind, values), where = sweep, "robustness.sweep.levels"
+    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
+    figure = folder / f"{loaded.name}-robustness-{kind}.png"
+    if _refuse_existing(ctx, [figure], force):
+        return
     try:
         with ProgressBar(f"robustness {kind}", quiet=quiet, unit="runs") as bar:
             result = robustness_sweep(
@@ -388,8 +398,6 @@ def robustness_command(
         message = str(err).replace(f"`levels` of {kind!r}", "`levels`")
         _fail(ctx, _options_named(message, {"levels": where, "scenario": "SCENARIO", **names}))
         return
-    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
-    figure = folder / f"{loaded.name}-robustness-{kind}.png"
     from ..views.plot import plot_robustness, save_figure
 
     try:

@@ -16,6 +16,8 @@ from ._common import (
     _error_line,
     _fail,
     _finite_or_none,
+    _force_option,
+    _refuse_existing,
     command,
 )
 from .progress import ProgressBar, quiet_option
@@ -202,6 +204,7 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
     "output folder when the video extra is installed, else NAME.gif]. Put it after SCENARIO.",
 )
 @quiet_option
+@_force_option
 @click.pass_context
 def run_command(
     ctx: click.Context,
@@ -210,6 +213,7 @@ def run_command(
     as_json: bool,
     movie: str | None,
     quiet: bool,
+    force: bool,
 ) -> None:
     """Simulate the TOML scenario file SCENARIO and write its results.
 
@@ -253,6 +257,13 @@ def run_command(
         except click.BadParameter as err:
             _fail(ctx, err.message)
             return
+    targets = [
+        folder / f"{loaded.output['name']}{suffix}"
+        for switch, (suffix, _) in _WRITERS.items()
+        if loaded.output[switch]
+    ]
+    if _refuse_existing(ctx, [*targets, movie_path], force):
+        return
     from ..simulation.simulate import simulate
 
     interrupted = False

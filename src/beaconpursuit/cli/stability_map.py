@@ -17,7 +17,9 @@ from ._common import (
     _echo_json,
     _fail,
     _figure_suffix_error,
+    _force_option,
     _options_named,
+    _refuse_existing,
     command,
 )
 from .progress import ProgressBar, quiet_option
@@ -32,8 +34,9 @@ _INTEGER_AXES = ("m", "n")
 
 
 def _write_dataset(ds: Any, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    ds.to_netcdf(path, engine="h5netcdf")
+    from ..files.store import write_dataset
+
+    write_dataset(ds, path)
 
 
 _BAND_POINTS = 500_000
@@ -105,6 +108,7 @@ once a band."""
 @click.option("--nc", "nc_file", metavar="FILE", default=None, help="Also write the map (NetCDF).")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @quiet_option
+@_force_option
 @click.pass_context
 def stability_map_command(
     ctx: click.Context,
@@ -123,6 +127,7 @@ def stability_map_command(
     nc_file: str | None,
     as_json: bool,
     quiet: bool,
+    force: bool,
 ) -> None:
     """Map the stability of the leftmost equilibrium over two parameters (closed form).
 
@@ -141,6 +146,10 @@ def stability_map_command(
     bad_out = _figure_suffix_error("--out", out_file)
     if bad_out:
         _fail(ctx, bad_out)
+        return
+    if _refuse_existing(ctx, [out_file], force):
+        return
+    if _refuse_existing(ctx, [nc_file], force, "--nc"):
         return
     if xname == yname:
         _fail(ctx, f"--x and --y must name different parameters, both are {show_value(xname)}")
