@@ -7,6 +7,7 @@ files written, the printed fractions against `read_sweep` and `basins`, the stor
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -18,13 +19,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import xarray as xr
 from click.testing import CliRunner
 
 from beaconpursuit.cli import COMMANDS, EXIT_BAD_INPUT, EXIT_OK, cli
+from beaconpursuit.cli._common import EXIT_UNFINISHED
 from beaconpursuit.cli.ensemble import EXIT_INTERRUPTED
+from beaconpursuit.errors import DistributedError
+from beaconpursuit.files._sweep import load_sweep
 from beaconpursuit.files.scenario import load_scenario
 from beaconpursuit.files.store import read_netcdf, read_sweep_store
 from beaconpursuit.simulation import ensemble as E
+from beaconpursuit.simulation._ensemble_dask import usable_cores
 
 SWEEP = """
 name = "cli-test"
@@ -49,6 +55,7 @@ dt = 0.05
 chunk_size = 4
 """
 CHUNKS = 4  # one point (4 replicates) per chunk
+LOCAL_N = f"--scheduler must be local:N with a whole number N from 1 to {usable_cores()} "
 
 SCENARIO = """
 name = "few"
@@ -217,6 +224,10 @@ def test_existing_store_without_resume_is_refused_untouched(runner, finished):
         (("lam = [0.4, 0.6]", "lam = [0.4, 1.6]"), [], ["grid.lam[1]: must lie in the open"]),
         (None, ["--scheduler", "local:0"], ["--scheduler must be local:N", "'local:0'"]),
         (None, ["--scheduler", "127.0.0.1:8786"], ["tcp://HOST:8786, got '127.0.0.1:8786'"]),
+        (None, ["--scheduler", "local:99999999999999999999"], [LOCAL_N, "'local:999"]),
+        (None, ["--scheduler", f"local:{usable_cores() + 1}"], [LOCAL_N]),
+        (None, ["--scheduler", "local:2.5"], [LOCAL_N, "'local:2.5'"]),
+        (None, ["--scheduler", "local:-1"], [LOCAL_N, "'local:-1'"]),
     ],
 )
 def test_bad_sweep_input_is_one_line_and_writes_nothing(
@@ -274,6 +285,38 @@ def test_unreachable_scheduler_is_one_line_and_leaves_no_store(runner, sweep_fil
         "--scheduler tcp://127.0.0.1:1: Dask failed: Timed out trying to connect",
     )
     assert not out.exists()  # run_sweep had created it; nothing reached it
+
+
+def test_a_dask_failure_is_one_line_exit_3_and_the_store_resumes(
+    runner, sweep_file, finished, monkeypatch
+):
+    pytest.importorskip("distributed")
+
+    def lost_after_two(distributed, scheduler, spec, pending, sink):
+        payload = spec.to_json()
+        for chunk in pending[:2]:
+            sink(E.run_chunk(payload, chunk))
+        raise DistributedError(
+            f"lost the connection to the Dask scheduler {scheduler} while chunk 2 ran",
+            chunk=2,
+            address=scheduler,
+        )
+
+    monkeypatch.setattr(E, "run_on_dask", lost_after_two)
+    out = sweep_file.parent / "s.zarr"
+    args = ["sweep", str(sweep_file), "--out", str(out)]
+    result = runner.invoke(cli, [*args, "--scheduler", "tcp://127.0.0.1:8786"])
+    assert result.exit_code == EXIT_UNFINISHED == 3
+    assert result.stdout == ""
+    assert result.stderr.splitlines() == [
+        "error: lost the connection to the Dask scheduler tcp://127.0.0.1:8786 while chunk 2 "
+        f"ran; 2 of 4 chunks are stored in {out}: run the same command with --resume to continue"
+    ]
+    result = runner.invoke(cli, [*args, "--resume", "--json"])
+    assert result.exit_code == EXIT_OK, result.output
+    summary = json.loads(result.stdout)
+    assert summary["chunks_skipped"] == 2 and summary["chunks_computed"] == 2
+    assert summary["results"] == finished[2]["results"]
 
 
 def test_interrupted_sweep_says_what_is_stored_and_resume_computes_only_the_rest(
@@ -498,3 +541,81 @@ def test_sweep_plot_bad_input(runner, finished, tmp_path):
         runner.invoke(cli, ["sweep-plot", str(store), "--out", "m.txt"]), "--out must end in"
     )
     assert not (tmp_path / "m.png").exists()
+
+
+def _group(psutil, pgid):
+    """(pid, command line) of the processes of a process group that have not ended."""
+    found = []
+    for process in psutil.process_iter():
+        with contextlib.suppress(OSError, psutil.Error):
+            if os.getpgid(process.pid) == pgid and process.status() != psutil.STATUS_ZOMBIE:
+                found.append((process.pid, " ".join(process.cmdline())))
+    return found
+
+
+def _stored(store: Path) -> int:
+    """Chunks marked done in a store being written (-1 if it cannot be read just now)."""
+    try:
+        return int(read_sweep_store(store).done.sum())
+    except Exception:
+        return -1
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(usable_cores() < 2, reason="local:2 needs two cores")
+def test_ctrl_c_stops_a_local_dask_sweep_cleanly_at_random_points(tmp_path):
+    """SIGINT to the whole process group (as a terminal's Ctrl-C) at seeded random points of
+    `sweep --scheduler local:2`: while Dask starts, or after k chunks are stored. Every time:
+    exit 130, one line, no process left behind, and --resume completes the store to the bits of
+    an uninterrupted run."""
+    pytest.importorskip("distributed")
+    psutil = pytest.importorskip("psutil")
+    sweep_file = tmp_path / "sweep.toml"
+    text = SWEEP.replace("replicates = 4", "replicates = 8")  # 4 points x 8 in 8 chunks
+    sweep_file.write_text(text)
+    spec = E.SweepSpec.from_dict(load_sweep(sweep_file))
+    chunks = spec.n_chunks
+    expected = E.run_sweep(spec).dataset  # the same bits as on Dask (test_distributed.py)
+    rng = np.random.default_rng(18)
+    interrupted = 0
+    for k in range(15):  # 5 interrupted runs; a run that ended before its signal is drawn again
+        if interrupted == 5:
+            break
+        out = tmp_path / f"s{k}.zarr"
+        args = ["sweep", str(sweep_file), "--out", str(out), "--scheduler", "local:2"]
+        child = subprocess.Popen(
+            [sys.executable, "-c", CTRL_C, *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,  # its own process group, as a shell gives a command
+        )
+        try:
+            after = int(rng.integers(0, chunks // 2))  # chunks stored first (0: Dask starting)
+            delay = rng.uniform(0.0, 1.0 if after == 0 else 0.2)
+            deadline = time.monotonic() + 120.0
+            while child.poll() is None and time.monotonic() < deadline:
+                if out.exists() and (after == 0 or _stored(out) >= after):
+                    break
+                time.sleep(0.01)
+            time.sleep(delay)
+            pending = chunks - _stored(out)
+            os.killpg(child.pid, signal.SIGINT)
+            stdout, stderr = child.communicate(timeout=120)
+            settled = time.monotonic() + 3.0  # a helper process may still be ending
+            while (left := _group(psutil, child.pid)) and time.monotonic() < settled:
+                time.sleep(0.05)
+        finally:
+            with contextlib.suppress(OSError):
+                os.killpg(child.pid, signal.SIGKILL)
+            child.wait()
+        if child.returncode == EXIT_OK and not 2 <= pending <= chunks:
+            continue  # it may have ended before the signal came: not a point of the test
+        interrupted += 1
+        assert child.returncode == EXIT_INTERRUPTED, (after, delay, pending, stderr)
+        assert stdout == "" and len(stderr.splitlines()) == 1, stderr
+        assert stderr.startswith("interrupted: ") and f"stored in {out}" in stderr, stderr
+        assert left == []
+        resumed = E.run_sweep(spec, out, resume=True)
+        xr.testing.assert_identical(resumed.dataset, expected)
+    assert interrupted == 5

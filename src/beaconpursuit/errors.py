@@ -11,6 +11,7 @@ __all__ = [
     "BeaconPursuitError",
     "CoincidentAgentsError",
     "CollisionError",
+    "DistributedError",
     "InfeasibleDesignError",
     "IntegrationError",
     "InvalidParameterError",
@@ -58,6 +59,20 @@ class MissingDependencyError(BeaconPursuitError, ImportError):
 
 class SweepStoreError(BeaconPursuitError, ValueError):
     """A path cannot take this sweep's results: it holds another sweep, or is not a store."""
+
+
+class DistributedError(BeaconPursuitError, RuntimeError):
+    """Dask could not finish a sweep: the scheduler was lost, or a chunk's workers kept dying.
+
+    The chunks stored before it are kept; the sweep resumes from them. ``chunk`` is the chunk
+    that failed (None when the whole sweep was cut off), ``address`` the worker that died last
+    or the scheduler that was lost (None when unknown).
+    """
+
+    def __init__(self, message: str, *, chunk: int | None = None, address: str | None = None):
+        self.chunk = chunk
+        self.address = address
+        super().__init__(message)
 
 
 class IntegrationError(BeaconPursuitError, RuntimeError):

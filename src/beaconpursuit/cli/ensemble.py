@@ -26,8 +26,10 @@ import click
 
 from ._common import (
     _CONTEXT,
+    EXIT_UNFINISHED,
     _console,
     _echo_json,
+    _error_line,
     _fail,
     _figure_suffix_error,
     _finite_or_none,
@@ -77,9 +79,11 @@ def _check_scheduler(scheduler: str | None) -> None:
 
     try:
         check_scheduler(scheduler)
-    except InvalidParameterError:
+    except InvalidParameterError as err:
+        if scheduler.startswith("local:"):  # the library's message gives the bound on N
+            raise InvalidParameterError(_options_named(str(err), _SWEEP_OPTIONS)) from None
         raise InvalidParameterError(
-            "--scheduler must be local:N (N >= 1 worker processes on this machine) or the "
+            "--scheduler must be local:N (N worker processes on this machine) or the "
             f"address of a running Dask scheduler such as tcp://HOST:8786, got {scheduler!r}"
         ) from None
     try:
@@ -186,6 +190,23 @@ class _SweepBar:
     def __exit__(self, *exc: object) -> None:
         if self._progress:
             self._progress.stop()
+
+
+def _unfinished(ctx: click.Context, err: BaseException, store: str | None) -> None:
+    """The one line of a sweep that Dask could not finish, then exit status 3."""
+    line = str(err)
+    if store is not None:
+        from ..errors import BeaconPursuitError
+        from ..files.store import read_sweep_store
+
+        with contextlib.suppress(BeaconPursuitError, OSError):
+            mask = read_sweep_store(store).done
+            line += (
+                f"; {int(mask.sum())} of {mask.size} chunks are stored in {store}: run the same "
+                "command with --resume to continue"
+            )
+    _error_line(line)
+    ctx.exit(EXIT_UNFINISHED)
 
 
 def _interrupted(ctx: click.Context, bar: _SweepBar, store: str | None) -> None:
@@ -397,10 +418,12 @@ def sweep_command(
       0    the sweep is complete
       2    bad input: a bad sweep file, an unknown parameter, an empty range, a store that
            holds another sweep, a missing [distributed] extra; one line "error: ..."
+      3    unfinished: Dask lost its scheduler, or a chunk's worker died on every try; one
+           line "error: ..." naming it; the finished chunks are stored: --resume continues
       130  interrupted (Ctrl-C): the finished chunks are stored; run the same command with
            --resume to continue
     """
-    from ..errors import BeaconPursuitError
+    from ..errors import BeaconPursuitError, DistributedError
     from ..files._sweep import load_sweep
     from ..simulation.ensemble import SweepSpec, run_sweep
 
@@ -417,6 +440,9 @@ def sweep_command(
             run = run_sweep(spec, store, scheduler=scheduler, resume=resume, progress=bar)
     except KeyboardInterrupt:
         _interrupted(ctx, bar, store)
+        return
+    except DistributedError as err:
+        _unfinished(ctx, err, store)
         return
     except BeaconPursuitError as err:
         _fail(ctx, _message(err, _SWEEP_OPTIONS))
@@ -560,7 +586,7 @@ def basins_command(
     not settled) and which collide, each with its Wilson interval. Writes the bar plot
     NAME-basins.png. SCENARIO is a TOML scenario file or a shipped one (circling).
     """
-    from ..errors import BeaconPursuitError
+    from ..errors import BeaconPursuitError, DistributedError
     from ..files.scenario import load_scenario
     from ..views.figures import SHIPPED_SCENARIOS, shipped_scenario
 
@@ -592,6 +618,9 @@ def basins_command(
             result = basins(loaded, replicates, seed=seed, scheduler=scheduler, progress=bar)
     except KeyboardInterrupt:
         _interrupted(ctx, bar, None)
+        return
+    except DistributedError as err:
+        _unfinished(ctx, err, None)
         return
     except BeaconPursuitError as err:
         _fail(ctx, _message(err, _BASIN_OPTIONS))
