@@ -52,7 +52,8 @@ _BASIN_OPTIONS = {
     "scheduler": "--scheduler",
 }
 _SCHEDULER_HELP = (
-    "Where the chunks run: local:N (a Dask cluster of N worker processes on this machine) or "
+    "Where the chunks run: local:N (a Dask cluster of N worker processes on this machine, N at "
+    "most its CPU cores) or "
     "tcp://HOST:PORT (a running Dask scheduler); needs the [distributed] extra "
     "[default: in this process, on every core]."
 )

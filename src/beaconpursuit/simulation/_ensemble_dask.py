@@ -190,7 +190,12 @@ def _client(
             return
         # One task per worker process; the compiled engine inside it gets the cores' share.
         threads = max(1, usable_cores() // workers)
-        with _sigint_blocked():
+        import dask
+
+        # Saturation 1: a worker holds only the chunk it runs (Dask's 1.1 hands a one-thread
+        # worker a second one), so a worker's death counts against that chunk alone.
+        saturation = {"distributed.scheduler.worker-saturation": 1.0}
+        with _sigint_blocked(), dask.config.set(saturation):
             cluster = opened.enter_context(
                 distributed.LocalCluster(
                     n_workers=workers,
@@ -235,7 +240,7 @@ def _result(distributed: Any, future: Any, chunk: int, address: str | None) -> d
             raise
         raise DistributedError(
             f"lost the connection to the Dask scheduler{where} while fetching chunk {chunk} "
-            f"({type(err).__name__}: {err})",
+            f"({type(err).__name__})",
             chunk=chunk,
             address=address,
         ) from None
