@@ -17,6 +17,7 @@ _EXPORTS: dict[str, str] = {
     "BeaconPursuitError": ".errors",
     "CoincidentAgentsError": ".errors",
     "CollisionError": ".errors",
+    "DistributedError": ".errors",
     "InfeasibleDesignError": ".errors",
     "IntegrationError": ".errors",
     "InvalidParameterError": ".errors",

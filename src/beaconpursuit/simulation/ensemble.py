@@ -266,6 +266,9 @@ def run_sweep(
         this one. The store is left untouched.
     MissingDependencyError
         When zarr (for ``out``) or distributed (for a scheduler) is not installed.
+    DistributedError
+        When Dask loses the scheduler, or the workers running a chunk die on each of its tries
+        (3 on ``local:N``). The chunks stored before are kept: ``resume=True`` continues.
 
     Examples
     --------
