@@ -281,6 +281,9 @@ def run_sweep(
         whether it returns or raises (Ctrl-C included).
     MissingDependencyError
         When zarr (for ``out``) or distributed (for a scheduler) is not installed.
+    DistributedError
+        When Dask loses the scheduler, or the workers running a chunk die on each of its tries
+        (3 on ``local:N``). The chunks stored before are kept: ``resume=True`` continues.
 
     Examples
     --------
