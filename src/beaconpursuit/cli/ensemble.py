@@ -12,7 +12,7 @@ never drawn off a terminal, so stdout holds only the table (or the JSON).
 reused; with ``--resume`` only the chunks not stored (or whose data fails its checksum) are
 computed, and what the store's repair did is one ``note:`` line each on stderr. Ctrl-C stops
 a sweep with one line saying how many chunks are stored, and exit status
-:data:`EXIT_INTERRUPTED`.
+:data:`~beaconpursuit.cli._common.EXIT_INTERRUPTED`.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import click
 
 from ._common import (
     _CONTEXT,
+    EXIT_INTERRUPTED,
     EXIT_UNFINISHED,
     _console,
     _echo_json,
@@ -43,9 +44,6 @@ from .progress import ProgressBar, quiet_option
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.ensemble import BasinResult, SweepProgress, SweepRun, SweepSpec
-
-EXIT_INTERRUPTED = 130
-"""``sweep`` and ``basins`` stopped by Ctrl-C (128 + SIGINT, as a shell reports it)."""
 
 # The library's argument names in its messages -> this command line's options.
 _SWEEP_OPTIONS = {"out": "--out", "scheduler": "--scheduler", "resume": "--resume"}
