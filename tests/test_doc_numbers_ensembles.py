@@ -103,3 +103,16 @@ def test_the_classifier_defaults_the_doc_names():
     assert (o.window, o.tol, o.growth) == (0.25, 1e-3, 0.05)
     assert (o.monotonicity, o.periodicity) == (0.8, 0.8)
     assert (o.pure_shape_tol, o.min_frames) == (1e-3, 12)
+
+
+def test_the_sweep_defaults_the_doc_names():
+    import inspect
+
+    from beaconpursuit.simulation.ensemble import basins
+    from beaconpursuit.simulation.simulate import simulate_batch
+
+    spec = quick_start_sweep()
+    assert spec.collision_distance == 1e-3 and spec.chunk_size == 500
+    batch = inspect.signature(simulate_batch).parameters
+    assert (batch["rtol"].default, batch["atol"].default) == (1e-9, 1e-12)
+    assert inspect.signature(basins).parameters["confidence"].default == 0.95
