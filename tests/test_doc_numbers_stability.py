@@ -94,7 +94,8 @@ def test_quick_start_design():
     assert round(eq1.rho_b / 2.0, 3) == 1.051 == round(float(p.mu_common), 3)
     numeric = minimal_margin(p, eq)
     assert round(numeric, 3) == -0.200
-    assert abs(numeric - d.margin) < 1e-4  # the optimum is a coalescence: only ~1e-5
+    # the optimum is a coalescence of two eigenvalues: finite differences resolve it only to ~1e-5
+    assert 1e-7 < abs(numeric - d.margin) < 3e-5
 
 
 def test_the_defaults_the_doc_names():
