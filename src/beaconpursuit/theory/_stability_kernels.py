@@ -116,7 +116,10 @@ def hurwitz3(A, B, C):  # pragma: no cover - compiled
     """Whether every root of y^3 + A y^2 + B y + C (complex) has a negative real part.
 
     The conditions of `NeCeSSaRy_CONDn_MAIN` with a = 1, c~ - j c^ = A, d~ + j d^ = B,
-    e~ - j e^ = C; they hold for any complex cubic (tests/test_stability.py).
+    e~ - j e^ = C; they hold for any complex cubic. Checked against ``np.roots`` on 200,000
+    seeded complex cubics, half of them with the leading real part between 1e-6 and 1e-2 from
+    0 on either side (tests/test_errata_claims.py,
+    ``test_hurwitz3_agrees_with_np_roots_on_random_complex_cubics``).
     """
     ct = A.real
     ch = -A.imag
