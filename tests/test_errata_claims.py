@@ -24,12 +24,15 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from beaconpursuit.params import PursuitParams
+from beaconpursuit.system.dynamics import shape_rhs_simplified
 from beaconpursuit.theory import stability as st
 from beaconpursuit.theory._stability_kernels import hurwitz3
 from beaconpursuit.theory.design import design_orbit
+from beaconpursuit.theory.equilibria import equilibrium_families, find_equilibria
 from reference import BatchParams, field
 
 PI = math.pi
@@ -227,6 +230,47 @@ def test_clockwise_example_needs_the_clockwise_m():
     assert rho_b < 0  # a negative radius: not an equilibrium, and not the plane's 0.635674
 
 
+def test_even_n_family_arcs():
+    """n = 4, sum alpha_i = pi: the 2M = n family sigma = (+,-,+,-), m = 3, exists for alpha* in
+    (-1.0, -0.3) clockwise and (pi - 1, pi - 0.3) counter-clockwise (Proposition_4 and CoNd__2
+    on a grid of alpha*)."""
+    alpha, lam, alpha0 = np.array([0.3, 1.2, -0.5, PI - 1]), 0.7, 0.0
+    sigma = np.array([1, -1, 1, -1])
+    # closure: sum kappa_i = pi #(sigma_i = -1) + sum alpha_i + (2M - n) alpha* = m pi
+    assert (2 * PI + alpha.sum()) / PI == pytest.approx(3)
+    x = np.linspace(-PI, PI, 200_001)
+    for s, lo, hi in ((-1, -1.0, -0.3), (1, PI - 1, PI - 0.3)):
+        ok = lam * np.cos(alpha0) + (1 - lam) * s * np.sin(x) > 0
+        ok &= np.all(s * np.sin(x[:, None] + sigma * alpha) > 0, axis=1)
+        assert x[ok].min() == pytest.approx(lo, abs=1e-4)
+        assert x[ok].max() == pytest.approx(hi, abs=1e-4)
+        assert np.all(ok[(x > lo + 1e-4) & (x < hi - 1e-4)])
+    p = PursuitParams.from_common(4, lam=lam, mu=1.0, alpha0=alpha0, alpha=alpha)
+    (fam,) = equilibrium_families(p)
+    assert (fam.sigma, fam.m) == ((1, -1, 1, -1), 3)
+    arcs = sorted(fam.arcs, key=lambda arc: arc[2])
+    assert arcs == [
+        (pytest.approx(-1.0), pytest.approx(-0.3), -1),
+        (pytest.approx(PI - 1), pytest.approx(PI - 0.3), 1),
+    ]
+
+
+def test_figure4_boundary_in_floating_point():
+    """Figure 4's parameters: the margins that vanish exactly come out of floating point as
+    +5.6e-17 and +1.2e-16, and would give rho_b = 4.5e15, rho_i = 1.1; the library rejects it."""
+    lam, mu, alpha0, alpha, n, m = 0.5, 2.0, 11 * PI / 12, 7 * PI / 12, 3, 3
+    astar = m * PI / n - alpha  # leftmost branch, counter-clockwise m = 3
+    radius_margin = lam * np.cos(alpha0) + (1 - lam) * np.sin(astar)
+    sin_i = np.sin(astar + alpha)
+    assert radius_margin == pytest.approx(5.6e-17, rel=0.01)
+    assert sin_i == pytest.approx(1.2e-16, rel=0.03)
+    rho_b = lam / (mu * radius_margin)
+    assert rho_b == pytest.approx(4.5e15, rel=0.01)
+    assert 2 * rho_b * sin_i == pytest.approx(1.1, rel=0.01)
+    p = PursuitParams.from_common(n, lam=lam, mu=mu, alpha0=alpha0, alpha=alpha)
+    assert len(find_equilibria(p, branch="all")) == 0
+
+
 # -- Theorem 2: the k = 0 erratum --------------------------------------------------------------
 
 
@@ -257,6 +301,72 @@ def test_k0_worked_example():
     assert st.stability_margin(lam, mu, alpha, alpha0, m, n).margin == pytest.approx(
         -0.0820107, abs=5e-8
     )
+
+
+def test_k0_third_condition_is_identically_zero():
+    """Over 100,000 seeded equilibria the third quantity at k = 0 is exactly 0.0 (e~_0 = e^_0 =
+    0, so Lambda_0 = 0), from poly_CoEff_Defn in numpy and from the library."""
+    rng = np.random.default_rng(100)
+    N = 220_000
+    n = rng.integers(2, 16, N)
+    m = rng.integers(1, n)
+    lam, alpha, alpha0 = rng.uniform(0.05, 0.95, N), *rng.uniform(-PI, PI, (2, N))
+    a, b, d, astar = paper_abd(lam, alpha, alpha0, m, n)
+    ok = a > 0
+    assert ok.sum() > 100_000
+    a, b, d, astar, lam = a[ok], b[ok], d[ok], astar[ok], lam[ok]
+    s, c = 0.0, 1.0  # k = 0
+    ct = b + a * (1 - lam) * s * s / np.tan(m[ok] * PI / n[ok])
+    ch = a * (1 - lam) * s * c / np.tan(m[ok] * PI / n[ok])
+    dt, dh = d * s * s + lam * a * c * c, (lam * a - d) * s * c
+    et, eh = (1 - lam) * np.cos(astar) * s * s, (1 - lam) * np.cos(astar) * s * c
+    gam = ct * (ct * dt - ch * dh) - a * (dh * dh + ct * et)
+    lmb = ct * (ch * et - ct * eh) + a * dh * et
+    third = gam**2 * et + gam * lmb * dh - lmb**2 * ct
+    assert np.all(third == 0.0)
+    lib = st.theorem_conditions(lam, alpha[ok], alpha0[ok], m[ok], n[ok], 0)
+    assert np.all(lib[:, 2] == 0.0)
+
+
+def test_characteristic_polynomial_and_factorisation_as_printed():
+    """P_k_Char_Poly equals np.poly(D_k) to 1e-13 relative, and the product of the factors of
+    Char_Poly_k_Factor (poly_CoEff_Defn) equals P_k to 1e-14 relative: 200 draws, every k."""
+    rng = np.random.default_rng(3)
+    worst_p = worst_f = 0.0
+    count = 0
+    while count < 200:
+        n = int(rng.integers(2, 11))
+        m = int(rng.integers(1, n))
+        lam, mu = rng.uniform(0.05, 0.95), rng.uniform(0.3, 3.0)
+        alpha, alpha0 = rng.uniform(-PI, PI, 2)
+        a, b, d, astar = paper_abd(lam, alpha, alpha0, m, n)
+        if a <= 0:
+            continue
+        count += 1
+        cot, ca = 1 / math.tan(m * PI / n), math.cos(astar)
+        for k in range(n):
+            w = np.exp(2j * PI * k / n)
+            P = np.array([
+                1,
+                mu * (b + a / 2 * (1 - lam) * (1 - w) * cot),
+                mu**2 * a / 2 * (2 * a + (1 - w) * d + lam * a * (1 + w)),
+                mu**3 * a**2 / 2 * (1 - lam) * (1 - w) * (ca + a * cot) + mu**3 * a**2 * b,
+                mu**4 * a**3 / 2 * ((1 - w) * d + lam * a * (1 + w)),
+                mu**5 * a**4 / 2 * (1 - w) * (1 - lam) * ca,
+            ])  # fmt: skip
+            sk, ck = math.sin(k * PI / n), math.cos(k * PI / n)
+            ct, ch = b + a * (1 - lam) * sk * sk * cot, a * (1 - lam) * sk * ck * cot
+            dt, dh = d * sk * sk + lam * a * ck * ck, (lam * a - d) * sk * ck
+            et, eh = (1 - lam) * ca * sk * sk, (1 - lam) * ca * sk * ck
+            cubic = [1, mu * (ct - 1j * ch), mu**2 * a * (dt + 1j * dh),
+                     mu**3 * a**2 * (et - 1j * eh)]  # fmt: skip
+            factored = np.polymul([1, 0, (mu * a) ** 2], cubic)
+            D = np.poly(d_block(paper_blocks(lam, mu, alpha, alpha0, m, n), n, k))
+            scale = np.abs(D).max()
+            worst_p = max(worst_p, np.abs(P - D).max() / scale)
+            worst_f = max(worst_f, np.abs(factored - P).max() / scale)
+    assert worst_p < 1e-13
+    assert worst_f < 1e-14
 
 
 # -- Theorem 2: sin alpha0 = 0 is marginal -------------------------------------------------------
@@ -357,9 +467,34 @@ def test_design_optimum_is_a_double_root_at_k1():
     # finite differences split the double root: accurate only to about 1e-5
     plane = plane_spectrum(p, n, 2 * m * PI / n, +1)
     near = np.sort(np.abs(plane - double))[:2]
-    assert near.max() < 1e-4
+    assert 1e-6 < near.max() < 3e-5
     simple = roots[np.argsort(-roots.real)[2]]
-    assert np.abs(plane - simple).min() < 1e-7
+    assert np.abs(plane - simple).min() < 1e-8
+
+
+# -- pure-shape manifolds -------------------------------------------------------------------------
+
+
+def test_figure5_start_spirals_in_then_out():
+    """Figure 5's parameters on M_2 (n = 3), start (kappa_1, rho_1) = (0, 3): the full shape
+    dynamics CL_dynamics_n_simplified bring rho_1 down to 0.946, then it grows."""
+    n, k, kappa1, rho1 = 3, 2, 0.0, 3.0
+    p = PursuitParams.from_common(n, lam=0.5, mu=2.0, alpha0=11 * PI / 12, alpha=7 * PI / 12)
+    # eqn:invariantManifoldDefn: every agent alike
+    row = [rho1, kappa1, kappa1 + (n - 2 * k) * PI / n, rho1 / (2 * math.sin(k * PI / n)),
+           kappa1 + (n - 2 * k) * PI / (2 * n)]  # fmt: skip
+    x0 = np.tile(row, n)
+    sol = solve_ivp(
+        lambda t, x: shape_rhs_simplified(t, x.reshape(n, 5), p).ravel(),
+        (0.0, 40.0), x0, method="DOP853", rtol=1e-11, atol=1e-12, dense_output=True,
+    )  # fmt: skip
+    assert sol.success
+    t = np.linspace(0.0, 40.0, 40_001)
+    rho = sol.sol(t)[0]
+    i = int(np.argmin(rho))
+    assert 0 < i < t.size - 1
+    assert rho[i] == pytest.approx(0.946, abs=5e-4)
+    assert rho[-1] > 5 * rho1
 
 
 # -- hurwitz3 against np.roots ---------------------------------------------------------------------
