@@ -402,7 +402,7 @@ def test_cos_alpha_star_positive_at_every_stable_draw():
     (m = 1..n-1; the clockwise ones are their mirror images). Every stable equilibrium has
     cos alpha* > 0, and every draw with cos alpha* < 0 is unstable, by the full spectrum."""
     rng = np.random.default_rng(20240)
-    stable = stable_odd = violators = 0
+    stable = stable_odd = violators = against_beacon = 0
     for n in range(2, 11):
         N = 4000
         m = rng.integers(1, n, N)
@@ -421,8 +421,11 @@ def test_cos_alpha_star_positive_at_every_stable_draw():
         stable += is_stable.sum()
         stable_odd += is_stable.sum() if n % 2 else 0
         violators += bad.sum()
+        against_beacon += (is_stable & (np.sin(alpha0) < 0)).sum()
     # enough of each kind that the two loops asserted something
     assert stable > 1500 and stable_odd > 600 and violators > 5000
+    # "the sign of sin alpha0 alone does not decide stability": some stable draws turn against it
+    assert against_beacon > 5
 
 
 def test_batch_margin_is_the_deflated_spectrum():
