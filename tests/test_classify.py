@@ -16,7 +16,7 @@ from beaconpursuit.simulation.classify import (
     classify_batch,
     label_code,
 )
-from beaconpursuit.simulation.initial import random_state
+from beaconpursuit.simulation.initial import random_state, ring_state
 from beaconpursuit.simulation.simulate import simulate, simulate_batch
 from beaconpursuit.simulation.trajectory import Trajectory
 from beaconpursuit.theory.equilibria import identify_equilibrium, leftmost_equilibria
@@ -102,14 +102,38 @@ def test_collision_carries_time_and_agents():
     assert "collision of agents" in out.reason
 
 
+def _upward_crossings(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Times where x crosses zero upwards, linearly interpolated between frames."""
+    k = np.flatnonzero((x[:-1] < 0.0) & (x[1:] >= 0.0))
+    return t[k] - x[k] * (t[k + 1] - t[k]) / (x[k + 1] - x[k])
+
+
 def test_known_persistent_non_settling_run_is_periodic(fig2_batch):
     # Figure 2 parameters, seed 26: bounded, never settles; rho_ib repeats every ~18.2.
-    out = classify(fig2_batch.member(26))
+    run = fig2_batch.member(26)
+    out = classify(run)
     assert out.label == "periodic"
-    assert out.period == pytest.approx(18.2, abs=0.3)
     assert out.periodicity > 0.95
     assert abs(out.growth) < ClassifyOptions().growth
     assert out.shape_spread > 1.0  # far from settled
+    # The period from two routes that share nothing with the classifier's autocorrelation,
+    # over the last half of the run (five periods): the spacing of the upward zero crossings
+    # of every agent's mean-free rho_ib, and the peak of their summed (zero-padded) spectrum.
+    tail = run.times >= 100.0
+    t = run.times[tail]
+    rho_b = np.hypot(*(run.states[tail][..., :2] - run.params.beacon).transpose(2, 0, 1))
+    x = rho_b - rho_b.mean(axis=0)
+    gaps = [np.diff(_upward_crossings(t, x[:, i])) for i in range(run.n)]
+    assert all(g.size >= 3 for g in gaps)  # every agent repeats, several times
+    gaps = np.concatenate(gaps)
+    assert gaps.std() < 0.02 * gaps.mean()  # evenly spaced: one period, not a drift
+    power = np.abs(np.fft.rfft(x * np.hanning(t.size)[:, None], n=1 << 16, axis=0)) ** 2
+    freq = np.fft.rfftfreq(1 << 16, t[1] - t[0])
+    fft_period = 1.0 / freq[1 + np.argmax(power.sum(axis=1)[1:])]
+    assert gaps.mean() == pytest.approx(18.2, abs=0.3)
+    assert fft_period == pytest.approx(18.2, abs=0.3)
+    assert out.period == pytest.approx(gaps.mean(), rel=0.01)
+    assert out.period == pytest.approx(fft_period, rel=0.015)
 
 
 def test_still_moving_and_failed_runs():
@@ -198,3 +222,147 @@ def test_compiled_window_numbers_match_the_shape_and_pure_shape_modules(fig2_bat
         logm = np.log(sh[..., 3].mean(axis=-1))
         thirds = [logm[idx].mean() for idx in np.array_split(np.arange(40), 3)]
         assert win["growth"][j] == pytest.approx(thirds[2] - thirds[0], rel=1e-9, abs=1e-13)
+
+
+# -- the thresholds: a planted run just above and just below each one ------------------------
+#
+# A regular triangle about the beacon, scaled by exp(log_s(t)), 401 frames at t = 0, 1, ..., 400:
+# the default window is the last 101 frames (t >= 300), every rho_ib is the same, and
+# log(mean rho_ib) = log_s + const, so growth, monotonicity and the autocorrelation are set by
+# log_s and measured here with numpy, independently of the compiled kernels.
+
+TIMES = np.arange(401.0)
+WINDOW = TIMES >= 300.0  # the last quarter of the span (window = 0.25)
+
+
+def _scaled_ring(log_s: np.ndarray) -> Trajectory:
+    p = PursuitParams.from_common(3, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
+    states = np.repeat(ring_state(3, 2.0)[None], TIMES.size, axis=0)
+    states[..., :2] *= np.exp(log_s)[:, None, None]
+    return Trajectory(TIMES, states, p, "success")
+
+
+def _growth(log_s: np.ndarray) -> float:
+    thirds = [part.mean() for part in np.array_split(log_s[WINDOW], 3)]
+    return thirds[2] - thirds[0]
+
+
+def _peak_autocorrelation(traj: Trajectory) -> tuple[float, int]:
+    """(r(k), k) at the highest peak of rho_ib's autocorrelation after its first zero crossing.
+
+    The estimator of :func:`period_of`'s docstring, written out with numpy.
+    """
+    x = np.hypot(traj.states[WINDOW, :, 0], traj.states[WINDOW, :, 1])
+    x = x - x.mean(axis=0)
+    L = x.shape[0]
+    lags = np.arange(L // 2 + 1)
+    r = np.array([(x[: L - k] * x[k:]).sum() / (L - k) for k in lags]) / ((x * x).sum() / L)
+    first = int(np.argmax(r < 0))
+    k = first + int(np.argmax(r[first:]))
+    return float(r[k]), k
+
+
+@pytest.mark.parametrize(
+    ("threshold", "options"), [(0.05, ClassifyOptions()), (0.2, ClassifyOptions(growth=0.2))]
+)
+@pytest.mark.parametrize("sign", [+1.0, -1.0])
+def test_a_steady_spiral_needs_growth_above_the_threshold(threshold, options, sign):
+    """A steady exponential ramp: a spiral just above `growth`, not settled just below."""
+    ramp = TIMES / _growth(TIMES)  # growth 1
+    labels = {}
+    for factor in (1.01, 0.99):
+        log_s = sign * factor * threshold * ramp
+        out = classify(_scaled_ring(log_s), options)
+        assert out.growth == pytest.approx(sign * factor * threshold, rel=1e-9)
+        assert out.monotonicity == 1.0 and out.shape_spread > options.tol
+        labels[factor] = out.label
+    spiral = "spiral_out" if sign > 0 else "spiral_in"
+    assert labels == {1.01: spiral, 0.99: "not_settled"}
+
+
+def _steps(n_up: int, up: float = 0.01, down: float = 0.002) -> np.ndarray:
+    """log_s: constant before the window, then 100 interleaved steps, n_up of +up, others -down."""
+    d = np.full(100, up)
+    d[np.round(np.linspace(0, 99, 100 - n_up)).astype(int)] = -down
+    assert (d > 0).sum() == n_up
+    return np.concatenate([np.zeros(300), np.cumsum(np.concatenate([[0.0], d]))])
+
+
+@pytest.mark.parametrize(
+    ("threshold", "options"),
+    [(0.8, ClassifyOptions()), (0.5, ClassifyOptions(monotonicity=0.5))],
+)
+def test_a_spiral_needs_monotonicity_at_least_the_threshold(threshold, options):
+    """Growth far above `growth`, thirds ordered; the share of rising steps decides."""
+    at = round(100 * threshold)
+    labels = {}
+    for n_up in (at + 1, at, at - 1):
+        log_s = _steps(n_up)
+        thirds = [part.mean() for part in np.array_split(log_s[WINDOW], 3)]
+        assert thirds[0] < thirds[1] < thirds[2] and _growth(log_s) > 4 * options.growth
+        out = classify(_scaled_ring(log_s), options)
+        assert out.monotonicity == n_up / 100
+        labels[n_up] = out.label
+    # at the threshold itself counts (>=): n_up / 100 is the double nearest the threshold
+    assert labels == {at + 1: "spiral_out", at: "spiral_out", at - 1: "not_settled"}
+
+
+def _noisy_wave(c: float, period: int = 30) -> np.ndarray:
+    noise = np.random.default_rng(7).standard_normal(TIMES.size)
+    return 0.05 * (np.sin(2 * np.pi * TIMES / period) + c * noise)
+
+
+def _wave_with_periodicity(target: float) -> Trajectory:
+    """A sine of period 30 with as much seeded noise as brings its peak r(k) to `target`.
+
+    One period fits in half the window, so the peak is near lag 30 (not at a multiple).
+    """
+    lo, hi = 0.0, 3.0  # r(30) falls from ~1 to well below 0.5 over this range
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if _peak_autocorrelation(_scaled_ring(_noisy_wave(mid)))[0] > target:
+            lo = mid
+        else:
+            hi = mid
+    traj = _scaled_ring(_noisy_wave(0.5 * (lo + hi)))
+    assert _peak_autocorrelation(traj)[0] == pytest.approx(target, rel=1e-9)
+    return traj
+
+
+@pytest.mark.parametrize(
+    ("threshold", "options"),
+    [(0.8, ClassifyOptions()), (0.6, ClassifyOptions(periodicity=0.6))],
+)
+def test_periodic_needs_the_autocorrelation_at_least_the_threshold(threshold, options):
+    labels = {}
+    for factor in (1.01, 0.99):
+        traj = _wave_with_periodicity(factor * threshold)
+        corr, lag = _peak_autocorrelation(traj)
+        assert abs(lag - 30) <= 3  # the sine's period (frames of one time unit), give or take noise
+        out = classify(traj, options)
+        assert abs(out.growth) < 0.5 * options.growth and out.monotonicity < options.monotonicity
+        assert out.shape_spread > options.tol
+        if out.label == "periodic":
+            assert out.periodicity == pytest.approx(corr, rel=1e-9)
+            assert out.period == pytest.approx(lag, abs=1.0)  # refined by a parabola
+        labels[factor] = out.label
+    assert labels == {1.01: "periodic", 0.99: "not_settled"}
+
+
+@pytest.mark.parametrize(
+    ("threshold", "options"), [(0.05, ClassifyOptions()), (0.2, ClassifyOptions(growth=0.2))]
+)
+def test_periodic_needs_growth_at_most_the_threshold(threshold, options):
+    """A clean sine (periodicity ~1, half its steps rising) on a drift: bounded or not."""
+    wave = 0.3 * np.sin(2 * np.pi * TIMES / 20)
+    ramp = TIMES / _growth(TIMES)
+    labels = {}
+    for factor in (0.99, 1.01):
+        drift = factor * threshold - _growth(wave)
+        log_s = wave + drift * ramp
+        out = classify(_scaled_ring(log_s), options)
+        assert out.growth == pytest.approx(factor * threshold, rel=1e-9)
+        assert out.monotonicity < options.monotonicity
+        assert _peak_autocorrelation(_scaled_ring(log_s))[0] > options.periodicity
+        labels[factor] = out.label
+    assert labels == {0.99: "periodic", 1.01: "not_settled"}
