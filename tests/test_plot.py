@@ -75,11 +75,40 @@ def test_plot_shape_variables():
     assert axes[-1].get_xlabel() == "time"
 
 
+def spinning(n=4, radius=1.5, frames=400):
+    """Agents fixed on a ring, their headings turning at 1 rad per time unit for 20 time units.
+
+    Every angle shape variable (bearing minus heading) falls through -pi, wrapping about three
+    times per agent.
+    """
+    params = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
+    t = np.linspace(0.0, 20.0, frames)
+    states = np.repeat(ring_state(n, radius)[None], frames, axis=0)
+    states[:, :, 2] += t[:, None]
+    return Trajectory(t, states, params, "success")
+
+
 def test_wrapped_angles_break_the_line():
-    traj = circling(frames=400)
-    kappa = plot_shape_variables(traj)[2].get_lines()[0].get_ydata()
-    finite = kappa[np.isfinite(kappa)]
-    assert np.all(np.abs(np.diff(finite)) < np.pi) or np.isnan(kappa).any()
+    traj = spinning()
+    shape = traj.shape_variables()
+    axes = plot_shape_variables(traj)
+    for panel, column in ((2, 1), (3, 2), (4, 4)):  # kappa, theta, kappa_b
+        lines = axes[panel].get_lines()
+        assert len(lines) == traj.n
+        for i, line in enumerate(lines):
+            raw = shape[:, i, column]
+            wraps = np.flatnonzero(np.abs(np.diff(raw)) > np.pi) + 1
+            assert wraps.size >= 3  # the angle does cross +-pi
+            y = np.asarray(line.get_ydata(), dtype=float)
+            np.testing.assert_array_equal(np.flatnonzero(np.isnan(y)), wraps)  # there, only there
+            keep = np.isfinite(y)
+            np.testing.assert_array_equal(y[keep], raw[keep])
+            steps = np.diff(y)
+            steps = steps[np.isfinite(steps)]
+            assert steps.size >= traj.times.size - 2 * wraps.size - 1
+            assert np.abs(steps).max() < 0.1  # no vertical stroke of ~2 pi across the panel
+    for panel in (0, 1):  # distances never break
+        assert all(np.isfinite(line.get_ydata()).all() for line in axes[panel].get_lines())
 
 
 def test_plot_shape_variables_needs_five_axes():
