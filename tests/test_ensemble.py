@@ -82,23 +82,40 @@ def test_results_do_not_depend_on_how_the_work_is_split(reference):
         other = run_sweep(small(chunk_size=chunk_size))
         assert other.chunks_total == chunks
         a, b = reference.dataset, other.dataset
+        assert list(b.data_vars) == list(a.data_vars) and len(a.data_vars) >= 25
         for name in a.data_vars:
             np.testing.assert_array_equal(a[name].to_numpy(), b[name].to_numpy(), err_msg=name)
 
 
-def test_a_run_is_rebuilt_from_its_recorded_seed(reference):
-    ds = reference.dataset
-    run = ds.isel(lam=1, alpha0=0, replicate=3)
-    spec = small()
-    p = spec.point_params(3)  # (lam, alpha0) = (0.6, 0.6): C order over the axes
-    assert (p.lam, p.alpha0) == (0.6, 0.6)
+def _rebuild(spec: SweepSpec, ds: xr.Dataset, index: tuple[int, ...]) -> str:
+    """Run `index` (grid indices..., replicate) again from its recorded seed; its label."""
+    run = ds.isel(dict(zip(ds["outcome"].dims, index, strict=True)))
+    p = spec.point_params(int(np.ravel_multi_index(index[:-1], spec.grid_shape)))
     start = initial_from_spec("random", 4, seed=int(run["seed"]), radius=2.0).state
-    traj = simulate(p, start, 40.0, dt=0.02, save_every=spec.save_every)
+    traj = simulate(p, start, spec.t_span[1], dt=spec.dt, save_every=spec.save_every)
     out = classify(traj, ClassifyOptions())
     assert out.label == str(run["outcome"].item())
-    assert out.final_radius == pytest.approx(float(run["final_radius"]), rel=1e-12)
-    if out.equilibrium is not None:
-        assert out.equilibrium.label == str(run["equilibrium"].item())
+    # NaN in both for a collision
+    np.testing.assert_allclose(out.final_radius, float(run["final_radius"]), rtol=1e-12)
+    named = out.equilibrium.label if out.equilibrium is not None else ""
+    assert named == str(run["equilibrium"].item())
+    return out.label
+
+
+def test_a_run_is_rebuilt_from_its_recorded_seed(reference):
+    ds, spec = reference.dataset, small()
+    p = spec.point_params(3)  # (lam, alpha0) = (0.6, 0.6): C order over the axes
+    assert (p.lam, p.alpha0) == (0.6, 0.6)
+    assert float(ds["lam"][1]) == 0.6 and float(ds["alpha0"][0]) == 0.6
+    rebuilt = [_rebuild(spec, ds, (1, 0, 3))]
+    # the first run of every outcome the sweep holds, and a circling run of a longer sweep
+    # (none of the reference's runs settles by t = 40), so that the equilibrium is compared
+    outcomes = ds["outcome"].to_numpy()
+    for label in np.unique(outcomes):
+        rebuilt.append(_rebuild(spec, ds, tuple(np.argwhere(outcomes == label)[0].tolist())))
+    longer = small(axes=[("lam", [0.5])], replicates=2, t_span=(0.0, 150.0))
+    rebuilt.append(_rebuild(longer, run_sweep(longer).dataset, (0, 1)))
+    assert "circling" in rebuilt and len(set(rebuilt)) >= 3, rebuilt
 
 
 def test_points_list_and_single_point():
