@@ -198,6 +198,7 @@ def test_compiled_window_numbers_match_the_shape_and_pure_shape_modules(fig2_bat
     from beaconpursuit.theory.pure_shape import manifold_distance, pure_shape_from_shape
 
     live = np.flatnonzero(fig2_batch.status == "success")[:8]
+    assert live.size == 8
     tail = fig2_batch.states[-40:]
     beacon = np.zeros((fig2_batch.size, 2))
     win = window_numbers(tail, beacon, live)

@@ -96,6 +96,7 @@ def test_the_lifted_rk4_is_classical_rk4_up_to_fourth_order_terms():
 def test_results_do_not_depend_on_batch_size_or_threads():
     _, y0, coef, beacon = batch(5, 11, seed=3)
     whole = run("lanes", y0, coef, beacon)
+    assert len(RK4) >= 2  # the loop compares every kernel with "lanes"
     for kernel in RK4:
         for threads in (1, 2):
             part = run(kernel, y0[3:5], coef[3:5], beacon[3:5], threads=threads)
@@ -310,6 +311,7 @@ def test_operation_counts_match_the_source():
                 sqrt += 1
         return {"flops": flops, "sqrt": sqrt, "div": div}
 
+    assert len(_kernel_math.FLOPS) >= 4  # sincos, agent_rate, sweep_min2, turn at least
     for name, counts in _kernel_math.FLOPS.items():
         assert count(getattr(_kernel_math, name)) == counts, name
 

@@ -180,7 +180,9 @@ def test_enumerated_are_relative_equilibria_and_distinct(p):
 
 def test_common_speed_scales_angular_speed_only():
     slow, fast = CASES[1], CASES[1].replace(speed=3.0)
-    for a, b in zip(leftmost_equilibria(slow), leftmost_equilibria(fast), strict=True):
+    pairs = list(zip(leftmost_equilibria(slow), leftmost_equilibria(fast), strict=True))
+    assert pairs  # the loop below holds the assertions
+    for a, b in pairs:
         np.testing.assert_array_equal(a.shape, b.shape)
         assert b.angular_speed == pytest.approx(3.0 * a.angular_speed)
         assert_relative_equilibrium(b, fast)
@@ -188,7 +190,9 @@ def test_common_speed_scales_angular_speed_only():
 
 def test_place_agrees_with_state_from_shape():
     p = CASES[4]
-    for e in find_equilibria(p, branch="all"):
+    found = list(find_equilibria(p, branch="all"))
+    assert len(found) >= 2  # the loop below holds the assertions
+    for e in found:
         phase = 0.7
         placed = e.place(p.beacon, phase=phase)
         rebuilt = state_from_shape(e.shape, p.beacon, heading0=phase + e.direction * PI / 2)
@@ -202,7 +206,7 @@ def test_place_agrees_with_state_from_shape():
 @pytest.mark.parametrize("p", CASES, ids=lambda p: f"n{p.n}")
 def test_clockwise_is_proposition4_at_m_hat(p):
     # CoNd__2 at (sigma, m)  <=>  Proposition_4 at (sigma, m_hat = m + 2M - n), as the proof says.
-    n = p.n
+    n, held = p.n, 0
     for sigma in itertools.product((1, -1), repeat=n):
         M = sigma.count(1)
         if n == 2 * M:
@@ -212,16 +216,19 @@ def test_clockwise_is_proposition4_at_m_hat(p):
             ccw_hat = existence_conditions(p, sigma, m + 2 * M - n, direction=1)
             assert cw.holds == ccw_hat.holds
             if cw.holds:
+                held += 1
                 # ... but the clockwise values come from m, not m_hat.
                 _kappa, rho_b, rho = equilibrium_values(p, sigma, m, direction=-1)
                 assert rho_b > 0 and (rho > 0).all()
                 _, rho_b_hat, rho_hat = equilibrium_values(p, sigma, m + 2 * M - n, direction=-1)
                 assert rho_b_hat != pytest.approx(rho_b) or (rho_hat < 0).any()
+    assert held > 0  # the branch above ran
 
 
 @pytest.mark.parametrize("p", CASES, ids=lambda p: f"n{p.n}")
 def test_twins_flips_and_period(p):
     eqs = find_equilibria(p, branch="all").equilibria
+    assert eqs  # the loop below holds the assertions
     keys = {e.key for e in eqs}
     for e in eqs:
         q = 2 * e.M - p.n

@@ -139,5 +139,6 @@ def test_import_is_light():
 def test_public_table_resolves():
     import beaconpursuit
 
+    assert len(beaconpursuit.__all__) >= 10
     for name in beaconpursuit.__all__:
         assert getattr(beaconpursuit, name) is not None
