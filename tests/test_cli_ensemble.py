@@ -381,12 +381,15 @@ def test_ctrl_c_in_a_real_process_exits_130(tmp_path):
         text=True,
     )
     try:
-        deadline = time.monotonic() + 60.0
+        # Generous: the child may compile the kernels first on a loaded machine.
+        deadline, stored_one = time.monotonic() + 300.0, False
         while time.monotonic() < deadline and child.poll() is None:
             if out.exists() and read_sweep_store(out).done.any():
+                stored_one = True
                 break
-            time.sleep(0.02)
+            time.sleep(0.05)
         assert child.poll() is None, "the sweep finished before it could be interrupted"
+        assert stored_one, "no chunk was stored within the deadline"
         os.kill(child.pid, signal.SIGINT)
         stdout, stderr = child.communicate(timeout=60)
     finally:

@@ -212,7 +212,7 @@ def test_sigint_to_run_writes_the_partial_run_and_exits_130(tmp_path):
     path = tmp_path / "long.toml"
     path.write_text(LONG.format(t_end=1e7))  # 10^9 steps: minutes of work
     child = subprocess.Popen(
-        _beaconpursuit("run", str(path), "--json"), cwd=tmp_path, env=_env(),
+        _beaconpursuit("run", str(path), "--json", "--force"), cwd=tmp_path, env=_env(),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     time.sleep(max(4.0, 2 * startup))
@@ -293,14 +293,15 @@ def _on_a_pty(args, cwd, seconds=60):
 def test_run_draws_a_progress_bar_on_a_terminal_only(tmp_path):
     path = tmp_path / "long.toml"
     path.write_text(LONG.format(t_end=3e4).replace("save_every = 1000", "save_every = 100"))
-    code, seen = _on_a_pty(_beaconpursuit("run", str(path)), tmp_path)
+    code, seen = _on_a_pty(_beaconpursuit("run", str(path), "--force"), tmp_path)
     assert code == 0
     assert "t = " in seen and "of 30000" in seen and "left" in seen
-    code, seen = _on_a_pty(_beaconpursuit("run", str(path), "--quiet"), tmp_path)
+    code, seen = _on_a_pty(_beaconpursuit("run", str(path), "--quiet", "--force"), tmp_path)
     assert code == 0 and seen == ""
     piped = subprocess.run(
-        _beaconpursuit("run", str(path)), cwd=tmp_path, env=_env(), capture_output=True, text=True
-    )
+        _beaconpursuit("run", str(path), "--force"), cwd=tmp_path, env=_env(),
+        capture_output=True, text=True,
+    )  # fmt: skip
     assert piped.returncode == 0 and piped.stderr == ""
 
 
@@ -339,7 +340,7 @@ def test_every_long_command_takes_quiet():
 
 
 MAP = ["stability-map", "--x", "alpha=-pi:pi:1200", "--y", "alpha0=-pi:pi:1000", "--n", "10"]
-MAP += ["--lam", "0.5", "--m", "3", "--out", "map.png"]
+MAP += ["--lam", "0.5", "--m", "3", "--force", "--out", "map.png"]
 
 
 @pytest.mark.parametrize(
