@@ -99,27 +99,40 @@ def _run(design, iterations, perturbation, seed, **adapter):
     return r, run
 
 
-@pytest.mark.parametrize(("n", "headroom"), [(5, 0.5), (4, 1.0)])
-def test_designed_formation_reaches_its_radius_within_two_percent(n, headroom):
-    """Robotarium step, speed and wheel limits, driven through the adapter: within 2% of R."""
+# docs/robots.md, "The Robotarium": robots, headroom, speed (m/s), worst radius error over the
+# last 30 s, share of robot-steps with a limit active, smallest scale factor.
+ROBOTARIUM_TABLE = [(5, 0.5, 0.090, 0.0010, 0.0, 1.0), (4, 1.0, 0.180, 0.00001, 0.485, 0.90)]
+
+
+@pytest.mark.parametrize(("n", "headroom", "speed", "error", "active", "scale"), ROBOTARIUM_TABLE)
+def test_designed_formation_reaches_its_radius_as_documented(
+    n, headroom, speed, error, active, scale
+):
+    """Robotarium step, speed and wheel limits, driven through the adapter (docs/robots.md)."""
     d = design_for_robotarium(n, headroom=headroom)
+    assert d.params.speed_common == pytest.approx(speed, abs=5e-4)
     r, run = _run(d, 3637, perturbation=0.3, seed=7)  # 120 s, one testbed experiment
-    rho = run.beacon_distances()
+    assert run.times[-1] == pytest.approx(3637 * 0.033) and 120.0 <= run.times[-1] < 120.1
     late = run.times >= run.times[-1] - 30.0
-    worst = float(np.abs(rho[late] / d.radius - 1).max())
-    assert worst < 0.02, worst
+    worst = float(np.abs(run.beacon_distances()[late] / d.radius - 1).max())
+    assert error / 3 < worst < 3 * error, worst  # the documented magnitude (0.10%, 0.001%)
     assert r.debugged and r.iterations == 3637
     assert r.errors == {"actuator": 0, "collision": 0, "boundary": 0}
     # The adapter scaled before the simulator's clip: the wheels never hit their limit.
     lim = ActuatorLimits.robotarium()
     left, right = lim.wheel_speeds(run.dxu[:, 0], run.dxu[:, 1])
-    assert max(np.abs(left).max(), np.abs(right).max()) <= 12.5 * (1 + 1e-12)
-    # Saturation is reported: at full headroom the orbit uses every bit of the wheels.
+    wheel = np.maximum(np.abs(left), np.abs(right))  # (steps, robots)
+    assert wheel.max() <= 12.5 * (1 + 1e-12)
+    # Where the limits acted, counted from the commands sent (not the adapter's own count): a
+    # scaled command sits on a limit, a wheel's or the top speed.
+    limited = (wheel >= 12.5 * (1 - 1e-9)) | (np.abs(run.dxu[:, 0]) >= 0.2 * (1 - 1e-9))
     stats = run.stats
     assert stats.steps == 3637
-    if headroom == 1.0:
-        assert stats.first_saturated and stats.min_scale.min() < 0.95
-    assert 0 <= stats.fraction <= 1 and stats.curvature_lost_steps.sum() == 0
+    # 0% and 48.5% of robot-steps, by the adapter's count and by the commands'
+    assert abs(stats.fraction - active) <= 0.02, stats.fraction
+    assert abs(limited.mean() - active) <= 0.02, limited.mean()
+    assert stats.min_scale.min() == pytest.approx(scale, abs=0.005)
+    assert stats.curvature_lost_steps.sum() == 0
 
 
 def test_the_adapter_prevents_the_simulator_from_bending_the_curvature():

@@ -61,8 +61,10 @@ def test_moving_beacon_breaks_the_formation_at_a_third_of_the_speed(design):
     res = robustness_sweep(s, "beacon_speed", [0.0, 0.02, 0.05, 0.2, 0.45])
     assert res.status == ("ok",) * 5
     assert res.max_radius_error[0] < 1e-3
-    np.testing.assert_allclose(res.max_radius_error[1:3], np.array([0.02, 0.05]) / 0.41, rtol=0.3)
-    assert res.max_radius_error[3] < 1.0  # still circling, with a large lag
+    # 5% and 12% (docs/robots.md), close to the lag law V / (|margin| R) with |margin| = 0.41
+    np.testing.assert_allclose(res.max_radius_error[1:3], [0.05, 0.12], rtol=0.1)
+    np.testing.assert_allclose(res.max_radius_error[1:3], np.array([0.02, 0.05]) / 0.41, rtol=0.1)
+    assert res.max_radius_error[3] == pytest.approx(0.56, abs=0.01)  # circling, a large lag
     assert res.max_radius_error[4] > 5.0  # lost
     assert res.breaking_level(0.1) == 0.05 and res.breaking_level(5.0) == 0.45
 

@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 
 from beaconpursuit import InvalidParameterError, PursuitParams, simulate
+from beaconpursuit._types import wrap_angle
 from beaconpursuit.robots import (
     ActuatorLimits,
     BeaconMotion,
     Disturbances,
+    _unicycle,
     arc_step,
     simulate_robots,
 )
@@ -54,7 +56,7 @@ def test_discrete_controller_converges_to_the_continuous_law_at_first_order(desi
     p = design.params
     s0 = design.initial_state(perturbation=0.2, seed=1)
     t_end = 4.0
-    ref = simulate(p, s0, t_end, dt=1e-3)
+    ref = simulate(p, s0, t_end, method="rk4", dt=1e-3)
     periods = np.array([0.04, 0.02, 0.01, 0.005])
     errors = []
     for T in periods:
@@ -62,8 +64,9 @@ def test_discrete_controller_converges_to_the_continuous_law_at_first_order(desi
         assert run.success and run.t_final == pytest.approx(t_end)
         errors.append(np.abs(run.poses[-1, :, :2] - ref.final_state[:, :2]).max())
     order = np.polyfit(np.log(periods), np.log(errors), 1)[0]
-    assert 0.9 < order < 1.1, (order, errors)
-    assert errors[-1] < 3e-3
+    # docs/robots.md: 0.0170, 0.0085, 0.0043, 0.0021; fitted order 0.997 (to the last digit)
+    np.testing.assert_allclose(errors, [0.0170, 0.0085, 0.0043, 0.0021], rtol=0, atol=1e-4)
+    assert order == pytest.approx(0.997, abs=1e-3), (order, errors)
 
 
 def test_sampled_robots_settle_on_the_designed_radius(design):
@@ -88,15 +91,61 @@ def test_limits_are_respected_and_counted(design):
     assert run.to_dict()["saturation"]["steps"] == 2000
 
 
-def test_a_delay_of_whole_periods_shifts_the_samples(design):
+def _seen_poses(monkeypatch, *args, **kwargs):
+    """Run simulate_robots and return it with the poses its controller sensed at each sample."""
+    seen = []
+    real = _unicycle._body_bearings
+
+    def spy(poses, beacon):
+        seen.append(np.array(poses, copy=True))
+        return real(poses, beacon)
+
+    monkeypatch.setattr(_unicycle, "_body_bearings", spy)
+    run = simulate_robots(*args, **kwargs)
+    monkeypatch.undo()
+    return run, np.array(seen)
+
+
+def test_a_delay_of_whole_periods_shifts_the_samples(design, monkeypatch):
     """A delay of k periods feeds the controller the poses of k samples ago, exactly."""
     p = design.params
     s0 = design.initial_state(perturbation=0.1, seed=5)
-    for delay in (0.05, 0.033):  # whole and fractional number of periods
-        run = simulate_robots(p, s0, 30.0, period=0.01, disturbances=Disturbances(delay=delay))
-        assert run.success
-        late = run.beacon_distances()[-1]
-        np.testing.assert_allclose(late, design.radius, rtol=0.05)
+    T, k = 0.01, 5
+    run, seen = _seen_poses(monkeypatch, p, s0, 3.0, period=T,
+                            disturbances=Disturbances(delay=k * T))  # fmt: skip
+    assert run.success and len(seen) == len(run.times) - 1 == 300
+    true = run.poses  # every sample (record_every=1), headings wrapped
+    sensed = seen.copy()
+    sensed[..., 2] = wrap_angle(sensed[..., 2])
+    # Before t = delay the robots see where they started; from then on step j sees step j - k.
+    np.testing.assert_array_equal(sensed[:k], np.broadcast_to(true[0], sensed[:k].shape))
+    np.testing.assert_allclose(sensed[k:], true[: len(seen) - k], rtol=0, atol=1e-15)
+    # It is a shift, not the undelayed world: the controller's view lags the robots.
+    assert np.abs(sensed[k:] - true[k : len(seen)]).max() > 1e-3
+
+
+def test_a_fractional_delay_sees_the_exact_arc_between_samples(design, monkeypatch):
+    """A delay of 3.3 periods: the pose 0.7 T after sample j - 4, on the held arc."""
+    p = design.params
+    s0 = design.initial_state(perturbation=0.1, seed=5)
+    T, delay = 0.01, 0.033
+    run, seen = _seen_poses(monkeypatch, p, s0, 3.0, period=T,
+                            disturbances=Disturbances(delay=delay))  # fmt: skip
+    assert run.success and len(seen) == 300
+    j = np.arange(4, len(seen))
+    tau = j * T - delay - (j - 4) * T  # 0.7 T, up to rounding
+    assert np.allclose(tau, 0.7 * T, rtol=0, atol=1e-12)
+    expect = np.array([arc_step(run.poses[i - 4], run.v[i - 4], run.omega[i - 4], t)
+                       for i, t in zip(j, tau, strict=True)])  # fmt: skip
+    got = seen[4:].copy()
+    dh = wrap_angle(got[..., 2] - expect[..., 2])
+    np.testing.assert_allclose(got[..., :2], expect[..., :2], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(dh, 0.0, atol=1e-12)
+    # Before the delay has passed, the start is seen.
+    np.testing.assert_array_equal(seen[:4], np.broadcast_to(s0, seen[:4].shape))
+    # The sampled run still settles near the designed radius with this delay.
+    long = simulate_robots(p, s0, 30.0, period=T, disturbances=Disturbances(delay=delay))
+    np.testing.assert_allclose(long.beacon_distances()[-1], design.radius, rtol=0.05)
 
 
 def test_moving_beacon_is_recorded_and_speeds_can_differ(design):
