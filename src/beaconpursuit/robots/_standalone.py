@@ -18,8 +18,6 @@ import math
 
 import numpy as np
 
-from ..errors import show_value
-
 # The designed parameters (filled in by the export; SI units, radians).
 PARAMETERS = {}  # beaconpursuit:parameters
 INITIAL_POSES = []  # beaconpursuit:initial_poses
@@ -64,9 +62,9 @@ class BeaconPursuitController:
     ):
         self.n = int(n)
         if not 0.0 < float(lam) < 1.0:
-            raise ValueError(f"lam must lie in (0, 1), got {show_value(lam)}")
+            raise ValueError(f"lam must lie in (0, 1), got {lam!r}")
         if not float(period) > 0.0:
-            raise ValueError(f"period must be > 0, got {show_value(period)}")
+            raise ValueError(f"period must be > 0, got {period!r}")
         self.lam = float(lam)
         self.mu = _per_robot(mu, self.n)
         self.mu_b = _per_robot(mu_b, self.n)
