@@ -15,6 +15,7 @@ from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation.simulate import simulate
 from beaconpursuit.theory.equilibria import leftmost_equilibria
 from beaconpursuit.views import animate as A
+from optional import require_module
 
 
 @pytest.fixture(scope="module")
@@ -37,8 +38,8 @@ def spiral():
 
 def _ffmpeg_frames(path):
     """Every frame of an MP4 as imageio decodes it: shape (frames, h, w, 3)."""
-    iio = pytest.importorskip("imageio.v3")
-    pytest.importorskip("imageio_ffmpeg")
+    iio = require_module("imageio.v3", "imageio is not installed")
+    require_module("imageio_ffmpeg", "the [video] extra is not installed")
     # imageio-ffmpeg's reader skips closing ffmpeg's pipes when ffmpeg has already exited,
     # leaving them to the garbage collector (a race, seen as a ResourceWarning under
     # strict pytest); collect them here, inside the filter.
@@ -50,7 +51,7 @@ def _ffmpeg_frames(path):
 
 
 def test_mp4_decodes_with_the_frames_and_size_asked_for(near_orbit, tmp_path):
-    pytest.importorskip("imageio_ffmpeg", reason="the [video] extra is not installed")
+    require_module("imageio_ffmpeg", "the [video] extra is not installed")
     traj, eq = near_orbit
     calls = []
     movie = A.animate(
@@ -75,7 +76,7 @@ def test_mp4_decodes_with_the_frames_and_size_asked_for(near_orbit, tmp_path):
 
 
 def test_gif_decodes_too(near_orbit, tmp_path):
-    iio = pytest.importorskip("imageio.v3")
+    iio = require_module("imageio.v3", "imageio is not installed")
 
     traj, _ = near_orbit
     movie = A.animate(traj, tmp_path / "orbit.gif", fps=8, max_frames=7, trail=None)
@@ -109,7 +110,7 @@ def test_without_the_video_extra_gif_still_works_and_mp4_says_why(
 
 
 def test_with_the_video_extra_mp4_is_the_default():
-    pytest.importorskip("imageio_ffmpeg", reason="the [video] extra is not installed")
+    require_module("imageio_ffmpeg", "the [video] extra is not installed")
     assert A.video_available() is True  # the test extras install imageio-ffmpeg
     assert A.movie_suffix() == ".mp4"
 

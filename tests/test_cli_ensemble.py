@@ -30,6 +30,7 @@ from beaconpursuit.files.scenario import load_scenario
 from beaconpursuit.files.store import read_netcdf, read_sweep_store
 from beaconpursuit.simulation import ensemble as E
 from beaconpursuit.simulation._ensemble_dask import usable_cores
+from optional import require_module
 
 SWEEP = """
 name = "cli-test"
@@ -271,7 +272,7 @@ def test_missing_dask_extra_is_one_line_before_any_store(runner, sweep_file, mon
 
 
 def test_unreachable_scheduler_is_one_line_and_leaves_no_store(runner, sweep_file, monkeypatch):
-    pytest.importorskip("distributed")
+    require_module("distributed", "the [distributed] extra is not installed")
 
     def unreachable(distributed, scheduler, *args):
         raise OSError(f"Timed out trying to connect to {scheduler} after 30 s")
@@ -289,7 +290,7 @@ def test_unreachable_scheduler_is_one_line_and_leaves_no_store(runner, sweep_fil
 def test_a_dask_failure_is_one_line_exit_3_and_the_store_resumes(
     runner, sweep_file, finished, monkeypatch
 ):
-    pytest.importorskip("distributed")
+    require_module("distributed", "the [distributed] extra is not installed")
 
     def lost_after_two(distributed, scheduler, spec, pending, sink):
         payload = spec.to_json()
@@ -413,7 +414,7 @@ def test_progress_bar_on_a_terminal(runner, sweep_file, monkeypatch):
 
 
 def test_sweep_on_a_local_dask_cluster(runner, sweep_file, finished):
-    pytest.importorskip("distributed")
+    require_module("distributed", "the [distributed] extra is not installed")
     out = sweep_file.parent / "s.zarr"
     args = ["sweep", str(sweep_file), "--out", str(out), "--scheduler", "local:1", "--json"]
     result = runner.invoke(cli, args)
@@ -567,8 +568,8 @@ def test_ctrl_c_stops_a_local_dask_sweep_cleanly_at_random_points(tmp_path):
     `sweep --scheduler local:2`: while Dask starts, or after k chunks are stored. Every time:
     exit 130, one line, no process left behind, and --resume completes the store to the bits of
     an uninterrupted run."""
-    pytest.importorskip("distributed")
-    psutil = pytest.importorskip("psutil")
+    require_module("distributed", "the [distributed] extra is not installed")
+    psutil = require_module("psutil", "psutil (with dask.distributed) is not installed")
     sweep_file = tmp_path / "sweep.toml"
     text = SWEEP.replace("replicates = 4", "replicates = 8")  # 4 points x 8 in 8 chunks
     sweep_file.write_text(text)

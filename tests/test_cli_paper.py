@@ -20,6 +20,7 @@ from beaconpursuit.cli import paper as P
 from beaconpursuit.views import animate as A
 from beaconpursuit.views import figures as F
 from beaconpursuit.views import report as R
+from optional import require_module
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -96,10 +97,10 @@ def one_error_line(result, *words):
 
 def _frames(path):
     """Every frame of a movie as imageio decodes it: shape (frames, h, w, 3)."""
-    iio = pytest.importorskip("imageio.v3")
+    iio = require_module("imageio.v3", "imageio is not installed")
     if path.suffix == ".gif":
         return iio.imread(path, index=None)
-    pytest.importorskip("imageio_ffmpeg")
+    require_module("imageio_ffmpeg", "the [video] extra is not installed")
     # imageio-ffmpeg's reader can leave ffmpeg's pipes to the garbage collector (a
     # ResourceWarning under the strict filters); collect them inside the filter.
     with warnings.catch_warnings():
@@ -299,7 +300,7 @@ def test_report_bad_input(runner, small, tmp_path):
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
 def test_animate_writes_a_movie_that_decodes(runner, result_nc, tmp_path, suffix):
     if suffix == ".mp4":
-        pytest.importorskip("imageio_ffmpeg", reason="the [video] extra is not installed")
+        require_module("imageio_ffmpeg", "the [video] extra is not installed")
     out = tmp_path / f"movie{suffix}"
     result = runner.invoke(
         cli, ["animate", str(result_nc), "--out", str(out), "--fps", "8", "--max-frames", "6"]

@@ -18,8 +18,9 @@ from beaconpursuit.files.store import MissingDependencyError, read_sweep_store
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation._ensemble_dask import ALLOWED_FAILURES, usable_cores
 from beaconpursuit.simulation.ensemble import SweepSpec, check_scheduler, run_sweep
+from optional import require_module
 
-distributed = pytest.importorskip("distributed")
+distributed = require_module("distributed", "the [distributed] extra is not installed")
 
 BASE = PursuitParams.from_common(4, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
 

@@ -364,7 +364,8 @@ def test_full_simulation_stays_on_manifold_and_follows_reduced_flow(params, k, s
 
 
 def test_simulate_entry_point_on_manifold():
-    simulate = pytest.importorskip("beaconpursuit.simulation.simulate").simulate
+    from beaconpursuit.simulation.simulate import simulate
+
     p = PursuitParams.from_common(3, **FIG5)
     traj = simulate(p, ps.manifold_state(3, 2, PI, 0.5), 10.0, dt=0.01)
     shapes = traj.shape_variables()

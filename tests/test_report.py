@@ -19,6 +19,7 @@ from beaconpursuit.views.report import (
     reproduce,
     scenario_report,
 )
+from optional import missing
 
 ROOT = Path(__file__).resolve().parents[1]
 BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
@@ -94,7 +95,7 @@ def _browser() -> str | None:
 def test_html_opens_in_a_headless_browser_without_console_errors(reproduced):
     browser = _browser()
     if browser is None:
-        pytest.skip("no headless browser (Debian: apt-get install -y chromium)")
+        missing("no headless browser (Debian: apt-get install -y chromium)")
     out, _, _ = reproduced
     page = (out / "report.html").resolve()
     run = subprocess.run(

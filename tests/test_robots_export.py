@@ -22,6 +22,7 @@ from beaconpursuit.robots import (
     export_robotarium,
     robotarium_design,
 )
+from optional import require_module
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -168,9 +169,8 @@ def test_exported_script_runs_against_the_2026_api(exported, numpy_only, tmp_pat
 
 
 def test_exported_script_runs_on_the_pypi_simulator(exported):
-    pytest.importorskip(
-        "rps.robotarium",
-        reason="robotarium-python-simulator (PyPI 0.0.0, needs cvxopt) is not installed",
+    require_module(
+        "rps.robotarium", "robotarium-python-simulator (PyPI 0.0.0, needs cvxopt) is not installed"
     )
     out, _ = exported
     env = {**os.environ, "MPLBACKEND": "Agg"}

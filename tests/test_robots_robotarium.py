@@ -20,6 +20,7 @@ from beaconpursuit.robots import (
     make_robotarium,
     run_robotarium,
 )
+from optional import require_module
 
 
 class FakeRobotarium:
@@ -192,14 +193,11 @@ def test_adapter_checks_the_layout():
 
 
 def _pypi_robotarium():
-    try:
-        import rps.robotarium as robotarium
-    except ImportError as err:
-        pytest.skip(
-            "robotarium-python-simulator is not installed (pip install "
-            f"robotarium-python-simulator; it also needs cvxopt): {err}"
-        )
-    return robotarium
+    return require_module(
+        "rps.robotarium",
+        "robotarium-python-simulator is not installed (pip install "
+        "robotarium-python-simulator; it also needs cvxopt)",
+    )
 
 
 def test_adapter_runs_on_the_pypi_simulator_without_errors():

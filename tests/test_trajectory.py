@@ -148,7 +148,8 @@ def test_to_xarray_layout_and_attrs(traj, params):
 
 
 def test_to_xarray_round_trips_through_netcdf(traj, tmp_path):
-    xr = pytest.importorskip("xarray")
+    import xarray as xr  # a dependency of the package, never optional
+
     path = tmp_path / "traj.nc"
     traj.to_xarray().to_netcdf(path, engine="h5netcdf")
     with xr.open_dataset(path, engine="h5netcdf") as back:
