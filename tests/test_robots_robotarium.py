@@ -200,6 +200,33 @@ def _pypi_robotarium():
     )
 
 
+def test_the_robotarium_constants_are_the_pypi_simulators():
+    """0.033 s; 0.2 m/s, wheels 12.5 rad/s, r = 0.016 m; axle 0.11 m where the PyPI has 0.105."""
+    robotarium = _pypi_robotarium()
+    start = np.array([[0.0, 0.5], [0.0, 0.0], [0.0, 0.0]])
+    with contextlib.redirect_stdout(io.StringIO()):
+        r = make_robotarium(robotarium.Robotarium, start)
+    assert ROBOTARIUM.time_step == r.time_step == 0.033
+    lim = ActuatorLimits.robotarium()
+    assert lim.max_speed == r.max_linear_velocity == 0.2
+    assert lim.wheel_radius == r.wheel_radius == 0.016
+    assert lim.max_wheel_speed == pytest.approx(r.max_wheel_velocity)
+    assert lim.max_wheel_speed == 12.5
+    assert r.base_length == 0.105 and lim.axle_length == 0.11
+    # The longer axle asks more of the wheels for the same turn: limits kept there hold on both.
+    w = np.array([0.5, 1.0, 2.0])
+    ours = np.abs(lim.wheel_speeds(np.full(3, 0.1), w)[1])
+    pypi = np.abs((0.1 + w * r.base_length / 2) / r.wheel_radius)
+    assert np.all(ours > pypi)
+    x0, y0, width, height = r.boundaries
+    assert ROBOTARIUM.arena == (x0, x0 + width, y0, y0 + height) == (-1.6, 1.6, -1.0, 1.0)
+    # The default radius: 0.5 m, at most the room to the wall (for a robot's centre) less 0.25 m.
+    room = 1.0 - r.robot_diameter / 2
+    assert design_for_robotarium(4).radius == min(0.5, room - 0.25) == 0.5
+    with pytest.raises(InfeasibleDesignError, match="does not fit the arena"):
+        design_for_robotarium(4, radius=room + 1e-3)
+
+
 def test_adapter_runs_on_the_pypi_simulator_without_errors():
     robotarium = _pypi_robotarium()
     d = design_for_robotarium(5)
