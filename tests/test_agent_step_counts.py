@@ -85,8 +85,8 @@ def test_the_totals():
     counts = _kernel_math.agent_step_counts()
     f = _kernel_math.FLOPS
     assert counts["law_rk4"] == 4 * f["agent_rate"]["flops"] + 33 == 209
-    assert counts["guard"] == 2 * f["sweep_min2"]["flops"] + 12 == 50
-    assert counts["flops"] == counts["law_rk4"] + counts["trig"] + counts["guard"] == 326
+    assert counts["guard"] == 2 * f["sweep_min2"]["flops"] + 13 == 51
+    assert counts["flops"] == counts["law_rk4"] + counts["trig"] + counts["guard"] == 327
     assert (counts["sqrt"], counts["div"]) == (8, 4)
 
 

@@ -270,10 +270,15 @@ def test_a_dopri5_sweep_runs_each_member_on_dopri5_and_agrees_with_rk4(reference
     np.testing.assert_array_equal(ds["seed"], ref["seed"])
     assert not np.array_equal(ds["final_radius"], ref["final_radius"])
     # the same outcomes, but where RK4's step misjudged a close encounter: there dopri5 agrees
-    # with DOP853 at rtol 1e-12 (one run here: RK4 at dt 0.02 came to 0.995e-3 of an agent,
-    # under the 1e-3 guard; the accurate closest approach is 1.02e-3)
+    # with DOP853 at rtol 1e-12 (two runs here: RK4 at dt 0.02 came to 0.995e-3 of an agent,
+    # under the 1e-3 guard, where the accurate closest approach is 1.02e-3; and a pass at
+    # 3e-3 turned an agent by more than pi in one RK4 step, status "step_too_large")
     differ = np.argwhere(ds["outcome"].to_numpy() != ref["outcome"].to_numpy())
-    assert len(differ) == 1, differ  # so the check below runs
+    assert len(differ) == 2, differ  # so the check below runs
+    assert sorted(str(ref["status"][i, j, r].item()) for i, j, r in differ) == [
+        "collision",
+        "step_too_large",
+    ]
     for i, j, r in differ:
         q = spec.point_params(int(np.ravel_multi_index((i, j), spec.grid_shape)))
         seed = int(ds["seed"][i, j, r])

@@ -21,6 +21,7 @@ _EXPORTS: dict[str, str] = {
     "IntegrationError": ".errors",
     "InvalidParameterError": ".errors",
     "MissingDependencyError": ".errors",
+    "StepTooLargeError": ".errors",
     "SweepStoreError": ".errors",
     "ScenarioError": ".errors",
     "ShapeError": ".errors",
@@ -128,6 +129,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         InvalidParameterError,
         ScenarioError,
         ShapeError,
+        StepTooLargeError,
     )
     from .params import PursuitParams  # noqa: F401
     from .system.control import u_beacon, u_cb, u_shape, u_top_level  # noqa: F401

@@ -17,6 +17,7 @@ __all__ = [
     "MissingDependencyError",
     "ScenarioError",
     "ShapeError",
+    "StepTooLargeError",
     "SweepStoreError",
 ]
 
@@ -62,6 +63,20 @@ class SweepStoreError(BeaconPursuitError, ValueError):
 
 class IntegrationError(BeaconPursuitError, RuntimeError):
     """The integrator failed (step size underflow, non-finite state)."""
+
+
+class StepTooLargeError(IntegrationError):
+    """A fixed step was too large for the motion: an agent turned by more than pi rad in one step.
+
+    Raised by ``simulate(..., throw=True)``; carries the step ``dt``, the estimate of the largest
+    stable step ``stable_dt`` and the ``time`` of the last good state.
+    """
+
+    def __init__(self, message: str, *, dt: float, stable_dt: float, time: float) -> None:
+        self.dt = dt
+        self.stable_dt = stable_dt
+        self.time = time
+        super().__init__(message)
 
 
 class CollisionError(BeaconPursuitError, RuntimeError):

@@ -196,7 +196,8 @@ def run_command(
       1  the run stopped early (a collision, or a solver failure); the table, the JSON and
          the files still report it, with status "collision" or "failed"
       2  bad input: missing or unreadable file, malformed TOML, unknown key, bad value,
-         coincident agents in an explicit start; one line "error: ..." on stderr
+         coincident agents in an explicit start, an integrator.dt too large for the motion
+         (status "step_too_large": no files); one line "error: ..." on stderr
     """
     from ..errors import BeaconPursuitError
     from ..files.scenario import load_scenario, scenario_error
@@ -226,6 +227,9 @@ def run_command(
         traj = simulate(**loaded.simulate_arguments())
     except BeaconPursuitError as err:
         _fail(ctx, scenario_error(err, "integrator"))
+        return
+    if traj.status == "step_too_large":  # a bad integrator.dt: no result to write
+        _fail(ctx, f"integrator.dt: {traj.message}; lower integrator.dt")
         return
     files: dict[str, str] = {}
     try:

@@ -34,7 +34,7 @@ _DIRECTION_NAME = {1: "ccw", -1: "cw"}
 
 _RUN_ATTRS: Mapping[str, tuple[str, str]] = {
     "outcome": ("outcome label (beaconpursuit.simulation.classify.LABELS)", ""),
-    "status": ("integrator status: success, collision or failed", ""),
+    "status": ("integrator status: success, collision, failed or step_too_large", ""),
     "equilibrium": ("name of the circling equilibrium reached, e.g. ccw sigma=(+,+) m=1", ""),
     "eq_direction": ("direction of the equilibrium reached: +1 ccw, -1 cw, 0 none", ""),
     "eq_m": ("m of the equilibrium reached (Closure_Bye_Product_1), -1 none", ""),

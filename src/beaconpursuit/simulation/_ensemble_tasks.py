@@ -54,8 +54,8 @@ RESULT_FIELDS: Mapping[str, tuple[str, Any]] = types.MappingProxyType(
 )
 """Per-run results of a sweep, each an array over (point, replicate); see docs/ensembles.md."""
 
-STATUS_CODES: tuple[str, ...] = ("success", "collision", "failed")
-"""Integrator statuses; the index is the stored code."""
+STATUS_CODES: tuple[str, ...] = ("success", "collision", "failed", "step_too_large")
+"""Integrator statuses; the index is the stored code (the names and codes of ``STATUS_NAMES``)."""
 
 _MAX_SIGMA_AGENTS = 62  # sigma is stored as the bits of an int64: bit i set for sigma_i = +1
 

@@ -47,10 +47,13 @@ __all__ = [
     "AGENT_STEP",
     "FLOPS",
     "N_FOLDED",
+    "RK4_STABLE",
+    "TURN_MAX",
     "agent_rate",
     "agent_step_counts",
     "fma",
     "folded_coefficients",
+    "heading_gain",
     "select",
     "sincos",
     "sweep_min2",
@@ -60,6 +63,20 @@ __all__ = [
 N_FOLDED = 7
 """Columns of the folded coefficient table, see :func:`folded_coefficients`."""
 _FOLD_ROWS = 4096  # rows that folded_coefficients computes at once
+
+TURN_MAX = math.pi
+"""Largest heading change of one agent in one RK4 step before the kernels stop the member with
+status "step_too_large". A step that turns an agent by more than half a turn cannot resolve
+its motion: the heading vectors at the step's ends alias (turns of h and h - 2 pi end alike),
+and the lifted stages' vectors x_0 + h k y grow with the turn, so the positions run away
+(their step exceeds the speed times dt from a turn of 2 sqrt(3) on). A stable step turns
+less: a heading rate is at most its gain G (:func:`heading_gain`), and RK4 is stable for
+G dt <= :data:`RK4_STABLE` = 2.785, so a stable step turns by at most about 2.8. The kernels
+take the change from the step's two ends in the pass that tested the new heading for
+finiteness (a non-finite heading fails the same test)."""
+RK4_STABLE = 2.785
+"""RK4's stability interval on the negative real axis, |lambda dt| <= 2.785: the largest stable
+step of a heading whose rate has the gain |d(dh/dt)/dh| = lambda is about 2.785 / lambda."""
 
 # Operation counts per call, checked against the source by tests/test_engine_kernels.py and
 # used by benchmarks/suite.py: flops are + - * and negations (compares and selects are not
@@ -83,8 +100,9 @@ AGENT_STEP: dict[str, dict[str, int]] = {
     # one sine and cosine of the new heading, three turns of the heading vector
     "trig": {"sincos": 1, "turn": 3},
     # two swept distances (the pursuit pair, the beacon), the 8 subtractions forming their
-    # relative positions, and two fraction compares (2 multiplications each)
-    "guard": {"sweep_min2": 2, "own": 12},
+    # relative positions, two fraction compares (2 multiplications each) and the heading
+    # change of the step (one subtraction, see TURN_MAX)
+    "guard": {"sweep_min2": 2, "own": 13},
 }
 
 
@@ -289,6 +307,27 @@ def folded_coefficients(coef: FloatArray) -> FloatArray:
         np.multiply(r[:, 0], r[:, 8], out=o[:, 5])
         o[:, 6] = r[:, 1]
     return out.reshape((*c.shape[:-1], N_FOLDED))
+
+
+def heading_gain(coef: FloatArray, states: FloatArray) -> FloatArray:
+    r"""The largest heading gain G of each member: folded coefficients P (..., n, 7) of
+    :func:`folded_coefficients`, states (..., n, 3); returns (...).
+
+    .. math::
+        G = \max_i\; |P_1 + i P_2| + |P_3 + i P_4| + P_5 (1 + P_6) / \rho_i
+
+    bounds the heading rate of :func:`agent_rate`, |dh_i/dt| <= G, and the row sums
+    |d(dh_i/dt)/dh_i| + |d(dh_i/dt)/dh_{i+1}| of its Jacobian, at the state's distances rho_i
+    to the pursued agents. RK4 is stable on the headings for about G dt <= :data:`RK4_STABLE`.
+    """
+    P = np.asarray(coef, dtype=np.float64)
+    y = np.asarray(states, dtype=np.float64)
+    d = np.roll(y[..., :2], -1, axis=-2) - y[..., :2]
+    rho = np.hypot(d[..., 0], d[..., 1])
+    with np.errstate(divide="ignore"):
+        g = np.hypot(P[..., 1], P[..., 2]) + np.hypot(P[..., 3], P[..., 4])
+        g = g + P[..., 5] * (1.0 + P[..., 6]) / rho
+    return g.max(axis=-1)
 
 
 # the wheel's compiled files, where numba looks for them when the install is read-only

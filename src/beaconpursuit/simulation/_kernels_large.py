@@ -18,12 +18,12 @@ once, not per block.
 The "blocks" kernel runs tiles of these blocks (``_kernels_tiles``), several steps at once.
 
 The guard of a block (closest approach of each pursuit pair and of the beacon along the
-straight step, finiteness) is written per agent by a vectorised pass and reduced in agent
-order (:func:`_scan`, or a vectorised check that gives the same result, :func:`_reduce`),
-then across blocks in block order, so that the result and its ties do not depend on the
-number of threads. The order of candidates is that of ``_kernels_small`` (beacon 0, pair
-(0, 1), beacon 1, ..., pair (n-1, 0), then the extra pairs), and every arithmetic operation
-is the same, so all kernels agree bitwise.
+straight step, finiteness, the step's turn against ``_kernel_math.TURN_MAX``) is written per
+agent by a vectorised pass and reduced in agent order (:func:`_scan`, or a vectorised check
+that gives the same result, :func:`_reduce`), then across blocks in block order, so that
+the result and its ties do not depend on the number of threads. The order of candidates is
+that of ``_kernels_small`` (beacon 0, pair (0, 1), beacon 1, ..., pair (n-1, 0), then the
+extra pairs), and every arithmetic operation is the same, so all kernels agree bitwise.
 
 The small functions called from one or two places (``_block``, ``_load_coef``, ``_trig2``,
 ``_scan``, ``_combine``, ``_verdict``, ``_ring_stages``, ``_wrap``) are inlined by numba
@@ -45,7 +45,7 @@ import numba as nb
 import numpy as np
 
 from .. import _numba_cache
-from ._kernel_math import agent_rate, fma, select, sincos, sweep_min2, turn
+from ._kernel_math import TURN_MAX, agent_rate, fma, select, sincos, sweep_min2, turn
 
 __all__ = [
     "BLOCK",
@@ -88,8 +88,9 @@ _FAR = 1.0 + 2.0**-40  # "decisively farther" in _reduce
 _V = 8  # entries per vector: passes run in chunks of _V with a constant trip count, which
 # LLVM turns into full-width SIMD (a runtime trip count gets narrower vectors from its cost
 # model); the chunks may run past the count into padding entries, which are never used.
-# Guard result of a block or a step: (num, den, i, j, bad position, bad heading), and for a
-# block the candidate that won (a hint for the next time, see _reduce).
+# Guard result of a block or a step: (num, den, i, j, bad position, bad heading: 1.0 not
+# finite, 0.5 a turn beyond TURN_MAX), and for a block the candidate that won (a hint for the
+# next time, see _reduce).
 _RES = 7
 SCRATCH = _NF * _ROW
 """Numbers in one block's scratch array."""
@@ -349,8 +350,11 @@ def _cand_chunk(sc, c, bx, by):  # pragma: no cover - compiled
         sc[_PN * R + r] = num
         sc[_PD * R + r] = den
         bad_pos = not ((abs(x1) <= _BIG) & (abs(y1) <= _BIG))
-        bad_head = not (abs(sc[(_S2 + 2) * R + r]) <= _BIG)
-        sc[_FL * R + r] = (2.0 if bad_pos else 0.0) + (1.0 if bad_head else 0.0)
+        # the step's turn: not finite (False in both compares) exactly when the new heading
+        # is not, since the heading at the step's start is finite
+        dh = abs(sc[(_S2 + 2) * R + r] - sc[_YH * R + r])
+        head = select(dh <= _BIG, select(dh <= TURN_MAX, 0.0, 0.5), 1.0)
+        sc[_FL * R + r] = (2.0 if bad_pos else 0.0) + head
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -397,7 +401,7 @@ def _reduce(sc, cnt, a, n, res):  # pragma: no cover - compiled
     wn = sc[(_PN if k % 2 else _BN) * R + r]
     wd = sc[(_PD if k % 2 else _BD) * R + r]
     ok = ok & (wn < np.inf) & (wd > 0.0) & (wd < np.inf)
-    near, pos, head = 0, 0, 0
+    near, pos, head, fast = 0, 0, 0, 0
     for r in range(cnt):
         far_b = sc[_BN * R + r] * wd > (wn * sc[_BD * R + r]) * _FAR
         far_p = sc[_PN * R + r] * wd > (wn * sc[_PD * R + r]) * _FAR
@@ -405,8 +409,9 @@ def _reduce(sc, cnt, a, n, res):  # pragma: no cover - compiled
         fl = sc[_FL * R + r]
         pos += 1 if fl >= 2.0 else 0
         head += 1 if (fl == 1.0) | (fl == 3.0) else 0
+        fast += 1 if (fl == 0.5) | (fl == 2.5) else 0
     res[4] = 1.0 if pos > 0 else 0.0
-    res[5] = 1.0 if head > 0 else 0.0
+    res[5] = 1.0 if head > 0 else (0.5 if fast > 0 else 0.0)
     if not ok or near != 1:
         _scan(sc, cnt, a, n, res)
         return
@@ -507,7 +512,9 @@ def _verdict(g, thr2, best):  # pragma: no cover - compiled
     """Status of a step from its guard result g; updates best (num, den, i, j) in place.
 
     A non-finite position fails without a distance (it has none); otherwise a meeting wins
-    over a non-finite heading, since the heading blows up because agents met.
+    over a non-finite heading, since the heading blows up because agents met, and that over
+    a turn of more than TURN_MAX (g[5]: 1.0 a non-finite heading, 0.5 such a turn; status 3,
+    "step_too_large").
     """
     if g[4] != 0.0:
         return 2
@@ -515,7 +522,7 @@ def _verdict(g, thr2, best):  # pragma: no cover - compiled
         best[0], best[1], best[2], best[3] = g[0], g[1], g[2], g[3]
     if g[0] < thr2 * g[1]:
         return 1
-    return 2 if g[5] != 0.0 else 0
+    return 0 if g[5] == 0.0 else (2 if g[5] == 1.0 else 3)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")

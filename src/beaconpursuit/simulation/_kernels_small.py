@@ -16,9 +16,10 @@ ascending pass never reads a value it has overwritten) with its heading vector f
 :func:`~._kernel_math.turn` (the lifted RK4: no sine or cosine within a step). The last pass
 computes the sine and cosine of the new headings, so the divider (two square roots and one
 division per agent and stage) and the adders work in the same loop, and runs the guard: the
-closest approach of each pursuit pair and of the beacon along the straight step, and
-finiteness, as a running minimum that record i + 1 carries for agents 0..i. A member that
-collides or fails keeps its last good state and stops, and its lane takes the next member;
+closest approach of each pursuit pair and of the beacon along the straight step, finiteness
+and the step's turn (``_kernel_math.TURN_MAX``), as a running minimum that record i + 1
+carries for agents 0..i. A member that collides, fails or turns too far in a step keeps its
+last good state and stops, and its lane takes the next member;
 the others carry on. The scratch is allocated in Python once per chunk, never per step.
 """
 
@@ -30,7 +31,7 @@ import numba as nb
 import numpy as np
 
 from .. import _numba_cache
-from ._kernel_math import agent_rate, fma, select, sincos, sweep_min2, turn
+from ._kernel_math import TURN_MAX, agent_rate, fma, select, sincos, sweep_min2, turn
 
 __all__ = ["LANES", "rk4_groups", "workspace"]
 
@@ -45,6 +46,8 @@ _TS, _TC = 9, 10  # sin and cos of the stage heading (its heading vector, lifted
 _P = 11  # 7 folded coefficients
 _BX, _BY = 18, 19  # the member's beacon, repeated in every record so its offset is constant
 _GN, _GD, _GI, _GJ, _GP, _GH = 20, 21, 22, 23, 24, 25  # running guard result (see _stage_last)
+# _GH: the largest heading code so far, 1.0 a non-finite heading, 0.5 a turn of more than
+# TURN_MAX in the step (status "step_too_large"), 0.0 neither
 _XS, _XC = 26, 27  # sin and cos of the heading at the start of the step
 _NF = 28
 # _commit and _halo_stage copy y, S, T and X as blocks of adjacent rows
@@ -208,10 +211,14 @@ def _guard_agent(w, r, p, g, m, fi):  # pragma: no cover - compiled
     bn, bd = select(better, num, bn), select(better, den, bd)
     bi, bj = select(better, fi, bi), select(better, -1.0, bj)
     good_pos = (abs(x1) <= _BIG) & (abs(y1) <= _BIG)  # False for inf and nan
-    good_head = abs(w[r + _SH * L + m]) <= _BIG
+    # the step's turn; the heading at its start is finite, so the turn is not finite (False
+    # in both compares) exactly when the new heading is not
+    dh = abs(w[r + _SH * L + m] - w[r + _YH * L + m])
+    head = select(dh <= _BIG, select(dh <= TURN_MAX, 0.0, 0.5), 1.0)
+    gh = w[g + _GH * L + m]
     _put_guard(
-        w, r, m, bn, bd, bi, bj,
-        select(good_pos, w[g + _GP * L + m], 1.0), select(good_head, w[g + _GH * L + m], 1.0),
+        w, r, m, bn, bd, bi, bj, select(good_pos, w[g + _GP * L + m], 1.0),
+        select(head > gh, head, gh),
     )  # fmt: skip
 
 
@@ -444,9 +451,10 @@ def rk4_groups(
                     bnum[m], bden[m] = num, den
                     bi[m] = int(w[g + _GI * L + m])
                     bj[m] = int(w[g + _GJ * L + m])
-                # A meeting wins over a non-finite heading: the heading blows up because
-                # agents met.
-                s = 1 if num < thr2 * den else (2 if w[g + _GH * L + m] != 0.0 else 0)
+                # A meeting wins over a non-finite heading (the heading blows up because
+                # agents met), and that over a turn too large for the step.
+                gh = w[g + _GH * L + m]
+                s = 1 if num < thr2 * den else (0 if gh == 0.0 else (2 if gh == 1.0 else 3))
             # due[m] counts down to the next multiple of every (no division per lane and step)
             if s == 0 and (step == 0 or due[m] == 0 or step == n_steps):
                 _save(w, n, frames, fr[m], fr[m] + 1, b, m)

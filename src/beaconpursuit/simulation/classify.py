@@ -25,7 +25,8 @@ Labels (:data:`LABELS`; the index is the integer code stored in sweep results):
     The integrator's guard stopped the run (``collision_time``, ``collision_agents``; j = -1
     is the beacon).
 ``failed``
-    The integrator stopped on a non-finite state.
+    The integrator stopped on a non-finite state, or (status ``"step_too_large"``) on a
+    fixed step that turned an agent by more than pi rad: the step was too large to trust.
 ``not_settled``
     Anything else: still moving at the end, aperiodic, or too short to tell.
 
@@ -177,7 +178,7 @@ class Outcome:
     reason : str
         One line: the numbers that decided the label.
     status : str
-        The integrator's status ("success", "collision", "failed").
+        The integrator's status ("success", "collision", "failed", "step_too_large").
     t_window, t_final : float
         The window [t_window, t_final] that decided the label.
     shape_spread, rho_b_spread : float
@@ -382,6 +383,11 @@ def _reason(o: Outcome, opt: ClassifyOptions) -> str:
         i, j = o.collision.agents
         who = f"agent {i} and the beacon" if j == -1 else f"agents {i} and {j}"
         return f"collision of {who} at t = {o.collision.time:.6g}"
+    if o.label == "failed" and o.status == "step_too_large":
+        return (
+            f"the fixed step was too large (an agent turned by more than pi rad in one step) "
+            f"after t = {o.t_final:.6g}"
+        )
     if o.label == "failed":
         return f"the integrator stopped on a non-finite state at t = {o.t_final:.6g}"
     if o.label == "circling":
@@ -512,7 +518,8 @@ def _classify_arrays(
     beacon = np.stack([p.beacon for p in params])  # (B, 2)
     code = np.full(B, _NOT_SETTLED, dtype=np.int8)
     status = np.asarray(status).astype(str)
-    collided, failed = status == "collision", status == "failed"
+    # a step too large for the motion: its frames up to the stop are good, the run is not
+    collided, failed = status == "collision", np.isin(status, ("failed", "step_too_large"))
     code[collided], code[failed] = _COLLISION, _FAILED
     out: dict[str, Any] = {name: nan.copy() for name in _FLOAT_FIELDS}
     out["t_final"] = np.where(collided | failed, stop_time, times[-1])

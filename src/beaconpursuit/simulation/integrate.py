@@ -25,6 +25,13 @@ cannot pass through each other unseen within one step; "dopri5" resamples a susp
 its dense output and stops at the crossing time. A member that violates the guard stops with
 status "collision" (or "failed" for a non-finite state) and keeps its last good state, while
 the other members carry on: no NaN or inf ever leaves the integrator.
+
+RK4 also stops a member whose step turns an agent by more than pi rad (half a turn), with
+status "step_too_large": such a step cannot resolve the motion, and the positions of the
+lifted scheme run away from there (``_kernel_math.TURN_MAX``). ``RawBatch.stable_dt`` then
+estimates the largest stable step, :data:`RK4_STABLE` over the largest heading gain at the last
+good state (:func:`stable_dt`). "dopri5" needs no such test: its step control rejects the
+steps that its error estimate does not accept.
 """
 
 from __future__ import annotations
@@ -46,6 +53,7 @@ from ..errors import InvalidParameterError
 from ..params import PursuitParams, _check_int
 from ..system.dynamics import kernel_coefficients, member_field
 from . import _engine
+from ._kernel_math import RK4_STABLE, folded_coefficients, heading_gain
 from .trajectory import STATUS_NAMES, truncate_at_stop
 
 __all__ = [
@@ -56,6 +64,8 @@ __all__ = [
     "FIXED_STEP_METHODS",
     "KERNELS",
     "METHODS",
+    "RK4_STABLE",
+    "STEP_TOO_LARGE_STATUS",
     "SUCCESS_STATUS",
     "MethodOutput",
     "RawBatch",
@@ -65,9 +75,11 @@ __all__ = [
     "dopri5_batch",
     "rk4_batch",
     "saved_steps",
+    "stable_dt",
+    "step_too_large_reason",
 ]
 
-SUCCESS_STATUS, COLLISION_STATUS, FAILED_STATUS = 0, 1, 2
+SUCCESS_STATUS, COLLISION_STATUS, FAILED_STATUS, STEP_TOO_LARGE_STATUS = 0, 1, 2, 3
 """Integer status codes of the compiled kernel; ``STATUS_NAMES[code]`` is the name."""
 
 _STATE_NOT_FINITE = 1
@@ -246,6 +258,9 @@ class RawBatch:
     stats : Mapping
         Per-member counters, arrays (B,): ``nfev`` and, for Dormand-Prince, ``accepted``
         and ``rejected``.
+    stable_dt : ndarray, shape (B,), or None
+        For a member with :data:`STEP_TOO_LARGE_STATUS`, the estimate of the largest stable
+        step of :func:`stable_dt` at its last good state; NaN for the others (None: not given).
     """
 
     steps: npt.NDArray[np.int64]
@@ -258,6 +273,7 @@ class RawBatch:
     failure: npt.NDArray[np.int64]
     kernel: str
     stats: Mapping[str, npt.NDArray[np.int64]] = dataclasses.field(default_factory=dict)
+    stable_dt: FloatArray | None = None
 
 
 def rk4_batch(
@@ -277,7 +293,9 @@ def rk4_batch(
     one compiled call.
 
     Every kernel evaluates the same IEEE operations in the same order, so the result does not
-    depend on the kernel, on B or on the number of threads (bitwise).
+    depend on the kernel, on B or on the number of threads (bitwise). A member whose step turns
+    an agent by more than pi rad stops at its last good state with
+    :data:`STEP_TOO_LARGE_STATUS`, its estimate of the largest stable step in ``stable_dt``.
 
     The arguments are validated (shapes, finiteness, the options' rules, as in
     :func:`~beaconpursuit.simulation.simulate_batch`) in one pass over the arrays; they are then
@@ -334,8 +352,66 @@ def rk4_batch(
     extra = _extra_pairs(n, extra_pairs)
     _engine.run_rk4(kernel, y0, raw, bc, dt, n_steps, save_every, eps * eps, extra, out, nthreads)
     failure = np.where(status == FAILED_STATUS, _STATE_NOT_FINITE, 0).astype(np.int64)
+    stable = np.full(B, np.nan)
+    big = np.flatnonzero(status == STEP_TOO_LARGE_STATUS)
+    if big.size:  # frames after a stop repeat the last good state
+        stable[big] = stable_dt(raw[big], frames[-1, big])
     return RawBatch(
-        steps, frames, status, stop, agents, dist, stop * dt, failure, kernel, {"nfev": 4 * stop}
+        steps, frames, status, stop, agents, dist, stop * dt, failure, kernel, {"nfev": 4 * stop},
+        stable,
+    )  # fmt: skip
+
+
+def stable_dt(coef: npt.ArrayLike, states: npt.ArrayLike) -> FloatArray:
+    r"""Estimate of the largest stable RK4 step of each member at a state.
+
+    :data:`RK4_STABLE` (2.785, RK4's stability interval on the negative real axis) over the
+    largest heading gain G of the member's agents,
+
+    .. math::
+        G = \max_i\; \nu_i \lambda \mu_{ib} + \nu_i (1 - \lambda) \mu_i
+            + \nu_i (1 - \lambda) (1 + \nu_{i+1} / \nu_i) / \rho_i,
+
+    which bounds both the heading rates |dh_i/dt| of `u_i_top_level` and the row sums of their
+    Jacobian in the headings (the headings are the stiff part of the state: the positions move
+    at the speeds nu_i). The pursuit distances rho_i are those of ``states``: close agents turn
+    faster. An estimate, not a guarantee: the step that is stable for the linearised headings
+    may still be too coarse for accuracy.
+
+    Parameters
+    ----------
+    coef : array_like, shape (B, n, 9)
+        :func:`~beaconpursuit.system.dynamics.kernel_coefficients` per member.
+    states : array_like, shape (B, n, 3)
+
+    Returns
+    -------
+    ndarray, shape (B,)
+
+    Examples
+    --------
+    >>> from beaconpursuit.simulation.initial import ring_state
+    >>> p = PursuitParams.from_common(10, lam=0.5, mu=50.0, alpha0=np.pi / 4, alpha=np.pi / 6)
+    >>> y = ring_state(10, 5.0)
+    >>> round(float(stable_dt(kernel_coefficients(p)[None], y[None])[0]), 4)
+    0.0553
+    """
+    folded = folded_coefficients(np.asarray(coef, dtype=np.float64))
+    return RK4_STABLE / heading_gain(folded, states)
+
+
+def step_too_large_reason(dt: float, stable: float) -> str:
+    """Why a member stopped with status "step_too_large": dt and the stable step estimate.
+
+    Examples
+    --------
+    >>> step_too_large_reason(0.5, 0.0534).split(" (")[0]
+    'the step dt = 0.5 turned an agent by more than pi rad; the largest stable dt is about 0.053'
+    """
+    return (
+        f"the step dt = {dt:g} turned an agent by more than pi rad; the largest stable dt is "
+        f"about {stable:.2g} ({RK4_STABLE:g} over the largest heading gain at the last good "
+        f"state)"
     )
 
 
@@ -454,7 +530,8 @@ class MethodOutput:
     ``times`` (T,) and ``states`` (T, n, 3) end at ``stop_time``, the time of the last good
     state; ``agents`` (j = -1: the beacon) and ``distance`` describe the collision when
     ``status == "collision"``; ``stats`` holds counters (``nfev``) and, for the compiled
-    methods, the ``kernel`` that ran.
+    methods, the ``kernel`` that ran; ``stable_dt`` the estimate of :func:`stable_dt` when
+    ``status == "step_too_large"`` (else NaN).
     """
 
     times: FloatArray
@@ -465,6 +542,7 @@ class MethodOutput:
     distance: float
     message: str = ""
     stats: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    stable_dt: float = math.nan
 
 
 def _one_member(raw: RawBatch, t0: float, dt: float) -> MethodOutput:
@@ -481,7 +559,12 @@ def _one_member(raw: RawBatch, t0: float, dt: float) -> MethodOutput:
     # RK4's one failure, a non-finite state, is what the stop message says already
     code = int(raw.failure[0])
     message = FAILURES[code] if code != _STATE_NOT_FINITE else ""
-    return MethodOutput(t, s, status, stop_time, agents, float(raw.distance[0]), message, stats)
+    stable = math.nan if raw.stable_dt is None else float(raw.stable_dt[0])
+    if raw.status[0] == STEP_TOO_LARGE_STATUS:
+        message = step_too_large_reason(dt, stable)
+    return MethodOutput(
+        t, s, status, stop_time, agents, float(raw.distance[0]), message, stats, stable
+    )
 
 
 def _run_rk4(

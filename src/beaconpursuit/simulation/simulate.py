@@ -19,7 +19,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import CoincidentAgentsError, CollisionError, IntegrationError, InvalidParameterError
+from ..errors import (
+    CoincidentAgentsError,
+    CollisionError,
+    IntegrationError,
+    InvalidParameterError,
+    StepTooLargeError,
+)
 from ..params import PursuitParams, _check_int
 from ..system.dynamics import kernel_coefficients
 from .initial import InitialCondition, as_initial
@@ -27,12 +33,14 @@ from .integrate import (
     FAILURES,
     FIXED_STEP_METHODS,
     METHODS,
+    STEP_TOO_LARGE_STATUS,
     RunOptions,
     _check_pairs,
     _check_real,
     check_kernel,
     dopri5_batch,
     rk4_batch,
+    step_too_large_reason,
 )
 from .trajectory import STATUS_NAMES, BatchResult, CollisionInfo, Trajectory, stop_message
 
@@ -188,14 +196,18 @@ def simulate(
         for "rk4"; "member" for "dopri5"); the scipy methods take only "auto". The kernel that
         ran is recorded in ``settings["kernel"]``; every RK4 kernel gives the same bits.
     throw : bool
-        Raise instead of returning a collision or failure status.
+        Raise instead of returning a collision, failure or step-too-large status.
     attrs : Mapping or None
         Provenance to attach (scenario name, ...).
 
     Returns
     -------
     Trajectory
-        Status "success", "collision" (truncated at the last good state) or "failed".
+        Status "success", "collision" (truncated at the last good state), "failed", or for
+        "rk4" "step_too_large": a step turned an agent by more than pi rad, so ``dt`` cannot
+        resolve the motion (the run stops at the last good state; the message names ``dt``
+        and the estimate of the largest stable step,
+        :func:`~beaconpursuit.simulation.integrate.stable_dt`).
 
     Raises
     ------
@@ -205,6 +217,9 @@ def simulate(
         For a bad initial state.
     CollisionError
         With ``throw=True``, on a collision (``.time``, ``.agents``).
+    StepTooLargeError
+        With ``throw=True``, on status "step_too_large" (``.dt``, ``.stable_dt``, ``.time``);
+        a subclass of IntegrationError.
     IntegrationError
         With ``throw=True``, when the solver fails.
 
@@ -241,12 +256,16 @@ def simulate(
         **dict(out.stats),
     }
     reason = f"{method}: {out.message}" if out.status == "failed" and out.message else ""
+    if out.status == "step_too_large":
+        reason = out.message
     message = stop_message(out.status, out.stop_time, out.agents, out.distance, threshold, reason)
     collision = None
     if out.status == "collision":
         collision = CollisionInfo(out.stop_time, out.agents, out.distance)
         if throw:
             raise CollisionError(message, time=out.stop_time, agents=out.agents)
+    elif out.status == "step_too_large" and throw:
+        raise StepTooLargeError(message, dt=dt, stable_dt=out.stable_dt, time=out.stop_time)
     elif out.status == "failed" and throw:
         raise IntegrationError(message)
     return Trajectory(
@@ -302,9 +321,11 @@ def simulate_batch(
     -------
     BatchResult
         Per-member status, stop time and closest approach; ``member(b)`` gives a
-        :class:`Trajectory`. Members never raise: a collision or failure is a status, and
-        the other members carry on. ``settings["kernel"]`` names the kernel that ran;
-        ``settings["nfev"]`` (and for "dopri5" ``"accepted"``, ``"rejected"``) are totals.
+        :class:`Trajectory`. Members never raise: a collision, a failure or a step too large
+        for a member (status "step_too_large", its reason naming ``dt`` and the stable step
+        estimate) is a status, and the other members carry on. ``settings["kernel"]`` names
+        the kernel that ran; ``settings["nfev"]`` (and for "dopri5" ``"accepted"``,
+        ``"rejected"``) are totals.
 
     Examples
     --------
@@ -376,6 +397,11 @@ def simulate_batch(
         params=plist,
         settings=settings,
         attrs=extra,
-        reasons=tuple(FAILURES[int(c)] for c in raw.failure),
+        reasons=tuple(
+            step_too_large_reason(dt, float(raw.stable_dt[b]))
+            if raw.stable_dt is not None and int(raw.status[b]) == STEP_TOO_LARGE_STATUS
+            else FAILURES[int(c)]
+            for b, c in enumerate(raw.failure)
+        ),
         _owned=True,
     )

@@ -1,9 +1,10 @@
 """Results of integrating the closed loop: :class:`Trajectory` (one run), :class:`BatchResult`.
 
 Arrays put time first: ``times`` (T,), ``states`` (T, n, 3) = (x, y, heading), shape variables
-(T, n, 5) in the order of `Scalar_Shape_DEFN`. Results are frozen, carry a status
-(``"success"``, ``"collision"`` or ``"failed"``), a message, the integrator settings and the
-provenance the caller adds (``attrs``: seed, initial condition, scenario).
+(T, n, 5) in the order of `Scalar_Shape_DEFN`. Results are frozen, carry a status (a name in
+:data:`STATUS_NAMES`: ``"success"``, ``"collision"``, ``"failed"``, ...), a message, the
+integrator settings and the provenance the caller adds (``attrs``: seed, initial condition,
+scenario).
 """
 
 from __future__ import annotations
@@ -103,9 +104,12 @@ def stop_message(
     reason: str = "",
 ) -> str:
     """One readable line on how a run ended; ``reason`` says why a failed run failed (default:
-    its state left the finite range)."""
+    its state left the finite range), or why its step was too large."""
     if status == "success":
         return f"reached t = {stop_time:g}"
+    if status == "step_too_large":
+        why = reason or "the fixed step dt turned an agent by more than pi rad"
+        return f"step too large after t = {stop_time:.6g}: {why}"
     i, j = agents
     who = f"agent {i} and the beacon" if j == -1 else f"agents {i} and {j}"
     if status == "collision":
@@ -177,7 +181,8 @@ class Trajectory:
     states : ndarray, shape (T, n, 3)
         (x, y, heading) per saved time and agent; always finite. Read-only.
     params : PursuitParams
-    status : {"success", "collision", "failed"}
+    status : str
+        A name in :data:`STATUS_NAMES` ("success", "collision", "failed", "step_too_large").
     message : str
     method : str
         Key of :data:`beaconpursuit.simulation.integrate.METHODS`.
@@ -340,8 +345,9 @@ class BatchResult:
     settings, attrs : Mapping
         As in :class:`Trajectory`.
     reasons : sequence of str, optional
-        Per member, why a failed member failed ("" for the others, and for a state that left
-        the finite range); empty: no reasons given.
+        Per member, why a failed member failed, or why the step of a "step_too_large" member
+        was too large ("" for the others, and for a state that left the finite range); empty:
+        no reasons given.
 
     Notes
     -----
