@@ -77,6 +77,19 @@ def test_resolved_runs_are_not_stopped(kernel):
     assert calm.status == "success"
 
 
+def test_a_close_pass_the_step_cannot_resolve_is_not_reported_as_success():
+    """Figure 2's gains from random start 69: agents 0 and 1 meet at t = 1.593, which steps
+    of 0.001 and 0.0001 agree on. At dt = 0.01 the pass turned an agent by 5.6 rad in one
+    step, and the run used to go on to "success"; it stops at the step before instead."""
+    start = random_state(10, seed=69, radius=3.0)
+    fine = simulate(CALM, start, 3.0, dt=0.001, save_every=10)
+    assert fine.status == "collision" and fine.t_final == pytest.approx(1.593)
+    coarse = simulate(CALM, start, 3.0, dt=0.01)
+    assert coarse.status == "step_too_large"
+    assert coarse.t_final == pytest.approx(1.59)
+    np.testing.assert_allclose(coarse.final_state[:, :2], fine.states[159, :, :2], atol=5e-3)
+
+
 def test_throw_raises_step_too_large_error():
     with pytest.raises(StepTooLargeError, match=r"dt = 0\.1 turned an agent") as info:
         simulate(STIFF, START, 10, dt=0.1, throw=True)
