@@ -46,8 +46,8 @@ _TS, _TC = 9, 10  # sin and cos of the stage heading (its heading vector, lifted
 _P = 11  # 7 folded coefficients
 _BX, _BY = 18, 19  # the member's beacon, repeated in every record so its offset is constant
 _GN, _GD, _GI, _GJ, _GP, _GH = 20, 21, 22, 23, 24, 25  # running guard result (see _stage_last)
-# _GH: the largest heading code so far, 1.0 a non-finite heading, 0.5 a turn of more than
-# TURN_MAX in the step (status "step_too_large"), 0.0 neither
+# _GH: 1.0 where an agent so far turned by more than TURN_MAX in the step or has a non-finite
+# heading (a member that stops on it is told apart by _head_status)
 _XS, _XC = 26, 27  # sin and cos of the heading at the start of the step
 _NF = 28
 # _commit and _halo_stage copy y, S, T and X as blocks of adjacent rows
@@ -196,7 +196,8 @@ def _put_guard(w, g, m, bn, bd, bi, bj, bad_pos, bad_head):  # pragma: no cover 
 @nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _guard_agent(w, r, p, g, m, fi):  # pragma: no cover - compiled
     """Running guard over agent fi (record offset r; its predecessor at p): its beacon, the
-    pair (fi - 1, fi) and finiteness, from the result at record offset g into record r."""
+    pair (fi - 1, fi), finiteness and the step's turn, from the result at record offset g
+    into record r."""
     L = LANES
     x0, y0 = w[r + _YX * L + m], w[r + _YY * L + m]
     x1, y1 = w[r + _SX * L + m], w[r + _SY * L + m]
@@ -211,14 +212,12 @@ def _guard_agent(w, r, p, g, m, fi):  # pragma: no cover - compiled
     bn, bd = select(better, num, bn), select(better, den, bd)
     bi, bj = select(better, fi, bi), select(better, -1.0, bj)
     good_pos = (abs(x1) <= _BIG) & (abs(y1) <= _BIG)  # False for inf and nan
-    # the step's turn; the heading at its start is finite, so the turn is not finite (False
-    # in both compares) exactly when the new heading is not
-    dh = abs(w[r + _SH * L + m] - w[r + _YH * L + m])
-    head = select(dh <= _BIG, select(dh <= TURN_MAX, 0.0, 0.5), 1.0)
-    gh = w[g + _GH * L + m]
+    # the step's turn: the finiteness test of the new heading, moved to its change (the
+    # heading at the step's start is finite, so a non-finite new heading fails it too)
+    good_head = abs(w[r + _SH * L + m] - w[r + _YH * L + m]) <= TURN_MAX
     _put_guard(
-        w, r, m, bn, bd, bi, bj, select(good_pos, w[g + _GP * L + m], 1.0),
-        select(head > gh, head, gh),
+        w, r, m, bn, bd, bi, bj,
+        select(good_pos, w[g + _GP * L + m], 1.0), select(good_head, w[g + _GH * L + m], 1.0),
     )  # fmt: skip
 
 
@@ -323,6 +322,18 @@ def _guard_extra(w, n, extra):  # pragma: no cover - compiled
             )  # fmt: skip
             bn, bd, bi, bj = _closer(num, den, float(i), float(j), w, g, m)
             _put_guard(w, g, m, bn, bd, bi, bj, w[g + _GP * L + m], w[g + _GH * L + m])
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _head_status(w, n, m):  # pragma: no cover - compiled
+    """Status of lane m's member whose step failed the heading test: 2 (failed) if a new
+    heading is not finite, else 3 (step_too_large: an agent turned by more than TURN_MAX).
+    Read once per stopped member, before :func:`_restore`."""
+    L = LANES
+    for i in range(n):
+        if not (abs(w[i * _R + _R0 + _SH * L + m]) <= _BIG):
+            return 2
+    return 3
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -453,8 +464,8 @@ def rk4_groups(
                     bj[m] = int(w[g + _GJ * L + m])
                 # A meeting wins over a non-finite heading (the heading blows up because
                 # agents met), and that over a turn too large for the step.
-                gh = w[g + _GH * L + m]
-                s = 1 if num < thr2 * den else (0 if gh == 0.0 else (2 if gh == 1.0 else 3))
+                s = 1 if num < thr2 * den else (0 if w[g + _GH * L + m] == 0.0 else -1)
+                s = _head_status(w, n, m) if s < 0 else s
             # due[m] counts down to the next multiple of every (no division per lane and step)
             if s == 0 and (step == 0 or due[m] == 0 or step == n_steps):
                 _save(w, n, frames, fr[m], fr[m] + 1, b, m)
