@@ -24,6 +24,7 @@ _EXPORTS: dict[str, str] = {
     "MissingDependencyError": ".errors",
     "ResourceError": ".errors",
     "RunInterrupted": ".errors",
+    "StepTooLargeError": ".errors",
     "SweepStoreError": ".errors",
     "ScenarioError": ".errors",
     "ShapeError": ".errors",
@@ -131,6 +132,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         InvalidParameterError,
         ScenarioError,
         ShapeError,
+        StepTooLargeError,
     )
     from .params import PursuitParams  # noqa: F401
     from .system.control import u_beacon, u_cb, u_shape, u_top_level  # noqa: F401

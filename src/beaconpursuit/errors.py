@@ -21,6 +21,7 @@ __all__ = [
     "RunInterrupted",
     "ScenarioError",
     "ShapeError",
+    "StepTooLargeError",
     "SweepStoreError",
     "show_value",
 ]
@@ -138,6 +139,20 @@ class DistributedError(BeaconPursuitError, RuntimeError):
 
 class IntegrationError(BeaconPursuitError, RuntimeError):
     """The integrator failed (step size underflow, non-finite state)."""
+
+
+class StepTooLargeError(IntegrationError):
+    """A fixed step was too large for the motion: an agent turned by more than pi rad in one step.
+
+    Raised by ``simulate(..., throw=True)``; carries the step ``dt``, the estimate of the largest
+    stable step ``stable_dt`` and the ``time`` of the last good state.
+    """
+
+    def __init__(self, message: str, *, dt: float, stable_dt: float, time: float) -> None:
+        self.dt = dt
+        self.stable_dt = stable_dt
+        self.time = time
+        super().__init__(message)
 
 
 class CollisionError(BeaconPursuitError, RuntimeError):

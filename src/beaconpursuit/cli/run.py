@@ -229,7 +229,8 @@ def run_command(
          the files still report it, with status "collision" or "failed"
       2  bad input: missing or unreadable file, malformed TOML, unknown key, bad value,
          coincident agents in an explicit start, saved frames too large for the memory
-         available; one line "error: ..." on stderr
+         available, an integrator.dt too large for the motion (status "step_too_large": no
+         files); one line "error: ..." on stderr
       130 interrupted (Ctrl-C): the files hold the run up to the time reached, with status
          "interrupted"; one line "error: ..." on stderr
 
@@ -277,6 +278,9 @@ def run_command(
         return
     except RunInterrupted as stop:
         traj, interrupted = stop.trajectory, True
+    if traj.status == "step_too_large":  # a bad integrator.dt: no result to write
+        _fail(ctx, f"integrator.dt: {traj.message}; lower integrator.dt")
+        return
     # everything that can fail on the values comes before the first file is written
     try:
         summary = _summary(loaded, traj, {})

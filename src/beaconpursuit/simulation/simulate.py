@@ -27,6 +27,7 @@ from ..errors import (
     IntegrationError,
     InvalidParameterError,
     RunInterrupted,
+    StepTooLargeError,
 )
 from ..params import PursuitParams, _check_int
 from ..system.dynamics import kernel_coefficients
@@ -35,6 +36,7 @@ from .integrate import (
     FAILURES,
     FIXED_STEP_METHODS,
     METHODS,
+    STEP_TOO_LARGE_STATUS,
     MethodOutput,
     RunOptions,
     _check_pairs,
@@ -45,6 +47,7 @@ from .integrate import (
     member_output,
     rk4_batch,
     saved_steps,
+    step_too_large_reason,
 )
 from .trajectory import STATUS_NAMES, BatchResult, CollisionInfo, Trajectory, stop_message
 
@@ -304,7 +307,8 @@ def _run_sliced(
     status = "interrupted" if interrupted else out.status
     stop_time = float(times[-1])
     result = MethodOutput(
-        times, frames[:count], status, stop_time, best[1], best[0], out.message, stats
+        times, frames[:count], status, stop_time, best[1], best[0], out.message, stats,
+        out.stable_dt,  # the last slice's: where the run stopped
     )
     return result, ctrl_c.hit
 
@@ -357,7 +361,7 @@ def simulate(
         for "rk4"; "member" for "dopri5"); the scipy methods take only "auto". The kernel that
         ran is recorded in ``settings["kernel"]``; every RK4 kernel gives the same bits.
     throw : bool
-        Raise instead of returning a collision or failure status.
+        Raise instead of returning a collision, failure or step-too-large status.
     attrs : Mapping or None
         Provenance to attach (scenario name, ...).
     progress : callable or None
@@ -367,7 +371,11 @@ def simulate(
     Returns
     -------
     Trajectory
-        Status "success", "collision" (truncated at the last good state) or "failed".
+        Status "success", "collision" (truncated at the last good state), "failed", or for
+        "rk4" "step_too_large": a step turned an agent by more than pi rad, so ``dt`` cannot
+        resolve the motion (the run stops at the last good state; the message names ``dt``
+        and the estimate of the largest stable step,
+        :func:`~beaconpursuit.simulation.integrate.stable_dt`).
 
     Raises
     ------
@@ -377,6 +385,9 @@ def simulate(
         For a bad initial state.
     CollisionError
         With ``throw=True``, on a collision (``.time``, ``.agents``).
+    StepTooLargeError
+        With ``throw=True``, on status "step_too_large" (``.dt``, ``.stable_dt``, ``.time``);
+        a subclass of IntegrationError.
     IntegrationError
         With ``throw=True``, when the solver fails.
     ResourceError
@@ -453,6 +464,8 @@ def simulate(
         **dict(out.stats),
     }
     reason = f"{method}: {out.message}" if out.status == "failed" and out.message else ""
+    if out.status == "step_too_large":
+        reason = out.message
     message = stop_message(out.status, out.stop_time, out.agents, out.distance, threshold, reason)
     if out.status == "interrupted":
         message = f"interrupted (Ctrl-C) at t = {out.stop_time:.6g} of t1 = {t1:g}"
@@ -461,6 +474,8 @@ def simulate(
         collision = CollisionInfo(out.stop_time, out.agents, out.distance)
         if throw:
             raise CollisionError(message, time=out.stop_time, agents=out.agents)
+    elif out.status == "step_too_large" and throw:
+        raise StepTooLargeError(message, dt=dt, stable_dt=out.stable_dt, time=out.stop_time)
     elif out.status == "failed" and throw:
         raise IntegrationError(message)
     traj = Trajectory(
@@ -519,9 +534,11 @@ def simulate_batch(
     -------
     BatchResult
         Per-member status, stop time and closest approach; ``member(b)`` gives a
-        :class:`Trajectory`. Members never raise: a collision or failure is a status, and
-        the other members carry on. ``settings["kernel"]`` names the kernel that ran;
-        ``settings["nfev"]`` (and for "dopri5" ``"accepted"``, ``"rejected"``) are totals.
+        :class:`Trajectory`. Members never raise: a collision, a failure or a step too large
+        for a member (status "step_too_large", its reason naming ``dt`` and the stable step
+        estimate) is a status, and the other members carry on. ``settings["kernel"]`` names
+        the kernel that ran; ``settings["nfev"]`` (and for "dopri5" ``"accepted"``,
+        ``"rejected"``) are totals.
 
     Raises
     ------
@@ -599,6 +616,11 @@ def simulate_batch(
         params=plist,
         settings=settings,
         attrs=extra,
-        reasons=tuple(FAILURES[int(c)] for c in raw.failure),
+        reasons=tuple(
+            step_too_large_reason(dt, float(raw.stable_dt[b]))
+            if raw.stable_dt is not None and int(raw.status[b]) == STEP_TOO_LARGE_STATUS
+            else FAILURES[int(c)]
+            for b, c in enumerate(raw.failure)
+        ),
         _owned=True,
     )
