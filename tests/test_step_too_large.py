@@ -171,3 +171,21 @@ dt = 0.5
     assert len(lines) == 1 and lines[0].startswith("error: integrator.dt: ")
     assert "dt = 0.5" in lines[0] and "largest stable dt is about" in lines[0]
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_a_sliced_run_keeps_the_stop_and_its_estimate(monkeypatch):
+    """Long runs go in slices (Ctrl-C); one that stops in a later slice reports the same
+    status, time, state and stable-dt estimate as the run in one call."""
+    from beaconpursuit.simulation import simulate as simulate_module
+
+    one = simulate(STIFF, START, 10, dt=0.05, throw=False)
+    assert one.status == "step_too_large" and one.t_final > 0.0
+    monkeypatch.setattr(simulate_module, "SLICE_WORK", 3 * (STIFF.n + 16))
+    monkeypatch.setattr(simulate_module, "_SLICE_MIN_STEPS", 1)
+    sliced = simulate(STIFF, START, 10, dt=0.05, throw=False)
+    assert sliced.status == one.status and sliced.t_final == one.t_final
+    np.testing.assert_array_equal(sliced.final_state, one.final_state)
+    assert sliced.message == one.message and "largest stable dt is about" in sliced.message
+    with pytest.raises(StepTooLargeError) as info:
+        simulate(STIFF, START, 10, dt=0.05, throw=True)
+    assert math.isfinite(info.value.stable_dt) and 0.0 < info.value.stable_dt < 0.05
