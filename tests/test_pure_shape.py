@@ -493,6 +493,7 @@ def test_reduced_jacobian_and_stability_classification():
 
 def test_a6_forms_and_criteria():
     rng = np.random.default_rng(6)
+    checked = expected = 0
     for _ in range(30):
         n = int(rng.integers(2, 8))
         k = int(rng.integers(1, n))
@@ -511,9 +512,15 @@ def test_a6_forms_and_criteria():
         for e in ps.reduced_equilibria(p, k):
             if abs(crit) > 1e-9:
                 assert e.stable == ((crit < 0) == (e.direction > 0))
+                checked += 1
+        # Both equilibria exist iff the denominator of eqn:rho1_equilibrium is positive.
+        if math.cos(g * PI - ap) * math.cos(g * PI + am) > 0 and abs(crit) > 1e-9:
+            expected += 2
         # The asymptote gamma pi + alpha0^+ (+ pi when cos(gamma pi + alpha0^-) < 0).
         shift = 0.0 if math.cos(g * PI + am) > 0 else PI
         assert abs(wrap_angle(ps.asymptote(p, k).kappa1 - (g * PI + ap + shift))) < 1e-12
+    # The criterion was checked on every equilibrium of the 30 draws (16 draws have two).
+    assert checked == expected == 32
     with pytest.raises(InvalidParameterError, match="A6"):
         ps.reduced_rhs_a6(0, [0.0, 1.0], random_params(rng, 3, lam=0.3), 1)
 
