@@ -111,6 +111,8 @@ def test_transformed_field_is_the_chain_rule(n):
         expected = pushforward(sh, shape_rhs_simplified(0.0, sh, p))
         got = ps.pure_shape_rhs(0.0, z, p)
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+        # docs/pure_shape.md: equal to within 1e-14 relative (roundoff: the field has no error).
+        assert np.abs(got - expected).max() <= 1e-14 * np.abs(expected).max()
 
 
 def test_transformed_field_matches_finite_differences_along_the_flow():
@@ -193,6 +195,12 @@ def test_user_guide_example_runs(capsys):
     exec(compile(code, "docs/pure_shape.md", "exec"), {})
     out = capsys.readouterr().out.splitlines()
     assert out[0] == "2 True spiral-in-then-out"
+    # The printed asymptote against the paper's closed forms: kappa_inf = gamma pi + alpha0^+
+    # = 5 pi/6, and rho_1' -> 2 sin(kappa_inf - 2 pi/3) sin(2 pi/3) = sqrt(3)/2.
+    kinf, rate = map(float, out[2].split())
+    assert kinf == pytest.approx(5 / 6, abs=5e-5) and rate == pytest.approx(0.8660, abs=5e-5)
+    assert rate == pytest.approx(math.sqrt(3) / 2, abs=1e-12)
+    assert float(out[-1]) < 0
 
 
 # -- the manifolds M_k ------------------------------------------------------------------------
@@ -681,7 +689,7 @@ def test_spectrum_splits_into_reduced_and_transverse_at_equilibria(n, k):
         )
         cost = np.abs(full[:, None] - ours[None, :])
         r, c = linear_sum_assignment(cost)
-        assert cost[r, c].max() < 1e-6 * (1 + np.abs(full).max())
+        assert cost[r, c].max() < 1e-9 * (1 + np.abs(full).max())
 
 
 def test_transverse_subspace_is_invariant_along_the_manifold():
@@ -695,7 +703,7 @@ def test_transverse_subspace_is_invariant_along_the_manifold():
 
     D = _scaled_modes(5, 2, _coefficients(p), np.array(0.8), np.array(2.0))
     leak = (np.eye(5) - N @ np.conj(np.swapaxes(N, -1, -2))) @ D @ N
-    assert np.abs(leak).max() < 1e-12
+    assert np.abs(leak).max() < 1e-14 * np.abs(D).max()
     G0, G1 = ps.constraint_blocks(5, 2)
     w = np.exp(2j * PI * np.arange(1, 5) / 5)[:, None, None]
     assert np.abs((G0 + w * G1) @ N).max() < 1e-12
@@ -776,6 +784,70 @@ def test_repelling_spiral_against_full_simulation():
     fit = simulated_tau_exponent(p, 1, (asym.kappa1, 1.0), 300.0, 100.0, seed=1)
     assert fit == pytest.approx(r.max_exponent, rel=0.05)
     assert 0.9 * limit < fit < limit
+    # The figures docs/pure_shape.md quotes: 1.196 (simulation), 1.19 (finite-time), 1.26.
+    assert fit == pytest.approx(1.196, abs=1e-3)
+    assert r.max_exponent == pytest.approx(1.19, abs=5e-3)
+
+
+def test_collapse_example_of_the_docs():
+    """n = 3, k = 1, lam = 1/4: rho_1 reaches 1e-6 at t = 9.8, then turns back at ~1e-8."""
+    p = PursuitParams.from_common(3, lam=0.25, mu=2.0, alpha0=-1.767, alpha=-0.196)
+    k, n, lam, mu, a0, al = 1, 3, 0.25, 2.0, -1.767, -0.196
+    c, s = k * PI / n, math.sin(k * PI / n)
+
+    def field(_t, y):  # eqn:dynamics_on_manifold, written out
+        return [
+            -mu * ((1 - lam) * math.sin(y[0] - al) + lam * math.cos(y[0] - c - a0))
+            + 2 * lam / y[1] * math.cos(y[0] - c) * s,
+            2 * math.sin(y[0] - c) * s,
+        ]
+
+    def hit(_t, y):
+        return y[1] - 1e-6
+
+    hit.terminal = True
+    start = (c + PI / 2, 0.5)
+    sol = solve_ivp(field, (0, 20), start, method="DOP853", rtol=1e-12, atol=1e-15, events=hit)
+    assert sol.status == 1 and sol.t_events[0][0] == pytest.approx(9.8, abs=0.05)
+    tr = ps.integrate_reduced(p, k, start, t_max=50.0, rho1_min=1e-6)
+    assert tr.outcome == "collapse" and tr.t[-1] == pytest.approx(sol.t_events[0][0], abs=1e-3)
+    # Without the threshold: the minimum is about 1e-8, and rho_1 grows again afterwards.
+    free = solve_ivp(field, (0, 20), start, method="DOP853", rtol=1e-12, atol=1e-18)
+    low = int(np.argmin(free.y[1]))
+    assert 5e-9 < free.y[1, low] < 2e-8 and free.y[1, -1] > 1e3 * free.y[1, low]
+    assert ps.integrate_reduced(p, k, start, t_max=50.0, rho1_min=1e-8).outcome != "collapse"
+
+
+def test_figure5_finite_time_exponent_approaches_the_limit():
+    """-0.099 late in s = 200 (limit -0.114), by an own QR of the fundamental matrix."""
+    p, k = ps.figure5_params(), 2
+    r100 = ps.transverse_exponents(p, k, PI, 0.5, s_final=100.0, ds=0.05)
+    r200 = ps.transverse_exponents(p, k, PI, 0.5, s_final=200.0, ds=0.05)
+    limit = ps.spiral_exponents(p, k).real.max()
+    assert limit < r200.max_exponent < r100.max_exponent < 0
+    assert r200.max_exponent == pytest.approx(-0.099, abs=1e-3)
+
+    # Independent integration (scipy, clock s with ds/dt = mu + 1/rho_1) of the reduced flow,
+    # tau and the fundamental matrix Phi of mode 1 (mode 2 is its conjugate).
+    def f(_s, y):
+        kap, rho = y[0], y[1]
+        h = rho / (p.mu_common * rho + 1)
+        B = ps.transverse_matrices(p, k, kap, rho)[0]
+        Phi = (y[3:12] + 1j * y[12:]).reshape(3, 3)
+        dPhi = (h * B @ Phi).ravel()
+        dk, dr = ps.reduced_rhs(0.0, [kap, rho], p, k)
+        return np.concatenate([[dk * h, dr * h, h / rho], dPhi.real, dPhi.imag])
+
+    y0 = np.concatenate([[PI, 0.5, 0.0], np.eye(3).ravel(), np.zeros(9)])
+    sol = solve_ivp(f, (0, 200), y0, method="DOP853", rtol=1e-10, atol=1e-14, t_eval=[100, 200])
+    logs, taus = [], []
+    for y in sol.y.T:
+        R = np.linalg.qr((y[3:12] + 1j * y[12:]).reshape(3, 3))[1]
+        logs.append(np.log(np.abs(np.diag(R))))
+        taus.append(y[2])
+    late = (logs[1] - logs[0]) / (taus[1] - taus[0])
+    # The third column is the fast direction, ~e^-200 smaller: its R entry is only roundoff.
+    assert late[:2].max() == pytest.approx(r200.max_exponent, abs=1e-6)
 
 
 def test_spiral_exponents_and_fig5_attractivity():

@@ -38,8 +38,6 @@ ANGLES = -PI + PI / 48 + 2 * PI * np.arange(6) / 6
 POINTS = len(LAMS) * len(ANGLES) ** 2  # 108 per k
 SPIRALS = ("spiral-out", "spiral-in-then-out")
 
-pytestmark = pytest.mark.slow
-
 
 @functools.cache
 def survey(k):
@@ -63,9 +61,9 @@ def matched(a, b):
     return cost[r, c].max()
 
 
-def fd_slow_exponent(p, k, kappa1, rho1):
-    """Largest slow transverse exponent per unit tau at (kappa1, rho1) on M_k, by finite
-    differences of the shape field in the scaled variables eta = S^-1 delta xi."""
+def fd_slow_exponents(p, k, kappa1, rho1):
+    """The slow transverse exponents per unit tau at (kappa1, rho1) on M_k, 2(n - 1) of them, by
+    finite differences of the shape field in the scaled variables eta = S^-1 delta xi."""
     n = p.n
     sh = ps.manifold_shape(n, k, kappa1, rho1)
     s = np.tile([rho1, 1.0, 1.0, rho1, 1.0], n)
@@ -79,9 +77,31 @@ def fd_slow_exponent(p, k, kappa1, rho1):
     assert np.linalg.norm(J @ Q - Q @ M) < 1e-6 * np.linalg.norm(J)
     ev = np.linalg.eigvals(M) * rho1 / p.speed_common  # per unit tau
     # Per mode one fast exponent ~ -mu |Z| rho_1; the 2(n - 1) slow ones stay O(1).
-    return np.sort(ev.real)[::-1][: 2 * (n - 1)].max()
+    return ev[np.argsort(np.abs(ev))[: 2 * (n - 1)]]
 
 
+def fd_slow_exponent(p, k, kappa1, rho1):
+    return fd_slow_exponents(p, k, kappa1, rho1).real.max()
+
+
+def test_figure5_spiral_exponents_by_finite_differences():
+    """Figure 5's spiral (n = 3, k = 2): -0.114 +- 1.019i and -0.752 -+ 1.019i per unit tau."""
+    p, k = ps.figure5_params(), 2
+    kinf = 5 * PI / 6  # the paper's asymptote gamma_{2,3} pi + alpha0^+
+    est = 2 * fd_slow_exponents(p, k, kinf, 2e4) - fd_slow_exponents(p, k, kinf, 1e4)
+    est = est[np.lexsort((est.imag, est.real))]
+    expected = [-0.752 - 1.019j, -0.752 + 1.019j, -0.114 - 1.019j, -0.114 + 1.019j]
+    # Rounded to three places, real and imaginary parts each.
+    np.testing.assert_allclose(est.real, np.real(expected), atol=5e-4)
+    np.testing.assert_allclose(est.imag, np.imag(expected), atol=5e-4)
+    assert matched(est, ps.spiral_exponents(p, k).ravel()) < 1e-4
+    # Deviations scale like rho_1^(Re / v), v = 2 sin(kinf - 2 pi/3) sin(2 pi/3) = sqrt(3)/2.
+    v = 2 * math.sin(kinf - 2 * PI / 3) * math.sin(2 * PI / 3)
+    assert v == pytest.approx(0.866, abs=5e-4)
+    assert est.real.max() / v == pytest.approx(-0.13, abs=5e-3)
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("k", [1, 2])
 def test_circling_verdicts_match_the_block_spectrum(k):
     ds = survey(k)
@@ -110,6 +130,7 @@ def test_circling_verdicts_match_the_block_spectrum(k):
     assert checked == expected == 54
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("k", [1, 2])
 def test_spiral_verdicts_match_finite_differences(k):
     ds = survey(k)
@@ -148,6 +169,7 @@ def pick(ds, kind, attractive, target):
     return np.unravel_index(np.argmin(score), outcome.shape)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("attractive", [True, False])
 def test_circling_verdicts_against_runs(attractive):
     """Near the stable equilibrium a perturbation off M_k decays or grows at the rate found."""
@@ -165,6 +187,7 @@ def test_circling_verdicts_against_runs(attractive):
     assert fit == pytest.approx(rate, rel=0.05)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("attractive", [True, False])
 def test_spiral_verdicts_against_runs(attractive):
     """Along the spiral the relative deviation from M_k shrinks or grows (per unit tau)."""
@@ -185,6 +208,7 @@ def test_spiral_verdicts_against_runs(attractive):
     assert abs(fit) > 0.2
 
 
+@pytest.mark.slow
 def test_reduced_survey_fractions():
     """The fractions docs/pure_shape.md quotes for the reduced grid (printed with -s)."""
     rows = {}
