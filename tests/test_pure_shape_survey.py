@@ -101,7 +101,6 @@ def test_figure5_spiral_exponents_by_finite_differences():
     assert est.real.max() / v == pytest.approx(-0.13, abs=5e-3)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("k", [1, 2])
 def test_circling_verdicts_match_the_block_spectrum(k):
     ds = survey(k)
@@ -130,7 +129,6 @@ def test_circling_verdicts_match_the_block_spectrum(k):
     assert checked == expected == 54
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("k", [1, 2])
 def test_spiral_verdicts_match_finite_differences(k):
     ds = survey(k)
@@ -169,7 +167,6 @@ def pick(ds, kind, attractive, target):
     return np.unravel_index(np.argmin(score), outcome.shape)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("attractive", [True, False])
 def test_circling_verdicts_against_runs(attractive):
     """Near the stable equilibrium a perturbation off M_k decays or grows at the rate found."""
@@ -187,7 +184,6 @@ def test_circling_verdicts_against_runs(attractive):
     assert fit == pytest.approx(rate, rel=0.05)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("attractive", [True, False])
 def test_spiral_verdicts_against_runs(attractive):
     """Along the spiral the relative deviation from M_k shrinks or grows (per unit tau)."""
@@ -208,7 +204,6 @@ def test_spiral_verdicts_against_runs(attractive):
     assert abs(fit) > 0.2
 
 
-@pytest.mark.slow
 def test_reduced_survey_fractions():
     """The fractions docs/pure_shape.md quotes for the reduced grid (printed with -s)."""
     rows = {}
