@@ -189,3 +189,21 @@ def test_a_sliced_run_keeps_the_stop_and_its_estimate(monkeypatch):
     with pytest.raises(StepTooLargeError) as info:
         simulate(STIFF, START, 10, dt=0.05, throw=True)
     assert math.isfinite(info.value.stable_dt) and 0.0 < info.value.stable_dt < 0.05
+
+
+def test_rk4_is_stable_on_the_real_axis_up_to_2_785():
+    """The constant of the stable-dt estimate: RK4's amplification 1 + z + z^2/2 + z^3/6 +
+    z^4/24 stays within the unit disc on the negative real axis up to |z| = 2.785 (its root
+    of R = 1 is -2.78529...), and leaves it just beyond."""
+    R = np.polynomial.Polynomial([1, 1, 1 / 2, 1 / 6, 1 / 24])
+    z = -np.linspace(0.0, 2.785, 20_001)
+    assert np.all(np.abs(R(z)) <= 1.0)
+    assert abs(R(-2.786)) > 1.0
+    edge = [r.real for r in (R - 1).roots() if abs(r.imag) < 1e-12 and r.real < 0]
+    assert min(edge) == pytest.approx(-2.785293, abs=1e-6)
+    p = PursuitParams.from_common(3, lam=0.5, mu=2.0, alpha0=0.3, alpha=0.2)
+    y = random_state(3, seed=1, radius=2.0)
+    gain = 2.785 / float(stable_dt(kernel_coefficients(p)[None], y[None])[0])
+    rho = np.hypot(*(np.roll(y[:, :2], -1, axis=0) - y[:, :2]).T)
+    expected = np.max(0.5 * 2.0 + 0.5 * 2.0 + 0.5 * 2.0 / rho)  # lam mu_b + (1-lam) (mu + 2/rho)
+    assert gain == pytest.approx(expected, rel=1e-12)
