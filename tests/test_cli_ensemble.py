@@ -31,29 +31,9 @@ from beaconpursuit.files.store import read_netcdf, read_sweep_store
 from beaconpursuit.simulation import ensemble as E
 from beaconpursuit.simulation._ensemble_dask import usable_cores
 from optional import require_module
+from sweeps import small_sweep
 
-SWEEP = """
-name = "cli-test"
-replicates = 4
-seed = 5
-[params]
-n = 3
-lam = 0.5
-mu = 1.0
-alpha = "pi/6"
-alpha0 = "pi/4"
-[grid]
-lam = [0.4, 0.6]
-alpha0 = ["pi/5", "pi/4"]
-[initial]
-radius = 2.0
-[time]
-t_end = 20.0
-[integrator]
-dt = 0.05
-[run]
-chunk_size = 4
-"""
+SWEEP = small_sweep("cli-test")
 CHUNKS = 4  # one point (4 replicates) per chunk
 LOCAL_N = f"--scheduler must be local:N with a whole number N from 1 to {usable_cores()} "
 

@@ -29,31 +29,11 @@ from beaconpursuit.files import store_lock, sweep_store
 from beaconpursuit.files.store import SweepStoreError, read_sweep_store
 from beaconpursuit.files.sweep_store import lock_path
 from beaconpursuit.simulation.ensemble import PENDING, SweepSpec, read_sweep, run_sweep
+from sweeps import small_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
-SWEEP = """
-name = "faults"
-replicates = 3
-seed = 11
-[params]
-n = 3
-lam = 0.5
-mu = 1.0
-alpha = "pi/6"
-alpha0 = "pi/4"
-[grid]
-lam = [0.4, 0.6]
-alpha0 = ["pi/5", "pi/4"]
-[initial]
-radius = 2.0
-[time]
-t_end = 20.0
-[integrator]
-dt = 0.05
-[run]
-chunk_size = 3
-"""
+SWEEP = small_sweep("faults", replicates=3, seed=11, chunk_size=3)
 CHUNKS = 4  # one point (3 replicates) per chunk
 
 

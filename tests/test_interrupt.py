@@ -17,6 +17,7 @@ from beaconpursuit.errors import RunInterrupted
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation.initial import random_state
 from beaconpursuit.simulation.simulate import simulate
+from sweeps import small_sweep
 
 simulate_module = importlib.import_module("beaconpursuit.simulation.simulate")
 
@@ -305,28 +306,7 @@ def test_run_draws_a_progress_bar_on_a_terminal_only(tmp_path):
     assert piped.returncode == 0 and piped.stderr == ""
 
 
-SWEEP = """
-name = "bar-test"
-replicates = 4
-seed = 5
-[params]
-n = 3
-lam = 0.5
-mu = 1.0
-alpha = "pi/6"
-alpha0 = "pi/4"
-[grid]
-lam = [0.4, 0.6]
-alpha0 = ["pi/5", "pi/4"]
-[initial]
-radius = 2.0
-[time]
-t_end = 20.0
-[integrator]
-dt = 0.05
-[run]
-chunk_size = 4
-"""
+SWEEP = small_sweep("bar-test")
 
 
 def test_every_long_command_takes_quiet():
