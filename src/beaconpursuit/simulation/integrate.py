@@ -448,7 +448,7 @@ def stable_dt(coef: npt.ArrayLike, states: npt.ArrayLike) -> FloatArray:
         G = \max_i\; \nu_i \lambda \mu_{ib} + \nu_i (1 - \lambda) \mu_i
             + \nu_i (1 - \lambda) (1 + \nu_{i+1} / \nu_i) / \rho_i,
 
-    which bounds both the heading rates |dh_i/dt| of `u_i_top_level` and the row sums of their
+    which bounds both the heading rates ``|dh_i/dt|`` of `u_i_top_level` and the row sums of their
     Jacobian in the headings (the headings are the stiff part of the state: the positions move
     at the speeds nu_i). The pursuit distances rho_i are those of ``states``: close agents turn
     faster. An estimate, not a guarantee: the step that is stable for the linearised headings
