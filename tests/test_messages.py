@@ -190,9 +190,9 @@ def test_cli_option_errors_are_one_short_line(args):
 
 def test_cli_error_line_cuts_any_long_word(capsys):
     # The backstop for a value that no message cut (an OS error naming a path, say).
-    from beaconpursuit.cli._common import _error_line
+    from beaconpursuit.cli._common import error_line
 
-    _error_line(f"cannot read {'z' * 5000} : no such\nfile")
+    error_line(f"cannot read {'z' * 5000} : no such\nfile")
     line = capsys.readouterr().err
     assert (
         line == f"error: cannot read {'z' * SHOWN_CHARACTERS}... (5000 characters) : no such file\n"

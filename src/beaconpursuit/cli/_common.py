@@ -56,13 +56,13 @@ def _cut_token(token: str) -> str:
     return f"{token[:SHOWN_CHARACTERS]}... ({len(token)} characters)"
 
 
-def _error_line(message: str) -> None:
+def error_line(message: str) -> None:
     """Print ``error: MESSAGE`` on one line of stderr, every over-long word cut."""
     click.echo(f"error: {' '.join(map(_cut_token, str(message).split()))}", err=True)
 
 
 def _fail(ctx: click.Context, error: BaseException) -> None:
-    _error_line(str(error))
+    error_line(str(error))
     ctx.exit(EXIT_BAD_INPUT)
 
 
@@ -80,7 +80,7 @@ class _Group(click.Group):
             return super().invoke(ctx)
         except KeyboardInterrupt:
             # caught here, before click's main turns it into Abort after an empty line
-            _error_line("interrupted")
+            error_line("interrupted")
             raise click.exceptions.Exit(EXIT_INTERRUPTED) from None
 
     def main(  # type: ignore[override]
@@ -101,16 +101,16 @@ class _Group(click.Group):
             ctx = getattr(err, "ctx", None)
             if isinstance(err, click.UsageError) and ctx is not None:
                 message = f"{message} (see '{ctx.command_path} --help')"
-            _error_line(message)
+            error_line(message)
             code = err.exit_code
         except click.Abort as err:
             # Ctrl-C while click parses (the commands' own are caught in invoke); an end of
             # input at a prompt
             eof = isinstance(err.__cause__, EOFError)
-            _error_line("aborted: end of input" if eof else "interrupted")
+            error_line("aborted: end of input" if eof else "interrupted")
             code = EXIT_BAD_INPUT if eof else EXIT_INTERRUPTED
         except KeyboardInterrupt:
-            _error_line("interrupted")
+            error_line("interrupted")
             code = EXIT_INTERRUPTED
         else:
             code = result if isinstance(result, int) else EXIT_OK
@@ -252,7 +252,7 @@ def _figure_suffix_error(option: str, file: str | None) -> str | None:
     return f"{option} must end in {', '.join(_FIGURE_SUFFIXES)}, got {show_value(file)}"
 
 
-def _force_option(func: Callable[..., Any]) -> Callable[..., Any]:
+def force_option(func: Callable[..., Any]) -> Callable[..., Any]:
     """The ``--force`` flag of every command that writes files (parameter ``force``)."""
     return click.option(
         "--force",
@@ -261,7 +261,7 @@ def _force_option(func: Callable[..., Any]) -> Callable[..., Any]:
     )(func)
 
 
-def _refuse_existing(ctx: click.Context, paths: Any, force: bool, option: str = "--out") -> bool:
+def refuse_existing(ctx: click.Context, paths: Any, force: bool, option: str = "--out") -> bool:
     """Fail with one line (exit 2) if an output file exists and ``--force`` is not given.
 
     Called before the work, so that a rerun is refused at once, not after it has computed.

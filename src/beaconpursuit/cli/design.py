@@ -11,10 +11,10 @@ from ._common import (
     _Angle,
     _echo_json,
     _fail,
-    _force_option,
     _options_named,
-    _refuse_existing,
     command,
+    force_option,
+    refuse_existing,
 )
 
 _DESIGN_NAME = "designed-orbit"
@@ -50,7 +50,7 @@ _DESIGN_NAME = "designed-orbit"
     help=f"Scenario name [default: FILE's stem, else {_DESIGN_NAME!r}].",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the design as JSON.")
-@_force_option
+@force_option
 @click.pass_context
 def design_command(
     ctx: click.Context,
@@ -100,7 +100,7 @@ def design_command(
             f"and _ . + - (it names files), got {name!r}",
         )
         return
-    if _refuse_existing(ctx, [out], force):
+    if refuse_existing(ctx, [out], force):
         return
     sense = None if direction is None else (1 if direction == "ccw" else -1)
     try:

@@ -31,14 +31,14 @@ from ._common import (
     EXIT_UNFINISHED,
     _console,
     _echo_json,
-    _error_line,
     _fail,
     _figure_suffix_error,
     _finite_or_none,
-    _force_option,
     _options_named,
-    _refuse_existing,
     command,
+    error_line,
+    force_option,
+    refuse_existing,
 )
 from .progress import ProgressBar, quiet_option
 
@@ -163,7 +163,7 @@ def _unfinished(ctx: click.Context, err: BaseException, store: str | None) -> No
                 f"; {int(mask.sum())} of {mask.size} chunks are stored in {store}: run the same "
                 "command with --resume to continue"
             )
-    _error_line(line)
+    error_line(line)
     ctx.exit(EXIT_UNFINISHED)
 
 
@@ -358,7 +358,7 @@ def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
     help="Print the summary as JSON on stdout (and nothing else on stdout).",
 )
 @quiet_option
-@_force_option
+@force_option
 @click.pass_context
 def sweep_command(
     ctx: click.Context,
@@ -410,7 +410,7 @@ def sweep_command(
     except BeaconPursuitError as err:
         _fail(ctx, _message(err, _SWEEP_OPTIONS))
         return
-    if _refuse_existing(ctx, [nc_file], force, "--nc"):  # the store's rule is --resume
+    if refuse_existing(ctx, [nc_file], force, "--nc"):  # the store's rule is --resume
         return
     bar = _SweepBar(f"sweep {spec.name}", quiet=quiet)
     existed = os.path.exists(store)
@@ -548,7 +548,7 @@ def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
     help="Print the basins (BasinResult.to_dict()) as JSON on stdout (and nothing else).",
 )
 @quiet_option
-@_force_option
+@force_option
 @click.pass_context
 def basins_command(
     ctx: click.Context,
@@ -591,7 +591,7 @@ def basins_command(
 
     folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
     figure = folder / f"{loaded.output['name']}-basins.png"
-    if _refuse_existing(ctx, [figure], force):
+    if refuse_existing(ctx, [figure], force):
         return
     try:  # before the work, not after it
         folder.mkdir(parents=True, exist_ok=True)
@@ -709,7 +709,7 @@ def _read_results(path: str) -> Any:
     help="Hold a third grid parameter at its grid value nearest VALUE, e.g. --at mu=1 "
     "(repeat for each parameter besides --x and --y).",
 )
-@_force_option
+@force_option
 @click.pass_context
 def sweep_plot_command(
     ctx: click.Context,
@@ -732,7 +732,7 @@ def sweep_plot_command(
     if bad:
         _fail(ctx, bad)
         return
-    if _refuse_existing(ctx, [out_file], force):
+    if refuse_existing(ctx, [out_file], force):
         return
     from ..errors import BeaconPursuitError
 

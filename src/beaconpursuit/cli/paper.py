@@ -26,10 +26,10 @@ from ._common import (
     _console,
     _echo_json,
     _fail,
-    _force_option,
     _options_named,
-    _refuse_existing,
     command,
+    force_option,
+    refuse_existing,
 )
 from .progress import ProgressBar, quiet_option
 
@@ -153,7 +153,7 @@ def _print_figure(result: FigureResult, path: Path) -> None:
     is_flag=True,
     help="Print the figure's numbers (FigureResult.to_dict()) and file as JSON on stdout.",
 )
-@_force_option
+@force_option
 @click.pass_context
 def figure_command(
     ctx: click.Context,
@@ -183,7 +183,7 @@ def figure_command(
     except click.BadParameter as err:
         _fail(ctx, err.message)
         return
-    if _refuse_existing(ctx, [target], force):
+    if refuse_existing(ctx, [target], force):
         return
     from ..errors import BeaconPursuitError
     from ..views.figures import build_figure
@@ -229,7 +229,7 @@ def _print_claims(numbers_json: Path) -> None:
     help="Folder for the figures and the report (created if missing).",
 )
 @quiet_option
-@_force_option
+@force_option
 @click.pass_context
 def reproduce_command(ctx: click.Context, out_dir: str, quiet: bool, force: bool) -> None:
     """Rebuild every paper figure and write the theory-beside-simulation report.
@@ -247,7 +247,7 @@ def reproduce_command(ctx: click.Context, out_dir: str, quiet: bool, force: bool
 
     out = Path(out_dir)
     targets = [out / "figures" / f"{name}.png" for name in FIGURES]
-    if _refuse_existing(ctx, [*targets, *(out / name for name in REPORT_FILES)], force):
+    if refuse_existing(ctx, [*targets, *(out / name for name in REPORT_FILES)], force):
         return
     start = time.perf_counter()
     # reproduce reports one step per shipped run (2), per figure, and one for the claims.
@@ -279,7 +279,7 @@ def reproduce_command(ctx: click.Context, out_dir: str, quiet: bool, force: bool
     default=None,
     help="Folder for the report [default: output.dir of the scenario, else ./out/NAME].",
 )
-@_force_option
+@force_option
 @click.pass_context
 def report_command(ctx: click.Context, scenario: str, out_dir: str | None, force: bool) -> None:
     """Run SCENARIO and write its report: theory beside simulation.
@@ -304,7 +304,7 @@ def report_command(ctx: click.Context, scenario: str, out_dir: str | None, force
         return
     folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
     names = (".png", "-report.md", "-report.html")  # views.report.scenario_report's files
-    if _refuse_existing(ctx, [folder / f"{loaded.name}{end}" for end in names], force):
+    if refuse_existing(ctx, [folder / f"{loaded.name}{end}" for end in names], force):
         return
     try:
         # scenario_report reports three steps: the run, Theorems 1-2, the manifolds.
@@ -423,7 +423,7 @@ def _movie_line(movie: Animation) -> str:
     show_default=True,
     help="At most this many frames, evenly spaced over the saved times.",
 )
-@_force_option
+@force_option
 @click.pass_context
 def animate_command(
     ctx: click.Context,
@@ -449,7 +449,7 @@ def animate_command(
     except click.BadParameter as err:
         _fail(ctx, err.message)
         return
-    if _refuse_existing(ctx, [target], force):
+    if refuse_existing(ctx, [target], force):
         return
     from ..files.store import read_trajectory
 

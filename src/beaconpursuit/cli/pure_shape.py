@@ -13,9 +13,9 @@ from ._common import (
     _echo_json,
     _fail,
     _finite_or_none,
-    _force_option,
-    _refuse_existing,
     command,
+    force_option,
+    refuse_existing,
 )
 
 
@@ -57,7 +57,7 @@ def _parse_pair(text: str, what: str) -> tuple[float, float]:
     help="Figure file (.png, .svg or .pdf).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the portrait's summary as JSON.")
-@_force_option
+@force_option
 @click.pass_context
 def portrait_command(
     ctx: click.Context,
@@ -82,7 +82,7 @@ def portrait_command(
     \b
       beaconpursuit portrait --n 3 --k 2 --mu 2 --lam 0.5 --alpha0 11pi/12 --alpha 7pi/12
     """
-    if _refuse_existing(ctx, [out_file], force):
+    if refuse_existing(ctx, [out_file], force):
         return
     from ..errors import BeaconPursuitError
     from ..params import PursuitParams

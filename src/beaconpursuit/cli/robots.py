@@ -13,10 +13,10 @@ from ._common import (
     _console,
     _echo_json,
     _fail,
-    _force_option,
     _options_named,
-    _refuse_existing,
     command,
+    force_option,
+    refuse_existing,
 )
 from .progress import ProgressBar, quiet_option
 
@@ -115,7 +115,7 @@ def export_group() -> None:
     metavar="TAU",
     help="Time constant (s) of the line-of-sight rate filter; 0: none.",
 )
-@_force_option
+@force_option
 @click.pass_context
 def export_robotarium_command(
     ctx: click.Context,
@@ -156,7 +156,7 @@ def export_robotarium_command(
     from ..robots.export import export_robotarium
 
     # export_robotarium refuses existing files itself (overwrite=False), after the design has
-    # checked the input and before it writes, in the words of _refuse_existing.
+    # checked the input and before it writes, in the words of refuse_existing.
     try:
         if scenario is not None:
             from ..files.scenario import load_scenario
@@ -319,7 +319,7 @@ def _print_robustness(name: str, result: Any, files: dict[str, str]) -> None:
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the sweep as JSON on stdout.")
 @quiet_option
-@_force_option
+@force_option
 @click.pass_context
 def robustness_command(
     ctx: click.Context,
@@ -385,7 +385,7 @@ def robustness_command(
         (kind, values), where = sweep, "robustness.sweep.levels"
     folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
     figure = folder / f"{loaded.name}-robustness-{kind}.png"
-    if _refuse_existing(ctx, [figure], force):
+    if refuse_existing(ctx, [figure], force):
         return
     try:
         with ProgressBar(f"robustness {kind}", quiet=quiet, unit="runs") as bar:

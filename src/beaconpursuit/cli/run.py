@@ -13,12 +13,12 @@ from ._common import (
     EXIT_OK,
     EXIT_STOPPED,
     _echo_json,
-    _error_line,
     _fail,
     _finite_or_none,
-    _force_option,
-    _refuse_existing,
     command,
+    error_line,
+    force_option,
+    refuse_existing,
 )
 from .progress import ProgressBar, quiet_option
 
@@ -204,7 +204,7 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
     "output folder when the video extra is installed, else NAME.gif]. Put it after SCENARIO.",
 )
 @quiet_option
-@_force_option
+@force_option
 @click.pass_context
 def run_command(
     ctx: click.Context,
@@ -263,7 +263,7 @@ def run_command(
         for switch, (suffix, _) in _WRITERS.items()
         if loaded.output[switch]
     ]
-    if _refuse_existing(ctx, [*targets, movie_path], force):
+    if refuse_existing(ctx, [*targets, movie_path], force):
         return
     from ..simulation.simulate import simulate
 
@@ -311,6 +311,6 @@ def run_command(
         _print_summary(summary)
     if interrupted:
         where = f"; wrote what it reached to {str(folder)!r}" if files else ""
-        _error_line(f"interrupted at t = {traj.t_final:.6g} of t_end = {loaded.t_span[1]:g}{where}")
+        error_line(f"interrupted at t = {traj.t_final:.6g} of t_end = {loaded.t_span[1]:g}{where}")
         ctx.exit(EXIT_INTERRUPTED)
     ctx.exit(EXIT_OK if traj.success else EXIT_STOPPED)

@@ -14,10 +14,10 @@ from ._common import (
     _echo_json,
     _fail,
     _figure_suffix_error,
-    _force_option,
     _options_named,
-    _refuse_existing,
     command,
+    force_option,
+    refuse_existing,
 )
 
 # The parameters a path may follow (theory.stability.PATH_PARAMETERS; spelled out here so that
@@ -204,7 +204,7 @@ def _assumption_failures(params: Any) -> list[str]:
     help="Write the margin plot to FILE (.png, .svg or .pdf).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the path as JSON.")
-@_force_option
+@force_option
 @click.pass_context
 def stability_path_command(
     ctx: click.Context,
@@ -232,7 +232,7 @@ def stability_path_command(
     if bad_out:
         _fail(ctx, bad_out)
         return
-    if _refuse_existing(ctx, [out_file], force):
+    if refuse_existing(ctx, [out_file], force):
         return
     try:
         loaded = load_scenario(scenario)

@@ -17,10 +17,10 @@ from ._common import (
     _echo_json,
     _fail,
     _figure_suffix_error,
-    _force_option,
     _options_named,
-    _refuse_existing,
     command,
+    force_option,
+    refuse_existing,
 )
 from .progress import ProgressBar, quiet_option
 
@@ -108,7 +108,7 @@ once a band."""
 @click.option("--nc", "nc_file", metavar="FILE", default=None, help="Also write the map (NetCDF).")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @quiet_option
-@_force_option
+@force_option
 @click.pass_context
 def stability_map_command(
     ctx: click.Context,
@@ -147,9 +147,9 @@ def stability_map_command(
     if bad_out:
         _fail(ctx, bad_out)
         return
-    if _refuse_existing(ctx, [out_file], force):
+    if refuse_existing(ctx, [out_file], force):
         return
-    if _refuse_existing(ctx, [nc_file], force, "--nc"):
+    if refuse_existing(ctx, [nc_file], force, "--nc"):
         return
     if xname == yname:
         _fail(ctx, f"--x and --y must name different parameters, both are {show_value(xname)}")

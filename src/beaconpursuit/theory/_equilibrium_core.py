@@ -126,7 +126,7 @@ def _check_limit(name: str, limit: int | None) -> int | None:
     return int(limit)
 
 
-def _check_min_distance(value: Any) -> float:
+def check_min_distance(value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidParameterError(
             f"`min_distance` must be a real number >= 0, got {show_value(value)}"
@@ -709,7 +709,7 @@ def evaluate_candidate(
     ctx = _context(params)
     sig = _as_sigma(sigma, ctx.n)
     m = _as_int("m", m)
-    min_distance = _check_min_distance(min_distance)
+    min_distance = check_min_distance(min_distance)
     sig, M, m, a = _canonical(ctx, sig, m, atol)
     dirs = (1, -1) if direction is None else (_as_direction(direction),)
     results = [

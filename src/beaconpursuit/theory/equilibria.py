@@ -54,12 +54,12 @@ from ._equilibrium_core import (
     _canonical,
     _check,
     _check_limit,
-    _check_min_distance,
     _context,
     _Ctx,
     _full_range,
     _radius_margin,
     _sigma_str,
+    check_min_distance,
 )
 from ._equilibrium_core import DEFAULT_ATOL as DEFAULT_ATOL
 from ._equilibrium_core import DEFAULT_MIN_DISTANCE as DEFAULT_MIN_DISTANCE
@@ -244,7 +244,7 @@ def iter_equilibria(
     """
     ctx = _context(params)
     limit = _check_limit("limit", limit)
-    floor = _check_min_distance(min_distance)
+    floor = check_min_distance(min_distance)
     Ms = _full_range(ctx, limit)
     if limit == 0:
         return
@@ -294,7 +294,7 @@ def leftmost_equilibria(
     [(1, 1), (1, 2), (-1, 4), (-1, 5)]
     """
     ctx = _context(params)
-    floor = _check_min_distance(min_distance)
+    floor = check_min_distance(min_distance)
     items = _candidates(ctx, range(ctx.n, ctx.n - 1, -1), atol, allow_coincident, floor)
     return tuple(x for x in items if isinstance(x, Equilibrium))
 
@@ -461,7 +461,7 @@ def find_equilibria(
         )
     ctx = _context(params)
     limit = _check_limit("limit", limit)
-    floor = _check_min_distance(min_distance)
+    floor = check_min_distance(min_distance)
     Ms = _full_range(ctx, limit) if branch == "all" else range(ctx.n, ctx.n - 1, -1)
     equilibria: list[Equilibrium] = []
     rejected: list[RejectedCandidate] = []
@@ -611,7 +611,7 @@ def identify_equilibrium(
     (True, True)
     """
     ctx = _context(params)
-    floor = _check_min_distance(min_distance)
+    floor = check_min_distance(min_distance)
     s0 = np.asarray(state, dtype=float)
     if s0.shape != (ctx.n, 3):
         raise InvalidParameterError(
