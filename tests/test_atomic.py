@@ -98,3 +98,12 @@ def test_a_symbolic_link_is_followed_and_permissions_kept(tmp_path):
     write_text(link, "new")
     assert link.is_symlink() and real.read_text() == "new"
     assert real.stat().st_mode & 0o777 == 0o640
+
+
+def test_pid_alive_never_raises_and_keeps_files_in_doubt():
+    from beaconpursuit._atomic import pid_alive
+
+    assert pid_alive(os.getpid())
+    assert not pid_alive(0) and not pid_alive(-5)
+    # beyond the system's pid range os.kill raises OverflowError: in doubt, alive (keep files)
+    assert pid_alive(3_000_000_000) and pid_alive(10**30)

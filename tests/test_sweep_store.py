@@ -359,3 +359,31 @@ def test_spec_and_store_agree_on_chunks():
         ps, rs = spec.chunk_region(c)
         covered[ps, rs] += 1
     np.testing.assert_array_equal(covered, 1)
+
+
+def test_a_lock_file_with_a_pid_that_is_no_number_reads_as_none():
+    from beaconpursuit.files.store_lock import _pid_of
+
+    assert _pid_of({"pid": 1234}) == 1234
+    for bad in ({}, {"pid": None}, {"pid": "x"}, {"pid": [1]}, {"pid": 1e400}):
+        assert _pid_of(bad) == 0
+
+
+def test_deferred_ctrl_c_off_the_main_thread_leaves_exceptions_unchained():
+    import threading
+
+    from beaconpursuit.files.sweep_store import _interrupt_after
+
+    caught = []
+
+    def work():
+        try:
+            with _interrupt_after():
+                raise RuntimeError("a write failed")
+        except RuntimeError as err:
+            caught.append(err)
+
+    thread = threading.Thread(target=work)
+    thread.start()
+    thread.join()
+    assert len(caught) == 1 and caught[0].__context__ is None

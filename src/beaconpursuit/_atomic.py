@@ -49,13 +49,21 @@ def _temporary(target: Path) -> Path:
     return target.with_name(f".{target.name}{_MARK}{_HOST}-{os.getpid()}-{token}{target.suffix}")
 
 
-def _alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
+    """Whether a process with this pid may run on this host (True when it cannot tell).
+
+    The callers remove what a dead process left behind, so doubt keeps the file: another
+    account's process (no permission to signal it) and a pid out of the system's range count
+    as alive.
+    """
+    if pid <= 0:
+        return False
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    except (PermissionError, OverflowError):  # another user's process; a pid out of range
-        return pid > 0
+    except (PermissionError, OverflowError):
+        return True
     return True
 
 
@@ -73,7 +81,7 @@ def _remove_stale(target: Path) -> None:
         if not (name.startswith(prefix) and name.endswith(target.suffix)):
             continue
         pid = name[len(prefix) :].split("-", 1)[0]
-        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+        if pid.isdigit() and int(pid) != os.getpid() and not pid_alive(int(pid)):
             with contextlib.suppress(OSError):
                 os.unlink(entry.path)
 

@@ -354,7 +354,13 @@ def _movie_target(option: str, file: str | None, default: Path, *, need_video: b
 
 
 def _write_movie(
-    traj: Trajectory, out: Path, *, fps: float = 25.0, trail: float = 10.0, max_frames: int = 300
+    traj: Trajectory,
+    out: Path,
+    *,
+    fps: float = 25.0,
+    trail: float = 10.0,
+    max_frames: int = 300,
+    quiet: bool = False,
 ) -> Animation:
     """Render ``traj`` to ``out`` with a progress bar; ``trail`` inf draws the whole past.
 
@@ -363,7 +369,7 @@ def _write_movie(
     """
     from ..views.animate import animate
 
-    with _Bar(f"movie {out.name}", unit="frames") as bar:
+    with _Bar(f"movie {out.name}", quiet=quiet, unit="frames") as bar:
         return animate(
             traj,
             out,

@@ -301,7 +301,7 @@ def run_command(
         from .paper import _movie_error, _write_movie
 
         try:
-            files["movie"] = str(_write_movie(traj, movie_path).path)
+            files["movie"] = str(_write_movie(traj, movie_path, quiet=quiet).path)
         except (BeaconPursuitError, OSError) as err:
             _fail(ctx, _movie_error(err, movie_path))
             return

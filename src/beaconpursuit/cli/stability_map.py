@@ -182,50 +182,50 @@ def stability_map_command(
     warm = (np.resize(xv, 64), np.resize(yv, 64)) if points >= 64 * 64 else (xv, yv)
     bands = max(1, min(int(yv.size), points // _BAND_POINTS))
     targets = [("figure", out_file)] + ([("netcdf", nc_file)] if nc_file else [])
-    bar = ProgressBar("stability map", quiet=quiet, unit="steps")
-    try:
-        stability_map((xname, warm[0]), (yname, warm[1]), speed=speed, tol=tol, **kwargs)
-        start = time.perf_counter()
-        parts = []
-        for k in range(bands):  # bands of rows, so that the bar moves; each point is its own
-            rows = yv[int(yv.size) * k // bands : int(yv.size) * (k + 1) // bands]
-            parts.append(stability_map((xname, xv), (yname, rows), speed=speed, tol=tol, **kwargs))
-            if bands > 1:
-                bar.count(k + 1, bands + len(targets))
-        if bands > 1:
-            import xarray as xr
-
-            ds = xr.concat(parts, dim=yname, combine_attrs="override")
-        else:
-            ds = parts[0]
-        seconds = time.perf_counter() - start
-    except BeaconPursuitError as err:
-        bar.close()
-        names = {k: f"--{k}" for k in fixed}
-        names.update({xname: f"--x {xname}", yname: f"--y {yname}"})
-        _fail(ctx, _options_named(str(err), names))
-        return
-    from pathlib import Path
-
-    from .. import __version__
-    from ..views.plot import plot_stability_map, save_figure
-
-    ds.attrs.update(beaconpursuit_version=__version__, command=ctx.command_path)
-    files: dict[str, str] = {}
-    for done, (kind, file) in enumerate(targets, start=bands + 1):
+    # the bar is erased on every way out (Ctrl-C too): rich hides the cursor while it draws
+    with ProgressBar("stability map", quiet=quiet, unit="steps") as bar:
         try:
-            if kind == "figure":
-                save_figure(plot_stability_map(ds, variable=variable).figure, Path(file))
+            stability_map((xname, warm[0]), (yname, warm[1]), speed=speed, tol=tol, **kwargs)
+            start = time.perf_counter()
+            parts = []
+            for k in range(bands):  # bands of rows, so that the bar moves; each point is its own
+                rows = yv[int(yv.size) * k // bands : int(yv.size) * (k + 1) // bands]
+                part = stability_map((xname, xv), (yname, rows), speed=speed, tol=tol, **kwargs)
+                parts.append(part)
+                if bands > 1:
+                    bar.count(k + 1, bands + len(targets))
+            if bands > 1:
+                import xarray as xr
+
+                ds = xr.concat(parts, dim=yname, combine_attrs="override")
             else:
-                _write_dataset(ds, Path(file))
-        except (OSError, BeaconPursuitError) as err:
-            bar.close()
-            _fail(ctx, f"cannot write {show_value(file)}: {getattr(err, 'strerror', None) or err}")
+                ds = parts[0]
+            seconds = time.perf_counter() - start
+        except BeaconPursuitError as err:
+            names = {k: f"--{k}" for k in fixed}
+            names.update({xname: f"--x {xname}", yname: f"--y {yname}"})
+            _fail(ctx, _options_named(str(err), names))
             return
-        files[kind] = file
-        if bands > 1:
-            bar.count(done, bands + len(targets))
-    bar.close()
+        from pathlib import Path
+
+        from .. import __version__
+        from ..views.plot import plot_stability_map, save_figure
+
+        ds.attrs.update(beaconpursuit_version=__version__, command=ctx.command_path)
+        files: dict[str, str] = {}
+        for done, (kind, file) in enumerate(targets, start=bands + 1):
+            try:
+                if kind == "figure":
+                    save_figure(plot_stability_map(ds, variable=variable).figure, Path(file))
+                else:
+                    _write_dataset(ds, Path(file))
+            except (OSError, BeaconPursuitError) as err:
+                why = getattr(err, "strerror", None) or err
+                _fail(ctx, f"cannot write {show_value(file)}: {why}")
+                return
+            files[kind] = file
+            if bands > 1:
+                bar.count(done, bands + len(targets))
     verdict = np.asarray(ds["verdict"].values)
     fractions = {name: float(np.mean(verdict == code)) for code, name in VERDICTS.items()}
     summary = {

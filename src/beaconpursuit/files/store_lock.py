@@ -20,6 +20,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from .._atomic import pid_alive
 from ..errors import SweepStoreError
 
 try:  # POSIX; elsewhere the lock falls back to the pid and host it records
@@ -27,20 +28,9 @@ try:  # POSIX; elsewhere the lock falls back to the pid and host it records
 except ImportError:  # pragma: no cover
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["StoreLock", "lock_path", "pid_alive"]
+__all__ = ["StoreLock", "lock_path", "pid_alive"]  # pid_alive: from .._atomic
 
 
-def pid_alive(pid: int) -> bool:
-    """Whether a process with this pid runs on this host."""
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def lock_path(path: str | PathLike[str]) -> Path:
@@ -97,7 +87,7 @@ class StoreLock:
             try:
                 locked = _flock(fd)
                 holder = cls._holder(fd)
-                pid, host = int(holder.get("pid", 0) or 0), str(holder.get("host", "?"))
+                pid, host = _pid_of(holder), str(holder.get("host", "?"))
                 since = f", since {holder['since']}" if holder.get("since") else ""
                 busy = locked is False or (
                     locked is None
@@ -163,3 +153,11 @@ def _flock(fd: int) -> bool | None:
             return False
         return None
     return True
+
+
+def _pid_of(holder: dict[str, Any]) -> int:
+    """The pid a lock file records (0 when it holds none that reads as a number)."""
+    try:
+        return int(holder.get("pid", 0) or 0)
+    except (TypeError, ValueError, OverflowError):
+        return 0

@@ -41,6 +41,7 @@ import os
 import re
 import shutil
 import signal
+import threading
 import types
 from collections.abc import Mapping
 from os import PathLike
@@ -50,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from .._atomic import write_bytes
 from ..errors import MissingDependencyError, ShapeError, SweepStoreError
 from .store_lock import StoreLock, lock_path, pid_alive
 
@@ -392,12 +394,13 @@ def _interrupt_after() -> Any:
     awaited (warnings on stderr as the process exits) and the chunk written but not marked.
     Elsewhere (another thread, no signal handling) the block runs as it is.
     """
-    got: list[int] = []
-    try:
-        previous = signal.signal(signal.SIGINT, lambda signum, frame: got.append(signum))
-    except ValueError:  # not the main thread
+    if threading.current_thread() is not threading.main_thread():  # no signal handling here
         yield
         return
+    got: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: got.append(signum))
+    if previous is None:  # a handler not installed from Python: restore the default
+        previous = signal.SIG_DFL
     try:
         yield
     finally:
@@ -675,9 +678,7 @@ def _repair_metadata(path: Path, layout: SweepLayout) -> list[str]:
             if _same_metadata(target, json.loads(meta.read_bytes()), layout):
                 continue
             target.parent.mkdir(parents=True, exist_ok=True)
-            part = target.with_name(f".zarr.json.repair-{os.getpid()}")
-            shutil.copyfile(meta, part)
-            os.replace(part, target)
+            write_bytes(target, meta.read_bytes())
             rebuilt.append(str(rel.parent) if rel.parent != Path(".") else "the group")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
