@@ -124,23 +124,85 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
-    from .errors import (  # noqa: F401  # noqa: F401
+    from .errors import (  # noqa: F401
         BeaconPursuitError,
         CoincidentAgentsError,
         CollisionError,
+        DistributedError,
+        InfeasibleDesignError,
         IntegrationError,
         InvalidParameterError,
+        MissingDependencyError,
+        ResourceError,
+        RunInterrupted,
         ScenarioError,
         ShapeError,
         StepTooLargeError,
+        SweepStoreError,
     )
+    from .files.scenario import Scenario, load_scenario, parse_scenario  # noqa: F401
+    from .files.store import read_netcdf, read_trajectory, write_csv, write_netcdf  # noqa: F401
     from .params import PursuitParams  # noqa: F401
+    from .simulation.initial import (  # noqa: F401
+        InitialCondition,
+        initial_from_spec,
+        random_state,
+        ring_state,
+    )
+    from .simulation.integrate import METHODS  # noqa: F401
+    from .simulation.simulate import simulate, simulate_batch  # noqa: F401
+    from .simulation.trajectory import BatchResult, CollisionInfo, Trajectory  # noqa: F401
     from .system.control import u_beacon, u_cb, u_shape, u_top_level  # noqa: F401
     from .system.dynamics import full_rhs, shape_rhs, shape_rhs_simplified  # noqa: F401
-    from .system.shape import (  # noqa: F401  # noqa: F401
+    from .system.shape import (  # noqa: F401
         closure_residual,
         consistency_residual,
         constraint_residuals,
         shape_from_state,
         state_from_shape,
+    )
+    from .theory.design import Design, design_orbit  # noqa: F401
+    from .theory.equilibria import (  # noqa: F401
+        Equilibrium,
+        EquilibriumFamily,
+        EquilibriumMatch,
+        EquilibriumSet,
+        alpha_star,
+        equilibrium_values,
+        existence_conditions,
+        find_equilibria,
+        identify_equilibrium,
+        iter_equilibria,
+        leftmost_equilibria,
+    )
+    from .theory.pure_shape import (  # noqa: F401
+        PhasePortrait,
+        attractivity_map,
+        manifold_membership,
+        manifold_state,
+        phase_portrait,
+        predict_manifold_motion,
+        pure_shape_from_shape,
+        pure_shape_rhs,
+        reduced_equilibria,
+        reduced_rhs,
+        shape_from_pure_shape,
+    )
+    from .theory.stability import (  # noqa: F401
+        StabilityPath,
+        StabilityReport,
+        block_spectrum,
+        linearization_blocks,
+        stability_along_path,
+        stability_map,
+        stability_margin,
+        stability_report,
+        theorem_holds,
+    )
+    from .views.plot import (  # noqa: F401
+        plot_phase_portrait,
+        plot_run,
+        plot_shape_variables,
+        plot_trajectories,
+        save_figure,
     )
