@@ -11,12 +11,13 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "beaconpursuit"
 
-BASE = {"", "_types", "errors", "_numba_cache", "_atomic"}
+BASE = {"", "_types", "errors", "checks", "_numba_cache", "_atomic"}
 # Which wings a wing may import (DESIGN.md, "Which wing may import which"); prefixes of
 # dotted module paths inside the package; "" is the package root (the lazy API table).
 ALLOWED: dict[str, set[str]] = {
     "_types": {""},
     "errors": {""},
+    "checks": {"_types", "errors"},
     "_numba_cache": set(),
     "_atomic": set(),
     "params": BASE,
@@ -39,6 +40,7 @@ LEAN_WINGS = {
     "simulation",
     "params",
     "errors",
+    "checks",
     "_types",
     "_numba_cache",
     "_atomic",
