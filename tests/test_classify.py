@@ -179,7 +179,7 @@ def test_grouped_identification_matches_identify_equilibrium(fig2_batch):
 
 
 def test_options_are_checked():
-    with pytest.raises(InvalidParameterError, match=r"`window` must lie in \(0, 1\]"):
+    with pytest.raises(InvalidParameterError, match=r"`window` must lie in the interval \(0, 1\]"):
         ClassifyOptions(window=0.0)
     with pytest.raises(InvalidParameterError, match="`min_frames`"):
         ClassifyOptions(min_frames=2)

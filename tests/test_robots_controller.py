@@ -164,7 +164,7 @@ def test_robotarium_limits_and_the_clip_they_prevent():
         ({"max_wheel_speed": 10.0}, "needs `wheel_radius` and `axle_length`"),
         ({"max_speed": 0.2, "min_speed": 0.3}, "`min_speed` = 0.3 must be below"),
         ({"min_speed": -1.0}, "`min_speed` must be finite and >= 0"),
-        ({"wheel_radius": "x"}, "`wheel_radius` must be a number"),
+        ({"wheel_radius": "x"}, "`wheel_radius` must be a real number or None, got 'x'"),
     ],
 )
 def test_bad_limits_name_the_argument(kwargs, match):

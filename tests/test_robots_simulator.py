@@ -172,7 +172,7 @@ def test_collision_is_a_status_not_an_error():
         ({"period": 0.0}, "`period` must be finite and > 0"),
         ({"duration": -1.0}, "`duration` must be finite and > 0"),
         ({"record_every": 0}, "`record_every` must be an integer >= 1"),
-        ({"collision_pairs": "some"}, "`collision_pairs` must be 'pursuit' or 'all'"),
+        ({"collision_pairs": "some"}, r"`collision_pairs` must be one of \['pursuit', 'all'\]"),
     ],
 )
 def test_bad_run_arguments(design, kwargs, match):

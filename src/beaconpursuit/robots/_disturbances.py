@@ -8,7 +8,6 @@ and a beacon that moves (the paper's future work) or jumps.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -16,39 +15,11 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
+from ..checks import instance, point, real
 from ..errors import InvalidParameterError, show_value
 from .controller import ActuatorLimits
 
 __all__ = ["BeaconMotion", "Disturbances"]
-
-
-def _nonneg(name: str, value: Any) -> float:
-    if isinstance(value, bool):
-        raise InvalidParameterError(f"`{name}` must be a number >= 0, got {show_value(value)}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(
-            f"`{name}` must be a number >= 0, got {show_value(value)}"
-        ) from None
-    if not (math.isfinite(v) and v >= 0):
-        raise InvalidParameterError(f"`{name}` must be finite and >= 0, got {show_value(value)}")
-    return v
-
-
-def _point(name: str, value: Any) -> FloatArray:
-    try:
-        p = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(
-            f"`{name}` must be a point (x, y), got {show_value(value)}"
-        ) from None
-    if p.shape != (2,) or not np.isfinite(p).all():
-        raise InvalidParameterError(
-            f"`{name}` must be a finite point (x, y), got {show_value(value)}"
-        )
-    p.setflags(write=False)
-    return p
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -76,15 +47,10 @@ class BeaconMotion:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "velocity", _point("velocity", self.velocity))
-        set_(self, "jump", _point("jump", self.jump))
-        set_(self, "waypoint_speed", _nonneg("waypoint_speed", self.waypoint_speed))
-        t = float(self.jump_time)
-        if not math.isfinite(t):
-            raise InvalidParameterError(
-                f"`jump_time` must be finite, got {show_value(self.jump_time)}"
-            )
-        set_(self, "jump_time", t)
+        set_(self, "velocity", point("velocity", self.velocity))
+        set_(self, "jump", point("jump", self.jump))
+        set_(self, "waypoint_speed", real("waypoint_speed", self.waypoint_speed, at_least=0.0))
+        set_(self, "jump_time", real("jump_time", self.jump_time))
         if self.waypoints is not None:
             w = np.array(self.waypoints, dtype=float)
             if w.ndim != 2 or w.shape[1] != 2 or len(w) == 0 or not np.isfinite(w).all():
@@ -185,13 +151,13 @@ class Disturbances:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         for name in ("noise", "delay", "speed_spread", "los_filter"):
-            set_(self, name, _nonneg(name, getattr(self, name)))
+            set_(self, name, real(name, getattr(self, name), at_least=0.0))
         if self.speed_spread >= 1.0:
             raise InvalidParameterError(
                 f"`speed_spread` must be < 1 (speeds stay positive), got {self.speed_spread}"
             )
         if self.period is not None:
-            T = _nonneg("period", self.period)
+            T = real("period", self.period, at_least=0.0)
             if T == 0:
                 raise InvalidParameterError("`period` must be > 0, got 0")
             set_(self, "period", T)
@@ -203,14 +169,8 @@ class Disturbances:
                 )
             s.setflags(write=False)
             set_(self, "speeds", s)
-        if not isinstance(self.beacon, BeaconMotion):
-            raise InvalidParameterError(
-                f"`beacon` must be a BeaconMotion, got {type(self.beacon).__name__}"
-            )
-        if self.limits is not None and not isinstance(self.limits, ActuatorLimits):
-            raise InvalidParameterError(
-                f"`limits` must be ActuatorLimits or None, got {type(self.limits).__name__}"
-            )
+        instance("beacon", self.beacon, BeaconMotion)
+        instance("limits", self.limits, ActuatorLimits, or_none=True)
 
     def replace(self, **changes: Any) -> Disturbances:
         return dataclasses.replace(self, **changes)

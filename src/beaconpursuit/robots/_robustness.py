@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray, wrap_angle
+from ..checks import positive
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ._disturbances import Disturbances
@@ -387,8 +388,7 @@ def robustness_sweep(
     win = float(window) if window is not None else rob.get("window") or _WINDOW_FRACTION * dur
     tol = float(tolerance) if tolerance is not None else rob.get("tolerance") or _TOLERANCE
     for name, value in (("duration", dur), ("period", T), ("window", win), ("tolerance", tol)):
-        if not (math.isfinite(value) and value > 0):
-            raise InvalidParameterError(f"`{name}` must be finite and > 0, got {show_value(value)}")
+        positive(name, value)
     if seed is None:
         seed = rob.get("seed")
     if seed is None:

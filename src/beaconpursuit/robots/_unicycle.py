@@ -21,7 +21,8 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray, wrap_angle
-from ..errors import InvalidParameterError, ShapeError, show_value
+from ..checks import choice, instance, integer, positive, readonly
+from ..errors import ShapeError
 from ..params import PursuitParams
 from ..system.model import as_state
 from ._disturbances import Disturbances
@@ -56,12 +57,6 @@ def arc_step(
     out[..., 1] = s[..., 1] + chord * np.sin(mid)
     out[..., 2] = s[..., 2] + w * tau
     return out
-
-
-def _readonly(a: npt.ArrayLike) -> FloatArray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -208,34 +203,16 @@ def simulate_robots(
     -------
     RobotRun
     """
-    if not isinstance(params, PursuitParams):
-        raise InvalidParameterError(
-            f"`params` must be a PursuitParams, got {show_value(type(params))}"
-        )
+    instance("params", params, PursuitParams)
+    instance("disturbances", disturbances, Disturbances, or_none=True)
     dist = Disturbances() if disturbances is None else disturbances
-    if not isinstance(dist, Disturbances):
-        raise InvalidParameterError(
-            f"`disturbances` must be Disturbances or None, got {type(dist).__name__}"
-        )
     s0 = as_state(initial, params.n)
     if s0.ndim != 2:
         raise ShapeError(f"`initial` must have shape (n, 3), got {s0.shape}")
-    T = float(period)
-    if not (math.isfinite(T) and T > 0):
-        raise InvalidParameterError(f"`period` must be finite and > 0, got {show_value(period)}")
-    dur = float(duration)
-    if not (math.isfinite(dur) and dur > 0):
-        raise InvalidParameterError(
-            f"`duration` must be finite and > 0, got {show_value(duration)}"
-        )
-    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
-        raise InvalidParameterError(
-            f"`record_every` must be an integer >= 1, got {show_value(record_every)}"
-        )
-    if collision_pairs not in ("pursuit", "all"):
-        raise InvalidParameterError(
-            f"`collision_pairs` must be 'pursuit' or 'all', got {show_value(collision_pairs)}"
-        )
+    T = positive("period", period)
+    dur = positive("duration", duration)
+    record_every = integer("record_every", record_every, 1)
+    choice("collision_pairs", collision_pairs, ("pursuit", "all"))
     guard = float(collision_distance)
     rng = np.random.default_rng(seed)
     n = params.n
@@ -307,11 +284,11 @@ def simulate_robots(
         else np.broadcast_to(beacon0, (len(idx), 2))
     )
     return RobotRun(
-        _readonly(times),
-        _readonly(rec),
-        _readonly(beacon),
-        _readonly(v[idx]),
-        _readonly(w[idx]),
+        readonly(times),
+        readonly(rec),
+        readonly(beacon),
+        readonly(v[idx]),
+        readonly(w[idx]),
         memory.stats,
         status,
         message or f"ran {last} samples of period {T:g}",

@@ -30,14 +30,14 @@ converted by :mod:`beaconpursuit.robots.robotarium`); per-robot values (n,); ang
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray, wrap_angle
-from ..errors import InvalidParameterError, ShapeError, show_value
+from ..checks import instance, positive, readonly, real
+from ..errors import InvalidParameterError, ShapeError
 from ..params import PursuitParams
 from ..system.control import u_top_level
 from ..system.model import as_state
@@ -60,12 +60,6 @@ __all__ = [
 _SCALE_RTOL = 1e-12
 
 
-def _readonly(a: npt.ArrayLike) -> FloatArray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
-
-
 def _per_robot(name: str, value: npt.ArrayLike, n: int) -> FloatArray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
@@ -75,20 +69,6 @@ def _per_robot(name: str, value: npt.ArrayLike, n: int) -> FloatArray:
     if not np.isfinite(arr).all():
         raise ShapeError(f"`{name}` must be finite, got {arr}")
     return arr
-
-
-def _optional_limit(name: str, value: Any) -> float | None:
-    if value is None:
-        return None
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(
-            f"`{name}` must be a number > 0 or None, got {show_value(value)}"
-        ) from None
-    if isinstance(value, bool) or not (math.isfinite(v) and v > 0):
-        raise InvalidParameterError(f"`{name}` must be finite and > 0, got {show_value(value)}")
-    return v
 
 
 # -- sensing and the law ---------------------------------------------------------------------
@@ -118,7 +98,7 @@ class Bearings:
             raise ShapeError(f"`neighbour` must have shape (n,), got {k.shape}")
         n = k.shape[0]
         for name in ("neighbour", "beacon", "los_rate"):
-            object.__setattr__(self, name, _readonly(_per_robot(name, getattr(self, name), n)))
+            object.__setattr__(self, name, readonly(_per_robot(name, getattr(self, name), n)))
 
     @property
     def n(self) -> int:
@@ -248,7 +228,7 @@ class Commands:
 
     def __post_init__(self) -> None:
         for name in ("v", "omega", "u"):
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
+            object.__setattr__(self, name, readonly(getattr(self, name)))
 
     @property
     def dxu(self) -> FloatArray:
@@ -350,7 +330,7 @@ class ActuatorLimits:
     def __post_init__(self) -> None:
         for name in ("max_speed", "max_turn_rate", "max_wheel_speed", "wheel_radius",
                      "axle_length"):  # fmt: skip
-            object.__setattr__(self, name, _optional_limit(name, getattr(self, name)))
+            object.__setattr__(self, name, positive(name, getattr(self, name), or_none=True))
         if self.max_wheel_speed is not None and (
             self.wheel_radius is None or self.axle_length is None
         ):
@@ -358,11 +338,7 @@ class ActuatorLimits:
                 "`max_wheel_speed` needs `wheel_radius` and `axle_length` (the drive geometry), "
                 f"got wheel_radius={self.wheel_radius}, axle_length={self.axle_length}"
             )
-        vmin = float(self.min_speed)
-        if not (math.isfinite(vmin) and vmin >= 0):
-            raise InvalidParameterError(
-                f"`min_speed` must be finite and >= 0, got {show_value(vmin)}"
-            )
+        vmin = real("min_speed", self.min_speed, at_least=0.0)
         top = self.speed_limit
         if vmin > 0 and top is not None and not vmin < top:
             raise InvalidParameterError(
@@ -458,7 +434,7 @@ class ActuatorLimits:
                 kept = ~low | (np.abs(w_low - w) <= _SCALE_RTOL * np.abs(w))
                 scale = np.where(low, np.abs(v_out) / np.where(av > 0, av, 1.0), scale)
         saturated = scale < 1.0 - _SCALE_RTOL
-        return Saturation(_readonly(v_out), _readonly(w_out), _readonly(scale), saturated, kept)
+        return Saturation(readonly(v_out), readonly(w_out), readonly(scale), saturated, kept)
 
 
 # -- statistics -------------------------------------------------------------------------------
@@ -592,31 +568,17 @@ class BeaconController:
     los_filter: float = 0.0
 
     def __post_init__(self) -> None:
-        if not isinstance(self.params, PursuitParams):
-            raise InvalidParameterError(
-                f"`params` must be a PursuitParams, got {type(self.params).__name__}"
-            )
-        T = _optional_limit("period", self.period)
-        if T is None:
-            raise InvalidParameterError("`period` must be finite and > 0, got None")
-        object.__setattr__(self, "period", T)
-        tau = float(self.los_filter)
-        if not (math.isfinite(tau) and tau >= 0):
-            raise InvalidParameterError(
-                f"`los_filter` must be finite and >= 0, got {show_value(tau)}"
-            )
-        object.__setattr__(self, "los_filter", tau)
-        if self.limits is not None and not isinstance(self.limits, ActuatorLimits):
-            raise InvalidParameterError(
-                f"`limits` must be ActuatorLimits or None, got {type(self.limits).__name__}"
-            )
+        instance("params", self.params, PursuitParams)
+        object.__setattr__(self, "period", positive("period", self.period))
+        object.__setattr__(self, "los_filter", real("los_filter", self.los_filter, at_least=0.0))
+        instance("limits", self.limits, ActuatorLimits, or_none=True)
 
     def start(self, los_rate: npt.ArrayLike | None = None) -> ControllerMemory:
         """Memory before the first sample; ``los_rate`` seeds the estimate (default 0)."""
         n = self.params.n
         rate = np.zeros(n) if los_rate is None else _per_robot("los_rate", los_rate, n)
         return ControllerMemory(
-            None, np.zeros(n), self.params.speed, _readonly(rate), SaturationStats.empty(n)
+            None, np.zeros(n), self.params.speed, readonly(rate), SaturationStats.empty(n)
         )
 
     def step(
@@ -658,7 +620,7 @@ class BeaconController:
         cmd = unicycle_commands(u, self.params, limits=self.limits)
         moved = np.where(cmd.v > 0, cmd.v, self.params.speed)
         new = ControllerMemory(
-            _readonly(kappa), cmd.omega, _readonly(moved), _readonly(rate),
+            readonly(kappa), cmd.omega, readonly(moved), readonly(rate),
             memory.stats.add(cmd.saturation),
         )  # fmt: skip
         return cmd, new

@@ -27,6 +27,7 @@ import numpy as np
 
 from .. import __version__
 from .._atomic import write_text
+from ..checks import positive
 from ..errors import InfeasibleDesignError, InvalidParameterError, show_value
 from ..params import PursuitParams
 from ..theory.design import Design
@@ -201,11 +202,7 @@ def export_robotarium(
     InfeasibleDesignError
         If the parameters have no stable circling formation, or it cannot fit the arena.
     """
-    dur = float(duration)
-    if not (math.isfinite(dur) and dur > 0):
-        raise InvalidParameterError(
-            f"`duration` must be finite and > 0, got {show_value(duration)}"
-        )
+    dur = positive("duration", duration)
     design = robotarium_design(source, radius=radius, speed=speed, m=m, spec=spec)
     out = Path(out_dir)
     paths = [out / SCRIPT_FILE, out / CONTROLLER_FILE, out / DESIGN_FILE]

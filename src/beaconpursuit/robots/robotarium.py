@@ -26,6 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
+from ..checks import integer, positive, real
 from ..errors import InfeasibleDesignError, InvalidParameterError, ShapeError, show_value
 from ..params import PursuitParams
 from ..theory.design import Design, design_orbit
@@ -155,12 +156,9 @@ def design_for_robotarium(
     >>> d.radius, round(d.params.speed_common, 4), d.report.verdict
     (0.5, 0.0901, 'stable')
     """
-    if not 0.0 < float(headroom) <= 1.0:
-        raise InvalidParameterError(f"`headroom` must lie in (0, 1], got {show_value(headroom)}")
+    headroom = real("headroom", headroom, above=0.0, at_most=1.0)
     room = spec.half_extent - spec.robot_diameter / 2 - _WALL_CLEARANCE
-    R = min(0.5, room) if radius is None else float(radius)
-    if not (math.isfinite(R) and R > 0):
-        raise InvalidParameterError(f"`radius` must be finite and > 0, got {show_value(radius)}")
+    R = min(0.5, room) if radius is None else positive("radius", radius)
     v = _orbit_speed(R, spec, float(headroom)) if speed is None else float(speed)
     lim = spec.limits
     top = lim.speed_limit or math.inf
@@ -337,10 +335,7 @@ def run_robotarium(
     ``finish`` calls ``debug()`` (v2.x) or ``call_at_scripts_end()`` (PyPI 0.0.0) at the end,
     which prints the simulator's error report and is required on the testbed.
     """
-    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
-        raise InvalidParameterError(
-            f"`iterations` must be an integer >= 1, got {show_value(iterations)}"
-        )
+    iterations = integer("iterations", iterations, 1)
     n = adapter.params.n
     ids = np.arange(n)
     memory = adapter.start()

@@ -40,14 +40,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from .._types import FloatArray
+from ..checks import instance, integer, positive, readonly, real
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ..theory.equilibria import Equilibrium
@@ -103,19 +102,6 @@ def label_code(label: str) -> int:
         ) from None
 
 
-def _number(name: str, value: Any, *, low: float, high: float = math.inf, closed=False) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InvalidParameterError(f"`{name}` must be a real number, got {show_value(value)}")
-    v = float(value)
-    ok = (low < v or (closed and v == low)) and v <= high
-    if not (math.isfinite(v) and ok):
-        lo = "[" if closed else "("
-        hi = "]" if math.isfinite(high) else ")"
-        rule = f"{lo}{low:g}, {high:g}{hi}"
-        raise InvalidParameterError(f"`{name}` must lie in {rule}, got {show_value(value)}")
-    return v
-
-
 @dataclasses.dataclass(frozen=True)
 class ClassifyOptions:
     """Tolerances of :func:`classify`; validated at construction.
@@ -153,18 +139,11 @@ class ClassifyOptions:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "window", _number("window", self.window, low=0.0, high=1.0))
-        set_(self, "tol", _number("tol", self.tol, low=0.0))
-        set_(self, "growth", _number("growth", self.growth, low=0.0))
-        set_(self, "monotonicity", _number("monotonicity", self.monotonicity, low=0.0, high=1.0))
-        set_(self, "periodicity", _number("periodicity", self.periodicity, low=0.0, high=1.0))
-        set_(self, "pure_shape_tol", _number("pure_shape_tol", self.pure_shape_tol, low=0.0))
-        mf = self.min_frames
-        if isinstance(mf, bool) or not isinstance(mf, numbers.Integral) or mf < 6:
-            raise InvalidParameterError(
-                f"`min_frames` must be an integer >= 6, got {show_value(mf)}"
-            )
-        set_(self, "min_frames", int(mf))
+        for name in ("window", "monotonicity", "periodicity"):
+            set_(self, name, real(name, getattr(self, name), above=0.0, at_most=1.0))
+        for name in ("tol", "growth", "pure_shape_tol"):
+            set_(self, name, positive(name, getattr(self, name)))
+        set_(self, "min_frames", integer("min_frames", self.min_frames, 6))
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python form, for JSON and TOML."""
@@ -280,12 +259,6 @@ _FLOAT_FIELDS = (
 )
 
 
-def _readonly(a: npt.ArrayLike, dtype: Any) -> np.ndarray:
-    arr = np.array(a, dtype=dtype)
-    arr.setflags(write=False)
-    return arr
-
-
 @dataclasses.dataclass(frozen=True, eq=False)
 class BatchOutcome:
     """Outcomes of B runs, one array per number, shape (B,) (``collision_agents``: (B, 2)).
@@ -321,11 +294,11 @@ class BatchOutcome:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         for name in _FLOAT_FIELDS:
-            set_(self, name, _readonly(getattr(self, name), float))
-        set_(self, "code", _readonly(self.code, np.int8))
-        set_(self, "manifold_k", _readonly(self.manifold_k, np.int8))
-        set_(self, "collision_agents", _readonly(self.collision_agents, np.int64))
-        set_(self, "status", _readonly(self.status, np.str_))
+            set_(self, name, readonly(getattr(self, name), float))
+        set_(self, "code", readonly(self.code, np.int8))
+        set_(self, "manifold_k", readonly(self.manifold_k, np.int8))
+        set_(self, "collision_agents", readonly(self.collision_agents, np.int64))
+        set_(self, "status", readonly(self.status, np.str_))
         set_(self, "equilibria", tuple(self.equilibria))
 
     def __len__(self) -> int:
@@ -427,13 +400,8 @@ def _reason(o: Outcome, opt: ClassifyOptions) -> str:
 
 
 def _check_options(options: ClassifyOptions | None) -> ClassifyOptions:
-    if options is None:
-        return ClassifyOptions()
-    if not isinstance(options, ClassifyOptions):
-        raise InvalidParameterError(
-            f"`options` must be a ClassifyOptions, got {show_value(options)}"
-        )
-    return options
+    instance("options", options, ClassifyOptions, or_none=True)
+    return ClassifyOptions() if options is None else options
 
 
 def classify(trajectory: Trajectory, options: ClassifyOptions | None = None) -> Outcome:

@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import SHAPE_NAMES, FloatArray
+from ..checks import readonly
 from ..errors import ShapeError, show_value
 from ..params import PursuitParams
 from ..system.control import u_top_level
@@ -57,9 +58,7 @@ def _readonly(a: npt.ArrayLike, *, owned: bool = False) -> FloatArray:
     unless it is a short slice of a larger buffer, which is copied so that the rest is freed.
     """
     if not owned:
-        arr = np.array(a, dtype=float)
-        arr.setflags(write=False)
-        return arr
+        return readonly(a)
     arr = np.asarray(a, dtype=float, order="C")
     root = arr
     while isinstance(root.base, np.ndarray):

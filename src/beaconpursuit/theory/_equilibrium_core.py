@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, FloatArray, wrap_angle
+from ..checks import instance, integer, point, readonly, real
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 
@@ -54,10 +55,7 @@ class _Ctx(NamedTuple):
 
 
 def _context(params: PursuitParams) -> _Ctx:
-    if not isinstance(params, PursuitParams):
-        raise InvalidParameterError(
-            f"`params` must be a PursuitParams, got {show_value(type(params))}"
-        )
+    instance("params", params, PursuitParams)
     failed = [
         name
         for name, ok in (
@@ -98,12 +96,6 @@ def _as_sigma(sigma: Any, n: int) -> tuple[int, ...]:
     return tuple(int(v) for v in values)
 
 
-def _as_int(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise InvalidParameterError(f"`{name}` must be an integer, got {show_value(value)}")
-    return int(value)
-
-
 def _as_direction(value: Any) -> int:
     if isinstance(value, bool) or value not in (1, -1):
         raise InvalidParameterError(
@@ -114,29 +106,6 @@ def _as_direction(value: Any) -> int:
 
 def _sigma_str(sigma: tuple[int, ...] | None) -> str:
     return "-" if sigma is None else "(" + ",".join("+" if s > 0 else "-" for s in sigma) + ")"
-
-
-def _check_limit(name: str, limit: int | None) -> int | None:
-    if limit is None:
-        return None
-    if isinstance(limit, bool) or not isinstance(limit, numbers.Integral) or limit < 0:
-        raise InvalidParameterError(
-            f"`{name}` must be a non-negative integer or None, got {show_value(limit)}"
-        )
-    return int(limit)
-
-
-def check_min_distance(value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InvalidParameterError(
-            f"`min_distance` must be a real number >= 0, got {show_value(value)}"
-        )
-    v = float(value)
-    if not (math.isfinite(v) and v >= 0):
-        raise InvalidParameterError(
-            f"`min_distance` must be finite and >= 0, got {show_value(value)}"
-        )
-    return v
 
 
 def _full_range(ctx: _Ctx, limit: int | None) -> range:
@@ -210,7 +179,7 @@ def alpha_star(params: PursuitParams, sigma: npt.ArrayLike, m: int) -> float:
     sig = _as_sigma(sigma, ctx.n)
     M = sig.count(1)
     m_period(ctx.n, M)  # raises for 2M - n = 0
-    return _alpha_star(ctx, M, _as_int("m", m))
+    return _alpha_star(ctx, M, integer("m", m))
 
 
 def _kappa(ctx: _Ctx, sigma: FloatArray, a: float) -> FloatArray:
@@ -270,12 +239,6 @@ def equilibrium_values(
 
 
 # -- result objects ----------------------------------------------------------------------------
-
-
-def _readonly(a: npt.ArrayLike) -> FloatArray:
-    out = np.array(a, dtype=float)
-    out.setflags(write=False)
-    return out
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -408,7 +371,7 @@ def existence_conditions(
     a = alpha_star(params, sig, m)
     M = sig.count(1)
     radius, spacing, code, reason = _check(ctx, np.array(sig, float), M, int(m), a, s, atol)
-    return ExistenceCheck(s, sig, int(m), M, a, radius, _readonly(spacing), not code, code, reason)
+    return ExistenceCheck(s, sig, int(m), M, a, radius, readonly(spacing), not code, code, reason)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -504,11 +467,7 @@ class Equilibrium:
         >>> (np.round(eq.place(), 6) + 0.0).tolist()
         [[0.5, 0.0, 1.570796], [-0.5, 0.0, -1.570796]]
         """
-        b = np.asarray(beacon, dtype=float)
-        if b.shape != (2,) or not np.isfinite(b).all():
-            raise InvalidParameterError(
-                f"`beacon` must be a finite point (x, y), got {show_value(beacon)}"
-            )
+        b = point("beacon", beacon)
         phi = self.positions_angles(float(phase))
         xy = b + self.rho_b * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
         heading = wrap_angle(phi + self.direction * 0.5 * math.pi)
@@ -597,9 +556,9 @@ def _make(ctx: _Ctx, sigma: tuple[int, ...], M: int, m: int, a: float, s: int, f
         m=m,
         M=M,
         alpha_star=float(a),
-        shape=_readonly(shape),
+        shape=readonly(shape),
         rho_b=float(rho_b),
-        rho=_readonly(rho),
+        rho=readonly(rho),
         angular_speed=s * ctx.nu / rho_b,
         in_family=family,
     )
@@ -708,8 +667,8 @@ def evaluate_candidate(
     """
     ctx = _context(params)
     sig = _as_sigma(sigma, ctx.n)
-    m = _as_int("m", m)
-    min_distance = check_min_distance(min_distance)
+    m = integer("m", m)
+    min_distance = real("min_distance", min_distance, at_least=0.0)
     sig, M, m, a = _canonical(ctx, sig, m, atol)
     dirs = (1, -1) if direction is None else (_as_direction(direction),)
     results = [

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .._types import FloatArray, wrap_angle
+from ..checks import integer
 from ..errors import InvalidParameterError
 from ..params import PursuitParams
 from ._equilibrium_core import (
@@ -25,7 +26,6 @@ from ._equilibrium_core import (
     DEFAULT_ATOL,
     Equilibrium,
     _assess,
-    _check_limit,
     _context,
     _Ctx,
     _full_range,
@@ -160,7 +160,7 @@ def equilibrium_families(
     ((1, -1), 1, 2)
     """
     ctx = _context(params)
-    limit = _check_limit("limit", limit)
+    limit = integer("limit", limit, 0, or_none=True)
     _full_range(ctx, limit)
     m = _family_m(ctx, atol)
     if ctx.n % 2 or m is None:

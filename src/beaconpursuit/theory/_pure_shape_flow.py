@@ -20,7 +20,8 @@ import numpy.typing as npt
 
 from .. import _numba_cache
 from .._types import FloatArray, wrap_angle
-from ..errors import InvalidParameterError, show_value
+from ..checks import positive, readonly
+from ..errors import InvalidParameterError
 from ..params import PursuitParams
 from ..system.shape import shape_from_state
 from ._pure_shape_manifold import manifold_membership
@@ -110,26 +111,6 @@ class ReducedTrajectory:
             "outcome": self.outcome,
             "message": self.message,
         }
-
-
-def _readonly(a: npt.ArrayLike) -> FloatArray:
-    out = np.array(a, dtype=float)
-    out.setflags(write=False)
-    return out
-
-
-def _positive(name: str, value: Any) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(
-            f"`{name}` must be a number > 0, got {show_value(value)}"
-        ) from None
-    if not (math.isfinite(out) and out > 0):
-        raise InvalidParameterError(
-            f"`{name}` must be a finite number > 0, got {show_value(value)}"
-        )
-    return out
 
 
 def _classify(
@@ -264,9 +245,9 @@ def reduced_outcomes(
     if any(p.n != n for p in plist):
         raise InvalidParameterError("`params` must all have the same n")
     kappa0, rho0 = (float(v) for v in start)
-    rho0 = _positive("start rho1", rho0)
+    rho0 = positive("start rho1", rho0)
     for name, v in (("s_final", s_final), ("ds", ds), ("rho1_min", rho1_min)):
-        _positive(name, v)
+        positive(name, v)
     out = np.empty((len(plist), 7))
     starts = np.tile([kappa0, rho0], (len(plist), 1))
     _reduced_batch_kernel(n, int(k), coef, starts, float(s_final), float(ds), float(rho1_min), out)
@@ -331,13 +312,13 @@ def integrate_reduced(
     kappa0, rho0 = (float(v) for v in start)
     if not math.isfinite(kappa0):
         raise InvalidParameterError(f"`start` kappa1 must be finite, got {kappa0}")
-    rho0 = _positive("start rho1", rho0)
-    rho1_min = _positive("rho1_min", rho1_min)
+    rho0 = positive("start rho1", rho0)
+    rho1_min = positive("rho1_min", rho1_min)
     if rho0 <= rho1_min:
         raise InvalidParameterError(f"`start` rho1 must exceed rho1_min = {rho1_min}, got {rho0}")
-    t_max = _positive("t_max", 400.0 / (nu * mu) if t_max is None else t_max)
+    t_max = positive("t_max", 400.0 / (nu * mu) if t_max is None else t_max)
     scale = max([rho0, 1.0 / mu, *(e.rho1 for e in reduced_equilibria(params, k))])
-    rho1_max = _positive("rho1_max", 1e4 * scale if rho1_max is None else rho1_max)
+    rho1_max = positive("rho1_max", 1e4 * scale if rho1_max is None else rho1_max)
     coef = (mu, lam, alpha, alpha0, nu)
     n = params.n
 
@@ -360,7 +341,7 @@ def integrate_reduced(
         method="DOP853",
         rtol=rtol,
         atol=atol,
-        max_step=t_max / 2000 if max_step is None else _positive("max_step", max_step),
+        max_step=t_max / 2000 if max_step is None else positive("max_step", max_step),
         events=(collapse, escape),
     )
     status = "horizon"
@@ -374,9 +355,9 @@ def integrate_reduced(
     outcome, message = _classify(params, k, t, kap, rho, status)
     return ReducedTrajectory(
         k=k,
-        t=_readonly(t),
-        kappa1=_readonly(kap),
-        rho1=_readonly(rho),
+        t=readonly(t),
+        kappa1=readonly(kap),
+        rho1=readonly(rho),
         status=status,
         outcome=outcome,
         message=message,
@@ -507,12 +488,12 @@ def phase_portrait(
     return PhasePortrait(
         k=k,
         params=params,
-        kappa1=_readonly(kappa),
-        rho1=_readonly(rho),
-        d_kappa1=_readonly(dk),
-        d_rho1=_readonly(dr),
-        kappa1_nullcline=_readonly(null),
-        rho1_nullcline=_readonly([_into(c, lo), _into(c + math.pi, lo)]),
+        kappa1=readonly(kappa),
+        rho1=readonly(rho),
+        d_kappa1=readonly(dk),
+        d_rho1=readonly(dr),
+        kappa1_nullcline=readonly(null),
+        rho1_nullcline=readonly([_into(c, lo), _into(c + math.pi, lo)]),
         equilibria=shifted,
         delta=delta,
         delta_mask=np.asarray(delta.contains(K, R)),

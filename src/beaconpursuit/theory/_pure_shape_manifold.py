@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import KAPPA, RHO, FloatArray, wrap_angle
+from ..checks import point
 from ..errors import InvalidParameterError, ShapeError
 from ..system.shape import as_shape
 from ._pure_shape_variables import (
@@ -162,9 +163,7 @@ def manifold_state(
         raise InvalidParameterError(
             f"`rho1` must be finite and > 0 and `kappa1` finite, got rho1={r1}, kappa1={k1}"
         )
-    b = np.asarray(beacon, dtype=float)
-    if b.shape != (2,) or not np.isfinite(b).all():
-        raise InvalidParameterError(f"`beacon` must be a finite point (x, y), got {b}")
+    b = point("beacon", beacon)
     k1, r1 = np.broadcast_arrays(k1, r1)
     radius = r1 / (2.0 * math.sin(k * math.pi / n))
     beta = float(angle0) + 2.0 * math.pi * k * np.arange(n) / n

@@ -46,6 +46,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
+from ..checks import positive
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ._pure_shape_flow import reduced_outcomes
@@ -554,10 +555,7 @@ def transverse_exponents(
 
 def _check_clock(s_final: float, ds: float, rho1_min: float) -> None:
     for name, value in (("s_final", s_final), ("ds", ds), ("rho1_min", rho1_min)):
-        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-            raise InvalidParameterError(
-                f"`{name}` must be a finite number > 0, got {show_value(value)}"
-            )
+        positive(name, value)
     if ds > s_final:
         raise InvalidParameterError(f"`ds` must be <= `s_final` = {s_final}, got {ds}")
 

@@ -6,14 +6,14 @@ describes the pure-shape layout (..., 5n + 2).
 
 from __future__ import annotations
 
-import numbers
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray, wrap_angle
-from ..errors import CoincidentAgentsError, InvalidParameterError, ShapeError, show_value
+from ..checks import instance, integer
+from ..errors import CoincidentAgentsError, InvalidParameterError, ShapeError
 from ..params import PursuitParams
 from ..system.shape import as_shape
 
@@ -65,12 +65,7 @@ def check_manifold_index(n: Any, k: Any) -> tuple[int, int]:
     >>> check_manifold_index(3, 2)
     (3, 2)
     """
-    for name, value in (("n", n), ("k", k)):
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-            raise InvalidParameterError(f"`{name}` must be an integer, got {show_value(value)}")
-    n, k = int(n), int(k)
-    if n < 2:
-        raise InvalidParameterError(f"`n` must be an integer >= 2, got {n}")
+    n, k = integer("n", n, 2), integer("k", k)
     if not 1 <= k <= n - 1:
         raise InvalidParameterError(
             f"`k` must be an integer in 1..n-1 = 1..{n - 1} (prop:invariantManifold), got {k}"
@@ -80,10 +75,7 @@ def check_manifold_index(n: Any, k: Any) -> tuple[int, int]:
 
 def _homogeneous(params: PursuitParams, what: str) -> tuple[float, float, float, float, float]:
     """(mu, lam, alpha, alpha0, nu) under A1-A4, or raise naming the assumption."""
-    if not isinstance(params, PursuitParams):
-        raise InvalidParameterError(
-            f"`params` must be a PursuitParams, got {show_value(type(params))}"
-        )
+    instance("params", params, PursuitParams)
     if not params.is_homogeneous():
         failed = [
             name

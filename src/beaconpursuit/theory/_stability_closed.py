@@ -17,53 +17,12 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
+from ..checks import integers, readonly, reals
 from ..errors import InvalidParameterError, ShapeError, show_value
 from . import _stability_kernels as _kern
 
 # Mirror of the shape variables: (rho, kappa, theta, rho_b, kappa_b) -> (rho, -kappa, ...).
 _MIRROR = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
-
-
-def _lam(lam: npt.ArrayLike) -> FloatArray:
-    arr = np.asarray(lam, dtype=float)
-    bad = ~((arr > 0.0) & (arr < 1.0))
-    if bad.any():
-        raise InvalidParameterError(
-            f"`lam` must lie in the open interval (0, 1), got {show_value(arr[bad].flat[0])}"
-        )
-    return arr
-
-
-def _positive(name: str, value: npt.ArrayLike) -> FloatArray:
-    arr = np.asarray(value, dtype=float)
-    bad = ~(arr > 0.0) | ~np.isfinite(arr)
-    if bad.any():
-        raise InvalidParameterError(
-            f"`{name}` must be finite and > 0, got {show_value(arr[bad].flat[0])}"
-        )
-    return arr
-
-
-def _angle(name: str, value: npt.ArrayLike) -> FloatArray:
-    arr = np.asarray(value, dtype=float)
-    if not np.isfinite(arr).all():
-        raise InvalidParameterError(f"`{name}` must be finite (radians), got {show_value(value)}")
-    return arr
-
-
-def _integer(name: str, value: npt.ArrayLike, minimum: int | None = None) -> npt.NDArray[np.int64]:
-    arr = np.asarray(value)
-    if arr.dtype == bool or not (
-        np.issubdtype(arr.dtype, np.integer)
-        or (np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr)))
-    ):
-        raise InvalidParameterError(f"`{name}` must be an integer, got {show_value(value)}")
-    out = arr.astype(np.int64)
-    if minimum is not None and (out < minimum).any():
-        raise InvalidParameterError(
-            f"`{name}` must be an integer >= {minimum}, got {out[out < minimum].flat[0]}"
-        )
-    return out
 
 
 class _Frame(NamedTuple):
@@ -79,11 +38,11 @@ class _Frame(NamedTuple):
 
 
 def _frame(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> _Frame:
-    lam_ = _lam(lam)
-    al = _angle("alpha", alpha)
-    a0 = _angle("alpha0", alpha0)
-    m_ = _integer("m", m)
-    n_ = _integer("n", n, 2)
+    lam_ = reals("lam", lam, above=0.0, below=1.0)
+    al = reals("alpha", alpha, note=" (radians)")
+    a0 = reals("alpha0", alpha0, note=" (radians)")
+    m_ = integers("m", m)
+    n_ = integers("n", n, 2)
     lam_, al, a0, m_, n_ = np.broadcast_arrays(lam_, al, a0, m_, n_)
     mm = np.mod(m_, 2 * n_)
     s = np.where((mm == 0) | (mm == n_), 0, np.where(mm < n_, 1, -1))
@@ -253,7 +212,7 @@ def q_coefficients(
         Arrays of the broadcast shape (counter-clockwise frame; NaN where no equilibrium).
     """
     f = _frame(lam, alpha, alpha0, m, n)
-    mu_ = _positive("mu", mu)
+    mu_ = reals("mu", mu, above=0.0)
     sb = np.sin(f.beta)
     q1 = 0.5 * mu_**2 * f.a**2 / sb
     q2 = 0.5 * mu_ * f.a / np.tan(f.beta)
@@ -345,7 +304,7 @@ def block_circulant(blocks: Blocks, n: int) -> FloatArray:
     -------
     ndarray, shape (5n, 5n)
     """
-    n = int(_integer("n", n, 2))
+    n = int(integers("n", n, 2))
     A0, A1, Am = (np.asarray(b, dtype=float) for b in blocks)
     if A0.shape != (5, 5) or A1.shape != (5, 5) or Am.shape != (5, 5):
         raise ShapeError(f"`blocks` must hold three (5, 5) matrices, got {A0.shape}")
@@ -376,12 +335,12 @@ def d_blocks(blocks: Blocks, n: npt.ArrayLike, k: npt.ArrayLike | None = None) -
     """
     A0, A1, Am = (np.asarray(b, dtype=float) for b in blocks)
     if k is None:
-        nn = int(_integer("n", n, 2))
+        nn = int(integers("n", n, 2))
         kk = np.arange(nn)
         w = np.exp(2j * np.pi * kk / nn)[:, None, None]
         return A0[..., None, :, :] + w * A1[..., None, :, :] + Am[..., None, :, :] / w
-    nn = _integer("n", n, 2)
-    w = np.exp(2j * np.pi * _integer("k", k) / nn)[..., None, None]
+    nn = integers("n", n, 2)
+    w = np.exp(2j * np.pi * integers("k", k) / nn)[..., None, None]
     return A0 + w * A1 + Am / w
 
 
@@ -407,10 +366,10 @@ def characteristic_polynomials(
         Coefficients, highest power first (``np.roots`` order).
     """
     f = _frame(lam, alpha, alpha0, m, n)
-    mu_ = _positive("mu", mu)
+    mu_ = reals("mu", mu, above=0.0)
     a, b, d = abd_coefficients(lam, alpha, alpha0, m, n)
-    n_ = _integer("n", n, 2)
-    w = np.exp(2j * np.pi * _integer("k", k) / n_)
+    n_ = integers("n", n, 2)
+    w = np.exp(2j * np.pi * integers("k", k) / n_)
     L = f.lam
     cot = 1.0 / np.tan(f.beta)
     ca = np.cos(f.alpha_star)
@@ -446,7 +405,7 @@ def cubic_coefficients(
     """
     f = _frame(lam, alpha, alpha0, m, n)
     a, b, d = abd_coefficients(lam, alpha, alpha0, m, n)
-    t = _integer("k", k) * np.pi / _integer("n", n, 2)
+    t = integers("k", k) * np.pi / integers("n", n, 2)
     sk, ck = np.sin(t), np.cos(t)
     one = 1.0 - f.lam
     cot = 1.0 / np.tan(f.beta)
@@ -480,7 +439,7 @@ def factor_polynomials(
     Factorisation
         quadratic (..., 3) and cubic (..., 4) complex coefficients, highest power first.
     """
-    mu_ = _positive("mu", mu)
+    mu_ = reals("mu", mu, above=0.0)
     a = abd_coefficients(lam, alpha, alpha0, m, n).a
     c = cubic_coefficients(lam, alpha, alpha0, m, n, k)
     one = np.ones(np.broadcast(mu_, c.c_tilde).shape)
@@ -541,7 +500,7 @@ def mode_conditions_hold(
     ndarray of bool, broadcast shape
     """
     values = theorem_conditions(lam, alpha, alpha0, m, n, k)
-    zero = np.mod(_integer("k", k), _integer("n", n, 2)) == 0
+    zero = np.mod(integers("k", k), integers("n", n, 2)) == 0
     b = abd_coefficients(lam, alpha, alpha0, m, n).b
     out = np.where(zero, b > 0, np.all(values > 0, axis=-1))
     return out & _frame(lam, alpha, alpha0, m, n).exists
@@ -595,15 +554,15 @@ def corollary_two(
         ),
         axis=-1,
     )
-    even = np.broadcast_to(_integer("n", n, 2) % 2 == 0, f.exists.shape)
+    even = np.broadcast_to(integers("n", n, 2) % 2 == 0, f.exists.shape)
     return _nan_where(f.exists & even, vals)
 
 
 def _kernel_inputs(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> tuple[Any, ...]:
-    lam_ = _lam(lam)
+    lam_ = reals("lam", lam, above=0.0, below=1.0)
     arrays = np.broadcast_arrays(
-        lam_, _angle("alpha", alpha), _angle("alpha0", alpha0), _integer("m", m),
-        _integer("n", n, 2),
+        lam_, reals("alpha", alpha, note=" (radians)"), reals("alpha0", alpha0, note=" (radians)"),
+        integers("m", m), integers("n", n, 2),
     )  # fmt: skip
     shape = arrays[0].shape
     # Copies: a broadcast view handed to numba warns (it may not stay writeable).
@@ -637,7 +596,7 @@ def stability_margin(
     >>> r.holds.tolist(), bool(r.margin[0] < 0 < r.margin[1])
     ([True, False], True)
     """
-    mu_ = _positive("mu", mu)
+    mu_ = reals("mu", mu, above=0.0)
     shape, (L, al, a0, m_, n_) = _kernel_inputs(lam, alpha, alpha0, m, n)
     P = L.size
     margin = np.empty(P)
@@ -711,7 +670,7 @@ def mode_eigenvalues(
     values = np.concatenate([roots, wa[..., None], -wa[..., None]], axis=-1)
     constraint = np.zeros(values.shape, dtype=bool)
     constraint[..., 3:] = True
-    zero = np.broadcast_to(np.mod(_integer("k", k), _integer("n", n, 2)) == 0, roots.shape[:-1])
+    zero = np.broadcast_to(np.mod(integers("k", k), integers("n", n, 2)) == 0, roots.shape[:-1])
     nearest = np.argmin(np.abs(np.nan_to_num(roots, nan=np.inf)), axis=-1)
     np.put_along_axis(constraint[..., :3], nearest[..., None], zero[..., None], axis=-1)
     return values, constraint
@@ -800,7 +759,7 @@ def block_spectrum(
     """
     f = _scalar_frame(lam, alpha, alpha0, m, n)
     n = int(n)
-    mu = float(_positive("mu", mu))
+    mu = float(reals("mu", mu, above=0.0))
     wa = 1j * mu * float(f.a)
     if method == "eig":
         # The blocks are real, so D_{n-k} = conj(D_k): half the eigenvalue problems suffice.
@@ -829,7 +788,7 @@ def block_spectrum(
         constraint[0, int(np.argmin(np.abs(ev[0, :3])))] = True
     else:
         raise InvalidParameterError(f"`method` must be 'eig' or 'factor', got {show_value(method)}")
-    return BlockSpectrum(_readonly(ev), _readonly(constraint), method)
+    return BlockSpectrum(readonly(ev, None), readonly(constraint, None), method)
 
 
 def _cubic_roots_batch(A: Any, B: Any, C: Any) -> tuple[Any, Any, Any]:
@@ -837,9 +796,3 @@ def _cubic_roots_batch(A: Any, B: Any, C: Any) -> tuple[Any, Any, Any]:
     out = np.empty((3, A.size), dtype=complex)
     _kern.cubic_roots_batch(A.ravel(), B.ravel(), C.ravel(), out)
     return out[0].reshape(A.shape), out[1].reshape(A.shape), out[2].reshape(A.shape)
-
-
-def _readonly(a: Any) -> Any:
-    out = np.array(a)
-    out.setflags(write=False)
-    return out

@@ -21,11 +21,11 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray
+from ..checks import readonly
 from ..errors import InvalidParameterError, ShapeError
 from ..params import PursuitParams
 from ..system.dynamics import full_rhs, shape_rhs, shape_rhs_simplified
 from ..system.shape import as_shape, shape_from_state, state_from_shape
-from ._stability_closed import _readonly
 from .equilibria import Equilibrium
 
 _DEFAULT_STEP = 1e-6
@@ -159,8 +159,8 @@ def tangent_spectrum(
     outer = G @ J @ np.linalg.pinv(G)
     resid = float(np.linalg.norm(G @ J @ Q) / max(np.linalg.norm(J), 1e-300))
     return TangentSpectrum(
-        _readonly(_sorted(np.linalg.eigvals(inner))),
-        _readonly(_sorted(np.linalg.eigvals(outer))),
+        readonly(_sorted(np.linalg.eigvals(inner)), None),
+        readonly(_sorted(np.linalg.eigvals(outer)), None),
         resid,
     )
 

@@ -30,6 +30,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy import optimize
 
+from ..checks import integer, positive, real
 from ..errors import InfeasibleDesignError, InvalidParameterError, show_value
 from ..params import PursuitParams
 from . import _stability_kernels as _kern
@@ -191,26 +192,9 @@ class Design:
         )
 
 
-def _optional_positive(name: str, value: Any) -> float | None:
-    return None if value is None else _check_positive(name, value)
-
-
-def _check_positive(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(
-            f"`{name}` must be a real number > 0, got {show_value(value)}"
-        ) from None
-    if not (math.isfinite(v) and v > 0):
-        raise InvalidParameterError(f"`{name}` must be finite and > 0, got {show_value(value)}")
-    return v
-
-
 def _candidate_ms(n: int, m: int | None, direction: int | None) -> list[int]:
     if m is not None:
-        if isinstance(m, bool) or not isinstance(m, int | np.integer):
-            raise InvalidParameterError(f"`m` must be an integer, got {show_value(m)}")
+        integer("m", m)
         mm = int(m) % (2 * n)
         if mm in (0, n):
             raise InvalidParameterError(
@@ -299,13 +283,12 @@ def design_orbit(
     >>> round(d.equilibrium.rho_b, 12), d.report.verdict, d.margin < 0
     (2.0, 'stable', True)
     """
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
-        raise InvalidParameterError(f"`n` must be an integer >= 2, got {show_value(n)}")
+    n = integer("n", n, 2)
     n = int(n)
-    R = _check_positive("radius", radius)
-    nu = _check_positive("speed", speed)
-    w_max = _optional_positive("max_turn_rate", max_turn_rate)
-    mu_max = _optional_positive("max_gain", max_gain)
+    R = positive("radius", radius)
+    nu = positive("speed", speed)
+    w_max = positive("max_turn_rate", max_turn_rate, or_none=True)
+    mu_max = positive("max_gain", max_gain, or_none=True)
     turn = nu / R
     if w_max is not None and turn > w_max:
         raise InfeasibleDesignError(
@@ -318,14 +301,11 @@ def design_orbit(
         raise InvalidParameterError(
             f"`lam_bounds` must satisfy 0 < lo < hi < 1, got {show_value(tuple(lam_bounds))}"
         )
-    fixed = {"lam": lam, "alpha0": alpha0, "alpha": alpha}
-    for key, val in fixed.items():
-        if val is not None and not math.isfinite(float(val)):
-            raise InvalidParameterError(f"`{key}` must be finite, got {show_value(val)}")
-    if lam is not None and not 0.0 < float(lam) < 1.0:
-        raise InvalidParameterError(
-            f"`lam` must lie in the open interval (0, 1), got {show_value(lam)}"
-        )
+    fixed = {
+        "lam": real("lam", lam, above=0.0, below=1.0, or_none=True),
+        "alpha0": real("alpha0", alpha0, or_none=True),
+        "alpha": real("alpha", alpha, or_none=True),
+    }
     free = tuple(k for k in ("alpha", "alpha0", "lam") if fixed[k] is None)
     a_min = 0.0 if mu_max is None else 1.0 / (R * mu_max)
     ms = _candidate_ms(n, m, direction)

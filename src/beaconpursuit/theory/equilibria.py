@@ -44,7 +44,8 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, FloatArray, wrap_angle
-from ..errors import BeaconPursuitError, InvalidParameterError, show_value
+from ..checks import choice, integer, real
+from ..errors import BeaconPursuitError, InvalidParameterError
 from ..params import PursuitParams
 from ..system.shape import shape_from_state
 from ._equilibrium_core import (
@@ -53,13 +54,11 @@ from ._equilibrium_core import (
     _assess,
     _canonical,
     _check,
-    _check_limit,
     _context,
     _Ctx,
     _full_range,
     _radius_margin,
     _sigma_str,
-    check_min_distance,
 )
 from ._equilibrium_core import DEFAULT_ATOL as DEFAULT_ATOL
 from ._equilibrium_core import DEFAULT_MIN_DISTANCE as DEFAULT_MIN_DISTANCE
@@ -243,8 +242,8 @@ def iter_equilibria(
     ['ccw sigma=(+,+,+) m=1', 'ccw sigma=(+,+,+) m=2', 'cw sigma=(+,+,+) m=4']
     """
     ctx = _context(params)
-    limit = _check_limit("limit", limit)
-    floor = check_min_distance(min_distance)
+    limit = integer("limit", limit, 0, or_none=True)
+    floor = real("min_distance", min_distance, at_least=0.0)
     Ms = _full_range(ctx, limit)
     if limit == 0:
         return
@@ -294,7 +293,7 @@ def leftmost_equilibria(
     [(1, 1), (1, 2), (-1, 4), (-1, 5)]
     """
     ctx = _context(params)
-    floor = check_min_distance(min_distance)
+    floor = real("min_distance", min_distance, at_least=0.0)
     items = _candidates(ctx, range(ctx.n, ctx.n - 1, -1), atol, allow_coincident, floor)
     return tuple(x for x in items if isinstance(x, Equilibrium))
 
@@ -455,13 +454,10 @@ def find_equilibria(
     >>> len(find_equilibria(p, min_distance=0.0))
     4
     """
-    if branch not in _BRANCHES:
-        raise InvalidParameterError(
-            f"`branch` must be one of {_BRANCHES}, got {show_value(branch)}"
-        )
+    choice("branch", branch, _BRANCHES)
     ctx = _context(params)
-    limit = _check_limit("limit", limit)
-    floor = check_min_distance(min_distance)
+    limit = integer("limit", limit, 0, or_none=True)
+    floor = real("min_distance", min_distance, at_least=0.0)
     Ms = _full_range(ctx, limit) if branch == "all" else range(ctx.n, ctx.n - 1, -1)
     equilibria: list[Equilibrium] = []
     rejected: list[RejectedCandidate] = []
@@ -611,7 +607,7 @@ def identify_equilibrium(
     (True, True)
     """
     ctx = _context(params)
-    floor = check_min_distance(min_distance)
+    floor = real("min_distance", min_distance, at_least=0.0)
     s0 = np.asarray(state, dtype=float)
     if s0.shape != (ctx.n, 3):
         raise InvalidParameterError(

@@ -46,6 +46,7 @@ import numpy.typing as npt
 from scipy import optimize
 
 from .._types import FloatArray
+from ..checks import choice, instance, integers, positive, readonly, reals
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from . import _stability_kernels as _kern
@@ -58,10 +59,7 @@ from ._stability_closed import (
     Margin,
     QCoefficients,
     _frame,
-    _integer,
     _kernel_inputs,
-    _positive,
-    _readonly,
     abd_coefficients,
     block_circulant,
     block_spectrum,
@@ -262,7 +260,7 @@ def _resolve_equilibrium(params: PursuitParams, equilibrium: Any, m: Any) -> Any
             raise InvalidParameterError(
                 "give `equilibrium` (from find_equilibria) or `m` (the leftmost branch)"
             )
-        got = evaluate_candidate(params, (1,) * params.n, int(_integer("m", m)))
+        got = evaluate_candidate(params, (1,) * params.n, int(integers("m", m)))
         if isinstance(got, RejectedCandidate):
             raise InvalidParameterError(
                 f"no leftmost-branch circling equilibrium with `m` = {m}: {got.reason}"
@@ -318,9 +316,8 @@ def stability_report(
     >>> r.verdict, r.spectrum.shape, r.constraint_eigenvalues.shape
     ('stable', (14,), (11,))
     """
-    if method not in _METHODS:
-        raise InvalidParameterError(f"`method` must be one of {_METHODS}, got {show_value(method)}")
-    tol = float(_positive("tol", tol))
+    choice("method", method, _METHODS)
+    tol = positive("tol", tol)
     eq = _resolve_equilibrium(params, equilibrium, m)
     eq_obj = eq if isinstance(eq, Equilibrium) else None
     if eq_obj is not None and not eq_obj.rho_b >= SMALLEST_RADIUS:
@@ -383,7 +380,7 @@ def _report(
     lead = spectrum[0]
     message = _message(verdict, margin, lead, None, params.n, tol)
     return StabilityReport(
-        verdict, margin, _readonly(spectrum), None, ts.constraint, None, None, None,
+        verdict, margin, readonly(spectrum, None), None, ts.constraint, None, None, None,
         float(abs(lead.imag)), method, tol, eq_obj, params, message,
     )  # fmt: skip
 
@@ -420,8 +417,9 @@ def _closed_form_report(params: PursuitParams, eq: Equilibrium, tol: float) -> S
     lead_k = int(min(modes[0], n - modes[0])) if modes[0] else 0
     message = _message(verdict, margin, values[0], lead_k, n, tol)
     return StabilityReport(
-        verdict, margin, _readonly(values), _readonly(modes),
-        _readonly(_sorted(nu * sp.constraint_values)), _readonly(conditions), _readonly(hold),
+        verdict, margin, readonly(values, None), readonly(modes, None),
+        readonly(_sorted(nu * sp.constraint_values), None), readonly(conditions, None),
+        readonly(hold, None),
         lead_k, float(abs(values[0].imag)), "closed_form", tol, eq, params, message,
     )  # fmt: skip
 
@@ -548,10 +546,7 @@ def _codes(margin: FloatArray, tol: float) -> npt.NDArray[np.int8]:
 
 
 def _homogeneous(params: PursuitParams) -> dict[str, float]:
-    if not isinstance(params, PursuitParams):
-        raise InvalidParameterError(
-            f"`params` must be a PursuitParams, got {show_value(type(params))}"
-        )
+    instance("params", params, PursuitParams)
     if not params.is_homogeneous():
         raise InvalidParameterError(
             "`params` must satisfy A1-A4 (common speed, mu_i = mu_i^b, common alpha_0 and alpha) "
@@ -609,16 +604,13 @@ def stability_along_path(
     this one.
     """
     base = _homogeneous(params)
-    if parameter not in PATH_PARAMETERS:
-        raise InvalidParameterError(
-            f"`parameter` must be one of {PATH_PARAMETERS}, got {show_value(parameter)}"
-        )
+    choice("parameter", parameter, PATH_PARAMETERS)
     v = np.asarray(values, dtype=float)
     if v.ndim != 1 or v.size < 2 or not np.isfinite(v).all():
         raise InvalidParameterError(
             f"`values` must be a finite 1-D array of at least 2 values, got shape {v.shape}"
         )
-    m = int(_integer("m", m))
+    m = int(integers("m", m))
     nu = params.speed_common
     n = params.n
 
@@ -663,8 +655,9 @@ def stability_along_path(
         transition = "stable->unstable" if g0 < 0 else "unstable->stable"
         changes.append(StabilityChange(parameter, root, int(r.mode), kind, freq, transition))
     return StabilityPath(
-        parameter, _readonly(v), _readonly(margin), _readonly(res.exists),
-        _readonly(_codes(margin, tol)), _readonly(res.mode), _readonly(res.frequency),
+        parameter, readonly(v, None), readonly(margin, None), readonly(res.exists, None),
+        readonly(_codes(margin, tol), None), readonly(res.mode, None),
+        readonly(res.frequency, None),
         tuple(changes), tuple(bounds), m, params,
     )  # fmt: skip
 
@@ -751,12 +744,12 @@ def stability_map(
     missing = [k for k, v in grid.items() if v is None]
     if missing:
         raise InvalidParameterError(f"fixed parameter(s) {missing} must be given (not axes)")
-    speed = float(_positive("speed", speed))
-    tol = float(_positive("tol", tol))
+    speed = positive("speed", speed)
+    tol = positive("tol", tol)
     args = (grid["lam"], grid["alpha"], grid["alpha0"], grid["m"], grid["n"])
     shape = (yv.size, xv.size)
-    mm = np.broadcast_to(_integer("m", grid["m"]), shape)
-    nn = np.broadcast_to(_integer("n", grid["n"], 2), shape)
+    mm = np.broadcast_to(integers("m", grid["m"]), shape)
+    nn = np.broadcast_to(integers("n", grid["n"], 2), shape)
     data: dict[str, Any] = {"collision_free": (np.gcd(mm, nn) == 1)}
     if margin:
         r = stability_margin(grid["lam"], grid["mu"], *args[1:])
@@ -770,7 +763,7 @@ def stability_map(
             frequency=np.broadcast_to(w, shape),
         )
     else:
-        _positive("mu", grid["mu"])
+        reals("mu", grid["mu"], above=0.0)
         shape_, flat = _kernel_inputs(*args)
         ex = np.empty(flat[0].size, dtype=np.bool_)
         ho = np.empty(flat[0].size, dtype=np.bool_)

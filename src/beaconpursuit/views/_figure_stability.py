@@ -22,6 +22,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from ..checks import integer
 from ..errors import InvalidParameterError, show_value
 from ._figure_circling import circling_prediction
 from ._figure_result import FigureResult, NumberTable, extend_legend
@@ -88,10 +89,7 @@ def stability_map_figure(
     from ..theory.stability import stability_map, stability_margin, stability_report
     from .plot import plot_stability_map
 
-    if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 3:
-        raise InvalidParameterError(
-            f"`resolution` must be an integer >= 3, got {show_value(resolution)}"
-        )
+    resolution = integer("resolution", resolution, 3)
     left = resolve_scenario(scenario, "circling")
     traj = check_run(trajectory, left)
     right = resolve_scenario(spiral_scenario, "spiral")

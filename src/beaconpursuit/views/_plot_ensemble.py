@@ -20,6 +20,7 @@ from matplotlib.colors import LinearSegmentedColormap, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
+from ..checks import choice
 from ..errors import InvalidParameterError, show_value
 
 __all__ = ["plot_basins", "plot_outcome_map"]
@@ -142,8 +143,7 @@ def plot_outcome_map(
     if ax is None:
         ax = _new_axes((6.8, 5.0))
     if basin is not None:
-        if basin not in basins:
-            raise InvalidParameterError(f"`basin` must be one of {basins}, got {show_value(basin)}")
+        choice("basin", basin, basins)
         values = frac.sel(basin=basin).to_numpy()
         mesh = ax.pcolormesh(
             _edges(xs),

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from ..checks import choice
 from ..errors import InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -144,10 +145,7 @@ def plot_stability_map(ds: Any, ax: Axes | None = None, *, variable: str = "marg
     >>> sorted(c.get_label() for c in ax.collections if c.get_label().startswith(("e", "m")))
     ['existence boundary', 'margin = 0']
     """
-    if variable not in _MAP_VARIABLES:
-        raise InvalidParameterError(
-            f"`variable` must be one of {_MAP_VARIABLES}, got {show_value(variable)}"
-        )
+    choice("variable", variable, _MAP_VARIABLES)
     if variable not in ds:
         raise InvalidParameterError(
             f"the Dataset has no {show_value(variable)} (a map made with margin=False holds only "

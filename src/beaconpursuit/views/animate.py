@@ -28,6 +28,7 @@ from matplotlib.patches import Circle
 
 from .._atomic import atomic_path
 from .._types import FloatArray
+from ..checks import integer, positive, real
 from ..errors import BeaconPursuitError, InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -141,15 +142,6 @@ def _movie_format(out: Path, format: str | None) -> str:
             f"suffix of `out`), got {show_value(fmt or str(out))}"
         )
     return fmt
-
-
-def _positive_number(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise InvalidParameterError(f"`{name}` must be a number > 0, got {show_value(value)}")
-    v = float(value)
-    if not (math.isfinite(v) and v > 0):
-        raise InvalidParameterError(f"`{name}` must be finite and > 0, got {show_value(value)}")
-    return v
 
 
 def _frame_indices(T: int, max_frames: int) -> FloatArray:
@@ -386,21 +378,9 @@ def animate(
     traj = _load(trajectory_or_path)
     path = Path(out)
     fmt = _movie_format(path, format)
-    fps = _positive_number("fps", fps)
-    if trail is not None:
-        if isinstance(trail, bool) or not isinstance(trail, int | float):
-            raise InvalidParameterError(
-                f"`trail` must be a duration >= 0 or None, got {show_value(trail)}"
-            )
-        if not (math.isfinite(float(trail)) and trail >= 0):
-            raise InvalidParameterError(
-                f"`trail` must be a duration >= 0 or None, got {show_value(trail)}"
-            )
-        trail = float(trail)
-    if isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 1:
-        raise InvalidParameterError(
-            f"`max_frames` must be an integer >= 1, got {show_value(max_frames)}"
-        )
+    fps = positive("fps", fps)
+    trail = real("trail", trail, at_least=0.0, or_none=True)
+    max_frames = integer("max_frames", max_frames, 1)
     dims = _check_size(_DEFAULT_SIZE[fmt] if size is None else size)
     if progress is not None and not callable(progress):
         raise InvalidParameterError(
