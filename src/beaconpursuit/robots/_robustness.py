@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray, wrap_angle
-from ..checks import positive
+from ..checks import positive, readonly
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ._disturbances import Disturbances
@@ -445,9 +445,7 @@ def robustness_sweep(
         "base": base.to_dict(),
         "description": kind.description,
     }
-    arr = {k: np.array(out[k], dtype=float) for k in ("re", "mre", "se", "st", "sat")}
-    for a in arr.values():
-        a.setflags(write=False)
+    arr = {k: readonly(out[k]) for k in ("re", "mre", "se", "st", "sat")}
     lv.setflags(write=False)
     return RobustnessResult(
         disturbance,

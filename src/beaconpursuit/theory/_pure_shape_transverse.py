@@ -46,7 +46,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
-from ..checks import positive
+from ..checks import positive, readonly
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ._pure_shape_flow import reduced_outcomes
@@ -530,9 +530,7 @@ def transverse_exponents(
     )
 
     def arr(name: str) -> FloatArray:
-        a = np.array(res[name][0], dtype=float)
-        a.setflags(write=False)
-        return a
+        return readonly(res[name][0])
 
     best = float(res["max_exponent"][0])
     return TransverseExponents(

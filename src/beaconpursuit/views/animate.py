@@ -28,7 +28,7 @@ from matplotlib.patches import Circle
 
 from .._atomic import atomic_path
 from .._types import FloatArray
-from ..checks import integer, positive, real
+from ..checks import integer, positive, readonly, real
 from ..errors import BeaconPursuitError, InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -399,6 +399,5 @@ def animate(
         else:
             count = _write_gif(part, frames, fps)
             writer = "Pillow"
-    times = np.array(traj.times[indices], dtype=float)
-    times.setflags(write=False)
+    times = readonly(traj.times[indices])
     return Animation(path, fmt, count, dims, fps, times, reached, writer)
