@@ -5,7 +5,7 @@ group :func:`cli` is built from; add a command by defining it in a module of thi
 registering it with :func:`command`, and importing that module below. This package is the only
 place that parses arguments, prints for the user or exits.
 
-* :mod:`._common` - exit codes, the registry, one-line errors, option types, output helpers;
+* :mod:`.common` - exit codes, the registry, one-line errors, option types, output helpers;
 * :mod:`.progress` - the progress bar of the long commands and their ``--quiet``;
 * :mod:`.run` - ``run``;
 * :mod:`.equilibria` - ``equilibria``;
@@ -28,12 +28,12 @@ from __future__ import annotations
 import click
 
 from .. import __version__
-from ._common import _CONTEXT, _Group
-from ._common import COMMANDS as COMMANDS
-from ._common import EXIT_BAD_INPUT as EXIT_BAD_INPUT
-from ._common import EXIT_OK as EXIT_OK
-from ._common import EXIT_STOPPED as EXIT_STOPPED
-from ._common import command as command
+from .common import _CONTEXT, _Group
+from .common import COMMANDS as COMMANDS
+from .common import EXIT_BAD_INPUT as EXIT_BAD_INPUT
+from .common import EXIT_OK as EXIT_OK
+from .common import EXIT_STOPPED as EXIT_STOPPED
+from .common import command as command
 
 # Each import registers its commands in COMMANDS; the order here is the registry's order.
 # isort: off

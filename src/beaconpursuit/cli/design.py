@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ._common import (
+from .common import (
     _CONTEXT,
     _FLOAT_OPEN_UNIT,
     _FLOAT_POSITIVE,

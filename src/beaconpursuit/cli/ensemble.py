@@ -12,7 +12,7 @@ never drawn off a terminal, so stdout holds only the table (or the JSON).
 reused; with ``--resume`` only the chunks not stored (or whose data fails its checksum) are
 computed, and what the store's repair did is one ``note:`` line each on stderr. Ctrl-C stops
 a sweep with one line saying how many chunks are stored, and exit status
-:data:`~beaconpursuit.cli._common.EXIT_INTERRUPTED`.
+:data:`~beaconpursuit.cli.common.EXIT_INTERRUPTED`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from ._common import (
+from .common import (
     _CONTEXT,
     EXIT_INTERRUPTED,
     EXIT_UNFINISHED,

@@ -6,7 +6,7 @@ from typing import Any
 
 import click
 
-from ._common import _CONTEXT, _console, _echo_json, _fail, command
+from .common import _CONTEXT, _console, _echo_json, _fail, command
 
 
 def _print_equilibria(title: str, found: Any) -> None:

@@ -7,7 +7,7 @@ from typing import Any
 import click
 
 from ..errors import show_value
-from ._common import (
+from .common import (
     _CONTEXT,
     _Angle,
     _echo_json,

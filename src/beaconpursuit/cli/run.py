@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from ._common import (
+from .common import (
     _CONTEXT,
     EXIT_INTERRUPTED,
     EXIT_OK,

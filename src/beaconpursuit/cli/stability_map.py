@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from ..errors import show_value
-from ._common import (
+from .common import (
     _CONTEXT,
     _FLOAT_OPEN_UNIT,
     _FLOAT_POSITIVE,
