@@ -23,7 +23,7 @@ import xarray as xr
 from click.testing import CliRunner
 
 from beaconpursuit.cli import COMMANDS, EXIT_BAD_INPUT, EXIT_OK, cli
-from beaconpursuit.cli._common import EXIT_INTERRUPTED, EXIT_UNFINISHED
+from beaconpursuit.cli.common import EXIT_INTERRUPTED, EXIT_UNFINISHED
 from beaconpursuit.errors import DistributedError
 from beaconpursuit.files._sweep import load_sweep
 from beaconpursuit.files.scenario import load_scenario

@@ -13,7 +13,7 @@ import pytest
 from click.testing import CliRunner
 
 from beaconpursuit.cli import cli
-from beaconpursuit.cli._common import COMMANDS, EXIT_BAD_INPUT, EXIT_OK
+from beaconpursuit.cli.common import COMMANDS, EXIT_BAD_INPUT, EXIT_OK
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

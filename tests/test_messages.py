@@ -190,7 +190,7 @@ def test_cli_option_errors_are_one_short_line(args):
 
 def test_cli_error_line_cuts_any_long_word(capsys):
     # The backstop for a value that no message cut (an OS error naming a path, say).
-    from beaconpursuit.cli._common import error_line
+    from beaconpursuit.cli.common import error_line
 
     error_line(f"cannot read {'z' * 5000} : no such\nfile")
     line = capsys.readouterr().err

@@ -5,7 +5,8 @@ group :func:`cli` is built from; add a command by defining it in a module of thi
 registering it with :func:`command`, and importing that module below. This package is the only
 place that parses arguments, prints for the user or exits.
 
-* :mod:`.common` - exit codes, the registry, one-line errors, option types, output helpers;
+* :mod:`.common` - exit codes, the registry, the one error handler, output helpers;
+* :mod:`.options` - the options several commands share, and the option types;
 * :mod:`.progress` - the progress bar of the long commands and their ``--quiet``;
 * :mod:`.run` - ``run``;
 * :mod:`.equilibria` - ``equilibria``;
@@ -19,7 +20,8 @@ place that parses arguments, prints for the user or exits.
 
 Bad input of any kind (a missing file, malformed TOML, an unknown key, a value that breaks a
 rule, a usage error) gives one line ``error: ...`` on stderr and exit status 2, never a
-traceback. Nothing heavy (numpy, numba, scipy, matplotlib, xarray, rich) is imported at module
+traceback: the commands raise, and :class:`.common.Group` turns each error into its line and
+exit status. Nothing heavy (numpy, numba, scipy, matplotlib, xarray, rich) is imported at module
 level, so ``beaconpursuit --help`` stays fast: each command imports what it needs.
 """
 
@@ -28,8 +30,8 @@ from __future__ import annotations
 import click
 
 from .. import __version__
-from .common import _CONTEXT, _Group
 from .common import COMMANDS as COMMANDS
+from .common import CONTEXT, Group
 from .common import EXIT_BAD_INPUT as EXIT_BAD_INPUT
 from .common import EXIT_OK as EXIT_OK
 from .common import EXIT_STOPPED as EXIT_STOPPED
@@ -52,7 +54,7 @@ from . import bench as bench
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_OK", "EXIT_STOPPED", "cli", "command", "main"]
 
 
-@click.group(cls=_Group, context_settings=_CONTEXT)
+@click.group(cls=Group, context_settings=CONTEXT)
 @click.version_option(__version__, "-V", "--version", prog_name="beaconpursuit")
 def cli() -> None:
     """Beacon-referenced cyclic pursuit (Galloway and Dey): simulate, store and plot.

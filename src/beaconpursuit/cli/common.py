@@ -1,19 +1,34 @@
-"""What the commands share: exit codes, the registry, one-line errors, option types, output.
+"""What the commands share: exit codes, the registry, the one error handler, output helpers.
 
+Every failure of a command reaches the user through one handler, :meth:`Group.invoke` and
+:meth:`Group.main`: a command body raises and never prints its own error or exits.
+
+==================================  ==============================  ===========================
+raised in a command                 stderr (one line)               exit status
+==================================  ==============================  ===========================
+:class:`Failure` (``code``)         ``error: MESSAGE``              ``code`` (default 2)
+:class:`~..errors.DistributedError` ``error: MESSAGE``              :data:`EXIT_UNFINISHED`
+any other ``BeaconPursuitError``    ``error: MESSAGE``              :data:`EXIT_BAD_INPUT`
+a usage error (click)               ``error: MESSAGE (see ...)``    :data:`EXIT_BAD_INPUT`
+``KeyboardInterrupt`` (Ctrl-C)      ``error: interrupted``          :data:`EXIT_INTERRUPTED`
+==================================  ==============================  ===========================
+
+:func:`reworded` (library argument names -> options), :func:`cannot_write` (an ``OSError`` of a
+write -> ``cannot write ...``) and :func:`refuse_existing` (``--force``) raise :class:`Failure`.
 Nothing heavy (numpy, numba, scipy, matplotlib, xarray, rich) is imported at module level here
-or in any command module, so ``beaconpursuit --help`` stays fast: each helper and each command
-imports what it needs when it runs.
+or in any command module, so ``beaconpursuit --help`` stays fast.
 """
 
 from __future__ import annotations
 
+import contextlib
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any
 
 import click
 
-from ..errors import SHOWN_CHARACTERS, show_value
+from ..errors import SHOWN_CHARACTERS, BeaconPursuitError, DistributedError, show_value
 
 EXIT_OK = 0
 """The command did what was asked (for ``run``: the run reached t_end)."""
@@ -30,16 +45,26 @@ EXIT_INTERRUPTED = 130
 COMMANDS: dict[str, click.Command] = {}
 """The subcommands of ``beaconpursuit``: name -> click command."""
 
-_CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
+CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 """The ``context_settings`` of every command."""
 
 
-def command(name: str) -> Callable[[click.Command], click.Command]:
-    """Register a click command as the subcommand ``name`` (a decorator)."""
+def command(
+    name: str, *, group: bool = False, **attrs: Any
+) -> Callable[[Callable[..., Any]], click.Command]:
+    """Make a function the subcommand ``name`` (a click group with ``group``), and register it.
 
-    def register(cmd: click.Command) -> click.Command:
+    ``attrs`` go to :func:`click.command` (:func:`click.group`). A function that is a click
+    command already is registered as it is.
+    """
+
+    def register(func: Callable[..., Any]) -> click.Command:
         if name in COMMANDS:
             raise ValueError(f"a subcommand named {name!r} is already registered")
+        cmd = func
+        if not isinstance(func, click.Command):
+            make = click.group if group else click.command
+            cmd = make(context_settings=CONTEXT, **attrs)(func)
         COMMANDS[name] = cmd
         return cmd
 
@@ -61,18 +86,70 @@ def error_line(message: str) -> None:
     click.echo(f"error: {' '.join(map(_cut_token, str(message).split()))}", err=True)
 
 
-def _fail(ctx: click.Context, error: BaseException) -> None:
-    error_line(str(error))
-    ctx.exit(EXIT_BAD_INPUT)
+class Failure(click.ClickException):
+    """A command's failure: the line ``error: MESSAGE`` on stderr and the exit status ``code``.
+
+    Parameters
+    ----------
+    message : object
+        The line (its ``str``), in the words of the command line.
+    code : int
+        The exit status [default: :data:`EXIT_BAD_INPUT`].
+    """
+
+    def __init__(self, message: object, code: int = EXIT_BAD_INPUT) -> None:
+        super().__init__(str(message))
+        self.exit_code = code
 
 
-class _Group(click.Group):
-    """A group whose usage errors are one ``error:`` line on stderr, like every other error.
+def exit_code(err: BaseException) -> int:
+    """The exit status of a library error: 3 for a lost Dask cluster, else 2 (bad input)."""
+    return EXIT_UNFINISHED if isinstance(err, DistributedError) else EXIT_BAD_INPUT
 
+
+def options_named(message: str, names: Mapping[str, str]) -> str:
+    """The message with the backticked argument names of the library replaced by options."""
+    for arg, option in names.items():
+        message = message.replace(f"`{arg}`", option)
+    return message
+
+
+@contextlib.contextmanager
+def reworded(
+    names: Mapping[str, str] | Callable[[BeaconPursuitError], str],
+) -> Iterator[None]:
+    """A library error raised inside becomes a :class:`Failure` in the command line's words.
+
+    ``names`` maps the library's argument names to the options (see :func:`options_named`),
+    or is a function from the error to the line.
+    """
+    try:
+        yield
+    except BeaconPursuitError as err:
+        text = names(err) if callable(names) else options_named(str(err), names)
+        raise Failure(text, exit_code(err)) from None
+
+
+@contextlib.contextmanager
+def cannot_write(what: str, *also: type[Exception]) -> Iterator[None]:
+    """An ``OSError`` (or one of ``also``) raised inside is the line ``WHAT: why``, exit 2.
+
+    ``why`` is the system's reason (``strerror``), else the error's text.
+    """
+    try:
+        yield
+    except (OSError, *also) as err:
+        raise Failure(f"{what}: {getattr(err, 'strerror', None) or err}") from None
+
+
+class Group(click.Group):
+    """The group of every command: the one place where an exception becomes an exit status.
+
+    Its :meth:`invoke` turns a library error and Ctrl-C into :class:`Failure` and
+    :data:`EXIT_INTERRUPTED`; its :meth:`main` prints every failure as one ``error:`` line.
     Called with no arguments at all it prints its help on stdout and exits with 0: click
     raises that as a usage error (``NoArgsIsHelpError``), which would otherwise be squashed
-    into one ``error:`` line. Ctrl-C (``KeyboardInterrupt``) in any command that does not
-    handle it itself is one line ``error: interrupted`` and exit status 130.
+    into one ``error:`` line.
     """
 
     def invoke(self, ctx: click.Context) -> Any:
@@ -82,6 +159,8 @@ class _Group(click.Group):
             # caught here, before click's main turns it into Abort after an empty line
             error_line("interrupted")
             raise click.exceptions.Exit(EXIT_INTERRUPTED) from None
+        except BeaconPursuitError as err:
+            raise Failure(err, exit_code(err)) from None
 
     def main(  # type: ignore[override]
         self,
@@ -119,131 +198,10 @@ class _Group(click.Group):
         return code
 
 
-class _Angle(click.ParamType):
-    """An angle in radians: a number or an expression in pi such as ``7pi/12``."""
-
-    name = "ANGLE"
-
-    def convert(self, value: Any, param: Any, ctx: Any) -> float:
-        if isinstance(value, float):
-            return value
-        from ..files._toml_values import eval_angle
-
-        try:
-            angle = eval_angle(str(value))
-        except ValueError as err:
-            self.fail(f"{show_value(value)} is not an angle ({err})", param, ctx)
-        bound = _angle_bound_error(angle, angle)
-        if bound:
-            self.fail(f"{show_value(value)} {bound}", param, ctx)
-        return angle
-
-
-def _angle_bound_error(low: float, high: float) -> str:
-    """Why angles from ``low`` to ``high`` break the rule of ``PursuitParams`` (magnitude at
-    most ``ANGLE_MAX``), or ""."""
-    from ..params import ANGLE_MAX
-
-    if max(abs(low), abs(high)) <= ANGLE_MAX:
-        return ""
-    return f"must be an angle within +-{ANGLE_MAX:g} rad (it is used modulo 2 pi)"
-
-
-# A map's grid is held in memory several times over (margin, mode, frequency, verdict, ...).
-_MAX_MAP_POINTS = 10_000_000
-
-
-def _options_named(message: str, names: Mapping[str, str]) -> str:
-    """The message with the backticked argument names of the theory replaced by options."""
-    for arg, option in names.items():
-        message = message.replace(f"`{arg}`", option)
-    return message
-
-
-class _Axis(click.ParamType):
-    """A parameter axis ``NAME=LO:HI:COUNT``: COUNT values from LO to HI, both included.
-
-    LO and HI are numbers or angle expressions (``-pi``, ``7pi/12``). On an integer axis (m, n)
-    ``NAME=LO:HI`` is every integer from LO to HI, and a COUNT must land on integers.
-    Converts to (name, values as a numpy array).
-    """
-
-    name = "NAME=LO:HI:COUNT"
-
-    def __init__(self, names: tuple[str, ...], integers: tuple[str, ...] = ()) -> None:
-        self.names = names
-        self.integers = integers
-
-    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
-        if isinstance(value, tuple):
-            return value
-        text = str(value)
-        name, sep, spec = (part.strip() for part in text.partition("="))
-        if not sep or not name:
-            self.fail(f"expected NAME=LO:HI:COUNT, got {show_value(text)}", param, ctx)
-        if name not in self.names:
-            self.fail(
-                f"unknown parameter {show_value(name)} in {show_value(text)}: choose one of "
-                f"{', '.join(self.names)}",
-                param,
-                ctx,
-            )
-        integer = name in self.integers
-        parts = spec.split(":")
-        if len(parts) not in ((2, 3) if integer else (3,)):
-            form = "LO:HI or LO:HI:COUNT" if integer else "LO:HI:COUNT"
-            self.fail(f"{name}: expected {name}={form}, got {show_value(text)}", param, ctx)
-        from ..files._toml_values import eval_angle
-
-        try:
-            lo, hi = eval_angle(parts[0]), eval_angle(parts[1])
-        except ValueError as err:
-            self.fail(f"{name}: LO and HI must be numbers or angles like -pi ({err})", param, ctx)
-        count = None
-        if len(parts) == 3:
-            try:
-                count = int(parts[2])
-            except ValueError:
-                self.fail(
-                    f"{name}: COUNT must be an integer, got {show_value(parts[2])}", param, ctx
-                )
-        import numpy as np
-
-        if integer:
-            if not (lo.is_integer() and hi.is_integer()):
-                self.fail(f"{name} takes integers, got {show_value(text)}", param, ctx)
-            if count is None:
-                count = int(hi - lo) + 1 if hi >= lo else 0
-        if count is None or count < 2 or lo == hi:
-            self.fail(
-                f"{show_value(text)} is an empty range: it needs LO != HI and at least 2 values",
-                param,
-                ctx,
-            )
-        if count > _MAX_MAP_POINTS:
-            self.fail(f"{show_value(text)}: COUNT must be at most {_MAX_MAP_POINTS}", param, ctx)
-        values = np.linspace(lo, hi, count)
-        if integer:
-            if not np.all(values == np.round(values)):
-                self.fail(f"{show_value(text)} gives values that are not integers", param, ctx)
-            values = np.round(values).astype(np.int64)
-        low, high = float(min(lo, hi)), float(max(lo, hi))
-        rule = {
-            "lam": (low > 0.0 and high < 1.0, "must lie in the open interval (0, 1)"),
-            "mu": (low > 0.0, "must be > 0"),
-            "n": (low >= 2, "must be >= 2"),
-            "alpha": (not _angle_bound_error(low, high), _angle_bound_error(low, high)),
-            "alpha0": (not _angle_bound_error(low, high), _angle_bound_error(low, high)),
-        }.get(name, (True, ""))
-        if not rule[0]:
-            self.fail(f"{name} {rule[1]}, got the range {show_value(text)}", param, ctx)
-        return name, values
-
-
 _FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
-def _figure_suffix_error(option: str, file: str | None) -> str | None:
+def figure_suffix_error(option: str, file: str | None) -> str | None:
     """Why FILE cannot take a figure (checked before the work, not after it), or None."""
     import os.path
 
@@ -252,55 +210,48 @@ def _figure_suffix_error(option: str, file: str | None) -> str | None:
     return f"{option} must end in {', '.join(_FIGURE_SUFFIXES)}, got {show_value(file)}"
 
 
-def force_option(func: Callable[..., Any]) -> Callable[..., Any]:
-    """The ``--force`` flag of every command that writes files (parameter ``force``)."""
-    return click.option(
-        "--force",
-        is_flag=True,
-        help="Replace output files that exist already (without it, they are refused).",
-    )(func)
-
-
-def refuse_existing(ctx: click.Context, paths: Any, force: bool, option: str = "--out") -> bool:
-    """Fail with one line (exit 2) if an output file exists and ``--force`` is not given.
+def refuse_existing(paths: Iterable[Any], force: bool, option: str = "--out") -> None:
+    """Raise :class:`Failure` if an output file exists and ``--force`` is not given.
 
     Called before the work, so that a rerun is refused at once, not after it has computed.
-    ``paths`` are the files the command will write; ``option`` the option that moves them.
-    Returns True when the command was refused (the caller then returns).
+    ``paths`` are the files the command will write (None: no file); ``option`` the option
+    that moves them.
     """
     if force:
-        return False
+        return
     import os
 
     for path in paths:
         if path is not None and os.path.lexists(path):
-            _fail(
-                ctx,
+            raise Failure(
                 f"output file {str(path)!r} exists already: pass --force to replace it, or "
-                f"choose another {option}",
+                f"choose another {option}"
             )
-            return True
-    return False
 
 
-_FLOAT_OPEN_UNIT = click.FloatRange(0.0, 1.0, min_open=True, max_open=True)
-_FLOAT_POSITIVE = click.FloatRange(min=0.0, min_open=True)
+def output_folder(out_dir: str | None, scenario: Any) -> Any:
+    """The folder of a scenario's files: ``--out``, else its ``output.dir``, else ./out/NAME."""
+    from pathlib import Path
+
+    return Path(out_dir or scenario.output["dir"] or Path("out") / scenario.name)
 
 
-def _console() -> Any:
+def console() -> Any:
+    """A rich console on stdout that does not fold the numbers off a terminal."""
     from rich.console import Console
 
     # Off a terminal rich assumes 80 columns and would fold the numbers; give it room.
     return Console(highlight=False, width=None if sys.stdout.isatty() else 120)
 
 
-def _finite_or_none(value: float) -> float | None:
+def finite_or_none(value: float) -> float | None:
+    """``value`` as a float, or None (JSON's null) when it is not finite."""
     import math
 
     return float(value) if math.isfinite(value) else None
 
 
-def _echo_json(document: Any, **kwargs: Any) -> None:
+def echo_json(document: Any, **kwargs: Any) -> None:
     """Print ``document`` as indented JSON on stdout (``kwargs`` go to :func:`json.dumps`)."""
     import json
 

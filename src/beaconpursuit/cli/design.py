@@ -5,25 +5,53 @@ from __future__ import annotations
 import click
 
 from .common import (
-    _CONTEXT,
-    _FLOAT_OPEN_UNIT,
-    _FLOAT_POSITIVE,
-    _Angle,
-    _echo_json,
-    _fail,
-    _options_named,
+    Failure,
+    cannot_write,
     command,
-    force_option,
+    echo_json,
+    options_named,
     refuse_existing,
+    reworded,
+)
+from .options import (
+    FLOAT_OPEN_UNIT,
+    FLOAT_POSITIVE,
+    Angle,
+    agents_option,
+    force_option,
+    json_option,
+    speed_option,
 )
 
 _DESIGN_NAME = "designed-orbit"
+_NAMES = {
+    k: f"--{k.replace('_', '-')}"
+    for k in [
+        "m",
+        "direction",
+        "lam",
+        "alpha0",
+        "alpha",
+        "radius",
+        "speed",
+        "max_turn_rate",
+        "max_gain",
+        "n",
+    ]
+}
+"""The arguments of ``design_orbit`` -> the options of ``design``."""
+
+
+def _design_error(err: Exception) -> str:
+    message = options_named(str(err), _NAMES)
+    for value, word in ((1, "ccw"), (-1, "cw")):
+        message = message.replace(f"--direction = {value}", f"--direction {word}")
+    return message
 
 
 @command("design")
-@click.command(context_settings=_CONTEXT)
-@click.option("--n", "n", type=click.IntRange(min=2), required=True, help="Number of agents.")
-@click.option("--radius", type=_FLOAT_POSITIVE, required=True, help="Orbit radius R.")
+@agents_option
+@click.option("--radius", type=FLOAT_POSITIVE, required=True, help="Orbit radius R.")
 @click.option("--m", "m", type=int, default=None, help="Formation spacing (leftmost m).")
 @click.option(
     "--direction",
@@ -31,12 +59,12 @@ _DESIGN_NAME = "designed-orbit"
     default=None,
     help="Sense of the orbit [default: ccw, or as --m implies].",
 )
-@click.option("--lam", type=_FLOAT_OPEN_UNIT, default=None, help="Fix lambda (else searched).")
-@click.option("--alpha0", type=_Angle(), default=None, help="Fix alpha_0 (else searched).")
-@click.option("--alpha", type=_Angle(), default=None, help="Fix alpha (else searched).")
-@click.option("--speed", type=_FLOAT_POSITIVE, default=1.0, show_default=True, help="Speed nu.")
-@click.option("--max-turn-rate", type=_FLOAT_POSITIVE, default=None, help="Robots' limit.")
-@click.option("--max-gain", type=_FLOAT_POSITIVE, default=None, help="Largest gain mu.")
+@click.option("--lam", type=FLOAT_OPEN_UNIT, default=None, help="Fix lambda (else searched).")
+@click.option("--alpha0", type=Angle(), default=None, help="Fix alpha_0 (else searched).")
+@click.option("--alpha", type=Angle(), default=None, help="Fix alpha (else searched).")
+@speed_option
+@click.option("--max-turn-rate", type=FLOAT_POSITIVE, default=None, help="Robots' limit.")
+@click.option("--max-gain", type=FLOAT_POSITIVE, default=None, help="Largest gain mu.")
 @click.option(
     "--out",
     "out_file",
@@ -49,11 +77,9 @@ _DESIGN_NAME = "designed-orbit"
     default=None,
     help=f"Scenario name [default: FILE's stem, else {_DESIGN_NAME!r}].",
 )
-@click.option("--json", "as_json", is_flag=True, help="Print the design as JSON.")
+@json_option("Print the design as JSON.")
 @force_option
-@click.pass_context
 def design_command(
-    ctx: click.Context,
     n: int,
     radius: float,
     m: int | None,
@@ -85,7 +111,6 @@ def design_command(
     from pathlib import Path
 
     from .._atomic import write_text
-    from ..errors import BeaconPursuitError
     from ..files.scenario import parse_scenario
     from ..theory.design import design_orbit
 
@@ -94,16 +119,13 @@ def design_command(
     if name is None:
         name = out.stem if pattern.fullmatch(out.stem) else _DESIGN_NAME
     elif not pattern.fullmatch(name):
-        _fail(
-            ctx,
+        raise Failure(
             f"--name must start with a letter or digit and hold only letters, digits "
-            f"and _ . + - (it names files), got {name!r}",
+            f"and _ . + - (it names files), got {name!r}"
         )
-        return
-    if refuse_existing(ctx, [out], force):
-        return
+    refuse_existing([out], force)
     sense = None if direction is None else (1 if direction == "ccw" else -1)
-    try:
+    with reworded(_design_error):
         design = design_orbit(
             n,
             radius,
@@ -118,36 +140,12 @@ def design_command(
         )
         text = design.to_scenario_toml(name=name)
         parse_scenario(text, source=str(out))
-    except BeaconPursuitError as err:
-        names = {
-            k: f"--{k.replace('_', '-')}"
-            for k in (
-                "m",
-                "direction",
-                "lam",
-                "alpha0",
-                "alpha",
-                "radius",
-                "speed",
-                "max_turn_rate",
-                "max_gain",
-                "n",
-            )
-        }
-        message = _options_named(str(err), names)
-        for value, word in ((1, "ccw"), (-1, "cw")):
-            message = message.replace(f"--direction = {value}", f"--direction {word}")
-        _fail(ctx, message)
-        return
-    try:
+    with cannot_write(f"cannot write {out_file!r}"):
         write_text(out, text)
-    except OSError as err:
-        _fail(ctx, f"cannot write {out_file!r}: {err.strerror or err}")
-        return
     if as_json:
         summary = {**design.to_dict(), "predicted_radius": design.equilibrium.rho_b}
         summary["file"] = str(out)
-        _echo_json(summary)
+        echo_json(summary)
         return
     p = design.params
     sense_name = "ccw" if design.direction > 0 else "cw"

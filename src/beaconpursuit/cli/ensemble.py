@@ -25,22 +25,32 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from ..errors import BeaconPursuitError
 from .common import (
-    _CONTEXT,
     EXIT_INTERRUPTED,
     EXIT_UNFINISHED,
-    _console,
-    _echo_json,
-    _fail,
-    _figure_suffix_error,
-    _finite_or_none,
-    _options_named,
+    Failure,
+    cannot_write,
     command,
-    error_line,
-    force_option,
+    console,
+    echo_json,
+    figure_suffix_error,
+    finite_or_none,
+    options_named,
+    output_folder,
     refuse_existing,
+    reworded,
 )
-from .progress import ProgressBar, quiet_option
+from .options import (
+    figure_option,
+    force_option,
+    json_option,
+    out_dir_option,
+    quiet_force_options,
+    scenario_argument,
+    scheduler_option,
+)
+from .progress import ProgressBar
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.ensemble import BasinResult, SweepProgress, SweepRun, SweepSpec
@@ -53,18 +63,20 @@ _BASIN_OPTIONS = {
     "seed": "--seed",
     "scheduler": "--scheduler",
 }
-_SCHEDULER_HELP = (
-    "Where the chunks run: local:N (a Dask cluster of N worker processes on this machine, N at "
-    "most its CPU cores) or "
-    "tcp://HOST:PORT (a running Dask scheduler); needs the [distributed] extra "
-    "[default: in this process, on every core]."
-)
 
 
 def _message(err: BaseException, names: Mapping[str, str]) -> str:
     # The store's messages say "`out` = 'x.zarr' holds ..."; on the command line: "--out 'x.zarr'".
     text = str(err).replace("`out` = ", "--out ")
-    return _options_named(text, names)
+    return options_named(text, names)
+
+
+def _sweep_error(err: BaseException) -> str:
+    return _message(err, _SWEEP_OPTIONS)
+
+
+def _basins_error(err: BaseException) -> str:
+    return _message(err, _BASIN_OPTIONS)
 
 
 def _check_scheduler(scheduler: str | None) -> None:
@@ -84,7 +96,7 @@ def _check_scheduler(scheduler: str | None) -> None:
         check_scheduler(scheduler)
     except InvalidParameterError as err:
         if scheduler.startswith("local:"):  # the library's message gives the bound on N
-            raise InvalidParameterError(_options_named(str(err), _SWEEP_OPTIONS)) from None
+            raise InvalidParameterError(options_named(str(err), _SWEEP_OPTIONS)) from None
         raise InvalidParameterError(
             "--scheduler must be local:N (N worker processes on this machine) or the "
             f"address of a running Dask scheduler such as tcp://HOST:8786, got {scheduler!r}"
@@ -107,7 +119,6 @@ def _remove_if_empty(store: str) -> None:
     """
     import shutil
 
-    from ..errors import BeaconPursuitError
     from ..files.store import read_sweep_store
 
     try:
@@ -150,11 +161,10 @@ class _SweepBar(ProgressBar):
         )
 
 
-def _unfinished(ctx: click.Context, err: BaseException, store: str | None) -> None:
-    """The one line of a sweep that Dask could not finish, then exit status 3."""
+def _unfinished(err: BaseException, store: str | None) -> Failure:
+    """The failure of a sweep that Dask could not finish: one line, exit status 3."""
     line = str(err)
     if store is not None:
-        from ..errors import BeaconPursuitError
         from ..files.store import read_sweep_store
 
         with contextlib.suppress(BeaconPursuitError, OSError):
@@ -163,16 +173,14 @@ def _unfinished(ctx: click.Context, err: BaseException, store: str | None) -> No
                 f"; {int(mask.sum())} of {mask.size} chunks are stored in {store}: run the same "
                 "command with --resume to continue"
             )
-    error_line(line)
-    ctx.exit(EXIT_UNFINISHED)
+    return Failure(line, EXIT_UNFINISHED)
 
 
-def _interrupted(ctx: click.Context, bar: _SweepBar, store: str | None) -> None:
+def _interrupted(bar: _SweepBar, store: str | None) -> None:
     """The one line of a sweep stopped by Ctrl-C, then exit status 130."""
     last = bar.last
     done, total = (last.chunks_done, last.chunks_total) if last else (0, None)
     if store is not None:
-        from ..errors import BeaconPursuitError
         from ..files.store import read_sweep_store
 
         with contextlib.suppress(BeaconPursuitError, OSError):  # no store yet: the bar's count
@@ -187,7 +195,7 @@ def _interrupted(ctx: click.Context, bar: _SweepBar, store: str | None) -> None:
             "with --resume to continue",
             err=True,
         )
-    ctx.exit(EXIT_INTERRUPTED)
+    raise click.exceptions.Exit(EXIT_INTERRUPTED)
 
 
 # -- sweep ----------------------------------------------------------------------------------------
@@ -211,9 +219,9 @@ def _point_rows(spec: SweepSpec, ds: Any) -> list[dict[str, Any]]:
                 {
                     "basin": b,
                     "count": int(count[p, k]),
-                    "fraction": _finite_or_none(fraction[p, k]),
-                    "ci_low": _finite_or_none(low[p, k]),
-                    "ci_high": _finite_or_none(high[p, k]),
+                    "fraction": finite_or_none(fraction[p, k]),
+                    "ci_low": finite_or_none(low[p, k]),
+                    "ci_high": finite_or_none(high[p, k]),
                 }
                 for k, b in enumerate(names)
             ],
@@ -269,7 +277,7 @@ def _print_sweep(summary: Mapping[str, Any]) -> None:
     from rich.table import Table
     from rich.text import Text
 
-    console = _console()
+    out = console()
     names = summary["parameters"]
     level = f"{summary['confidence']:.0%}"
     table = Table(title=Text(f"{summary['sweep']}: basin fractions per parameter point"))
@@ -296,12 +304,12 @@ def _print_sweep(summary: Mapping[str, Any]) -> None:
                 _interval(row),
                 end_section=i == len(reached) - 1,
             )
-    console.print(table)
+    out.print(table)
     note = (
         f"Wilson score intervals at confidence {summary['confidence']:g}; a basin that no run "
         "of a point reached is left out of its rows (--json lists every basin)"
     )
-    console.print(Text(note), soft_wrap=True)
+    out.print(Text(note), soft_wrap=True)
 
 
 def _rate(summary: Mapping[str, Any]) -> str:
@@ -332,7 +340,6 @@ def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
 
 
 @command("sweep")
-@click.command(context_settings=_CONTEXT)
 @click.argument("sweep_file", metavar="SWEEP.toml")
 @click.option(
     "--out",
@@ -341,7 +348,7 @@ def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
     required=True,
     help="The Zarr store (a folder, e.g. results.zarr) the results go to as chunks finish.",
 )
-@click.option("--scheduler", metavar="SCHEDULER", default=None, help=_SCHEDULER_HELP)
+@scheduler_option
 @click.option(
     "--resume",
     is_flag=True,
@@ -351,17 +358,9 @@ def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
 @click.option(
     "--nc", "nc_file", metavar="FILE", default=None, help="Also write the dataset (NetCDF4)."
 )
-@click.option(
-    "--json",
-    "as_json",
-    is_flag=True,
-    help="Print the summary as JSON on stdout (and nothing else on stdout).",
-)
-@quiet_option
-@force_option
-@click.pass_context
+@json_option()
+@quiet_force_options
 def sweep_command(
-    ctx: click.Context,
     sweep_file: str,
     store: str,
     scheduler: str | None,
@@ -400,56 +399,46 @@ def sweep_command(
       130  interrupted (Ctrl-C): the finished chunks are stored; run the same command with
            --resume to continue
     """
-    from ..errors import BeaconPursuitError, DistributedError
+    from ..errors import DistributedError
     from ..files._sweep import load_sweep
     from ..simulation.ensemble import SweepSpec, run_sweep
 
-    try:
+    with reworded(_sweep_error):
         spec = SweepSpec.from_dict(load_sweep(sweep_file))
         _check_scheduler(scheduler)
-    except BeaconPursuitError as err:
-        _fail(ctx, _message(err, _SWEEP_OPTIONS))
-        return
-    if refuse_existing(ctx, [nc_file], force, "--nc"):  # the store's rule is --resume
-        return
+    refuse_existing([nc_file], force, "--nc")  # the store's rule is --resume
     bar = _SweepBar(f"sweep {spec.name}", quiet=quiet)
     existed = os.path.exists(store)
     try:
         with bar:
             run = run_sweep(spec, store, scheduler=scheduler, resume=resume, progress=bar)
     except KeyboardInterrupt:
-        _interrupted(ctx, bar, store)
-        return
+        _interrupted(bar, store)
     except DistributedError as err:
-        _unfinished(ctx, err, store)
-        return
+        raise _unfinished(err, store) from None
     except BeaconPursuitError as err:
-        _fail(ctx, _message(err, _SWEEP_OPTIONS))
-        return
+        raise Failure(_sweep_error(err)) from None
     except (OSError, RuntimeError) as err:
         if scheduler is not None and not getattr(err, "filename", None):
             if not existed:
                 _remove_if_empty(store)
-            _fail(ctx, f"--scheduler {scheduler}: Dask failed: {err}")
-        elif isinstance(err, OSError):
-            _fail(ctx, f"cannot write the store --out {store!r}: {err.strerror or err}")
-        else:
-            raise
-        return
+            raise Failure(f"--scheduler {scheduler}: Dask failed: {err}") from None
+        if isinstance(err, OSError):
+            raise Failure(
+                f"cannot write the store --out {store!r}: {err.strerror or err}"
+            ) from None
+        raise
     for line in _store_lines(run):
         click.echo(line, err=True)
     files = {"store": str(run.path)}
     if nc_file is not None:
         from ..simulation.ensemble import sweep_to_netcdf
 
-        try:
+        with cannot_write(f"cannot write --nc {nc_file!r}", BeaconPursuitError):
             files["netcdf"] = str(sweep_to_netcdf(run.dataset, nc_file))
-        except (OSError, BeaconPursuitError) as err:
-            _fail(ctx, f"cannot write --nc {nc_file!r}: {getattr(err, 'strerror', None) or err}")
-            return
     summary = _sweep_summary(run, sweep_file, files)
     if as_json:
-        _echo_json(summary)
+        echo_json(summary)
         return
     for line in _sweep_header(summary):
         click.echo(line)
@@ -478,14 +467,14 @@ def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
     from rich.table import Table
     from rich.text import Text
 
-    console = _console()
+    out = console()
     level = f"{summary['confidence']:.0%}"
     t0, t1 = summary["t_span"]
     head = (
         f"{summary['scenario']}: basins of attraction from {summary['replicates']} random "
         f"starts ({summary['initial']}, seed {summary['seed']}), t = {t0:g}..{t1:g}"
     )
-    console.print(Text(head), soft_wrap=True)
+    out.print(Text(head), soft_wrap=True)
     table = Table()
     table.add_column("basin", overflow="fold")
     table.add_column("count", justify="right")
@@ -503,22 +492,21 @@ def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
             "-" if radius is None else f"{radius:.6g}",
             "-" if settle is None else f"{settle:.4g}",
         )
-    console.print(table)
+    out.print(table)
     totals = (
         f"settled on a circling equilibrium: {summary['settled']:.3f}; never settled "
         f"(spiral, periodic, not settled): {summary['never_settled']:.3f}; collided: "
         f"{summary['collided']:.3f}"
     )
-    console.print(Text(totals), soft_wrap=True)
+    out.print(Text(totals), soft_wrap=True)
     rate = summary["replicates"] / seconds if seconds > 0 else math.inf
-    console.print(Text(f"{summary['replicates']} runs in {seconds:.1f} s ({rate:.3g} runs/s)"))
+    out.print(Text(f"{summary['replicates']} runs in {seconds:.1f} s ({rate:.3g} runs/s)"))
     for kind, path in summary["files"].items():
-        console.print(Text(f"wrote {kind}: {path}"), soft_wrap=True)
+        out.print(Text(f"wrote {kind}: {path}"), soft_wrap=True)
 
 
 @command("basins")
-@click.command(context_settings=_CONTEXT)
-@click.argument("scenario", metavar="SCENARIO")
+@scenario_argument
 @click.option(
     "--replicates",
     type=click.IntRange(min=1),
@@ -532,26 +520,11 @@ def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
     default=None,
     help="Root seed of the starts [default: the scenario's initial.seed, else drawn and printed].",
 )
-@click.option("--scheduler", metavar="SCHEDULER", default=None, help=_SCHEDULER_HELP)
-@click.option(
-    "--out",
-    "out_dir",
-    metavar="DIR",
-    default=None,
-    help="Folder for the bar plot NAME-basins.png [default: output.dir of the scenario, else "
-    "./out/NAME].",
-)
-@click.option(
-    "--json",
-    "as_json",
-    is_flag=True,
-    help="Print the basins (BasinResult.to_dict()) as JSON on stdout (and nothing else).",
-)
-@quiet_option
-@force_option
-@click.pass_context
+@scheduler_option
+@out_dir_option("the bar plot NAME-basins.png")
+@json_option("Print the basins (BasinResult.to_dict()) as JSON on stdout (and nothing else).")
+@quiet_force_options
 def basins_command(
-    ctx: click.Context,
     scenario: str,
     replicates: int,
     seed: int | None,
@@ -571,64 +544,45 @@ def basins_command(
     not settled) and which collide, each with its Wilson interval. Writes the bar plot
     NAME-basins.png. SCENARIO is a TOML scenario file or a shipped one (circling).
     """
-    from ..errors import BeaconPursuitError, DistributedError
-    from ..files.scenario import load_scenario
-    from ..views.figures import SHIPPED_SCENARIOS, shipped_scenario
+    from ..errors import DistributedError
+    from .paper import load_named_scenario
 
-    try:
-        if scenario in SHIPPED_SCENARIOS and not os.path.exists(scenario):
-            loaded = shipped_scenario(scenario)
-        else:
-            loaded = load_scenario(scenario)
+    with reworded(_basins_error):
+        loaded = load_named_scenario(scenario)
         _check_scheduler(scheduler)
-    except BeaconPursuitError as err:
-        _fail(ctx, _message(err, _BASIN_OPTIONS))
-        return
     import time
-    from pathlib import Path
 
     from ..simulation.ensemble import basins
 
-    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
+    folder = output_folder(out_dir, loaded)
     figure = folder / f"{loaded.output['name']}-basins.png"
-    if refuse_existing(ctx, [figure], force):
-        return
-    try:  # before the work, not after it
+    refuse_existing([figure], force)
+    with cannot_write(f"cannot write the figure to {str(figure)!r}"):  # before the work
         folder.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        _fail(ctx, f"cannot write the figure to {str(figure)!r}: {err.strerror or err}")
-        return
     bar = _SweepBar(f"basins {loaded.name}", quiet=quiet)
     start = time.perf_counter()
     try:
         with bar:
             result = basins(loaded, replicates, seed=seed, scheduler=scheduler, progress=bar)
     except KeyboardInterrupt:
-        _interrupted(ctx, bar, None)
-        return
+        _interrupted(bar, None)
     except DistributedError as err:
-        _unfinished(ctx, err, None)
-        return
+        raise _unfinished(err, None) from None
     except BeaconPursuitError as err:
-        _fail(ctx, _message(err, _BASIN_OPTIONS))
-        return
+        raise Failure(_basins_error(err)) from None
     except (OSError, RuntimeError) as err:
         if scheduler is None:
             raise
-        _fail(ctx, f"--scheduler {scheduler}: Dask failed: {err}")
-        return
+        raise Failure(f"--scheduler {scheduler}: Dask failed: {err}") from None
     seconds = time.perf_counter() - start
     from ..views.plot import plot_basins, save_figure
 
-    try:
+    with cannot_write(f"cannot write the figure to {str(figure)!r}"):
         save_figure(plot_basins(result).figure, figure)
-    except OSError as err:
-        _fail(ctx, f"cannot write the figure to {str(figure)!r}: {err.strerror or err}")
-        return
     summary = _basins_summary(result, loaded, {"figure": str(figure)})
     summary["wall_time"] = seconds
     if as_json:
-        _echo_json(summary)
+        echo_json(summary)
     else:
         _print_basins(summary, seconds)
 
@@ -663,11 +617,9 @@ def _read_results(path: str) -> Any:
         try:
             ds = read_netcdf(path)
         except (OSError, ValueError) as err:
-            raise click.BadParameter(
-                f"cannot read {path!r} as a NetCDF sweep file: {err}"
-            ) from None
+            raise Failure(f"cannot read {path!r} as a NetCDF sweep file: {err}") from None
         if "basin_fraction" not in ds:
-            raise click.BadParameter(f"{path!r} is not a sweep's NetCDF file (no basin_fraction)")
+            raise Failure(f"{path!r} is not a sweep's NetCDF file (no basin_fraction)")
         return ds
     from ..simulation.ensemble import read_sweep
 
@@ -675,16 +627,8 @@ def _read_results(path: str) -> Any:
 
 
 @command("sweep-plot")
-@click.command(context_settings=_CONTEXT)
 @click.argument("results", metavar="RESULTS")
-@click.option(
-    "--out",
-    "out_file",
-    metavar="FILE",
-    default="outcome-map.png",
-    show_default=True,
-    help="Figure file (.png, .svg or .pdf).",
-)
+@figure_option("outcome-map.png")
 @click.option(
     "--x",
     "x",
@@ -710,9 +654,7 @@ def _read_results(path: str) -> Any:
     "(repeat for each parameter besides --x and --y).",
 )
 @force_option
-@click.pass_context
 def sweep_plot_command(
-    ctx: click.Context,
     results: str,
     out_file: str,
     x: str | None,
@@ -728,48 +670,28 @@ def sweep_plot_command(
     draws one basin's fraction instead. A sweep of more than two parameters needs --at for
     the others; an unfinished store is drawn from the runs computed so far.
     """
-    bad = _figure_suffix_error("--out", out_file)
+    bad = figure_suffix_error("--out", out_file)
     if bad:
-        _fail(ctx, bad)
-        return
-    if refuse_existing(ctx, [out_file], force):
-        return
-    from ..errors import BeaconPursuitError
-
-    try:
-        ds = _read_results(results)
-    except click.BadParameter as err:
-        _fail(ctx, err.message)
-        return
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
+        raise Failure(bad)
+    refuse_existing([out_file], force)
+    ds = _read_results(results)
     dims = [d for d in ds["basin_fraction"].dims if d != "basin"]
     for name, value in fixed:
         if name not in dims:
-            _fail(ctx, f"--at {name}: not a grid parameter of {results!r}; its grid is {dims}")
-            return
+            raise Failure(f"--at {name}: not a grid parameter of {results!r}; its grid is {dims}")
         ds = ds.sel({name: value}, method="nearest")
     left = [d for d in dims if d not in dict(fixed)]
     if dims == ["point"]:
-        _fail(ctx, f"{results!r} is a sweep of listed [[points]], not a grid: it has no map")
-        return
+        raise Failure(f"{results!r} is a sweep of listed [[points]], not a grid: it has no map")
     if len(left) < 2:
         after = " after --at" if fixed else ""
-        _fail(ctx, f"a map needs two grid parameters; {results!r} varies {left}{after}")
-        return
+        raise Failure(f"a map needs two grid parameters; {results!r} varies {left}{after}")
     from ..views.plot import plot_outcome_map, save_figure
 
     names = {"x": "--x", "y": "--y", "basin": "--basin", "select": "--at", "dataset": "RESULTS"}
-    try:
+    with reworded(names), cannot_write(f"cannot write the figure to {out_file!r}"):
         ax = plot_outcome_map(ds, x, y, basin=basin)
         path = save_figure(ax.figure, out_file)
-    except BeaconPursuitError as err:
-        _fail(ctx, _options_named(str(err), names))
-        return
-    except OSError as err:
-        _fail(ctx, f"cannot write the figure to {out_file!r}: {err.strerror or err}")
-        return
     # The axes plot_outcome_map chose: x the first grid dimension, y the next other one.
     x = x or left[0]
     y = y or next(d for d in left if d != x)

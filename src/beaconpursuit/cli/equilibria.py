@@ -6,13 +6,14 @@ from typing import Any
 
 import click
 
-from .common import _CONTEXT, _console, _echo_json, _fail, command
+from .common import command, console, echo_json
+from .options import json_option, limit_option, scenario_argument
 
 
 def _print_equilibria(title: str, found: Any) -> None:
     from rich.table import Table
 
-    console = _console()
+    out = console()
     if found.equilibria:
         table = Table(title=title)
         for name in ("direction", "sigma", "m", "alpha*", "rho_b", "rho_i", "angular speed"):
@@ -28,16 +29,16 @@ def _print_equilibria(title: str, found: Any) -> None:
                 f"{lo:.6g}" if hi - lo <= 1e-9 * hi else f"{lo:.6g}..{hi:.6g}",
                 f"{eq.angular_speed:.6g}",
             )
-        console.print(table)
+        out.print(table)
     for family in found.families:
-        console.print(f"continuum (2M = n): {family.to_dict()}", soft_wrap=True)
+        out.print(f"continuum (2M = n): {family.to_dict()}", soft_wrap=True)
     if not found.equilibria and not found.families:
-        console.print(no_equilibrium_line(found), soft_wrap=True)
+        out.print(no_equilibrium_line(found), soft_wrap=True)
     else:
         if found.too_close:
-            console.print(left_out_line(found), soft_wrap=True)
+            out.print(left_out_line(found), soft_wrap=True)
         if not found.complete:
-            console.print(f"incomplete: {found.reason}", soft_wrap=True)
+            out.print(f"incomplete: {found.reason}", soft_wrap=True)
 
 
 _LIST_THEM = "; set integrator.collision_distance = 0 to list them"
@@ -61,9 +62,8 @@ def scenario_min_distance(loaded: Any) -> float:
 
 
 @command("equilibria")
-@click.command(context_settings=_CONTEXT)
-@click.argument("scenario", metavar="SCENARIO")
-@click.option("--json", "as_json", is_flag=True, help="Print a JSON list on stdout.")
+@scenario_argument
+@json_option("Print a JSON list on stdout.")
 @click.option(
     "--branch",
     type=click.Choice(["leftmost", "all"]),
@@ -71,16 +71,8 @@ def scenario_min_distance(loaded: Any) -> float:
     show_default=True,
     help="leftmost: sigma all +1 (Remark leftbranch, any n); all: every sigma (2^n, lazily).",
 )
-@click.option(
-    "--limit",
-    type=click.IntRange(min=1),
-    default=None,
-    help="Stop after this many equilibria (needed with --branch all for n > 20).",
-)
-@click.pass_context
-def equilibria_command(
-    ctx: click.Context, scenario: str, as_json: bool, branch: str, limit: int | None
-) -> None:
+@limit_option
+def equilibria_command(scenario: str, as_json: bool, branch: str, limit: int | None) -> None:
     """List the circling equilibria of SCENARIO's parameters (Theorem 1).
 
     Each row: direction (ccw: kappa_ib = +pi/2, cw: -pi/2), sign pattern sigma, integer m,
@@ -89,20 +81,15 @@ def equilibria_command(
     whose rho_b or rho_i is below the scenario's [integrator] collision_distance (default
     0.001) is left out, and one line says how many were and why (on stderr with --json).
     """
-    from ..errors import BeaconPursuitError
     from ..files.scenario import load_scenario
     from ..theory.equilibria import find_equilibria
 
-    try:
-        loaded = load_scenario(scenario)
-        found = find_equilibria(
-            loaded.params, branch=branch, limit=limit, min_distance=scenario_min_distance(loaded)
-        )
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
+    loaded = load_scenario(scenario)
+    found = find_equilibria(
+        loaded.params, branch=branch, limit=limit, min_distance=scenario_min_distance(loaded)
+    )
     if as_json:
-        _echo_json(found.to_dicts())
+        echo_json(found.to_dicts())
         if found.too_close:
             click.echo(f"note: {left_out_line(found)}", err=True)
     else:

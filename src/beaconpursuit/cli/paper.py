@@ -2,7 +2,7 @@
 
 The commands put :mod:`beaconpursuit.views.figures`, :mod:`beaconpursuit.views.report` and
 :mod:`beaconpursuit.views.animate` on the command line. ``run --animate`` (in :mod:`.run`)
-shares :func:`_movie_target` and :func:`_write_movie` with ``animate``.
+shares :func:`_movie_target`, :func:`_write_movie` and :func:`movie_errors` with ``animate``.
 
 The figure names and formats are kept here as static tuples, so that ``--help`` and the
 argument check import no matplotlib; ``tests/test_cli_paper.py`` checks that they equal the
@@ -12,26 +12,35 @@ at all off a terminal), so stdout holds only the listing or the JSON.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os.path
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
 
-from ..errors import show_value
+from ..errors import BeaconPursuitError, show_value
 from .common import (
-    _CONTEXT,
-    _FLOAT_POSITIVE,
-    _console,
-    _echo_json,
-    _fail,
-    _options_named,
+    Failure,
+    cannot_write,
     command,
-    force_option,
+    console,
+    echo_json,
+    options_named,
+    output_folder,
     refuse_existing,
 )
-from .progress import ProgressBar, quiet_option
+from .options import (
+    FLOAT_POSITIVE,
+    force_option,
+    json_option,
+    out_dir_option,
+    quiet_force_options,
+    scenario_argument,
+)
+from .progress import ProgressBar
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.trajectory import Trajectory
@@ -78,8 +87,9 @@ def _print_files(paths: list[Path]) -> None:
         click.echo(f"wrote {kind}: {path}")
 
 
-def _write_error(what: str, where: Any, err: OSError) -> str:
-    return f"cannot write {what} to {show_value(str(where))}: {err.strerror or err}"
+def _cannot_write(what: str, where: Any) -> Any:
+    """:func:`~.common.cannot_write` for ``what`` written to ``where``."""
+    return cannot_write(f"cannot write {what} to {show_value(str(where))}")
 
 
 # -- figure ---------------------------------------------------------------------------------------
@@ -90,7 +100,7 @@ def _figure_target(name: str, out_file: str | None, fmt: str | None) -> tuple[st
 
     Raises
     ------
-    click.BadParameter
+    Failure
         For an ``--out`` without a figure suffix and no ``--format``, or the two disagreeing.
     """
     if out_file is None:
@@ -99,15 +109,13 @@ def _figure_target(name: str, out_file: str | None, fmt: str | None) -> tuple[st
     suffix = os.path.splitext(out_file)[1].lower().lstrip(".")
     if fmt is None:
         if suffix not in _FIGURE_FORMATS:
-            raise click.BadParameter(
+            raise Failure(
                 f"--out must end in {', '.join('.' + f for f in _FIGURE_FORMATS)} (or give "
                 f"--format), got {show_value(out_file)}"
             )
         return out_file, suffix
     if suffix in _FIGURE_FORMATS and suffix != fmt:
-        raise click.BadParameter(
-            f"--format {fmt} disagrees with the suffix of --out {show_value(out_file)}"
-        )
+        raise Failure(f"--format {fmt} disagrees with the suffix of --out {show_value(out_file)}")
     return (out_file if suffix == fmt else f"{out_file}.{fmt}"), fmt
 
 
@@ -117,7 +125,7 @@ def _print_figure(result: FigureResult, path: Path) -> None:
 
     from ..views.figures import format_value
 
-    console = _console()
+    out = console()
     label = f" ({result.label})" if result.label else ""
     table = Table(title=Text(f"{result.name}{label}: {result.title}"))
     table.add_column("number")
@@ -125,13 +133,12 @@ def _print_figure(result: FigureResult, path: Path) -> None:
     table.add_column("meaning")
     for key, value in result.numbers.items():
         table.add_row(Text(key), Text(format_value(value)), Text(result.meanings[key]))
-    console.print(table)
-    console.print(Text(f"rebuilt from {result.scenario}"), soft_wrap=True)
-    console.print(Text(f"wrote figure: {path}"), soft_wrap=True)
+    out.print(table)
+    out.print(Text(f"rebuilt from {result.scenario}"), soft_wrap=True)
+    out.print(Text(f"wrote figure: {path}"), soft_wrap=True)
 
 
 @command("figure")
-@click.command(context_settings=_CONTEXT)
 @click.argument("name", metavar="NAME", type=click.Choice(_FIGURE_NAMES))
 @click.option(
     "--out",
@@ -147,16 +154,9 @@ def _print_figure(result: FigureResult, path: Path) -> None:
     default=None,
     help="File format [default: the suffix of --out, else png].",
 )
-@click.option(
-    "--json",
-    "as_json",
-    is_flag=True,
-    help="Print the figure's numbers (FigureResult.to_dict()) and file as JSON on stdout.",
-)
+@json_option("Print the figure's numbers (FigureResult.to_dict()) and file as JSON on stdout.")
 @force_option
-@click.pass_context
 def figure_command(
-    ctx: click.Context,
     name: str,
     out_file: str | None,
     fmt: str | None,
@@ -178,28 +178,15 @@ def figure_command(
     Prints a table of the numbers the figure shows or is drawn from, each with what it is,
     and the file written.
     """
-    try:
-        target, fmt = _figure_target(name, out_file, fmt)
-    except click.BadParameter as err:
-        _fail(ctx, err.message)
-        return
-    if refuse_existing(ctx, [target], force):
-        return
-    from ..errors import BeaconPursuitError
+    target, fmt = _figure_target(name, out_file, fmt)
+    refuse_existing([target], force)
     from ..views.figures import build_figure
 
-    try:
-        result = build_figure(name)
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
-    try:
+    result = build_figure(name)
+    with _cannot_write("the figure", target):
         path = result.save(target, format=fmt)
-    except OSError as err:
-        _fail(ctx, _write_error("the figure", target, err))
-        return
     if as_json:
-        _echo_json({**result.to_dict(), "file": str(path)})
+        echo_json({**result.to_dict(), "file": str(path)})
     else:
         _print_figure(result, path)
 
@@ -220,18 +207,12 @@ def _print_claims(numbers_json: Path) -> None:
 
 
 @command("reproduce")
-@click.command(context_settings=_CONTEXT)
 @click.option(
-    "--out",
-    "out_dir",
-    metavar="DIR",
-    required=True,
+    "--out", "out_dir", metavar="DIR", required=True,
     help="Folder for the figures and the report (created if missing).",
-)
-@quiet_option
-@force_option
-@click.pass_context
-def reproduce_command(ctx: click.Context, out_dir: str, quiet: bool, force: bool) -> None:
+)  # fmt: skip
+@quiet_force_options
+def reproduce_command(out_dir: str, quiet: bool, force: bool) -> None:
     """Rebuild every paper figure and write the theory-beside-simulation report.
 
     Writes DIR/figures/NAME.png for each figure of "beaconpursuit figure", DIR/report.md
@@ -241,25 +222,17 @@ def reproduce_command(ctx: click.Context, out_dir: str, quiet: bool, force: bool
     """
     import time
 
-    from ..errors import BeaconPursuitError
     from ..views.figures import FIGURES
     from ..views.report import REPORT_FILES, reproduce
 
     out = Path(out_dir)
     targets = [out / "figures" / f"{name}.png" for name in FIGURES]
-    if refuse_existing(ctx, [*targets, *(out / name for name in REPORT_FILES)], force):
-        return
+    refuse_existing([*targets, *(out / name for name in REPORT_FILES)], force)
     start = time.perf_counter()
     # reproduce reports one step per shipped run (2), per figure, and one for the claims.
-    try:
-        with _Bar("reproducing", total=2 + len(FIGURES) + 1, quiet=quiet) as bar:
-            written = reproduce(out_dir, progress=bar.step)
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
-    except OSError as err:
-        _fail(ctx, _write_error("the report", out_dir, err))
-        return
+    bar = _Bar("reproducing", total=2 + len(FIGURES) + 1, quiet=quiet)
+    with _cannot_write("the report", out_dir), bar:
+        written = reproduce(out_dir, progress=bar.step)
     seconds = time.perf_counter() - start
     _print_files(written)
     numbers = [p for p in written if p.name == "numbers.json"]
@@ -270,18 +243,10 @@ def reproduce_command(ctx: click.Context, out_dir: str, quiet: bool, force: bool
 
 
 @command("report")
-@click.command(context_settings=_CONTEXT)
-@click.argument("scenario", metavar="SCENARIO")
-@click.option(
-    "--out",
-    "out_dir",
-    metavar="DIR",
-    default=None,
-    help="Folder for the report [default: output.dir of the scenario, else ./out/NAME].",
-)
+@scenario_argument
+@out_dir_option("the report")
 @force_option
-@click.pass_context
-def report_command(ctx: click.Context, scenario: str, out_dir: str | None, force: bool) -> None:
+def report_command(scenario: str, out_dir: str | None, force: bool) -> None:
     """Run SCENARIO and write its report: theory beside simulation.
 
     SCENARIO is a TOML scenario file, or the name of a shipped one (circling, spiral). Writes
@@ -289,34 +254,26 @@ def report_command(ctx: click.Context, scenario: str, out_dir: str | None, force
     circling equilibrium of Theorem 1 it reaches beside the simulated radius and angular speed
     with Theorem 2's verdict, and its pure-shape manifold M_k if it starts on one.
     """
-    from ..errors import BeaconPursuitError
-    from ..files.scenario import load_scenario
-    from ..views.figures import SHIPPED_SCENARIOS, shipped_scenario
     from ..views.report import scenario_report
 
-    try:
-        if scenario in SHIPPED_SCENARIOS and not os.path.exists(scenario):
-            loaded = shipped_scenario(scenario)
-        else:
-            loaded = load_scenario(scenario)
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
-    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
+    loaded = load_named_scenario(scenario)
+    folder = output_folder(out_dir, loaded)
     names = (".png", "-report.md", "-report.html")  # views.report.scenario_report's files
-    if refuse_existing(ctx, [folder / f"{loaded.name}{end}" for end in names], force):
-        return
-    try:
-        # scenario_report reports three steps: the run, Theorems 1-2, the manifolds.
-        with _Bar(f"report {loaded.name}", total=3) as bar:
-            written = scenario_report(loaded, folder, progress=bar.step)
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
-    except OSError as err:
-        _fail(ctx, _write_error("the report", folder, err))
-        return
+    refuse_existing([folder / f"{loaded.name}{end}" for end in names], force)
+    # scenario_report reports three steps: the run, Theorems 1-2, the manifolds.
+    with _cannot_write("the report", folder), _Bar(f"report {loaded.name}", total=3) as bar:
+        written = scenario_report(loaded, folder, progress=bar.step)
     _print_files(written)
+
+
+def load_named_scenario(scenario: str) -> Any:
+    """The scenario file SCENARIO, or the shipped scenario of that name (circling, spiral)."""
+    from ..files.scenario import load_scenario
+    from ..views.figures import SHIPPED_SCENARIOS, shipped_scenario
+
+    if scenario in SHIPPED_SCENARIOS and not os.path.exists(scenario):
+        return shipped_scenario(scenario)
+    return load_scenario(scenario)
 
 
 # -- movies ---------------------------------------------------------------------------------------
@@ -331,7 +288,7 @@ def _movie_target(option: str, file: str | None, default: Path, *, need_video: b
 
     Raises
     ------
-    click.BadParameter
+    Failure
         For a suffix other than .mp4 or .gif, or (``need_video``) .mp4 without the extra.
     """
     from ..views.animate import movie_suffix, video_available
@@ -340,15 +297,14 @@ def _movie_target(option: str, file: str | None, default: Path, *, need_video: b
         return default.with_name(default.name + movie_suffix())
     suffix = os.path.splitext(file)[1].lower().lstrip(".")
     if suffix not in _MOVIE_FORMATS:
-        raise click.BadParameter(
+        raise Failure(
             f"{option} must end in {' or '.join('.' + f for f in _MOVIE_FORMATS)}, got "
             f"{show_value(file)}"
         )
     if need_video and suffix == "mp4" and not video_available():
-        raise click.BadParameter(
+        raise Failure(
             f"{option} {show_value(file)}: MP4 needs the ffmpeg binary of the imageio-ffmpeg "
-            f"wheel, "
-            "which is not installed: pip install 'beaconpursuit[video]' (or write a .gif)"
+            "wheel, which is not installed: pip install 'beaconpursuit[video]' (or write a .gif)"
         )
     return Path(file)
 
@@ -364,7 +320,7 @@ def _write_movie(
 ) -> Animation:
     """Render ``traj`` to ``out`` with a progress bar; ``trail`` inf draws the whole past.
 
-    Raises what :func:`~beaconpursuit.views.animate.animate` raises; :func:`_movie_error`
+    Raises what :func:`~beaconpursuit.views.animate.animate` raises; :func:`movie_errors`
     words it for the command line.
     """
     from ..views.animate import animate
@@ -380,11 +336,14 @@ def _write_movie(
         )
 
 
-def _movie_error(err: BaseException, out: Path) -> str:
-    """The one line for an error of :func:`_write_movie`, naming options, not arguments."""
-    if isinstance(err, OSError):
-        return _write_error("the movie", out, err)
-    return _options_named(str(err), _MOVIE_OPTIONS)
+@contextlib.contextmanager
+def movie_errors(out: Path) -> Iterator[None]:
+    """The errors of :func:`_write_movie` as one line, naming options, not arguments."""
+    with _cannot_write("the movie", out):
+        try:
+            yield
+        except BeaconPursuitError as err:
+            raise Failure(options_named(str(err), _MOVIE_OPTIONS)) from None
 
 
 def _movie_line(movie: Animation) -> str:
@@ -402,7 +361,6 @@ def _movie_line(movie: Animation) -> str:
 
 
 @command("animate")
-@click.command(context_settings=_CONTEXT)
 @click.argument("result", metavar="RESULT.nc")
 @click.option(
     "--out",
@@ -413,7 +371,7 @@ def _movie_line(movie: Animation) -> str:
     ".mp4 when the video extra is installed, else .gif].",
 )
 @click.option(
-    "--fps", type=_FLOAT_POSITIVE, default=25.0, show_default=True, help="Frames per second."
+    "--fps", type=FLOAT_POSITIVE, default=25.0, show_default=True, help="Frames per second."
 )
 @click.option(
     "--trail",
@@ -430,9 +388,7 @@ def _movie_line(movie: Animation) -> str:
     help="At most this many frames, evenly spaced over the saved times.",
 )
 @force_option
-@click.pass_context
 def animate_command(
-    ctx: click.Context,
     result: str,
     out_file: str | None,
     fps: float,
@@ -446,34 +402,19 @@ def animate_command(
     ends on a circling equilibrium, and the time. MP4 (H.264) needs the ffmpeg binary of the
     imageio-ffmpeg wheel: pip install 'beaconpursuit[video]'; GIF always works.
     """
-    from ..errors import BeaconPursuitError
-
-    try:
-        if math.isnan(trail):
-            raise click.BadParameter("--trail must be a duration >= 0 or inf, got nan")
-        target = _movie_target("--out", out_file, Path(result).with_suffix(""), need_video=False)
-    except click.BadParameter as err:
-        _fail(ctx, err.message)
-        return
-    if refuse_existing(ctx, [target], force):
-        return
+    if math.isnan(trail):
+        raise Failure("--trail must be a duration >= 0 or inf, got nan")
+    target = _movie_target("--out", out_file, Path(result).with_suffix(""), need_video=False)
+    refuse_existing([target], force)
     from ..files.store import read_trajectory
 
     try:
         traj = read_trajectory(result)
     except FileNotFoundError:
-        _fail(ctx, f"result file not found: {show_value(result)}")
-        return
-    except (OSError, ValueError) as err:
-        _fail(ctx, f"cannot read {show_value(result)} as a NetCDF result file: {err}")
-        return
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
-    try:
+        raise Failure(f"result file not found: {show_value(result)}") from None
+    except (OSError, ValueError) as err:  # a BeaconPursuitError that is a ValueError too
+        raise Failure(f"cannot read {show_value(result)} as a NetCDF result file: {err}") from None
+    with movie_errors(target):
         movie = _write_movie(traj, target, fps=fps, trail=trail, max_frames=max_frames)
-    except (BeaconPursuitError, OSError) as err:
-        _fail(ctx, _movie_error(err, target))
-        return
     click.echo(f"wrote movie: {movie.path}")
     click.echo(_movie_line(movie))

@@ -13,15 +13,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import click
-
-QUIET_HELP = "Draw no progress bar (none is drawn off a terminal either)."
-
-
-def quiet_option(fn: Any) -> Any:
-    """The ``--quiet`` option of every command with a progress bar."""
-    return click.option("--quiet", "-q", is_flag=True, help=QUIET_HELP)(fn)
-
 
 def bar_wanted(quiet: bool) -> bool:
     """Whether a bar is drawn: not ``quiet`` and stderr a terminal (rich's interactive test)."""

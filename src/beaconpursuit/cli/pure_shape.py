@@ -7,15 +7,14 @@ from typing import Any
 import click
 
 from ..errors import show_value
-from .common import (
-    _CONTEXT,
-    _Angle,
-    _echo_json,
-    _fail,
-    _finite_or_none,
-    command,
+from .common import Failure, cannot_write, command, echo_json, finite_or_none, refuse_existing
+from .options import (
+    Angle,
+    agents_option,
+    figure_option,
     force_option,
-    refuse_existing,
+    json_option,
+    scenario_argument,
 )
 
 
@@ -24,21 +23,20 @@ def _parse_pair(text: str, what: str) -> tuple[float, float]:
 
     parts = text.split(",")
     if len(parts) != 2:
-        raise click.BadParameter(f"{what} must be two values 'A,B', got {show_value(text)}")
+        raise Failure(f"{what} must be two values 'A,B', got {show_value(text)}")
     try:
         return eval_angle(parts[0]), eval_angle(parts[1])
     except ValueError as err:
-        raise click.BadParameter(f"{what}: {err}") from None
+        raise Failure(f"{what}: {err}") from None
 
 
 @command("portrait")
-@click.command(context_settings=_CONTEXT)
-@click.option("--n", "n", type=click.IntRange(min=2), required=True, help="Number of agents.")
+@agents_option
 @click.option("--k", "k", type=int, required=True, help="The manifold M_k, 1 <= k <= n-1.")
 @click.option("--mu", type=float, default=2.0, show_default=True, help="Gain mu (A2).")
 @click.option("--lam", type=float, default=0.5, show_default=True, help="lambda in (0, 1).")
-@click.option("--alpha0", type=_Angle(), required=True, help="Beacon offset, e.g. 11pi/12.")
-@click.option("--alpha", type=_Angle(), required=True, help="Neighbour offset, e.g. 7pi/12.")
+@click.option("--alpha0", type=Angle(), required=True, help="Beacon offset, e.g. 11pi/12.")
+@click.option("--alpha", type=Angle(), required=True, help="Neighbour offset, e.g. 7pi/12.")
 @click.option(
     "--start",
     "starts",
@@ -48,19 +46,10 @@ def _parse_pair(text: str, what: str) -> tuple[float, float]:
 )
 @click.option("--kappa-range", metavar="LO,HI", default=None, help="kappa_1 window [radians].")
 @click.option("--rho-range", metavar="LO,HI", default=None, help="rho_1 window.")
-@click.option(
-    "--out",
-    "out_file",
-    metavar="FILE",
-    default="portrait.png",
-    show_default=True,
-    help="Figure file (.png, .svg or .pdf).",
-)
-@click.option("--json", "as_json", is_flag=True, help="Print the portrait's summary as JSON.")
+@figure_option("portrait.png")
+@json_option("Print the portrait's summary as JSON.")
 @force_option
-@click.pass_context
 def portrait_command(
-    ctx: click.Context,
     n: int,
     k: int,
     mu: float,
@@ -82,39 +71,31 @@ def portrait_command(
     \b
       beaconpursuit portrait --n 3 --k 2 --mu 2 --lam 0.5 --alpha0 11pi/12 --alpha 7pi/12
     """
-    if refuse_existing(ctx, [out_file], force):
-        return
+    refuse_existing([out_file], force)
     from ..errors import BeaconPursuitError
     from ..params import PursuitParams
     from ..theory.pure_shape import phase_portrait
 
-    try:
-        params = PursuitParams.from_common(n, lam=lam, mu=mu, alpha0=alpha0, alpha=alpha)
-        kwargs: dict[str, Any] = {}
-        if kappa_range:
-            kwargs["kappa1_range"] = _parse_pair(kappa_range, "--kappa-range")
-        if rho_range:
-            kwargs["rho1_range"] = _parse_pair(rho_range, "--rho-range")
-        start_points = [_parse_pair(s, "--start") for s in starts]
-        portrait = phase_portrait(params, k, starts=start_points, **kwargs)
-    except (BeaconPursuitError, click.BadParameter) as err:
-        _fail(ctx, err.format_message() if isinstance(err, click.BadParameter) else err)
-        return
+    params = PursuitParams.from_common(n, lam=lam, mu=mu, alpha0=alpha0, alpha=alpha)
+    kwargs: dict[str, Any] = {}
+    if kappa_range:
+        kwargs["kappa1_range"] = _parse_pair(kappa_range, "--kappa-range")
+    if rho_range:
+        kwargs["rho1_range"] = _parse_pair(rho_range, "--rho-range")
+    start_points = [_parse_pair(s, "--start") for s in starts]
+    portrait = phase_portrait(params, k, starts=start_points, **kwargs)
     from pathlib import Path
 
     from ..views.plot import plot_phase_portrait, save_figure
 
-    try:
+    with cannot_write(f"cannot write {show_value(out_file)}", BeaconPursuitError):
         path = save_figure(plot_phase_portrait(portrait).figure, Path(out_file))
-    except (OSError, BeaconPursuitError) as err:
-        _fail(ctx, f"cannot write {show_value(out_file)}: {err}")
-        return
     summary = {
         "k": k,
         "params": params.to_dict(),
         "equilibria": [eq.to_dict() for eq in portrait.equilibria],
         "delta": portrait.delta.to_dict(),
-        "asymptote_kappa1": _finite_or_none(portrait.asymptote_kappa1),
+        "asymptote_kappa1": finite_or_none(portrait.asymptote_kappa1),
         "trajectories": [
             {
                 "start": [float(t.kappa1[0]), float(t.rho1[0])],
@@ -126,7 +107,7 @@ def portrait_command(
         "file": str(path),
     }
     if as_json:
-        _echo_json(summary, default=float)
+        echo_json(summary, default=float)
         return
     for eq in portrait.equilibria:
         click.echo(f"equilibrium kappa_1 = {eq.kappa1:.6g}, rho_1 = {eq.rho1:.6g}: {eq.kind}")
@@ -144,29 +125,22 @@ def portrait_command(
 
 
 @command("manifold")
-@click.command(context_settings=_CONTEXT)
-@click.argument("scenario", metavar="SCENARIO")
-@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-@click.pass_context
-def manifold_command(ctx: click.Context, scenario: str, as_json: bool) -> None:
+@scenario_argument
+@json_option("Print the result as JSON.")
+def manifold_command(scenario: str, as_json: bool) -> None:
     """Is SCENARIO's initial state on a pure-shape manifold M_k, and what happens on it?
 
     Reports the nearest M_k and the distance to every M_k, and what the reduced flow
     (`eqn:dynamics_on_manifold`) predicts from the state: circling at rho_1*, spiral out,
     spiral in then out. Needs A1-A4 (one speed, gain, alpha_0 and alpha).
     """
-    from ..errors import BeaconPursuitError
     from ..files.scenario import load_scenario
     from ..theory.pure_shape import predict_manifold_motion
 
-    try:
-        loaded = load_scenario(scenario)
-        result = predict_manifold_motion(loaded.params, loaded.initial.state)
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
+    loaded = load_scenario(scenario)
+    result = predict_manifold_motion(loaded.params, loaded.initial.state)
     if as_json:
-        _echo_json(result.to_dict(), default=float)
+        echo_json(result.to_dict(), default=float)
         return
     where = "on" if result.on_manifold else "not on"
     click.echo(

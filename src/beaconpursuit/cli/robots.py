@@ -6,19 +6,28 @@ from typing import Any
 
 import click
 
-from ..errors import show_value
+from ..errors import BeaconPursuitError, show_value
 from .common import (
-    _CONTEXT,
-    _FLOAT_POSITIVE,
-    _console,
-    _echo_json,
-    _fail,
-    _options_named,
+    CONTEXT,
+    Failure,
+    cannot_write,
     command,
-    force_option,
+    console,
+    echo_json,
+    options_named,
+    output_folder,
     refuse_existing,
+    reworded,
 )
-from .progress import ProgressBar, quiet_option
+from .options import (
+    FLOAT_POSITIVE,
+    force_option,
+    json_option,
+    out_dir_option,
+    quiet_force_options,
+    scenario_argument,
+)
+from .progress import ProgressBar
 
 # The sweepable disturbances (robots.DISTURBANCE_KINDS, in its order; spelled out here so that
 # --help imports nothing heavy, and held equal by a test): name -> what a level is.
@@ -42,13 +51,12 @@ def _option(kind: str) -> str:
 # -- beaconpursuit export robotarium -----------------------------------------------------------
 
 
-@command("export")
-@click.group(context_settings=_CONTEXT, no_args_is_help=False)
+@command("export", group=True, no_args_is_help=False)
 def export_group() -> None:
     """Write files that run the law outside this package (the Robotarium testbed)."""
 
 
-@export_group.command("robotarium", context_settings=_CONTEXT)
+@export_group.command("robotarium", context_settings=CONTEXT)
 @click.argument("scenario", metavar="[SCENARIO]", required=False)
 @click.option(
     "--robots",
@@ -66,11 +74,11 @@ def export_group() -> None:
     help="Folder for main.py, beacon_controller.py and design.json (created if missing).",
 )
 @click.option(
-    "--radius", type=_FLOAT_POSITIVE, default=None, metavar="R", help="Orbit radius (m) [0.5]."
+    "--radius", type=FLOAT_POSITIVE, default=None, metavar="R", help="Orbit radius (m) [0.5]."
 )
 @click.option(
     "--speed",
-    type=_FLOAT_POSITIVE,
+    type=FLOAT_POSITIVE,
     default=None,
     metavar="V",
     help="Cruise speed (m/s) [the speed whose orbit uses half the wheel speed].",
@@ -85,7 +93,7 @@ def export_group() -> None:
 )
 @click.option(
     "--duration",
-    type=_FLOAT_POSITIVE,
+    type=FLOAT_POSITIVE,
     default=120.0,
     metavar="S",
     show_default=True,
@@ -116,9 +124,7 @@ def export_group() -> None:
     help="Time constant (s) of the line-of-sight rate filter; 0: none.",
 )
 @force_option
-@click.pass_context
 def export_robotarium_command(
-    ctx: click.Context,
     scenario: str | None,
     robots: int | None,
     out_dir: str,
@@ -148,16 +154,26 @@ def export_robotarium_command(
     """
     if (scenario is None) == (robots is None):
         both = "not both" if robots is not None else "one of them"
-        _fail(ctx, f"give SCENARIO or --robots N ({both})")
-        return
+        raise Failure(f"give SCENARIO or --robots N ({both})")
     from pathlib import Path
 
-    from ..errors import BeaconPursuitError
     from ..robots.export import export_robotarium
+
+    def reword(err: BeaconPursuitError) -> str:
+        names = {
+            "out_dir": "--out",
+            "n": "--robots",
+            "los_filter": "--los-filter",
+            **{k: f"--{k}" for k in ("radius", "speed", "m", "duration", "perturbation", "seed")},
+        }
+        message = options_named(str(err), names).replace("overwrite=True", "--force")
+        if scenario is not None:
+            message = message.replace("`params`", f"{scenario}: the parameters")
+        return message.replace("design from n with design_for_robotarium", "give --robots N")
 
     # export_robotarium refuses existing files itself (overwrite=False), after the design has
     # checked the input and before it writes, in the words of refuse_existing.
-    try:
+    with reworded(reword), cannot_write(f"cannot write to {show_value(out_dir)}"):
         if scenario is not None:
             from ..files.scenario import load_scenario
 
@@ -176,22 +192,6 @@ def export_robotarium_command(
             los_filter=los_filter,
             overwrite=force,
         )
-    except BeaconPursuitError as err:
-        names = {
-            "out_dir": "--out",
-            "n": "--robots",
-            "los_filter": "--los-filter",
-            **{k: f"--{k}" for k in ("radius", "speed", "m", "duration", "perturbation", "seed")},
-        }
-        message = _options_named(str(err), names).replace("overwrite=True", "--force")
-        if scenario is not None:
-            message = message.replace("`params`", f"{scenario}: the parameters")
-        message = message.replace("design from n with design_for_robotarium", "give --robots N")
-        _fail(ctx, message)
-        return
-    except OSError as err:
-        _fail(ctx, f"cannot write to {show_value(out_dir)}: {err.strerror or err}")
-        return
     import json
 
     provenance = json.loads(Path(paths[-1]).read_text(encoding="utf-8"))
@@ -227,8 +227,8 @@ def _print_robustness(name: str, result: Any, files: dict[str, str]) -> None:
     from rich.table import Table
 
     s = result.settings
-    console = _console()
-    console.print(
+    out = console()
+    out.print(
         escape(
             f"{name}: {result.disturbance} [{result.unit}] at {len(result.levels)} levels: "
             f"{s['description']}; seed {result.seed}"
@@ -236,7 +236,7 @@ def _print_robustness(name: str, result: Any, files: dict[str, str]) -> None:
         soft_wrap=True,
     )
     settled = "yes" if result.reference_settled else "no (still moving over the window)"
-    console.print(
+    out.print(
         f"reference (undisturbed): radius {result.reference_radius:.6g}, settled: {settled}; "
         f"period {s['period']:g}, window {s['window']:g} of {s['duration']:g}, tolerance "
         f"{_percent(s['tolerance'])}",
@@ -265,26 +265,25 @@ def _print_robustness(name: str, result: Any, files: dict[str, str]) -> None:
             _percent(row["saturation"]),
             f"[{'green' if ok else 'bold red'}]{row['status']}[/]",
         )
-    console.print(table)
+    out.print(table)
     for level, status, message in zip(result.levels, result.status, result.messages, strict=True):
         if status != "ok":
             line = f"{result.disturbance} = {level:g}: {status}: {message}"
-            console.print(escape(line), soft_wrap=True)
+            out.print(escape(line), soft_wrap=True)
     breaking = result.breaking_level(_BREAKING_ERROR)
     rule = f"largest radius error > {_percent(_BREAKING_ERROR)} or a failed run"
-    console.print(
+    out.print(
         f"holds at every level ({rule}: none)"
         if breaking != breaking
         else f"breaks at {result.disturbance} = {breaking:.6g} ({rule})",
         soft_wrap=True,
     )
     for kind, path in files.items():
-        console.print(escape(f"wrote {kind}: {path}"), soft_wrap=True)
+        out.print(escape(f"wrote {kind}: {path}"), soft_wrap=True)
 
 
 @command("robustness")
-@click.command(context_settings=_CONTEXT)
-@click.argument("scenario", metavar="SCENARIO")
+@scenario_argument
 @_disturbance_options
 @click.option(
     "--seed",
@@ -294,35 +293,26 @@ def _print_robustness(name: str, result: Any, files: dict[str, str]) -> None:
     help="Seed of every level's run [robustness.seed, else drawn and printed].",
 )
 @click.option(
-    "--duration", type=_FLOAT_POSITIVE, default=None, metavar="S", help="Run time [t_end - t0]."
+    "--duration", type=FLOAT_POSITIVE, default=None, metavar="S", help="Run time [t_end - t0]."
 )
 @click.option(
     "--window",
-    type=_FLOAT_POSITIVE,
+    type=FLOAT_POSITIVE,
     default=None,
     metavar="S",
     help="The final window that is measured [robustness.window, else a quarter of the run].",
 )
 @click.option(
     "--tolerance",
-    type=_FLOAT_POSITIVE,
+    type=FLOAT_POSITIVE,
     default=None,
     metavar="TOL",
     help="Settling band, relative to the radius [robustness.tolerance, else 0.02].",
 )
-@click.option(
-    "--out",
-    "out_dir",
-    metavar="DIR",
-    default=None,
-    help="Folder for the figure [default: output.dir of the scenario, else ./out/NAME].",
-)
-@click.option("--json", "as_json", is_flag=True, help="Print the sweep as JSON on stdout.")
-@quiet_option
-@force_option
-@click.pass_context
+@out_dir_option("the figure")
+@json_option("Print the sweep as JSON on stdout.")
+@quiet_force_options
 def robustness_command(
-    ctx: click.Context,
     scenario: str,
     seed: int | None,
     duration: float | None,
@@ -355,60 +345,41 @@ def robustness_command(
     given = {kind: text for kind, text in levels.items() if text is not None}
     if len(given) > 1:
         named = " and ".join(_option(k) for k in given)
-        _fail(ctx, f"sweep one disturbance at a time, got {named}")
-        return
-    from pathlib import Path
-
-    from ..errors import BeaconPursuitError
+        raise Failure(f"sweep one disturbance at a time, got {named}")
     from ..files.scenario import load_scenario
     from ..robots import parse_levels, robustness_sweep, scenario_sweep
 
-    try:
-        loaded = load_scenario(scenario)
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
+    loaded = load_scenario(scenario)
     if given:
         ((kind, text),) = given.items()
         where = _option(kind)
-        try:
+        with reworded({"levels": where}):
             values = parse_levels(text)
-        except BeaconPursuitError as err:
-            _fail(ctx, _options_named(str(err), {"levels": where}))
-            return
     else:
         sweep = scenario_sweep(loaded)
         if sweep is None:
             options = ", ".join(_option(k) for k in _DISTURBANCES)
-            _fail(ctx, f"{scenario}: name a disturbance ({options}) or add [robustness.sweep]")
-            return
+            raise Failure(f"{scenario}: name a disturbance ({options}) or add [robustness.sweep]")
         (kind, values), where = sweep, "robustness.sweep.levels"
-    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
-    figure = folder / f"{loaded.name}-robustness-{kind}.png"
-    if refuse_existing(ctx, [figure], force):
-        return
-    try:
-        with ProgressBar(f"robustness {kind}", quiet=quiet, unit="runs") as bar:
-            result = robustness_sweep(
-                loaded, kind, values, seed=seed, duration=duration, window=window,
-                tolerance=tolerance, progress=bar.count,
-            )  # fmt: skip
-    except BeaconPursuitError as err:
+    figure = output_folder(out_dir, loaded) / f"{loaded.name}-robustness-{kind}.png"
+    refuse_existing([figure], force)
+
+    def reword(err: BeaconPursuitError) -> str:
         names = {k: f"--{k}" for k in ("seed", "duration", "window", "tolerance")}
         message = str(err).replace(f"`levels` of {kind!r}", "`levels`")
-        _fail(ctx, _options_named(message, {"levels": where, "scenario": "SCENARIO", **names}))
-        return
+        return options_named(message, {"levels": where, "scenario": "SCENARIO", **names})
+
+    with reworded(reword), ProgressBar(f"robustness {kind}", quiet=quiet, unit="runs") as bar:
+        result = robustness_sweep(
+            loaded, kind, values, seed=seed, duration=duration, window=window,
+            tolerance=tolerance, progress=bar.count,
+        )  # fmt: skip
     from ..views.plot import plot_robustness, save_figure
 
-    try:
+    with cannot_write(f"cannot write {show_value(str(figure))}", BeaconPursuitError):
         save_figure(plot_robustness(result)[0].figure, figure)
-    except (OSError, BeaconPursuitError) as err:
-        _fail(
-            ctx, f"cannot write {show_value(str(figure))}: {getattr(err, 'strerror', None) or err}"
-        )
-        return
     files = {"figure": str(figure)}
     if as_json:
-        _echo_json({**result.to_dict(), "files": files})
+        echo_json({**result.to_dict(), "files": files})
     else:
         _print_robustness(loaded.name, result, files)

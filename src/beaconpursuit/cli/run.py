@@ -8,19 +8,20 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from .common import (
-    _CONTEXT,
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_STOPPED,
-    _echo_json,
-    _fail,
-    _finite_or_none,
+    Failure,
+    cannot_write,
     command,
-    error_line,
-    force_option,
+    echo_json,
+    finite_or_none,
+    output_folder,
     refuse_existing,
+    reworded,
 )
-from .progress import ProgressBar, quiet_option
+from .options import json_option, out_dir_option, quiet_force_options, scenario_argument
+from .progress import ProgressBar
 
 if TYPE_CHECKING:  # pragma: no cover
     from pathlib import Path
@@ -77,7 +78,7 @@ def _summary(scenario: Scenario, traj: Trajectory, files: Mapping[str, str]) -> 
                 "agent": i,
                 "beacon_distance": float(distances[i]),
                 "rho": float(rho[i]),
-                "orbit_radius": _finite_or_none(radii[i]),
+                "orbit_radius": finite_or_none(radii[i]),
             }
             for i in range(traj.n)
         ],
@@ -109,7 +110,7 @@ def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
         "label": eq.label if eq is not None else None,
         "predicted": eq.to_dict() if eq is not None else None,
         "simulated_rho_b": float(distances.mean()),
-        "shape_distance": _finite_or_none(match.distance),
+        "shape_distance": finite_or_none(match.distance),
         "reason": match.reason,
     }
 
@@ -178,21 +179,9 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
 
 
 @command("run")
-@click.command(context_settings=_CONTEXT)
-@click.argument("scenario", metavar="SCENARIO")
-@click.option(
-    "--out",
-    "out_dir",
-    metavar="DIR",
-    default=None,
-    help="Folder for the result files [default: output.dir of the scenario, else ./out/NAME].",
-)
-@click.option(
-    "--json",
-    "as_json",
-    is_flag=True,
-    help="Print the summary as JSON on stdout (and nothing else on stdout).",
-)
+@scenario_argument
+@out_dir_option("the result files")
+@json_option()
 @click.option(
     "--animate",
     "movie",
@@ -203,18 +192,15 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
     help="Also write a movie of the run: FILE (.mp4 or .gif) [default: NAME.mp4 in the "
     "output folder when the video extra is installed, else NAME.gif]. Put it after SCENARIO.",
 )
-@quiet_option
-@force_option
-@click.pass_context
+@quiet_force_options
 def run_command(
-    ctx: click.Context,
     scenario: str,
     out_dir: str | None,
     as_json: bool,
     movie: str | None,
     quiet: bool,
     force: bool,
-) -> None:
+) -> int:
     """Simulate the TOML scenario file SCENARIO and write its results.
 
     Prints a table of the final state (each agent's distance to the beacon, its distance
@@ -236,81 +222,57 @@ def run_command(
 
     A long run shows a progress bar on stderr when it is a terminal (not with --quiet).
     """
-    from ..errors import BeaconPursuitError, RunInterrupted
+    from ..errors import RunInterrupted
     from ..files.scenario import load_scenario
 
-    try:
-        loaded = load_scenario(scenario)
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
-    from pathlib import Path
-
-    folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
+    loaded = load_scenario(scenario)
+    folder = output_folder(out_dir, loaded)
     movie_path = None
     if movie is not None:
         from .paper import _movie_target
 
-        try:
-            movie_path = _movie_target(
-                "--animate", movie or None, folder / loaded.output["name"], need_video=True
-            )
-        except click.BadParameter as err:
-            _fail(ctx, err.message)
-            return
+        movie_path = _movie_target(
+            "--animate", movie or None, folder / loaded.output["name"], need_video=True
+        )
     targets = [
         folder / f"{loaded.output['name']}{suffix}"
         for switch, (suffix, _) in _WRITERS.items()
         if loaded.output[switch]
     ]
-    if refuse_existing(ctx, [*targets, movie_path], force):
-        return
+    refuse_existing([*targets, movie_path], force)
     from ..simulation.simulate import simulate
 
     interrupted = False
     try:
-        with ProgressBar(
-            loaded.name, quiet=quiet, unit="time units", origin=loaded.t_span[0]
-        ) as bar:
+        bar = ProgressBar(loaded.name, quiet=quiet, unit="time units", origin=loaded.t_span[0])
+        with reworded(_run_error), bar:
             traj = simulate(**loaded.simulate_arguments(), progress=bar.time)
-    except BeaconPursuitError as err:
-        _fail(ctx, _run_error(err))
-        return
     except RunInterrupted as stop:
         traj, interrupted = stop.trajectory, True
     if traj.status == "step_too_large":  # a bad integrator.dt: no result to write
-        _fail(ctx, f"integrator.dt: {traj.message}; lower integrator.dt")
-        return
+        raise Failure(f"integrator.dt: {traj.message}; lower integrator.dt")
     # everything that can fail on the values comes before the first file is written
-    try:
-        summary = _summary(loaded, traj, {})
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
+    summary = _summary(loaded, traj, {})
     files: dict[str, str] = summary["files"]  # filled in as the files are written
-    try:
+    with cannot_write(f"cannot write results to {str(folder)!r}"):
         for switch, (suffix, write) in _WRITERS.items():
             if loaded.output[switch]:
                 path = folder / f"{loaded.output['name']}{suffix}"
                 write(traj, path)
                 files[switch] = str(path)
-    except OSError as err:
-        _fail(ctx, f"cannot write results to {str(folder)!r}: {err.strerror or err}")
-        return
     if movie_path is not None:
-        from .paper import _movie_error, _write_movie
+        from .paper import _write_movie, movie_errors
 
-        try:
+        with movie_errors(movie_path):
             files["movie"] = str(_write_movie(traj, movie_path, quiet=quiet).path)
-        except (BeaconPursuitError, OSError) as err:
-            _fail(ctx, _movie_error(err, movie_path))
-            return
     if as_json:
-        _echo_json(summary)
+        echo_json(summary)
     else:
         _print_summary(summary)
     if interrupted:
         where = f"; wrote what it reached to {str(folder)!r}" if files else ""
-        error_line(f"interrupted at t = {traj.t_final:.6g} of t_end = {loaded.t_span[1]:g}{where}")
-        ctx.exit(EXIT_INTERRUPTED)
-    ctx.exit(EXIT_OK if traj.success else EXIT_STOPPED)
+        raise Failure(
+            f"interrupted at t = {traj.t_final:.6g} of t_end = {loaded.t_span[1]:g}{where}",
+            EXIT_INTERRUPTED,
+        )
+    return EXIT_OK if traj.success else EXIT_STOPPED

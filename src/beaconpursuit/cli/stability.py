@@ -6,19 +6,18 @@ from typing import Any
 
 import click
 
-from ..errors import show_value
+from ..errors import BeaconPursuitError, show_value
 from .common import (
-    _CONTEXT,
-    _Axis,
-    _console,
-    _echo_json,
-    _fail,
-    _figure_suffix_error,
-    _options_named,
+    Failure,
+    cannot_write,
     command,
-    force_option,
+    console,
+    echo_json,
+    figure_suffix_error,
     refuse_existing,
+    reworded,
 )
+from .options import Axis, force_option, json_option, limit_option, scenario_argument
 
 # The parameters a path may follow (theory.stability.PATH_PARAMETERS; spelled out here so that
 # --help imports nothing heavy, and held equal by a test).
@@ -32,9 +31,8 @@ def _verdict_text(verdict: str) -> str:
 
 
 @command("stability")
-@click.command(context_settings=_CONTEXT)
-@click.argument("scenario", metavar="SCENARIO")
-@click.option("--json", "as_json", is_flag=True, help="Print the reports as JSON on stdout.")
+@scenario_argument
+@json_option("Print the reports as JSON on stdout.")
 @click.option(
     "--branch",
     type=click.Choice(["leftmost", "all"]),
@@ -42,12 +40,7 @@ def _verdict_text(verdict: str) -> str:
     show_default=True,
     help="leftmost: sigma all +1, both directions; all: every branch (2^n, lazily).",
 )
-@click.option(
-    "--limit",
-    type=click.IntRange(min=1),
-    default=None,
-    help="Stop after this many equilibria (needed with --branch all for n > 20).",
-)
+@limit_option
 @click.option(
     "--method",
     type=click.Choice(["auto", "closed_form", "minimal", "tangent"]),
@@ -55,9 +48,7 @@ def _verdict_text(verdict: str) -> str:
     show_default=True,
     help="auto: the closed form under A1-A4 on the leftmost branch, else minimal coordinates.",
 )
-@click.pass_context
 def stability_command(
-    ctx: click.Context,
     scenario: str,
     as_json: bool,
     branch: str,
@@ -75,21 +66,17 @@ def stability_command(
     Equilibria closer than the scenario's [integrator] collision_distance are left out, as in
     ``equilibria``.
     """
-    from ..errors import BeaconPursuitError
     from ..files.scenario import load_scenario
     from ..theory.equilibria import find_equilibria
     from ..theory.stability import stability_report
     from .equilibria import left_out_line, no_equilibrium_line, scenario_min_distance
 
-    try:
+    with reworded({"method": "--method"}):
         loaded = load_scenario(scenario)
         found = find_equilibria(
             loaded.params, branch=branch, limit=limit, min_distance=scenario_min_distance(loaded)
         )
         reports = [stability_report(loaded.params, eq, method=method) for eq in found]
-    except BeaconPursuitError as err:
-        _fail(ctx, _options_named(str(err), {"method": "--method"}))
-        return
     if as_json:
         rows = []
         for eq, report in zip(found, reports, strict=True):
@@ -107,11 +94,11 @@ def stability_command(
             "left_out": found.left_out,
             "equilibria": rows,
         }
-        _echo_json(document)
+        echo_json(document)
         return
     from rich.table import Table
 
-    console = _console()
+    out = console()
     if reports:
         where = "leftmost branch" if branch == "leftmost" else "all branches"
         table = Table(title=f"{loaded.name}: local stability ({where})")
@@ -143,10 +130,10 @@ def stability_command(
                 "method": r.method,
             }
             table.add_row(*(cells[c] for c in columns))
-        console.print(table)
+        out.print(table)
         counts = {v: sum(r.verdict == v for r in reports) for v in ("stable", "unstable")}
         counts["marginal"] = len(reports) - counts["stable"] - counts["unstable"]
-        console.print(
+        out.print(
             f"{len(reports)} equilibria: {counts['stable']} stable, {counts['unstable']} "
             f"unstable, {counts['marginal']} marginal. margin = largest real part of the "
             f"{3 * loaded.params.n - 1} shape-space eigenvalues; frequency = |Im| of that "
@@ -154,13 +141,13 @@ def stability_command(
             soft_wrap=True,
         )
     for family in found.families:
-        console.print(f"continuum (2M = n), not analysed: {family.to_dict()}", soft_wrap=True)
+        out.print(f"continuum (2M = n), not analysed: {family.to_dict()}", soft_wrap=True)
     if not reports and not found.families:
-        console.print(no_equilibrium_line(found), soft_wrap=True)
+        out.print(no_equilibrium_line(found), soft_wrap=True)
     elif found.too_close:
-        console.print(left_out_line(found), soft_wrap=True)
+        out.print(left_out_line(found), soft_wrap=True)
     if (reports or found.families) and not found.complete:
-        console.print(
+        out.print(
             f"incomplete: stopped after --limit {limit} equilibria {found.reason}".rstrip(),
             soft_wrap=True,
         )
@@ -180,11 +167,10 @@ def _assumption_failures(params: Any) -> list[str]:
 
 
 @command("stability-path")
-@click.command(context_settings=_CONTEXT)
-@click.argument("scenario", metavar="SCENARIO")
+@scenario_argument
 @click.option(
     "--vary",
-    type=_Axis(_PATH_AXES),
+    type=Axis(_PATH_AXES),
     required=True,
     help=f"The path, e.g. lam=0.05:0.95:200; NAME one of {', '.join(_PATH_AXES)}.",
 )
@@ -203,11 +189,9 @@ def _assumption_failures(params: Any) -> list[str]:
     default=None,
     help="Write the margin plot to FILE (.png, .svg or .pdf).",
 )
-@click.option("--json", "as_json", is_flag=True, help="Print the path as JSON.")
+@json_option("Print the path as JSON.")
 @force_option
-@click.pass_context
 def stability_path_command(
-    ctx: click.Context,
     scenario: str,
     vary: tuple[str, Any],
     m: int | None,
@@ -225,29 +209,20 @@ def stability_path_command(
     values; give --m to follow another one (m mod 2n in n+1..2n-1 is clockwise), or when
     there is none there.
     """
-    from ..errors import BeaconPursuitError
     from ..files.scenario import load_scenario
 
-    bad_out = _figure_suffix_error("--out", out_file)
+    bad_out = figure_suffix_error("--out", out_file)
     if bad_out:
-        _fail(ctx, bad_out)
-        return
-    if refuse_existing(ctx, [out_file], force):
-        return
-    try:
-        loaded = load_scenario(scenario)
-    except BeaconPursuitError as err:
-        _fail(ctx, err)
-        return
+        raise Failure(bad_out)
+    refuse_existing([out_file], force)
+    loaded = load_scenario(scenario)
     params = loaded.params
     failed = _assumption_failures(params)
     if failed:
-        _fail(
-            ctx,
+        raise Failure(
             f"{scenario}: stability-path needs A1-A4 (the closed forms); fails "
-            f"{', '.join(failed)}; 'beaconpursuit stability' handles any alpha_i",
+            f"{', '.join(failed)}; 'beaconpursuit stability' handles any alpha_i"
         )
-        return
     n = params.n
     from ..theory.equilibria import find_equilibria
 
@@ -257,41 +232,30 @@ def stability_path_command(
         if not ccw:
             cw = [eq.m for eq in found]
             has = f"only clockwise ones, m = {cw}" if cw else "no circling equilibrium at all"
-            _fail(
-                ctx,
+            raise Failure(
                 f"--m is needed: {scenario} has no counter-clockwise leftmost-branch "
-                f"equilibrium at its own values ({has})",
+                f"equilibrium at its own values ({has})"
             )
-            return
         m = ccw[0]
     elif m % (2 * n) in (0, n):
-        _fail(ctx, f"--m {m} gives sin(m pi / n) = 0 for n = {n}: no circling equilibrium")
-        return
+        raise Failure(f"--m {m} gives sin(m pi / n) = 0 for n = {n}: no circling equilibrium")
     from ..theory.stability import VERDICTS, stability_along_path
 
     name, values = vary
-    try:
+    with reworded({"m": "--m", "values": "--vary"}):
         path = stability_along_path(params, name, values, m=m)
-    except BeaconPursuitError as err:
-        _fail(ctx, _options_named(str(err), {"m": "--m", "values": "--vary"}))
-        return
     files: dict[str, str] = {}
     if out_file:
         from pathlib import Path
 
         from ..views.plot import plot_stability_path, save_figure
 
-        try:
+        with cannot_write(f"cannot write {show_value(out_file)}", BeaconPursuitError):
             files["figure"] = str(save_figure(plot_stability_path(path).figure, Path(out_file)))
-        except (OSError, BeaconPursuitError) as err:
-            _fail(
-                ctx, f"cannot write {show_value(out_file)}: {getattr(err, 'strerror', None) or err}"
-            )
-            return
     if as_json:
         document = {"scenario": loaded.name, "source": loaded.source, **path.to_dict()}
         document["files"] = files
-        _echo_json(document)
+        echo_json(document)
         return
     direction = "ccw" if m % (2 * n) < n else "cw"
     click.echo(
@@ -311,7 +275,7 @@ def stability_path_command(
             table.add_column(col, justify="left" if col in ("transition", "kind") else "right")
         for c in path.changes:
             table.add_row(f"{c.value:.9g}", c.transition, str(c.mode), c.kind, f"{c.frequency:.6g}")
-        _console().print(table)
+        console().print(table)
     else:
         click.echo("no change of stability along the path")
     for b in path.existence_boundaries:

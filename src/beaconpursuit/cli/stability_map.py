@@ -6,23 +6,28 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from ..errors import show_value
+from ..errors import BeaconPursuitError, show_value
 from .common import (
-    _CONTEXT,
-    _FLOAT_OPEN_UNIT,
-    _FLOAT_POSITIVE,
-    _MAX_MAP_POINTS,
-    _Angle,
-    _Axis,
-    _echo_json,
-    _fail,
-    _figure_suffix_error,
-    _options_named,
+    Failure,
+    cannot_write,
     command,
-    force_option,
+    echo_json,
+    figure_suffix_error,
     refuse_existing,
+    reworded,
 )
-from .progress import ProgressBar, quiet_option
+from .options import (
+    FLOAT_OPEN_UNIT,
+    FLOAT_POSITIVE,
+    MAX_MAP_POINTS,
+    Angle,
+    Axis,
+    figure_option,
+    json_option,
+    quiet_force_options,
+    speed_option,
+)
+from .progress import ProgressBar
 
 if TYPE_CHECKING:  # pragma: no cover
     from pathlib import Path
@@ -45,18 +50,17 @@ once a band."""
 
 
 @command("stability-map")
-@click.command(context_settings=_CONTEXT)
 @click.option(
     "--x",
     "x_axis",
-    type=_Axis(_MAP_AXES, _INTEGER_AXES),
+    type=Axis(_MAP_AXES, _INTEGER_AXES),
     required=True,
     help=f"Horizontal axis, e.g. alpha=-pi:pi:400; NAME one of {', '.join(_MAP_AXES)}.",
 )
 @click.option(
     "--y",
     "y_axis",
-    type=_Axis(_MAP_AXES, _INTEGER_AXES),
+    type=Axis(_MAP_AXES, _INTEGER_AXES),
     required=True,
     help="Vertical axis, e.g. alpha0=-pi:pi:400, or m=1:9 (every integer).",
 )
@@ -71,21 +75,21 @@ once a band."""
     help="Leftmost-branch label, kappa = m pi/n (unless an axis).",
 )
 @click.option(
-    "--lam", type=_FLOAT_OPEN_UNIT, default=None, help="lambda in (0, 1) (unless an axis)."
+    "--lam", type=FLOAT_OPEN_UNIT, default=None, help="lambda in (0, 1) (unless an axis)."
 )
 @click.option(
-    "--alpha", type=_Angle(), default=None, help="Neighbour offset, e.g. pi/6 (unless an axis)."
+    "--alpha", type=Angle(), default=None, help="Neighbour offset, e.g. pi/6 (unless an axis)."
 )
 @click.option(
-    "--alpha0", type=_Angle(), default=None, help="Beacon offset, e.g. pi/4 (unless an axis)."
+    "--alpha0", type=Angle(), default=None, help="Beacon offset, e.g. pi/4 (unless an axis)."
 )
 @click.option(
-    "--mu", type=_FLOAT_POSITIVE, default=None, help="Gain mu (unless an axis) [default: 1]."
+    "--mu", type=FLOAT_POSITIVE, default=None, help="Gain mu (unless an axis) [default: 1]."
 )
-@click.option("--speed", type=_FLOAT_POSITIVE, default=1.0, show_default=True, help="Speed nu.")
+@speed_option
 @click.option(
     "--tol",
-    type=_FLOAT_POSITIVE,
+    type=FLOAT_POSITIVE,
     default=1e-7,
     show_default=True,
     help="Half-width of the marginal band of the margin.",
@@ -97,18 +101,10 @@ once a band."""
     show_default=True,
     help="What the heat map shows.",
 )
-@click.option(
-    "--out",
-    "out_file",
-    metavar="FILE",
-    default="stability-map.png",
-    show_default=True,
-    help="Figure file (.png, .svg or .pdf).",
-)
+@figure_option("stability-map.png")
 @click.option("--nc", "nc_file", metavar="FILE", default=None, help="Also write the map (NetCDF).")
-@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-@quiet_option
-@force_option
+@json_option("Print the summary as JSON.")
+@quiet_force_options
 @click.pass_context
 def stability_map_command(
     ctx: click.Context,
@@ -143,34 +139,26 @@ def stability_map_command(
     A large map shows a progress bar on stderr when it is a terminal (not with --quiet).
     """
     (xname, xv), (yname, yv) = x_axis, y_axis
-    bad_out = _figure_suffix_error("--out", out_file)
+    bad_out = figure_suffix_error("--out", out_file)
     if bad_out:
-        _fail(ctx, bad_out)
-        return
-    if refuse_existing(ctx, [out_file], force):
-        return
-    if refuse_existing(ctx, [nc_file], force, "--nc"):
-        return
+        raise Failure(bad_out)
+    refuse_existing([out_file], force)
+    refuse_existing([nc_file], force, "--nc")
     if xname == yname:
-        _fail(ctx, f"--x and --y must name different parameters, both are {show_value(xname)}")
-        return
+        raise Failure(f"--x and --y must name different parameters, both are {show_value(xname)}")
     fixed = {"n": n, "m": m, "lam": lam, "alpha": alpha, "alpha0": alpha0, "mu": mu}
     for name, value in fixed.items():
         axis = "--x" if name == xname else "--y" if name == yname else None
         if axis and value is not None:
-            _fail(ctx, f"--{name} is given, but {name} is the {axis} axis")
-            return
+            raise Failure(f"--{name} is given, but {name} is the {axis} axis")
         if not axis and value is None and name != "mu":
-            _fail(ctx, f"--{name} is required (it is not an axis of --x or --y)")
-            return
-    if xv.size * yv.size > _MAX_MAP_POINTS:
-        _fail(ctx, f"--x and --y span {xv.size * yv.size} points; at most {_MAX_MAP_POINTS}")
-        return
+            raise Failure(f"--{name} is required (it is not an axis of --x or --y)")
+    if xv.size * yv.size > MAX_MAP_POINTS:
+        raise Failure(f"--x and --y span {xv.size * yv.size} points; at most {MAX_MAP_POINTS}")
     import time
 
     import numpy as np
 
-    from ..errors import BeaconPursuitError
     from ..theory.stability import VERDICTS, stability_map
 
     kwargs = {k: v for k, v in fixed.items() if v is not None and k not in (xname, yname)}
@@ -183,8 +171,10 @@ def stability_map_command(
     bands = max(1, min(int(yv.size), points // _BAND_POINTS))
     targets = [("figure", out_file)] + ([("netcdf", nc_file)] if nc_file else [])
     # the bar is erased on every way out (Ctrl-C too): rich hides the cursor while it draws
+    names = {k: f"--{k}" for k in fixed}
+    names.update({xname: f"--x {xname}", yname: f"--y {yname}"})
     with ProgressBar("stability map", quiet=quiet, unit="steps") as bar:
-        try:
+        with reworded(names):
             stability_map((xname, warm[0]), (yname, warm[1]), speed=speed, tol=tol, **kwargs)
             start = time.perf_counter()
             parts = []
@@ -201,11 +191,6 @@ def stability_map_command(
             else:
                 ds = parts[0]
             seconds = time.perf_counter() - start
-        except BeaconPursuitError as err:
-            names = {k: f"--{k}" for k in fixed}
-            names.update({xname: f"--x {xname}", yname: f"--y {yname}"})
-            _fail(ctx, _options_named(str(err), names))
-            return
         from pathlib import Path
 
         from .. import __version__
@@ -214,15 +199,11 @@ def stability_map_command(
         ds.attrs.update(beaconpursuit_version=__version__, command=ctx.command_path)
         files: dict[str, str] = {}
         for done, (kind, file) in enumerate(targets, start=bands + 1):
-            try:
+            with cannot_write(f"cannot write {show_value(file)}", BeaconPursuitError):
                 if kind == "figure":
                     save_figure(plot_stability_map(ds, variable=variable).figure, Path(file))
                 else:
                     _write_dataset(ds, Path(file))
-            except (OSError, BeaconPursuitError) as err:
-                why = getattr(err, "strerror", None) or err
-                _fail(ctx, f"cannot write {show_value(file)}: {why}")
-                return
             files[kind] = file
             if bands > 1:
                 bar.count(done, bands + len(targets))
@@ -243,7 +224,7 @@ def stability_map_command(
         "files": files,
     }
     if as_json:
-        _echo_json(summary)
+        echo_json(summary)
         return
     fixed_text = ", ".join(f"{k} = {v:g}" for k, v in summary["fixed"].items())
     click.echo(
