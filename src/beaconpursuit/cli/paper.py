@@ -2,7 +2,7 @@
 
 The commands put :mod:`beaconpursuit.views.figures`, :mod:`beaconpursuit.views.report` and
 :mod:`beaconpursuit.views.animate` on the command line. ``run --animate`` (in :mod:`.run`)
-shares :func:`_movie_target`, :func:`_write_movie` and :func:`movie_errors` with ``animate``.
+shares :func:`movie_target`, :func:`write_movie` and :func:`movie_errors` with ``animate``.
 
 The figure names and formats are kept here as static tuples, so that ``--help`` and the
 argument check import no matplotlib; ``tests/test_cli_paper.py`` checks that they equal the
@@ -279,7 +279,7 @@ def load_named_scenario(scenario: str) -> Any:
 # -- movies ---------------------------------------------------------------------------------------
 
 
-def _movie_target(option: str, file: str | None, default: Path, *, need_video: bool) -> Path:
+def movie_target(option: str, file: str | None, default: Path, *, need_video: bool) -> Path:
     """The movie's path: FILE, else ``default`` with .mp4 when the video extra is there, else .gif.
 
     Checked before any work is done. ``need_video``: also refuse an .mp4 FILE without the
@@ -309,7 +309,7 @@ def _movie_target(option: str, file: str | None, default: Path, *, need_video: b
     return Path(file)
 
 
-def _write_movie(
+def write_movie(
     traj: Trajectory,
     out: Path,
     *,
@@ -338,7 +338,7 @@ def _write_movie(
 
 @contextlib.contextmanager
 def movie_errors(out: Path) -> Iterator[None]:
-    """The errors of :func:`_write_movie` as one line, naming options, not arguments."""
+    """The errors of :func:`write_movie` as one line, naming options, not arguments."""
     with _cannot_write("the movie", out):
         try:
             yield
@@ -404,7 +404,7 @@ def animate_command(
     """
     if math.isnan(trail):
         raise Failure("--trail must be a duration >= 0 or inf, got nan")
-    target = _movie_target("--out", out_file, Path(result).with_suffix(""), need_video=False)
+    target = movie_target("--out", out_file, Path(result).with_suffix(""), need_video=False)
     refuse_existing([target], force)
     from ..files.store import read_trajectory
 
@@ -415,6 +415,6 @@ def animate_command(
     except (OSError, ValueError) as err:  # a BeaconPursuitError that is a ValueError too
         raise Failure(f"cannot read {show_value(result)} as a NetCDF result file: {err}") from None
     with movie_errors(target):
-        movie = _write_movie(traj, target, fps=fps, trail=trail, max_frames=max_frames)
+        movie = write_movie(traj, target, fps=fps, trail=trail, max_frames=max_frames)
     click.echo(f"wrote movie: {movie.path}")
     click.echo(_movie_line(movie))

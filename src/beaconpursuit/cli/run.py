@@ -229,9 +229,9 @@ def run_command(
     folder = output_folder(out_dir, loaded)
     movie_path = None
     if movie is not None:
-        from .paper import _movie_target
+        from .paper import movie_target
 
-        movie_path = _movie_target(
+        movie_path = movie_target(
             "--animate", movie or None, folder / loaded.output["name"], need_video=True
         )
     targets = [
@@ -261,10 +261,10 @@ def run_command(
                 write(traj, path)
                 files[switch] = str(path)
     if movie_path is not None:
-        from .paper import _write_movie, movie_errors
+        from .paper import movie_errors, write_movie
 
         with movie_errors(movie_path):
-            files["movie"] = str(_write_movie(traj, movie_path, quiet=quiet).path)
+            files["movie"] = str(write_movie(traj, movie_path, quiet=quiet).path)
     if as_json:
         echo_json(summary)
     else:
