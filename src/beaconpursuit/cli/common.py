@@ -1,17 +1,13 @@
 """What the commands share: exit codes, the registry, the one error handler, output helpers.
 
 Every failure of a command reaches the user through one handler, :meth:`Group.invoke` and
-:meth:`Group.main`: a command body raises and never prints its own error or exits.
+:meth:`Group.main`: a command body raises and never prints its own error or exits. What it
+raises becomes one line on stderr and an exit status:
 
-==================================  ==============================  ===========================
-raised in a command                 stderr (one line)               exit status
-==================================  ==============================  ===========================
-:class:`Failure` (``code``)         ``error: MESSAGE``              ``code`` (default 2)
-:class:`~..errors.DistributedError` ``error: MESSAGE``              :data:`EXIT_UNFINISHED`
-any other ``BeaconPursuitError``    ``error: MESSAGE``              :data:`EXIT_BAD_INPUT`
-a usage error (click)               ``error: MESSAGE (see ...)``    :data:`EXIT_BAD_INPUT`
-``KeyboardInterrupt`` (Ctrl-C)      ``error: interrupted``          :data:`EXIT_INTERRUPTED`
-==================================  ==============================  ===========================
+* :class:`Failure` ``(message, code)``: ``error: MESSAGE``, ``code`` (default 2);
+* a ``BeaconPursuitError``: ``error: MESSAGE``, 2 (3 for a ``DistributedError``);
+* a usage error of click: ``error: MESSAGE (see 'COMMAND --help')``, 2;
+* ``KeyboardInterrupt`` (Ctrl-C): ``error: interrupted``, 130.
 
 :func:`reworded` (library argument names -> options), :func:`cannot_write` (an ``OSError`` of a
 write -> ``cannot write ...``) and :func:`refuse_existing` (``--force``) raise :class:`Failure`.

@@ -24,21 +24,8 @@ from .options import (
 )
 
 _DESIGN_NAME = "designed-orbit"
-_NAMES = {
-    k: f"--{k.replace('_', '-')}"
-    for k in [
-        "m",
-        "direction",
-        "lam",
-        "alpha0",
-        "alpha",
-        "radius",
-        "speed",
-        "max_turn_rate",
-        "max_gain",
-        "n",
-    ]
-}
+_ARGUMENTS = "m direction lam alpha0 alpha radius speed max_turn_rate max_gain n"
+_NAMES = {k: f"--{k.replace('_', '-')}" for k in _ARGUMENTS.split()}
 """The arguments of ``design_orbit`` -> the options of ``design``."""
 
 
