@@ -1,11 +1,10 @@
 """Wheel build hook: the wheel carries its compiled kernels (numba's cache files).
 
 The kernels (the engine's, the theory's and the classifier's) are compiled on a copy of the
-package by ``python -m beaconpursuit.cli._precompile --build`` (about 30-40 s on 2 cores), and
-the cache files it leaves in ``__pycache__`` go into the wheel beside the sources. After
-``pip install`` the first use of a kernel then loads it (all of the engine's: about 0.3 s)
-instead of compiling it (about 25 s). numba keys the files by the sources' contents, its own
-version, the Python version and the CPU, so a wheel installed on another machine or with
+package by ``python -m beaconpursuit.cli._precompile --build``, and the cache files it leaves
+in ``__pycache__`` go into the wheel beside the sources. After ``pip install`` the first use of
+a kernel then loads it instead of compiling it. numba keys the files by the sources' contents,
+its own version, the Python version and the CPU, so a wheel installed on another machine or with
 another numba compiles on first use, as an editable install does. A failure here never fails
 the build: the wheel then has no cache. ``BEACONPURSUIT_NO_PRECOMPILE=1`` skips it.
 """

@@ -7,7 +7,7 @@ calls :func:`main`). It prints
    throughput, copy bandwidth, on one thread and on all, and how busy the other processes
    kept the CPUs meanwhile (the machine is shared: figures move with that);
 2. the operation counts of one RK4 agent-step, read from the kernels' own source
-   (``simulation/_kernel_math.py``, checked by ``tests/test_engine_kernels.py``), and the
+   (``simulation/engine/arith.py``, checked by ``tests/test_engine_kernels.py``), and the
    machine limit they imply: the time of the flops at peak, or of the square roots and
    divisions at their throughput, or of the bytes at the copy bandwidth, whichever is longest;
 3. one row per piece of work: agent-steps per second (agents x fixed steps of dt = 0.01 per
@@ -47,7 +47,7 @@ if str(ROOT / "src") not in sys.path:  # a source checkout without an installed 
     sys.path.insert(0, str(ROOT / "src"))
 
 from beaconpursuit.params import PursuitParams  # noqa: E402
-from beaconpursuit.simulation import _kernel_math  # noqa: E402
+from beaconpursuit.simulation.engine import arith as _kernel_math  # noqa: E402
 from beaconpursuit.simulation.initial import random_state, ring_state  # noqa: E402
 from beaconpursuit.simulation.integrate import choose_kernel, dopri5_batch, rk4_batch  # noqa: E402
 from beaconpursuit.simulation.simulate import simulate  # noqa: E402
@@ -608,7 +608,7 @@ def installed_wheel() -> None:
 
 def _read_only_install(tmp: Path, built: Path, env: dict[str, str]) -> str:
     """The first uses as an account that may not write to the installed copy (numba caches in
-    its own folder, which the package seeds with the shipped files: ``_numba_cache``)."""
+    its own folder, which the package seeds with the shipped files: ``engine.cache``)."""
     prefix: tuple[str, ...] = ()
     if os.geteuid() == 0:  # file modes do not stop root: run as nobody
         if shutil.which("setpriv") is None:

@@ -1,7 +1,7 @@
-"""The operation count of one RK4 agent-step (``_kernel_math.AGENT_STEP``, printed by the
-benchmark suite) against the lanes kernel's source (``simulation/_kernels_small.py``).
+"""The operation count of one RK4 agent-step (``arith.AGENT_STEP``, printed by the
+benchmark suite) against the lanes kernel's source (``simulation/engine/lanes.py``).
 
-The helpers' own counts (``_kernel_math.FLOPS``) are checked against their source in
+The helpers' own counts (``arith.FLOPS``) are checked against their source in
 ``tests/test_engine_kernels.py``; this checks how many times a step calls each helper and the
 flops the kernel does outside them, by walking the kernel's syntax tree.
 """
@@ -13,7 +13,7 @@ import inspect
 import textwrap
 from collections import Counter
 
-from beaconpursuit.simulation import _kernel_math, _kernels_small
+from beaconpursuit.simulation.engine import arith, lanes
 
 # Names that hold record offsets, agent and lane indices or their float labels: arithmetic
 # on them only (and on constants) is bookkeeping, shared by the 8 lanes, not an agent's flops.
@@ -54,12 +54,12 @@ def _own(fn_or_source) -> tuple[int, Counter]:
 
 
 def test_the_step_is_three_stages_a_last_stage_and_the_tail():
-    calls = _own(_kernels_small.rk4_groups)[1]
+    calls = _own(lanes.rk4_groups)[1]
     assert (calls["_stage"], calls["_stage_last"], calls["_guard_tail"]) == (3, 1, 1)
 
 
 def test_agent_step_counts_match_the_lanes_kernel():
-    k = _kernels_small
+    k = lanes
     stage, stage_calls = _own(k._stage)
     last, last_calls = _own(k._stage_last)
     guard, guard_calls = _own(k._guard_agent)
@@ -75,15 +75,15 @@ def test_agent_step_counts_match_the_lanes_kernel():
     sincos = last_calls["_put_trig"] * trig_calls["sincos"]
     sweeps = last_calls["_guard_agent"] * guard_calls["sweep_min2"]
     guard_own = guard + guard_calls["_closer"] * closer
-    want = _kernel_math.AGENT_STEP
+    want = arith.AGENT_STEP
     assert {"agent_rate": rates, "own": law_own} == want["law_rk4"]
     assert {"sincos": sincos, "turn": turns} == want["trig"]
     assert {"sweep_min2": sweeps, "own": guard_own} == want["guard"]
 
 
 def test_the_totals():
-    counts = _kernel_math.agent_step_counts()
-    f = _kernel_math.FLOPS
+    counts = arith.agent_step_counts()
+    f = arith.FLOPS
     assert counts["law_rk4"] == 4 * f["agent_rate"]["flops"] + 33 == 209
     assert counts["guard"] == 2 * f["sweep_min2"]["flops"] + 13 == 51
     assert counts["flops"] == counts["law_rk4"] + counts["trig"] + counts["guard"] == 327
@@ -93,7 +93,7 @@ def test_the_totals():
 def test_the_counter_sees_a_flop_added_to_the_guard():
     """The check above can fail: one more subtraction in the guard's source is counted, and
     index arithmetic is not."""
-    source = _source(_kernels_small._guard_agent)
+    source = _source(lanes._guard_agent)
     more = source.replace("bx - x0, by - y0", "bx - x0 - x0, by - y0", 1)
     index = source.replace("fi - 1.0, fi,", "fi - 1.0 - 1.0, fi,", 1)
     assert more != source and index != source

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation._engine import STEP_NOT_FINITE, STEP_TOO_SMALL
+from beaconpursuit.simulation.engine.drivers import STEP_NOT_FINITE, STEP_TOO_SMALL
 from beaconpursuit.simulation.initial import random_state, ring_state
 from beaconpursuit.simulation.integrate import (
     COLLISION_STATUS,
@@ -294,7 +294,7 @@ def _may_meet_rule(y0, y1, nu, h, bx, by, thr, extra):
 def test_the_meeting_pre_test_is_the_stated_rule():
     """The compiled test (counting, so that it vectorises) decides as the rule does, on
     states placed so that some steps come near a beacon, a neighbour or an extra pair."""
-    from beaconpursuit.simulation._adaptive import _may_meet
+    from beaconpursuit.simulation.engine.dopri5 import _may_meet
 
     rng = np.random.default_rng(7)
     decided = set()

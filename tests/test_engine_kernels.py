@@ -23,9 +23,9 @@ import pytest
 import reference as ref
 from beaconpursuit.errors import InvalidParameterError
 from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation import _kernel_math
-from beaconpursuit.simulation._kernels_large import BLOCK
-from beaconpursuit.simulation._kernels_small import LANES
+from beaconpursuit.simulation.engine import arith
+from beaconpursuit.simulation.engine.lanes import LANES
+from beaconpursuit.simulation.engine.member import BLOCK
 from beaconpursuit.simulation.initial import random_state, ring_state
 from beaconpursuit.simulation.integrate import (
     COLLISION_STATUS,
@@ -37,6 +37,8 @@ from beaconpursuit.simulation.integrate import (
     rk4_batch,
 )
 from beaconpursuit.simulation.simulate import simulate, simulate_batch
+from beaconpursuit.system import arith as scalar
+from beaconpursuit.system import laws
 from beaconpursuit.system.dynamics import kernel_coefficients
 from sampling import hetero_params
 
@@ -236,12 +238,12 @@ def test_non_finite_and_all_pairs_guards(kernel):
 
 def test_fma_rounds_once():
     """The kernels' fma is a*b + c rounded once, in scalar and in vectorised code."""
-    one = numba.njit(lambda a, b, c: _kernel_math.fma(a, b, c))
+    one = numba.njit(lambda a, b, c: scalar.fma(a, b, c))
 
     @numba.njit
     def many(a, b, c, out):
         for i in range(a.size):
-            out[i] = _kernel_math.fma(a[i], b[i], c[i])
+            out[i] = scalar.fma(a[i], b[i], c[i])
 
     rng = np.random.default_rng(3)
     a, b, c = rng.normal(size=(3, 4096)) * np.array([[1.0], [1.0], [1e-3]])
@@ -261,7 +263,7 @@ def test_fma_rounds_once():
 @numba.njit
 def _sincos_many(h, s, c):
     for i in range(h.size):
-        s[i], c[i] = _kernel_math.sincos(h[i])
+        s[i], c[i] = scalar.sincos(h[i])
 
 
 @pytest.mark.parametrize(("limit", "ulps"), [(1.0, 1), (1e3, 1), (1e6, 2)])
@@ -311,9 +313,10 @@ def test_operation_counts_match_the_source():
                 sqrt += 1
         return {"flops": flops, "sqrt": sqrt, "div": div}
 
-    assert len(_kernel_math.FLOPS) >= 4  # sincos, agent_rate, sweep_min2, turn at least
-    for name, counts in _kernel_math.FLOPS.items():
-        assert count(getattr(_kernel_math, name)) == counts, name
+    fns = {"agent_rate": laws.paper_field, "sincos": scalar.sincos}
+    assert set(arith.FLOPS) == {"sincos", "agent_rate", "sweep_min2", "turn"}
+    for name, counts in arith.FLOPS.items():
+        assert count(fns.get(name) or getattr(arith, name)) == counts, name
 
 
 _ALLOCATIONS = textwrap.dedent(
@@ -323,7 +326,7 @@ _ALLOCATIONS = textwrap.dedent(
     from numba.core.registry import CPUDispatcher
     from numba.core.runtime import _nrt_python, rtsys
     from beaconpursuit.params import PursuitParams
-    from beaconpursuit.simulation import _engine
+    from beaconpursuit.simulation.engine import drivers as _engine
     from beaconpursuit.simulation.initial import ring_state
     from beaconpursuit.simulation.integrate import rk4_batch, dopri5_batch
     from beaconpursuit.system.dynamics import kernel_coefficients

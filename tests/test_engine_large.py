@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation import _kernels_large as kl
-from beaconpursuit.simulation._kernels_large import BLOCK, arrange, layout, uniform
-from beaconpursuit.simulation._kernels_tiles import ARC_STEPS, TILE_BLOCKS
+from beaconpursuit.simulation.engine import member as kl
+from beaconpursuit.simulation.engine.blocks import ARC_STEPS, TILE_BLOCKS
+from beaconpursuit.simulation.engine.member import BLOCK, arrange, layout, uniform
 from beaconpursuit.simulation.initial import ring_state
 from beaconpursuit.simulation.integrate import COLLISION_STATUS, SUCCESS_STATUS, rk4_batch
 from beaconpursuit.system.dynamics import kernel_coefficients
@@ -59,7 +59,7 @@ def test_arcs_equal_one_step_at_a_time_heterogeneous(n, threads, steps, every):
 def test_the_shared_start_and_saves_equal_the_main_threads(monkeypatch):
     # From _SHARED_COPY agent rows the threads share the state's transposes (the start and the
     # saved frames, tile by tile); below it the main thread copies. Both must give lanes' bits.
-    from beaconpursuit.simulation import _engine
+    from beaconpursuit.simulation.engine import drivers as _engine
 
     n, steps, every = 3 * TILE_BLOCKS * BLOCK + 11, ARC_STEPS + 9, 10
     plist = [hetero_params(n, s) for s in range(2)]

@@ -68,41 +68,41 @@ def _ring(n: int, *, uniform: bool, close: bool):
     return y0[None], kernel_coefficients(p)[None], np.asarray(p.beacon)[None]
 
 
-def _rk4(args, **kw):
-    return rk4_batch(*args, **kw)
-
-
-# name: a zero-argument call; every one is deterministic (bitwise, whatever the threads)
+# name: (call, its arrays, its options); each runs on two threads, bitwise reproducible
+# (whatever the number of threads); run_case adds ``law=`` where given
 CASES = {
-    "lanes": lambda: _rk4(_ensemble(21, 6, 1, 3.0), dt=0.02, n_steps=150, save_every=30,
-                          collision_distance=0.05, kernel="lanes", threads=2),
-    "lanes_all_pairs": lambda: _rk4(_ensemble(11, 5, 2, 2.0), dt=0.02, n_steps=100, save_every=25,
-                                    collision_distance=0.05, collision_pairs="all",
-                                    kernel="lanes", threads=2),
-    "lanes_too_large": lambda: _rk4(_ensemble(9, 4, 3, 0.5), dt=0.8, n_steps=20, save_every=5,
-                                    collision_distance=1e-6, kernel="lanes", threads=2),
-    "member_ring": lambda: _rk4(_ensemble(5, 6, 4, 3.0), dt=0.02, n_steps=150, save_every=50,
-                                collision_distance=0.05, kernel="member", threads=2),
-    "member_too_large": lambda: _rk4(_ensemble(3, 4, 3, 0.5), dt=0.8, n_steps=20, save_every=5,
-                                     collision_distance=1e-6, kernel="member", threads=2),
-    "member_blocks": lambda: _rk4(_ring(600, uniform=False, close=False), dt=0.05, n_steps=40,
-                                  save_every=20, kernel="member", threads=2),
-    "member_blocks_collide": lambda: _rk4(_ring(600, uniform=True, close=True), dt=0.05,
-                                          n_steps=40, save_every=20, collision_distance=0.05,
-                                          kernel="member", threads=2),
-    "blocks": lambda: _rk4(_ring(3000, uniform=False, close=False), dt=0.05, n_steps=70,
-                           save_every=35, kernel="blocks", threads=2),
-    "blocks_uniform": lambda: _rk4(_ring(3000, uniform=True, close=False), dt=0.05,
-                                   n_steps=70, save_every=35, kernel="blocks", threads=2),
-    "blocks_uniform_collide": lambda: _rk4(_ring(3000, uniform=True, close=True), dt=0.05,
-                                           n_steps=70, save_every=35, collision_distance=0.05,
-                                           kernel="blocks", threads=2),
-    "dopri5": lambda: dopri5_batch(*_ensemble(7, 6, 5, 3.0), dt=0.1, n_steps=30, save_every=10,
-                                   rtol=1e-6, atol=1e-9, collision_distance=0.05, threads=2),
-    "dopri5_blocks": lambda: dopri5_batch(*_ring(600, uniform=False, close=True), dt=0.1,
-                                          n_steps=6, save_every=3, rtol=1e-6, atol=1e-9,
-                                          collision_distance=0.05, threads=2),
+    "lanes": (rk4_batch, lambda: _ensemble(21, 6, 1, 3.0), dict(
+        dt=0.02, n_steps=150, save_every=30, collision_distance=0.05, kernel="lanes")),
+    "lanes_all_pairs": (rk4_batch, lambda: _ensemble(11, 5, 2, 2.0), dict(
+        dt=0.02, n_steps=100, save_every=25, collision_distance=0.05, collision_pairs="all",
+        kernel="lanes")),
+    "lanes_too_large": (rk4_batch, lambda: _ensemble(9, 4, 3, 0.5), dict(
+        dt=0.8, n_steps=20, save_every=5, collision_distance=1e-6, kernel="lanes")),
+    "member_ring": (rk4_batch, lambda: _ensemble(5, 6, 4, 3.0), dict(
+        dt=0.02, n_steps=150, save_every=50, collision_distance=0.05, kernel="member")),
+    "member_too_large": (rk4_batch, lambda: _ensemble(3, 4, 3, 0.5), dict(
+        dt=0.8, n_steps=20, save_every=5, collision_distance=1e-6, kernel="member")),
+    "member_blocks": (rk4_batch, lambda: _ring(600, uniform=False, close=False), dict(
+        dt=0.05, n_steps=40, save_every=20, kernel="member")),
+    "member_blocks_collide": (rk4_batch, lambda: _ring(600, uniform=True, close=True), dict(
+        dt=0.05, n_steps=40, save_every=20, collision_distance=0.05, kernel="member")),
+    "blocks": (rk4_batch, lambda: _ring(3000, uniform=False, close=False), dict(
+        dt=0.05, n_steps=70, save_every=35, kernel="blocks")),
+    "blocks_uniform": (rk4_batch, lambda: _ring(3000, uniform=True, close=False), dict(
+        dt=0.05, n_steps=70, save_every=35, kernel="blocks")),
+    "blocks_uniform_collide": (rk4_batch, lambda: _ring(3000, uniform=True, close=True), dict(
+        dt=0.05, n_steps=70, save_every=35, collision_distance=0.05, kernel="blocks")),
+    "dopri5": (dopri5_batch, lambda: _ensemble(7, 6, 5, 3.0), dict(
+        dt=0.1, n_steps=30, save_every=10, rtol=1e-6, atol=1e-9, collision_distance=0.05)),
+    "dopri5_blocks": (dopri5_batch, lambda: _ring(600, uniform=False, close=True), dict(
+        dt=0.1, n_steps=6, save_every=3, rtol=1e-6, atol=1e-9, collision_distance=0.05)),
 }  # fmt: skip
+
+
+def run_case(name: str, **kw):
+    """The call of case ``name`` (``kw``: ``law=``)."""
+    call, args, options = CASES[name]
+    return call(*args(), **options, threads=2, **kw)
 
 
 def arrays(raw) -> dict[str, np.ndarray]:
@@ -115,7 +115,7 @@ def arrays(raw) -> dict[str, np.ndarray]:
     return out
 
 
-def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
     if a.dtype != b.dtype or a.shape != b.shape:
         return False
     a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
@@ -138,18 +138,18 @@ def test_the_reference_covers_what_it_claims():
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_the_kernels_give_the_reference_bits(name):
     ref = np.load(DATA)
-    got = arrays(CASES[name]())
+    got = arrays(run_case(name))
     want = {k.split("/", 1)[1]: ref[k] for k in ref.files if k.startswith(f"{name}/")}
     assert set(got) == set(want)
     for key in want:
-        assert _same_bits(got[key], want[key]), f"{name}: {key} differs"
+        assert same_bits(got[key], want[key]), f"{name}: {key} differs"
 
 
 def write() -> None:
     """Run every case and save the arrays (compressed) to :data:`DATA`."""
     out = {}
-    for name, case in CASES.items():
-        for key, value in arrays(case()).items():
+    for name in CASES:
+        for key, value in arrays(run_case(name)).items():
             out[f"{name}/{key}"] = value
     np.savez_compressed(DATA, **out)
     print(f"{DATA}: {DATA.stat().st_size} bytes")

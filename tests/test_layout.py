@@ -11,13 +11,12 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "beaconpursuit"
 
-BASE = {"", "_types", "errors", "_numba_cache", "_atomic"}
+BASE = {"", "_types", "errors", "_atomic"}
 # Which wings a wing may import (DESIGN.md, "Which wing may import which"); prefixes of
 # dotted module paths inside the package; "" is the package root (the lazy API table).
 ALLOWED: dict[str, set[str]] = {
     "_types": {""},
     "errors": {""},
-    "_numba_cache": set(),
     "_atomic": set(),
     "params": BASE,
     "system": BASE | {"params", "system"},
@@ -40,7 +39,6 @@ LEAN_WINGS = {
     "params",
     "errors",
     "_types",
-    "_numba_cache",
     "_atomic",
 }
 LEAN_THIRD_PARTY = {"numpy", "scipy", "numba"}

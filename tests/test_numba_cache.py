@@ -1,4 +1,4 @@
-"""The shipped cache on a read-only install (``beaconpursuit._numba_cache``).
+"""The shipped cache on a read-only install (``beaconpursuit.simulation.engine.cache``).
 
 numba uses a package's ``__pycache__`` only where the process may write there; elsewhere it
 caches under the user's cache directory and would compile every kernel again. ``seed`` copies
@@ -24,13 +24,13 @@ import pytest
 
 import beaconpursuit
 from accounts import check_interpreter, non_writer, read_only, writable_again
-from beaconpursuit import _numba_cache
-from beaconpursuit.simulation import _kernels_small
+from beaconpursuit.simulation.engine import cache as _numba_cache
+from beaconpursuit.simulation.engine import lanes as _kernels_small
 
 MODULE = textwrap.dedent(
     """
     import numba as nb
-    from beaconpursuit import _numba_cache
+    from beaconpursuit.simulation.engine import cache as _numba_cache
 
     @nb.njit(cache=True)
     def twice(x):
@@ -49,7 +49,7 @@ RUN = textwrap.dedent(
     """
     import json, sys
     if sys.argv[1] == "no-seed":
-        import beaconpursuit._numba_cache as c
+        import beaconpursuit.simulation.engine.cache as c
         c.seed = lambda namespace: []
     import seeded
     assert seeded.twice(3.0) == 6.0 and seeded.thrice(1.0) == 3.0

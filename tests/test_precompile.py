@@ -28,8 +28,8 @@ import beaconpursuit
 from accounts import check_interpreter, non_writer, read_only, writable_again
 from beaconpursuit.cli._precompile import compiled_twice
 from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation import _engine
-from beaconpursuit.simulation import _kernels_large as kl
+from beaconpursuit.simulation.engine import drivers as _engine
+from beaconpursuit.simulation.engine import member as kl
 from beaconpursuit.simulation.initial import ring_state
 from beaconpursuit.simulation.integrate import rk4_batch
 from beaconpursuit.system.dynamics import kernel_coefficients
@@ -37,13 +37,13 @@ from beaconpursuit.system.dynamics import kernel_coefficients
 SOURCE = Path(__file__).resolve().parents[1] / "src" / "beaconpursuit"
 # the kernels that Python calls (the rest is linked into them)
 ENTRIES = (
-    "simulation._kernels_small.rk4_groups",
-    "simulation._kernels_large._run_ring",
-    "simulation._kernels_large._run_blocks",
-    "simulation._kernels_large._same_rows",
-    "simulation._kernels_tiles.rk4_arc",
-    "simulation._kernels_tiles.guard_steps",
-    "simulation._adaptive.dopri5_members",
+    "simulation.engine.lanes.rk4_groups",
+    "simulation.engine.member._run_ring",
+    "simulation.engine.member._run_blocks",
+    "simulation.engine.member._same_rows",
+    "simulation.engine.blocks.rk4_arc",
+    "simulation.engine.blocks.guard_steps",
+    "simulation.engine.dopri5.dopri5_members",
     "system.dynamics.member_field",
     "system.dynamics.field_batch",
     "theory._stability_kernels.margin_kernel",
@@ -159,7 +159,7 @@ def test_a_copy_installed_elsewhere_loads_every_kernel_the_public_api_uses(tmp_p
     for name in ENTRIES:
         assert stats[name][1] >= 1, f"{name} did not load from the cache"
     # installed where this account may not write (a system-wide install, a shared
-    # environment): numba caches in the account's own folder, which _numba_cache seeds
+    # environment): numba caches in the account's own folder, which engine.cache seeds
     shared = Path(tempfile.mkdtemp(prefix="bp-ro-"))
     try:
         shared.chmod(0o755)

@@ -18,8 +18,8 @@ from beaconpursuit.cli import EXIT_BAD_INPUT, cli
 from beaconpursuit.errors import IntegrationError, StepTooLargeError
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation._ensemble_tasks import STATUS_CODES
-from beaconpursuit.simulation._kernel_math import TURN_MAX
 from beaconpursuit.simulation.classify import classify, classify_batch
+from beaconpursuit.simulation.engine.arith import TURN_MAX
 from beaconpursuit.simulation.ensemble import SweepSpec, run_sweep
 from beaconpursuit.simulation.initial import random_state
 from beaconpursuit.simulation.integrate import KERNELS, STEP_TOO_LARGE_STATUS, stable_dt

@@ -3,7 +3,7 @@ r"""The first use of every compiled kernel, for the cache that the wheel ships (
 ``python -m beaconpursuit.cli._precompile [LABEL ...]`` makes the first call of the
 kernels named (all of :data:`CASES` by default) through the engine's own entry points, with
 the argument types of the public API (``integrate.rk4_batch`` and ``dopri5_batch`` build their
-arguments with the same ``_engine`` helpers; ``system.dynamics.full_rhs`` and the scipy
+arguments with the same ``engine.drivers`` helpers; ``system.dynamics.full_rhs`` and the scipy
 methods' ``member_field``), and prints each one's seconds. With ``--build`` it runs them in
 processes of its own, :data:`PARTS`, in parallel (it exits 1 if two of them compiled the same
 function), then all of them again in one process, which then must find every kernel compiled
@@ -11,9 +11,8 @@ function), then all of them again in one process, which then must find every ker
 
 The wheel's build hook (``hatch_build.py``) runs ``--build`` on a copy of the package, and the
 wheel carries numba's cache files (``__pycache__/*.nbi``, ``*.nbc``) beside the sources, so
-that after ``pip install`` the first use of a kernel loads it (about 0.3 s for all of them)
-instead of compiling it (about 25 s for all of them on the development machine). numba keys
-the cache by the sources' contents (sha256, numba >= 0.68), by its own version and the
+that after ``pip install`` the first use of a kernel loads it instead of compiling it. numba
+keys the cache by the sources' contents (sha256, numba >= 0.68), by its own version and the
 Python version, and by the CPU: a wheel installed elsewhere, or with another numba, finds no
 entry and compiles on first use as before, and so does a run with ``NUMBA_CACHE_DIR`` set
 (numba then looks there only).
@@ -46,7 +45,7 @@ CASES: dict[str, tuple[int, int, str]] = {
     "lanes": (4, 9, "lanes"),
     "member ring": (4, 1, "member"),
     "member blocks": (600, 1, "member"),
-    # more than _kernels_large._UNIFORM_ROWS agents: the compiled uniform-coefficients check
+    # more than engine.member._UNIFORM_ROWS agents: the compiled uniform-coefficients check
     "blocks": (5000, 1, "blocks"),
     "dopri5": (4, 1, "dopri5"),
     # one state and a batch: a broadcast table of one member is C-contiguous, of more not
@@ -62,11 +61,11 @@ PARTS: tuple[tuple[str, ...], ...] = (
     ("member ring", "member blocks", "blocks", "dopri5"),
     ("theory",),
 )
-"""Labels compiled in one process each by ``--build`` (about 15-20 s each on the development
-machine). The parts share no compiled function (the lanes kernel's and the field's helpers are
-inlined by numba; "classify" runs its batch on the lanes kernel), so that no two processes
-write the cache index of the same function: ``--build`` checks that the sets of functions
-they compiled are disjoint."""
+"""Labels compiled in one process each by ``--build``, in parallel. The parts share no
+compiled function (the lanes kernel's and the field's helpers are inlined by numba;
+"classify" runs its batch on the lanes kernel), so that no two processes write the cache
+index of the same function: ``--build`` checks that the sets of functions they compiled are
+disjoint."""
 
 
 def _ring(n: int, radius: float) -> np.ndarray:
@@ -78,7 +77,7 @@ def _ring(n: int, radius: float) -> np.ndarray:
 def first_use(label: str) -> float:
     """The first call of the kernel ``label`` (a key of :data:`CASES`); its seconds."""
     from ..params import PursuitParams
-    from ..simulation import _engine
+    from ..simulation.engine import drivers as _engine
     from ..system.dynamics import full_rhs, kernel_coefficients, member_field
 
     n, B, what = CASES[label]

@@ -21,7 +21,6 @@ from typing import Any
 import numba as nb
 import numpy as np
 
-from .. import _numba_cache
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray, wrap_angle
 from ..errors import BeaconPursuitError
 from ..params import PursuitParams
@@ -469,7 +468,3 @@ def period_of(
     _split(_periods, np.asarray(members, np.int64), out, st, bc[:, 0].copy(), bc[:, 1].copy(),
            float(dt))  # fmt: skip
     return out[:, 0], out[:, 1]
-
-
-# the wheel's compiled files, where numba looks for them when the install is read-only
-_numba_cache.seed(globals())

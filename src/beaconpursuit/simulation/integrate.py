@@ -28,7 +28,7 @@ the other members carry on: no NaN or inf ever leaves the integrator.
 
 RK4 also stops a member whose step turns an agent by more than pi rad (half a turn), with
 status "step_too_large": such a step cannot resolve the motion, and the positions of the
-lifted scheme run away from there (``_kernel_math.TURN_MAX``). ``RawBatch.stable_dt`` then
+lifted scheme run away from there (``engine.arith.TURN_MAX``). ``RawBatch.stable_dt`` then
 estimates the largest stable step, :data:`RK4_STABLE` over the largest heading gain at the last
 good state (:func:`stable_dt`). "dopri5" needs no such test: its step control rejects the
 steps that its error estimate does not accept.
@@ -52,8 +52,10 @@ from .._types import FloatArray
 from ..errors import InvalidParameterError, ResourceError, show_value
 from ..params import PursuitParams, _check_int
 from ..system.dynamics import kernel_coefficients, member_field
-from . import _engine
-from ._kernel_math import RK4_STABLE, folded_coefficients, heading_gain
+from ..system.laws import PAPER_LAW, Law, folded_coefficients
+from .engine import drivers as _engine
+from .engine.arith import RK4_STABLE, heading_gain
+from .engine.generate import kernels
 from .trajectory import STATUS_NAMES, truncate_at_stop
 
 __all__ = [
@@ -360,6 +362,7 @@ def rk4_batch(
     collision_pairs: str = "pursuit",
     kernel: str = "auto",
     threads: int | None = None,
+    law: Law = PAPER_LAW,
 ) -> RawBatch:
     """Fixed-step RK4 (the lifted form of the module docstring) for B independent members in
     one compiled call.
@@ -394,6 +397,9 @@ def rk4_batch(
         See :data:`KERNELS` and :func:`choose_kernel`.
     threads : int or None
         Worker threads (None: ``numba.get_num_threads()``).
+    law : Law
+        The closed-loop law (:mod:`~beaconpursuit.system.laws`); ``coef`` is folded by its
+        ``fold``.
 
     Returns
     -------
@@ -426,7 +432,8 @@ def rk4_batch(
     out = _engine.rk4_outputs(steps.size, B, n)
     frames, status, stop, agents, dist = out
     extra = _extra_pairs(n, extra_pairs)
-    _engine.run_rk4(kernel, y0, raw, bc, dt, n_steps, save_every, eps * eps, extra, out, nthreads)
+    run = kernels(law).run_rk4
+    run(kernel, y0, raw, bc, dt, n_steps, save_every, eps * eps, extra, out, nthreads)
     failure = np.where(status == FAILED_STATUS, _STATE_NOT_FINITE, 0).astype(np.int64)
     stable = np.full(B, np.nan)
     big = np.flatnonzero(status == STEP_TOO_LARGE_STATUS)
@@ -505,6 +512,7 @@ def dopri5_batch(
     collision_pairs: str = "pursuit",
     kernel: str = "auto",
     threads: int | None = None,
+    law: Law = PAPER_LAW,
 ) -> RawBatch:
     """Dormand-Prince 5(4) for B independent members, each with its own step control.
 
@@ -527,7 +535,8 @@ def dopri5_batch(
         here it is an error), ``atol`` finite and > 0 (as in :func:`~beaconpursuit.simulate`:
         with ``atol = 0`` a component that is exactly 0 makes the error scale 0 / 0).
     kernel : {"auto", "member"}
-    threads : int or None
+    threads, law
+        As in :func:`rk4_batch`.
 
     Returns
     -------
@@ -551,7 +560,7 @@ def dopri5_batch(
     steps, extra = saved_steps(n_steps, save_every), _extra_pairs(y0.shape[1], extra_pairs)
     return _dopri5_raw(
         y0, raw, bc, steps=steps, dt=dt, rtol=rtol, atol=atol, thr=thr, extra=extra,
-        threads=nthreads,
+        threads=nthreads, law=law,
     )  # fmt: skip
 
 
@@ -567,12 +576,13 @@ def _dopri5_raw(
     thr: float,
     extra: npt.NDArray[np.int64],
     threads: int,
+    law: Law = PAPER_LAW,
 ) -> RawBatch:
     """:func:`dopri5_batch` on arrays as :func:`_engine.inputs` returns them, unchecked."""
     B, n = y0.shape[0], y0.shape[1]
     out = _engine.dopri5_outputs(steps.size, B, n)
     frames, status, stop_time, counts, agents, dist, failure = out
-    _engine.run_dopri5(y0, raw, bc, steps * dt, rtol, atol, thr, extra, out, threads)
+    kernels(law).run_dopri5(y0, raw, bc, steps * dt, rtol, atol, thr, extra, out, threads)
     stats = {"nfev": counts[:, 0], "accepted": counts[:, 1], "rejected": counts[:, 2]}
     return RawBatch(
         steps, frames, status, counts[:, 1].copy(), agents, dist, stop_time, failure, "member",

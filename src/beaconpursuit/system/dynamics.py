@@ -18,7 +18,6 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from .. import _numba_cache
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray
 from ..errors import InvalidParameterError
 from ..params import PursuitParams
@@ -243,7 +242,3 @@ def shape_rhs(t: float, shape: npt.ArrayLike, params: PursuitParams) -> FloatArr
     d_rho_b = -nu * np.cos(kappa_b)
     d_kappa_b = nu * np.sin(kappa_b) / rho_b - w
     return np.stack([d_rho, d_kappa, d_theta, d_rho_b, d_kappa_b], axis=-1)
-
-
-# the wheel's compiled files, where numba looks for them when the install is read-only
-_numba_cache.seed(globals())

@@ -18,7 +18,6 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from .. import _numba_cache
 from .._types import FloatArray, wrap_angle
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
@@ -704,7 +703,3 @@ def predict_manifold_motion(
         rho1_min=float(np.min(traj.rho1)),
         coincident_agents=math.gcd(params.n, k) > 1,
     )
-
-
-# the wheel's compiled files, where numba looks for them when the install is read-only
-_numba_cache.seed(globals())

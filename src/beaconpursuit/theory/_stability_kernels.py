@@ -18,8 +18,6 @@ import math
 import numba as nb
 import numpy as np
 
-from .. import _numba_cache
-
 __all__ = [
     "PARALLEL_MIN",
     "conditions_kernel",
@@ -373,7 +371,3 @@ def cubic_roots_batch(A, B, C, out):  # pragma: no cover - compiled
         out[0, i] = _polish(r0, A[i], B[i], C[i])
         out[1, i] = _polish(r1, A[i], B[i], C[i])
         out[2, i] = _polish(r2, A[i], B[i], C[i])
-
-
-# the wheel's compiled files, where numba looks for them when the install is read-only
-_numba_cache.seed(globals())

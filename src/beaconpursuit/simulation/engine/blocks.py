@@ -1,7 +1,7 @@
 r"""The tiles of the "blocks" kernel: a run of blocks, several RK4 steps at once (private).
 
 A tile (:func:`rk4_arc`) runs up to :data:`ARC_STEPS` steps of its blocks (the blocks of
-``_kernels_large``) on private rows that hold the tile and the successors it needs
+``member``) on private rows that hold the tile and the successors it needs
 (recomputed: each step needs 5 more than the next), so that the threads that share the tiles
 of a ring meet once a batch of steps, and a ring larger than the cache streams through memory
 once a batch. The guards of a batch's steps are then checked in order (:func:`guard_steps`).
@@ -14,9 +14,9 @@ allocated once per run. Each call from Python (:func:`rk4_arc` once a tile and a
 freed on return: NRT's allocation counter grows by those (``tests/test_engine_kernels.py``
 subtracts them).
 
-Its compiled functions call ``_kernels_large``'s and inline its ``_block`` (numba's
+Its compiled functions call ``member``'s and inline its ``_block`` (numba's
 ``inline="always"``): numba's cache does not notice an edit there in these, so delete
-``simulation/__pycache__`` after editing it.
+``simulation/engine/__pycache__`` after editing it.
 """
 
 from __future__ import annotations
@@ -24,17 +24,15 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .. import _numba_cache
-from ._kernel_math import select
-from ._kernels_large import _ROW, BLOCK, _block, _load_coef, guard_step
+from ...system.arith import select
+from .member import _ROW, BLOCK, _block, _load_coef, guard_step
 
 __all__ = ["ARC_STEPS", "TILE_BLOCKS", "arc_rows", "guard_steps", "rk4_arc", "rows_in", "rows_out"]
 
 ARC_STEPS = 32
-"""Most steps that :func:`rk4_arc` runs at once (the "blocks" kernel's batch of steps). Against
-16, in interleaved runs at n = 10^5 on 2 threads: 3-7 % faster (half the rounds in which the
-threads meet, each losing up to a tile to imbalance) for 1 % more recomputed successors;
-64 was no faster."""
+"""Most steps that :func:`rk4_arc` runs at once (the "blocks" kernel's batch of steps): the
+threads meet once a batch, each round losing up to a tile to imbalance, and a tile recomputes
+5 (steps - 1) successors."""
 TILE_BLOCKS = 4096 // BLOCK
 """Blocks of a tile of :func:`rk4_arc`: its private rows (2 x 3 x 4.3k numbers) stay in L2."""
 
@@ -116,7 +114,3 @@ def rk4_arc(sc, ys, yout, tmp, cfb, k0, k1, steps, bx, by, dt, res):  # pragma: 
             off += select(arc, 0, m)
             left -= select(arc, 0, m)
             j += 1
-
-
-# the wheel's compiled files, where numba looks for them when the install is read-only
-_numba_cache.seed(globals())

@@ -1,4 +1,4 @@
-"""The wheel's compiled kernels, where numba looks when the install is read-only (private).
+"""The wheel's compiled kernels, where numba looks when the install is read-only.
 
 The wheel carries numba's cache files beside the sources (``__pycache__/*.nbi``, ``*.nbc``;
 ``hatch_build.py``). numba uses a package's own ``__pycache__`` only where the process may
@@ -7,6 +7,10 @@ read-only container image, a cluster's shared environment) it caches under the u
 directory (``~/.cache/numba/<folder>_<hash of the path>``), finds nothing there, and compiles
 every kernel on its first use: seconds each, in every account and on every worker node.
 
+:func:`seed_shipped` is the one place that does it, for every module of the package whose
+``__pycache__`` holds shipped files; the engine's drivers call it before their first kernel
+(the kernels of the theory and of the classifier are seeded by the same call, so a process
+that runs the theory before any simulation compiles those on a read-only install).
 :func:`seed` copies a module's shipped files to the folder that numba chose for each of its
 compiled functions, before their first use, so that numba loads them there. It copies nothing
 when numba caches beside the sources (the usual install), when numba looks in a folder the
@@ -27,15 +31,53 @@ itself refuses ``cache=True`` functions at import, before this module runs; set
 
 from __future__ import annotations
 
+import functools
+import importlib
 import os
 import pickle
 import uuid
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numba
 
-__all__ = ["seed"]
+__all__ = ["seed", "seed_shipped"]
+
+_PACKAGE = Path(__file__).resolve().parents[2]  # src/beaconpursuit
+
+
+@functools.cache
+def seed_shipped() -> tuple[str, ...]:
+    """:func:`seed` every module of the package that has shipped cache files, once a process.
+
+    A module has them where its folder's ``__pycache__`` holds numba indexes named after it
+    (``<module>.<function>-<line>.pyXY.nbi``). Where numba may write to that folder (the
+    usual install) or ``NUMBA_CACHE_DIR`` is set, numba needs no copy and no module is
+    imported here.
+
+    Returns
+    -------
+    tuple of str
+        The index files copied.
+    """
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return ()
+    copied: list[str] = []
+    for folder in sorted(_PACKAGE.rglob("__pycache__")):
+        if os.access(folder, os.W_OK):
+            continue  # numba caches here: nothing to copy
+        stems = {p.name.split(".", 1)[0] for p in folder.glob("*.nbi")}
+        parts = folder.parent.relative_to(_PACKAGE.parent).parts
+        for stem in sorted(stems):
+            if not (folder.parent / f"{stem}.py").is_file():
+                continue
+            try:
+                module = importlib.import_module(".".join((*parts, stem)))
+            except ImportError:
+                continue  # an optional module without its dependencies: nothing to seed
+            copied += seed(vars(module))
+    return tuple(copied)
 
 
 def seed(namespace: Mapping[str, Any]) -> list[str]:
@@ -44,8 +86,8 @@ def seed(namespace: Mapping[str, Any]) -> list[str]:
     Parameters
     ----------
     namespace
-        The module's globals (``globals()`` at the end of the module): its ``__file__``, its
-        ``__name__`` and its numba dispatchers (``cache=True``).
+        A module's globals (``vars(module)``): its ``__file__``, its ``__name__`` and its
+        numba dispatchers (``cache=True``).
 
     Returns
     -------

@@ -17,7 +17,7 @@ row take the largest float below the smallest step): the loop ends for any input
 the attempts would only duplicate this argument, and one low enough to matter could stop an
 ordinary long run.
 
-The field is :func:`~._kernels_large.field_ring` (vectorised over agents), so this kernel
+The field is :func:`~.member.field_ring` (vectorised over agents), so this kernel
 shares its arithmetic with the RK4 kernels.
 
 Guard. A collision is possible within a step only if a guarded distance at one of its ends
@@ -32,8 +32,7 @@ approach reported is the smallest distance along the straight segments between s
 
 The functions that :func:`dopri5_members` calls once (the stages, the first step, the error
 norm, the meeting test and its location) are inlined by numba (``inline="always"``): each
-compiled level optimises and code-generates again the code it calls, and without them the
-first use of the kernel, alone in a fresh process, took 11.2 s instead of 8.7 s.
+compiled level optimises and code-generates again the code it calls.
 """
 
 from __future__ import annotations
@@ -43,9 +42,8 @@ import math
 import numba as nb
 import numpy as np
 
-from .. import _numba_cache
-from ._kernel_math import sweep_min2
-from ._kernels_large import _ROW, SCRATCH, arrange, blocks_of, field_ring, save_rows
+from .arith import sweep_min2
+from .member import _ROW, SCRATCH, arrange, blocks_of, field_ring, save_rows
 
 __all__ = ["STEP_NOT_FINITE", "STEP_TOO_SMALL", "dopri5_members", "workspace"]
 
@@ -83,7 +81,7 @@ _BIG = 1.7976931348623157e308
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _copy(src, dst):  # pragma: no cover - compiled
     """dst = src for flat arrays of one size. A slice assignment would compile numba's
-    shape-mismatch error message (str, join, repr): seconds of cold compile."""
+    shape-mismatch error message (str, join, repr) into the kernel."""
     for q in range(src.size):
         dst[q] = src[q]
 
@@ -347,11 +345,10 @@ def dopri5_members(
     STEP_TOO_SMALL or STEP_NOT_FINITE where status is 2). The thread's
     workspace, from :func:`workspace`: state rows (5, 3, n), stages k (7, 3, n), scratch
     (SCRATCH,), speeds (n,), arranged coefficients (blocks, 7, _ROW) (:func:`arrange`);
-    allocated by the caller, so that numba compiles no allocation here (their overloads were
-    half a second of the first use).
+    allocated by the caller, so that numba compiles no allocation here.
     """
     # The member's loop is written here, not in a callee: every compiled level re-optimises
-    # the code it calls, so one level fewer is a second less of cold compile.
+    # the code it calls, so one level fewer shortens the cold compile.
     n = y0.shape[1]
     # Every view of the workspace is made here, once: in the step loop each view cost two
     # atomic reference counts and each reshape a C call, as much time as the arithmetic for
@@ -451,7 +448,3 @@ def dopri5_members(
         counts[b, 0], counts[b, 1], counts[b, 2] = nfev, nacc, nrej
         agents[b, 0], agents[b, 1] = bi, bj
         dist[b] = math.sqrt(bn / bd)
-
-
-# the wheel's compiled files, where numba looks for them when the install is read-only
-_numba_cache.seed(globals())

@@ -7,13 +7,12 @@ a thread slowed by another process on a shared machine takes fewer of them.
 
 Kernels (``KERNELS[method]``):
 
-* ``"lanes"`` - RK4, members innermost in groups of LANES (``_kernels_small``): SIMD across
-  members, threads over groups. For ensembles (it is the fastest per core for every ring size
-  measured, 16 to 1600 agents, once its groups are full).
+* ``"lanes"`` - RK4, members innermost in groups of LANES (``lanes``): SIMD across
+  members, threads over groups. For ensembles whose groups it fills.
 * ``"member"`` - RK4 (or Dormand-Prince 5(4)), one member at a time per thread, SIMD across
-  agents (``_kernels_large``, ``_adaptive``). For single runs and ensembles of larger rings.
+  agents (``member``, ``dopri5``). For single runs and ensembles of larger rings.
 * ``"blocks"`` - RK4, one member at a time, its ring in tiles of blocks of agents that the
-  threads share, each tile up to ``ARC_STEPS`` steps at once (``_kernels_tiles``), so that
+  threads share, each tile up to ``ARC_STEPS`` steps at once (``blocks``), so that
   the threads meet once a batch of steps and the state streams through memory once a batch.
   For single runs of very large rings.
 
@@ -32,11 +31,22 @@ from typing import Any
 import numba
 import numpy as np
 
-from ..errors import InvalidParameterError, ShapeError
-from ._adaptive import STEP_NOT_FINITE, STEP_TOO_SMALL, dopri5_members
-from ._adaptive import workspace as dopri5_workspace
-from ._kernel_math import folded_coefficients
-from ._kernels_large import (
+from ...errors import InvalidParameterError, ShapeError
+from ...system.laws import folded_coefficients
+from .blocks import (
+    ARC_STEPS,
+    TILE_BLOCKS,
+    arc_rows,
+    guard_steps,
+    rk4_arc,
+    rows_in,
+    rows_out,
+)
+from .dopri5 import STEP_NOT_FINITE, STEP_TOO_SMALL, dopri5_members
+from .dopri5 import workspace as dopri5_workspace
+from .lanes import LANES, rk4_groups
+from .lanes import workspace as lanes_workspace
+from .member import (
     BLOCK,
     blocks_of,
     guard_blocks,
@@ -45,17 +55,6 @@ from ._kernels_large import (
     rk4_members,
     uniform,
     workspace,
-)
-from ._kernels_small import LANES, rk4_groups
-from ._kernels_small import workspace as lanes_workspace
-from ._kernels_tiles import (
-    ARC_STEPS,
-    TILE_BLOCKS,
-    arc_rows,
-    guard_steps,
-    rk4_arc,
-    rows_in,
-    rows_out,
 )
 
 __all__ = [
@@ -84,8 +83,7 @@ LANES_MAX_N = 4096
 """Largest ring an ensemble runs members innermost ("lanes"): a group's scratch is 1.8 kB (28 x 8
 numbers) per agent, which stays in the L2 cache up to about this size."""
 MEMBER_SPEED = 0.75
-"""Per-core rate of "member" relative to full "lanes" groups, from ``benchmarks/suite.py`` (and
-n = 16..1600 ensembles on the 2-core development machine: 0.68-0.85)."""
+"""Per-core rate of "member" relative to full "lanes" groups (``benchmarks/suite.py``)."""
 BLOCKS_MIN_N = 20_000
 """From this ring size a run too small an ensemble to occupy the threads shares its ring's
 tiles among them ("blocks"); below it, threads cost more than they bring."""
@@ -98,7 +96,7 @@ def inputs(states0: Any, coef: Any, beacon: Any) -> tuple[np.ndarray, np.ndarray
 
     A read-only array (a ``Trajectory``'s frames, a broadcast beacon) is a numba type of its
     own, so it would compile every kernel a second time, and miss the cache that ``pip
-    install`` ships (``_precompile``): it is copied. The coefficients are folded per kernel.
+    install`` ships (``cli._precompile``): it is copied. The coefficients are folded per kernel.
     The checks are one pass over each array (4-5 ms for n = 10^6 agents), nothing per step.
 
     Raises
@@ -213,9 +211,7 @@ def choose_kernel(method: str, size: int, n: int, threads: int) -> str:
 
 _CHUNKS = 16
 """Chunks per thread: the last chunk of one thread runs alone, so the threads' finish times
-differ by up to a chunk. For the 10,000 x 10 ensemble (chunks of about 40 ms at 16), 16
-against 4, alternated in one process: the median of 7 runs 2.4 % faster, 5 of 7 pairs won
-(and 4 of 5 in a first series; 64 no better than 16)."""
+differ by up to a chunk, and a thread that another process slows takes fewer."""
 
 
 def _split(units: int, threads: int) -> list[tuple[int, int]]:
@@ -283,8 +279,7 @@ class _Team:
 
 _SHARED_COPY = 1 << 18
 """Agent rows from which the "blocks" kernel shares a copy of the state (the start, a saved
-step) among its threads: below, a round of the threads costs more than it saves (with every
-step saved at n = 2 x 10^4 the shared saves were 10-15 % slower)."""
+step) among its threads: below, a round of the threads costs more than it saves."""
 
 
 def _rk4_blocks(y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads):
@@ -298,12 +293,12 @@ def _rk4_blocks(y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads):
     again from its start, as far as the step before (every step is bitwise reproducible).
     With extra guarded pairs (they need the whole ring after every step) a batch is one step.
     The start (state rows, frame 0, the guard of the initial state) and the saved frames go
-    over the same tiles: at n = 10^6 they took 34 ms on the main thread, a twentieth of 100 steps.
+    over the same tiles, so that they do not wait on the main thread.
     """
     frames, status, stop, agents, dist = out
     n = y0.shape[1]
-    # raw coefficients: a member whose rows are all the same folds one row (at n = 10^6 the
-    # fold of the whole table took longer than a step)
+    # raw coefficients: a member whose rows are all the same folds one row (the fold of a
+    # large table costs more than a step)
     same = uniform(raw)
     blocks = blocks_of(n)
     # tiles of at most TILE_BLOCKS, as equal as blocks allow, as many for every thread

@@ -7,17 +7,17 @@ record i + 1. A record holds :data:`_NF` fields, each a row of LANES numbers, on
 Every inner loop runs over the LANES lanes at offsets that differ by compile-time
 constants, so LLVM proves it free of aliasing and vectorises it across members.
 The engine splits an ensemble into chunks of whole groups of LANES members, which Python
-threads take in turn (``_engine``); within a chunk, a lane whose member stops or ends takes
+threads take in turn (``drivers``); within a chunk, a lane whose member stops or ends takes
 the chunk's next member.
 
 One step is four passes over the agents, one per stage. Each pass evaluates the field and
 writes the next stage state in place (agent i reads agents i and i + 1 of the old stage, so an
 ascending pass never reads a value it has overwritten) with its heading vector from
-:func:`~._kernel_math.turn` (the lifted RK4: no sine or cosine within a step). The last pass
+:func:`~.arith.turn` (the lifted RK4: no sine or cosine within a step). The last pass
 computes the sine and cosine of the new headings, so the divider (two square roots and one
 division per agent and stage) and the adders work in the same loop, and runs the guard: the
 closest approach of each pursuit pair and of the beacon along the straight step, finiteness
-and the step's turn (``_kernel_math.TURN_MAX``), as a running minimum that record i + 1
+and the step's turn (``arith.TURN_MAX``), as a running minimum that record i + 1
 carries for agents 0..i. A member that collides, fails or turns too far in a step keeps its
 last good state and stops, and its lane takes the next member;
 the others carry on. The scratch is allocated in Python once per chunk, never per step.
@@ -30,10 +30,14 @@ import math
 import numba as nb
 import numpy as np
 
-from .. import _numba_cache
-from ._kernel_math import TURN_MAX, agent_rate, fma, select, sincos, sweep_min2, turn
+from ...system.arith import fma, select, sincos
+from ...system.laws import PAPER_LAW
+from .arith import TURN_MAX, sweep_min2, turn
 
 __all__ = ["LANES", "rk4_groups", "workspace"]
+
+agent_rate = PAPER_LAW.field
+"""The law's field of one agent that the kernels call (``generate.kernels`` binds another)."""
 
 LANES = 8
 """Members per SIMD group: one AVX-512 register of doubles, two AVX2 ones."""
@@ -383,9 +387,8 @@ def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The workspace of one :func:`rk4_groups` call on rings of n agents: the scratch, and per
     lane (best num, den) (2, LANES) and (member, step, next frame, unread, i, j, steps to the
     next saved one) (7, LANES).
-    Allocated by the caller, so that numba compiles no allocation in the kernel: its seven
-    allocation overloads took 0.3-0.7 s of its first use (3.7-4.1 s against 4.4-4.6 s
-    alternately, in fresh processes)."""
+    Allocated by the caller, so that numba compiles no allocation overloads into the
+    kernel."""
     return (
         np.empty((n + 3) * _R),
         np.empty((2, LANES)),
@@ -423,13 +426,12 @@ def rk4_groups(
 
     The lanes take the members in turn: a lane whose member stops (a collision, a failure)
     or ends takes the next member of the chunk at once, so that no lane steps a member
-    that has stopped while others run (764 of the 10,000 random starts of the benchmark
-    collide: their lanes did 5.8 % of the work for nothing). Each lane has its own step
+    that has stopped while others run. Each lane has its own step
     count and frames; the lanes' arithmetic is independent, so every member's numbers are
     those of a run alone.
     """
     # The loop over members is written here, not in a callee: every compiled level
-    # re-optimises the code it calls, so one level fewer is a second less of cold compile.
+    # re-optimises the code it calls, so one level fewer shortens the cold compile.
     L = LANES
     B, n = y0.shape[0], y0.shape[1]
     bnum, bden = lane_f[0], lane_f[1]
@@ -518,7 +520,3 @@ def rk4_groups(
                 st[m] += 1
                 due[m] -= 1
                 unread[m] = 1
-
-
-# the wheel's compiled files, where numba looks for them when the install is read-only
-_numba_cache.seed(globals())

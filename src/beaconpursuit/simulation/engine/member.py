@@ -10,27 +10,25 @@ temporary the size of the ring. The new state goes to a second buffer; the block
 the old one, so they are independent, and the step commits by swapping the two buffers.
 A ring of at most BLOCK agents runs as one block that wraps onto itself (a halo copy per
 stage instead of recomputation).
-The RK4 is the lifted one of ``_kernel_math.turn``: the sine and cosine of the headings are
+The RK4 is the lifted one of ``arith.turn``: the sine and cosine of the headings are
 computed once per step, when a block is loaded; the stages turn the heading vectors. When all
 agents share one row of coefficients (:func:`uniform`, :func:`layout`), the rows P are loaded
 once, not per block.
 
-The "blocks" kernel runs tiles of these blocks (``_kernels_tiles``), several steps at once.
+The "blocks" kernel runs tiles of these blocks (``blocks``), several steps at once.
 
 The guard of a block (closest approach of each pursuit pair and of the beacon along the
-straight step, finiteness, the step's turn against ``_kernel_math.TURN_MAX``) is written per
+straight step, finiteness, the step's turn against ``arith.TURN_MAX``) is written per
 agent by a vectorised pass and reduced in agent order (:func:`_scan`, or a vectorised check
 that gives the same result, :func:`_reduce`), then across blocks in block order, so that
 the result and its ties do not depend on the number of threads. The order of candidates is
-that of ``_kernels_small`` (beacon 0, pair (0, 1), beacon 1, ..., pair (n-1, 0), then the
+that of ``lanes`` (beacon 0, pair (0, 1), beacon 1, ..., pair (n-1, 0), then the
 extra pairs), and every arithmetic operation is the same, so all kernels agree bitwise.
 
 The small functions called from one or two places (``_block``, ``_load_coef``, ``_trig2``,
 ``_scan``, ``_combine``, ``_verdict``, ``_ring_stages``, ``_wrap``) are inlined by numba
 (``inline="always"``): each compiled function's module is linked into every caller and
-optimised and code-generated again there, so a level fewer took the first use of the
-"blocks" kernel, alone in a fresh process, from 10.6 s to 5.7 s, and of "member" on a ring
-in one block from 8.1 s to 6.7-7.0 s.
+optimised and code-generated again there, so each level fewer shortens the cold compile.
 
 Nothing is allocated per step, and nothing in compiled code: the scratch, the state
 buffers, the tiles' private rows and the per-block guard results are allocated in Python,
@@ -44,8 +42,9 @@ import math
 import numba as nb
 import numpy as np
 
-from .. import _numba_cache
-from ._kernel_math import TURN_MAX, agent_rate, fma, select, sincos, sweep_min2, turn
+from ...system.arith import fma, select, sincos
+from ...system.laws import PAPER_LAW
+from .arith import TURN_MAX, sweep_min2, turn
 
 __all__ = [
     "BLOCK",
@@ -63,11 +62,12 @@ __all__ = [
     "workspace",
 ]
 
+agent_rate = PAPER_LAW.field
+"""The law's field of one agent that the kernels call (``generate.kernels`` binds another)."""
+
 BLOCK = 256
 """Agents per block. A block's scratch (25 rows of 272 numbers, 54 KiB) stays in the L2 cache;
-the passes of a stage stream each row once. Against 128 (scratch in the 32 KiB L1), measured
-in interleaved runs: about 5 % faster per core on large rings, about 10 % on a ring of 200
-agents (one block instead of two), the same on n = 10."""
+the passes of a stage stream each row once, and a ring of up to 256 agents is one block."""
 
 _HALO = 5  # successors a block needs: one per stage, and one more for the guard
 _ROW = 272  # >= BLOCK + _HALO rounded up to the vector width, plus one
@@ -192,9 +192,8 @@ def uniform(coef) -> np.ndarray:
     if bits.shape[1] <= _UNIFORM_ROWS:
         return (bits == bits[:, :1]).all(axis=(1, 2))
     # a large ring compiled, a chunk of rows at a time: no table of booleans as large as its
-    # own (numpy's chunks took 13 ms at n = 10^6, two steps' time; this takes 4 ms), and a
-    # mixed ring stops at its first differing chunk; a read-only table is a numba type of its
-    # own (a second compile, and a miss of the cache that `pip install` ships)
+    # own, and a mixed ring stops at its first differing chunk; a read-only table is a numba
+    # type of its own (a second compile, and a miss of the cache that `pip install` ships)
     same = np.ones(bits.shape[0], dtype=np.bool_)
     _same_rows(bits if bits.flags.writeable else bits.copy(), same)
     return same
@@ -445,7 +444,7 @@ def _block(sc, ys, a, ynews, w, cfb, k, m, n, bx, by, dt, res, guard):  # pragma
     state into the rows ynews at w .. w+m-1, and if ``guard`` the guard into res. A uniform
     table cfb (one block, see :func:`layout`) is already in the rows P.
 
-    ``guard`` is False for the successors that a tile recomputes (``_kernels_tiles``): the
+    ``guard`` is False for the successors that a tile recomputes (``blocks``): the
     tile that owns them guards them, and their shared result row made every tile's
     :func:`_reduce` miss its hint and scan.
     """
@@ -542,7 +541,7 @@ def save_rows(rows, n, frames, f, b):  # pragma: no cover - compiled
 
 def workspace(n: int, parts: int = 1, steps: int = 1):
     """Scratch (parts, ...), block results (steps, blocks + 1, _RES) (the last row stands in
-    for the unguarded successors that ``_kernels_tiles.rk4_arc`` recomputes), step result,
+    for the unguarded successors that ``blocks.rk4_arc`` recomputes), step result,
     best (num, den, i, j)."""
     blocks = blocks_of(n)
     return (
@@ -557,7 +556,7 @@ def member_workspace(n: int) -> tuple[np.ndarray, ...]:
     """The workspace of one :func:`rk4_members` call on rings of n agents: scratch, state rows
     (2, 3, n), arranged coefficients (blocks, 7, _ROW), block results (blocks, _RES), step
     result (_RES,), best (4,). Allocated by the caller, so that numba compiles no allocation
-    in the kernels (one overload for each kind of array, as in ``_kernels_small``)."""
+    in the kernels (one overload for each kind of array, as in ``lanes``)."""
     blocks = blocks_of(n)
     return (
         np.empty(SCRATCH),
@@ -617,7 +616,7 @@ def _run_ring(
 ):  # pragma: no cover - compiled
     """Members b0 .. b1-1 whose rings fit a block: the state stays in the scratch between
     steps. The loop over members is here, not in a caller: every compiled level optimises
-    and generates again the code it calls (a second of cold compile). The workspace from
+    and generates again the code it calls. The workspace from
     :func:`member_workspace` follows the outputs."""
     R = _ROW
     n = y0.shape[1]
@@ -682,9 +681,9 @@ def _run_blocks(
     """Members b0 .. b1-1, each block after block on one thread (the loop over members here,
     as in :func:`_run_ring`; the workspace as there).
 
-    One step at a time: the batches of steps in tiles of ``_kernels_tiles`` (the "blocks"
-    kernel) would save memory traffic beyond the cache, at about a second more of cold
-    compile (and a return to Python per batch, which costs 25 % on a ring of 200).
+    One step at a time: the batches of steps in tiles of ``blocks`` (the "blocks"
+    kernel) would save memory traffic beyond the cache, at a longer cold compile and a
+    return to Python per batch.
     """
     n = y0.shape[1]
     blocks = res.shape[0]
@@ -720,7 +719,7 @@ def _run_blocks(
 def rk4_members(b0: int, b1: int, y0: np.ndarray, *args) -> None:
     """Members b0 .. b1-1, one after another (a thread's share of an ensemble).
 
-    Arguments as ``_kernels_small.rk4_groups`` up to its outputs (not its workspace): y0
+    Arguments as ``lanes.rk4_groups`` up to its outputs (not its workspace): y0
     (B, n, 3), folded coef (B, n, 7), ...,
     and ``same`` (B,) from :func:`uniform`. Rings of at most BLOCK agents stay in one block's
     scratch, larger ones go block by block; two compiled drivers, chosen here, so that the
@@ -728,7 +727,3 @@ def rk4_members(b0: int, b1: int, y0: np.ndarray, *args) -> None:
     """
     run = _run_ring if y0.shape[1] <= BLOCK else _run_blocks
     run(b0, b1, y0, *args, *member_workspace(y0.shape[1]))
-
-
-# the wheel's compiled files, where numba looks for them when the install is read-only
-_numba_cache.seed(globals())

@@ -1,0 +1,162 @@
+r"""The closed-loop laws, each one definition: the compiled field of one agent and its
+coefficient table.
+
+A :class:`Law` holds the field of one agent i pursuing agent j, compiled by numba with the
+signature
+
+.. code-block:: text
+
+    field(xi, yi, si, ci, xj, yj, sj, cj, bx, by, p0, p1, p2, p3, p4, p5, p6)
+        -> (dx_i/dt, dy_i/dt, dh_i/dt)
+
+(positions, sine and cosine of the headings of i and j, the beacon, agent i's row of
+coefficients), and the numpy function that builds the coefficient rows. Every kernel of the
+engine (``simulation.engine``: "lanes", "member", "blocks", "dopri5") is generated from a
+law's field and coefficient function; :data:`PAPER_LAW` goes through the same generation, its
+kernels compiled when the package is built (the wheel ships them), another law's on its
+first use.
+
+A field reads the headings only through their sine and cosine, the heading vectors x_i =
+(cos h_i, sin h_i): the engine's RK4 turns the vectors within a step (the lifted RK4 of
+``simulation.engine.arith.turn``). Column 0 of a table is the agent's speed: Dormand-Prince's
+guard bounds how fast a pair can close by it. Written with :func:`~.arith.fma` and
+:func:`~.arith.select`, straight-line and without libm, a field vectorises in the kernels.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numba as nb
+import numpy as np
+
+from .._types import FloatArray
+from ..errors import InvalidParameterError
+from ..params import PursuitParams
+from .arith import fma
+from .dynamics import kernel_coefficients
+
+__all__ = ["COEF_SLOTS", "PAPER_LAW", "Law", "folded_coefficients", "paper_field"]
+
+COEF_SLOTS = 7
+"""Coefficients per agent that the kernels pass to a field (p0 .. p6)."""
+_FOLD_ROWS = 4096  # rows that folded_coefficients computes at once
+
+
+@dataclasses.dataclass(frozen=True)
+class Law:
+    """A closed-loop law: the compiled field of one agent and its coefficient table.
+
+    Parameters
+    ----------
+    name : str
+        What the law is called.
+    field : numba dispatcher
+        The field of one agent, with the signature of the module notes (``numba.njit``;
+        ``inline="always"`` lets the kernels vectorise it).
+    n_coef : int
+        Coefficients per agent that the field reads, 1 .. :data:`COEF_SLOTS`.
+    fold : callable
+        ``fold(coef)``: the table (..., n, COEF_SLOTS) of the field's coefficients from
+        ``kernel_coefficients`` tables (..., n, 9); columns from ``n_coef`` on are unused.
+        Column 0 is the agent's speed.
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``field`` is not a numba-compiled function, ``n_coef`` is not an integer in
+        1 .. COEF_SLOTS, or ``fold`` is not callable.
+    """
+
+    name: str
+    field: Any
+    n_coef: int
+    fold: Callable[[FloatArray], FloatArray]
+
+    def __post_init__(self) -> None:
+        if not callable(getattr(self.field, "py_func", None)):
+            got = type(self.field).__name__
+            raise InvalidParameterError(
+                f"`field` must be a numba-compiled function (numba.njit), got {got}"
+            )
+        if isinstance(self.n_coef, bool) or not isinstance(self.n_coef, int | np.integer):
+            raise InvalidParameterError(f"`n_coef` must be an integer, got {self.n_coef!r}")
+        if not 1 <= self.n_coef <= COEF_SLOTS:
+            raise InvalidParameterError(
+                f"`n_coef` must lie in 1 .. {COEF_SLOTS}, got {self.n_coef}"
+            )
+        if not callable(self.fold):
+            raise InvalidParameterError(f"`fold` must be callable, got {self.fold!r}")
+
+    def table(self, params: PursuitParams) -> FloatArray:
+        """The law's coefficient table (n, COEF_SLOTS) of one member."""
+        return self.fold(kernel_coefficients(params))
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def paper_field(
+    xi, yi, si, ci, xj, yj, sj, cj, bx, by, p0, p1, p2, p3, p4, p5, p6
+):  # pragma: no cover - compiled
+    r"""Rates (dx/dt, dy/dt, dh/dt) of agent i that pursues j = i + 1.
+
+    With d = r_j - r_i, e = r_b - r_i and x_i = (c_i, s_i), y_i = (-s_i, c_i), `u_i_shape`
+    reads, for :math:`\rho_i = |d|`,
+
+    .. math::
+        \nu_i u_i = \frac{P_3 (y_i\cdot d) - P_4 (x_i\cdot d)}{\rho_i}
+          + \frac{P_5}{\rho_i^2}\big(y_i\cdot d + P_6 (d\times x_j)\big)
+          + \frac{P_1 (y_i\cdot e) - P_2 (x_i\cdot e)}{|e|}
+
+    (sin kappa_i = y_i.d/rho_i, cos kappa_i = x_i.d/rho_i, sin theta_{i+1} = (d x x_j)/rho_i),
+    with P as in :func:`folded_coefficients`. 44 flops (an :func:`fma` is two), 2 square
+    roots, 1 division.
+    """
+    dx = xj - xi
+    dy = yj - yi
+    ex = bx - xi
+    ey = by - yi
+    # One division for both reciprocals: a division costs several multiplications.
+    rho = math.sqrt(fma(dx, dx, dy * dy))
+    rho_b = math.sqrt(fma(ex, ex, ey * ey))
+    both = 1.0 / (rho * rho_b)
+    inv = both * rho_b
+    invb = both * rho
+    # a - b c as fma(-b, c, a): the negation folds into the instruction (x86 vfnmadd)
+    a = fma(-si, dx, ci * dy)
+    bk = fma(ci, dx, si * dy)
+    cth = fma(-cj, dy, sj * dx)
+    ab = fma(-si, ex, ci * ey)
+    bb = fma(ci, ex, si * ey)
+    pursuit = inv * fma(p5 * inv, fma(p6, cth, a), fma(-p4, bk, p3 * a))
+    return p0 * ci, p0 * si, fma(invb, fma(-p2, bb, p1 * ab), pursuit)
+
+
+def folded_coefficients(coef: FloatArray) -> FloatArray:
+    r"""The kernels' table P (..., n, 7) from ``kernel_coefficients`` (..., n, 9).
+
+    P_0 = nu_i, P_1 + i P_2 = nu_i lam mu_ib e^{i alpha_ib}, P_3 + i P_4 = nu_i (1-lam) mu_i
+    e^{i alpha_i}, P_5 = nu_i (1 - lam), P_6 = nu_{i+1}/nu_i: the products that the law
+    multiplies are formed once, outside the time loop.
+    """
+    c = np.asarray(coef, dtype=np.float64)
+    rows = c.reshape(-1, c.shape[-1])
+    out = np.empty((rows.shape[0], COEF_SLOTS))
+    # Rows a chunk at a time, so that the column operations stay in the cache (on the whole
+    # table each one would stream it from memory).
+    for a in range(0, rows.shape[0], _FOLD_ROWS):
+        r, o = rows[a : a + _FOLD_ROWS], out[a : a + _FOLD_ROWS]
+        o[:, 0] = r[:, 0]
+        for k, (u, v) in enumerate(((2, 3), (2, 4), (5, 6), (5, 7)), start=1):
+            np.multiply(r[:, 0], r[:, u], out=o[:, k])
+            o[:, k] *= r[:, v]
+        np.multiply(r[:, 0], r[:, 8], out=o[:, 5])
+        o[:, 6] = r[:, 1]
+    return out.reshape((*c.shape[:-1], COEF_SLOTS))
+
+
+PAPER_LAW = Law(name="paper", field=paper_field, n_coef=COEF_SLOTS, fold=folded_coefficients)
+"""The paper's law, `u_i_top_level` on `Explicit_MODEL` (:func:`paper_field`,
+:func:`folded_coefficients`)."""
