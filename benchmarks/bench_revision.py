@@ -1,4 +1,4 @@
-"""The RK4 kernels of the working tree against those of a git revision, side by side.
+"""The compiled kernels of the working tree against those of a git revision, side by side.
 
 Extracts ``src/`` of the revision (``git archive``) into a temporary folder and times the same
 workloads on both trees in alternating fresh processes (one tree per process, chosen by
@@ -15,7 +15,8 @@ step and closest approach, and the members whose status changed are counted.
 
 Workloads: "ensemble", Figure 2 from 10,000 random starts (n = 10, T = 20, dt = 0.01, the
 "lanes" kernel that ``kernel="auto"`` picks); "member", 2,000 of the same starts on the
-"member" kernel; "blocks", one ring of n = 10^5 agents, 100 steps, on the "blocks" kernel.
+"member" kernel; "blocks", one ring of n = 10^5 agents, 100 steps, on the "blocks" kernel;
+"dopri5", 500 of the same starts, T = 20 with rtol 1e-6 and atol 1e-9.
 
 Run: ``python benchmarks/bench_revision.py [--base REV] [--rounds R] [--repeats K]
 [--threads T] [--only NAME ...]`` from the repository (about 4 minutes with the defaults on a
@@ -45,12 +46,13 @@ _CHILD = textwrap.dedent(
     import numpy as np
     from beaconpursuit.params import PursuitParams
     from beaconpursuit.simulation.initial import random_state, ring_state
-    from beaconpursuit.simulation.integrate import rk4_batch
+    from beaconpursuit.simulation.integrate import dopri5_batch, rk4_batch
     from beaconpursuit.system.dynamics import kernel_coefficients
 
     name, repeats, save = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-    if name in ("ensemble", "member"):
-        B = 10_000 if name == "ensemble" else 2_000
+    run = dopri5_batch if name == "dopri5" else rk4_batch
+    if name in ("ensemble", "member", "dopri5"):
+        B = {"ensemble": 10_000, "member": 2_000, "dopri5": 500}[name]
         p = PursuitParams.from_common(10, lam=0.5, mu=1.0, alpha0=np.pi / 4,
                                       alpha=[np.pi / 6] * 3 + [np.pi / 7] * 3 + [np.pi / 8] * 4)
         y0 = np.stack([random_state(10, seed=s, radius=3.0) for s in range(B)])
@@ -58,17 +60,19 @@ _CHILD = textwrap.dedent(
         beacon = np.zeros((B, 2))
         opts = {"dt": 0.01, "n_steps": 2000, "save_every": 100,
                 "kernel": "lanes" if name == "ensemble" else "member"}
+        if name == "dopri5":
+            opts = {"dt": 0.1, "n_steps": 200, "save_every": 10, "rtol": 1e-6, "atol": 1e-9}
     else:
         n = 100_000
         p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=0.3 * np.pi / n)
         y0 = ring_state(n, n / (2 * np.pi), jitter=0.01, seed=1)[None]
         coef, beacon = kernel_coefficients(p)[None], p.beacon[None]
         opts = {"dt": 0.01, "n_steps": 100, "save_every": 100, "kernel": "blocks"}
-    raw = rk4_batch(y0, coef, beacon, **opts)  # loads or compiles the kernel
+    raw = run(y0, coef, beacon, **opts)  # loads or compiles the kernel
     best, cpu = float("inf"), float("inf")
     for _ in range(repeats):
         t, c = time.perf_counter(), time.process_time()
-        raw = rk4_batch(y0, coef, beacon, **opts)
+        raw = run(y0, coef, beacon, **opts)
         best = min(best, time.perf_counter() - t)
         cpu = min(cpu, time.process_time() - c)
     if save:
@@ -78,7 +82,7 @@ _CHILD = textwrap.dedent(
     """
 )
 
-WORKLOADS = ("ensemble", "member", "blocks")
+WORKLOADS = ("ensemble", "member", "blocks", "dopri5")
 
 
 def _extract(rev: str, into: Path) -> Path:
@@ -147,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         trees = {"revision": _extract(rev, tmp / "base"), "tree": ROOT / "src"}
         threads = args.threads or os.cpu_count()
-        print(f"RK4 kernels: working tree against {rev}, {args.rounds} alternating rounds of "
+        print(f"Kernels: working tree against {rev}, {args.rounds} alternating rounds of "
               f"fresh processes, {threads} threads, {os.cpu_count()} CPUs")  # fmt: skip
         for name in args.only:
             repeats = args.repeats or (10 if name == "blocks" else 3)

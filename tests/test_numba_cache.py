@@ -190,3 +190,8 @@ def test_nothing_is_copied_where_numba_caches_beside_the_sources():
 
 def test_a_namespace_without_dispatchers_copies_nothing():
     assert _numba_cache.seed({"__file__": __file__, "__name__": __name__, "x": 1}) == []
+
+
+def test_the_one_seeding_call_imports_and_copies_nothing_where_numba_may_write():
+    # this checkout's __pycache__ folders are writable: numba caches beside the sources
+    assert _numba_cache.seed_shipped.__wrapped__() == ()
