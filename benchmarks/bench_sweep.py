@@ -36,9 +36,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from beaconpursuit.ensembles import SweepSpec, classify_batch, run_sweep
 from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation.classify import classify_batch
-from beaconpursuit.simulation.ensemble import SweepSpec, run_sweep
 from beaconpursuit.simulation.simulate import simulate_batch
 
 N = 10

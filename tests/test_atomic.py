@@ -1,4 +1,4 @@
-"""Atomic writes (beaconpursuit._atomic): the old file or the complete new one, never a mix."""
+"""Atomic writes (beaconpursuit.atomic): the old file or the complete new one, never a mix."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from beaconpursuit import _atomic
-from beaconpursuit._atomic import atomic_open, atomic_path, is_temporary, write_bytes, write_text
+from beaconpursuit import atomic as atomic
+from beaconpursuit.atomic import atomic_open, atomic_path, is_temporary, write_bytes, write_text
 
 
 def leftovers(folder):
@@ -50,7 +50,7 @@ def test_a_full_disk_keeps_the_old_file(tmp_path, monkeypatch):
     def full(fd):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(_atomic.os, "fsync", full)
+    monkeypatch.setattr(atomic.os, "fsync", full)
     with pytest.raises(OSError, match="No space left"):
         write_bytes(target, b"new and longer")
     assert target.read_bytes() == b"old"
@@ -78,7 +78,7 @@ def test_stale_temporaries_of_dead_processes_are_removed(tmp_path):
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
                           capture_output=True, text=True, check=True)  # fmt: skip
     pid = int(dead.stdout)
-    host = _atomic._HOST
+    host = atomic._HOST
     stale = tmp_path / f".a.nc.tmp-{host}-{pid}-0badc0de.nc"
     alive = tmp_path / f".a.nc.tmp-{host}-1-0badc0de.nc"  # pid 1 is alive
     other = tmp_path / f".b.nc.tmp-{host}-{pid}-0badc0de.nc"  # another target's
@@ -101,7 +101,7 @@ def test_a_symbolic_link_is_followed_and_permissions_kept(tmp_path):
 
 
 def test_pid_alive_never_raises_and_keeps_files_in_doubt():
-    from beaconpursuit._atomic import pid_alive
+    from beaconpursuit.atomic import pid_alive
 
     assert pid_alive(os.getpid())
     assert not pid_alive(0) and not pid_alive(-5)

@@ -7,15 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from beaconpursuit.ensembles import LABELS, ClassifyOptions, classify, classify_batch, label_code
 from beaconpursuit.errors import InvalidParameterError
 from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation.classify import (
-    LABELS,
-    ClassifyOptions,
-    classify,
-    classify_batch,
-    label_code,
-)
 from beaconpursuit.simulation.initial import random_state, ring_state
 from beaconpursuit.simulation.simulate import simulate, simulate_batch
 from beaconpursuit.simulation.trajectory import Trajectory
@@ -193,7 +187,7 @@ def test_options_are_checked():
 def test_compiled_window_numbers_match_the_shape_and_pure_shape_modules(fig2_batch):
     """The kernels' shape variables are shape_from_state's, their M_k distance is the theory's."""
     from beaconpursuit._types import wrap_angle
-    from beaconpursuit.simulation._classify_signals import window_numbers
+    from beaconpursuit.ensembles.signals import window_numbers
     from beaconpursuit.system.shape import shape_from_state
     from beaconpursuit.theory.pure_shape import manifold_distance, pure_shape_from_shape
 

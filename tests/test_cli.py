@@ -189,7 +189,7 @@ def test_run_checks_everything_before_it_writes_a_file(
     runner, scenario_file, tmp_path, monkeypatch
 ):
     from beaconpursuit.errors import InvalidParameterError
-    from beaconpursuit.theory import equilibria
+    from beaconpursuit.theory import equilibria as equilibria
 
     def fails(*args, **kwargs):
         raise InvalidParameterError("`state` cannot be matched")

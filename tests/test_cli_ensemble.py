@@ -24,12 +24,12 @@ from click.testing import CliRunner
 
 from beaconpursuit.cli import COMMANDS, EXIT_BAD_INPUT, EXIT_OK, cli
 from beaconpursuit.cli._common import EXIT_INTERRUPTED, EXIT_UNFINISHED
+from beaconpursuit.ensembles import run as E
+from beaconpursuit.ensembles.distributed import usable_cores
 from beaconpursuit.errors import DistributedError
-from beaconpursuit.files._sweep import load_sweep
 from beaconpursuit.files.scenario import load_scenario
 from beaconpursuit.files.store import read_netcdf, read_sweep_store
-from beaconpursuit.simulation import ensemble as E
-from beaconpursuit.simulation._ensemble_dask import usable_cores
+from beaconpursuit.files.sweep_file import load_sweep
 from optional import require_module
 from sweeps import small_sweep
 

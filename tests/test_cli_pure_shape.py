@@ -10,9 +10,9 @@ import pytest
 from click.testing import CliRunner
 
 from beaconpursuit.cli import EXIT_BAD_INPUT, EXIT_OK, cli
-from beaconpursuit.files._toml_values import eval_angle
+from beaconpursuit.files.toml import eval_angle
 from beaconpursuit.theory.pure_shape import figure5_portrait
-from beaconpursuit.views.plot import plot_phase_portrait
+from beaconpursuit.views.plots import plot_phase_portrait
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG5 = [

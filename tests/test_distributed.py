@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from beaconpursuit.ensembles import SweepSpec, check_scheduler, run_sweep
+from beaconpursuit.ensembles.distributed import ALLOWED_FAILURES, usable_cores
 from beaconpursuit.errors import DistributedError, InvalidParameterError
 from beaconpursuit.files.store import MissingDependencyError, read_sweep_store
 from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation._ensemble_dask import ALLOWED_FAILURES, usable_cores
-from beaconpursuit.simulation.ensemble import SweepSpec, check_scheduler, run_sweep
 from optional import require_module
 
 distributed = require_module("distributed", "the [distributed] extra is not installed")

@@ -317,7 +317,8 @@ def test_equilibria_figure_2_radii_are_theorem_1s():
 
 
 def test_equilibria_defaults_are_the_codes():
-    from beaconpursuit.theory import equilibria, stability
+    from beaconpursuit.theory import equilibria as equilibria
+    from beaconpursuit.theory import stability as stability
 
     text = " ".join((DOCS / "equilibria.md").read_text(encoding="utf-8").split())
 

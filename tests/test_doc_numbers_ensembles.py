@@ -14,9 +14,8 @@ from statistics import NormalDist
 import numpy as np
 import pytest
 
+from beaconpursuit.ensembles import ClassifyOptions, SweepSpec, run_seed
 from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation.classify import ClassifyOptions
-from beaconpursuit.simulation.ensemble import SweepSpec, run_seed
 from beaconpursuit.simulation.initial import random_state
 from beaconpursuit.simulation.simulate import simulate
 from beaconpursuit.system.shape import shape_from_state
@@ -108,7 +107,7 @@ def test_the_classifier_defaults_the_doc_names():
 def test_the_sweep_defaults_the_doc_names():
     import inspect
 
-    from beaconpursuit.simulation.ensemble import basins
+    from beaconpursuit.ensembles import basins
     from beaconpursuit.simulation.simulate import simulate_batch
 
     spec = quick_start_sweep()

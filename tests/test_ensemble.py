@@ -9,20 +9,21 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from beaconpursuit.errors import InvalidParameterError
-from beaconpursuit.files._sweep import _METHODS, _SWEPT
-from beaconpursuit.files.scenario import load_scenario
-from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation.classify import ClassifyOptions, classify
-from beaconpursuit.simulation.ensemble import (
+from beaconpursuit.ensembles import (
     SWEEP_METHODS,
     SWEEP_PARAMETERS,
+    ClassifyOptions,
     SweepSpec,
     basins,
+    classify,
     run_seed,
     run_sweep,
     wilson_interval,
 )
+from beaconpursuit.errors import InvalidParameterError
+from beaconpursuit.files.scenario import load_scenario
+from beaconpursuit.files.sweep_file import _METHODS, _SWEPT
+from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation.initial import initial_from_spec
 from beaconpursuit.simulation.simulate import simulate
 
@@ -211,7 +212,7 @@ def test_plots_of_a_sweep_and_of_basins(reference):
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from beaconpursuit.views._plot_ensemble import plot_basins, plot_outcome_map
+    from beaconpursuit.views.plots import plot_basins, plot_outcome_map
 
     ds = reference.dataset
     ax = plot_outcome_map(ds)

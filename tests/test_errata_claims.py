@@ -30,9 +30,9 @@ from scipy.optimize import brentq
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.system.dynamics import shape_rhs_simplified
 from beaconpursuit.theory import stability as st
-from beaconpursuit.theory._stability_kernels import hurwitz3
 from beaconpursuit.theory.design import design_orbit
 from beaconpursuit.theory.equilibria import equilibrium_families, find_equilibria
+from beaconpursuit.theory.stability.kernels import hurwitz3
 from reference import BatchParams, field
 
 PI = math.pi

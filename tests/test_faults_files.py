@@ -34,7 +34,7 @@ import numpy as np
 ZYGOTE = """
 import json, os, resource, signal, sys, tempfile, time
 import beaconpursuit.cli, beaconpursuit.cli.run, beaconpursuit.cli.robots
-import beaconpursuit.files.store, beaconpursuit.views.plot, beaconpursuit.simulation.simulate
+import beaconpursuit.files.store, beaconpursuit.views.plots, beaconpursuit.simulation.simulate
 import xarray, h5netcdf
 from beaconpursuit.cli import main
 if sys.argv[2]:  # load the kernels and the writers once

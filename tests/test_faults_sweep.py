@@ -25,10 +25,10 @@ import xarray as xr
 from click.testing import CliRunner
 
 from beaconpursuit.cli import cli
+from beaconpursuit.ensembles import PENDING, SweepSpec, read_sweep, run_sweep
 from beaconpursuit.files import store_lock, sweep_store
 from beaconpursuit.files.store import SweepStoreError, read_sweep_store
 from beaconpursuit.files.sweep_store import lock_path
-from beaconpursuit.simulation.ensemble import PENDING, SweepSpec, read_sweep, run_sweep
 from sweeps import small_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -38,7 +38,7 @@ CHUNKS = 4  # one point (3 replicates) per chunk
 
 
 def spec() -> SweepSpec:
-    from beaconpursuit.files._sweep import parse_sweep
+    from beaconpursuit.files.sweep_file import parse_sweep
 
     return SweepSpec.from_dict(parse_sweep(SWEEP))
 
@@ -84,8 +84,8 @@ def cli_lines(result) -> list[str]:
 KILLED = """
 import os, signal, sys
 import zarr.storage._local as local
-from beaconpursuit.files._sweep import load_sweep
-from beaconpursuit.simulation.ensemble import run_sweep
+from beaconpursuit.files.sweep_file import load_sweep
+from beaconpursuit.ensembles import run_sweep
 
 kill_at, mode = int(sys.argv[3]), sys.argv[4]
 put, count = local._put, [0]
@@ -312,8 +312,8 @@ def test_a_store_of_format_1_is_refused_clearly(reference, tmp_path):
 
 SLOW_DRIVER = """
 import sys, time
-from beaconpursuit.files._sweep import load_sweep
-from beaconpursuit.simulation.ensemble import run_sweep
+from beaconpursuit.files.sweep_file import load_sweep
+from beaconpursuit.ensembles import run_sweep
 # Slowed down after each stored chunk so that a second driver meets it; results do not change.
 run_sweep(load_sweep(sys.argv[1]), sys.argv[2], resume=True, progress=lambda p: time.sleep(0.5))
 """

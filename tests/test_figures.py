@@ -17,12 +17,8 @@ from matplotlib.patches import Circle
 
 from beaconpursuit.errors import InvalidParameterError
 from beaconpursuit.views import figures as F
-from beaconpursuit.views._figure_scenarios import (
-    SHIPPED_SCENARIOS,
-    display_source,
-    run_scenario,
-    shipped_scenario,
-)
+from beaconpursuit.views.figures import SHIPPED_SCENARIOS, shipped_scenario
+from beaconpursuit.views.figures.scenarios import display_source, run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = (
@@ -69,7 +65,7 @@ def test_shipped_copies_equal_the_example_files():
     for name, text in SHIPPED_SCENARIOS.items():
         assert (ROOT / "examples" / f"{name}.toml").read_text(encoding="utf-8") == text
     # From a checkout the example file itself is read; an installed wheel uses its copy.
-    from beaconpursuit.views._figure_scenarios import source_root
+    from beaconpursuit.views.figures.scenarios import source_root
 
     expected = "examples/circling.toml" if source_root() else "beaconpursuit:circling.toml"
     assert display_source(shipped_scenario("circling")) == expected
@@ -150,7 +146,7 @@ def test_shape_variables_mark_the_equilibrium_values(built):
 @pytest.mark.parametrize("n", [3, 4, 5])
 def test_binary_tree_marks_every_equilibrium_of_theorem1(n):
     from beaconpursuit.theory.equilibria import find_equilibria, leftmost_equilibria
-    from beaconpursuit.views._figure_tree import solution_tree, tree_params
+    from beaconpursuit.views.figures import solution_tree, tree_params
 
     result = F.build_figure("binary-tree", n=n)
     params = tree_params(None, n)
@@ -174,7 +170,7 @@ def test_binary_tree_marks_every_equilibrium_of_theorem1(n):
 
 
 def test_binary_tree_of_four_has_empty_branches_with_2m_equal_n():
-    from beaconpursuit.views._figure_tree import solution_tree, tree_params
+    from beaconpursuit.views.figures import solution_tree, tree_params
 
     leaves = solution_tree(tree_params(None, 4))
     empty = [leaf for leaf in leaves if not leaf.gives_equilibrium]
@@ -230,7 +226,7 @@ def test_stability_map_numbers_come_from_the_theory(runs):
     assert nums["fig4_D_k"] == invariance_margin(spiral, 2)
     assert nums["fig4_exists"] is False  # D_k < 0: outside the existence region
     fig2 = runs["circling"].params
-    from beaconpursuit.views._figure_circling import circling_prediction
+    from beaconpursuit.views.figures.circling import circling_prediction
 
     eq = circling_prediction(runs["circling"]).equilibrium
     assert nums["fig2_run_margin"] == stability_report(fig2, eq).margin
@@ -268,7 +264,7 @@ def test_save_picks_the_format(built, tmp_path):
 
 
 def test_build_all_shares_one_run_per_scenario(monkeypatch):
-    from beaconpursuit.views import figures as module
+    from beaconpursuit.views.figures import registry as module
 
     calls = []
     real = module.run_scenario

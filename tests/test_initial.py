@@ -127,7 +127,7 @@ def test_random_state_is_the_reference_on_the_shipped_examples():
 def test_random_state_is_the_reference_on_the_shipped_sweep_seeds():
     import tomllib
 
-    from beaconpursuit.simulation.ensemble import run_seed
+    from beaconpursuit.ensembles import run_seed
 
     sweep = tomllib.loads((EXAMPLES / "sweep.toml").read_text())
     initial = dict(sweep["initial"])

@@ -250,7 +250,7 @@ def test_ctrl_c_before_the_work_exits_130_with_one_line(monkeypatch, capsys, tmp
 
 def test_ctrl_c_before_a_sweep_starts_exits_130(monkeypatch, capsys, tmp_path):
     from beaconpursuit.cli import main
-    from beaconpursuit.files import _sweep
+    from beaconpursuit.files import sweep_file as _sweep
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt  # Ctrl-C while the sweep file loads, before any chunk

@@ -11,14 +11,14 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "beaconpursuit"
 
-BASE = {"", "_types", "errors", "_numba_cache", "_atomic"}
+BASE = {"", "_types", "errors", "_numba_cache", "atomic"}
 # Which wings a wing may import (DESIGN.md, "Which wing may import which"); prefixes of
 # dotted module paths inside the package; "" is the package root (the lazy API table).
 ALLOWED: dict[str, set[str]] = {
     "_types": {""},
     "errors": {""},
     "_numba_cache": set(),
-    "_atomic": set(),
+    "atomic": set(),
     "params": BASE,
     "system": BASE | {"params", "system"},
     "theory": BASE | {"params", "system", "theory"},
@@ -31,7 +31,7 @@ ALLOWED: dict[str, set[str]] = {
     "__main__": {"cli"},
     "__init__": {"*"},
 }
-EXTRA = {"simulation.ensemble": {"files.store"}}
+EXTRA = {"ensembles": {"files.store"}}
 # Rule 3: these wings import only numpy, scipy, numba and the standard library at module level.
 LEAN_WINGS = {
     "system",
@@ -41,7 +41,7 @@ LEAN_WINGS = {
     "errors",
     "_types",
     "_numba_cache",
-    "_atomic",
+    "atomic",
 }
 LEAN_THIRD_PARTY = {"numpy", "scipy", "numba"}
 

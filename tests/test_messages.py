@@ -136,7 +136,7 @@ def test_scenario_errors_cut_long_values(old, new, key):
     ],
 )
 def test_sweep_file_errors_cut_long_values(old, new, key):
-    from beaconpursuit.files._sweep import parse_sweep
+    from beaconpursuit.files.sweep_file import parse_sweep
 
     text = (EXAMPLES / "sweep.toml").read_text()
     assert old in text

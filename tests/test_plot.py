@@ -11,12 +11,7 @@ from matplotlib.figure import Figure
 from beaconpursuit import InvalidParameterError, PursuitParams
 from beaconpursuit.simulation.initial import ring_state
 from beaconpursuit.simulation.trajectory import Trajectory
-from beaconpursuit.views.plot import (
-    plot_run,
-    plot_shape_variables,
-    plot_trajectories,
-    save_figure,
-)
+from beaconpursuit.views.plots import plot_run, plot_shape_variables, plot_trajectories, save_figure
 
 
 def circling(n=4, radius=1.5, frames=50):

@@ -19,8 +19,8 @@ from beaconpursuit.theory.stability import (
     stability_map,
     stability_report,
 )
-from beaconpursuit.views._plot_stability import PARAMETER_LABELS
-from beaconpursuit.views.plot import plot_spectrum, plot_stability_map, plot_stability_path
+from beaconpursuit.views.plots import plot_spectrum, plot_stability_map, plot_stability_path
+from beaconpursuit.views.plots.stability import PARAMETER_LABELS
 
 CIRCLING = Path(__file__).resolve().parents[1] / "examples" / "circling.toml"
 ALPHA = np.linspace(-np.pi, np.pi, 61)

@@ -46,17 +46,17 @@ ENTRIES = (
     "simulation._adaptive.dopri5_members",
     "system.dynamics.member_field",
     "system.dynamics.field_batch",
-    "theory._stability_kernels.margin_kernel",
-    "theory._stability_kernels.margin_serial",
-    "theory._stability_kernels.conditions_kernel",
-    "theory._stability_kernels.conditions_serial",
-    "theory._stability_kernels.margin_scalar",
-    "theory._stability_kernels.cubic_roots_batch",
-    "theory._pure_shape_flow._reduced_batch_kernel",
-    "simulation._classify_signals._window",
-    "simulation._classify_signals._settle",
-    "simulation._classify_signals._min_pairs",
-    "simulation._classify_signals._periods",
+    "theory.stability.kernels.margin_kernel",
+    "theory.stability.kernels.margin_serial",
+    "theory.stability.kernels.conditions_kernel",
+    "theory.stability.kernels.conditions_serial",
+    "theory.stability.kernels.margin_scalar",
+    "theory.stability.kernels.cubic_roots_batch",
+    "theory.pure_shape.flow._reduced_batch_kernel",
+    "ensembles.signals._window",
+    "ensembles.signals._settle",
+    "ensembles.signals._min_pairs",
+    "ensembles.signals._periods",
 )
 
 # The public API's first uses in a fresh process; then, per compiled function, how many
@@ -87,7 +87,7 @@ _FIRST_USES = textwrap.dedent(
         simulate(p, y0[0], (0.0, 0.05), dt=0.01, method=method)
     full_rhs(0.0, y0, p)
     # the theory and the classifier
-    from beaconpursuit.simulation.classify import classify, classify_batch
+    from beaconpursuit.ensembles.classify import classify, classify_batch
     from beaconpursuit.simulation.simulate import simulate_batch
     from beaconpursuit.theory.design import design_orbit
     from beaconpursuit.theory.equilibria import leftmost_equilibria

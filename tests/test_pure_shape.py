@@ -700,7 +700,7 @@ def test_transverse_subspace_is_invariant_along_the_manifold():
     np.testing.assert_allclose(
         np.conj(np.swapaxes(N, -1, -2)) @ N, np.broadcast_to(np.eye(3), (4, 3, 3)), atol=1e-12
     )
-    from beaconpursuit.theory._pure_shape_transverse import _coefficients, _scaled_modes
+    from beaconpursuit.theory.pure_shape.transverse import _coefficients, _scaled_modes
 
     D = _scaled_modes(5, 2, _coefficients(p), np.array(0.8), np.array(2.0))
     leak = (np.eye(5) - N @ np.conj(np.swapaxes(N, -1, -2))) @ D @ N

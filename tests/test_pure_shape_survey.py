@@ -4,7 +4,7 @@ The grid: n = 3, k = 1 and 2, lam = 1/4, 1/2, 3/4, mu = 2, and a 6 x 6 grid of (
 alpha0_i = -pi + pi/48 + i pi/3 (a sub-grid of the full survey's 24 x 24 grid of
 ``benchmarks/pure_shape_survey.py``), started in the middle of Delta, s = 60. Each verdict of
 :func:`attractivity_map` is checked against a route that does not use
-``theory/_pure_shape_transverse.py``:
+``theory/pure_shape/transverse.py``:
 
 * circling equilibria: the closed-form block spectrum of Sec. `sec:Local_Stability`
   (:func:`~beaconpursuit.theory.stability.block_spectrum`): the equilibrium is stable iff it is

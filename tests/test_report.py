@@ -61,7 +61,7 @@ def test_markdown_links_the_figures_and_sets_theory_beside_simulation(reproduced
 def test_numbers_json_holds_the_theory(reproduced):
     from beaconpursuit.theory.equilibria import find_equilibria
     from beaconpursuit.theory.pure_shape import asymptote
-    from beaconpursuit.views._figure_scenarios import shipped_scenario
+    from beaconpursuit.views.figures import shipped_scenario
 
     out, _, _ = reproduced
     data = json.loads((out / "numbers.json").read_text(encoding="utf-8"))

@@ -9,7 +9,7 @@ from beaconpursuit import InvalidParameterError
 from beaconpursuit.files.scenario import parse_scenario
 from beaconpursuit.robots import BeaconMotion, Disturbances, robustness_sweep, simulate_robots
 from beaconpursuit.theory.design import design_orbit
-from beaconpursuit.views._plot_robots import plot_robot_run, plot_robustness
+from beaconpursuit.views.plots import plot_robot_run, plot_robustness
 
 
 @pytest.fixture(scope="module")

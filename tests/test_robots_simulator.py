@@ -11,10 +11,10 @@ from beaconpursuit.robots import (
     ActuatorLimits,
     BeaconMotion,
     Disturbances,
-    _unicycle,
     arc_step,
     simulate_robots,
 )
+from beaconpursuit.robots import unicycle as _unicycle
 from beaconpursuit.theory.design import design_orbit
 
 

@@ -12,7 +12,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from beaconpursuit import ScenarioError
-from beaconpursuit.files._toml_values import eval_angle
 from beaconpursuit.files.scenario import (
     INTEGRATOR_DEFAULTS,
     load_scenario,
@@ -20,6 +19,7 @@ from beaconpursuit.files.scenario import (
     scenario_error,
     scenario_from_dict,
 )
+from beaconpursuit.files.toml import eval_angle
 from beaconpursuit.simulation.simulate import simulate
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

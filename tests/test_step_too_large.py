@@ -15,12 +15,11 @@ import pytest
 from click.testing import CliRunner
 
 from beaconpursuit.cli import EXIT_BAD_INPUT, cli
+from beaconpursuit.ensembles import SweepSpec, classify, classify_batch, run_sweep
+from beaconpursuit.ensembles.chunks import STATUS_CODES
 from beaconpursuit.errors import IntegrationError, StepTooLargeError
 from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation._ensemble_tasks import STATUS_CODES
 from beaconpursuit.simulation._kernel_math import TURN_MAX
-from beaconpursuit.simulation.classify import classify, classify_batch
-from beaconpursuit.simulation.ensemble import SweepSpec, run_sweep
 from beaconpursuit.simulation.initial import random_state
 from beaconpursuit.simulation.integrate import KERNELS, STEP_TOO_LARGE_STATUS, stable_dt
 from beaconpursuit.simulation.simulate import simulate, simulate_batch

@@ -16,17 +16,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from beaconpursuit.ensembles import PENDING, SweepSpec, read_sweep, run_sweep, sweep_to_netcdf
 from beaconpursuit.errors import ScenarioError
-from beaconpursuit.files._sweep import load_sweep, parse_sweep
 from beaconpursuit.files.store import SweepStoreError, read_sweep_store
+from beaconpursuit.files.sweep_file import load_sweep, parse_sweep
 from beaconpursuit.params import PursuitParams
-from beaconpursuit.simulation.ensemble import (
-    PENDING,
-    SweepSpec,
-    read_sweep,
-    run_sweep,
-    sweep_to_netcdf,
-)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -141,7 +135,7 @@ def test_a_dopri5_sweep_file_reads():
     assert spec_of().method == "rk4" and spec_of().rtol is None
     with pytest.raises(ScenarioError, match=r"^integrator.rtol: must be >= 2.22e-14"):
         spec_of(SWEEP.replace("dt = 0.02", 'dt = 0.02\nmethod = "dopri5"\nrtol = 1e-15'))
-    from beaconpursuit.files._sweep import _RTOL_MIN
+    from beaconpursuit.files.sweep_file import _RTOL_MIN
     from beaconpursuit.simulation.integrate import _RTOL_MIN as engine_floor
 
     assert engine_floor == _RTOL_MIN  # the file reader's floor is the engine's
@@ -248,8 +242,8 @@ def test_ctrl_c_inside_a_chunk_write_lands_after_it(reference, tmp_path, monkeyp
 
 KILLABLE = """
 import sys, time
-from beaconpursuit.files._sweep import load_sweep
-from beaconpursuit.simulation.ensemble import run_sweep
+from beaconpursuit.files.sweep_file import load_sweep
+from beaconpursuit.ensembles import run_sweep
 # Slow the driver down after each stored chunk so the parent can kill it mid-sweep; the
 # results do not depend on it.
 run_sweep(load_sweep(sys.argv[1]), sys.argv[2], resume=True, progress=lambda p: time.sleep(0.25))
@@ -294,8 +288,8 @@ def test_sigkill_mid_sweep_then_rerun_completes_identically(reference, tmp_path)
 def test_a_checksum_does_not_depend_on_how_nan_is_spelled(tmp_path):
     # The kernels' NaN (sign bit set on x86) and zarr's fill NaN differ in their bits; zarr
     # writes no file for a chunk all NaN and reads the fill back. The chunk must verify.
+    from beaconpursuit.ensembles import RESULT_FIELDS, sweep_layout
     from beaconpursuit.files.store import open_sweep_store
-    from beaconpursuit.simulation.ensemble import RESULT_FIELDS, sweep_layout
 
     spec = spec_of()
     layout = sweep_layout(spec)
@@ -314,8 +308,8 @@ def test_a_checksum_does_not_depend_on_how_nan_is_spelled(tmp_path):
 
 def _raw(run, name):
     """The stored (integer-coded) form of one field of an in-memory sweep, (points, reps)."""
-    from beaconpursuit.simulation._ensemble_tasks import RESULT_FIELDS, STATUS_CODES
-    from beaconpursuit.simulation.classify import LABELS
+    from beaconpursuit.ensembles import LABELS, RESULT_FIELDS
+    from beaconpursuit.ensembles.chunks import STATUS_CODES
 
     ds, spec = run.dataset, run.spec
     shape = (spec.n_points, spec.replicates)
@@ -348,7 +342,7 @@ def test_netcdf_export(reference, tmp_path):
 def test_spec_and_store_agree_on_chunks():
     spec = SweepSpec(PursuitParams.from_common(3, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.5),
                      axes=[("lam", [0.3, 0.5, 0.7])], replicates=7, chunk_size=3)  # fmt: skip
-    from beaconpursuit.simulation.ensemble import sweep_layout
+    from beaconpursuit.ensembles import sweep_layout
 
     layout = sweep_layout(spec)
     assert layout.n_chunks == spec.n_chunks == 9

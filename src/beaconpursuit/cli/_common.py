@@ -127,7 +127,7 @@ class _Angle(click.ParamType):
     def convert(self, value: Any, param: Any, ctx: Any) -> float:
         if isinstance(value, float):
             return value
-        from ..files._toml_values import eval_angle
+        from ..files.toml import eval_angle
 
         try:
             angle = eval_angle(str(value))
@@ -193,7 +193,7 @@ class _Axis(click.ParamType):
         if len(parts) not in ((2, 3) if integer else (3,)):
             form = "LO:HI or LO:HI:COUNT" if integer else "LO:HI:COUNT"
             self.fail(f"{name}: expected {name}={form}, got {show_value(text)}", param, ctx)
-        from ..files._toml_values import eval_angle
+        from ..files.toml import eval_angle
 
         try:
             lo, hi = eval_angle(parts[0]), eval_angle(parts[1])

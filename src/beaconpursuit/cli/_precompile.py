@@ -114,9 +114,9 @@ def first_use(label: str) -> float:
 
 def _theory(p) -> None:
     """The public API's first calls of the theory's compiled functions."""
-    from ..theory import _stability_kernels as kern
     from ..theory.design import design_orbit
     from ..theory.pure_shape import figure5_params, reduced_outcomes
+    from ..theory.stability import kernels as kern
     from ..theory.stability import stability_margin, stability_report, theorem_holds
 
     for size in (3, kern.PARALLEL_MIN):  # the serial and the parallel kernels
@@ -131,8 +131,8 @@ def _theory(p) -> None:
 
 def _classify(p, y0: np.ndarray) -> None:
     """The public API's first calls of the classifier's compiled signals."""
-    from ..simulation import _classify_signals as sig
-    from ..simulation.classify import classify_batch
+    from ..ensembles import classify_batch
+    from ..ensembles import signals as sig
     from ..simulation.simulate import simulate_batch
 
     batch = simulate_batch(p, y0, 0.05, dt=0.01, kernel="lanes")

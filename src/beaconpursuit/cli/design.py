@@ -84,7 +84,7 @@ def design_command(
     import re
     from pathlib import Path
 
-    from .._atomic import write_text
+    from ..atomic import write_text
     from ..errors import BeaconPursuitError
     from ..files.scenario import parse_scenario
     from ..theory.design import design_orbit

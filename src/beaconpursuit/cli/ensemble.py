@@ -1,8 +1,8 @@
 """Ensembles on the command line: ``sweep``, ``basins``, ``sweep-plot``.
 
-The commands put :mod:`beaconpursuit.simulation.ensemble` (sweeps of parameter grids x random
+The commands put :mod:`beaconpursuit.ensembles` (sweeps of parameter grids x random
 starts into a resumable Zarr store, in this process or on Dask) and the ensemble plots of
-:mod:`beaconpursuit.views.plot` on the command line. A running sweep shows a rich progress bar
+:mod:`beaconpursuit.views.plots` on the command line. A running sweep shows a rich progress bar
 on stderr (chunks and runs done, runs and agent-steps per second, time left), fed by the
 library's ``progress`` callback the same way in-process and on Dask; it is erased when done and
 never drawn off a terminal, so stdout holds only the table (or the JSON).
@@ -43,7 +43,7 @@ from ._common import (
 from .progress import ProgressBar, quiet_option
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..simulation.ensemble import BasinResult, SweepProgress, SweepRun, SweepSpec
+    from ..ensembles import BasinResult, SweepProgress, SweepRun, SweepSpec
 
 # The library's argument names in its messages -> this command line's options.
 _SWEEP_OPTIONS = {"out": "--out", "scheduler": "--scheduler", "resume": "--resume"}
@@ -77,8 +77,8 @@ def _check_scheduler(scheduler: str | None) -> None:
     """
     if scheduler is None:
         return
+    from ..ensembles import check_scheduler
     from ..errors import InvalidParameterError, MissingDependencyError
-    from ..simulation.ensemble import check_scheduler
 
     try:
         check_scheduler(scheduler)
@@ -121,7 +121,7 @@ def _remove_if_empty(store: str) -> None:
 class _SweepBar(ProgressBar):
     """The progress bar (:class:`~.progress.ProgressBar`) driven by ``run_sweep``'s callback.
 
-    Each :class:`~beaconpursuit.simulation.ensemble.SweepProgress` moves it: chunks and runs
+    Each :class:`~beaconpursuit.ensembles.SweepProgress` moves it: chunks and runs
     stored (earlier sessions included), runs per second of this session (and agent-steps per
     second), the time left at that rate. It also keeps the last report, which the line of an
     interrupted sweep reads.
@@ -400,9 +400,9 @@ def sweep_command(
       130  interrupted (Ctrl-C): the finished chunks are stored; run the same command with
            --resume to continue
     """
+    from ..ensembles import SweepSpec, run_sweep
     from ..errors import BeaconPursuitError, DistributedError
-    from ..files._sweep import load_sweep
-    from ..simulation.ensemble import SweepSpec, run_sweep
+    from ..files.sweep_file import load_sweep
 
     try:
         spec = SweepSpec.from_dict(load_sweep(sweep_file))
@@ -440,7 +440,7 @@ def sweep_command(
         click.echo(line, err=True)
     files = {"store": str(run.path)}
     if nc_file is not None:
-        from ..simulation.ensemble import sweep_to_netcdf
+        from ..ensembles import sweep_to_netcdf
 
         try:
             files["netcdf"] = str(sweep_to_netcdf(run.dataset, nc_file))
@@ -587,7 +587,7 @@ def basins_command(
     import time
     from pathlib import Path
 
-    from ..simulation.ensemble import basins
+    from ..ensembles import basins
 
     folder = Path(out_dir or loaded.output["dir"] or Path("out") / loaded.name)
     figure = folder / f"{loaded.output['name']}-basins.png"
@@ -618,7 +618,7 @@ def basins_command(
         _fail(ctx, f"--scheduler {scheduler}: Dask failed: {err}")
         return
     seconds = time.perf_counter() - start
-    from ..views.plot import plot_basins, save_figure
+    from ..views.plots import plot_basins, save_figure
 
     try:
         save_figure(plot_basins(result).figure, figure)
@@ -647,7 +647,7 @@ class _Fixed(click.ParamType):
         name, sep, number = (part.strip() for part in str(value).partition("="))
         if not sep or not name:
             self.fail(f"expected NAME=VALUE, got {value!r}", param, ctx)
-        from ..files._toml_values import eval_angle
+        from ..files.toml import eval_angle
 
         try:
             return name, eval_angle(number)
@@ -669,7 +669,7 @@ def _read_results(path: str) -> Any:
         if "basin_fraction" not in ds:
             raise click.BadParameter(f"{path!r} is not a sweep's NetCDF file (no basin_fraction)")
         return ds
-    from ..simulation.ensemble import read_sweep
+    from ..ensembles import read_sweep
 
     return read_sweep(path)
 
@@ -758,7 +758,7 @@ def sweep_plot_command(
         after = " after --at" if fixed else ""
         _fail(ctx, f"a map needs two grid parameters; {results!r} varies {left}{after}")
         return
-    from ..views.plot import plot_outcome_map, save_figure
+    from ..views.plots import plot_outcome_map, save_figure
 
     names = {"x": "--x", "y": "--y", "basin": "--basin", "select": "--at", "dataset": "RESULTS"}
     try:

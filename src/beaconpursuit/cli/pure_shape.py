@@ -20,7 +20,7 @@ from ._common import (
 
 
 def _parse_pair(text: str, what: str) -> tuple[float, float]:
-    from ..files._toml_values import eval_angle
+    from ..files.toml import eval_angle
 
     parts = text.split(",")
     if len(parts) != 2:
@@ -102,7 +102,7 @@ def portrait_command(
         return
     from pathlib import Path
 
-    from ..views.plot import plot_phase_portrait, save_figure
+    from ..views.plots import plot_phase_portrait, save_figure
 
     try:
         path = save_figure(plot_phase_portrait(portrait).figure, Path(out_file))

@@ -398,7 +398,7 @@ def robustness_command(
         message = str(err).replace(f"`levels` of {kind!r}", "`levels`")
         _fail(ctx, _options_named(message, {"levels": where, "scenario": "SCENARIO", **names}))
         return
-    from ..views.plot import plot_robustness, save_figure
+    from ..views.plots import plot_robustness, save_figure
 
     try:
         save_figure(plot_robustness(result)[0].figure, figure)

@@ -43,7 +43,7 @@ def _write_csv(traj: Trajectory, path: Path) -> None:
 
 
 def _write_figure(traj: Trajectory, path: Path) -> None:
-    from ..views.plot import plot_run, save_figure
+    from ..views.plots import plot_run, save_figure
 
     save_figure(plot_run(traj), path)
 

@@ -279,7 +279,7 @@ def stability_path_command(
     if out_file:
         from pathlib import Path
 
-        from ..views.plot import plot_stability_path, save_figure
+        from ..views.plots import plot_stability_path, save_figure
 
         try:
             files["figure"] = str(save_figure(plot_stability_path(path).figure, Path(out_file)))

@@ -209,7 +209,7 @@ def stability_map_command(
         from pathlib import Path
 
         from .. import __version__
-        from ..views.plot import plot_stability_map, save_figure
+        from ..views.plots import plot_stability_map, save_figure
 
         ds.attrs.update(beaconpursuit_version=__version__, command=ctx.command_path)
         files: dict[str, str] = {}

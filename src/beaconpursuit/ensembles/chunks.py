@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ._ensemble_spec import SweepSpec, run_seed
+from ..simulation.simulate import simulate_batch
 from .classify import classify_batch
-from .simulate import simulate_batch
+from .spec import SweepSpec, run_seed
 
 __all__ = ["RESULT_FIELDS", "STATUS_CODES", "run_chunk", "sigma_bits"]
 

@@ -50,8 +50,9 @@ import numpy.typing as npt
 from .._types import FloatArray
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
-from ..theory.equilibria import Equilibrium
-from ._classify_signals import (
+from ..simulation.trajectory import BatchResult, CollisionInfo, Trajectory
+from ..theory.equilibria.existence import Equilibrium
+from .signals import (
     final_shapes,
     identify_settled,
     min_pair_distance,
@@ -60,7 +61,6 @@ from ._classify_signals import (
     window_numbers,
     window_start,
 )
-from .trajectory import BatchResult, CollisionInfo, Trajectory
 
 __all__ = [
     "LABELS",

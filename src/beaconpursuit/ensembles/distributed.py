@@ -1,10 +1,10 @@
 """Running a sweep's chunks on Dask distributed: the scheduler argument, clients, futures.
 
-Private: used by :func:`beaconpursuit.simulation.ensemble.run_sweep`, which imports
+Private: used by :func:`beaconpursuit.ensembles.run_sweep`, which imports
 ``distributed`` (with a typed error when it is missing) and passes the module in, so nothing
 here imports it.
 
-Tasks are :func:`~beaconpursuit.simulation._ensemble_tasks.run_chunk` with plain arguments (the
+Tasks are :func:`~beaconpursuit.ensembles.chunks.run_chunk` with plain arguments (the
 sweep's canonical JSON and a chunk index), keyed by the sweep's digest and the chunk. The driver
 stores each result as it arrives. A chunk whose worker dies is run again on another worker, at
 most :data:`ALLOWED_FAILURES` times on a ``local:N`` cluster (the scheduler's own
@@ -34,8 +34,8 @@ from concurrent.futures import CancelledError
 from typing import Any
 
 from ..errors import DistributedError, InvalidParameterError, show_value
-from ._ensemble_spec import SweepSpec
-from ._ensemble_tasks import run_chunk
+from .chunks import run_chunk
+from .spec import SweepSpec
 
 __all__ = ["ALLOWED_FAILURES", "LOCAL_HOST", "check_scheduler", "run_on_dask", "usable_cores"]
 

@@ -1,6 +1,6 @@
 """A sweep's per-run arrays as a labelled xarray Dataset, with the basin summary per point.
 
-Private: the public names are listed in :mod:`beaconpursuit.simulation.ensemble`.
+Private: the public names are listed in :mod:`beaconpursuit.ensembles`.
 
 The stored arrays are integer codes over (point, replicate) (:data:`RESULT_FIELDS`); here they
 become readable variables over (the grid's parameters..., replicate): ``outcome`` and
@@ -21,9 +21,9 @@ import numpy.typing as npt
 
 from .. import __version__
 from ..errors import InvalidParameterError, show_value
-from ._ensemble_spec import SweepSpec
-from ._ensemble_tasks import RESULT_FIELDS, STATUS_CODES
+from .chunks import RESULT_FIELDS, STATUS_CODES
 from .classify import LABELS
+from .spec import SweepSpec
 
 __all__ = ["PENDING", "results_dataset", "wilson_interval"]
 
@@ -33,7 +33,7 @@ PENDING = ""
 _DIRECTION_NAME = {1: "ccw", -1: "cw"}
 
 _RUN_ATTRS: Mapping[str, tuple[str, str]] = {
-    "outcome": ("outcome label (beaconpursuit.simulation.classify.LABELS)", ""),
+    "outcome": ("outcome label (beaconpursuit.ensembles.classify.LABELS)", ""),
     "status": ("integrator status: success, collision, failed or step_too_large", ""),
     "equilibrium": ("name of the circling equilibrium reached, e.g. ccw sigma=(+,+) m=1", ""),
     "eq_direction": ("direction of the equilibrium reached: +1 ccw, -1 cw, 0 none", ""),

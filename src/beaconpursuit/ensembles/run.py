@@ -6,7 +6,7 @@ seed :func:`run_seed` (root, p, r), a pure function of its indices, so results n
 how the work is split or how many workers run it. The work is cut into chunks (a rectangle of
 points x replicates); each chunk runs on the batched engine
 (:func:`~beaconpursuit.simulation.simulate.simulate_batch`, one member per run with its own
-parameters) and is classified (:func:`~beaconpursuit.simulation.classify.classify_batch`).
+parameters) and is classified (:func:`~beaconpursuit.ensembles.classify.classify_batch`).
 
 :func:`run_sweep` runs the chunks in this process (the engine uses every core) or on Dask
 distributed (``scheduler="local:N"`` starts a :class:`distributed.LocalCluster` of N worker
@@ -36,30 +36,23 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..errors import InvalidParameterError, show_value
-from ..files.store import (
-    MissingDependencyError,
-    StoredSweep,
-    SweepLayout,
-    SweepStoreError,
-    open_sweep_store,
-    read_sweep_store,
-    write_dataset,
-)
+from ..errors import InvalidParameterError, MissingDependencyError, SweepStoreError, show_value
+from ..files.store import write_dataset
+from ..files.sweep_store import StoredSweep, SweepLayout, open_sweep_store, read_sweep_store
 from ..params import PursuitParams
-from ._ensemble_dask import check_scheduler as check_scheduler
-from ._ensemble_dask import run_on_dask
-from ._ensemble_results import PENDING as PENDING
-from ._ensemble_results import results_dataset
-from ._ensemble_results import wilson_interval as wilson_interval
-from ._ensemble_spec import DEFAULT_CHUNK_SIZE as DEFAULT_CHUNK_SIZE
-from ._ensemble_spec import SWEEP_METHODS as SWEEP_METHODS
-from ._ensemble_spec import SWEEP_PARAMETERS as SWEEP_PARAMETERS
-from ._ensemble_spec import SweepSpec as SweepSpec
-from ._ensemble_spec import run_seed as run_seed
-from ._ensemble_tasks import RESULT_FIELDS as RESULT_FIELDS
-from ._ensemble_tasks import run_chunk
+from .chunks import RESULT_FIELDS as RESULT_FIELDS
+from .chunks import run_chunk
 from .classify import ClassifyOptions
+from .distributed import check_scheduler as check_scheduler
+from .distributed import run_on_dask
+from .results import PENDING as PENDING
+from .results import results_dataset
+from .results import wilson_interval as wilson_interval
+from .spec import DEFAULT_CHUNK_SIZE as DEFAULT_CHUNK_SIZE
+from .spec import SWEEP_METHODS as SWEEP_METHODS
+from .spec import SWEEP_PARAMETERS as SWEEP_PARAMETERS
+from .spec import SweepSpec as SweepSpec
+from .spec import run_seed as run_seed
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",

@@ -1,4 +1,4 @@
-"""Numbers behind the outcome labels of :mod:`beaconpursuit.simulation.classify`.
+"""Numbers behind the outcome labels of :mod:`beaconpursuit.ensembles.classify`.
 
 Private. States are (S, B, n, 3), time first, as the batched engine saves them; shapes
 (..., n, 5) in the order of `Scalar_Shape_DEFN`. The window statistics, the settle time, the
@@ -26,7 +26,8 @@ from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray, wrap_angle
 from ..errors import BeaconPursuitError
 from ..params import PursuitParams
 from ..system.shape import shape_from_state
-from ..theory.equilibria import Equilibrium, identify_equilibrium
+from ..theory.equilibria.enumeration import identify_equilibrium
+from ..theory.equilibria.existence import Equilibrium
 
 __all__ = [
     "WINDOW_FIELDS",

@@ -1,6 +1,6 @@
 """What a sweep is: parameter points x replicates, run settings, seeds and the chunk layout.
 
-Private: the public names are listed in :mod:`beaconpursuit.simulation.ensemble`.
+Private: the public names are listed in :mod:`beaconpursuit.ensembles`.
 
 A :class:`SweepSpec` is pure data, validated at construction; :meth:`SweepSpec.to_dict` gives
 its canonical form (every default filled in, every angle a number) and :meth:`SweepSpec.digest`
@@ -24,10 +24,10 @@ import numpy as np
 
 from ..errors import BeaconPursuitError, InvalidParameterError, show_value
 from ..params import PursuitParams
+from ..simulation.initial import INITIAL_KINDS, initial_from_spec
+from ..simulation.integrate import _RTOL_MIN, COLLISION_PAIRS
+from ..simulation.simulate import simulate_batch
 from .classify import ClassifyOptions
-from .initial import INITIAL_KINDS, initial_from_spec
-from .integrate import _RTOL_MIN, COLLISION_PAIRS
-from .simulate import simulate_batch
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",

@@ -45,7 +45,7 @@ from typing import Any
 from ..errors import BeaconPursuitError, ScenarioError, show_value
 from ..params import PursuitParams
 from ..simulation.initial import INITIAL_KINDS, InitialCondition, initial_from_spec
-from ._toml_values import (
+from .toml import (
     REQUIRED,
     Table,
     loads_toml,

@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from .._atomic import atomic_path, write_bytes
 from .._types import SHAPE_NAMES, STATE_NAMES
+from ..atomic import atomic_path, write_bytes
 from ..errors import BeaconPursuitError, MissingDependencyError, ShapeError, SweepStoreError
 from ..params import PursuitParams
 from ..simulation.trajectory import CollisionInfo, Trajectory
@@ -64,7 +64,7 @@ _RUN_ATTRS = frozenset(
 
 
 def _write_netcdf_bytes(dataset: Any, path: str | PathLike[str]) -> Path:
-    # The file is built in memory and then written atomically (beaconpursuit._atomic): HDF5
+    # The file is built in memory and then written atomically (beaconpursuit.atomic): HDF5
     # never meets a full disk itself, because a failed close of an HDF5 file leaves an object
     # whose later clean-up crashes the interpreter (h5py 3.16, HDF5 2.0).
     return write_bytes(path, dataset.to_netcdf(engine=ENGINE))

@@ -20,7 +20,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from .._atomic import pid_alive
+from ..atomic import pid_alive
 from ..errors import SweepStoreError
 
 try:  # POSIX; elsewhere the lock falls back to the pid and host it records

@@ -3,7 +3,7 @@
 A sweep file is read with :mod:`tomllib`; every failure is a
 :class:`~beaconpursuit.errors.ScenarioError` whose message starts with the key path
 (``grid.lam: empty range (num = 0)``). The result is the sweep's mapping in the layout of
-:meth:`beaconpursuit.simulation.ensemble.SweepSpec.from_dict`, which builds the sweep (and
+:meth:`beaconpursuit.ensembles.SweepSpec.from_dict`, which builds the sweep (and
 checks the ranges of the ``[classify]`` tolerances); this module does not run anything (the
 ``files`` wing sits below ``simulation`` in DESIGN.md). The format, key by key, is in
 ``docs/ensembles.md``; in short::
@@ -38,16 +38,8 @@ from typing import Any
 from ..errors import BeaconPursuitError, ScenarioError, show_value
 from ..params import PursuitParams
 from ..simulation.initial import INITIAL_KINDS
-from ._toml_values import (
-    Table,
-    loads_toml,
-    read_angle,
-    read_int,
-    read_number,
-    read_string,
-    read_text_file,
-)
 from .scenario import read_params_table
+from .toml import Table, loads_toml, read_angle, read_int, read_number, read_string, read_text_file
 
 __all__ = ["SWEEP_KEYS", "load_sweep", "parse_sweep"]
 
@@ -68,7 +60,7 @@ SWEEP_KEYS: tuple[str, ...] = (
 """Top-level keys of a sweep file."""
 
 # Parameters a sweep varies -> the PursuitParams fields each sets, as in
-# beaconpursuit.simulation.ensemble.SWEEP_PARAMETERS (a test keeps the two equal).
+# beaconpursuit.ensembles.SWEEP_PARAMETERS (a test keeps the two equal).
 _SWEPT: dict[str, tuple[str, ...]] = {
     "lam": ("lam",),
     "mu": ("mu", "mu_b"),
@@ -78,7 +70,7 @@ _SWEPT: dict[str, tuple[str, ...]] = {
     "speed": ("speed",),
 }
 _ANGLES = frozenset({"alpha", "alpha0"})
-# The batched engine's methods, as beaconpursuit.simulation.ensemble.SWEEP_METHODS (a test
+# The batched engine's methods, as beaconpursuit.ensembles.SWEEP_METHODS (a test
 # keeps the two equal); the tolerances are of "dopri5" only.
 _METHODS = ("rk4", "dopri5")
 _RTOL_MIN = 100 * sys.float_info.epsilon
@@ -352,7 +344,7 @@ def parse_sweep(text: str, *, source: str | None = None) -> dict[str, Any]:
     Returns
     -------
     dict
-        The sweep's mapping, for :func:`beaconpursuit.simulation.ensemble.run_sweep` (or
+        The sweep's mapping, for :func:`beaconpursuit.ensembles.run_sweep` (or
         ``SweepSpec.from_dict``).
 
     Raises

@@ -51,9 +51,9 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from .._atomic import write_bytes
+from ..atomic import pid_alive, write_bytes
 from ..errors import MissingDependencyError, ShapeError, SweepStoreError
-from .store_lock import StoreLock, lock_path, pid_alive
+from .store_lock import StoreLock, lock_path
 
 __all__ = [
     "SWEEP_STORE_FORMAT",

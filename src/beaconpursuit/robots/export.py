@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from .._atomic import write_text
+from ..atomic import write_text
 from ..errors import InfeasibleDesignError, InvalidParameterError, show_value
 from ..params import PursuitParams
 from ..theory.design import Design
@@ -37,7 +37,7 @@ __all__ = ["CONTROLLER_FILE", "SCRIPT_FILE", "export_robotarium", "robotarium_de
 SCRIPT_FILE = "main.py"
 CONTROLLER_FILE = "beacon_controller.py"
 DESIGN_FILE = "design.json"
-_TEMPLATE = Path(__file__).with_name("_standalone.py")
+_TEMPLATE = Path(__file__).with_name("standalone_script.py")
 
 _SCRIPT = '''\
 """Beacon-referenced cyclic CB pursuit on the Robotarium: {n} robots circling the point

@@ -1,6 +1,6 @@
 """Robustness sweeps: one disturbance at a list of levels, each run measured against the ideal run.
 
-For every level the scenario is run with :func:`~beaconpursuit.robots._unicycle.simulate_robots`
+For every level the scenario is run with :func:`~beaconpursuit.robots.unicycle.simulate_robots`
 (the scenario's ``[robustness]`` settings as the base, the swept disturbance set to the level)
 and compared with the *reference*: the same robots, start and period with no disturbance, which
 settles on the circling orbit of the paper. Over the final ``window`` of each run:
@@ -29,8 +29,8 @@ import numpy.typing as npt
 from .._types import FloatArray, wrap_angle
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
-from ._disturbances import Disturbances
-from ._unicycle import RobotRun, simulate_robots
+from .disturbances import Disturbances
+from .unicycle import RobotRun, simulate_robots
 
 __all__ = [
     "DISTURBANCE_KINDS",

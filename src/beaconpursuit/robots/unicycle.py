@@ -24,8 +24,8 @@ from .._types import FloatArray, wrap_angle
 from ..errors import InvalidParameterError, ShapeError, show_value
 from ..params import PursuitParams
 from ..system.model import as_state
-from ._disturbances import Disturbances
 from .controller import BeaconController, SaturationStats, _body_bearings
+from .disturbances import Disturbances
 
 __all__ = ["RobotRun", "arc_step", "simulate_robots"]
 

@@ -26,13 +26,13 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from .._atomic import atomic_path
 from .._types import FloatArray
+from ..atomic import atomic_path
 from ..errors import BeaconPursuitError, InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.trajectory import Trajectory
-    from ..theory.equilibria import Equilibrium
+    from ..theory.equilibria.existence import Equilibrium
 
 __all__ = [
     "MOVIE_FORMATS",
@@ -163,7 +163,7 @@ def _frame_indices(T: int, max_frames: int) -> FloatArray:
 def _reached_orbit(traj: Trajectory) -> Equilibrium | None:
     if not traj.params.satisfies_a1_a3():
         return None
-    from ..theory.equilibria import identify_equilibrium
+    from ..theory.equilibria.enumeration import identify_equilibrium
 
     match = identify_equilibrium(traj.final_state, traj.params, tol=ORBIT_TOL)
     return match.equilibrium if match.matched else None
@@ -189,7 +189,7 @@ class _Scene:
     def __init__(self, traj: Trajectory, size: tuple[int, int], orbit: Equilibrium | None):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-        from ._figure_circling import agent_colors
+        from .figures.circling import agent_colors
 
         self.traj = traj
         w, h = size

@@ -27,9 +27,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._atomic import write_text
+from ..atomic import write_text
 from ..errors import InvalidParameterError, show_value
-from ._figure_claims import (
+from .figures.claims import (
     Claim,
     asymptote_claim,
     claim_table,
@@ -38,15 +38,16 @@ from ._figure_claims import (
     stability_claim,
     theorem1_claim,
 )
-from ._figure_document import DocFigure, Document, render_html, render_markdown
-from ._figure_scenarios import (
+from .figures.document import DocFigure, Document, render_html, render_markdown
+from .figures.registry import FIGURES, build_figure
+from .figures.result import FigureResult
+from .figures.scenarios import (
     display_source,
     resolve_scenario,
     run_scenario,
     shipped_scenario,
     source_root,
 )
-from .figures import FIGURES, FigureResult, build_figure
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..files.scenario import Scenario
@@ -279,9 +280,9 @@ def _fmt(value: float, digits: int = 10) -> str:
 
 
 def _theorem1_block(doc: Document, traj: Trajectory) -> None:
-    from ..theory.equilibria import find_equilibria
-    from ..theory.stability import stability_report
-    from ._figure_circling import SETTLE_TOL, circling_prediction
+    from ..theory.equilibria.enumeration import find_equilibria
+    from ..theory.stability.report import stability_report
+    from .figures.circling import SETTLE_TOL, circling_prediction
 
     params = traj.params
     doc.heading("Theorem 1: circling equilibria")
@@ -325,8 +326,9 @@ def _theorem1_block(doc: Document, traj: Trajectory) -> None:
 
 
 def _manifold_block(doc: Document, traj: Trajectory) -> None:
-    from ..theory.pure_shape import manifold_membership, predict_manifold_motion
-    from ._figure_pure_shape import ON_MANIFOLD_ATOL, manifold_run
+    from ..theory.pure_shape.flow import predict_manifold_motion
+    from ..theory.pure_shape.manifold import manifold_membership
+    from .figures.pure_shape import ON_MANIFOLD_ATOL, manifold_run
 
     params = traj.params
     doc.heading("Pure-shape manifolds M_k")
@@ -381,7 +383,7 @@ def scenario_report(
     list of pathlib.Path
         The figure, the Markdown page and the HTML page.
     """
-    from .plot import plot_run, save_figure
+    from .plots.run import plot_run, save_figure
 
     scen = resolve_scenario(scenario, "circling")
     out = Path(out_dir)

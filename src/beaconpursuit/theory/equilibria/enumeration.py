@@ -43,12 +43,16 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._types import KAPPA, KAPPA_B, RHO, RHO_B, FloatArray, wrap_angle
-from ..errors import BeaconPursuitError, InvalidParameterError, show_value
-from ..params import PursuitParams
-from ..system.shape import shape_from_state
-from ._equilibrium_core import (
+from ..._types import KAPPA, KAPPA_B, RHO, RHO_B, FloatArray, wrap_angle
+from ...errors import BeaconPursuitError, InvalidParameterError, show_value
+from ...params import PursuitParams
+from ...system.shape import shape_from_state
+from .existence import (
     _DIRECTION_NAME,
+    DEFAULT_ATOL,
+    DEFAULT_MIN_DISTANCE,
+    Equilibrium,
+    RejectedCandidate,
     _alpha_star,
     _assess,
     _canonical,
@@ -60,42 +64,17 @@ from ._equilibrium_core import (
     _radius_margin,
     _sigma_str,
     check_min_distance,
+    m_period,
 )
-from ._equilibrium_core import DEFAULT_ATOL as DEFAULT_ATOL
-from ._equilibrium_core import DEFAULT_MIN_DISTANCE as DEFAULT_MIN_DISTANCE
-from ._equilibrium_core import MAX_FULL_ENUMERATION_N as MAX_FULL_ENUMERATION_N
-from ._equilibrium_core import Equilibrium as Equilibrium
-from ._equilibrium_core import ExistenceCheck as ExistenceCheck
-from ._equilibrium_core import RejectedCandidate as RejectedCandidate
-from ._equilibrium_core import alpha_star as alpha_star
-from ._equilibrium_core import equilibrium_values as equilibrium_values
-from ._equilibrium_core import evaluate_candidate as evaluate_candidate
-from ._equilibrium_core import existence_conditions as existence_conditions
-from ._equilibrium_core import m_period as m_period
-from ._equilibrium_families import EquilibriumFamily as EquilibriumFamily
-from ._equilibrium_families import _family_m
-from ._equilibrium_families import equilibrium_families as equilibrium_families
+from .families import EquilibriumFamily, _family_m, equilibrium_families
 
 __all__ = [
-    "DEFAULT_ATOL",
-    "DEFAULT_MIN_DISTANCE",
-    "MAX_FULL_ENUMERATION_N",
-    "Equilibrium",
-    "EquilibriumFamily",
     "EquilibriumMatch",
     "EquilibriumSet",
-    "ExistenceCheck",
-    "RejectedCandidate",
-    "alpha_star",
-    "equilibrium_families",
-    "equilibrium_values",
-    "evaluate_candidate",
-    "existence_conditions",
     "find_equilibria",
     "identify_equilibrium",
     "iter_equilibria",
     "leftmost_equilibria",
-    "m_period",
 ]
 
 

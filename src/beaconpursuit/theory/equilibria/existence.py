@@ -20,9 +20,9 @@ from typing import Any, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from .._types import KAPPA, KAPPA_B, RHO, RHO_B, FloatArray, wrap_angle
-from ..errors import InvalidParameterError, show_value
-from ..params import PursuitParams
+from ..._types import KAPPA, KAPPA_B, RHO, RHO_B, FloatArray, wrap_angle
+from ...errors import InvalidParameterError, show_value
+from ...params import PursuitParams
 
 #: Margin for the strict inequalities: a value within DEFAULT_ATOL of 0 is on the boundary
 #: (rho_i = 0, rho_ib -> infinity, agents coincide), not an equilibrium. The margins compared

@@ -16,10 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from .._types import FloatArray, wrap_angle
-from ..errors import InvalidParameterError
-from ..params import PursuitParams
-from ._equilibrium_core import (
+from ..._types import FloatArray, wrap_angle
+from ...errors import InvalidParameterError
+from ...params import PursuitParams
+from .existence import (
     _DIRECTION_NAME,
     _TWO_PI,
     DEFAULT_ATOL,

@@ -44,77 +44,80 @@ the user guide is ``docs/pure_shape.md``.
    dynamics along trajectories on M_k, their limits at circling equilibria and on the asymptotic
    spiral, and maps of them over parameter grids.
 
-The implementation lives in private modules, one concept each: ``_pure_shape_variables``
-(1), ``_pure_shape_manifold`` (2), ``_pure_shape_reduced`` (3), ``_pure_shape_flow`` (4),
-``_pure_shape_transverse`` (5). This module is the table of contents.
+One module per part: :mod:`.variables` (1), :mod:`.manifold` (2), :mod:`.reduced` (3),
+:mod:`.flow` (4), :mod:`.transverse` (5).
 """
 
-from __future__ import annotations
-
-from ._pure_shape_flow import FIGURE5_K as FIGURE5_K
-from ._pure_shape_flow import FIGURE5_STARTS as FIGURE5_STARTS
-from ._pure_shape_flow import OUTCOMES as OUTCOMES
-from ._pure_shape_flow import ManifoldPrediction as ManifoldPrediction
-from ._pure_shape_flow import PhasePortrait as PhasePortrait
-from ._pure_shape_flow import ReducedTrajectory as ReducedTrajectory
-from ._pure_shape_flow import figure5_params as figure5_params
-from ._pure_shape_flow import figure5_portrait as figure5_portrait
-from ._pure_shape_flow import integrate_reduced as integrate_reduced
-from ._pure_shape_flow import phase_portrait as phase_portrait
-from ._pure_shape_flow import predict_manifold_motion as predict_manifold_motion
-from ._pure_shape_flow import reduced_outcomes as reduced_outcomes
-from ._pure_shape_manifold import ManifoldMembership as ManifoldMembership
-from ._pure_shape_manifold import manifold_distance as manifold_distance
-from ._pure_shape_manifold import manifold_membership as manifold_membership
-from ._pure_shape_manifold import manifold_pure_shape as manifold_pure_shape
-from ._pure_shape_manifold import manifold_shape as manifold_shape
-from ._pure_shape_manifold import manifold_state as manifold_state
-from ._pure_shape_manifold import manifold_values as manifold_values
-from ._pure_shape_reduced import MARGIN_ATOL as MARGIN_ATOL
-from ._pure_shape_reduced import Asymptote as Asymptote
-from ._pure_shape_reduced import DeltaRegion as DeltaRegion
-from ._pure_shape_reduced import ReducedEquilibrium as ReducedEquilibrium
-from ._pure_shape_reduced import a6_angles as a6_angles
-from ._pure_shape_reduced import asymptote as asymptote
-from ._pure_shape_reduced import classify_fixed_point as classify_fixed_point
-from ._pure_shape_reduced import delta_region as delta_region
-from ._pure_shape_reduced import invariance_margin as invariance_margin
-from ._pure_shape_reduced import reduced_equilibria as reduced_equilibria
-from ._pure_shape_reduced import reduced_jacobian as reduced_jacobian
-from ._pure_shape_reduced import reduced_rhs as reduced_rhs
-from ._pure_shape_reduced import reduced_rhs_a6 as reduced_rhs_a6
-from ._pure_shape_transverse import TransverseExponents as TransverseExponents
-from ._pure_shape_transverse import attractivity_map as attractivity_map
-from ._pure_shape_transverse import constraint_blocks as constraint_blocks
-from ._pure_shape_transverse import spiral_exponents as spiral_exponents
-from ._pure_shape_transverse import synchronous_blocks as synchronous_blocks
-from ._pure_shape_transverse import transverse_basis as transverse_basis
-from ._pure_shape_transverse import transverse_exponents as transverse_exponents
-from ._pure_shape_transverse import transverse_matrices as transverse_matrices
-from ._pure_shape_transverse import transverse_spectrum as transverse_spectrum
-from ._pure_shape_variables import KAPPA_TILDE as KAPPA_TILDE
-from ._pure_shape_variables import PHI_B as PHI_B
-from ._pure_shape_variables import PSI as PSI
-from ._pure_shape_variables import PURE_SHAPE_NAMES as PURE_SHAPE_NAMES
-from ._pure_shape_variables import RHO_TILDE as RHO_TILDE
-from ._pure_shape_variables import RHO_TILDE_B as RHO_TILDE_B
-from ._pure_shape_variables import check_manifold_index as check_manifold_index
-from ._pure_shape_variables import join_pure_shape as join_pure_shape
-from ._pure_shape_variables import kappa_from_kappa_tilde as kappa_from_kappa_tilde
-from ._pure_shape_variables import kappa_plus as kappa_plus
-from ._pure_shape_variables import kappa_tilde_residual as kappa_tilde_residual
-from ._pure_shape_variables import phi_psi_angles as phi_psi_angles
-from ._pure_shape_variables import pure_shape_closure_residual as pure_shape_closure_residual
-from ._pure_shape_variables import (
-    pure_shape_consistency_residual as pure_shape_consistency_residual,
+from .flow import (
+    FIGURE5_K,
+    FIGURE5_STARTS,
+    OUTCOMES,
+    ManifoldPrediction,
+    PhasePortrait,
+    ReducedTrajectory,
+    figure5_params,
+    figure5_portrait,
+    integrate_reduced,
+    phase_portrait,
+    predict_manifold_motion,
+    reduced_outcomes,
 )
-from ._pure_shape_variables import (
-    pure_shape_constraint_residuals as pure_shape_constraint_residuals,
+from .manifold import (
+    ManifoldMembership,
+    manifold_distance,
+    manifold_membership,
+    manifold_pure_shape,
+    manifold_shape,
+    manifold_state,
+    manifold_values,
 )
-from ._pure_shape_variables import pure_shape_from_shape as pure_shape_from_shape
-from ._pure_shape_variables import pure_shape_rhs as pure_shape_rhs
-from ._pure_shape_variables import shape_from_pure_shape as shape_from_pure_shape
-from ._pure_shape_variables import split_pure_shape as split_pure_shape
+from .reduced import (
+    MARGIN_ATOL,
+    Asymptote,
+    DeltaRegion,
+    ReducedEquilibrium,
+    a6_angles,
+    asymptote,
+    classify_fixed_point,
+    delta_region,
+    invariance_margin,
+    reduced_equilibria,
+    reduced_jacobian,
+    reduced_rhs,
+    reduced_rhs_a6,
+)
+from .transverse import (
+    TransverseExponents,
+    attractivity_map,
+    constraint_blocks,
+    spiral_exponents,
+    synchronous_blocks,
+    transverse_basis,
+    transverse_exponents,
+    transverse_matrices,
+    transverse_spectrum,
+)
+from .variables import (
+    KAPPA_TILDE,
+    PHI_B,
+    PSI,
+    PURE_SHAPE_NAMES,
+    RHO_TILDE,
+    RHO_TILDE_B,
+    check_manifold_index,
+    join_pure_shape,
+    kappa_from_kappa_tilde,
+    kappa_plus,
+    kappa_tilde_residual,
+    phi_psi_angles,
+    pure_shape_closure_residual,
+    pure_shape_consistency_residual,
+    pure_shape_constraint_residuals,
+    pure_shape_from_shape,
+    pure_shape_rhs,
+    shape_from_pure_shape,
+    split_pure_shape,
+)
 
 __all__ = [
     "FIGURE5_K",

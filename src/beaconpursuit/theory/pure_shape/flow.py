@@ -18,13 +18,13 @@ import numba as nb
 import numpy as np
 import numpy.typing as npt
 
-from .. import _numba_cache
-from .._types import FloatArray, wrap_angle
-from ..errors import InvalidParameterError, show_value
-from ..params import PursuitParams
-from ..system.shape import shape_from_state
-from ._pure_shape_manifold import manifold_membership
-from ._pure_shape_reduced import (
+from ... import _numba_cache
+from ..._types import FloatArray, wrap_angle
+from ...errors import InvalidParameterError, show_value
+from ...params import PursuitParams
+from ...system.shape import shape_from_state
+from .manifold import manifold_membership
+from .reduced import (
     Asymptote,
     DeltaRegion,
     ReducedEquilibrium,
@@ -367,7 +367,7 @@ def integrate_reduced(
     if sol.status == 1:
         status = "collapse" if sol.t_events[0].size else "escape"
     elif sol.status < 0:  # pragma: no cover - DOP853 on a smooth planar field
-        from ..errors import IntegrationError
+        from ...errors import IntegrationError
 
         raise IntegrationError(f"the reduced flow failed: {sol.message}")
     t, kap, rho = sol.t, sol.y[0], sol.y[1]

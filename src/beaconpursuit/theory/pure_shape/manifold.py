@@ -12,10 +12,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._types import KAPPA, RHO, FloatArray, wrap_angle
-from ..errors import InvalidParameterError, ShapeError
-from ..system.shape import as_shape
-from ._pure_shape_variables import (
+from ..._types import KAPPA, RHO, FloatArray, wrap_angle
+from ...errors import InvalidParameterError, ShapeError
+from ...system.shape import as_shape
+from .variables import (
     check_manifold_index,
     join_pure_shape,
     pure_shape_from_shape,

@@ -12,10 +12,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._types import FloatArray, wrap_angle
-from ..errors import InvalidParameterError, ShapeError
-from ..params import PursuitParams
-from ._pure_shape_variables import _homogeneous, check_manifold_index
+from ..._types import FloatArray, wrap_angle
+from ...errors import InvalidParameterError, ShapeError
+from ...params import PursuitParams
+from .variables import _homogeneous, check_manifold_index
 
 __all__ = [
     "MARGIN_ATOL",

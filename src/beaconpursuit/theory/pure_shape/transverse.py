@@ -45,19 +45,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._types import FloatArray
-from ..errors import InvalidParameterError, show_value
-from ..params import PursuitParams
-from ._pure_shape_flow import reduced_outcomes
-from ._pure_shape_manifold import manifold_values
-from ._pure_shape_reduced import _reduced_field, asymptote, invariance_margin, reduced_equilibria
-from ._pure_shape_variables import (
-    PHI_B,
-    PSI,
-    RHO_TILDE_B,
-    _homogeneous,
-    check_manifold_index,
-)
+from ..._types import FloatArray
+from ...errors import InvalidParameterError, show_value
+from ...params import PursuitParams
+from .flow import reduced_outcomes
+from .manifold import manifold_values
+from .reduced import _reduced_field, asymptote, invariance_margin, reduced_equilibria
+from .variables import PHI_B, PSI, RHO_TILDE_B, _homogeneous, check_manifold_index
 
 __all__ = [
     "TransverseExponents",

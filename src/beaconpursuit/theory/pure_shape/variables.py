@@ -12,10 +12,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray, wrap_angle
-from ..errors import CoincidentAgentsError, InvalidParameterError, ShapeError, show_value
-from ..params import PursuitParams
-from ..system.shape import as_shape
+from ..._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray, wrap_angle
+from ...errors import CoincidentAgentsError, InvalidParameterError, ShapeError, show_value
+from ...params import PursuitParams
+from ...system.shape import as_shape
 
 __all__ = [
     "KAPPA_TILDE",

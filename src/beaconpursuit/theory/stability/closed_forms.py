@@ -16,9 +16,9 @@ from typing import Any, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from .._types import FloatArray
-from ..errors import InvalidParameterError, ShapeError, show_value
-from . import _stability_kernels as _kern
+from ..._types import FloatArray
+from ...errors import InvalidParameterError, ShapeError, show_value
+from . import kernels as _kern
 
 # Mirror of the shape variables: (rho, kappa, theta, rho_b, kappa_b) -> (rho, -kappa, ...).
 _MIRROR = np.array([1.0, -1.0, -1.0, 1.0, -1.0])

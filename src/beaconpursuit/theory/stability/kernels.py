@@ -18,7 +18,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .. import _numba_cache
+from ... import _numba_cache
 
 __all__ = [
     "PARALLEL_MIN",

@@ -20,13 +20,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray
-from ..errors import InvalidParameterError, ShapeError
-from ..params import PursuitParams
-from ..system.dynamics import full_rhs, shape_rhs, shape_rhs_simplified
-from ..system.shape import as_shape, shape_from_state, state_from_shape
-from ._stability_closed import _readonly
-from .equilibria import Equilibrium
+from ..._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray
+from ...errors import InvalidParameterError, ShapeError
+from ...params import PursuitParams
+from ...system.dynamics import full_rhs, shape_rhs, shape_rhs_simplified
+from ...system.shape import as_shape, shape_from_state, state_from_shape
+from ..equilibria.existence import Equilibrium
+from .closed_forms import _readonly
 
 _DEFAULT_STEP = 1e-6
 

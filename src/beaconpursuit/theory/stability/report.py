@@ -45,98 +45,43 @@ import numpy as np
 import numpy.typing as npt
 from scipy import optimize
 
-from .._types import FloatArray
-from ..errors import InvalidParameterError, show_value
-from ..params import PursuitParams
-from . import _stability_kernels as _kern
-from ._stability_closed import (
-    ABD,
-    Blocks,
-    BlockSpectrum,
-    CubicCoefficients,
-    Factorisation,
+from ..._types import FloatArray
+from ...errors import InvalidParameterError, show_value
+from ...params import PursuitParams
+from ..equilibria.existence import Equilibrium, RejectedCandidate, evaluate_candidate
+from . import kernels as _kern
+from .closed_forms import (
     Margin,
-    QCoefficients,
     _frame,
     _integer,
     _kernel_inputs,
     _positive,
     _readonly,
-    abd_coefficients,
-    block_circulant,
     block_spectrum,
-    characteristic_polynomials,
-    corollary_one,
-    corollary_two,
-    cubic_coefficients,
-    d_blocks,
-    equilibrium_exists,
-    factor_polynomials,
-    linearization_blocks,
     mode_conditions_hold,
-    mode_eigenvalues,
-    q_coefficients,
     stability_margin,
     theorem_conditions,
-    theorem_holds,
 )
-from ._stability_numeric import (
+from .numeric import (
     _DEFAULT_STEP,
-    TangentSpectrum,
     _as_shape,
     _sorted,
-    constraint_jacobian,
-    minimal_coordinates,
     minimal_jacobian,
-    shape_jacobian,
-    state_from_minimal,
     tangent_spectrum,
 )
-from .equilibria import Equilibrium, RejectedCandidate, evaluate_candidate
 
 __all__ = [
-    "ABD",
     "DEFAULT_TOL",
     "MAP_PARAMETERS",
     "PATH_PARAMETERS",
     "SMALLEST_RADIUS",
     "VERDICTS",
-    "BlockSpectrum",
-    "Blocks",
-    "CubicCoefficients",
-    "Factorisation",
-    "Margin",
-    "QCoefficients",
     "StabilityChange",
     "StabilityPath",
     "StabilityReport",
-    "TangentSpectrum",
-    "abd_coefficients",
-    "block_circulant",
-    "block_spectrum",
-    "characteristic_polynomials",
-    "constraint_jacobian",
-    "corollary_one",
-    "corollary_two",
-    "cubic_coefficients",
-    "d_blocks",
-    "equilibrium_exists",
-    "factor_polynomials",
-    "linearization_blocks",
-    "minimal_coordinates",
-    "minimal_jacobian",
-    "mode_conditions_hold",
-    "mode_eigenvalues",
-    "q_coefficients",
-    "shape_jacobian",
     "stability_along_path",
     "stability_map",
-    "stability_margin",
     "stability_report",
-    "state_from_minimal",
-    "tangent_spectrum",
-    "theorem_conditions",
-    "theorem_holds",
 ]
 
 #: Default half-width of the "marginal" band for the stability margin (1/time): the

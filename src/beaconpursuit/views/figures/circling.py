@@ -17,14 +17,15 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray, wrap_angle
-from ..errors import InvalidParameterError
-from ._figure_result import FigureResult, NumberTable
-from ._figure_scenarios import check_run, display_source, resolve_scenario
+from ..._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray, wrap_angle
+from ...errors import InvalidParameterError
+from .result import FigureResult, NumberTable
+from .scenarios import check_run, display_source, resolve_scenario
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..simulation.trajectory import Trajectory
-    from ..theory.equilibria import Equilibrium, EquilibriumMatch
+    from ...simulation.trajectory import Trajectory
+    from ...theory.equilibria.enumeration import EquilibriumMatch
+    from ...theory.equilibria.existence import Equilibrium
 
 __all__ = [
     "SETTLE_TOL",
@@ -111,11 +112,8 @@ def circling_prediction(traj: Trajectory) -> CirclingPrediction:
     InvalidParameterError
         If the run's parameters break A1-A3 (Theorem 1 does not apply).
     """
-    from ..theory.equilibria import (
-        MAX_FULL_ENUMERATION_N,
-        find_equilibria,
-        identify_equilibrium,
-    )
+    from ...theory.equilibria.enumeration import find_equilibria, identify_equilibrium
+    from ...theory.equilibria.existence import MAX_FULL_ENUMERATION_N
 
     params = traj.params
     if not params.satisfies_a1_a3():
@@ -194,7 +192,7 @@ def circling_figure(*, scenario: Any = None, trajectory: Trajectory | None = Non
     FigureResult
         ``numbers["predicted_radius"]`` is rho_b of the :func:`find_equilibria` entry drawn.
     """
-    from .plot import plot_trajectories
+    from ..plots.run import plot_trajectories
 
     scen = resolve_scenario(scenario, "circling")
     traj = check_run(trajectory, scen)
@@ -312,7 +310,7 @@ def shape_variables_figure(
     """The shape variables of the Figure 2 run against time, with Theorem 1's values.
 
     Five panels, rho_i, rho_ib, kappa_i, theta_i, kappa_ib (`Scalar_Shape_DEFN`), as drawn by
-    :func:`~beaconpursuit.views.plot.plot_shape_variables`, and dashed lines at the distinct
+    :func:`~beaconpursuit.views.plots.plot_shape_variables`, and dashed lines at the distinct
     equilibrium values of `eqn:equilibriumValuesFromTheorem` (theta_{i+1} = pi - kappa_i,
     kappa_ib = direction pi/2).
 
@@ -325,7 +323,7 @@ def shape_variables_figure(
     -------
     FigureResult
     """
-    from .plot import plot_shape_variables
+    from ..plots.run import plot_shape_variables
 
     scen = resolve_scenario(scenario, "circling")
     traj = check_run(trajectory, scen)

@@ -24,17 +24,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._types import KAPPA, RHO, FloatArray, wrap_angle
-from ._figure_circling import SETTLE_TOL, circling_prediction
-from ._figure_pure_shape import manifold_run
-from ._figure_result import format_value
-from ._figure_scenarios import run_scenario
+from ..._types import KAPPA, RHO, FloatArray, wrap_angle
+from .circling import SETTLE_TOL, circling_prediction
+from .pure_shape import manifold_run
+from .result import format_value
+from .scenarios import run_scenario
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..files.scenario import Scenario
-    from ..params import PursuitParams
-    from ..simulation.trajectory import Trajectory
-    from ..theory.equilibria import Equilibrium
+    from ...files.scenario import Scenario
+    from ...params import PursuitParams
+    from ...simulation.trajectory import Trajectory
+    from ...theory.equilibria.existence import Equilibrium
 
 __all__ = [
     "PERTURBATION",
@@ -120,7 +120,7 @@ def _e(value: float) -> str:
 
 def with_changes(scenario: Scenario, **sections: dict[str, Any]) -> Scenario:
     """A copy of a scenario with some keys of some tables replaced (validated again)."""
-    from ..files.scenario import scenario_from_dict
+    from ...files.scenario import scenario_from_dict
 
     data = scenario.to_dict()
     for table, changes in sections.items():
@@ -135,8 +135,8 @@ def theorem1_claim(
     trajectory: Trajectory, scenario: Scenario, *, seeds: Sequence[int] = SEEDS
 ) -> Claim:
     """Theorem 1's radius beside the Figure 2 run and runs of the same law from other seeds."""
-    from ..theory.equilibria import find_equilibria
-    from ..theory.stability import stability_report
+    from ...theory.equilibria.enumeration import find_equilibria
+    from ...theory.stability.report import stability_report
 
     params = trajectory.params
     listed = find_equilibria(params)
@@ -256,7 +256,7 @@ def perturbed_run(
     seed: int = 0,
 ) -> PerturbedRun:
     """Simulate from ``eq`` placed about the beacon plus a seeded random perturbation."""
-    from ..simulation.simulate import simulate
+    from ...simulation.simulate import simulate
 
     rng = np.random.default_rng(seed)
     start = eq.place(params.beacon) + amplitude * rng.standard_normal((params.n, 3))
@@ -287,8 +287,8 @@ def stability_claim(
     seed: int = 0,
 ) -> Claim:
     """Theorem 2's verdict for every counter-clockwise leftmost equilibrium, beside simulations."""
-    from ..theory.equilibria import find_equilibria, identify_equilibrium
-    from ..theory.stability import stability_report
+    from ...theory.equilibria.enumeration import find_equilibria, identify_equilibrium
+    from ...theory.stability.report import stability_report
 
     eqs = [eq for eq in find_equilibria(params) if eq.direction == 1]
     rows = []
@@ -414,8 +414,9 @@ def manifold_claim(trajectory: Trajectory, *, samples: int = 7) -> Claim:
 
 def asymptote_claim(scenario: Scenario, *, horizon: float = SPIRAL_HORIZON) -> Claim:
     """kappa_1 -> kappa_inf on a long spiral run, with the first-order law c / rho_1."""
-    from ..system.shape import shape_from_state
-    from ..theory.pure_shape import a6_angles, asymptote, manifold_membership
+    from ...system.shape import shape_from_state
+    from ...theory.pure_shape.manifold import manifold_membership
+    from ...theory.pure_shape.reduced import a6_angles, asymptote
 
     params = scenario.params
     k = manifold_membership(shape_from_state(scenario.initial.state, params.beacon)).k

@@ -17,15 +17,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from .._types import KAPPA, RHO, FloatArray, wrap_angle
-from ..errors import InvalidParameterError
-from ._figure_circling import agent_colors
-from ._figure_result import FigureResult, NumberTable, extend_legend
-from ._figure_scenarios import check_run, display_source, resolve_scenario
+from ..._types import KAPPA, RHO, FloatArray, wrap_angle
+from ...errors import InvalidParameterError
+from .circling import agent_colors
+from .result import FigureResult, NumberTable, extend_legend
+from .scenarios import check_run, display_source, resolve_scenario
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..simulation.trajectory import Trajectory
-    from ..theory.pure_shape import Asymptote, DeltaRegion, ManifoldMembership
+    from ...simulation.trajectory import Trajectory
+    from ...theory.pure_shape.manifold import ManifoldMembership
+    from ...theory.pure_shape.reduced import Asymptote, DeltaRegion
 
 __all__ = [
     "ManifoldRun",
@@ -95,13 +96,8 @@ def manifold_run(traj: Trajectory) -> ManifoldRun:
     """
     from scipy.integrate import solve_ivp
 
-    from ..theory.pure_shape import (
-        asymptote,
-        delta_region,
-        manifold_distance,
-        manifold_membership,
-        reduced_rhs,
-    )
+    from ...theory.pure_shape.manifold import manifold_distance, manifold_membership
+    from ...theory.pure_shape.reduced import asymptote, delta_region, reduced_rhs
 
     params = traj.params
     if not params.is_homogeneous():
@@ -175,8 +171,8 @@ def pure_shape_trajectories_figure(
     -------
     FigureResult
     """
-    from ..theory.equilibria import find_equilibria
-    from .plot import plot_trajectories
+    from ...theory.equilibria.enumeration import find_equilibria
+    from ..plots.run import plot_trajectories
 
     scen = resolve_scenario(scenario, "spiral")
     traj = check_run(trajectory, scen)
@@ -250,7 +246,7 @@ def phase_portrait_figure(
 ) -> FigureResult:
     """Figure `fig:phasePortrait`: the (kappa_1, rho_1) flow on M_k with Delta and the asymptote.
 
-    :func:`~beaconpursuit.views.plot.plot_phase_portrait` of the reduced flow over one period
+    :func:`~beaconpursuit.views.plots.plot_phase_portrait` of the reduced flow over one period
     of kappa_1 (0 to 2 pi), with the reduced trajectory from the spiral run's start (the solid
     circle), those of :data:`~beaconpursuit.theory.pure_shape.FIGURE5_STARTS` for context, and
     the full simulation's (kappa_1, rho_1) on top (crosses).
@@ -268,8 +264,9 @@ def phase_portrait_figure(
     -------
     FigureResult
     """
-    from ..theory.pure_shape import FIGURE5_STARTS, a6_angles, phase_portrait
-    from .plot import plot_phase_portrait
+    from ...theory.pure_shape.flow import FIGURE5_STARTS, phase_portrait
+    from ...theory.pure_shape.reduced import a6_angles
+    from ..plots.portrait import plot_phase_portrait
 
     scen = resolve_scenario(scenario, "spiral")
     traj = check_run(trajectory, scen)

@@ -35,44 +35,23 @@ import types
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
-from ..errors import InvalidParameterError, show_value
-from ._figure_circling import circling_figure, shape_variables_figure
-from ._figure_pure_shape import phase_portrait_figure, pure_shape_trajectories_figure
-from ._figure_result import FIGURE_FORMATS as FIGURE_FORMATS
-from ._figure_result import FigureResult as FigureResult
-from ._figure_result import FigureSpec as FigureSpec
-from ._figure_result import format_value as format_value
-from ._figure_scenarios import SHIPPED_SCENARIOS, run_scenario, shipped_scenario
-from ._figure_stability import stability_map_figure
-from ._figure_tree import TreeLeaf as TreeLeaf
-from ._figure_tree import binary_tree_figure
-from ._figure_tree import solution_tree as solution_tree
-from ._figure_tree import tree_params as tree_params
+from ...errors import InvalidParameterError, show_value
+from .circling import circling_figure, shape_variables_figure
+from .pure_shape import phase_portrait_figure, pure_shape_trajectories_figure
+from .result import FigureResult, FigureSpec
+from .scenarios import run_scenario, shipped_scenario
+from .stability import stability_map_figure
+from .tree import binary_tree_figure
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..files.scenario import Scenario
-    from ..simulation.trajectory import Trajectory
+    from ...files.scenario import Scenario
+    from ...simulation.trajectory import Trajectory
 
 __all__ = [
     "FIGURES",
-    "FIGURE_FORMATS",
-    "SHIPPED_SCENARIOS",
-    "FigureResult",
-    "FigureSpec",
-    "TreeLeaf",
-    "binary_tree_figure",
     "build_all",
     "build_figure",
-    "circling_figure",
     "figure_names",
-    "format_value",
-    "phase_portrait_figure",
-    "pure_shape_trajectories_figure",
-    "shape_variables_figure",
-    "shipped_scenario",
-    "solution_tree",
-    "stability_map_figure",
-    "tree_params",
 ]
 
 _SPECS = (

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..errors import InvalidParameterError, show_value
+from ...errors import InvalidParameterError, show_value
 
 __all__ = [
     "FIGURE_FORMATS",
@@ -177,7 +177,7 @@ class FigureResult:
         InvalidParameterError
             For a format other than png, svg or pdf.
         """
-        from .plot import save_figure
+        from ..plots.run import save_figure
 
         out = Path(path)
         if format is not None:

@@ -14,11 +14,11 @@ from os import PathLike
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import InvalidParameterError, show_value
+from ...errors import InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..files.scenario import Scenario
-    from ..simulation.trajectory import Trajectory
+    from ...files.scenario import Scenario
+    from ...simulation.trajectory import Trajectory
 
 __all__ = [
     "SHIPPED_SCENARIOS",
@@ -133,7 +133,7 @@ def shipped_scenario(name: str) -> Scenario:
     InvalidParameterError
         For a name that is not shipped.
     """
-    from ..files.scenario import load_scenario, parse_scenario
+    from ...files.scenario import load_scenario, parse_scenario
 
     if name not in SHIPPED_SCENARIOS:
         raise InvalidParameterError(
@@ -149,7 +149,7 @@ def shipped_scenario(name: str) -> Scenario:
 
 def resolve_scenario(scenario: Any, default: str) -> Scenario:
     """A :class:`Scenario` from None (the shipped ``default``), a shipped name, a path or itself."""
-    from ..files.scenario import Scenario, load_scenario
+    from ...files.scenario import Scenario, load_scenario
 
     if scenario is None:
         return shipped_scenario(default)
@@ -167,14 +167,14 @@ def resolve_scenario(scenario: Any, default: str) -> Scenario:
 
 def run_scenario(scenario: Scenario) -> Trajectory:
     """Simulate a scenario as ``beaconpursuit run`` does."""
-    from ..simulation.simulate import simulate
+    from ...simulation.simulate import simulate
 
     return simulate(**scenario.simulate_arguments())
 
 
 def check_run(trajectory: Trajectory | None, scenario: Scenario) -> Trajectory:
     """The given run of ``scenario`` (its parameters must match), or a fresh one."""
-    from ..simulation.trajectory import Trajectory
+    from ...simulation.trajectory import Trajectory
 
     if trajectory is None:
         return run_scenario(scenario)

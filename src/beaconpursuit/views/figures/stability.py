@@ -22,13 +22,13 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..errors import InvalidParameterError, show_value
-from ._figure_circling import circling_prediction
-from ._figure_result import FigureResult, NumberTable, extend_legend
-from ._figure_scenarios import check_run, display_source, resolve_scenario
+from ...errors import InvalidParameterError, show_value
+from .circling import circling_prediction
+from .result import FigureResult, NumberTable, extend_legend
+from .scenarios import check_run, display_source, resolve_scenario
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..simulation.trajectory import Trajectory
+    from ...simulation.trajectory import Trajectory
 
 __all__ = ["stability_map_figure"]
 
@@ -63,7 +63,7 @@ def stability_map_figure(
 ) -> FigureResult:
     """The margin of the leftmost circling equilibrium over (alpha, alpha_0), two panels.
 
-    Each panel is :func:`~beaconpursuit.views.plot.plot_stability_map` of
+    Each panel is :func:`~beaconpursuit.views.plots.plot_stability_map` of
     :func:`~beaconpursuit.theory.stability.stability_map` over alpha, alpha_0 in [-pi, pi]:
     blue stable, red unstable, grey no equilibrium, the existence boundary (solid) and the
     marginal line (dashed).
@@ -83,10 +83,12 @@ def stability_map_figure(
     -------
     FigureResult
     """
-    from ..system.shape import shape_from_state
-    from ..theory.pure_shape import invariance_margin, manifold_membership
-    from ..theory.stability import stability_map, stability_margin, stability_report
-    from .plot import plot_stability_map
+    from ...system.shape import shape_from_state
+    from ...theory.pure_shape.manifold import manifold_membership
+    from ...theory.pure_shape.reduced import invariance_margin
+    from ...theory.stability.closed_forms import stability_margin
+    from ...theory.stability.report import stability_map, stability_report
+    from ..plots.stability import plot_stability_map
 
     if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 3:
         raise InvalidParameterError(

@@ -22,10 +22,10 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..errors import InvalidParameterError, show_value
-from ..params import PursuitParams
-from ._figure_result import FigureResult, NumberTable
-from ._figure_scenarios import display_source, resolve_scenario
+from ...errors import InvalidParameterError, show_value
+from ...params import PursuitParams
+from .result import FigureResult, NumberTable
+from .scenarios import display_source, resolve_scenario
 
 __all__ = ["MAX_TREE_N", "TreeLeaf", "binary_tree_figure", "solution_tree", "tree_params"]
 
@@ -110,12 +110,8 @@ def solution_tree(params: PursuitParams) -> tuple[TreeLeaf, ...]:
     InvalidParameterError
         For n > :data:`MAX_TREE_N`, or parameters breaking A1-A3.
     """
-    from ..theory.equilibria import (
-        Equilibrium,
-        equilibrium_families,
-        evaluate_candidate,
-        m_period,
-    )
+    from ...theory.equilibria.existence import Equilibrium, evaluate_candidate, m_period
+    from ...theory.equilibria.families import equilibrium_families
 
     n = params.n
     if n > MAX_TREE_N:
@@ -171,7 +167,7 @@ def binary_tree_figure(*, scenario: Any = None, n: int = _DEFAULT_TREE_N) -> Fig
         ``numbers["leaf <sigma>"]`` is each leaf's label; ``numbers["equilibria"]`` the number of
         distinct equilibria on the tree, equal to ``len(find_equilibria(params, branch="all"))``.
     """
-    from ..theory.equilibria import find_equilibria
+    from ...theory.equilibria.enumeration import find_equilibria
 
     scen = resolve_scenario(scenario, "circling")
     params = tree_params(scen, n)

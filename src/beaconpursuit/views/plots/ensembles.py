@@ -1,10 +1,10 @@
 """Plots of ensembles: an outcome map over two swept parameters, basin bars of one point.
 
-:func:`plot_outcome_map` draws a sweep's dataset (:func:`~beaconpursuit.simulation.ensemble.
-run_sweep`, :func:`~beaconpursuit.simulation.ensemble.read_sweep`) over two of its grid
+:func:`plot_outcome_map` draws a sweep's dataset (:func:`~beaconpursuit.ensembles.
+run_sweep`, :func:`~beaconpursuit.ensembles.read_sweep`) over two of its grid
 parameters: the most frequent basin per point (colour) with its fraction (shade), or the
 fraction of one chosen basin. :func:`plot_basins` draws the basin fractions of one point with
-their Wilson intervals, from a :class:`~beaconpursuit.simulation.ensemble.BasinResult` or a
+their Wilson intervals, from a :class:`~beaconpursuit.ensembles.BasinResult` or a
 dataset. Both take ``ax=None`` (a new :class:`matplotlib.figure.Figure`, never pyplot) and
 return the axes.
 """
@@ -20,7 +20,7 @@ from matplotlib.colors import LinearSegmentedColormap, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from ..errors import InvalidParameterError, show_value
+from ...errors import InvalidParameterError, show_value
 
 __all__ = ["plot_basins", "plot_outcome_map"]
 
@@ -207,7 +207,7 @@ def plot_basins(result: Any, *, select: Mapping[str, Any] | None = None, ax: Axe
     Parameters
     ----------
     result : BasinResult or xarray.Dataset
-        From :func:`~beaconpursuit.simulation.ensemble.basins`, or a sweep's dataset (with
+        From :func:`~beaconpursuit.ensembles.basins`, or a sweep's dataset (with
         ``select`` fixing every grid dimension when it has any).
     select : Mapping, optional
         For a dataset: the point, e.g. ``{"lam": 0.5, "alpha0": 0.785}`` (nearest values).

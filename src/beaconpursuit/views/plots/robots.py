@@ -15,10 +15,11 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from ..errors import InvalidParameterError
+from ...errors import InvalidParameterError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..robots import RobotRun, RobustnessResult
+    from ...robots.robustness import RobustnessResult
+    from ...robots.unicycle import RobotRun
 
 __all__ = ["plot_robot_run", "plot_robustness"]
 

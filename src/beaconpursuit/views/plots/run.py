@@ -20,33 +20,17 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from .._atomic import atomic_path
-from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray
-from ..errors import InvalidParameterError, show_value
+from ..._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray
+from ...atomic import atomic_path
+from ...errors import InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..simulation.trajectory import Trajectory
+    from ...simulation.trajectory import Trajectory
 
-from ._plot_ensemble import plot_basins as plot_basins
-from ._plot_ensemble import plot_outcome_map as plot_outcome_map
-from ._plot_portrait import plot_phase_portrait as plot_phase_portrait
-from ._plot_robots import plot_robot_run as plot_robot_run
-from ._plot_robots import plot_robustness as plot_robustness
-from ._plot_stability import plot_spectrum as plot_spectrum
-from ._plot_stability import plot_stability_map as plot_stability_map
-from ._plot_stability import plot_stability_path as plot_stability_path
 
 __all__ = [
-    "plot_basins",
-    "plot_outcome_map",
-    "plot_phase_portrait",
-    "plot_robot_run",
-    "plot_robustness",
     "plot_run",
     "plot_shape_variables",
-    "plot_spectrum",
-    "plot_stability_map",
-    "plot_stability_path",
     "plot_trajectories",
     "save_figure",
 ]

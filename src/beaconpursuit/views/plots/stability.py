@@ -18,10 +18,10 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from ..errors import InvalidParameterError, show_value
+from ...errors import InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..theory.stability import StabilityPath, StabilityReport
+    from ...theory.stability.report import StabilityPath, StabilityReport
 
 __all__ = ["PARAMETER_LABELS", "plot_spectrum", "plot_stability_map", "plot_stability_path"]
 

@@ -1,0 +1,53 @@
+"""Circling equilibria (Theorem 1, Sec. `sec:Rel_EQ_exist`): the table of contents.
+
+* :mod:`.existence` - the conditions of Theorem 1 for one (sigma, m), alpha*, the values, and
+  the :class:`Equilibrium` record.
+* :mod:`.enumeration` - every equilibrium of a parameter set, leftmost branch or all branches.
+* :mod:`.families` - the continua of even n with 2M = n.
+* :mod:`.identify` - which equilibrium a state is at.
+"""
+
+from .enumeration import (
+    EquilibriumMatch,
+    EquilibriumSet,
+    find_equilibria,
+    identify_equilibrium,
+    iter_equilibria,
+    leftmost_equilibria,
+)
+from .existence import (
+    DEFAULT_ATOL,
+    DEFAULT_MIN_DISTANCE,
+    MAX_FULL_ENUMERATION_N,
+    Equilibrium,
+    ExistenceCheck,
+    RejectedCandidate,
+    alpha_star,
+    equilibrium_values,
+    evaluate_candidate,
+    existence_conditions,
+    m_period,
+)
+from .families import EquilibriumFamily, equilibrium_families
+
+__all__ = [
+    "DEFAULT_ATOL",
+    "DEFAULT_MIN_DISTANCE",
+    "MAX_FULL_ENUMERATION_N",
+    "Equilibrium",
+    "EquilibriumFamily",
+    "EquilibriumMatch",
+    "EquilibriumSet",
+    "ExistenceCheck",
+    "RejectedCandidate",
+    "alpha_star",
+    "equilibrium_families",
+    "equilibrium_values",
+    "evaluate_candidate",
+    "existence_conditions",
+    "find_equilibria",
+    "identify_equilibrium",
+    "iter_equilibria",
+    "leftmost_equilibria",
+    "m_period",
+]
