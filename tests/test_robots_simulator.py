@@ -94,13 +94,13 @@ def test_limits_are_respected_and_counted(design):
 def _seen_poses(monkeypatch, *args, **kwargs):
     """Run simulate_robots and return it with the poses its controller sensed at each sample."""
     seen = []
-    real = _unicycle._body_bearings
+    real = _unicycle.body_bearings
 
     def spy(poses, beacon):
         seen.append(np.array(poses, copy=True))
         return real(poses, beacon)
 
-    monkeypatch.setattr(_unicycle, "_body_bearings", spy)
+    monkeypatch.setattr(_unicycle, "body_bearings", spy)
     run = simulate_robots(*args, **kwargs)
     monkeypatch.undo()
     return run, np.array(seen)

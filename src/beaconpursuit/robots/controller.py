@@ -125,7 +125,7 @@ class Bearings:
         return int(self.neighbour.shape[0])
 
 
-def _body_bearings(poses: FloatArray, beacon: FloatArray) -> tuple[FloatArray, FloatArray]:
+def body_bearings(poses: FloatArray, beacon: FloatArray) -> tuple[FloatArray, FloatArray]:
     """kappa_i and kappa_ib of `Scalar_Shape_DEFN` from poses (..., n, 3) and beacon (..., 2)."""
     r = poses[..., :2]
     h = poses[..., 2]
@@ -178,7 +178,7 @@ def sense_bearings(
     if s.ndim != 2:
         raise ShapeError(f"`poses` must have shape (n, 3), got {s.shape}")
     b = params.beacon if beacon is None else np.asarray(beacon, dtype=float)
-    kappa, kappa_b = _body_bearings(s, b)
+    kappa, kappa_b = body_bearings(s, b)
     return Bearings(kappa, kappa_b, _los_rate(s, params.speed))
 
 
@@ -374,13 +374,11 @@ class ActuatorLimits:
     @classmethod
     def robotarium(cls, *, min_speed: float = 0.0) -> ActuatorLimits:
         """The GRITSBot limits: 0.2 m/s, wheels 12.5 rad/s, r = 0.016 m, L = 0.11 m."""
-        from .robotarium import ROBOTARIUM
-
         return cls(
-            max_speed=ROBOTARIUM.max_speed,
-            max_wheel_speed=ROBOTARIUM.max_wheel_speed,
-            wheel_radius=ROBOTARIUM.wheel_radius,
-            axle_length=ROBOTARIUM.axle_length,
+            max_speed=0.2,
+            max_wheel_speed=12.5,
+            wheel_radius=0.016,
+            axle_length=0.11,
             min_speed=min_speed,
         )
 
@@ -678,7 +676,7 @@ class BeaconController:
         """
         s = as_state(poses, self.params.n)
         b = self.params.beacon if beacon is None else np.asarray(beacon, dtype=float)
-        kappa, kappa_b = _body_bearings(s, b)
+        kappa, kappa_b = body_bearings(s, b)
         turned = None
         if previous_poses is not None:
             prev = as_state(previous_poses, self.params.n)

@@ -43,6 +43,10 @@ __all__ = [
 ]
 
 
+# The GRITSBot's actuator limits, owned by the controller that enforces them.
+_GRITSBOT = ActuatorLimits.robotarium()
+
+
 @dataclasses.dataclass(frozen=True)
 class RobotariumSpec:
     """Constants of the Robotarium and its GRITSBots (SI units).
@@ -52,10 +56,10 @@ class RobotariumSpec:
     """
 
     time_step: float = 0.033
-    max_speed: float = 0.2
-    max_wheel_speed: float = 12.5
-    wheel_radius: float = 0.016
-    axle_length: float = 0.11
+    max_speed: float = _GRITSBOT.max_speed  # type: ignore[assignment]
+    max_wheel_speed: float = _GRITSBOT.max_wheel_speed  # type: ignore[assignment]
+    wheel_radius: float = _GRITSBOT.wheel_radius  # type: ignore[assignment]
+    axle_length: float = _GRITSBOT.axle_length  # type: ignore[assignment]
     robot_diameter: float = 0.11
     arena: tuple[float, float, float, float] = (-1.6, 1.6, -1.0, 1.0)
 

@@ -24,7 +24,7 @@ from .._types import FloatArray, wrap_angle
 from ..errors import InvalidParameterError, ShapeError, show_value
 from ..params import PursuitParams
 from ..system.model import as_state
-from .controller import BeaconController, SaturationStats, _body_bearings
+from .controller import BeaconController, SaturationStats, body_bearings
 from .disturbances import Disturbances
 
 __all__ = ["RobotRun", "arc_step", "simulate_robots"]
@@ -283,7 +283,7 @@ def simulate_robots(
         seen_t = t - delay
         seen = now if delay == 0.0 else _pose_at(poses, v, w, k, T, seen_t)
         b_seen = beacon0 + motion.offset(seen_t) if moving else beacon0
-        kappa, kappa_b = _body_bearings(seen, b_seen)
+        kappa, kappa_b = body_bearings(seen, b_seen)
         if noise > 0:
             kappa = kappa + noise * rng.standard_normal(n)
             kappa_b = kappa_b + noise * rng.standard_normal(n)

@@ -48,25 +48,25 @@ from ...errors import BeaconPursuitError, InvalidParameterError, show_value
 from ...params import PursuitParams
 from ...system.shape import shape_from_state
 from .existence import (
-    _DIRECTION_NAME,
     DEFAULT_ATOL,
     DEFAULT_MIN_DISTANCE,
+    DIRECTION_NAME,
+    Context,
     Equilibrium,
     RejectedCandidate,
-    _alpha_star,
-    _assess,
-    _canonical,
-    _check,
-    _check_limit,
-    _context,
-    _Ctx,
-    _full_range,
-    _radius_margin,
-    _sigma_str,
+    alpha_star_at,
+    assess,
+    canonical_name,
+    check_candidate,
+    check_limit,
     check_min_distance,
+    equilibrium_context,
+    full_range,
     m_period,
+    orbit_radius_margin,
+    sigma_text,
 )
-from .families import EquilibriumFamily, _family_m, equilibrium_families
+from .families import EquilibriumFamily, equilibrium_families, family_m
 
 __all__ = [
     "EquilibriumMatch",
@@ -91,7 +91,7 @@ def _pick(plus: np.ndarray, free: np.ndarray, M: int, n: int) -> tuple[int, ...]
     return tuple(int(v) for v in sig)
 
 
-def _group(ctx: _Ctx, M: int, m: int, s: int, atol: float, allow_coincident: bool, floor: float):
+def _group(ctx: Context, M: int, m: int, s: int, atol: float, allow_coincident: bool, floor: float):
     """Every canonical equilibrium with this (M, m, direction), then rejections, lazily.
 
     With alpha* fixed by (M, m), agent i may take sigma_i = +1 iff s sin(alpha* + alpha_i) > 0
@@ -99,13 +99,13 @@ def _group(ctx: _Ctx, M: int, m: int, s: int, atol: float, allow_coincident: boo
     exactly M plus signs among the per-agent choices: no scan over 2^n patterns.
     """
     n = ctx.n
-    a = _alpha_star(ctx, M, m)
+    a = alpha_star_at(ctx, M, m)
     leftmost = (1,) * n if n == M else None
     if n > M and abs(math.cos(a)) <= atol:
-        return  # every pattern repeats the leftmost branch's shape (see _canonical)
-    radius = _radius_margin(ctx, a, s)
+        return  # every pattern repeats the leftmost branch's shape (see canonical_name)
+    radius = orbit_radius_margin(ctx, a, s)
     if radius <= atol:
-        _, _, code, reason = _check(ctx, np.ones(n), M, m, a, s, atol)
+        _, _, code, reason = check_candidate(ctx, np.ones(n), M, m, a, s, atol)
         code = "rho_b_infinite" if radius >= -atol else "rho_b_negative"
         reason = reason.split("; ")[0] if leftmost is None else reason
         yield RejectedCandidate(s, leftmost, M, m, a, code, reason)
@@ -124,7 +124,7 @@ def _group(ctx: _Ctx, M: int, m: int, s: int, atol: float, allow_coincident: boo
             sig = np.where(plus, 1, -1)
             sig[list(chosen)] = 1
             sigma = tuple(int(v) for v in sig)
-            yield _assess(ctx, sigma, M, m, a, s, atol, allow_coincident, min_distance=floor)
+            yield assess(ctx, sigma, M, m, a, s, atol, allow_coincident, min_distance=floor)
     if n_boundary:
         example = None
         for j in np.flatnonzero((np.abs(vp) <= atol) | (np.abs(vm) <= atol)):
@@ -136,7 +136,9 @@ def _group(ctx: _Ctx, M: int, m: int, s: int, atol: float, allow_coincident: boo
             example = _pick(bp, fr, M, n)
             if example is not None:
                 break
-        _, _, code, reason = _check(ctx, np.array(example or (1,) * n, float), M, m, a, s, atol)
+        _, _, code, reason = check_candidate(
+            ctx, np.array(example or (1,) * n, float), M, m, a, s, atol
+        )
         yield RejectedCandidate(
             s,
             example,
@@ -144,12 +146,12 @@ def _group(ctx: _Ctx, M: int, m: int, s: int, atol: float, allow_coincident: boo
             m,
             a,
             "rho_zero",
-            f"{n_boundary} sign pattern(s) on the boundary, e.g. sigma={_sigma_str(example)}: "
+            f"{n_boundary} sign pattern(s) on the boundary, e.g. sigma={sigma_text(example)}: "
             + reason,
         )
     if not n_strict and not n_boundary:
         if leftmost is not None:
-            _, _, code, reason = _check(ctx, np.ones(n), M, m, a, s, atol)
+            _, _, code, reason = check_candidate(ctx, np.ones(n), M, m, a, s, atol)
         else:
             code = "rho_negative"
             bad = np.flatnonzero(~strict_p & ~strict_m).tolist()
@@ -170,7 +172,7 @@ def _count(ok_p: np.ndarray, ok_m: np.ndarray, M: int) -> int:
     return math.comb(free, need) if 0 <= need <= free else 0
 
 
-def _candidates(ctx: _Ctx, Ms: range, atol: float, allow_coincident: bool, floor: float):
+def _candidates(ctx: Context, Ms: range, atol: float, allow_coincident: bool, floor: float):
     for M in Ms:
         for m in range(m_period(ctx.n, M)):
             for s in (1, -1):
@@ -221,10 +223,10 @@ def iter_equilibria(
     >>> [eq.label for eq in iter_equilibria(p, limit=3)]
     ['ccw sigma=(+,+,+) m=1', 'ccw sigma=(+,+,+) m=2', 'cw sigma=(+,+,+) m=4']
     """
-    ctx = _context(params)
-    limit = _check_limit("limit", limit)
+    ctx = equilibrium_context(params)
+    limit = check_limit("limit", limit)
     floor = check_min_distance(min_distance)
-    Ms = _full_range(ctx, limit)
+    Ms = full_range(ctx, limit)
     if limit == 0:
         return
     count = 0
@@ -272,7 +274,7 @@ def leftmost_equilibria(
     >>> [(eq.direction, eq.m) for eq in leftmost_equilibria(p)]
     [(1, 1), (1, 2), (-1, 4), (-1, 5)]
     """
-    ctx = _context(params)
+    ctx = equilibrium_context(params)
     floor = check_min_distance(min_distance)
     items = _candidates(ctx, range(ctx.n, ctx.n - 1, -1), atol, allow_coincident, floor)
     return tuple(x for x in items if isinstance(x, Equilibrium))
@@ -350,7 +352,7 @@ def _left_out(rejected: list[RejectedCandidate], min_distance: float) -> str:
     return (
         f"left out {len(close)} equilibri{'um' if len(close) == 1 else 'a'} closer than "
         f"min_distance = {min_distance:g} (the collision distance), e.g. "
-        f"{_DIRECTION_NAME[r.direction]} sigma={_sigma_str(r.sigma)} m={r.m}: {r.reason}"
+        f"{DIRECTION_NAME[r.direction]} sigma={sigma_text(r.sigma)} m={r.m}: {r.reason}"
     )
 
 
@@ -371,7 +373,7 @@ def _why_empty(rejected: list[RejectedCandidate], branch: str, min_distance: flo
         r = boundary[0]
         text += (
             f"; {len(boundary)} lie on the boundary (rho_b -> infinity, rho_i = 0 or agents "
-            f"coinciding), e.g. {_DIRECTION_NAME[r.direction]} M={r.M} m={r.m}: {r.reason}"
+            f"coinciding), e.g. {DIRECTION_NAME[r.direction]} M={r.M} m={r.m}: {r.reason}"
         )
     return text
 
@@ -438,10 +440,10 @@ def find_equilibria(
         raise InvalidParameterError(
             f"`branch` must be one of {_BRANCHES}, got {show_value(branch)}"
         )
-    ctx = _context(params)
-    limit = _check_limit("limit", limit)
+    ctx = equilibrium_context(params)
+    limit = check_limit("limit", limit)
     floor = check_min_distance(min_distance)
-    Ms = _full_range(ctx, limit) if branch == "all" else range(ctx.n, ctx.n - 1, -1)
+    Ms = full_range(ctx, limit) if branch == "all" else range(ctx.n, ctx.n - 1, -1)
     equilibria: list[Equilibrium] = []
     rejected: list[RejectedCandidate] = []
     complete = True
@@ -461,7 +463,7 @@ def find_equilibria(
         if limit is not None and len(fams) > limit:
             fams, complete = fams[:limit], False
         families = tuple(fams)
-        m_fam = _family_m(ctx, atol)
+        m_fam = family_m(ctx, atol)
         if m_fam is not None and not families:
             rejected.append(
                 RejectedCandidate(
@@ -589,7 +591,7 @@ def identify_equilibrium(
     >>> match.matched, match.equilibrium.key == eq.key
     (True, True)
     """
-    ctx = _context(params)
+    ctx = equilibrium_context(params)
     floor = check_min_distance(min_distance)
     s0 = np.asarray(state, dtype=float)
     if s0.shape != (ctx.n, 3):
@@ -614,19 +616,19 @@ def identify_equilibrium(
     for sigma, a_est in names:
         M = sigma.count(1)
         if n == 2 * M:
-            m_fam = _family_m(ctx, atol)
+            m_fam = family_m(ctx, atol)
             if sigma[0] < 0:  # the family's name has sigma_0 = +1: (sigma, a) ~ (-sigma, pi - a)
                 sigma, a_est = tuple(-v for v in sigma), math.pi - a_est
             if m_fam is not None:
-                tried[(sigma, "family")] = _assess(
+                tried[(sigma, "family")] = assess(
                     ctx, sigma, M, m_fam, a_est, s, atol, allow_coincident, True, floor
                 )
             continue
         m0 = round(((2 * M - n) * a_est + ctx.total) / math.pi) - M + n
         for m in (m0, m0 - 1, m0 + 1):
-            csig, cM, cm, a = _canonical(ctx, sigma, m, atol)
+            csig, cM, cm, a = canonical_name(ctx, sigma, m, atol)
             if (csig, cm) not in tried:
-                tried[(csig, cm)] = _assess(
+                tried[(csig, cm)] = assess(
                     ctx, csig, cM, cm, a, s, atol, allow_coincident, min_distance=floor
                 )
     valid = [r for r in tried.values() if isinstance(r, Equilibrium)]

@@ -38,12 +38,12 @@ DEFAULT_MIN_DISTANCE = 1e-3
 #: Largest n for which ``branch="all"`` runs without a ``limit`` (2^(n-1) sign patterns).
 MAX_FULL_ENUMERATION_N = 20
 
-_TWO_PI = 2.0 * math.pi
-_DIRECTION_NAME = {1: "ccw", -1: "cw", 0: "none"}
+TWO_PI = 2.0 * math.pi
+DIRECTION_NAME = {1: "ccw", -1: "cw", 0: "none"}
 _BOUNDARY_CODES = frozenset({"rho_b_infinite", "rho_zero", "coincident"})
 
 
-class _Ctx(NamedTuple):
+class Context(NamedTuple):
     n: int
     lam: float
     mu: float
@@ -53,7 +53,7 @@ class _Ctx(NamedTuple):
     total: float  # sum of alpha_i
 
 
-def _context(params: PursuitParams) -> _Ctx:
+def equilibrium_context(params: PursuitParams) -> Context:
     if not isinstance(params, PursuitParams):
         raise InvalidParameterError(
             f"`params` must be a PursuitParams, got {show_value(type(params))}"
@@ -71,7 +71,7 @@ def _context(params: PursuitParams) -> _Ctx:
         raise InvalidParameterError(
             "`params` must satisfy A1-A3 for Theorem prop:existenceProp; fails " + ", ".join(failed)
         )
-    return _Ctx(
+    return Context(
         params.n,
         params.lam,
         params.mu_common,
@@ -112,11 +112,11 @@ def _as_direction(value: Any) -> int:
     return int(value)
 
 
-def _sigma_str(sigma: tuple[int, ...] | None) -> str:
+def sigma_text(sigma: tuple[int, ...] | None) -> str:
     return "-" if sigma is None else "(" + ",".join("+" if s > 0 else "-" for s in sigma) + ")"
 
 
-def _check_limit(name: str, limit: int | None) -> int | None:
+def check_limit(name: str, limit: int | None) -> int | None:
     if limit is None:
         return None
     if isinstance(limit, bool) or not isinstance(limit, numbers.Integral) or limit < 0:
@@ -139,7 +139,7 @@ def check_min_distance(value: Any) -> float:
     return v
 
 
-def _full_range(ctx: _Ctx, limit: int | None) -> range:
+def full_range(ctx: Context, limit: int | None) -> range:
     if limit is None and ctx.n > MAX_FULL_ENUMERATION_N:
         raise InvalidParameterError(
             f"full enumeration of every branch for n = {ctx.n} > {MAX_FULL_ENUMERATION_N} agents "
@@ -169,7 +169,7 @@ def m_period(n: int, M: int) -> int:
     return 2 * abs(q)
 
 
-def _alpha_star(ctx: _Ctx, M: int, m: int) -> float:
+def alpha_star_at(ctx: Context, M: int, m: int) -> float:
     return ((m + M - ctx.n) * math.pi - ctx.total) / (2 * M - ctx.n)
 
 
@@ -206,19 +206,19 @@ def alpha_star(params: PursuitParams, sigma: npt.ArrayLike, m: int) -> float:
     >>> round(alpha_star(p, (1, 1, 1, 1), 1), 12) == round(np.pi / 4 - 0.1, 12)
     True
     """
-    ctx = _context(params)
+    ctx = equilibrium_context(params)
     sig = _as_sigma(sigma, ctx.n)
     M = sig.count(1)
     m_period(ctx.n, M)  # raises for 2M - n = 0
-    return _alpha_star(ctx, M, _as_int("m", m))
+    return alpha_star_at(ctx, M, _as_int("m", m))
 
 
-def _kappa(ctx: _Ctx, sigma: FloatArray, a: float) -> FloatArray:
+def _kappa(ctx: Context, sigma: FloatArray, a: float) -> FloatArray:
     # kappa_i = pi (1 - sigma_i) / 2 + alpha_i + sigma_i alpha*, unwrapped (sum = m pi).
     return 0.5 * math.pi * (1.0 - sigma) + ctx.alpha + sigma * a
 
 
-def _radius_margin(ctx: _Ctx, a: float, s: int) -> float:
+def orbit_radius_margin(ctx: Context, a: float, s: int) -> float:
     # Denominator of eq_rho_ib_equidistant over mu: positive_1.
     return ctx.lam * math.cos(ctx.alpha0) + s * (1.0 - ctx.lam) * math.sin(a)
 
@@ -260,12 +260,12 @@ def equilibrium_values(
     >>> np.allclose(kappa, np.pi / 3), np.allclose(rho, 2 * rho_b * np.sin(np.pi / 3))
     (True, True)
     """
-    ctx = _context(params)
+    ctx = equilibrium_context(params)
     sig = _as_sigma(sigma, ctx.n)
     s = _as_direction(direction)
     a = alpha_star(params, sig, m)
     kappa = _kappa(ctx, np.array(sig, dtype=float), a)
-    rho_b = ctx.lam / (ctx.mu * _radius_margin(ctx, a, s))
+    rho_b = ctx.lam / (ctx.mu * orbit_radius_margin(ctx, a, s))
     return kappa, rho_b, 2.0 * s * rho_b * np.sin(kappa)
 
 
@@ -313,8 +313,8 @@ class ExistenceCheck:
     reason: str
 
 
-def _check(ctx: _Ctx, sigma: FloatArray, M: int, m: int, a: float, s: int, atol: float):
-    radius = _radius_margin(ctx, a, s)
+def check_candidate(ctx: Context, sigma: FloatArray, M: int, m: int, a: float, s: int, atol: float):
+    radius = orbit_radius_margin(ctx, a, s)
     spacing = s * np.sin(a + sigma * ctx.alpha)
     failures: list[tuple[str, str]] = []
     tag = "positive_1" if s > 0 else "CoNd__2 (first)"
@@ -402,12 +402,14 @@ def existence_conditions(
     >>> existence_conditions(p, (1, 1, 1), 3).code
     'rho_zero'
     """
-    ctx = _context(params)
+    ctx = equilibrium_context(params)
     sig = _as_sigma(sigma, ctx.n)
     s = _as_direction(direction)
     a = alpha_star(params, sig, m)
     M = sig.count(1)
-    radius, spacing, code, reason = _check(ctx, np.array(sig, float), M, int(m), a, s, atol)
+    radius, spacing, code, reason = check_candidate(
+        ctx, np.array(sig, float), M, int(m), a, s, atol
+    )
     return ExistenceCheck(s, sig, int(m), M, a, radius, _readonly(spacing), not code, code, reason)
 
 
@@ -469,7 +471,7 @@ class Equilibrium:
     @property
     def label(self) -> str:
         """A short printable name, e.g. ``ccw sigma=(+,+,+) m=1``."""
-        return f"{_DIRECTION_NAME[self.direction]} sigma={_sigma_str(self.sigma)} m={self.m}"
+        return f"{DIRECTION_NAME[self.direction]} sigma={sigma_text(self.sigma)} m={self.m}"
 
     def positions_angles(self, phase: float = 0.0) -> FloatArray:
         """Angles phi_i of the agents about the beacon, shape (n,), agent 0 at ``phase``.
@@ -569,9 +571,9 @@ class RejectedCandidate:
 
 def _coincident_pair(kappa: FloatArray, atol: float) -> tuple[int, int] | None:
     """Two agents at (nearly) one point of the orbit, by their angles about the beacon."""
-    phi = np.mod(np.concatenate([[0.0], np.cumsum(2.0 * kappa[:-1])]), _TWO_PI)
+    phi = np.mod(np.concatenate([[0.0], np.cumsum(2.0 * kappa[:-1])]), TWO_PI)
     order = np.argsort(phi)
-    gaps = np.diff(np.concatenate([phi[order], [phi[order[0]] + _TWO_PI]]))
+    gaps = np.diff(np.concatenate([phi[order], [phi[order[0]] + TWO_PI]]))
     k = int(np.argmin(gaps))
     # gap in radians ~ chord / rho_b: the dimensionless distance between the two agents.
     if gaps[k] <= atol:
@@ -580,9 +582,9 @@ def _coincident_pair(kappa: FloatArray, atol: float) -> tuple[int, int] | None:
     return None
 
 
-def _make(ctx: _Ctx, sigma: tuple[int, ...], M: int, m: int, a: float, s: int, family=False):
+def _make(ctx: Context, sigma: tuple[int, ...], M: int, m: int, a: float, s: int, family=False):
     kappa = _kappa(ctx, np.array(sigma, dtype=float), a)
-    rho_b = ctx.lam / (ctx.mu * _radius_margin(ctx, a, s))
+    rho_b = ctx.lam / (ctx.mu * orbit_radius_margin(ctx, a, s))
     rho = 2.0 * s * rho_b * np.sin(kappa)
     n = ctx.n
     shape = np.empty((n, 5))
@@ -605,7 +607,7 @@ def _make(ctx: _Ctx, sigma: tuple[int, ...], M: int, m: int, a: float, s: int, f
     )
 
 
-def _canonical(ctx: _Ctx, sigma: tuple[int, ...], m: int, atol: float):
+def canonical_name(ctx: Context, sigma: tuple[int, ...], m: int, atol: float):
     """Canonical (sigma, M, m, alpha*) naming the same shape (see ``equilibria``'s docstring)."""
     n = ctx.n
     M = sigma.count(1)
@@ -613,12 +615,12 @@ def _canonical(ctx: _Ctx, sigma: tuple[int, ...], m: int, atol: float):
         sigma = tuple(-v for v in sigma)
         M = n - M
     m = m % m_period(n, M)
-    a = _alpha_star(ctx, M, m)
+    a = alpha_star_at(ctx, M, m)
     if n > M and abs(math.cos(a)) <= atol:
         # kappa_i - alpha_i = alpha* = pi - alpha* for every agent: the leftmost branch's shape.
         m = round((n * a + ctx.total) / math.pi) % (2 * n)
         sigma, M = (1,) * n, n
-        a = _alpha_star(ctx, M, m)
+        a = alpha_star_at(ctx, M, m)
     return sigma, M, m, a
 
 
@@ -639,9 +641,9 @@ def _too_close(eq: Equilibrium, min_distance: float) -> str:
     return ""
 
 
-def _assess(ctx, sigma, M, m, a, s, atol, allow_coincident, family=False, min_distance=0.0):
+def assess(ctx, sigma, M, m, a, s, atol, allow_coincident, family=False, min_distance=0.0):
     """Equilibrium or RejectedCandidate for one fully named candidate."""
-    _, _, code, reason = _check(ctx, np.array(sigma, float), M, m, a, s, atol)
+    _, _, code, reason = check_candidate(ctx, np.array(sigma, float), M, m, a, s, atol)
     if not code:
         eq = _make(ctx, sigma, M, m, a, s, family)
         pair = None if allow_coincident else _coincident_pair(eq.shape[:, KAPPA], atol)
@@ -706,14 +708,14 @@ def evaluate_candidate(
     >>> evaluate_candidate(p, (-1, -1, -1), 1).label  # the same as (+,+,+), m = 1
     'ccw sigma=(+,+,+) m=1'
     """
-    ctx = _context(params)
+    ctx = equilibrium_context(params)
     sig = _as_sigma(sigma, ctx.n)
     m = _as_int("m", m)
     min_distance = check_min_distance(min_distance)
-    sig, M, m, a = _canonical(ctx, sig, m, atol)
+    sig, M, m, a = canonical_name(ctx, sig, m, atol)
     dirs = (1, -1) if direction is None else (_as_direction(direction),)
     results = [
-        _assess(ctx, sig, M, m, a, s, atol, allow_coincident, min_distance=min_distance)
+        assess(ctx, sig, M, m, a, s, atol, allow_coincident, min_distance=min_distance)
         for s in dirs
     ]
     for r in results:
@@ -723,5 +725,5 @@ def evaluate_candidate(
         return results[0]
     near = [r for r in results if isinstance(r, RejectedCandidate) and r.boundary]
     code = near[0].code if near else results[0].code
-    reason = "; ".join(f"{_DIRECTION_NAME[r.direction]}: {r.reason}" for r in results)
+    reason = "; ".join(f"{DIRECTION_NAME[r.direction]}: {r.reason}" for r in results)
     return RejectedCandidate(0, sig, M, m, a, code, reason)

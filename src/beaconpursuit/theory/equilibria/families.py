@@ -20,32 +20,32 @@ from ..._types import FloatArray, wrap_angle
 from ...errors import InvalidParameterError
 from ...params import PursuitParams
 from .existence import (
-    _DIRECTION_NAME,
-    _TWO_PI,
     DEFAULT_ATOL,
+    DIRECTION_NAME,
+    TWO_PI,
+    Context,
     Equilibrium,
-    _assess,
-    _check_limit,
-    _context,
-    _Ctx,
-    _full_range,
-    _radius_margin,
-    _sigma_str,
+    assess,
+    check_limit,
+    equilibrium_context,
+    full_range,
+    orbit_radius_margin,
+    sigma_text,
 )
 
 
-def _arcs(ctx: _Ctx, sigma: FloatArray, s: int) -> list[tuple[float, float]]:
+def _arcs(ctx: Context, sigma: FloatArray, s: int) -> list[tuple[float, float]]:
     """Open arcs of alpha* where the strict conditions hold for direction s (2M = n)."""
     cuts = [-c for c in sigma * ctx.alpha] + [math.pi - c for c in sigma * ctx.alpha]
     v = -s * ctx.lam * math.cos(ctx.alpha0) / (1.0 - ctx.lam)  # radius margin 0 <=> sin a = v
     if abs(v) <= 1.0:
         cuts += [math.asin(v), math.pi - math.asin(v)]
     pts = np.unique(wrap_angle(np.array(cuts)))
-    ends = np.append(pts[1:], pts[0] + _TWO_PI)
+    ends = np.append(pts[1:], pts[0] + TWO_PI)
     arcs = []
     for lo, hi in zip(pts, ends, strict=True):
         mid = 0.5 * (lo + hi)
-        if _radius_margin(ctx, mid, s) > 0 and (s * np.sin(mid + sigma * ctx.alpha) > 0).all():
+        if orbit_radius_margin(ctx, mid, s) > 0 and (s * np.sin(mid + sigma * ctx.alpha) > 0).all():
             arcs.append((float(lo), float(hi)))
     return arcs
 
@@ -84,7 +84,7 @@ class EquilibriumFamily:
     def direction_at(self, alpha_star: float) -> int:
         """Direction of the member at ``alpha_star``, or 0 if there is none."""
         for lo, hi, s in self.arcs:
-            if 0.0 < (alpha_star - lo) % _TWO_PI < hi - lo:
+            if 0.0 < (alpha_star - lo) % TWO_PI < hi - lo:
                 return s
         return 0
 
@@ -96,18 +96,18 @@ class EquilibriumFamily:
         InvalidParameterError
             If no equilibrium has this alpha* (the reason names the failing condition).
         """
-        ctx = _context(self.params)
+        ctx = equilibrium_context(self.params)
         a = float(alpha_star)
         dirs = [self.direction_at(a)] if self.direction_at(a) else [1, -1]
         results = [
-            _assess(ctx, self.sigma, self.M, self.m, a, s, self.atol, False, True) for s in dirs
+            assess(ctx, self.sigma, self.M, self.m, a, s, self.atol, False, True) for s in dirs
         ]
         for r in results:
             if isinstance(r, Equilibrium):
                 return r
         raise InvalidParameterError(
-            f"`alpha_star` = {a:.6g} gives no member of the family sigma={_sigma_str(self.sigma)}: "
-            + "; ".join(f"{_DIRECTION_NAME[r.direction]}: {r.reason}" for r in results)
+            f"`alpha_star` = {a:.6g} gives no member of the family sigma={sigma_text(self.sigma)}: "
+            + "; ".join(f"{DIRECTION_NAME[r.direction]}: {r.reason}" for r in results)
         )
 
     def members(self, per_arc: int = 3) -> tuple[Equilibrium, ...]:
@@ -131,7 +131,7 @@ class EquilibriumFamily:
         }
 
 
-def _family_m(ctx: _Ctx, atol: float) -> int | None:
+def family_m(ctx: Context, atol: float) -> int | None:
     k = round(ctx.total / math.pi)
     return ctx.n // 2 + k if abs(ctx.total - k * math.pi) <= atol else None
 
@@ -159,10 +159,10 @@ def equilibrium_families(
     >>> fam.sigma, fam.m, len(fam.arcs)
     ((1, -1), 1, 2)
     """
-    ctx = _context(params)
-    limit = _check_limit("limit", limit)
-    _full_range(ctx, limit)
-    m = _family_m(ctx, atol)
+    ctx = equilibrium_context(params)
+    limit = check_limit("limit", limit)
+    full_range(ctx, limit)
+    m = family_m(ctx, atol)
     if ctx.n % 2 or m is None:
         return
     count = 0

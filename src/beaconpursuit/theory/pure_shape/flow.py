@@ -28,11 +28,11 @@ from .reduced import (
     Asymptote,
     DeltaRegion,
     ReducedEquilibrium,
-    _reduced,
-    _reduced_field,
     asymptote,
     delta_region,
+    reduced_coefficients,
     reduced_equilibria,
+    reduced_field,
 )
 
 __all__ = [
@@ -259,7 +259,7 @@ def reduced_outcomes(
     plist = list(params)
     if not plist:
         return []
-    coef = np.array([_reduced(p, k, "the reduced flow")[1:] for p in plist])
+    coef = np.array([reduced_coefficients(p, k, "the reduced flow")[1:] for p in plist])
     n = plist[0].n
     if any(p.n != n for p in plist):
         raise InvalidParameterError("`params` must all have the same n")
@@ -327,7 +327,7 @@ def integrate_reduced(
     """
     from scipy.integrate import solve_ivp
 
-    k, mu, lam, alpha, alpha0, nu = _reduced(params, k, "the reduced flow")
+    k, mu, lam, alpha, alpha0, nu = reduced_coefficients(params, k, "the reduced flow")
     kappa0, rho0 = (float(v) for v in start)
     if not math.isfinite(kappa0):
         raise InvalidParameterError(f"`start` kappa1 must be finite, got {kappa0}")
@@ -342,7 +342,7 @@ def integrate_reduced(
     n = params.n
 
     def rhs(t: float, y: FloatArray) -> list[float]:
-        dk, dr = _reduced_field(n, k, coef, y[0], y[1])
+        dk, dr = reduced_field(n, k, coef, y[0], y[1])
         return [float(dk), float(dr)]
 
     def collapse(t: float, y: FloatArray) -> float:
@@ -476,7 +476,7 @@ def phase_portrait(
     >>> pp.d_kappa1.shape, pp.delta.positively_invariant, round(pp.asymptote_kappa1 / np.pi, 6)
     ((4, 5), True, 0.833333)
     """
-    k, mu, lam, alpha, alpha0, nu = _reduced(params, k, "the phase portrait")
+    k, mu, lam, alpha, alpha0, nu = reduced_coefficients(params, k, "the phase portrait")
     n = params.n
     c = k * math.pi / n
     eqs = reduced_equilibria(params, k)
@@ -495,7 +495,7 @@ def phase_portrait(
         rho[0] = 1e-3 * (rho[1] - rho[0])
     K, R = np.meshgrid(kappa, rho)
     coef = (mu, lam, alpha, alpha0, nu)
-    dk, dr = _reduced_field(n, k, coef, K, R)
+    dk, dr = reduced_field(n, k, coef, K, R)
     bracket = (1 - lam) * np.sin(kappa - alpha) + lam * np.cos(kappa - c - alpha0)
     with np.errstate(divide="ignore", invalid="ignore"):
         null = 2 * lam * math.sin(c) * np.cos(kappa - c) / (mu * bracket)

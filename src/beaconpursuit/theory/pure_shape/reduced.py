@@ -15,7 +15,7 @@ import numpy.typing as npt
 from ..._types import FloatArray, wrap_angle
 from ...errors import InvalidParameterError, ShapeError
 from ...params import PursuitParams
-from .variables import _homogeneous, check_manifold_index
+from .variables import check_manifold_index, homogeneous
 
 __all__ = [
     "MARGIN_ATOL",
@@ -47,10 +47,10 @@ MARGIN_ATOL = 1e-12
 # -- the reduced flow on M_k -------------------------------------------------------------------
 
 
-def _reduced(
+def reduced_coefficients(
     params: PursuitParams, k: int, what: str
 ) -> tuple[int, float, float, float, float, float]:
-    mu, lam, alpha, alpha0, nu = _homogeneous(params, what)
+    mu, lam, alpha, alpha0, nu = homogeneous(params, what)
     _, k = check_manifold_index(params.n, k)
     return k, mu, lam, alpha, alpha0, nu
 
@@ -89,17 +89,17 @@ def reduced_rhs(t: float, y: npt.ArrayLike, params: PursuitParams, k: int) -> Fl
     >>> np.round(reduced_rhs(0.0, [5 * np.pi / 6, 1e9], p, 2), 6).tolist()
     [0.0, 0.866025]
     """
-    k, mu, lam, alpha, alpha0, nu = _reduced(params, k, "eqn:dynamics_on_manifold")
+    k, mu, lam, alpha, alpha0, nu = reduced_coefficients(params, k, "eqn:dynamics_on_manifold")
     arr = np.asarray(y, dtype=float)
     if arr.shape[-1:] != (2,):
         raise ShapeError(f"`y` must have shape (..., 2) = (kappa_1, rho_1), got {arr.shape}")
-    d_kappa, d_rho = _reduced_field(
+    d_kappa, d_rho = reduced_field(
         params.n, k, (mu, lam, alpha, alpha0, nu), arr[..., 0], arr[..., 1]
     )
     return np.stack([d_kappa, d_rho], axis=-1)
 
 
-def _reduced_field(n: int, k: int, coef: tuple[Any, ...], kappa: Any, rho: Any) -> tuple[Any, Any]:
+def reduced_field(n: int, k: int, coef: tuple[Any, ...], kappa: Any, rho: Any) -> tuple[Any, Any]:
     """`eqn:dynamics_on_manifold` with coefficients (mu, lam, alpha, alpha0, nu) that may be
     arrays broadcasting against kappa and rho (parameter sweeps)."""
     mu, lam, alpha, alpha0, nu = coef
@@ -130,7 +130,7 @@ def a6_angles(params: PursuitParams, k: int) -> tuple[float, float, float]:
     >>> round(g * 12, 12), round(ap / np.pi, 12), round(am / np.pi, 12)
     (1.0, 0.75, 0.166666666667)
     """
-    k, _, _, alpha, alpha0, _ = _reduced(params, k, "eqn:gammaAlphaDefns")
+    k, _, _, alpha, alpha0, _ = reduced_coefficients(params, k, "eqn:gammaAlphaDefns")
     n = params.n
     return (2 * k - n) / (4 * n), (alpha0 + alpha) / 2, (alpha0 - alpha) / 2
 
@@ -205,7 +205,7 @@ def invariance_margin(params: PursuitParams, k: int) -> float:
     >>> round(invariance_margin(p, 2), 6)
     -0.353553
     """
-    k, _, lam, alpha, alpha0, _ = _reduced(params, k, "eqn:invarianceCondition")
+    k, _, lam, alpha, alpha0, _ = reduced_coefficients(params, k, "eqn:invarianceCondition")
     return (1 - lam) * math.sin(k * math.pi / params.n - alpha) + lam * math.cos(alpha0)
 
 
@@ -219,7 +219,7 @@ def reduced_jacobian(
     ndarray, shape (..., 2, 2)
         ``[[d kappa1'/d kappa1, d kappa1'/d rho1], [d rho1'/d kappa1, d rho1'/d rho1]]``.
     """
-    k, mu, lam, alpha, alpha0, nu = _reduced(params, k, "the reduced Jacobian")
+    k, mu, lam, alpha, alpha0, nu = reduced_coefficients(params, k, "the reduced Jacobian")
     kappa = np.asarray(kappa1, dtype=float)
     rho = np.asarray(rho1, dtype=float)
     c = k * math.pi / params.n
@@ -354,7 +354,7 @@ def reduced_equilibria(params: PursuitParams, k: int) -> tuple[ReducedEquilibriu
     >>> [(e.direction, e.kind) for e in eq]
     [(1, 'stable focus'), (-1, 'unstable focus')]
     """
-    k, mu, lam, _, _, _ = _reduced(params, k, "eqn:rho1_equilibrium")
+    k, mu, lam, _, _, _ = reduced_coefficients(params, k, "eqn:rho1_equilibrium")
     n = params.n
     margin = invariance_margin(params, k)
     if margin <= MARGIN_ATOL:
@@ -430,7 +430,7 @@ def delta_region(params: PursuitParams, k: int) -> DeltaRegion:
     >>> d.positively_invariant, bool(d.contains(np.pi, 1.0)), bool(d.contains(0.0, 1.0))
     (True, True, False)
     """
-    k, _, _, _, _, _ = _reduced(params, k, "prop:invariantRegionReducedDynamics")
+    k, _, _, _, _, _ = reduced_coefficients(params, k, "prop:invariantRegionReducedDynamics")
     c = k * math.pi / params.n
     margin = invariance_margin(params, k)
     return DeltaRegion(
@@ -512,7 +512,7 @@ def asymptote(params: PursuitParams, k: int) -> Asymptote:
     >>> round(a.kappa1 / np.pi, 12), round(a.rho1_rate, 6), a.escapes
     (0.833333333333, 0.866025, True)
     """
-    k, mu, lam, alpha, alpha0, nu = _reduced(params, k, "the asymptote")
+    k, mu, lam, alpha, alpha0, nu = reduced_coefficients(params, k, "the asymptote")
     c = k * math.pi / params.n
     Z = (1 - lam) * np.exp(-1j * alpha) + lam * np.exp(1j * (math.pi / 2 - c - alpha0))
     degenerate = abs(Z) <= MARGIN_ATOL

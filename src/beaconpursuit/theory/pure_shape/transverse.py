@@ -50,8 +50,8 @@ from ...errors import InvalidParameterError, show_value
 from ...params import PursuitParams
 from .flow import reduced_outcomes
 from .manifold import manifold_values
-from .reduced import _reduced_field, asymptote, invariance_margin, reduced_equilibria
-from .variables import PHI_B, PSI, RHO_TILDE_B, _homogeneous, check_manifold_index
+from .reduced import asymptote, invariance_margin, reduced_equilibria, reduced_field
+from .variables import PHI_B, PSI, RHO_TILDE_B, check_manifold_index, homogeneous
 
 __all__ = [
     "TransverseExponents",
@@ -75,7 +75,7 @@ _ATTRACT_TOL = 1e-3
 
 
 def _coefficients(params: PursuitParams) -> tuple[float, float, float, float, float]:
-    return _homogeneous(params, "the transverse linearisation of M_k")
+    return homogeneous(params, "the transverse linearisation of M_k")
 
 
 def _blocks(
@@ -413,7 +413,7 @@ def _ftle_batch(
 
     def field(y: FloatArray, Q: Any) -> tuple[FloatArray, Any]:
         kap, rho = y[:, 0], y[:, 1]
-        dk, dr = _reduced_field(n, k, coef, kap, rho)
+        dk, dr = reduced_field(n, k, coef, kap, rho)
         h = rho / (nu * (mu * rho + 1.0)) * alive  # dt/ds; frozen once stopped
         B = NH @ _scaled_modes(n, k, coef, kap, rho) @ N
         dy = np.stack([dk * h, dr * h, h, nu * h / rho], axis=-1)

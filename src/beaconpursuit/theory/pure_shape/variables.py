@@ -78,7 +78,7 @@ def check_manifold_index(n: Any, k: Any) -> tuple[int, int]:
     return n, k
 
 
-def _homogeneous(params: PursuitParams, what: str) -> tuple[float, float, float, float, float]:
+def homogeneous(params: PursuitParams, what: str) -> tuple[float, float, float, float, float]:
     """(mu, lam, alpha, alpha0, nu) under A1-A4, or raise naming the assumption."""
     if not isinstance(params, PursuitParams):
         raise InvalidParameterError(
@@ -506,7 +506,7 @@ def pure_shape_rhs(t: float, z: npt.ArrayLike, params: PursuitParams) -> FloatAr
     >>> bool(np.abs(rate[2:]).max() < 1e-14)
     True
     """
-    mu, lam, alpha, alpha0, nu = _homogeneous(params, "CL_dynamics_n_shape3")
+    mu, lam, alpha, alpha0, nu = homogeneous(params, "CL_dynamics_n_shape3")
     arr = _as_pure_shape(z, params.n)
     _, rho1, a = split_pure_shape(arr)
     _check_positive_lengths(rho1, a)

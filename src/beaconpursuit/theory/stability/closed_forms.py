@@ -78,7 +78,7 @@ class _Frame(NamedTuple):
     exists: npt.NDArray[np.bool_]
 
 
-def _frame(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> _Frame:
+def broadcast_frame(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> _Frame:
     lam_ = _lam(lam)
     al = _angle("alpha", alpha)
     a0 = _angle("alpha0", alpha0)
@@ -190,7 +190,7 @@ def equilibrium_exists(
     >>> equilibrium_exists(0.5, 0.1, [0.0, 3.0], 1, 3).tolist()
     [True, False]
     """
-    return _frame(lam, alpha, alpha0, m, n).exists
+    return broadcast_frame(lam, alpha, alpha0, m, n).exists
 
 
 def abd_coefficients(
@@ -225,7 +225,7 @@ def abd_coefficients(
     >>> [round(float(v), 6) for v in c]
     [1.707107, 0.353553, 2.06066]
     """
-    f = _frame(lam, alpha, alpha0, m, n)
+    f = broadcast_frame(lam, alpha, alpha0, m, n)
     b = f.lam * np.sin(f.alpha0) + (1.0 - f.lam) * np.cos(f.alpha_star)
     d = f.a + (1.0 - f.lam) * np.cos(f.alpha_star) / np.tan(f.beta)
     return ABD(*(_nan_where(f.exists, v) for v in (f.a, b, d)))
@@ -252,7 +252,7 @@ def q_coefficients(
     QCoefficients
         Arrays of the broadcast shape (counter-clockwise frame; NaN where no equilibrium).
     """
-    f = _frame(lam, alpha, alpha0, m, n)
+    f = broadcast_frame(lam, alpha, alpha0, m, n)
     mu_ = _positive("mu", mu)
     sb = np.sin(f.beta)
     q1 = 0.5 * mu_**2 * f.a**2 / sb
@@ -291,7 +291,7 @@ def linearization_blocks(
     >>> B.A1.shape, bool(B.A1[0, 2] == np.sin(np.pi / 3)), bool(np.all(B.A1[:, [0, 1, 3, 4]] == 0))
     ((5, 5), True, True)
     """
-    f = _frame(lam, alpha, alpha0, m, n)
+    f = broadcast_frame(lam, alpha, alpha0, m, n)
     q1, q2, q3, q4, q5 = q_coefficients(lam, mu, alpha, alpha0, m, n)
     L = f.lam
     shape = np.broadcast(q1, L).shape
@@ -406,7 +406,7 @@ def characteristic_polynomials(
     ndarray of complex, shape (..., 6)
         Coefficients, highest power first (``np.roots`` order).
     """
-    f = _frame(lam, alpha, alpha0, m, n)
+    f = broadcast_frame(lam, alpha, alpha0, m, n)
     mu_ = _positive("mu", mu)
     a, b, d = abd_coefficients(lam, alpha, alpha0, m, n)
     n_ = _integer("n", n, 2)
@@ -444,7 +444,7 @@ def cubic_coefficients(
     CubicCoefficients
         Arrays of the broadcast shape.
     """
-    f = _frame(lam, alpha, alpha0, m, n)
+    f = broadcast_frame(lam, alpha, alpha0, m, n)
     a, b, d = abd_coefficients(lam, alpha, alpha0, m, n)
     t = _integer("k", k) * np.pi / _integer("n", n, 2)
     sk, ck = np.sin(t), np.cos(t)
@@ -544,7 +544,7 @@ def mode_conditions_hold(
     zero = np.mod(_integer("k", k), _integer("n", n, 2)) == 0
     b = abd_coefficients(lam, alpha, alpha0, m, n).b
     out = np.where(zero, b > 0, np.all(values > 0, axis=-1))
-    return out & _frame(lam, alpha, alpha0, m, n).exists
+    return out & broadcast_frame(lam, alpha, alpha0, m, n).exists
 
 
 def corollary_one(
@@ -584,7 +584,7 @@ def corollary_two(
     -------
     ndarray, shape (..., 3)
     """
-    f = _frame(lam, alpha, alpha0, m, n)
+    f = broadcast_frame(lam, alpha, alpha0, m, n)
     a, b, d = abd_coefficients(lam, alpha, alpha0, m, n)
     cot = 1.0 / np.tan(f.beta)
     ca = np.cos(f.alpha_star)
@@ -599,7 +599,7 @@ def corollary_two(
     return _nan_where(f.exists & even, vals)
 
 
-def _kernel_inputs(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> tuple[Any, ...]:
+def kernel_inputs(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> tuple[Any, ...]:
     lam_ = _lam(lam)
     arrays = np.broadcast_arrays(
         lam_, _angle("alpha", alpha), _angle("alpha0", alpha0), _integer("m", m),
@@ -638,7 +638,7 @@ def stability_margin(
     ([True, False], True)
     """
     mu_ = _positive("mu", mu)
-    shape, (L, al, a0, m_, n_) = _kernel_inputs(lam, alpha, alpha0, m, n)
+    shape, (L, al, a0, m_, n_) = kernel_inputs(lam, alpha, alpha0, m, n)
     P = L.size
     margin = np.empty(P)
     mode = np.empty(P, dtype=np.int64)
@@ -676,7 +676,7 @@ def theorem_holds(
     >>> theorem_holds(0.5, [0.0, 2.0], 0.3, 1, 4).tolist()
     [True, False]
     """
-    shape, (L, al, a0, m_, n_) = _kernel_inputs(lam, alpha, alpha0, m, n)
+    shape, (L, al, a0, m_, n_) = kernel_inputs(lam, alpha, alpha0, m, n)
     exists = np.empty(L.size, dtype=np.bool_)
     holds = np.empty(L.size, dtype=np.bool_)
     kernel = _kern.conditions_kernel if L.size >= _kern.PARALLEL_MIN else _kern.conditions_serial
@@ -758,7 +758,7 @@ class BlockSpectrum:
 
 
 def _scalar_frame(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> _Frame:
-    f = _frame(lam, alpha, alpha0, m, n)
+    f = broadcast_frame(lam, alpha, alpha0, m, n)
     if f.exists.shape != ():
         raise InvalidParameterError("`lam`, `alpha`, `alpha0`, `m`, `n` must be scalars here")
     if not f.exists:

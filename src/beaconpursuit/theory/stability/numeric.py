@@ -28,7 +28,7 @@ from ...system.shape import as_shape, shape_from_state, state_from_shape
 from ..equilibria.existence import Equilibrium
 from .closed_forms import _readonly
 
-_DEFAULT_STEP = 1e-6
+DEFAULT_STEP = 1e-6
 
 
 # -- numerics for any circling equilibrium -------------------------------------------------------
@@ -39,7 +39,7 @@ def _shape_field(params: PursuitParams) -> Any:
 
 
 def shape_jacobian(
-    params: PursuitParams, shape: npt.ArrayLike, *, step: float = _DEFAULT_STEP
+    params: PursuitParams, shape: npt.ArrayLike, *, step: float = DEFAULT_STEP
 ) -> FloatArray:
     """Central finite-difference Jacobian of the shape dynamics at ``shape``, (5n, 5n).
 
@@ -129,7 +129,7 @@ class TangentSpectrum:
 
 
 def tangent_spectrum(
-    params: PursuitParams, shape: npt.ArrayLike, *, step: float = _DEFAULT_STEP
+    params: PursuitParams, shape: npt.ArrayLike, *, step: float = DEFAULT_STEP
 ) -> TangentSpectrum:
     """Spectrum of a circling equilibrium on the constraint manifold, from the shape Jacobian.
 
@@ -159,13 +159,13 @@ def tangent_spectrum(
     outer = G @ J @ np.linalg.pinv(G)
     resid = float(np.linalg.norm(G @ J @ Q) / max(np.linalg.norm(J), 1e-300))
     return TangentSpectrum(
-        _readonly(_sorted(np.linalg.eigvals(inner))),
-        _readonly(_sorted(np.linalg.eigvals(outer))),
+        _readonly(sorted_eigenvalues(np.linalg.eigvals(inner))),
+        _readonly(sorted_eigenvalues(np.linalg.eigvals(outer))),
         resid,
     )
 
 
-def _sorted(ev: Any) -> Any:
+def sorted_eigenvalues(ev: Any) -> Any:
     ev = np.asarray(ev, dtype=complex)
     return ev[np.lexsort((-ev.imag, -ev.real))]
 
@@ -248,7 +248,7 @@ def _minimal_field(Z: FloatArray, params: PursuitParams) -> FloatArray:
 
 
 def minimal_jacobian(
-    params: PursuitParams, equilibrium: Any, *, step: float = _DEFAULT_STEP
+    params: PursuitParams, equilibrium: Any, *, step: float = DEFAULT_STEP
 ) -> FloatArray:
     """Finite-difference Jacobian of the full dynamics in minimal coordinates, (3n-1, 3n-1).
 
@@ -304,7 +304,7 @@ def _as_state(params: PursuitParams, equilibrium: Any) -> FloatArray:
     )
 
 
-def _as_shape(params: PursuitParams, equilibrium: Any) -> FloatArray:
+def equilibrium_shape(params: PursuitParams, equilibrium: Any) -> FloatArray:
     if isinstance(equilibrium, Equilibrium):
         return np.asarray(equilibrium.shape)
     arr = np.asarray(equilibrium, dtype=float)

@@ -52,21 +52,21 @@ from ..equilibria.existence import Equilibrium, RejectedCandidate, evaluate_cand
 from . import kernels as _kern
 from .closed_forms import (
     Margin,
-    _frame,
     _integer,
-    _kernel_inputs,
     _positive,
     _readonly,
     block_spectrum,
+    broadcast_frame,
+    kernel_inputs,
     mode_conditions_hold,
     stability_margin,
     theorem_conditions,
 )
 from .numeric import (
-    _DEFAULT_STEP,
-    _as_shape,
-    _sorted,
+    DEFAULT_STEP,
+    equilibrium_shape,
     minimal_jacobian,
+    sorted_eigenvalues,
     tangent_spectrum,
 )
 
@@ -223,7 +223,7 @@ def stability_report(
     m: int | None = None,
     method: str = "auto",
     tol: float = DEFAULT_TOL,
-    step: float = _DEFAULT_STEP,
+    step: float = DEFAULT_STEP,
 ) -> StabilityReport:
     """Local stability of a circling equilibrium: verdict, spectrum, margin, conditions.
 
@@ -317,10 +317,10 @@ def _report(
                 "(sigma = (1, ..., 1)); use 'minimal' or 'tangent'"
             )
         return _closed_form_report(params, eq_obj, tol)
-    shape = _as_shape(params, eq)
+    shape = equilibrium_shape(params, eq)
     ts = tangent_spectrum(params, shape, step=step)
     if method == "minimal":
-        spectrum = _sorted(np.linalg.eigvals(minimal_jacobian(params, eq, step=step)))
+        spectrum = sorted_eigenvalues(np.linalg.eigvals(minimal_jacobian(params, eq, step=step)))
     else:
         spectrum = ts.shape_space
     margin = float(np.max(spectrum.real))
@@ -366,7 +366,8 @@ def _closed_form_report(params: PursuitParams, eq: Equilibrium, tol: float) -> S
     message = _message(verdict, margin, values[0], lead_k, n, tol)
     return StabilityReport(
         verdict, margin, _readonly(values), _readonly(modes),
-        _readonly(_sorted(nu * sp.constraint_values)), _readonly(conditions), _readonly(hold),
+        _readonly(sorted_eigenvalues(nu * sp.constraint_values)), _readonly(conditions),
+        _readonly(hold),
         lead_k, float(abs(values[0].imag)), "closed_form", tol, eq, params, message,
     )  # fmt: skip
 
@@ -576,7 +577,7 @@ def stability_along_path(
     def a_of(x: float) -> float:
         args = dict(base)
         args[parameter] = x
-        return float(_frame(args["lam"], args["alpha"], args["alpha0"], m, n).a)
+        return float(broadcast_frame(args["lam"], args["alpha"], args["alpha0"], m, n).a)
 
     res = at(v)
     margin = res.margin
@@ -716,7 +717,7 @@ def stability_map(
         )
     else:
         _positive("mu", grid["mu"])
-        shape_, flat = _kernel_inputs(*args)
+        shape_, flat = kernel_inputs(*args)
         ex = np.empty(flat[0].size, dtype=np.bool_)
         ho = np.empty(flat[0].size, dtype=np.bool_)
         big = flat[0].size >= _kern.PARALLEL_MIN

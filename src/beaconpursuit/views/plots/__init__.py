@@ -14,7 +14,16 @@ from .run import plot_run, plot_shape_variables, plot_trajectories, save_figure
 from .stability import plot_spectrum, plot_stability_map, plot_stability_path
 
 __all__ = [
-    "plot_basins", "plot_outcome_map", "plot_phase_portrait", "plot_robot_run",
-    "plot_robustness", "plot_run", "plot_shape_variables", "plot_spectrum",
-    "plot_stability_map", "plot_stability_path", "plot_trajectories", "save_figure",
+    "plot_basins",
+    "plot_outcome_map",
+    "plot_phase_portrait",
+    "plot_robot_run",
+    "plot_robustness",
+    "plot_run",
+    "plot_shape_variables",
+    "plot_spectrum",
+    "plot_stability_map",
+    "plot_stability_path",
+    "plot_trajectories",
+    "save_figure",
 ]
