@@ -11,12 +11,14 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "beaconpursuit"
 
-BASE = {"", "_types", "errors", "_numba_cache", "atomic"}
+# Shared vocabulary every wing may use; "" is the package root (the lazy API table).
+BASE = {"", "_types", "errors", "checks", "atomic", "_numba_cache"}
 # Which wings a wing may import (DESIGN.md, "Which wing may import which"); prefixes of
-# dotted module paths inside the package; "" is the package root (the lazy API table).
+# dotted module paths inside the package.
 ALLOWED: dict[str, set[str]] = {
     "_types": {""},
     "errors": {""},
+    "checks": {"", "_types", "errors"},
     "_numba_cache": set(),
     "atomic": set(),
     "params": BASE,
@@ -24,14 +26,49 @@ ALLOWED: dict[str, set[str]] = {
     "theory": BASE | {"params", "system", "theory"},
     "simulation": BASE
     | {"params", "system", "simulation", "theory.equilibria", "theory.pure_shape"},
+    "ensembles": BASE
+    | {
+        "params",
+        "system",
+        "simulation",
+        "files",
+        "ensembles",
+        "theory.equilibria",
+        "theory.orbits",
+    },
     "files": BASE | {"params", "files", "simulation.trajectory", "simulation.initial"},
-    "robots": BASE | {"params", "system", "robots", "theory.design"},
-    "views": BASE | {"params", "system", "theory", "simulation", "files", "robots", "views"},
+    "robots": BASE | {"params", "system", "simulation", "robots", "theory.design"},
+    "views": BASE
+    | {"params", "system", "theory", "simulation", "ensembles", "files", "robots", "views"},
     "cli": {"*"},
     "__main__": {"cli"},
     "__init__": {"*"},
 }
-EXTRA = {"ensembles": {"files.store"}}
+# The compiled engine: its files may share private names (rule 6). The flat names are the
+# engine's files until they move into simulation/engine/.
+ENGINE = (
+    "simulation.engine",
+    "simulation._kernel_math",
+    "simulation._kernels_small",
+    "simulation._kernels_large",
+    "simulation._kernels_tiles",
+    "simulation._adaptive",
+    "simulation._engine",
+    "_numba_cache",
+)
+# Private names still shared between files, each waiting for the one checks module (checks.py)
+# or for the command line's common module; remove an entry when its name goes.
+PENDING_PRIVATE = {
+    ("params", "_check_int"),
+    ("simulation.integrate", "_check_pairs"),
+    ("simulation.integrate", "_check_real"),
+    ("simulation.integrate", "_RTOL_MIN"),
+    ("system.shape", "_check_apart"),
+    ("theory.stability.closed_forms", "_readonly"),
+    ("theory.stability.closed_forms", "_positive"),
+    ("theory.stability.closed_forms", "_integer"),
+}
+PENDING_PRIVATE_WINGS = {"cli"}
 # Rule 3: these wings import only numpy, scipy, numba and the standard library at module level.
 LEAN_WINGS = {
     "system",
@@ -42,6 +79,7 @@ LEAN_WINGS = {
     "_types",
     "_numba_cache",
     "atomic",
+    "checks",
 }
 LEAN_THIRD_PARTY = {"numpy", "scipy", "numba"}
 
@@ -100,7 +138,7 @@ def imports(path: Path, module: str):
 
 def allowed(module: str, target: str) -> bool:
     wing = module.split(".")[0]
-    rules = ALLOWED[wing] | EXTRA.get(module, set())
+    rules = ALLOWED[wing]
     if "*" in rules:
         return True
     return any(target == p or (p and target.startswith(p + ".")) for p in rules)
@@ -142,3 +180,167 @@ def test_public_table_resolves():
     assert len(beaconpursuit.__all__) >= 10
     for name in beaconpursuit.__all__:
         assert getattr(beaconpursuit, name) is not None
+
+
+def in_engine(module: str) -> bool:
+    return any(module == e or module.startswith(e + ".") for e in ENGINE)
+
+
+def module_file(module: str) -> Path | None:
+    where = SRC.joinpath(*module.split(".")) if module else SRC
+    if module and where.with_suffix(".py").is_file():
+        return where.with_suffix(".py")
+    if (where / "__init__.py").is_file():
+        return where / "__init__.py"
+    return None
+
+
+def imported_names(path: Path, module: str):
+    """Yield (source module, name) for each name a file takes from another module."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    is_package = path.name == "__init__.py"
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.ImportFrom):
+            continue
+        if node.level:
+            source = resolve(node, module, is_package)
+        elif node.module and node.module.split(".")[0] == "beaconpursuit":
+            source = ".".join(node.module.split(".")[1:])
+        else:
+            continue
+        for alias in node.names:
+            yield source, alias.name
+
+
+def file_edges(path: Path, module: str):
+    """The files this file imports, at any depth of the code (TYPE_CHECKING blocks left out)."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    skip = set()
+    for stmt in ast.walk(tree):
+        if isinstance(stmt, ast.If) and "TYPE_CHECKING" in ast.unparse(stmt.test):
+            skip.update(id(n) for n in ast.walk(stmt))
+    is_package = path.name == "__init__.py"
+    for node in ast.walk(tree):
+        if id(node) in skip or not isinstance(node, ast.ImportFrom | ast.Import):
+            continue
+        if isinstance(node, ast.Import):
+            targets = [
+                ".".join(a.name.split(".")[1:])
+                for a in node.names
+                if a.name.split(".")[0] == "beaconpursuit"
+            ]
+        elif node.level or (node.module or "").split(".")[0] == "beaconpursuit":
+            base = (
+                resolve(node, module, is_package)
+                if node.level
+                else ".".join(node.module.split(".")[1:])
+            )
+            targets = []
+            for alias in node.names:
+                sub = ".".join(filter(None, (base, alias.name)))
+                targets.append(sub if module_file(sub) else base)
+        else:
+            continue
+        for target in targets:
+            where = module_file(target)
+            if where is not None and where != path:
+                yield where
+
+
+def test_no_private_name_crosses_files():
+    """Rule 6: `_x` is private to its file; only the compiled engine shares private names."""
+    crossing = []
+    for path, module in ALL:
+        wing = module.split(".")[0]
+        if in_engine(module) or wing in PENDING_PRIVATE_WINGS:
+            continue
+        for source, name in imported_names(path, module):
+            private = name.startswith("_") and not name.startswith("__")
+            if not private or in_engine(source) or in_engine(f"{source}.{name}".strip(".")):
+                continue
+            if (source, name) not in PENDING_PRIVATE:
+                crossing.append(f"{module} imports {name} from {source or 'the root'}")
+    assert not crossing, "\n".join(crossing)
+
+
+def test_private_modules_only_in_the_engine():
+    """A module is named after its concept; `_x.py` is left for the engine's compiled files."""
+    named = {"_types", "__init__", "__main__"}
+    private = [
+        module
+        for path, module in ALL
+        if path.stem.startswith("_")
+        and path.stem not in named
+        and not in_engine(module)
+        and module.split(".")[0] not in PENDING_PRIVATE_WINGS
+    ]
+    assert not private, private
+
+
+def test_no_cycle_between_files():
+    graph = {path: set(file_edges(path, module)) for path, module in ALL}
+    state: dict[Path, int] = {}
+    cycles = []
+
+    def visit(node: Path, stack: list[Path]) -> None:
+        state[node] = 1
+        stack.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == 1:
+                ring = [*stack[stack.index(nxt) :], nxt]
+                cycles.append(" -> ".join(str(p.relative_to(SRC)) for p in ring))
+            elif nxt not in state:
+                visit(nxt, stack)
+        stack.pop()
+        state[node] = 2
+
+    for path in sorted(graph):
+        if path not in state:
+            visit(path, [])
+    assert not cycles, "\n".join(cycles)
+
+
+SUBPACKAGES = [
+    (path, module)
+    for path, module in ALL
+    if path.name == "__init__.py"
+    and path.parent != SRC
+    and module.split(".")[0] not in PENDING_PRIVATE_WINGS
+    and not in_engine(module)
+]
+
+
+@pytest.mark.parametrize(("path", "module"), SUBPACKAGES, ids=[m for _, m in SUBPACKAGES])
+def test_subpackage_init_is_a_table_of_contents(path, module):
+    """A docstring, imports of its own modules' public names and ``__all__``; nothing else."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for stmt in tree.body:
+        if isinstance(stmt, ast.Expr) and isinstance(stmt.value, ast.Constant):
+            continue
+        if isinstance(stmt, ast.Assign) and [ast.unparse(t) for t in stmt.targets] == ["__all__"]:
+            continue
+        assert isinstance(stmt, ast.ImportFrom), f"{module}/__init__.py defines {ast.unparse(stmt)}"
+        assert stmt.level == 1 and stmt.module, f"{module}/__init__.py: {ast.unparse(stmt)}"
+        private = [a.name for a in stmt.names if a.name.startswith("_")]
+        assert not private, f"{module}/__init__.py re-exports private names {private}"
+
+
+def test_tables_of_contents_resolve():
+    """Every name a subpackage lists in ``__all__`` is there."""
+    import importlib
+
+    for _, module in SUBPACKAGES:
+        mod = importlib.import_module(f"beaconpursuit.{module}")
+        for name in getattr(mod, "__all__", ()):
+            assert hasattr(mod, name), f"beaconpursuit.{module} lists {name} but lacks it"
+
+
+def test_exports_name_their_modules():
+    """The lazy table points at real modules that define each name."""
+    import importlib
+
+    import beaconpursuit
+
+    for name, module in beaconpursuit._EXPORTS.items():
+        mod = importlib.import_module(module, "beaconpursuit")
+        assert hasattr(mod, name), f"{module} has no {name}"
