@@ -12,8 +12,8 @@ Run::
     python benchmarks/pure_shape_survey.py                 # the full survey: n = 3..6, G = 24
     python benchmarks/pure_shape_survey.py --n 3 --grid 6  # the reduced grid
 
-The reduced grid is the one ``tests/test_pure_shape_survey.py`` checks; G = 6 is a sub-grid of
-G = 24 (every fourth angle).
+The reduced grid is the one ``tests/theory/test_pure_shape_survey.py`` checks; G = 6 is a
+sub-grid of G = 24 (every fourth angle).
 """
 
 from __future__ import annotations

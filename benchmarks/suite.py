@@ -7,7 +7,7 @@ calls :func:`main`). It prints
    throughput, copy bandwidth, on one thread and on all, and how busy the other processes
    kept the CPUs meanwhile (the machine is shared: figures move with that);
 2. the operation counts of one RK4 agent-step, read from the kernels' own source
-   (``simulation/_kernel_math.py``, checked by ``tests/test_engine_kernels.py``), and the
+   (``simulation/_kernel_math.py``, checked by ``tests/simulation/test_engine_kernels.py``), and the
    machine limit they imply: the time of the flops at peak, or of the square roots and
    divisions at their throughput, or of the bytes at the copy bandwidth, whichever is longest;
 3. one row per piece of work: agent-steps per second (agents x fixed steps of dt = 0.01 per

@@ -167,7 +167,7 @@ def test_cli_error_examples_match_the_code(scratch):
 
 def test_cli_animate_orbit_radius_is_theorem_1s():
     """The orbit `animate` draws for examples/circling.toml: the m = 2 equilibrium the run reaches
-    (tests/test_circling.py), whose radius Theorem 1 gives in closed form."""
+    (tests/theory/test_circling.py), whose radius Theorem 1 gives in closed form."""
     line = doc_output(
         "cli.md",
         "beaconpursuit animate out/circling/circling.nc --out circling.gif --fps 20 --trail 20 "

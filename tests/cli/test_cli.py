@@ -16,7 +16,7 @@ from beaconpursuit import __version__
 from beaconpursuit.cli import COMMANDS, EXIT_BAD_INPUT, EXIT_OK, EXIT_STOPPED, cli, main
 from beaconpursuit.files.store import decode_attrs, read_netcdf
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CIRCLING = ROOT / "examples" / "circling.toml"
 
 SMALL = """

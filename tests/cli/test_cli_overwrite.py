@@ -15,7 +15,7 @@ from click.testing import CliRunner
 from beaconpursuit.cli import cli
 from beaconpursuit.cli._common import COMMANDS, EXIT_BAD_INPUT, EXIT_OK
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 MAP = "--x alpha=-pi:pi:4 --y alpha0=-pi:pi:4 --n 4 --m 1 --lam 0.5"
 

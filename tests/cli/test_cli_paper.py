@@ -22,7 +22,7 @@ from beaconpursuit.views import figures as F
 from beaconpursuit.views import report as R
 from optional import require_module
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 SMALL = """
 name = "small"

@@ -14,7 +14,7 @@ from beaconpursuit.files.toml import eval_angle
 from beaconpursuit.theory.pure_shape import figure5_portrait
 from beaconpursuit.views.plots import plot_phase_portrait
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 FIG5 = [
     "--n",
     "3",

@@ -23,7 +23,7 @@ from beaconpursuit.cli.robots import _DISTURBANCES
 from beaconpursuit.files.scenario import load_scenario, parse_scenario
 from beaconpursuit.robots import DISTURBANCE_KINDS, export_robotarium, robustness_sweep
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ROBOTARIUM = ROOT / "examples" / "robotarium.toml"
 FILES = ("main.py", "beacon_controller.py", "design.json")
 

@@ -30,7 +30,7 @@ from beaconpursuit.theory.stability import (
     stability_report,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CIRCLING = ROOT / "examples" / "circling.toml"  # heterogeneous alpha_i
 SPIRAL = ROOT / "examples" / "spiral.toml"  # no equilibrium at its own values
 

@@ -34,7 +34,7 @@ from beaconpursuit.simulation.initial import ring_state
 from beaconpursuit.simulation.integrate import rk4_batch
 from beaconpursuit.system.dynamics import kernel_coefficients
 
-SOURCE = Path(__file__).resolve().parents[1] / "src" / "beaconpursuit"
+SOURCE = Path(__file__).resolve().parents[2] / "src" / "beaconpursuit"
 # the kernels that Python calls (the rest is linked into them)
 ENTRIES = (
     "simulation._kernels_small.rk4_groups",

@@ -27,7 +27,7 @@ from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation.initial import initial_from_spec
 from beaconpursuit.simulation.simulate import simulate
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BASE = PursuitParams.from_common(4, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
 
 

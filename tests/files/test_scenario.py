@@ -22,7 +22,7 @@ from beaconpursuit.files.scenario import (
 from beaconpursuit.files.toml import eval_angle
 from beaconpursuit.simulation.simulate import simulate
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 pi = math.pi
 
 BASE = {

@@ -11,7 +11,7 @@ from beaconpursuit import ScenarioError
 from beaconpursuit.files.scenario import load_scenario, parse_scenario, scenario_from_dict
 from beaconpursuit.robots import ActuatorLimits, Disturbances
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 BASE = """
 [params]

@@ -22,7 +22,7 @@ from beaconpursuit.files.store import SweepStoreError, read_sweep_store
 from beaconpursuit.files.sweep_file import load_sweep, parse_sweep
 from beaconpursuit.params import PursuitParams
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 SWEEP = """
 name = "store-test"

@@ -24,7 +24,7 @@ from beaconpursuit.robots import (
 )
 from optional import require_module
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 @pytest.fixture(scope="module")

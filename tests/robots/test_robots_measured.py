@@ -22,7 +22,7 @@ from beaconpursuit.robots import (
 from beaconpursuit.theory.design import design_orbit
 
 pytestmark = pytest.mark.slow
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 # "lost": the largest radius error over the last quarter passes 3 R (the robots no longer
 # circle the beacon; just past the threshold it is soon more than 30 R).

@@ -2,8 +2,8 @@
 benchmark suite) against the lanes kernel's source (``simulation/_kernels_small.py``).
 
 The helpers' own counts (``_kernel_math.FLOPS``) are checked against their source in
-``tests/test_engine_kernels.py``; this checks how many times a step calls each helper and the
-flops the kernel does outside them, by walking the kernel's syntax tree.
+``tests/simulation/test_engine_kernels.py``; this checks how many times a step calls each helper
+and the flops the kernel does outside them, by walking the kernel's syntax tree.
 """
 
 from __future__ import annotations

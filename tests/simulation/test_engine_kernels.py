@@ -40,7 +40,7 @@ from beaconpursuit.simulation.simulate import simulate, simulate_batch
 from beaconpursuit.system.dynamics import kernel_coefficients
 from sampling import hetero_params
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 RK4 = KERNELS["rk4"]
 
 

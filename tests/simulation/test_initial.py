@@ -22,7 +22,7 @@ from beaconpursuit.simulation.initial import (
 from beaconpursuit.system.shape import shape_from_state
 from reference import random_state_quadratic
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def test_random_state_is_reproducible_and_seed_dependent():

@@ -12,7 +12,7 @@ from beaconpursuit.simulation.initial import initial_from_spec
 from beaconpursuit.simulation.simulate import simulate_batch
 from beaconpursuit.theory.equilibria import find_equilibria, identify_equilibrium
 
-CIRCLING = Path(__file__).resolve().parents[1] / "examples" / "circling.toml"
+CIRCLING = Path(__file__).resolve().parents[2] / "examples" / "circling.toml"
 SEEDS = [19, 0, 3, 4, 7, 11]
 
 

@@ -555,7 +555,7 @@ def test_property_mirror_swaps_directions(p):
 
 
 def test_user_guide_example_runs():
-    guide = pathlib.Path(__file__).resolve().parents[1] / "docs" / "equilibria.md"
+    guide = pathlib.Path(__file__).resolve().parents[2] / "docs" / "equilibria.md"
     blocks = re.findall(r"```python\n(.*?)```", guide.read_text(), flags=re.S)
     assert blocks
     for block in blocks:

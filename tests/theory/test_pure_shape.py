@@ -190,7 +190,7 @@ def test_pure_shape_layout_and_errors():
 def test_user_guide_example_runs(capsys):
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "docs" / "pure_shape.md").read_text()
+    text = (Path(__file__).resolve().parents[2] / "docs" / "pure_shape.md").read_text()
     code = text.split("```python\n", 1)[1].split("```", 1)[0]
     exec(compile(code, "docs/pure_shape.md", "exec"), {})
     out = capsys.readouterr().out.splitlines()

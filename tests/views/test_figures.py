@@ -20,7 +20,7 @@ from beaconpursuit.views import figures as F
 from beaconpursuit.views.figures import SHIPPED_SCENARIOS, shipped_scenario
 from beaconpursuit.views.figures.scenarios import display_source, run_scenario
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 NAMES = (
     "circling",
     "shape-variables",

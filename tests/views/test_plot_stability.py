@@ -22,7 +22,7 @@ from beaconpursuit.theory.stability import (
 from beaconpursuit.views.plots import plot_spectrum, plot_stability_map, plot_stability_path
 from beaconpursuit.views.plots.stability import PARAMETER_LABELS
 
-CIRCLING = Path(__file__).resolve().parents[1] / "examples" / "circling.toml"
+CIRCLING = Path(__file__).resolve().parents[2] / "examples" / "circling.toml"
 ALPHA = np.linspace(-np.pi, np.pi, 61)
 ALPHA0 = np.linspace(-3.1, 3.1, 41)
 

@@ -5,7 +5,7 @@ The commands put :mod:`beaconpursuit.views.figures`, :mod:`beaconpursuit.views.r
 shares :func:`_movie_target` and :func:`_write_movie` with ``animate``.
 
 The figure names and formats are kept here as static tuples, so that ``--help`` and the
-argument check import no matplotlib; ``tests/test_cli_paper.py`` checks that they equal the
+argument check import no matplotlib; ``tests/cli/test_cli_paper.py`` checks that they equal the
 registry's. Long work shows a rich progress bar on stderr, erased once done (and not drawn
 at all off a terminal), so stdout holds only the listing or the JSON.
 """

@@ -5,7 +5,7 @@ Private (used by :mod:`beaconpursuit.views.figures` and :mod:`beaconpursuit.view
 The scenarios are the files ``examples/circling.toml`` (Figure 2) and ``examples/spiral.toml``
 (Figure 4). In a source checkout those files are read, so editing them changes the figures; an
 installed wheel has no ``examples/`` folder, so a verbatim copy of each is kept here
-(``tests/test_figures.py`` checks that the copies equal the files).
+(``tests/views/test_figures.py`` checks that the copies equal the files).
 """
 
 from __future__ import annotations
