@@ -26,9 +26,9 @@ from click.testing import CliRunner
 
 from beaconpursuit.cli import cli
 from beaconpursuit.ensembles import PENDING, SweepSpec, read_sweep, run_sweep
+from beaconpursuit.errors import SweepStoreError
 from beaconpursuit.files import store_lock, sweep_store
-from beaconpursuit.files.store import SweepStoreError, read_sweep_store
-from beaconpursuit.files.sweep_store import lock_path
+from beaconpursuit.files.sweep_store import lock_path, read_sweep_store
 from sweeps import small_sweep
 
 ROOT = Path(__file__).resolve().parents[1]

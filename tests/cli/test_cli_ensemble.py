@@ -28,8 +28,9 @@ from beaconpursuit.ensembles import run as E
 from beaconpursuit.ensembles.distributed import usable_cores
 from beaconpursuit.errors import DistributedError
 from beaconpursuit.files.scenario import load_scenario
-from beaconpursuit.files.store import read_netcdf, read_sweep_store
+from beaconpursuit.files.store import read_netcdf
 from beaconpursuit.files.sweep_file import load_sweep
+from beaconpursuit.files.sweep_store import read_sweep_store
 from optional import require_module
 from sweeps import small_sweep
 

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from beaconpursuit.ensembles import LABELS, ClassifyOptions, classify, classify_batch, label_code
+from beaconpursuit.ensembles import LABELS, ClassifyOptions, classify_batch, label_code
+from beaconpursuit.ensembles.classify import classify
 from beaconpursuit.errors import InvalidParameterError
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation.initial import random_state, ring_state

@@ -15,8 +15,8 @@ import xarray as xr
 
 from beaconpursuit.ensembles import SweepSpec, check_scheduler, run_sweep
 from beaconpursuit.ensembles.distributed import ALLOWED_FAILURES, usable_cores
-from beaconpursuit.errors import DistributedError, InvalidParameterError
-from beaconpursuit.files.store import MissingDependencyError, read_sweep_store
+from beaconpursuit.errors import DistributedError, InvalidParameterError, MissingDependencyError
+from beaconpursuit.files.sweep_store import read_sweep_store
 from beaconpursuit.params import PursuitParams
 from optional import require_module
 
@@ -115,7 +115,7 @@ def test_local_n_is_bounded_by_the_cores():
 KILLER = """
 import os
 import time
-from beaconpursuit.simulation import _ensemble_tasks
+from beaconpursuit.ensembles import chunks as _ensemble_tasks
 
 _real = getattr(_ensemble_tasks, "_unhooked_run_chunk", _ensemble_tasks.run_chunk)
 _ensemble_tasks._unhooked_run_chunk = _real

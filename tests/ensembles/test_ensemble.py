@@ -15,11 +15,11 @@ from beaconpursuit.ensembles import (
     ClassifyOptions,
     SweepSpec,
     basins,
-    classify,
     run_seed,
     run_sweep,
     wilson_interval,
 )
+from beaconpursuit.ensembles.classify import classify
 from beaconpursuit.errors import InvalidParameterError
 from beaconpursuit.files.scenario import load_scenario
 from beaconpursuit.files.sweep_file import _METHODS, _SWEPT

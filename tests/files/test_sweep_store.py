@@ -17,9 +17,9 @@ import pytest
 import xarray as xr
 
 from beaconpursuit.ensembles import PENDING, SweepSpec, read_sweep, run_sweep, sweep_to_netcdf
-from beaconpursuit.errors import ScenarioError
-from beaconpursuit.files.store import SweepStoreError, read_sweep_store
+from beaconpursuit.errors import ScenarioError, SweepStoreError
 from beaconpursuit.files.sweep_file import load_sweep, parse_sweep
+from beaconpursuit.files.sweep_store import read_sweep_store
 from beaconpursuit.params import PursuitParams
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -207,7 +207,7 @@ def test_interrupted_in_process_resumes(reference, tmp_path):
 def test_ctrl_c_inside_a_chunk_write_lands_after_it(reference, tmp_path, monkeypatch):
     # A real SIGINT sent while the second chunk's first array is being written: the chunk is
     # written whole and marked, then the KeyboardInterrupt stops the sweep.
-    from beaconpursuit.files import store as store_mod
+    from beaconpursuit.files import sweep_store as store_mod
 
     out = tmp_path / "s.zarr"
     original = store_mod.SweepStore.write_chunk
@@ -289,7 +289,7 @@ def test_a_checksum_does_not_depend_on_how_nan_is_spelled(tmp_path):
     # The kernels' NaN (sign bit set on x86) and zarr's fill NaN differ in their bits; zarr
     # writes no file for a chunk all NaN and reads the fill back. The chunk must verify.
     from beaconpursuit.ensembles import RESULT_FIELDS, sweep_layout
-    from beaconpursuit.files.store import open_sweep_store
+    from beaconpursuit.files.sweep_store import open_sweep_store
 
     spec = spec_of()
     layout = sweep_layout(spec)

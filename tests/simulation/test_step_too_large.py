@@ -15,8 +15,9 @@ import pytest
 from click.testing import CliRunner
 
 from beaconpursuit.cli import EXIT_BAD_INPUT, cli
-from beaconpursuit.ensembles import SweepSpec, classify, classify_batch, run_sweep
+from beaconpursuit.ensembles import SweepSpec, classify_batch, run_sweep
 from beaconpursuit.ensembles.chunks import STATUS_CODES
+from beaconpursuit.ensembles.classify import classify
 from beaconpursuit.errors import IntegrationError, StepTooLargeError
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation._kernel_math import TURN_MAX

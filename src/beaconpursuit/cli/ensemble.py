@@ -108,7 +108,7 @@ def _remove_if_empty(store: str) -> None:
     import shutil
 
     from ..errors import BeaconPursuitError
-    from ..files.store import read_sweep_store
+    from ..files.sweep_store import read_sweep_store
 
     try:
         empty = not read_sweep_store(store).done.any()
@@ -155,7 +155,7 @@ def _unfinished(ctx: click.Context, err: BaseException, store: str | None) -> No
     line = str(err)
     if store is not None:
         from ..errors import BeaconPursuitError
-        from ..files.store import read_sweep_store
+        from ..files.sweep_store import read_sweep_store
 
         with contextlib.suppress(BeaconPursuitError, OSError):
             mask = read_sweep_store(store).done
@@ -173,7 +173,7 @@ def _interrupted(ctx: click.Context, bar: _SweepBar, store: str | None) -> None:
     done, total = (last.chunks_done, last.chunks_total) if last else (0, None)
     if store is not None:
         from ..errors import BeaconPursuitError
-        from ..files.store import read_sweep_store
+        from ..files.sweep_store import read_sweep_store
 
         with contextlib.suppress(BeaconPursuitError, OSError):  # no store yet: the bar's count
             mask = read_sweep_store(store).done

@@ -12,7 +12,7 @@ parameters) and is classified (:func:`~beaconpursuit.ensembles.classify.classify
 distributed (``scheduler="local:N"`` starts a :class:`distributed.LocalCluster` of N worker
 processes on 127.0.0.1; ``"tcp://host:port"`` joins a running scheduler; a
 :class:`distributed.Client` is used as it is). With an output path the results go to a Zarr
-store as chunks finish (:func:`beaconpursuit.files.store.open_sweep_store`); an interrupted
+store as chunks finish (:func:`beaconpursuit.files.sweep_store.open_sweep_store`); an interrupted
 sweep run again with ``resume=True`` computes only the chunks not stored yet and ends with the
 same dataset, bit for bit, as an uninterrupted run.
 

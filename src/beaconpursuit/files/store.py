@@ -8,9 +8,8 @@ state variables x, y, heading and the shape variables rho, kappa, theta, rho_b, 
 caller's provenance (for a scenario run: ``scenario``, the resolved scenario, and ``seed``).
 Non-scalar attributes are JSON strings; :func:`decode_attrs` turns them back into Python.
 
-The resumable Zarr sweep store of an ensemble (:func:`open_sweep_store`, with checksums per
-chunk, repair and a lock) lives in :mod:`beaconpursuit.files.sweep_store`; its names are
-importable from here too.
+The resumable Zarr sweep store of an ensemble (with checksums per chunk, repair and a lock)
+lives in :mod:`beaconpursuit.files.sweep_store`.
 
 xarray and zarr are imported inside the functions that need them, so importing this module
 stays cheap.
@@ -29,22 +28,14 @@ import numpy as np
 
 from .._types import SHAPE_NAMES, STATE_NAMES
 from ..atomic import atomic_path, write_bytes
-from ..errors import BeaconPursuitError, MissingDependencyError, ShapeError, SweepStoreError
+from ..errors import BeaconPursuitError, ShapeError
 from ..params import PursuitParams
 from ..simulation.trajectory import CollisionInfo, Trajectory
 
 __all__ = [
     "CSV_COLUMNS",
-    "SWEEP_STORE_FORMAT",
-    "MissingDependencyError",
-    "StoredSweep",
-    "SweepLayout",
-    "SweepStore",
-    "SweepStoreError",
     "decode_attrs",
-    "open_sweep_store",
     "read_netcdf",
-    "read_sweep_store",
     "read_trajectory",
     "write_csv",
     "write_dataset",
@@ -234,11 +225,3 @@ def write_dataset(dataset: Any, path: str | PathLike[str]) -> Path:
     """
     return _write_netcdf_bytes(dataset, path)
 
-
-# The sweep store's names, importable from here as they always were.
-from .sweep_store import SWEEP_STORE_FORMAT as SWEEP_STORE_FORMAT  # noqa: E402
-from .sweep_store import StoredSweep as StoredSweep  # noqa: E402
-from .sweep_store import SweepLayout as SweepLayout  # noqa: E402
-from .sweep_store import SweepStore as SweepStore  # noqa: E402
-from .sweep_store import open_sweep_store as open_sweep_store  # noqa: E402
-from .sweep_store import read_sweep_store as read_sweep_store  # noqa: E402
