@@ -55,41 +55,41 @@ _EXPORTS: dict[str, str] = {
     "CollisionInfo": ".simulation.trajectory",
     "Trajectory": ".simulation.trajectory",
     # theory: circling equilibria (Theorem 1)
-    "Equilibrium": ".theory.equilibria",
-    "EquilibriumFamily": ".theory.equilibria",
-    "EquilibriumMatch": ".theory.equilibria",
-    "EquilibriumSet": ".theory.equilibria",
-    "alpha_star": ".theory.equilibria",
-    "equilibrium_values": ".theory.equilibria",
-    "existence_conditions": ".theory.equilibria",
-    "find_equilibria": ".theory.equilibria",
-    "identify_equilibrium": ".theory.equilibria",
-    "iter_equilibria": ".theory.equilibria",
-    "leftmost_equilibria": ".theory.equilibria",
+    "Equilibrium": ".theory.equilibria.existence",
+    "EquilibriumFamily": ".theory.equilibria.families",
+    "EquilibriumMatch": ".theory.equilibria.enumeration",
+    "EquilibriumSet": ".theory.equilibria.enumeration",
+    "alpha_star": ".theory.equilibria.existence",
+    "equilibrium_values": ".theory.equilibria.existence",
+    "existence_conditions": ".theory.equilibria.existence",
+    "find_equilibria": ".theory.equilibria.enumeration",
+    "identify_equilibrium": ".theory.equilibria.enumeration",
+    "iter_equilibria": ".theory.equilibria.enumeration",
+    "leftmost_equilibria": ".theory.equilibria.enumeration",
     # theory: local stability (Theorem 2) and design
-    "StabilityPath": ".theory.stability",
-    "StabilityReport": ".theory.stability",
-    "block_spectrum": ".theory.stability",
-    "linearization_blocks": ".theory.stability",
-    "stability_along_path": ".theory.stability",
-    "stability_map": ".theory.stability",
-    "stability_margin": ".theory.stability",
-    "stability_report": ".theory.stability",
-    "theorem_holds": ".theory.stability",
+    "StabilityPath": ".theory.stability.report",
+    "StabilityReport": ".theory.stability.report",
+    "block_spectrum": ".theory.stability.closed_forms",
+    "linearization_blocks": ".theory.stability.closed_forms",
+    "stability_along_path": ".theory.stability.report",
+    "stability_map": ".theory.stability.report",
+    "stability_margin": ".theory.stability.closed_forms",
+    "stability_report": ".theory.stability.report",
+    "theorem_holds": ".theory.stability.closed_forms",
     "Design": ".theory.design",
     "design_orbit": ".theory.design",
     # theory: pure-shape manifolds and the reduced flow
-    "PhasePortrait": ".theory.pure_shape",
-    "attractivity_map": ".theory.pure_shape",
-    "manifold_membership": ".theory.pure_shape",
-    "manifold_state": ".theory.pure_shape",
-    "phase_portrait": ".theory.pure_shape",
-    "predict_manifold_motion": ".theory.pure_shape",
-    "pure_shape_from_shape": ".theory.pure_shape",
-    "pure_shape_rhs": ".theory.pure_shape",
-    "reduced_equilibria": ".theory.pure_shape",
-    "reduced_rhs": ".theory.pure_shape",
-    "shape_from_pure_shape": ".theory.pure_shape",
+    "PhasePortrait": ".theory.pure_shape.flow",
+    "attractivity_map": ".theory.pure_shape.transverse",
+    "manifold_membership": ".theory.pure_shape.manifold",
+    "manifold_state": ".theory.pure_shape.manifold",
+    "phase_portrait": ".theory.pure_shape.flow",
+    "predict_manifold_motion": ".theory.pure_shape.flow",
+    "pure_shape_from_shape": ".theory.pure_shape.variables",
+    "pure_shape_rhs": ".theory.pure_shape.variables",
+    "reduced_equilibria": ".theory.pure_shape.reduced",
+    "reduced_rhs": ".theory.pure_shape.reduced",
+    "shape_from_pure_shape": ".theory.pure_shape.variables",
     # files
     "Scenario": ".files.scenario",
     "load_scenario": ".files.scenario",
@@ -99,11 +99,11 @@ _EXPORTS: dict[str, str] = {
     "write_csv": ".files.store",
     "write_netcdf": ".files.store",
     # views (matplotlib loads on first use)
-    "plot_phase_portrait": ".views.plot",
-    "plot_run": ".views.plot",
-    "plot_shape_variables": ".views.plot",
-    "plot_trajectories": ".views.plot",
-    "save_figure": ".views.plot",
+    "plot_phase_portrait": ".views.plots.portrait",
+    "plot_run": ".views.plots.run",
+    "plot_shape_variables": ".views.plots.run",
+    "plot_trajectories": ".views.plots.run",
+    "save_figure": ".views.plots.run",
 }
 
 __all__ = ["__version__", *sorted(_EXPORTS)]
@@ -140,20 +140,49 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         StepTooLargeError,
         SweepStoreError,
     )
-    from .files.scenario import Scenario, load_scenario, parse_scenario  # noqa: F401
-    from .files.store import read_netcdf, read_trajectory, write_csv, write_netcdf  # noqa: F401
-    from .params import PursuitParams  # noqa: F401
+    from .files.scenario import (  # noqa: F401
+        Scenario,
+        load_scenario,
+        parse_scenario,
+    )
+    from .files.store import (  # noqa: F401
+        read_netcdf,
+        read_trajectory,
+        write_csv,
+        write_netcdf,
+    )
+    from .params import (  # noqa: F401
+        PursuitParams,
+    )
     from .simulation.initial import (  # noqa: F401
         InitialCondition,
         initial_from_spec,
         random_state,
         ring_state,
     )
-    from .simulation.integrate import METHODS  # noqa: F401
-    from .simulation.simulate import simulate, simulate_batch  # noqa: F401
-    from .simulation.trajectory import BatchResult, CollisionInfo, Trajectory  # noqa: F401
-    from .system.control import u_beacon, u_cb, u_shape, u_top_level  # noqa: F401
-    from .system.dynamics import full_rhs, shape_rhs, shape_rhs_simplified  # noqa: F401
+    from .simulation.integrate import (  # noqa: F401
+        METHODS,
+    )
+    from .simulation.simulate import (  # noqa: F401
+        simulate,
+        simulate_batch,
+    )
+    from .simulation.trajectory import (  # noqa: F401
+        BatchResult,
+        CollisionInfo,
+        Trajectory,
+    )
+    from .system.control import (  # noqa: F401
+        u_beacon,
+        u_cb,
+        u_shape,
+        u_top_level,
+    )
+    from .system.dynamics import (  # noqa: F401
+        full_rhs,
+        shape_rhs,
+        shape_rhs_simplified,
+    )
     from .system.shape import (  # noqa: F401
         closure_residual,
         consistency_residual,
@@ -161,46 +190,65 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         shape_from_state,
         state_from_shape,
     )
-    from .theory.design import Design, design_orbit  # noqa: F401
-    from .theory.equilibria import (  # noqa: F401
-        Equilibrium,
-        EquilibriumFamily,
+    from .theory.design import (  # noqa: F401
+        Design,
+        design_orbit,
+    )
+    from .theory.equilibria.enumeration import (  # noqa: F401
         EquilibriumMatch,
         EquilibriumSet,
-        alpha_star,
-        equilibrium_values,
-        existence_conditions,
         find_equilibria,
         identify_equilibrium,
         iter_equilibria,
         leftmost_equilibria,
     )
-    from .theory.pure_shape import (  # noqa: F401
+    from .theory.equilibria.existence import (  # noqa: F401
+        Equilibrium,
+        alpha_star,
+        equilibrium_values,
+        existence_conditions,
+    )
+    from .theory.equilibria.families import (  # noqa: F401
+        EquilibriumFamily,
+    )
+    from .theory.pure_shape.flow import (  # noqa: F401
         PhasePortrait,
-        attractivity_map,
-        manifold_membership,
-        manifold_state,
         phase_portrait,
         predict_manifold_motion,
-        pure_shape_from_shape,
-        pure_shape_rhs,
+    )
+    from .theory.pure_shape.manifold import (  # noqa: F401
+        manifold_membership,
+        manifold_state,
+    )
+    from .theory.pure_shape.reduced import (  # noqa: F401
         reduced_equilibria,
         reduced_rhs,
+    )
+    from .theory.pure_shape.transverse import (  # noqa: F401
+        attractivity_map,
+    )
+    from .theory.pure_shape.variables import (  # noqa: F401
+        pure_shape_from_shape,
+        pure_shape_rhs,
         shape_from_pure_shape,
     )
-    from .theory.stability import (  # noqa: F401
-        StabilityPath,
-        StabilityReport,
+    from .theory.stability.closed_forms import (  # noqa: F401
         block_spectrum,
         linearization_blocks,
-        stability_along_path,
-        stability_map,
         stability_margin,
-        stability_report,
         theorem_holds,
     )
-    from .views.plot import (  # noqa: F401
+    from .theory.stability.report import (  # noqa: F401
+        StabilityPath,
+        StabilityReport,
+        stability_along_path,
+        stability_map,
+        stability_report,
+    )
+    from .views.plots.portrait import (  # noqa: F401
         plot_phase_portrait,
+    )
+    from .views.plots.run import (  # noqa: F401
         plot_run,
         plot_shape_variables,
         plot_trajectories,

@@ -97,7 +97,7 @@ def design_command(
     import re
     from pathlib import Path
 
-    from .._atomic import write_text
+    from ..atomic import write_text
     from ..files.scenario import parse_scenario
     from ..theory.design import design_orbit
 

@@ -19,7 +19,7 @@ from .options import (
 
 
 def _parse_pair(text: str, what: str) -> tuple[float, float]:
-    from ..files._toml_values import eval_angle
+    from ..files.toml import eval_angle
 
     parts = text.split(",")
     if len(parts) != 2:
@@ -86,7 +86,7 @@ def portrait_command(
     portrait = phase_portrait(params, k, starts=start_points, **kwargs)
     from pathlib import Path
 
-    from ..views.plot import plot_phase_portrait, save_figure
+    from ..views.plots import plot_phase_portrait, save_figure
 
     with cannot_write(f"cannot write {show_value(out_file)}", BeaconPursuitError):
         path = save_figure(plot_phase_portrait(portrait).figure, Path(out_file))

@@ -374,7 +374,7 @@ def robustness_command(
             loaded, kind, values, seed=seed, duration=duration, window=window,
             tolerance=tolerance, progress=bar.count,
         )  # fmt: skip
-    from ..views.plot import plot_robustness, save_figure
+    from ..views.plots import plot_robustness, save_figure
 
     with cannot_write(f"cannot write {show_value(str(figure))}", BeaconPursuitError):
         save_figure(plot_robustness(result)[0].figure, figure)

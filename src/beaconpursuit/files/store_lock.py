@@ -20,7 +20,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from .._atomic import pid_alive
+from ..atomic import pid_alive
 from ..errors import SweepStoreError
 
 try:  # POSIX; elsewhere the lock falls back to the pid and host it records
@@ -28,7 +28,7 @@ try:  # POSIX; elsewhere the lock falls back to the pid and host it records
 except ImportError:  # pragma: no cover
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["StoreLock", "lock_path", "pid_alive"]  # pid_alive: from .._atomic
+__all__ = ["StoreLock", "lock_path", "pid_alive"]  # pid_alive: from ..atomic
 
 
 

@@ -1,0 +1,263 @@
+"""Initial conditions: seeded random draws, rings, validation, the kind registry."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from beaconpursuit.errors import CoincidentAgentsError, InvalidParameterError, ShapeError
+from beaconpursuit.simulation.initial import (
+    INITIAL_KINDS,
+    InitialCondition,
+    as_initial,
+    initial_from_spec,
+    random_state,
+    ring_state,
+)
+from beaconpursuit.system.shape import shape_from_state
+from reference import random_state_quadratic
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_random_state_is_reproducible_and_seed_dependent():
+    a = random_state(8, seed=42)
+    np.testing.assert_array_equal(a, random_state(8, seed=42))
+    assert not np.array_equal(a, random_state(8, seed=43))
+    np.testing.assert_array_equal(a, random_state(8, rng=np.random.default_rng(42)))
+
+
+def test_random_state_lies_in_the_disc_with_uniform_headings():
+    beacon = (2.0, -1.0)
+    s = random_state(50, seed=0, radius=4.0, beacon=beacon, min_separation=0.05)
+    assert s.shape == (50, 3)
+    assert (np.hypot(s[:, 0] - beacon[0], s[:, 1] - beacon[1]) <= 4.0).all()
+    assert (s[:, 2] >= -np.pi).all()
+    assert (s[:, 2] < np.pi).all()
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 12))
+def test_random_state_respects_min_separation(seed, n):
+    s = random_state(n, seed=seed, radius=3.0, min_separation=0.3)
+    r = s[:, :2]
+    d = np.hypot(*(r[:, None] - r[None]).transpose(2, 0, 1))
+    assert d[np.triu_indices(n, 1)].min() >= 0.3
+    assert np.hypot(r[:, 0], r[:, 1]).min() >= 0.3
+
+
+def _both(n, **kwargs):
+    """(new, reference) states and the next draw of each generator; a failure as its message."""
+    out = []
+    for fn, error in ((random_state, InvalidParameterError), (random_state_quadratic, ValueError)):
+        gen = np.random.default_rng(kwargs["seed"])
+        args = {k: v for k, v in kwargs.items() if k != "seed"}
+        try:
+            state = fn(n, rng=gen, **args)
+        except error as exc:
+            state = str(exc).split(" in a disc")[0]
+        out.append((state, gen.random()))
+    return out
+
+
+@pytest.mark.parametrize(
+    ("radius", "sep"),
+    [(5.0, 0.1), (3.0, 0.3), (1.0, 0.25), (0.5, 0.0), (2.0, 1e-9), (10.0, 2.0), (0.3, 0.12)],
+)
+def test_random_state_matches_the_quadratic_reference_bit_for_bit(radius, sep):
+    # Same draws in the same order, same accepted points, same generator state afterwards,
+    # and the same agent where a crowded disc gives up.
+    for seed in range(12):
+        for n in (2, 3, 9, 40, 150):
+            (new, next_new), (ref, next_ref) = _both(
+                n, seed=seed, radius=radius, min_separation=sep, max_tries=60
+            )
+            if isinstance(ref, str):
+                assert new == ref, (seed, n)
+            else:
+                assert isinstance(new, np.ndarray), (seed, n, new)
+                np.testing.assert_array_equal(new, ref)
+            assert next_new == next_ref
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**63 - 1),
+    n=st.integers(2, 400),
+    radius=st.floats(0.05, 50.0),
+    crowding=st.floats(0.0, 1.2),
+    beacon=st.tuples(st.floats(-1e3, 1e3), st.floats(-1e3, 1e3)),
+)
+def test_random_state_matches_the_reference_for_any_disc(seed, n, radius, crowding, beacon):
+    # crowding 1 puts n discs of diameter `sep` on half the disc's area: near jamming.
+    sep = crowding * radius * np.sqrt(0.5 / n)
+    (new, next_new), (ref, next_ref) = _both(
+        n, seed=seed, radius=radius, min_separation=sep, beacon=beacon, max_tries=100
+    )
+    if isinstance(ref, str):
+        assert new == ref
+    else:
+        np.testing.assert_array_equal(new, ref)
+    assert next_new == next_ref
+
+
+def test_random_state_is_the_reference_on_the_shipped_examples():
+    from beaconpursuit.files.scenario import load_scenario
+
+    checked = 0
+    for path in sorted(EXAMPLES.glob("*.toml")):
+        try:
+            scenario = load_scenario(path)
+        except Exception:  # sweep and robustness files are not single-run scenarios
+            continue
+        ic = scenario.initial
+        if ic.kind != "random":
+            continue
+        ref = random_state_quadratic(ic.n, seed=ic.seed, **ic.arguments)
+        np.testing.assert_array_equal(ic.state, ref)
+        checked += 1
+    assert checked >= 1
+
+
+def test_random_state_is_the_reference_on_the_shipped_sweep_seeds():
+    import tomllib
+
+    from beaconpursuit.ensembles import run_seed
+
+    sweep = tomllib.loads((EXAMPLES / "sweep.toml").read_text())
+    initial = dict(sweep["initial"])
+    assert initial.pop("kind") == "random"
+    n = sweep["params"]["n"]
+    for point in range(4):
+        for replicate in range(3):
+            seed = run_seed(sweep["seed"], point, replicate)
+            np.testing.assert_array_equal(
+                random_state(n, seed=seed, **initial),
+                random_state_quadratic(n, seed=seed, **initial),
+            )
+
+
+def test_random_state_is_not_quadratic():
+    # The reference takes about a second here; the grid a few hundredths.
+    n = 20_000
+    t0 = time.perf_counter()
+    s = random_state(n, seed=3, radius=0.5 * np.sqrt(n))
+    elapsed = time.perf_counter() - t0
+    assert s.shape == (n, 3)
+    assert elapsed < 1.0
+
+
+def test_random_state_bad_arguments():
+    with pytest.raises(InvalidParameterError, match="not both"):
+        random_state(3, seed=1, rng=np.random.default_rng(1))
+    with pytest.raises(InvalidParameterError, match="`radius`"):
+        random_state(3, radius=0.0)
+    with pytest.raises(InvalidParameterError, match="`min_separation`"):
+        random_state(3, min_separation=-1.0)
+    with pytest.raises(InvalidParameterError, match="`n`"):
+        random_state(1)
+    with pytest.raises(InvalidParameterError, match="`seed`"):
+        random_state(3, seed=1.5)
+    with pytest.raises(InvalidParameterError, match="could not place agent"):
+        random_state(30, seed=0, radius=0.5, min_separation=0.5, max_tries=50)
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_ring_state_is_tangent_to_a_circle_about_the_beacon(direction):
+    beacon = (1.0, 2.0)
+    s = ring_state(6, 2.5, beacon=beacon, phase=0.3, direction=direction)
+    shape = shape_from_state(s, beacon)
+    np.testing.assert_allclose(shape[:, 3], 2.5)  # rho_b
+    np.testing.assert_allclose(shape[:, 4], direction * np.pi / 2)  # kappa_b
+    np.testing.assert_allclose(shape[:, 0], 2 * 2.5 * np.sin(np.pi / 6))  # rho: equal chords
+    assert np.all(s[:, 2] >= -np.pi)
+    assert np.all(s[:, 2] < np.pi)
+
+
+def test_ring_state_heading_offset_and_jitter():
+    base = ring_state(4, 1.0)
+    turned = ring_state(4, 1.0, heading_offset=0.2)
+    np.testing.assert_allclose(np.cos(turned[:, 2] - base[:, 2]), np.cos(0.2))
+    a = ring_state(4, 1.0, jitter=0.01, seed=3)
+    np.testing.assert_array_equal(a, ring_state(4, 1.0, jitter=0.01, seed=3))
+    assert 0 < np.abs(a - base).max() < 0.1
+    with pytest.raises(InvalidParameterError, match="`direction`"):
+        ring_state(4, 1.0, direction=0)
+    with pytest.raises(InvalidParameterError, match="`jitter`"):
+        ring_state(4, 1.0, jitter=-0.1)
+
+
+def test_as_initial_validates():
+    good = ring_state(3, 1.0)
+    out = as_initial(good, 3)
+    np.testing.assert_array_equal(out, good)
+    assert out is not good
+    with pytest.raises(ShapeError, match=r"\(3, 3\)"):
+        as_initial(good[:, :2], 3)
+    with pytest.raises(ShapeError, match=r"\(4, 3\)"):
+        as_initial(good, 4)
+    bad = good.copy()
+    bad[1, 2] = np.inf
+    with pytest.raises(ShapeError, match="finite"):
+        as_initial(bad, 3)
+    bad = good.copy()
+    bad[2, :2] = bad[0, :2]
+    with pytest.raises(CoincidentAgentsError, match="agents 0 and 2"):
+        as_initial(bad, 3)
+    with pytest.raises(CoincidentAgentsError, match="agent 1 sits on the beacon"):
+        as_initial(good, 3, beacon=good[1, :2])
+    with pytest.raises(ShapeError):
+        as_initial("three agents", 3)
+
+
+def test_as_initial_finds_the_first_coincident_pair_without_comparing_every_pair():
+    # 2e5 agents: comparing every pair needs 2e10 index pairs (hundreds of GB).
+    n = 200_000
+    state = np.random.default_rng(4).random((n, 3))
+    np.testing.assert_array_equal(as_initial(state, n), state)
+    state[[150_000, 7, 90_000], :2] = state[199_999, :2]
+    state[[5, 160_000], :2] = (-0.0, 2.0), (0.0, 2.0)  # -0.0 == 0.0, as numpy compares
+    with pytest.raises(CoincidentAgentsError, match="agents 5 and 160000 coincide"):
+        as_initial(state, n)
+    state[5, 1] = 3.0
+    with pytest.raises(CoincidentAgentsError, match="agents 7 and 90000 coincide"):
+        as_initial(state, n)
+
+
+def test_initial_from_spec_registry_and_provenance():
+    assert set(INITIAL_KINDS) == {"random", "ring", "explicit"}
+    ic = initial_from_spec("random", 5, seed=9, radius=2.0)
+    assert isinstance(ic, InitialCondition)
+    np.testing.assert_array_equal(ic.state, random_state(5, seed=9, radius=2.0))
+    assert ic.to_dict() == {"kind": "random", "n": 5, "seed": 9, "arguments": {"radius": 2.0}}
+    assert not ic.state.flags.writeable
+
+    fresh = initial_from_spec("random", 5)
+    assert isinstance(fresh.seed, int)
+    np.testing.assert_array_equal(fresh.state, random_state(5, seed=fresh.seed))
+
+    ring = initial_from_spec("ring", 4, radius=1.5)
+    assert ring.seed is None
+    np.testing.assert_array_equal(ring.state, ring_state(4, 1.5))
+
+    explicit = initial_from_spec("explicit", 4, state=ring.state)
+    np.testing.assert_array_equal(explicit.state, ring.state)
+    assert explicit.to_dict()["arguments"] == {}
+
+
+def test_initial_from_spec_errors():
+    with pytest.raises(InvalidParameterError, match=r"`kind` must be one of \['explicit'"):
+        initial_from_spec("grid", 3)
+    with pytest.raises(InvalidParameterError, match="unknown argument `raduis`"):
+        initial_from_spec("random", 3, raduis=2.0)
+    with pytest.raises(InvalidParameterError, match="`rng`"):
+        initial_from_spec("random", 3, rng=np.random.default_rng(0))
+    with pytest.raises(InvalidParameterError, match="radius"):
+        initial_from_spec("ring", 3)
+    with pytest.raises(ShapeError):
+        initial_from_spec("explicit", 3, state=np.zeros((2, 3)))
