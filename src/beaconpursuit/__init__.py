@@ -57,22 +57,22 @@ _EXPORTS: dict[str, str] = {
     # theory: circling equilibria (Theorem 1)
     "Equilibrium": ".theory.equilibria.existence",
     "EquilibriumFamily": ".theory.equilibria.families",
-    "EquilibriumMatch": ".theory.equilibria.enumeration",
+    "EquilibriumMatch": ".theory.equilibria.identify",
     "EquilibriumSet": ".theory.equilibria.enumeration",
     "alpha_star": ".theory.equilibria.existence",
     "equilibrium_values": ".theory.equilibria.existence",
     "existence_conditions": ".theory.equilibria.existence",
     "find_equilibria": ".theory.equilibria.enumeration",
-    "identify_equilibrium": ".theory.equilibria.enumeration",
+    "identify_equilibrium": ".theory.equilibria.identify",
     "iter_equilibria": ".theory.equilibria.enumeration",
     "leftmost_equilibria": ".theory.equilibria.enumeration",
     # theory: local stability (Theorem 2) and design
-    "StabilityPath": ".theory.stability.report",
+    "StabilityPath": ".theory.stability.paths",
     "StabilityReport": ".theory.stability.report",
     "block_spectrum": ".theory.stability.closed_forms",
     "linearization_blocks": ".theory.stability.closed_forms",
-    "stability_along_path": ".theory.stability.report",
-    "stability_map": ".theory.stability.report",
+    "stability_along_path": ".theory.stability.paths",
+    "stability_map": ".theory.stability.maps",
     "stability_margin": ".theory.stability.closed_forms",
     "stability_report": ".theory.stability.report",
     "theorem_holds": ".theory.stability.closed_forms",
@@ -195,10 +195,8 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         design_orbit,
     )
     from .theory.equilibria.enumeration import (  # noqa: F401
-        EquilibriumMatch,
         EquilibriumSet,
         find_equilibria,
-        identify_equilibrium,
         iter_equilibria,
         leftmost_equilibria,
     )
@@ -210,6 +208,10 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     )
     from .theory.equilibria.families import (  # noqa: F401
         EquilibriumFamily,
+    )
+    from .theory.equilibria.identify import (  # noqa: F401
+        EquilibriumMatch,
+        identify_equilibrium,
     )
     from .theory.pure_shape.flow import (  # noqa: F401
         PhasePortrait,
@@ -238,11 +240,15 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         stability_margin,
         theorem_holds,
     )
-    from .theory.stability.report import (  # noqa: F401
-        StabilityPath,
-        StabilityReport,
-        stability_along_path,
+    from .theory.stability.maps import (  # noqa: F401
         stability_map,
+    )
+    from .theory.stability.paths import (  # noqa: F401
+        StabilityPath,
+        stability_along_path,
+    )
+    from .theory.stability.report import (  # noqa: F401
+        StabilityReport,
         stability_report,
     )
     from .views.plots.portrait import (  # noqa: F401

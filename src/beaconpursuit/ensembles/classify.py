@@ -50,7 +50,7 @@ from ..checks import instance, integer, positive, readonly, real
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ..simulation.trajectory import BatchResult, CollisionInfo, Trajectory
-from ..theory.equilibria.existence import Equilibrium
+from ..theory.equilibria import Equilibrium
 from .signals import (
     final_shapes,
     identify_settled,

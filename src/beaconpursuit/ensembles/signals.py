@@ -25,8 +25,7 @@ from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray, wrap_angle
 from ..errors import BeaconPursuitError
 from ..params import PursuitParams
 from ..system.shape import shape_from_state
-from ..theory.equilibria.enumeration import identify_equilibrium
-from ..theory.equilibria.existence import Equilibrium
+from ..theory.equilibria import Equilibrium, identify_equilibrium
 
 __all__ = [
     "WINDOW_FIELDS",

@@ -224,4 +224,3 @@ def write_dataset(dataset: Any, path: str | PathLike[str]) -> Path:
         interrupted write leaves it as it was.
     """
     return _write_netcdf_bytes(dataset, path)
-

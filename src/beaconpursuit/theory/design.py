@@ -33,10 +33,9 @@ from scipy import optimize
 from ..checks import integer, positive, real
 from ..errors import InfeasibleDesignError, InvalidParameterError, show_value
 from ..params import PursuitParams
-from .equilibria.existence import Equilibrium, evaluate_candidate
+from .equilibria import Equilibrium, evaluate_candidate
+from .stability import DEFAULT_TOL, StabilityReport, stability_margin, stability_report
 from .stability import kernels as _kern
-from .stability.closed_forms import stability_margin
-from .stability.report import DEFAULT_TOL, StabilityReport, stability_report
 
 __all__ = ["Design", "InfeasibleDesignError", "design_orbit"]
 

@@ -33,7 +33,7 @@ from ..errors import BeaconPursuitError, InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.trajectory import Trajectory
-    from ..theory.equilibria.existence import Equilibrium
+    from ..theory.equilibria import Equilibrium
 
 __all__ = [
     "MOVIE_FORMATS",
@@ -155,7 +155,7 @@ def _frame_indices(T: int, max_frames: int) -> FloatArray:
 def _reached_orbit(traj: Trajectory) -> Equilibrium | None:
     if not traj.params.satisfies_a1_a3():
         return None
-    from ..theory.equilibria.enumeration import identify_equilibrium
+    from ..theory.equilibria import identify_equilibrium
 
     match = identify_equilibrium(traj.final_state, traj.params, tol=ORBIT_TOL)
     return match.equilibrium if match.matched else None

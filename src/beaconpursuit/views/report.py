@@ -29,6 +29,7 @@ import numpy as np
 
 from ..atomic import write_text
 from ..errors import InvalidParameterError, show_value
+from .figures import FIGURES, FigureResult, build_figure
 from .figures.claims import (
     Claim,
     asymptote_claim,
@@ -39,8 +40,6 @@ from .figures.claims import (
     theorem1_claim,
 )
 from .figures.document import DocFigure, Document, render_html, render_markdown
-from .figures.registry import FIGURES, build_figure
-from .figures.result import FigureResult
 from .figures.scenarios import (
     display_source,
     resolve_scenario,
@@ -280,8 +279,8 @@ def _fmt(value: float, digits: int = 10) -> str:
 
 
 def _theorem1_block(doc: Document, traj: Trajectory) -> None:
-    from ..theory.equilibria.enumeration import find_equilibria
-    from ..theory.stability.report import stability_report
+    from ..theory.equilibria import find_equilibria
+    from ..theory.stability import stability_report
     from .figures.circling import SETTLE_TOL, circling_prediction
 
     params = traj.params
@@ -326,8 +325,7 @@ def _theorem1_block(doc: Document, traj: Trajectory) -> None:
 
 
 def _manifold_block(doc: Document, traj: Trajectory) -> None:
-    from ..theory.pure_shape.flow import predict_manifold_motion
-    from ..theory.pure_shape.manifold import manifold_membership
+    from ..theory.pure_shape import manifold_membership, predict_manifold_motion
     from .figures.pure_shape import ON_MANIFOLD_ATOL, manifold_run
 
     params = traj.params
@@ -383,7 +381,7 @@ def scenario_report(
     list of pathlib.Path
         The figure, the Markdown page and the HTML page.
     """
-    from .plots.run import plot_run, save_figure
+    from .plots import plot_run, save_figure
 
     scen = resolve_scenario(scenario, "circling")
     out = Path(out_dir)

@@ -7,14 +7,7 @@
 * :mod:`.identify` - which equilibrium a state is at.
 """
 
-from .enumeration import (
-    EquilibriumMatch,
-    EquilibriumSet,
-    find_equilibria,
-    identify_equilibrium,
-    iter_equilibria,
-    leftmost_equilibria,
-)
+from .enumeration import EquilibriumSet, find_equilibria, iter_equilibria, leftmost_equilibria
 from .existence import (
     DEFAULT_ATOL,
     DEFAULT_MIN_DISTANCE,
@@ -29,6 +22,7 @@ from .existence import (
     m_period,
 )
 from .families import EquilibriumFamily, equilibrium_families
+from .identify import EquilibriumMatch, identify_equilibrium
 
 __all__ = [
     "DEFAULT_ATOL",

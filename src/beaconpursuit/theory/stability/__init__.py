@@ -35,6 +35,7 @@ from .closed_forms import (
     theorem_conditions,
     theorem_holds,
 )
+from .maps import MAP_PARAMETERS, stability_map
 from .numeric import (
     TangentSpectrum,
     constraint_jacobian,
@@ -44,19 +45,8 @@ from .numeric import (
     state_from_minimal,
     tangent_spectrum,
 )
-from .report import (
-    DEFAULT_TOL,
-    MAP_PARAMETERS,
-    PATH_PARAMETERS,
-    SMALLEST_RADIUS,
-    VERDICTS,
-    StabilityChange,
-    StabilityPath,
-    StabilityReport,
-    stability_along_path,
-    stability_map,
-    stability_report,
-)
+from .paths import PATH_PARAMETERS, StabilityChange, StabilityPath, stability_along_path
+from .report import DEFAULT_TOL, SMALLEST_RADIUS, VERDICTS, StabilityReport, stability_report
 
 __all__ = [
     "ABD",

@@ -26,7 +26,7 @@ from ...errors import InvalidParameterError, ShapeError
 from ...params import PursuitParams
 from ...system.dynamics import full_rhs, shape_rhs, shape_rhs_simplified
 from ...system.shape import as_shape, shape_from_state, state_from_shape
-from ..equilibria.existence import Equilibrium
+from ..equilibria import Equilibrium
 
 DEFAULT_STEP = 1e-6
 

@@ -24,8 +24,7 @@ from .scenarios import check_run, display_source, resolve_scenario
 
 if TYPE_CHECKING:  # pragma: no cover
     from ...simulation.trajectory import Trajectory
-    from ...theory.equilibria.enumeration import EquilibriumMatch
-    from ...theory.equilibria.existence import Equilibrium
+    from ...theory.equilibria import Equilibrium, EquilibriumMatch
 
 __all__ = [
     "SETTLE_TOL",
@@ -112,8 +111,7 @@ def circling_prediction(traj: Trajectory) -> CirclingPrediction:
     InvalidParameterError
         If the run's parameters break A1-A3 (Theorem 1 does not apply).
     """
-    from ...theory.equilibria.enumeration import find_equilibria, identify_equilibrium
-    from ...theory.equilibria.existence import MAX_FULL_ENUMERATION_N
+    from ...theory.equilibria import MAX_FULL_ENUMERATION_N, find_equilibria, identify_equilibrium
 
     params = traj.params
     if not params.satisfies_a1_a3():
@@ -192,7 +190,7 @@ def circling_figure(*, scenario: Any = None, trajectory: Trajectory | None = Non
     FigureResult
         ``numbers["predicted_radius"]`` is rho_b of the :func:`find_equilibria` entry drawn.
     """
-    from ..plots.run import plot_trajectories
+    from ..plots import plot_trajectories
 
     scen = resolve_scenario(scenario, "circling")
     traj = check_run(trajectory, scen)
@@ -323,7 +321,7 @@ def shape_variables_figure(
     -------
     FigureResult
     """
-    from ..plots.run import plot_shape_variables
+    from ..plots import plot_shape_variables
 
     scen = resolve_scenario(scenario, "circling")
     traj = check_run(trajectory, scen)

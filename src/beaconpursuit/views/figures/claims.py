@@ -34,7 +34,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ...files.scenario import Scenario
     from ...params import PursuitParams
     from ...simulation.trajectory import Trajectory
-    from ...theory.equilibria.existence import Equilibrium
+    from ...theory.equilibria import Equilibrium
 
 __all__ = [
     "PERTURBATION",
@@ -135,8 +135,8 @@ def theorem1_claim(
     trajectory: Trajectory, scenario: Scenario, *, seeds: Sequence[int] = SEEDS
 ) -> Claim:
     """Theorem 1's radius beside the Figure 2 run and runs of the same law from other seeds."""
-    from ...theory.equilibria.enumeration import find_equilibria
-    from ...theory.stability.report import stability_report
+    from ...theory.equilibria import find_equilibria
+    from ...theory.stability import stability_report
 
     params = trajectory.params
     listed = find_equilibria(params)
@@ -287,8 +287,8 @@ def stability_claim(
     seed: int = 0,
 ) -> Claim:
     """Theorem 2's verdict for every counter-clockwise leftmost equilibrium, beside simulations."""
-    from ...theory.equilibria.enumeration import find_equilibria, identify_equilibrium
-    from ...theory.stability.report import stability_report
+    from ...theory.equilibria import find_equilibria, identify_equilibrium
+    from ...theory.stability import stability_report
 
     eqs = [eq for eq in find_equilibria(params) if eq.direction == 1]
     rows = []
@@ -415,8 +415,7 @@ def manifold_claim(trajectory: Trajectory, *, samples: int = 7) -> Claim:
 def asymptote_claim(scenario: Scenario, *, horizon: float = SPIRAL_HORIZON) -> Claim:
     """kappa_1 -> kappa_inf on a long spiral run, with the first-order law c / rho_1."""
     from ...system.shape import shape_from_state
-    from ...theory.pure_shape.manifold import manifold_membership
-    from ...theory.pure_shape.reduced import a6_angles, asymptote
+    from ...theory.pure_shape import a6_angles, asymptote, manifold_membership
 
     params = scenario.params
     k = manifold_membership(shape_from_state(scenario.initial.state, params.beacon)).k

@@ -25,8 +25,7 @@ from .scenarios import check_run, display_source, resolve_scenario
 
 if TYPE_CHECKING:  # pragma: no cover
     from ...simulation.trajectory import Trajectory
-    from ...theory.pure_shape.manifold import ManifoldMembership
-    from ...theory.pure_shape.reduced import Asymptote, DeltaRegion
+    from ...theory.pure_shape import Asymptote, DeltaRegion, ManifoldMembership
 
 __all__ = [
     "ManifoldRun",
@@ -96,8 +95,13 @@ def manifold_run(traj: Trajectory) -> ManifoldRun:
     """
     from scipy.integrate import solve_ivp
 
-    from ...theory.pure_shape.manifold import manifold_distance, manifold_membership
-    from ...theory.pure_shape.reduced import asymptote, delta_region, reduced_rhs
+    from ...theory.pure_shape import (
+        asymptote,
+        delta_region,
+        manifold_distance,
+        manifold_membership,
+        reduced_rhs,
+    )
 
     params = traj.params
     if not params.is_homogeneous():
@@ -171,8 +175,8 @@ def pure_shape_trajectories_figure(
     -------
     FigureResult
     """
-    from ...theory.equilibria.enumeration import find_equilibria
-    from ..plots.run import plot_trajectories
+    from ...theory.equilibria import find_equilibria
+    from ..plots import plot_trajectories
 
     scen = resolve_scenario(scenario, "spiral")
     traj = check_run(trajectory, scen)
@@ -264,9 +268,8 @@ def phase_portrait_figure(
     -------
     FigureResult
     """
-    from ...theory.pure_shape.flow import FIGURE5_STARTS, phase_portrait
-    from ...theory.pure_shape.reduced import a6_angles
-    from ..plots.portrait import plot_phase_portrait
+    from ...theory.pure_shape import FIGURE5_STARTS, a6_angles, phase_portrait
+    from ..plots import plot_phase_portrait
 
     scen = resolve_scenario(scenario, "spiral")
     traj = check_run(trajectory, scen)

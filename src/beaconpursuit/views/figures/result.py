@@ -177,7 +177,7 @@ class FigureResult:
         InvalidParameterError
             For a format other than png, svg or pdf.
         """
-        from ..plots.run import save_figure
+        from ..plots import save_figure
 
         out = Path(path)
         if format is not None:

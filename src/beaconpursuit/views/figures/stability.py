@@ -85,11 +85,9 @@ def stability_map_figure(
     FigureResult
     """
     from ...system.shape import shape_from_state
-    from ...theory.pure_shape.manifold import manifold_membership
-    from ...theory.pure_shape.reduced import invariance_margin
-    from ...theory.stability.closed_forms import stability_margin
-    from ...theory.stability.report import stability_map, stability_report
-    from ..plots.stability import plot_stability_map
+    from ...theory.pure_shape import invariance_margin, manifold_membership
+    from ...theory.stability import stability_map, stability_margin, stability_report
+    from ..plots import plot_stability_map
 
     resolution = integer("resolution", resolution, 3)
     left = resolve_scenario(scenario, "circling")

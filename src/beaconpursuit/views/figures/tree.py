@@ -110,8 +110,7 @@ def solution_tree(params: PursuitParams) -> tuple[TreeLeaf, ...]:
     InvalidParameterError
         For n > :data:`MAX_TREE_N`, or parameters breaking A1-A3.
     """
-    from ...theory.equilibria.existence import Equilibrium, evaluate_candidate, m_period
-    from ...theory.equilibria.families import equilibrium_families
+    from ...theory.equilibria import Equilibrium, equilibrium_families, evaluate_candidate, m_period
 
     n = params.n
     if n > MAX_TREE_N:
@@ -167,7 +166,7 @@ def binary_tree_figure(*, scenario: Any = None, n: int = _DEFAULT_TREE_N) -> Fig
         ``numbers["leaf <sigma>"]`` is each leaf's label; ``numbers["equilibria"]`` the number of
         distinct equilibria on the tree, equal to ``len(find_equilibria(params, branch="all"))``.
     """
-    from ...theory.equilibria.enumeration import find_equilibria
+    from ...theory.equilibria import find_equilibria
 
     scen = resolve_scenario(scenario, "circling")
     params = tree_params(scen, n)

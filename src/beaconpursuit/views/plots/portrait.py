@@ -12,7 +12,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ...theory.pure_shape.flow import PhasePortrait
+    from ...theory.pure_shape import PhasePortrait
 
 __all__ = ["plot_phase_portrait"]
 

@@ -18,8 +18,7 @@ from matplotlib.figure import Figure
 from ...errors import InvalidParameterError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ...robots.robustness import RobustnessResult
-    from ...robots.unicycle import RobotRun
+    from ...robots import RobotRun, RobustnessResult
 
 __all__ = ["plot_robot_run", "plot_robustness"]
 

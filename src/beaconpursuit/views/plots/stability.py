@@ -22,7 +22,7 @@ from ...checks import choice
 from ...errors import InvalidParameterError, show_value
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ...theory.stability.report import StabilityPath, StabilityReport
+    from ...theory.stability import StabilityPath, StabilityReport
 
 __all__ = ["PARAMETER_LABELS", "plot_spectrum", "plot_stability_map", "plot_stability_path"]
 
