@@ -3,12 +3,15 @@
 :class:`PursuitParams` is frozen and validated at construction: per-agent quantities are
 broadcast to read-only float arrays of shape (n,). Variants come from
 :func:`dataclasses.replace` (or :meth:`PursuitParams.replace`), which validates again.
+:class:`PursuitParamsBatch` holds B members at once, the same fields with a leading member
+axis, validated in one vectorised pass; indexing it gives one member's :class:`PursuitParams`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import numbers
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -17,7 +20,7 @@ import numpy.typing as npt
 from ._types import FloatArray
 from .errors import InvalidParameterError, show_value
 
-__all__ = ["ANGLE_MAX", "PursuitParams"]
+__all__ = ["ANGLE_MAX", "PursuitParams", "PursuitParamsBatch"]
 
 # Tolerance for the homogeneity predicates (A1-A4): parameters that differ by less are equal.
 _HOMOGENEOUS_ATOL = 1e-12
@@ -189,6 +192,18 @@ class PursuitParams:
         """A copy with some fields changed, validated again."""
         return dataclasses.replace(self, **changes)
 
+    @classmethod
+    def _trusted(cls, n: int, lam: float, arrays: Sequence[FloatArray]) -> PursuitParams:
+        """An instance from values that passed these checks already (read-only float arrays
+        in the order of :data:`_ARRAY_FIELDS`): a member of a :class:`PursuitParamsBatch`."""
+        out = object.__new__(cls)
+        set_ = object.__setattr__
+        set_(out, "n", n)
+        set_(out, "lam", lam)
+        for name, arr in zip(_ARRAY_FIELDS, arrays, strict=True):
+            set_(out, name, arr)
+        return out
+
     # -- the paper's assumptions ---------------------------------------------------------------
     @staticmethod
     def _common(values: FloatArray) -> bool:
@@ -267,3 +282,247 @@ class PursuitParams:
 
 
 _ARRAY_FIELDS = ("mu", "mu_b", "alpha", "alpha_b", "speed", "beacon")
+_AGENT_FIELDS = ("mu", "mu_b", "alpha", "alpha_b", "speed")
+_ANGLE_FIELDS = frozenset({"alpha", "alpha_b"})
+
+
+def _member_axis(
+    name: str, value: Any, tail: tuple[int, ...], shapes: str, *, column: bool
+) -> np.ndarray:
+    """``value`` as a float array: shape ``tail`` (shared by the members), (B, *tail) (per
+    member) or, with ``column``, a scalar or (B, 1) (one value per member for all agents)."""
+    if isinstance(value, bool):
+        raise InvalidParameterError(f"`{name}` must be real numbers, got {show_value(value)}")
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(
+            f"`{name}` must be real numbers ({shapes}), got {show_value(value)}"
+        ) from None
+    allowed = arr.shape == tail or (arr.ndim == len(tail) + 1 and arr.shape[1:] == tail)
+    if column:
+        allowed = allowed or arr.ndim == 0 or (arr.ndim == 2 and arr.shape[1] == 1)
+    if not allowed:
+        raise InvalidParameterError(f"`{name}` must have {shapes}, got shape {arr.shape}")
+    return arr
+
+
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
+class PursuitParamsBatch(Sequence[PursuitParams]):
+    r"""The parameters of B members of n agents each: :class:`PursuitParams` with a leading
+    member axis, validated once for all members.
+
+    Each field takes one value for every member (the shapes of :class:`PursuitParams`) or one
+    per member: ``lam`` shape (B,); the per-agent fields shape (B, n), or (B, 1) for one value
+    per member shared by its agents; ``beacon`` shape (B, 2). A 1-D per-agent field is one
+    value per agent, shared by the members (as in :class:`PursuitParams`). The fields are
+    stored broadcast to read-only float arrays: ``lam`` (B,), ``mu``, ``mu_b``, ``alpha``,
+    ``alpha_b``, ``speed`` (B, n), ``beacon`` (B, 2). B comes from the fields that have a
+    member axis (they must agree); with none, B = 1.
+
+    It is a sequence of its members: ``len(batch)`` is B, ``batch[b]`` is member b as a
+    :class:`PursuitParams` (without validating it again), and a slice, an index array or a
+    boolean mask selects members as a new batch.
+
+    Parameters
+    ----------
+    n : int
+        Number of agents of every member, >= 2.
+    lam : float or array_like, shape (B,)
+    mu, mu_b, alpha, alpha_b, speed : float or array_like, shape (n,), (B, n) or (B, 1)
+    beacon : array_like, shape (2,) or (B, 2)
+
+    Raises
+    ------
+    InvalidParameterError
+        For a shape that fits none of the above, member axes of different lengths, or a value
+        that breaks a rule of :class:`PursuitParams`: the message names the first member that
+        breaks one, then the argument, the rule and the value as :class:`PursuitParams` does
+        ("member 3: `mu[1]` must be > 0, got -1.0").
+
+    Examples
+    --------
+    >>> alpha = np.linspace(0.4, 0.6, 5)[:, None]  # one alpha per member
+    >>> batch = PursuitParamsBatch(n=3, lam=0.5, mu=1.0, mu_b=1.0, alpha=alpha, alpha_b=0.7)
+    >>> len(batch), batch.alpha.shape
+    (5, (5, 3))
+    >>> batch[1] == PursuitParams(n=3, lam=0.5, mu=1.0, mu_b=1.0, alpha=0.45, alpha_b=0.7)
+    True
+    """
+
+    n: int
+    lam: FloatArray
+    mu: FloatArray
+    mu_b: FloatArray
+    alpha: FloatArray
+    alpha_b: FloatArray
+    speed: FloatArray = dataclasses.field(default=1.0)  # type: ignore[assignment]
+    beacon: FloatArray = dataclasses.field(default=(0.0, 0.0))  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        n = _check_int("n", self.n, 2)
+        per_agent = f"a scalar, shape ({n},) (one per agent), (B, {n}) or (B, 1) (one per member)"
+        values = {"lam": _member_axis("lam", self.lam, (), "a scalar or shape (B,)", column=False)}
+        for name in _AGENT_FIELDS:
+            values[name] = _member_axis(name, getattr(self, name), (n,), per_agent, column=True)
+        values["beacon"] = _member_axis(
+            "beacon", self.beacon, (2,), "shape (2,) or (B, 2)", column=False
+        )
+        lengths = {k: v.shape[0] for k, v in values.items() if v.ndim == (1 if k == "lam" else 2)}
+        sizes = set(lengths.values())
+        if len(sizes) > 1:
+            shown = ", ".join(f"`{k}` B={v}" for k, v in lengths.items())
+            raise InvalidParameterError(f"the member axes must have one length B, got {shown}")
+        B = sizes.pop() if sizes else 1
+        if B < 1:
+            raise InvalidParameterError(
+                "a PursuitParamsBatch must hold at least one member, got B=0"
+            )
+        shape = {"lam": (B,), "beacon": (B, 2), **dict.fromkeys(_AGENT_FIELDS, (B, n))}
+        out = {}
+        for name, arr in values.items():
+            full = np.array(np.broadcast_to(arr, shape[name]), dtype=float, order="C")
+            full.setflags(write=False)
+            out[name] = full
+        bad = _bad_members(n, out)
+        if bad.any():
+            self._raise_for(int(np.argmax(bad)), n, out)
+        set_ = object.__setattr__
+        set_(self, "n", n)
+        for name, arr in out.items():
+            set_(self, name, arr)
+
+    @staticmethod
+    def _raise_for(b: int, n: int, fields: dict[str, FloatArray]) -> None:
+        """Raise what :class:`PursuitParams` raises for member b, naming the member."""
+        try:
+            PursuitParams(n=n, **{k: v[b] for k, v in fields.items()})
+        except InvalidParameterError as err:
+            raise InvalidParameterError(f"member {b}: {err}") from None
+        raise AssertionError(f"member {b} breaks a rule that PursuitParams accepts")  # unreachable
+
+    # -- constructors -------------------------------------------------------------------------
+    @classmethod
+    def from_params(cls, params: Sequence[PursuitParams]) -> PursuitParamsBatch:
+        """The batch of the members ``params`` (each a :class:`PursuitParams`, all with the same
+        n), without validating their values again.
+
+        Raises
+        ------
+        InvalidParameterError
+            If ``params`` is empty, an item is not a PursuitParams or the n differ.
+        """
+        plist = list(params)
+        for b, p in enumerate(plist):
+            if not isinstance(p, PursuitParams):
+                raise InvalidParameterError(
+                    f"`params[{b}]` must be a PursuitParams, got {show_value(p)}"
+                )
+        if not plist:
+            raise InvalidParameterError("`params` must hold at least one PursuitParams, got none")
+        n = plist[0].n
+        if any(p.n != n for p in plist):
+            raise InvalidParameterError(
+                f"every member of `params` must have the same n, got {sorted({p.n for p in plist})}"
+            )
+        lam = np.array([p.lam for p in plist], dtype=float)
+        arrays = [np.stack([getattr(p, f) for p in plist]) for f in _ARRAY_FIELDS]
+        return cls._trusted(n, lam, arrays)
+
+    @classmethod
+    def from_common(
+        cls,
+        n: int,
+        *,
+        lam: npt.ArrayLike,
+        mu: npt.ArrayLike,
+        alpha0: npt.ArrayLike,
+        alpha: npt.ArrayLike,
+        speed: npt.ArrayLike = 1.0,
+        beacon: npt.ArrayLike = (0.0, 0.0),
+    ) -> PursuitParamsBatch:
+        """As :meth:`PursuitParams.from_common` (mu_i = mu_i^b = mu, alpha_ib = alpha_0), each
+        value common or per member (shapes as in the class)."""
+        return cls(
+            n=n, lam=lam, mu=mu, mu_b=mu, alpha=alpha, alpha_b=alpha0, speed=speed, beacon=beacon
+        )
+
+    @classmethod
+    def _trusted(cls, n: int, lam: FloatArray, arrays: Sequence[FloatArray]) -> PursuitParamsBatch:
+        out = object.__new__(cls)
+        set_ = object.__setattr__
+        set_(out, "n", n)
+        for name, arr in (("lam", lam), *zip(_ARRAY_FIELDS, arrays, strict=True)):
+            arr = np.ascontiguousarray(arr, dtype=float)
+            if arr.flags.writeable:
+                arr.setflags(write=False)
+            set_(out, name, arr)
+        return out
+
+    def replace(self, **changes: Any) -> PursuitParamsBatch:
+        """A copy with some fields changed, validated again."""
+        return dataclasses.replace(self, **changes)
+
+    # -- a sequence of members -----------------------------------------------------------------
+    @property
+    def size(self) -> int:
+        """Number of members B."""
+        return int(self.lam.shape[0])
+
+    def __len__(self) -> int:
+        return self.size
+
+    def __getitem__(self, index: Any) -> Any:
+        if isinstance(index, numbers.Integral) and not isinstance(index, bool):
+            B = self.size
+            if not -B <= index < B:
+                raise IndexError(f"member index {index} out of range for a batch of {B}")
+            b = int(index) % B
+            return PursuitParams._trusted(
+                self.n, float(self.lam[b]), [getattr(self, f)[b] for f in _ARRAY_FIELDS]
+            )
+        try:
+            lam = self.lam[index]
+        except (TypeError, ValueError) as err:
+            raise IndexError(
+                f"members must be chosen by an integer, a slice or an index array: {err}"
+            ) from None
+        if lam.ndim != 1:
+            raise IndexError(f"members must be chosen along one axis, got {show_value(index)}")
+        if lam.size == 0:
+            raise IndexError("the selection holds no member")
+        return PursuitParamsBatch._trusted(
+            self.n, lam, [getattr(self, f)[index] for f in _ARRAY_FIELDS]
+        )
+
+    def __iter__(self) -> Iterator[PursuitParams]:
+        for b in range(self.size):
+            yield self[b]
+
+    def __repr__(self) -> str:
+        return f"PursuitParamsBatch(size={self.size}, n={self.n})"
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, PursuitParamsBatch):
+            return NotImplemented
+        return self.n == other.n and all(
+            getattr(self, f).shape == getattr(other, f).shape
+            and getattr(self, f).tobytes() == getattr(other, f).tobytes()
+            for f in ("lam", *_ARRAY_FIELDS)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _bad_members(n: int, f: dict[str, FloatArray]) -> npt.NDArray[np.bool_]:
+    """Which members break a rule of :class:`PursuitParams` (B,), in one pass per field."""
+    lam = f["lam"]
+    with np.errstate(invalid="ignore"):
+        bad = ~((lam > 0.0) & (lam < 1.0))  # NaN fails both
+        for name in _AGENT_FIELDS:
+            a = f[name]
+            # NaN and inf fail both tests
+            ok = np.abs(a) <= ANGLE_MAX if name in _ANGLE_FIELDS else (a > 0.0) & (a < np.inf)
+            bad |= ~ok.all(axis=1)
+        bad |= ~np.isfinite(f["beacon"]).all(axis=1)
+    return bad

@@ -49,7 +49,7 @@ import numpy.typing as npt
 
 from .._types import FloatArray
 from ..errors import InvalidParameterError, show_value
-from ..params import PursuitParams
+from ..params import PursuitParams, PursuitParamsBatch
 from ..theory.equilibria import Equilibrium
 from ._classify_signals import (
     final_shapes,
@@ -523,7 +523,12 @@ def _classify_arrays(
     """The classifier on arrays: times (S,), states (S, B, n, 3), per-member status etc. (B,)."""
     S, B = states.shape[0], states.shape[1]
     nan = np.full(B, np.nan)
-    beacon = np.stack([p.beacon for p in params])  # (B, 2)
+    # (B, 2); a batch holds them as one array
+    beacon = (
+        params.beacon
+        if isinstance(params, PursuitParamsBatch)
+        else np.stack([p.beacon for p in params])
+    )
     code = np.full(B, _NOT_SETTLED, dtype=np.int8)
     status = np.asarray(status).astype(str)
     # a step too large for the motion: its frames up to the stop are good, the run is not

@@ -3,7 +3,8 @@
 * :func:`random_state` - seeded uniform draws in a disc about the beacon, with a minimum
   separation;
 * :func:`ring_state` - agents evenly spaced on a circle about the beacon, tangent to it;
-* :func:`as_initial` - validation of an explicit array.
+* :func:`as_initial` - validation of an explicit array; :func:`as_initials` of B of them at
+  once, (B, n, 3), in one vectorised pass.
 
 A scenario loader uses :func:`initial_from_spec` with the registry :data:`INITIAL_KINDS`; it
 returns an :class:`InitialCondition`, which keeps the state with its provenance (kind, seed,
@@ -29,6 +30,7 @@ __all__ = [
     "INITIAL_KINDS",
     "InitialCondition",
     "as_initial",
+    "as_initials",
     "initial_from_spec",
     "random_state",
     "ring_state",
@@ -103,8 +105,10 @@ def _check_beacon(beacon: npt.ArrayLike) -> FloatArray:
     return b
 
 
-def as_initial(initial: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0)) -> FloatArray:
-    """Validate an initial state and return a float copy, shape (n, 3).
+def as_initial(
+    initial: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0), copy: bool = True
+) -> FloatArray:
+    """Validate an initial state and return it as a float array, shape (n, 3).
 
     Parameters
     ----------
@@ -112,6 +116,8 @@ def as_initial(initial: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0)) -> F
     n : int
         Expected number of agents.
     beacon : array_like, shape (2,)
+    copy : bool
+        Return a copy (True), or ``initial`` itself where it is a float64 array already.
 
     Raises
     ------
@@ -128,27 +134,126 @@ def as_initial(initial: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0)) -> F
     if isinstance(initial, InitialCondition):
         initial = initial.state
     try:
-        s = np.array(initial, dtype=float)
+        s = np.array(initial, dtype=float) if copy else np.asarray(initial, dtype=float)
     except (TypeError, ValueError):
         raise ShapeError(
             f"`initial` must be an array of shape ({n}, 3), got {show_value(initial)}"
         ) from None
     if s.shape != (n, 3):
         raise ShapeError(f"`initial` must have shape ({n}, 3) = (x, y, heading), got {s.shape}")
-    if not np.isfinite(s).all():
-        raise ShapeError("`initial` must be finite, got NaN or inf")
-    r = s[:, :2]
-    pair = _first_coincident_pair(r)
-    if pair is not None:
-        i, j = pair
-        raise CoincidentAgentsError(f"`initial`: agents {i} and {j} coincide at {r[i].tolist()}")
-    on_beacon = np.all(r == _check_beacon(beacon), axis=-1)
+    _check_states(s[None], None, lambda b: "`initial`")
+    bx, by = _check_beacon(beacon)
+    on_beacon = (s[:, 0] == bx) & (s[:, 1] == by)
     if on_beacon.any():
         raise CoincidentAgentsError(
             f"`initial`: agent {int(np.argmax(on_beacon))} sits on the beacon "
             "(kappa_ib is undefined)"
         )
     return s
+
+
+def as_initials(initials: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0)) -> FloatArray:
+    """Validate B initial states at once, by the rules of :func:`as_initial`, shape (B, n, 3).
+
+    One vectorised pass over the array: no member is checked on its own unless it breaks a
+    rule. The result is ``initials`` itself where it is a float64 array already.
+
+    Parameters
+    ----------
+    initials : array_like, shape (B, n, 3)
+    n : int
+        Expected number of agents.
+    beacon : array_like, shape (2,) or (B, 2)
+        One beacon for every member, or one per member.
+
+    Raises
+    ------
+    ShapeError
+        If the shape is not (B, n, 3) with B >= 1, or a value is not finite; the message
+        names the first member that breaks a rule (```initials[b]` must be finite``).
+    CoincidentAgentsError
+        If two agents of a member share a position or one sits on its beacon, naming the
+        member and the agents (```initials[b]`: agents i and j coincide at ...``).
+
+    Examples
+    --------
+    >>> y = as_initials([[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]] * 4, 2)
+    >>> y.shape
+    (4, 2, 3)
+    """
+    try:
+        s = np.asarray(initials, dtype=float)
+    except (TypeError, ValueError):
+        raise ShapeError(
+            f"`initials` must be an array of shape (B, {n}, 3), got {show_value(initials)}"
+        ) from None
+    if s.ndim != 3 or s.shape[1:] != (n, 3) or s.shape[0] < 1:
+        raise ShapeError(
+            f"`initials` must have shape (B, {n}, 3) = (member, agent, (x, y, heading)) with "
+            f"B >= 1, got shape {s.shape}"
+        )
+    b = np.asarray(beacon, dtype=float)
+    if b.shape == (2,):
+        b = _check_beacon(b)[None]
+    elif b.shape != (s.shape[0], 2) or not np.isfinite(b).all():
+        raise InvalidParameterError(
+            f"`beacon` must be a finite point (x, y) or one per member, shape ({s.shape[0]}, 2), "
+            f"got {show_value(beacon)}"
+        )
+    _check_states(s, b, lambda m: f"`initials[{m}]`")
+    return s
+
+
+_MIX = np.uint64(0x9E3779B97F4A7C15)  # 2^64 / golden ratio: an odd multiplier that mixes bits
+
+
+def _position_keys(s: FloatArray) -> npt.NDArray[np.uint64]:
+    """A 64-bit key of each agent's position (..., n), equal for equal positions.
+
+    The bits of x and of y (+ 0.0 turns -0.0 into 0.0, an equal position), y's rotated and
+    multiplied so that (x, y) and (-x, -y), whose sign bits both flip, do not share a key.
+    """
+    x = (s[..., 0] + 0.0).view(np.uint64)
+    y = (s[..., 1] + 0.0).view(np.uint64)
+    key = y << np.uint64(31)
+    y >>= np.uint64(33)
+    key |= y
+    key *= _MIX
+    key ^= x
+    return key
+
+
+def _check_states(s: FloatArray, beacon: FloatArray | None, label: Callable[[int], str]) -> None:
+    """Raise for the first member of s (B, n, 3) that is not finite, has two coincident agents
+    or (``beacon`` (B, 2) or (1, 2); None: not checked) an agent on its beacon.
+
+    Vectorised over the members: equal positions have equal keys (:func:`_position_keys`), so a
+    member whose sorted keys hold no repeat has no coincident agents (O(n log n) on 8-byte
+    keys); only a member flagged by a test is checked on its own, exactly, to name the agents.
+    """
+    finite = np.isfinite(s)
+    finite = np.ones(s.shape[0], bool) if finite.all() else finite.all(axis=(1, 2))
+    keys = np.sort(_position_keys(s), axis=-1)
+    twins = (keys[:, 1:] == keys[:, :-1]).any(axis=1)
+    bad = ~finite | twins
+    if beacon is not None:
+        on = ((s[..., 0] == beacon[:, :1]) & (s[..., 1] == beacon[:, 1:])).any(axis=1)
+        bad |= on
+    for m in np.flatnonzero(bad).tolist():
+        if not finite[m]:
+            raise ShapeError(f"{label(m)} must be finite, got NaN or inf")
+        r = s[m, :, :2]
+        pair = _first_coincident_pair(r) if twins[m] else None  # None: two keys met by chance
+        if pair is not None:
+            i, j = pair
+            raise CoincidentAgentsError(
+                f"{label(m)}: agents {i} and {j} coincide at {r[i].tolist()}"
+            )
+        if beacon is not None and on[m]:
+            at = np.all(r == beacon[m if beacon.shape[0] > 1 else 0], axis=-1)
+            raise CoincidentAgentsError(
+                f"{label(m)}: agent {int(np.argmax(at))} sits on the beacon (kappa_ib is undefined)"
+            )
 
 
 def _first_coincident_pair(r: FloatArray) -> tuple[int, int] | None:

@@ -22,22 +22,22 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import (
-    CoincidentAgentsError,
     CollisionError,
     IntegrationError,
     InvalidParameterError,
     RunInterrupted,
     StepTooLargeError,
 )
-from ..params import PursuitParams, _check_int
+from ..params import PursuitParams, PursuitParamsBatch, _check_int
 from ..system.dynamics import kernel_coefficients
-from .initial import InitialCondition, as_initial
+from .initial import InitialCondition, as_initial, as_initials
 from .integrate import (
     FAILURES,
     FIXED_STEP_METHODS,
     METHODS,
     STEP_TOO_LARGE_STATUS,
     MethodOutput,
+    RawBatch,
     RunOptions,
     _check_pairs,
     _check_real,
@@ -121,39 +121,6 @@ def _check_span(t_span: Any, dt: float) -> tuple[float, float, int]:
     return t0, t1, n_steps
 
 
-_PAIRWISE_MAX_N = 2000
-"""Up to this n the initial state goes through :func:`as_initial`, which compares every pair
-of agents (n^2 / 2 index pairs in memory); above it the same rules are checked by sorting."""
-
-
-def _initial(initial: Any, n: int, beacon: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-    """:func:`as_initial`'s rules (shape (n, 3), finite, no coincident agents, none on the
-    beacon), in O(n log n) for large n."""
-    if n <= _PAIRWISE_MAX_N:
-        return as_initial(initial, n, beacon=beacon)
-    head = initial.state if isinstance(initial, InitialCondition) else initial
-    try:
-        s = np.array(head, dtype=float)
-    except (TypeError, ValueError):
-        return as_initial(initial, n, beacon=beacon)  # raises its ShapeError
-    if s.shape != (n, 3) or not np.isfinite(s).all():
-        return as_initial(s, n, beacon=beacon)  # raises its ShapeError before comparing pairs
-    r = s[:, :2]
-    order = np.lexsort((r[:, 1], r[:, 0]))
-    same = np.all(r[order[1:]] == r[order[:-1]], axis=-1)
-    if same.any():
-        k = int(np.argmax(same))
-        i, j = sorted((int(order[k]), int(order[k + 1])))
-        raise CoincidentAgentsError(f"`initial`: agents {i} and {j} coincide at {r[i].tolist()}")
-    on_beacon = np.all(r == beacon, axis=-1)
-    if on_beacon.any():
-        raise CoincidentAgentsError(
-            f"`initial`: agent {int(np.argmax(on_beacon))} sits on the beacon "
-            "(kappa_ib is undefined)"
-        )
-    return s
-
-
 def _check_params(params: Any) -> PursuitParams:
     if not isinstance(params, PursuitParams):
         raise InvalidParameterError(f"`params` must be a PursuitParams, got {type(params)!r}")
@@ -168,13 +135,47 @@ def _check_attrs(attrs: Any) -> dict[str, Any]:
     return dict(attrs)
 
 
-def _coefficients(plist: Sequence[PursuitParams]) -> npt.NDArray[np.float64]:
-    """Coefficient tables (B, n, 9), computed once per distinct parameter set."""
-    tables: dict[int, npt.NDArray[np.float64]] = {}
-    for p in plist:
-        if id(p) not in tables:
-            tables[id(p)] = kernel_coefficients(p)
-    return np.stack([tables[id(p)] for p in plist])
+def _members(
+    params: Any, B: int
+) -> tuple[Sequence[PursuitParams], int, npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """simulate_batch's ``params`` for B members: (the members' params as the result keeps
+    them, n, beacons (B, 2), coefficient tables (B, n, 9)); one set shared by every member
+    gives one table, broadcast."""
+    if isinstance(params, PursuitParams):
+        coef = kernel_coefficients(params)
+        return (
+            (params,) * B,
+            params.n,
+            np.broadcast_to(params.beacon, (B, 2)),
+            np.broadcast_to(coef, (B, *coef.shape)),
+        )
+    if isinstance(params, PursuitParamsBatch):
+        batch = members = params
+    elif isinstance(params, Sequence):
+        members = tuple(_check_params(p) for p in params)
+    else:
+        raise InvalidParameterError(
+            "`params` must be a PursuitParams, a sequence of them or a PursuitParamsBatch, got "
+            f"{type(params)!r}"
+        )
+    if len(members) != B:
+        raise InvalidParameterError(
+            f"`params` must be one PursuitParams or B={B} of them, got {len(members)}"
+        )
+    if not isinstance(params, PursuitParamsBatch):
+        batch = PursuitParamsBatch.from_params(members)
+    return members, batch.n, batch.beacon, kernel_coefficients(batch)
+
+
+def _reasons(raw: RawBatch, dt: float) -> list[str]:
+    """Why each member failed or took too large a step ("" for the others), vectorised."""
+    codes = np.array(sorted(FAILURES))
+    table = np.array([FAILURES[int(c)] for c in codes], dtype=object)
+    reasons = table[np.searchsorted(codes, raw.failure)]
+    if raw.stable_dt is not None:
+        for b in np.flatnonzero(raw.status == STEP_TOO_LARGE_STATUS).tolist():
+            reasons[b] = step_too_large_reason(dt, float(raw.stable_dt[b]))
+    return reasons.tolist()
 
 
 class _CtrlC:
@@ -307,7 +308,14 @@ def _run_sliced(
     status = "interrupted" if interrupted else out.status
     stop_time = float(times[-1])
     result = MethodOutput(
-        times, frames[:count], status, stop_time, best[1], best[0], out.message, stats,
+        times,
+        frames[:count],
+        status,
+        stop_time,
+        best[1],
+        best[0],
+        out.message,
+        stats,
         out.stable_dt,  # the last slice's: where the run stopped
     )
     return result, ctrl_c.hit
@@ -437,12 +445,15 @@ def simulate(
     check_frames_memory(
         n_steps, save_every, 1, params.n, copies=1 if method in _SLICED_METHODS else 3
     )
-    y0 = _initial(initial, params.n, params.beacon)
+    run = METHODS[method]
+    # the compiled runners only read the start: no copy of it for them
+    y0 = as_initial(
+        initial, params.n, beacon=params.beacon, copy=run is not _BUILTIN_METHODS.get(method)
+    )
     if isinstance(initial, InitialCondition):
         extra = {"initial": initial.to_dict(), "seed": initial.seed, **extra}
 
     options = RunOptions(dt, n_steps, save_every, rtol, atol, threshold, pairs, kernel)
-    run = METHODS[method]
     sliced = method in _SLICED_METHODS and run is _BUILTIN_METHODS.get(method)
     ctrl_c = False
     if sliced and n_steps > _slice_steps(params.n, save_every):
@@ -496,7 +507,7 @@ def simulate(
 
 
 def simulate_batch(
-    params: PursuitParams | Sequence[PursuitParams],
+    params: PursuitParams | Sequence[PursuitParams] | PursuitParamsBatch,
     initials: npt.ArrayLike,
     t_span: float | tuple[float, float],
     *,
@@ -514,10 +525,14 @@ def simulate_batch(
 
     Parameters
     ----------
-    params : PursuitParams or sequence of B PursuitParams
-        One set shared by every member, or one per member (all with the same n).
+    params : PursuitParams, sequence of B PursuitParams, or PursuitParamsBatch
+        One set shared by every member, or one per member (all with the same n): a
+        :class:`~beaconpursuit.params.PursuitParamsBatch` of B members holds them as arrays
+        with a leading member axis, validated once (the cheapest form for many members).
     initials : array_like, shape (B, n, 3)
-        Initial states, each validated as in :func:`simulate`.
+        Initial states, validated by the rules of :func:`simulate` in one pass over the array
+        (:func:`~beaconpursuit.simulation.initial.as_initials`); an error names the first
+        member that breaks a rule (```initials[b]`: agents i and j coincide ...``).
     method : {"rk4", "dopri5"}
         Fixed-step RK4, or Dormand-Prince 5(4) with each member's own step control
         (accuracy set by ``rtol``, ``atol``; ``dt`` and ``save_every`` then set the output
@@ -557,21 +572,9 @@ def simulate_batch(
     if arr.ndim != 3:
         raise InvalidParameterError(f"`initials` must have shape (B, n, 3), got shape {arr.shape}")
     B = arr.shape[0]
-    if isinstance(params, PursuitParams):
-        plist = [params] * B
-    else:
-        plist = [_check_params(p) for p in params]
-        if len(plist) != B:
-            raise InvalidParameterError(
-                f"`params` must be one PursuitParams or B={B} of them, got {len(plist)}"
-            )
     if B == 0:
         raise InvalidParameterError("`initials` must hold at least one member, got B=0")
-    n = plist[0].n
-    if any(p.n != n for p in plist):
-        raise InvalidParameterError(
-            f"every member of `params` must have the same n, got {sorted({p.n for p in plist})}"
-        )
+    members, n, beacon, coef = _members(params, B)
     if method not in _BATCH_METHODS:
         raise InvalidParameterError(
             f"`method` must be one of {sorted(_BATCH_METHODS)} for simulate_batch, got {method!r}"
@@ -583,9 +586,7 @@ def simulate_batch(
     t0, _, n_steps = _check_span(t_span, dt)
     extra = _check_attrs(attrs)
     check_frames_memory(n_steps, save_every, B, n)
-    y0 = np.stack([_initial(arr[b], n, plist[b].beacon) for b in range(B)])
-    coef = _coefficients(plist)
-    beacon = np.stack([p.beacon for p in plist])
+    y0 = as_initials(arr, n, beacon=beacon)
     common = {
         "dt": dt, "n_steps": n_steps, "save_every": save_every,
         "collision_distance": threshold, "collision_pairs": pairs, "kernel": kernel,
@@ -609,18 +610,13 @@ def simulate_batch(
     return BatchResult(
         times=t0 + raw.steps * dt,
         states=raw.states,
-        status=np.array([STATUS_NAMES[int(s)] for s in raw.status]),
+        status=np.array(STATUS_NAMES)[raw.status],
         stop_time=t0 + raw.stop_time,
         agents=raw.agents,
         distances=raw.distance,
-        params=plist,
+        params=members,
         settings=settings,
         attrs=extra,
-        reasons=tuple(
-            step_too_large_reason(dt, float(raw.stable_dt[b]))
-            if raw.stable_dt is not None and int(raw.status[b]) == STEP_TOO_LARGE_STATUS
-            else FAILURES[int(c)]
-            for b, c in enumerate(raw.failure)
-        ),
+        reasons=_reasons(raw, dt),
         _owned=True,
     )

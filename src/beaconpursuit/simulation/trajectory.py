@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 from .._types import SHAPE_NAMES, FloatArray
 from ..errors import ShapeError, show_value
-from ..params import PursuitParams
+from ..params import PursuitParams, PursuitParamsBatch
 from ..system.control import u_top_level
 from ..system.shape import shape_from_state
 
@@ -342,8 +342,8 @@ class BatchResult:
         collision.
     distances : ndarray, shape (B,)
         That closest approach.
-    params : tuple of PursuitParams
-        One per member.
+    params : tuple of PursuitParams, or PursuitParamsBatch
+        One per member (the batch that ``simulate_batch`` was given, as it was given).
     settings, attrs : Mapping
         As in :class:`Trajectory`.
     reasons : sequence of str, optional
@@ -363,7 +363,7 @@ class BatchResult:
     stop_time: FloatArray
     agents: npt.NDArray[np.int64]
     distances: FloatArray
-    params: Sequence[PursuitParams]
+    params: Sequence[PursuitParams] | PursuitParamsBatch
     settings: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     attrs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     reasons: Sequence[str] = ()
@@ -372,14 +372,15 @@ class BatchResult:
 
     def __post_init__(self, _owned: bool) -> None:
         set_ = object.__setattr__
-        set_(self, "reasons", tuple(str(r) for r in self.reasons))
+        set_(self, "reasons", tuple(map(str, self.reasons)))
         for name in ("times", "states", "stop_time", "distances"):
             set_(self, name, _readonly(getattr(self, name), owned=_owned))
         for name, dtype in (("status", np.str_), ("agents", np.int64)):
             arr = np.array(getattr(self, name), dtype=dtype)
             arr.setflags(write=False)
             set_(self, name, arr)
-        set_(self, "params", tuple(self.params))
+        if not isinstance(self.params, PursuitParamsBatch):  # a batch is a sequence already
+            set_(self, "params", tuple(self.params))
         set_(self, "settings", _frozen_map(self.settings))
         set_(self, "attrs", _frozen_map(self.attrs))
         B = self.states.shape[1] if self.states.ndim == 4 else -1

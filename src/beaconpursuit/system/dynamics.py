@@ -21,7 +21,7 @@ import numpy.typing as npt
 from .. import _numba_cache
 from .._types import KAPPA, KAPPA_B, RHO, RHO_B, THETA, FloatArray
 from ..errors import InvalidParameterError
-from ..params import PursuitParams
+from ..params import PursuitParams, PursuitParamsBatch
 from .model import as_state
 from .shape import as_shape
 
@@ -41,28 +41,78 @@ __all__ = [
 N_COEF = 9
 
 
-def kernel_coefficients(params: PursuitParams) -> FloatArray:
-    """The per-agent coefficient table of the compiled kernels, shape (n, 9).
+def kernel_coefficients(params: PursuitParams | PursuitParamsBatch) -> FloatArray:
+    """The per-agent coefficient table of the compiled kernels, shape (n, 9), or (B, n, 9) for
+    a :class:`~beaconpursuit.params.PursuitParamsBatch`.
 
-    See :data:`N_COEF` for the column order.
+    See :data:`N_COEF` for the column order. Every member of a batch gets the bits of its own
+    table: ``kernel_coefficients(batch)[b]`` equals ``kernel_coefficients(batch[b])``.
     """
-    lam, nu = params.lam, params.speed
-    return np.ascontiguousarray(
-        np.stack(
-            [
-                nu,
-                np.roll(nu, -1) / nu,
-                lam * params.mu_b,
-                np.cos(params.alpha_b),
-                np.sin(params.alpha_b),
-                (1.0 - lam) * params.mu,
-                np.cos(params.alpha),
-                np.sin(params.alpha),
-                np.full(params.n, 1.0 - lam),
-            ],
-            axis=-1,
+    if isinstance(params, PursuitParamsBatch):
+        return _table(
+            params.lam, params.mu, params.mu_b, params.alpha, params.alpha_b, params.speed
         )
+    p = params
+    one = _table(
+        np.array([p.lam]), p.mu[None], p.mu_b[None], p.alpha[None], p.alpha_b[None], p.speed[None]
     )
+    return one[0]
+
+
+_TABLE_ROWS = 4096
+"""Rows of the table written at a time: the nine columns of a chunk stay in the cache (a column
+written into the whole table at once would stream all of it from memory, nine times)."""
+
+
+def _common(a: FloatArray) -> FloatArray:
+    """``a`` (B, n) or (B,), or its first value alone, shape (1,), where every value has its bits
+    (the column is then computed once, by the same numpy function on one value)."""
+    flat = a.reshape(-1)
+    bits = flat.view(np.int64)
+    return flat[:1] if (bits == bits[0]).all() else a
+
+
+def _table(
+    lam: FloatArray,
+    mu: FloatArray,
+    mu_b: FloatArray,
+    alpha: FloatArray,
+    alpha_b: FloatArray,
+    speed: FloatArray,
+) -> FloatArray:
+    """The table (B, n, 9) of B members: ``lam`` (B,), the per-agent fields (B, n).
+
+    The columns are those of one member's formulas, value by value (the same numpy functions
+    on the same values, so the same bits); a field whose values are all one is computed once.
+    """
+    B, n = speed.shape
+    lam = _common(lam)
+    lam = lam[:, None] if lam.size > 1 else lam
+    rest = 1.0 - lam
+    nu = _common(speed)
+    ratio = np.roll(nu, -1, axis=-1) / nu
+    ab, a = _common(alpha_b), _common(alpha)
+    columns = (
+        nu,
+        ratio,
+        lam * _common(mu_b),
+        np.cos(ab),
+        np.sin(ab),
+        rest * _common(mu),
+        np.cos(a),
+        np.sin(a),
+        rest,
+    )
+    if all(c.size == 1 for c in columns):  # one row for all: copied whole rows at a time
+        return np.repeat(np.concatenate(columns)[None], B * n, axis=0).reshape(B, n, N_COEF)
+    out = np.empty((B, n, N_COEF))
+    rows = out.reshape(-1, N_COEF)
+    flat = [c if c.size == 1 else np.broadcast_to(c, (B, n)).reshape(-1) for c in columns]
+    for r0 in range(0, B * n, _TABLE_ROWS):
+        chunk = rows[r0 : r0 + _TABLE_ROWS]
+        for k, c in enumerate(flat):
+            chunk[:, k] = c if c.size == 1 else c[r0 : r0 + _TABLE_ROWS]
+    return out
 
 
 @nb.njit(cache=True, fastmath=False, nogil=True)
