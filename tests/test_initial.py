@@ -11,10 +11,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from beaconpursuit.errors import CoincidentAgentsError, InvalidParameterError, ShapeError
+from beaconpursuit.simulation import initial as initial_module
 from beaconpursuit.simulation.initial import (
     INITIAL_KINDS,
     InitialCondition,
     as_initial,
+    as_initials,
     initial_from_spec,
     random_state,
     ring_state,
@@ -227,6 +229,81 @@ def test_as_initial_finds_the_first_coincident_pair_without_comparing_every_pair
     state[5, 1] = 3.0
     with pytest.raises(CoincidentAgentsError, match="agents 7 and 90000 coincide"):
         as_initial(state, n)
+
+
+def _first_error_member_by_member(states, beacons):
+    """What checking the members one at a time with as_initial raises first, as the batch
+    names it: (type, message with `initial` -> `initials[b]`), or None."""
+    for b, (s, beacon) in enumerate(zip(states, beacons, strict=True)):
+        try:
+            as_initial(s, s.shape[0], beacon=beacon)
+        except (ShapeError, CoincidentAgentsError) as err:
+            return type(err), str(err).replace("`initial`", f"`initials[{b}]`", 1)
+    return None
+
+
+def test_as_initials_raises_what_the_member_by_member_checks_raise():
+    rng = np.random.default_rng(21)
+    B, n = 12, 6
+    good = np.stack([ring_state(n, 2.0 + b, phase=0.1 * b) for b in range(B)])
+    beacons = rng.uniform(-0.5, 0.5, (B, 2))
+    good[..., :2] += beacons[:, None]
+    assert as_initials(good, n, beacon=beacons) is good  # float64 already: not copied
+    for trial in range(80):
+        states = good.copy()
+        for _ in range(rng.integers(1, 4)):
+            b, i, j = rng.integers(B), rng.integers(n), rng.integers(n)
+            kind = rng.integers(4)
+            if kind == 0:
+                states[b, i, rng.integers(3)] = rng.choice([np.nan, np.inf, -np.inf])
+            elif kind == 1 and i != j:
+                states[b, j, :2] = states[b, i, :2]
+            elif kind == 2:
+                states[b, i, :2] = beacons[b]
+            else:  # -0.0 and 0.0 are one position
+                states[b, i, :2] = (0.0, 1.0)
+                states[b, j, :2] = (-0.0, 1.0)
+        expected = _first_error_member_by_member(states, beacons)
+        if expected is None:
+            as_initials(states, n, beacon=beacons)
+            continue
+        with pytest.raises(expected[0]) as info:
+            as_initials(states, n, beacon=beacons)
+        assert str(info.value) == expected[1], trial
+
+
+def test_as_initials_shapes_and_beacons():
+    good = np.stack([ring_state(3, 1.0), ring_state(3, 2.0)])
+    for bad in (good[:, :2], good[..., :2], good[0], np.zeros((0, 3, 3))):
+        with pytest.raises(ShapeError, match=r"`initials` must have shape \(B, 3, 3\)"):
+            as_initials(bad, 3)
+    with pytest.raises(ShapeError, match="`initials` must be an array"):
+        as_initials("two members", 3)
+    with pytest.raises(InvalidParameterError, match="`beacon` must be a finite point"):
+        as_initials(good, 3, beacon=np.zeros((3, 2)))
+    with pytest.raises(CoincidentAgentsError, match=r"`initials\[1\]`: agent 2 sits on"):
+        as_initials(good, 3, beacon=[[9.0, 9.0], good[1, 2, :2]])
+
+
+def test_as_initials_checks_alone_only_the_members_whose_keys_repeat(monkeypatch):
+    """Two positions that share a key by chance are no coincidence: a member flagged by its
+    keys is checked exactly, and passes."""
+    good = np.stack([ring_state(5, 1.0 + b) for b in range(4)])
+    monkeypatch.setattr(
+        initial_module, "_position_keys", lambda s: np.zeros(s.shape[:2], np.uint64)
+    )
+    assert as_initials(good, 5) is good
+    bad = good.copy()
+    bad[2, 4, :2] = bad[2, 1, :2]
+    with pytest.raises(CoincidentAgentsError, match=r"`initials\[2\]`: agents 1 and 4"):
+        as_initials(bad, 5)
+
+
+def test_position_keys_tell_apart_mirrored_positions():
+    # (x, y) and (-x, -y) flip both sign bits: a plain xor of the bits would give one key
+    s = ring_state(10_000, 1000.0)
+    keys = np.sort(initial_module._position_keys(s[None]), axis=-1)
+    assert not (keys[:, 1:] == keys[:, :-1]).any()
 
 
 def test_initial_from_spec_registry_and_provenance():

@@ -274,6 +274,34 @@ def test_batch_validation():
         simulate_batch(p, np.zeros((2, 2, 3)), 1.0)
 
 
+def test_batch_start_errors_name_the_first_member_that_breaks_a_rule():
+    """Every member's start is checked in one pass; the error is the one that checking the
+    members in order would give first, with the member's index."""
+    p = head_on_params()
+    good = np.stack([ring_state(2, 1.0 + b) for b in range(5)])
+    bad = good.copy()
+    bad[3, 1, 2] = np.nan
+    bad[4, 1, :2] = bad[4, 0, :2]
+    with pytest.raises(ShapeError, match=r"`initials\[3\]` must be finite, got NaN or inf"):
+        simulate_batch(p, bad, 1.0)
+    bad[1, 1, :2] = bad[1, 0, :2]
+    with pytest.raises(CoincidentAgentsError, match=r"`initials\[1\]`: agents 0 and 1 coincide"):
+        simulate_batch(p, bad, 1.0)
+    bad = good.copy()
+    bad[2, 0, :2] = p.beacon
+    with pytest.raises(CoincidentAgentsError, match=r"`initials\[2\]`: agent 0 sits on the"):
+        simulate_batch(p, bad, 1.0)
+    # each member's own beacon: on another member's beacon is no error
+    plist = [p.replace(beacon=(5.0 + b, 0.0)) for b in range(5)]
+    bad[2, 0, :2] = plist[3].beacon
+    assert simulate_batch(plist, bad, 0.1).success.all()
+    bad[3, 1, :2] = plist[3].beacon
+    with pytest.raises(CoincidentAgentsError, match=r"`initials\[3\]`: agent 1 sits on the"):
+        simulate_batch(plist, bad, 0.1)
+    with pytest.raises(ShapeError, match=r"`initials` must have shape \(B, 2, 3\)"):
+        simulate_batch(p, np.zeros((2, 3, 3)), 1.0)
+
+
 def test_large_initial_states_are_checked_without_comparing_every_pair():
     n = 5000  # above the pairwise limit: as_initial would hold n^2 / 2 index pairs
     p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=0.3 * np.pi / n)
