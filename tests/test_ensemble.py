@@ -139,6 +139,23 @@ def test_mu_sets_both_gains_unless_mu_b_is_swept_too():
     assert SWEEP_METHODS == _METHODS  # and the same methods
 
 
+def test_a_chunk_builds_its_points_parameters_as_one_batch_with_their_bits():
+    """SweepSpec.batch_params: member k is point_params of point k, bit for bit, for a grid
+    (with mu setting mu_b, and not when mu_b is swept too), a list of points and one point."""
+    specs = [
+        small(axes=[("lam", [0.4, 0.6]), ("mu", [0.5, 2.0, 3.0]), ("speed", [1.0, 1.5])]),
+        small(axes=[("mu", [2.0, 2.5]), ("mu_b", [3.0]), ("alpha", [0.1, 0.2, -0.3])]),
+        small(axes=(), points=(("lam", "alpha0"), ((0.4, 0.6), (0.6, 1.0), (0.5, -0.2)))),
+        small(axes=()),
+    ]
+    for spec in specs:
+        for points in (range(spec.n_points), range(spec.n_points - 1, spec.n_points)):
+            batch = spec.batch_params(points)
+            assert len(batch) == len(points)
+            for k, p in enumerate(points):
+                assert batch[k] == spec.point_params(p), (spec.names, p)
+
+
 def test_bad_specs_name_the_key():
     with pytest.raises(InvalidParameterError, match=r"`grid.lamda`: unknown parameter"):
         small(axes=[("lamda", [0.1])])

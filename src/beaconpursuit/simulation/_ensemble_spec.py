@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import BeaconPursuitError, InvalidParameterError, show_value
-from ..params import PursuitParams
+from ..params import PursuitParams, PursuitParamsBatch
 from .classify import ClassifyOptions
 from .initial import INITIAL_KINDS, initial_from_spec
 from .integrate import _RTOL_MIN, COLLISION_PAIRS
@@ -60,6 +60,7 @@ DEFAULT_FRAMES = 400
 """Saved frames per run when the sweep gives no ``save_every``: enough for the tail window."""
 _CHUNK_BYTES = 256 * 2**20  # the frames of one chunk, (S, B, n, 3) float64, stay below this
 
+_PARAM_ARRAYS = ("mu", "mu_b", "alpha", "alpha_b", "speed", "beacon")
 # Kinds of initial condition that take a seed.
 _SEEDED_KINDS = frozenset(
     k for k, fn in INITIAL_KINDS.items() if "seed" in inspect.signature(fn).parameters
@@ -391,6 +392,29 @@ class SweepSpec:
     def point_params(self, point: int) -> PursuitParams:
         """The parameters of point index ``point``."""
         return self._params_at(self.point_values(point))
+
+    def batch_params(self, points: range) -> PursuitParamsBatch:
+        """The parameters of the points of ``points`` (a range of point indices) as one batch,
+        built vectorised: member k has the bits of :meth:`point_params` of point ``points[k]``."""
+        index = np.arange(points.start, points.stop, points.step)
+        if self.points is not None:
+            table = np.array(self.points[1], dtype=float).reshape(-1, len(self.names))[index]
+            values = dict(zip(self.names, table.T, strict=True))
+        else:
+            at = np.unravel_index(index, self.grid_shape) if self.axes else ()
+            values = {
+                name: np.array(vals, dtype=float)[i]
+                for (name, vals), i in zip(self.axes, at, strict=True)
+            }
+        base = self.base
+        fields: dict[str, Any] = {f: getattr(base, f) for f in ("lam", *_PARAM_ARRAYS)}
+        for name, value in values.items():
+            for field in SWEEP_PARAMETERS[name]:
+                if field == "mu_b" and name == "mu" and "mu_b" in self.names:
+                    continue
+                fields[field] = value if field == "lam" else value[:, None]
+        batch = PursuitParamsBatch(n=base.n, **fields)
+        return batch if batch.size == index.size else batch[np.zeros(index.size, np.intp)]
 
     def _params_at(self, values: Mapping[str, float]) -> PursuitParams:
         fields: dict[str, float] = {}

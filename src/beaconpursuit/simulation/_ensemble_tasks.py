@@ -95,20 +95,21 @@ def run_chunk(spec_json: str, chunk: int, threads: int | None = None) -> dict[st
     ps, rs = spec.chunk_region(chunk)
     points, reps = range(ps.start, ps.stop), range(rs.start, rs.stop)
     shape = (len(points), len(reps))
-    plist, starts, seeds = [], [], []
-    for p in points:
-        params = spec.point_params(p)
+    at_points = spec.batch_params(points)
+    params = at_points[np.repeat(np.arange(len(points)), len(reps))]  # point-major, as the runs
+    starts, seeds = [], []
+    for k, p in enumerate(points):
+        point = at_points[k]
         for r in reps:
             seed = run_seed(spec.seed, p, r)
-            plist.append(params)
-            starts.append(spec.initial_state(p, r, params, seed=seed))
+            starts.append(spec.initial_state(p, r, point, seed=seed))
             seeds.append(seed)
     if threads is not None:
         import numba
 
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     batch = simulate_batch(
-        plist,
+        params,
         np.stack(starts),
         spec.t_span,
         dt=spec.dt,
@@ -118,7 +119,7 @@ def run_chunk(spec_json: str, chunk: int, threads: int | None = None) -> dict[st
         **spec.solver_options,
     )
     out = classify_batch(batch, spec.classify)
-    B = len(plist)
+    B = len(params)
     eq_direction = np.zeros(B, np.int8)
     eq_m = np.full(B, -1, np.int32)
     eq_sigma = np.full(B, -1, np.int64)
