@@ -46,11 +46,11 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT / "src") not in sys.path:  # a source checkout without an installed package
     sys.path.insert(0, str(ROOT / "src"))
 
-from beaconpursuit.params import PursuitParams  # noqa: E402
+from beaconpursuit.params import PursuitParams, PursuitParamsBatch  # noqa: E402
 from beaconpursuit.simulation import _kernel_math  # noqa: E402
 from beaconpursuit.simulation.initial import random_state, ring_state  # noqa: E402
 from beaconpursuit.simulation.integrate import choose_kernel, dopri5_batch, rk4_batch  # noqa: E402
-from beaconpursuit.simulation.simulate import simulate  # noqa: E402
+from beaconpursuit.simulation.simulate import simulate, simulate_batch  # noqa: E402
 from beaconpursuit.system.dynamics import kernel_coefficients, member_field  # noqa: E402
 
 DT = 0.01
@@ -428,6 +428,113 @@ def single_large(quick: bool, lim: float, lim_mem: float) -> list[Row]:
     return rows
 
 
+# -- the public calls against the engine on the same work ------------------------------------
+PUBLIC_TARGET = 1.10
+"""The public call may take at most this many times the engine call on the same work."""
+
+
+def side_by_side(
+    engine: Callable[[], object], public: Callable[[], object], repeats: int
+) -> tuple[float, float, float]:
+    """(median engine seconds, median public seconds, their ratio), the two calls alternating
+    so that both see the same load of the machine."""
+    engine(), public()  # compiled, and the pages of the arrays touched
+    times: tuple[list[float], list[float]] = ([], [])
+    for _ in range(repeats):
+        for fn, out in ((engine, times[0]), (public, times[1])):
+            t = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - t)
+    e, p = statistics.median(times[0]), statistics.median(times[1])
+    return e, p, p / e
+
+
+def public_api(quick: bool) -> None:
+    """simulate_batch and simulate against rk4_batch on the same prepared arrays: what the
+    checks of the start, the coefficient tables and the result objects add to a call."""
+    repeats = 3 if quick else 7
+    B, n, steps = 10_000, 10, 200
+    y0 = np.stack([random_state(n, seed=s, radius=3.0) for s in range(B)])
+    coef = np.broadcast_to(kernel_coefficients(FIG2), (B, n, 9))
+    beacon = np.zeros((B, 2))
+    grid = {"dt": DT, "save_every": steps}
+    print(
+        f"\npublic API against the engine on the same work (medians of {repeats}, alternating; "
+        f"target public <= {PUBLIC_TARGET:.2f} x engine)"
+    )
+    print(f"  {'work':<44} {'engine':>9} {'public':>9} {'public/engine':>14}")
+
+    def show(work: str, e: float, p: float, ratio: float) -> None:
+        verdict = "met" if ratio <= PUBLIC_TARGET else "MISSED"
+        print(f"  {work:<44} {1e3 * e:7.1f} ms {1e3 * p:7.1f} ms {ratio:13.3f}x {verdict}")
+
+    e, p, r = side_by_side(
+        lambda: rk4_batch(y0, coef, beacon, n_steps=steps, **grid),
+        lambda: simulate_batch(FIG2, y0, steps * DT, **grid),
+        repeats,
+    )
+    show(f"ensemble {B:,} x {n}, {steps} steps, end frame", e, p, r)
+    rng = np.random.default_rng(0)
+    alpha = rng.uniform(0.3, 0.6, (B, n))  # every member its own alpha_i
+
+    def build() -> PursuitParamsBatch:
+        return PursuitParamsBatch.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=alpha)
+
+    batch = build()
+    coef_b = kernel_coefficients(batch)
+    e, p, r = side_by_side(
+        lambda: rk4_batch(y0, coef_b, beacon, n_steps=steps, **grid),
+        lambda: simulate_batch(batch, y0, steps * DT, **grid),
+        repeats,
+    )
+    show("  the same, alpha (B, n) per member (batch)", e, p, r)
+    # the set-up of that call: the public call of one step less the engine's one step
+    built, _ = timed(build, repeats)
+    e1, p1, _ = side_by_side(
+        lambda: rk4_batch(y0, coef_b, beacon, n_steps=1, dt=DT),
+        lambda: simulate_batch(batch, y0, DT, dt=DT),
+        repeats,
+    )
+    setup = built + max(0.0, p1 - e1)
+    verdict = "met" if setup <= 0.010 else "MISSED"
+    print(
+        f"  {'  set-up: PursuitParamsBatch + checks, tables':<44} build {1e3 * built:.2f} ms + "
+        f"in simulate_batch {1e3 * max(0.0, p1 - e1):.2f} ms = {1e3 * setup:.2f} ms (target "
+        f"<= 10 ms: {verdict})"
+    )
+    t = time.perf_counter()
+    plist = [
+        PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=alpha[b])
+        for b in range(B)
+    ]
+    listed = time.perf_counter() - t
+    e1, p1, _ = side_by_side(
+        lambda: rk4_batch(y0, coef_b, beacon, n_steps=1, dt=DT),
+        lambda: simulate_batch(plist, y0, DT, dt=DT),
+        1,
+    )
+    print(
+        f"  {'':<44} as a list of {B:,} PursuitParams: build {1e3 * listed:.0f} ms + in "
+        f"simulate_batch {1e3 * max(0.0, p1 - e1):.1f} ms"
+    )
+    ring = 1_000_000
+    ring_steps = 20
+    p_ring = PursuitParams.from_common(
+        ring, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=0.3 * np.pi / ring
+    )
+    y_ring = ring_state(ring, ring / (2 * np.pi), jitter=0.01, seed=1)
+    c_ring = kernel_coefficients(p_ring)[None]
+    e, p, r = side_by_side(
+        lambda: rk4_batch(
+            y_ring[None], c_ring, p_ring.beacon[None], n_steps=ring_steps, dt=DT,
+            save_every=ring_steps,
+        ),
+        lambda: simulate(p_ring, y_ring, ring_steps * DT, dt=DT, save_every=ring_steps),
+        repeats,
+    )  # fmt: skip
+    show(f"one ring of {ring:,} agents, {ring_steps} steps, end frame", e, p, r)
+
+
 _MEMORY = textwrap.dedent(
     """
     import json, resource, sys
@@ -535,18 +642,27 @@ def _first_uses(
 
 def compile_times(quick: bool) -> None:
     print("\ncompile: fresh process; first use of each kernel, seconds wall (CPU)")
+    # The full suite starts from an empty cache folder of its own. The quick suite uses the
+    # checkout's cache as it finds it: the kernels that this run used above are cached there,
+    # the others (and all of them in a fresh clone whose files numba has not seen) compile in
+    # the first process; the second process finds every kernel cached.
     labels = ("empty numba cache", "warm numba cache")
+    if quick:
+        labels = ("checkout's cache as found (compiles what it lacks)", "warm numba cache")
     shared = tempfile.TemporaryDirectory()  # empty for the first process, warm for the second
-    for label in labels[1:] if quick else labels:
-        # the quick suite measures the checkout's own cache, warmed above
+    for label in labels:
         env = _env() if quick else _env(NUMBA_CACHE_DIR=shared.name)
         t_import, compiled, times, cpu = _first_uses(env)
         parts = "  ".join(
             f"{k} {v:.2f} ({c:.2f})" for (k, v), c in zip(times.items(), cpu, strict=True)
         )
         total = sum(times.values())
-        target = 10.0 if label.startswith("empty") else 0.5
-        print(f"  {label:<18} import {t_import:.2f} ({compiled} compiled)  {parts}")
+        target = 0.5 if label.startswith("warm") else 10.0
+        print(f"  {label}\n  {'':<18} import {t_import:.2f} ({compiled} compiled)  {parts}")
+        if label.startswith("checkout"):
+            print(f"  {'':<18} all kernels together {total:.2f} s wall (no target: it depends "
+                  "on what the cache held)")  # fmt: skip
+            continue
         print(
             f"  {'':<18} all kernels together, one after another in one process {total:.2f} s "
             f"wall ({sum(cpu):.2f} s CPU), target <= {target:g} s: "
@@ -690,6 +806,7 @@ def main(argv: list[str] | None = None) -> int:
     rows += single_large(quick, lim, lim_mem)
     print()
     print_rows(rows)
+    public_api(quick)
     memory(quick)
     compile_times(quick)
     others = share.others()
