@@ -301,7 +301,8 @@ def ensemble(ref, quick: bool, lim: float) -> list[Row]:
     rows = []
     reps = 3 if quick else 5
     work = f"ensemble {B:,} x 10, T={T:g}"
-    rk4_batch(y0[:16], coef[:16], beacon[:16], dt=DT, n_steps=2)
+    for kernel in ("lanes", "member"):  # compiled (or loaded) before the clock starts
+        rk4_batch(y0[:16], coef[:16], beacon[:16], dt=DT, n_steps=2, kernel=kernel)
     for kernel in ("auto", "member"):
         last = []
         wall, spread = timed(
@@ -406,7 +407,8 @@ def single_large(quick: bool, lim: float, lim_mem: float) -> list[Row]:
         p = PursuitParams.from_common(n, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=0.3 * np.pi / n)
         y0 = ring_state(n, n / (2 * np.pi), jitter=0.01, seed=1)[None]
         coef = kernel_coefficients(p)[None]
-        rk4_batch(y0, coef, p.beacon[None], dt=DT, n_steps=1)
+        for kernel in ("blocks", "member"):
+            rk4_batch(y0, coef, p.beacon[None], dt=DT, n_steps=1, kernel=kernel)
         base = None
         for kernel in ("auto", "member"):
 
@@ -434,10 +436,10 @@ PUBLIC_TARGET = 1.10
 
 
 def side_by_side(
-    engine: Callable[[], object], public: Callable[[], object], repeats: int
+    engine: Callable[[], object], public: Callable[[], object], repeats: int, *, best: bool = False
 ) -> tuple[float, float, float]:
-    """(median engine seconds, median public seconds, their ratio), the two calls alternating
-    so that both see the same load of the machine."""
+    """(engine seconds, public seconds, their ratio): medians (``best``: minima) of ``repeats``
+    calls of each, the two alternating so that both see the same load of the machine."""
     engine(), public()  # compiled, and the pages of the arrays touched
     times: tuple[list[float], list[float]] = ([], [])
     for _ in range(repeats):
@@ -445,7 +447,8 @@ def side_by_side(
             t = time.perf_counter()
             fn()
             out.append(time.perf_counter() - t)
-    e, p = statistics.median(times[0]), statistics.median(times[1])
+    pick = min if best else statistics.median
+    e, p = pick(times[0]), pick(times[1])
     return e, p, p / e
 
 
@@ -488,12 +491,14 @@ def public_api(quick: bool) -> None:
         repeats,
     )
     show("  the same, alpha (B, n) per member (batch)", e, p, r)
-    # the set-up of that call: the public call of one step less the engine's one step
-    built, _ = timed(build, repeats)
+    # the set-up of that call: the public call of one step less the engine's one step, the
+    # fastest of many (a difference of two times of a few ms: the minima are the steady part)
+    built = min(timed(build, 1)[0] for _ in range(4 * repeats))
     e1, p1, _ = side_by_side(
         lambda: rk4_batch(y0, coef_b, beacon, n_steps=1, dt=DT),
         lambda: simulate_batch(batch, y0, DT, dt=DT),
-        repeats,
+        4 * repeats,
+        best=True,
     )
     setup = built + max(0.0, p1 - e1)
     verdict = "met" if setup <= 0.010 else "MISSED"
@@ -511,7 +516,8 @@ def public_api(quick: bool) -> None:
     e1, p1, _ = side_by_side(
         lambda: rk4_batch(y0, coef_b, beacon, n_steps=1, dt=DT),
         lambda: simulate_batch(plist, y0, DT, dt=DT),
-        1,
+        3,
+        best=True,
     )
     print(
         f"  {'':<44} as a list of {B:,} PursuitParams: build {1e3 * listed:.0f} ms + in "

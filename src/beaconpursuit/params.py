@@ -426,7 +426,7 @@ class PursuitParamsBatch(Sequence[PursuitParams]):
                 f"every member of `params` must have the same n, got {sorted({p.n for p in plist})}"
             )
         lam = np.array([p.lam for p in plist], dtype=float)
-        arrays = [np.stack([getattr(p, f) for p in plist]) for f in _ARRAY_FIELDS]
+        arrays = [np.array([getattr(p, f) for p in plist]) for f in _ARRAY_FIELDS]
         return cls._trusted(n, lam, arrays)
 
     @classmethod
