@@ -289,9 +289,7 @@ def test_as_initials_checks_alone_only_the_members_whose_keys_repeat(monkeypatch
     """Two positions that share a key by chance are no coincidence: a member flagged by its
     keys is checked exactly, and passes."""
     good = np.stack([ring_state(5, 1.0 + b) for b in range(4)])
-    monkeypatch.setattr(
-        initial_module, "_position_keys", lambda s: np.zeros(s.shape[:2], np.uint64)
-    )
+    monkeypatch.setattr(initial_module, "_position_keys", lambda s: np.zeros(s.shape[:2]))
     assert as_initials(good, 5) is good
     bad = good.copy()
     bad[2, 4, :2] = bad[2, 1, :2]
@@ -299,11 +297,17 @@ def test_as_initials_checks_alone_only_the_members_whose_keys_repeat(monkeypatch
         as_initials(bad, 5)
 
 
-def test_position_keys_tell_apart_mirrored_positions():
-    # (x, y) and (-x, -y) flip both sign bits: a plain xor of the bits would give one key
+def test_position_keys_tell_apart_mirrored_swapped_and_lattice_positions():
+    # a ring has (x, y) and (-x, -y), and (x, y) and (y, x); a lattice has x + y = x' + y'
     s = ring_state(10_000, 1000.0)
-    keys = np.sort(initial_module._position_keys(s[None]), axis=-1)
-    assert not (keys[:, 1:] == keys[:, :-1]).any()
+    i, j = np.meshgrid(np.arange(100.0), np.arange(100.0))
+    lattice = np.stack([i.ravel(), j.ravel(), np.zeros(i.size)], axis=-1)
+    for state in (s, lattice, -0.5 * lattice):
+        keys = np.sort(initial_module._position_keys(state[None]), axis=-1)
+        assert not (keys[:, 1:] == keys[:, :-1]).any()
+    zero = np.array([[[0.0, 1.0, 0.0], [-0.0, 1.0, 0.0]]])  # one position
+    k = initial_module._position_keys(zero)
+    assert k[0, 0] == k[0, 1]
 
 
 def test_initial_from_spec_registry_and_provenance():

@@ -204,22 +204,18 @@ def as_initials(initials: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0)) ->
     return s
 
 
-_MIX = np.uint64(0x9E3779B97F4A7C15)  # 2^64 / golden ratio: an odd multiplier that mixes bits
+_KEY_SLOPE = 0.7548776662466927  # 1 over the plastic number: no simple ratio of coordinates
 
 
-def _position_keys(s: FloatArray) -> npt.NDArray[np.uint64]:
-    """A 64-bit key of each agent's position (..., n), equal for equal positions.
+def _position_keys(s: FloatArray) -> FloatArray:
+    """A key of each agent's position (..., n): x c + y, equal for equal positions (-0.0 and
+    0.0 included: their keys compare equal).
 
-    The bits of x and of y (+ 0.0 turns -0.0 into 0.0, an equal position), y's rotated and
-    multiplied so that (x, y) and (-x, -y), whose sign bits both flip, do not share a key.
+    Distinct positions may share a key (by rounding); the caller checks those exactly. The
+    slope c keeps mirrored (-x, -y), swapped (y, x) and lattice positions apart.
     """
-    x = (s[..., 0] + 0.0).view(np.uint64)
-    y = (s[..., 1] + 0.0).view(np.uint64)
-    key = y << np.uint64(31)
-    y >>= np.uint64(33)
-    key |= y
-    key *= _MIX
-    key ^= x
+    key = s[..., 0] * _KEY_SLOPE
+    key += s[..., 1]
     return key
 
 
@@ -228,12 +224,13 @@ def _check_states(s: FloatArray, beacon: FloatArray | None, label: Callable[[int
     or (``beacon`` (B, 2) or (1, 2); None: not checked) an agent on its beacon.
 
     Vectorised over the members: equal positions have equal keys (:func:`_position_keys`), so a
-    member whose sorted keys hold no repeat has no coincident agents (O(n log n) on 8-byte
-    keys); only a member flagged by a test is checked on its own, exactly, to name the agents.
+    member whose sorted keys hold no repeat has no coincident agents (O(n log n) on one key an
+    agent); only a member flagged by a test is checked on its own, exactly, to name the agents.
     """
     finite = np.isfinite(s)
     finite = np.ones(s.shape[0], bool) if finite.all() else finite.all(axis=(1, 2))
-    keys = np.sort(_position_keys(s), axis=-1)
+    keys = _position_keys(s)
+    keys.sort(axis=-1)
     twins = (keys[:, 1:] == keys[:, :-1]).any(axis=1)
     bad = ~finite | twins
     if beacon is not None:
