@@ -14,12 +14,15 @@ calls :func:`main`). It prints
    wall second; adaptive methods count the dt = 0.01 steps of simulated time they cover),
    the ratio to a baseline run in the same process, the fraction of the machine limit, and
    the target of issue 6 with its verdict;
-4. memory (peak resident set of a fresh process) and compile times (fresh process, empty
+4. the public calls against the engine on the same prepared arrays: ``simulate_batch`` and
+   ``simulate`` beside ``rk4_batch`` (10,000 x 10 members, 200 steps, and one ring of 10^6
+   agents, 20 steps, end frame only), as public / engine, and the set-up of 10,000 members
+   with their own alpha as a ``PursuitParamsBatch``;
+5. memory (peak resident set of a fresh process) and compile times (fresh process, empty
    and then warm numba cache; ``import beaconpursuit`` must compile nothing).
 
 Rates are medians of repeats; ``spread`` is (max - min) / median of the repeats.
-``--quick`` runs smaller problems (about 10 s once the kernels are compiled); the full suite
-takes about 2-3 minutes.
+``--quick`` runs smaller problems (about a minute); the full suite takes about 2-3 minutes.
 """
 
 import argparse
@@ -764,7 +767,7 @@ def _read_only_install(tmp: Path, built: Path, env: dict[str, str]) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Run the suite and print the table; returns 0."""
     parser = argparse.ArgumentParser(prog="beaconpursuit bench", description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="smaller problems, about 10 s")
+    parser.add_argument("--quick", action="store_true", help="smaller problems, about a minute")
     args = parser.parse_args(argv)
     quick = args.quick
     start = time.perf_counter()

@@ -30,6 +30,7 @@ _EXPORTS: dict[str, str] = {
     "ShapeError": ".errors",
     # parameters
     "PursuitParams": ".params",
+    "PursuitParamsBatch": ".params",
     # the system
     "u_beacon": ".system.control",
     "u_cb": ".system.control",
@@ -134,7 +135,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         ShapeError,
         StepTooLargeError,
     )
-    from .params import PursuitParams  # noqa: F401
+    from .params import PursuitParams, PursuitParamsBatch  # noqa: F401
     from .system.control import u_beacon, u_cb, u_shape, u_top_level  # noqa: F401
     from .system.dynamics import full_rhs, shape_rhs, shape_rhs_simplified  # noqa: F401
     from .system.shape import (  # noqa: F401  # noqa: F401

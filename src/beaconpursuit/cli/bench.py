@@ -1,9 +1,10 @@
 """``beaconpursuit bench``: the engine's benchmark suite (``benchmarks/suite.py``).
 
 The suite measures the machine (fused multiply-add, square-root and division throughput,
-memory bandwidth) and each kernel against baselines run in the same process, among them the
-plain-numpy reference of ``tests/reference.py``; it lives in the source tree, not in the
-installed package, so this command runs it from a checkout.
+memory bandwidth), each kernel against baselines run in the same process, among them the
+plain-numpy reference of ``tests/reference.py``, and the public calls against the engine call
+on the same work; it lives in the source tree, not in the installed package, so this command
+runs it from a checkout.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ def _find_suite(start: str | None) -> str | None:
 @command("bench")
 @click.command(context_settings=_CONTEXT)
 @click.option(
-    "--quick", is_flag=True, help="Smaller problems: about 10 s once the kernels are compiled."
+    "--quick", is_flag=True, help="Smaller problems: about a minute."
 )
 @click.option(
     "--repo",
@@ -44,7 +45,8 @@ def bench_command(ctx: click.Context, quick: bool, repo: str | None) -> None:
     """Run the benchmark suite and print its table.
 
     Agent-steps per second of each RK4 kernel, its ratio to the plain-numpy and scipy
-    baselines measured in the same run, and its share of the machine's measured limits.
+    baselines measured in the same run, and its share of the machine's measured limits; the
+    public calls simulate_batch and simulate against the engine call on the same work.
     Needs a source checkout (benchmarks/ and tests/reference.py are not installed).
     """
     suite = _find_suite(repo)
