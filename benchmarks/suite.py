@@ -441,8 +441,10 @@ PUBLIC_TARGET = 1.10
 def side_by_side(
     engine: Callable[[], object], public: Callable[[], object], repeats: int, *, best: bool = False
 ) -> tuple[float, float, float]:
-    """(engine seconds, public seconds, their ratio): medians (``best``: minima) of ``repeats``
-    calls of each, the two alternating so that both see the same load of the machine."""
+    """(engine seconds, public seconds, public / engine): medians (``best``: minima) of
+    ``repeats`` calls of each, the two alternating so that both see the same load of the
+    machine; the ratio is the median of the ratios of the pairs (the minima's ratio with
+    ``best``), steadier than a ratio of medians when the load drifts."""
     engine(), public()  # compiled, and the pages of the arrays touched
     times: tuple[list[float], list[float]] = ([], [])
     for _ in range(repeats):
@@ -450,9 +452,11 @@ def side_by_side(
             t = time.perf_counter()
             fn()
             out.append(time.perf_counter() - t)
-    pick = min if best else statistics.median
-    e, p = pick(times[0]), pick(times[1])
-    return e, p, p / e
+    if best:
+        e, p = min(times[0]), min(times[1])
+        return e, p, p / e
+    pairs = [b / a for a, b in zip(*times, strict=True)]
+    return statistics.median(times[0]), statistics.median(times[1]), statistics.median(pairs)
 
 
 def public_api(quick: bool) -> None:
@@ -465,8 +469,8 @@ def public_api(quick: bool) -> None:
     beacon = np.zeros((B, 2))
     grid = {"dt": DT, "save_every": steps}
     print(
-        f"\npublic API against the engine on the same work (medians of {repeats}, alternating; "
-        f"target public <= {PUBLIC_TARGET:.2f} x engine)"
+        f"\npublic API against the engine on the same work ({repeats} alternating pairs: median "
+        f"times, median of the pairs' ratios; target public <= {PUBLIC_TARGET:.2f} x engine)"
     )
     print(f"  {'work':<44} {'engine':>9} {'public':>9} {'public/engine':>14}")
 
