@@ -439,12 +439,12 @@ PUBLIC_TARGET = 1.10
 
 
 def side_by_side(
-    engine: Callable[[], object], public: Callable[[], object], repeats: int, *, best: bool = False
-) -> tuple[float, float, float]:
-    """(engine seconds, public seconds, public / engine): medians (``best``: minima) of
-    ``repeats`` calls of each, the two alternating so that both see the same load of the
-    machine; the ratio is the median of the ratios of the pairs (the minima's ratio with
-    ``best``), steadier than a ratio of medians when the load drifts."""
+    engine: Callable[[], object], public: Callable[[], object], repeats: int
+) -> tuple[float, float, float, float]:
+    """(engine seconds, public seconds, public / engine, median of the pairs' ratios): the
+    fastest of ``repeats`` calls of each, the two alternating so that both see the same load
+    of the machine. On a shared machine the fastest call of each is the least disturbed one;
+    the pairs' ratios show how far the load moved them."""
     engine(), public()  # compiled, and the pages of the arrays touched
     times: tuple[list[float], list[float]] = ([], [])
     for _ in range(repeats):
@@ -452,38 +452,43 @@ def side_by_side(
             t = time.perf_counter()
             fn()
             out.append(time.perf_counter() - t)
-    if best:
-        e, p = min(times[0]), min(times[1])
-        return e, p, p / e
+    e, p = min(times[0]), min(times[1])
     pairs = [b / a for a, b in zip(*times, strict=True)]
-    return statistics.median(times[0]), statistics.median(times[1]), statistics.median(pairs)
+    return e, p, p / e, statistics.median(pairs)
 
 
 def public_api(quick: bool) -> None:
     """simulate_batch and simulate against rk4_batch on the same prepared arrays: what the
     checks of the start, the coefficient tables and the result objects add to a call."""
-    repeats = 3 if quick else 7
+    repeats = 5 if quick else 9
     B, n, steps = 10_000, 10, 200
     y0 = np.stack([random_state(n, seed=s, radius=3.0) for s in range(B)])
     coef = np.broadcast_to(kernel_coefficients(FIG2), (B, n, 9))
     beacon = np.zeros((B, 2))
     grid = {"dt": DT, "save_every": steps}
     print(
-        f"\npublic API against the engine on the same work ({repeats} alternating pairs: median "
-        f"times, median of the pairs' ratios; target public <= {PUBLIC_TARGET:.2f} x engine)"
+        f"\npublic API against the engine on the same work (fastest of {repeats} alternating "
+        f"pairs; target public <= {PUBLIC_TARGET:.2f} x engine)"
     )
-    print(f"  {'work':<44} {'engine':>9} {'public':>9} {'public/engine':>14}")
+    print(
+        f"  {'work':<44} {'engine':>9} {'public':>9} {'public/engine':>14} {'pairs (median)':>14}"
+    )
 
-    def show(work: str, e: float, p: float, ratio: float) -> None:
+    def show(work: str, e: float, p: float, ratio: float, pairs: float) -> None:
         verdict = "met" if ratio <= PUBLIC_TARGET else "MISSED"
-        print(f"  {work:<44} {1e3 * e:7.1f} ms {1e3 * p:7.1f} ms {ratio:13.3f}x {verdict}")
+        print(
+            f"  {work:<44} {1e3 * e:7.1f} ms {1e3 * p:7.1f} ms {ratio:13.3f}x {pairs:13.3f}x "
+            f"{verdict}"
+        )
 
-    e, p, r = side_by_side(
-        lambda: rk4_batch(y0, coef, beacon, n_steps=steps, **grid),
-        lambda: simulate_batch(FIG2, y0, steps * DT, **grid),
-        repeats,
+    show(
+        f"ensemble {B:,} x {n}, {steps} steps, end frame",
+        *side_by_side(
+            lambda: rk4_batch(y0, coef, beacon, n_steps=steps, **grid),
+            lambda: simulate_batch(FIG2, y0, steps * DT, **grid),
+            repeats,
+        ),
     )
-    show(f"ensemble {B:,} x {n}, {steps} steps, end frame", e, p, r)
     rng = np.random.default_rng(0)
     alpha = rng.uniform(0.3, 0.6, (B, n))  # every member its own alpha_i
 
@@ -492,20 +497,21 @@ def public_api(quick: bool) -> None:
 
     batch = build()
     coef_b = kernel_coefficients(batch)
-    e, p, r = side_by_side(
-        lambda: rk4_batch(y0, coef_b, beacon, n_steps=steps, **grid),
-        lambda: simulate_batch(batch, y0, steps * DT, **grid),
-        repeats,
+    show(
+        "  the same, alpha (B, n) per member (batch)",
+        *side_by_side(
+            lambda: rk4_batch(y0, coef_b, beacon, n_steps=steps, **grid),
+            lambda: simulate_batch(batch, y0, steps * DT, **grid),
+            repeats,
+        ),
     )
-    show("  the same, alpha (B, n) per member (batch)", e, p, r)
     # the set-up of that call: the public call of one step less the engine's one step, the
     # fastest of many (a difference of two times of a few ms: the minima are the steady part)
     built = min(timed(build, 1)[0] for _ in range(4 * repeats))
-    e1, p1, _ = side_by_side(
+    e1, p1, _, _ = side_by_side(
         lambda: rk4_batch(y0, coef_b, beacon, n_steps=1, dt=DT),
         lambda: simulate_batch(batch, y0, DT, dt=DT),
         4 * repeats,
-        best=True,
     )
     setup = built + max(0.0, p1 - e1)
     verdict = "met" if setup <= 0.010 else "MISSED"
@@ -520,11 +526,10 @@ def public_api(quick: bool) -> None:
         for b in range(B)
     ]
     listed = time.perf_counter() - t
-    e1, p1, _ = side_by_side(
+    e1, p1, _, _ = side_by_side(
         lambda: rk4_batch(y0, coef_b, beacon, n_steps=1, dt=DT),
         lambda: simulate_batch(plist, y0, DT, dt=DT),
         3,
-        best=True,
     )
     print(
         f"  {'':<44} as a list of {B:,} PursuitParams: build {1e3 * listed:.0f} ms + in "
@@ -537,7 +542,7 @@ def public_api(quick: bool) -> None:
     )
     y_ring = ring_state(ring, ring / (2 * np.pi), jitter=0.01, seed=1)
     c_ring = kernel_coefficients(p_ring)[None]
-    e, p, r = side_by_side(
+    ring_calls = side_by_side(
         lambda: rk4_batch(
             y_ring[None], c_ring, p_ring.beacon[None], n_steps=ring_steps, dt=DT,
             save_every=ring_steps,
@@ -545,7 +550,7 @@ def public_api(quick: bool) -> None:
         lambda: simulate(p_ring, y_ring, ring_steps * DT, dt=DT, save_every=ring_steps),
         repeats,
     )  # fmt: skip
-    show(f"one ring of {ring:,} agents, {ring_steps} steps, end frame", e, p, r)
+    show(f"one ring of {ring:,} agents, {ring_steps} steps, end frame", *ring_calls)
 
 
 _MEMORY = textwrap.dedent(
