@@ -30,6 +30,7 @@ _EXPORTS: dict[str, str] = {
     "ShapeError": ".errors",
     # parameters
     "PursuitParams": ".params",
+    "PursuitParamsBatch": ".params",
     # the system
     "u_beacon": ".system.control",
     "u_cb": ".system.control",
@@ -153,6 +154,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     )
     from .params import (  # noqa: F401
         PursuitParams,
+        PursuitParamsBatch,
     )
     from .simulation.initial import (  # noqa: F401
         InitialCondition,
