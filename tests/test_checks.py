@@ -168,7 +168,9 @@ def test_point_is_a_finite_read_only_pair():
     assert out.tolist() == [1.0, -2.5]
     assert not out.flags.writeable
     for bad, shown in [((1.0, 2.0, 3.0), "(1.0, 2.0, 3.0)"), ((0.0, math.nan), "(0.0, nan)"),
-                       ("xy", "'xy'"), (None, "None"), (1.0, "1.0"), ((0.0, "a"), "(0.0, 'a')")]:
+                       ("xy", "'xy'"), (None, "None"), (1.0, "1.0"), ((0.0, "a"), "(0.0, 'a')"),
+                       (("1", "2"), "('1', '2')"), ((True, False), "(True, False)"),
+                       ([[0.0], [1.0, 2.0]], "[[0.0], [1.0, 2.0]]")]:
         with refused(f"`beacon` must be a finite point (x, y), got {shown}"):
             checks.point("beacon", bad)
 

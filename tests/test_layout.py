@@ -45,15 +45,6 @@ ALLOWED: dict[str, set[str]] = {
 }
 # The compiled engine: its files may share private names (rule 6).
 ENGINE = ("simulation.engine",)
-# Private names still shared between files, each waiting for the one checks module (checks.py)
-# or for the command line's common module; remove an entry when its name goes.
-PENDING_PRIVATE = {
-    ("params", "_check_int"),
-    ("simulation.integrate", "_check_pairs"),
-    ("simulation.integrate", "_check_real"),
-    ("simulation.integrate", "_RTOL_MIN"),
-    ("system.shape", "_check_apart"),
-}
 PENDING_PRIVATE_WINGS = {"cli"}
 # Rule 3: these wings import only numpy, scipy, numba and the standard library at module level.
 LEAN_WINGS = {
@@ -243,8 +234,7 @@ def test_no_private_name_crosses_files():
             private = name.startswith("_") and not name.startswith("__")
             if not private or in_engine(source) or in_engine(f"{source}.{name}".strip(".")):
                 continue
-            if (source, name) not in PENDING_PRIVATE:
-                crossing.append(f"{module} imports {name} from {source or 'the root'}")
+            crossing.append(f"{module} imports {name} from {source or 'the root'}")
     assert not crossing, "\n".join(crossing)
 
 

@@ -54,7 +54,7 @@ def test_frozen():
         ({"alpha_b": [0.0, 0.0, -1.5e6, 0.0]}, "`alpha_b[2]` must be an angle within"),
         ({"speed": 0.0}, "`speed[0]` must be > 0"),
         ({"beacon": (1.0, 2.0, 3.0)}, "`beacon` must be a finite point"),
-        ({"beacon": "here"}, "`beacon` must be a point"),
+        ({"beacon": "here"}, "`beacon` must be a finite point (x, y), got 'here'"),
     ],
 )
 def test_invalid_parameters_name_argument_rule_value(kw, needle):
@@ -62,6 +62,25 @@ def test_invalid_parameters_name_argument_rule_value(kw, needle):
         make(**kw)
     assert needle in str(info.value)
     assert isinstance(info.value, ValueError)
+
+
+# A string that spells a number is refused, as a scenario file refuses it: one rule for both.
+STRINGS = [
+    ({"lam": "0.5"}, "`lam` must be a real number, got '0.5'"),
+    ({"mu": "1.0"}, "`mu` must be a real number or 4 of them, got '1.0'"),
+    ({"alpha": ["0.1", "0.2", "0.3", "0.4"]}, "`alpha` must be a real number or 4 of them"),
+    ({"speed": [1.0, 1.0, "1.0", 1.0]}, "`speed` must be a real number or 4 of them"),
+    ({"mu_b": [True, True, False, True]}, "`mu_b` must be a real number or 4 of them"),
+    ({"beacon": ("1", "2")}, "`beacon` must be a finite point (x, y), got ('1', '2')"),
+    ({"beacon": (True, False)}, "`beacon` must be a finite point (x, y), got (True, False)"),
+]
+
+
+@pytest.mark.parametrize(("kw", "needle"), STRINGS)
+def test_strings_and_bools_are_not_numbers(kw, needle):
+    with pytest.raises(InvalidParameterError) as info:
+        make(**kw)
+    assert str(info.value) == needle if "got" in needle else needle in str(info.value)
 
 
 def test_angles_up_to_the_bound_are_kept_as_given():

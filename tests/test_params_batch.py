@@ -122,7 +122,8 @@ def test_members_are_the_pursuit_params_of_their_rows():
         ({"beacon": [[0.0], [1.0]]}, "`beacon` must have shape (2,) or (B, 2), got shape (2, 1)"),
         ({"lam": [0.5, 0.5], "alpha": np.ones((3, 1))}, "one length B, got `lam` B=2, `alpha` B=3"),
         ({"mu": np.ones((0, N))}, "at least one member, got B=0"),
-        ({"speed": True}, "`speed` must be real numbers, got True"),
+        ({"speed": True}, "`speed` must be real numbers (a scalar, shape (4,) (one per agent), "
+                           "(B, 4) or (B, 1) (one per member)), got True"),
         ({"alpha": "wide"}, "`alpha` must be real numbers"),
     ],
 )
@@ -131,6 +132,18 @@ def test_invalid_values_name_the_member_and_the_argument(kw, needle):
         make(**kw)
     assert needle in str(info.value)
     assert isinstance(info.value, ValueError)
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [{"lam": "0.5"}, {"lam": ["0.5", "0.5"]}, {"mu": "1.0"}, {"alpha": [["0.1"], ["0.2"]]},
+     {"speed": [[True], [False]]}, {"beacon": ("1", "2")}, {"beacon": [[0.0, 0.0], ["1", "2"]]}],
+)
+def test_strings_are_refused_as_pursuit_params_refuses_them(kw):
+    """One rule: a value PursuitParams refuses (a string that spells a number, a bool) is
+    refused in a batch, shared by the members or one per member."""
+    with pytest.raises(InvalidParameterError, match=f"`{next(iter(kw))}` must be real numbers"):
+        make(**kw)
 
 
 def test_the_vectorised_rules_are_those_of_pursuit_params():

@@ -164,7 +164,8 @@ def integers(name: str, value: npt.ArrayLike, minimum: int | None = None) -> npt
 
 
 def point(name: str, value: Any) -> FloatArray:
-    """``value`` as a read-only float array of shape (2,), both coordinates finite.
+    """``value`` as a read-only float array of shape (2,), both coordinates finite real
+    numbers (a string or a bool is not one).
 
     Raises
     ------
@@ -172,13 +173,16 @@ def point(name: str, value: Any) -> FloatArray:
         "`beacon` must be a finite point (x, y), got (0.0, nan)".
     """
     try:
-        out = np.array(value, dtype=float)
-    except (TypeError, ValueError):
+        out = np.asarray(value)
+    except (TypeError, ValueError):  # ragged
         out = None
-    if out is None or out.shape != (2,) or not np.isfinite(out).all():
+    if out is None or out.dtype.kind not in "iuf" or out.shape != (2,) or not (
+        np.isfinite(out).all()
+    ):
         raise InvalidParameterError(
             f"`{name}` must be a finite point (x, y), got {show_value(value)}"
         )
+    out = out.astype(float)  # a copy
     out.setflags(write=False)
     return out
 

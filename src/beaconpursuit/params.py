@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._types import FloatArray
+from .checks import integer, point, real
 from .errors import InvalidParameterError, show_value
 
 __all__ = ["ANGLE_MAX", "PursuitParams", "PursuitParamsBatch"]
@@ -32,43 +33,24 @@ exceeds 2 pi, so an angle of larger magnitude no longer names a direction to the
 the model (and the theory's branch counts, angle / pi, overflow for 1e308)."""
 
 
-def _check_int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise InvalidParameterError(
-            f"`{name}` must be an integer >= {minimum}, got {show_value(value)}"
-        )
-    if int(value) < minimum:
-        raise InvalidParameterError(f"`{name}` must be an integer >= {minimum}, got {int(value)}")
-    return int(value)
-
-
-def _as_float(name: str, value: Any) -> float:
-    if isinstance(value, bool):
-        raise InvalidParameterError(f"`{name}` must be a real number, got {show_value(value)}")
+def _floats(value: Any) -> FloatArray | None:
+    """``value`` as a new float array, or None where it is not real numbers: bools and strings
+    (``"0.5"``) are refused, as a scenario file refuses them."""
     try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(
-            f"`{name}` must be a real number, got {show_value(value)}"
-        ) from None
-    if not np.isfinite(out):
-        raise InvalidParameterError(f"`{name}` must be finite, got {out}")
-    return out
+        arr = np.asarray(value)
+    except (TypeError, ValueError):  # ragged
+        return None
+    return np.array(arr, dtype=float) if arr.dtype.kind in "iuf" else None
 
 
 def _per_agent(name: str, value: Any, n: int, *, positive: bool, angle: bool = False) -> FloatArray:
     """Broadcast a scalar or length-n sequence to a read-only (n,) float array; an ``angle``
     must lie within +-:data:`ANGLE_MAX`."""
-    if isinstance(value, bool):
+    arr = _floats(value)
+    if arr is None:
         raise InvalidParameterError(
             f"`{name}` must be a real number or {n} of them, got {show_value(value)}"
         )
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(
-            f"`{name}` must be a real number or {n} of them, got {show_value(value)}"
-        ) from None
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     elif arr.shape != (n,):
@@ -144,8 +126,8 @@ class PursuitParams:
     beacon: FloatArray = dataclasses.field(default=(0.0, 0.0))  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
-        n = _check_int("n", self.n, 2)
-        lam = _as_float("lam", self.lam)
+        n = integer("n", self.n, 2)
+        lam = real("lam", self.lam)
         if not 0.0 < lam < 1.0:
             raise InvalidParameterError(f"`lam` must lie in the open interval (0, 1), got {lam}")
         set_ = object.__setattr__
@@ -156,16 +138,7 @@ class PursuitParams:
         set_(self, "alpha", _per_agent("alpha", self.alpha, n, positive=False, angle=True))
         set_(self, "alpha_b", _per_agent("alpha_b", self.alpha_b, n, positive=False, angle=True))
         set_(self, "speed", _per_agent("speed", self.speed, n, positive=True))
-        try:
-            beacon = np.array(self.beacon, dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidParameterError(
-                f"`beacon` must be a point (x, y), got {show_value(self.beacon)}"
-            ) from None
-        if beacon.shape != (2,) or not np.isfinite(beacon).all():
-            raise InvalidParameterError(f"`beacon` must be a finite point (x, y), got {beacon}")
-        beacon.setflags(write=False)
-        set_(self, "beacon", beacon)
+        set_(self, "beacon", point("beacon", self.beacon))
 
     # -- constructors -------------------------------------------------------------------------
     @classmethod
@@ -291,14 +264,11 @@ def _member_axis(
 ) -> np.ndarray:
     """``value`` as a float array: shape ``tail`` (shared by the members), (B, *tail) (per
     member) or, with ``column``, a scalar or (B, 1) (one value per member for all agents)."""
-    if isinstance(value, bool):
-        raise InvalidParameterError(f"`{name}` must be real numbers, got {show_value(value)}")
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
+    arr = _floats(value)
+    if arr is None:
         raise InvalidParameterError(
             f"`{name}` must be real numbers ({shapes}), got {show_value(value)}"
-        ) from None
+        )
     allowed = arr.shape == tail or (arr.ndim == len(tail) + 1 and arr.shape[1:] == tail)
     if column:
         allowed = allowed or arr.ndim == 0 or (arr.ndim == 2 and arr.shape[1] == 1)
@@ -360,7 +330,7 @@ class PursuitParamsBatch(Sequence[PursuitParams]):
     beacon: FloatArray = dataclasses.field(default=(0.0, 0.0))  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
-        n = _check_int("n", self.n, 2)
+        n = integer("n", self.n, 2)
         per_agent = f"a scalar, shape ({n},) (one per agent), (B, {n}) or (B, 1) (one per member)"
         values = {"lam": _member_axis("lam", self.lam, (), "a scalar or shape (B,)", column=False)}
         for name in _AGENT_FIELDS:

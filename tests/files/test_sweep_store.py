@@ -136,7 +136,7 @@ def test_a_dopri5_sweep_file_reads():
     with pytest.raises(ScenarioError, match=r"^integrator.rtol: must be >= 2.22e-14"):
         spec_of(SWEEP.replace("dt = 0.02", 'dt = 0.02\nmethod = "dopri5"\nrtol = 1e-15'))
     from beaconpursuit.files.sweep_file import _RTOL_MIN
-    from beaconpursuit.simulation.integrate import _RTOL_MIN as engine_floor
+    from beaconpursuit.simulation.integrate import RTOL_MIN as engine_floor
 
     assert engine_floor == _RTOL_MIN  # the file reader's floor is the engine's
 

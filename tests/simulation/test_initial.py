@@ -169,6 +169,27 @@ def test_random_state_bad_arguments():
         random_state(30, seed=0, radius=0.5, min_separation=0.5, max_tries=50)
 
 
+@pytest.mark.parametrize(
+    ("call", "needle"),
+    [
+        (lambda: random_state(3, seed=1, radius="5"), "`radius` must be a real number, got '5'"),
+        (lambda: random_state(3, seed=1, min_separation="0"), "`min_separation` must be a real"),
+        (lambda: random_state("3", seed=1), "`n` must be an integer >= 2, got '3'"),
+        (lambda: random_state(3, seed=1.0), "`seed` must be an integer or None, got 1.0"),
+        (lambda: ring_state(3, 1.0, beacon=("0", "0")), "`beacon` must be a finite point"),
+        (lambda: ring_state(3, 1.0, jitter="0.1"), "`jitter` must be a real number"),
+        (lambda: ring_state(3, 1.0, phase="0"), "`phase` must be a real number, got '0'"),
+        (lambda: ring_state(3, 1.0, jitter=-1.0), "`jitter` must be finite and >= 0, got -1.0"),
+        (lambda: as_initials(np.ones((2, 2, 3)), 2, beacon=[["5", "5"]] * 2), "`beacon` must be"),
+        (lambda: initial_from_spec("disc", 3), "`kind` must be one of ['explicit', 'random', "),
+    ],
+)
+def test_strings_that_spell_numbers_are_refused(call, needle):
+    with pytest.raises(InvalidParameterError) as info:
+        call()
+    assert needle in str(info.value)
+
+
 @pytest.mark.parametrize("direction", [1, -1])
 def test_ring_state_is_tangent_to_a_circle_about_the_beacon(direction):
     beacon = (1.0, 2.0)

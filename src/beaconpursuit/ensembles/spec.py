@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import BeaconPursuitError, InvalidParameterError, show_value
 from ..params import PursuitParams, PursuitParamsBatch
 from ..simulation.initial import INITIAL_KINDS, initial_from_spec
-from ..simulation.integrate import _RTOL_MIN, COLLISION_PAIRS
+from ..simulation.integrate import COLLISION_PAIRS, RTOL_MIN
 from ..simulation.simulate import simulate_batch
 from .classify import ClassifyOptions
 
@@ -328,8 +328,8 @@ class SweepSpec:
                     raise _bad(f"integrator.{key}", "applies to method 'dopri5' only", value)
                 continue
             value = default if value is None else _real(f"integrator.{key}", value)
-            if key == "rtol" and not value >= _RTOL_MIN:
-                raise _bad("integrator.rtol", f"must be >= {_RTOL_MIN:.3g} (100 eps)", value)
+            if key == "rtol" and not value >= RTOL_MIN:
+                raise _bad("integrator.rtol", f"must be >= {RTOL_MIN:.3g} (100 eps)", value)
             if key == "atol" and not value > 0:
                 raise _bad("integrator.atol", "must be > 0", value)
             object.__setattr__(self, key, value)

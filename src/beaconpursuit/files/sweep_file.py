@@ -296,7 +296,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str | None = None) -> di
             raise ScenarioError(
                 f"must be > 0, got {show_value(integrator[key])}", key=f"integrator.{key}"
             )
-    if integrator.get("rtol", 1.0) < _RTOL_MIN:  # the engine's floor (integrate._RTOL_MIN)
+    if integrator.get("rtol", 1.0) < _RTOL_MIN:  # the engine's floor (integrate.RTOL_MIN)
         raise ScenarioError(
             f"must be >= {_RTOL_MIN:.3g} (100 eps), got {show_value(integrator['rtol'])}",
             key="integrator.rtol",

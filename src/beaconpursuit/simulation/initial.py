@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .._types import FloatArray
+from ..checks import choice, integer, point, positive, real
 from ..errors import CoincidentAgentsError, InvalidParameterError, ShapeError, show_value
 
 __all__ = [
@@ -76,35 +77,6 @@ class InitialCondition:
         return {"kind": self.kind, "n": self.n, "seed": self.seed, "arguments": args}
 
 
-def _check_positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(
-            f"`{name}` must be a real number, got {show_value(value)}"
-        ) from None
-    ok = v >= 0 if allow_zero else v > 0
-    if not (np.isfinite(v) and ok):
-        rule = ">= 0" if allow_zero else "> 0"
-        raise InvalidParameterError(f"`{name}` must be finite and {rule}, got {show_value(value)}")
-    return v
-
-
-def _check_n(n: Any) -> int:
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
-        raise InvalidParameterError(f"`n` must be an integer >= 2, got {show_value(n)}")
-    return int(n)
-
-
-def _check_beacon(beacon: npt.ArrayLike) -> FloatArray:
-    b = np.asarray(beacon, dtype=float)
-    if b.shape != (2,) or not np.isfinite(b).all():
-        raise InvalidParameterError(
-            f"`beacon` must be a finite point (x, y), got {show_value(beacon)}"
-        )
-    return b
-
-
 def as_initial(
     initial: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0), copy: bool = True
 ) -> FloatArray:
@@ -142,7 +114,7 @@ def as_initial(
     if s.shape != (n, 3):
         raise ShapeError(f"`initial` must have shape ({n}, 3) = (x, y, heading), got {s.shape}")
     _check_states(s[None], None, lambda b: "`initial`")
-    bx, by = _check_beacon(beacon)
+    bx, by = point("beacon", beacon)
     on_beacon = (s[:, 0] == bx) & (s[:, 1] == by)
     if on_beacon.any():
         raise CoincidentAgentsError(
@@ -192,10 +164,15 @@ def as_initials(initials: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0)) ->
             f"`initials` must have shape (B, {n}, 3) = (member, agent, (x, y, heading)) with "
             f"B >= 1, got shape {s.shape}"
         )
-    b = np.asarray(beacon, dtype=float)
+    try:
+        b = np.asarray(beacon)
+    except (TypeError, ValueError):  # ragged
+        b = np.asarray(None)
     if b.shape == (2,):
-        b = _check_beacon(b)[None]
-    elif b.shape != (s.shape[0], 2) or not np.isfinite(b).all():
+        b = point("beacon", beacon)[None]
+    elif b.shape == (s.shape[0], 2) and b.dtype.kind in "iuf" and np.isfinite(b).all():
+        b = b.astype(float, copy=False)
+    else:
         raise InvalidParameterError(
             f"`beacon` must be a finite point (x, y) or one per member, shape ({s.shape[0]}, 2), "
             f"got {show_value(beacon)}"
@@ -278,9 +255,7 @@ def _resolve_rng(seed: int | None, rng: np.random.Generator | None) -> np.random
         if not isinstance(rng, np.random.Generator):
             raise InvalidParameterError(f"`rng` must be a numpy Generator, got {show_value(rng)}")
         return rng
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)):
-        raise InvalidParameterError(f"`seed` must be an integer or None, got {show_value(seed)}")
-    return np.random.default_rng(seed)
+    return np.random.default_rng(integer("seed", seed, or_none=True))
 
 
 def random_state(
@@ -337,10 +312,10 @@ def random_state(
     >>> a.shape
     (4, 3)
     """
-    n = _check_n(n)
-    radius = _check_positive("radius", radius)
-    sep = _check_positive("min_separation", min_separation, allow_zero=True)
-    b = _check_beacon(beacon)
+    n = integer("n", n, 2)
+    radius = positive("radius", radius)
+    sep = real("min_separation", min_separation, at_least=0.0)
+    b = point("beacon", beacon)
     gen = _resolve_rng(seed, rng)
     pos = _place(gen, n, radius, b, sep, int(max_tries))
     headings = gen.uniform(-np.pi, np.pi, size=n)
@@ -486,15 +461,16 @@ def ring_state(
     >>> np.round(ring_state(2, 1.0), 12).tolist()
     [[1.0, 0.0, 1.570796326795], [-1.0, 0.0, -1.570796326795]]
     """
-    n = _check_n(n)
-    radius = _check_positive("radius", radius)
-    jitter = _check_positive("jitter", jitter, allow_zero=True)
+    n = integer("n", n, 2)
+    radius = positive("radius", radius)
+    jitter = real("jitter", jitter, at_least=0.0)
     if direction not in (1, -1):
         raise InvalidParameterError(f"`direction` must be +1 or -1, got {show_value(direction)}")
-    b = _check_beacon(beacon)
-    ang = float(phase) + direction * 2.0 * np.pi * np.arange(n) / n
+    b = point("beacon", beacon)
+    offset = real("heading_offset", heading_offset)
+    ang = real("phase", phase) + direction * 2.0 * np.pi * np.arange(n) / n
     pos = b + radius * np.column_stack([np.cos(ang), np.sin(ang)])
-    heading = np.mod(ang + direction * np.pi / 2 + float(heading_offset) + np.pi, 2 * np.pi)
+    heading = np.mod(ang + direction * np.pi / 2 + offset + np.pi, 2 * np.pi)
     state = np.column_stack([pos, heading - np.pi])
     if jitter > 0:
         state = state + _resolve_rng(seed, None).normal(0.0, jitter, size=state.shape)
@@ -540,12 +516,7 @@ def initial_from_spec(kind: str, n: int, **kwargs: Any) -> InitialCondition:
     >>> ic.kind, ic.seed, ic.state.shape
     ('random', 7, (3, 3))
     """
-    try:
-        fn = INITIAL_KINDS[kind]
-    except (KeyError, TypeError):
-        raise InvalidParameterError(
-            f"`kind` must be one of {sorted(INITIAL_KINDS)}, got {show_value(kind)}"
-        ) from None
+    fn = INITIAL_KINDS[choice("kind", kind, sorted(INITIAL_KINDS))]
     params = inspect.signature(fn).parameters
     for key in kwargs:
         if key not in params or key == "n":
@@ -557,7 +528,7 @@ def initial_from_spec(kind: str, n: int, **kwargs: Any) -> InitialCondition:
         raise InvalidParameterError("`rng` cannot be recorded; give `seed` to initial_from_spec")
     seed = kwargs.pop("seed", None)
     jitter = kwargs.get("jitter", 0.0) if kind == "ring" else 0.0
-    seeded = kind == "random" or _check_positive("jitter", jitter, allow_zero=True) > 0
+    seeded = kind == "random" or real("jitter", jitter, at_least=0.0) > 0
     if seeded and seed is None:
         seed = int(np.random.default_rng().integers(2**63 - 1))
     if kind in _SEEDED:
@@ -568,4 +539,4 @@ def initial_from_spec(kind: str, n: int, **kwargs: Any) -> InitialCondition:
         raise InvalidParameterError(f"initial kind {show_value(kind)}: {exc}") from None
     args = {k: v for k, v in kwargs.items() if k not in ("seed", "state")}
     beacon = kwargs.get("beacon", (0.0, 0.0))
-    return InitialCondition(kind, as_initial(state, _check_n(n), beacon=beacon), seed, args)
+    return InitialCondition(kind, as_initial(state, integer("n", n, 2), beacon=beacon), seed, args)

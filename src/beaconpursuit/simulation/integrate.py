@@ -39,7 +39,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import numbers
 from collections.abc import Callable, Mapping
 from types import MappingProxyType
 from typing import Any
@@ -49,8 +48,9 @@ import numpy.typing as npt
 from scipy.integrate import solve_ivp
 
 from .._types import FloatArray
+from ..checks import choice, integer, real
 from ..errors import InvalidParameterError, ResourceError, show_value
-from ..params import PursuitParams, _check_int
+from ..params import PursuitParams
 from ..system.dynamics import kernel_coefficients, member_field
 from ..system.laws import PAPER_LAW, Law, folded_coefficients
 from .engine import drivers as _engine
@@ -67,6 +67,7 @@ __all__ = [
     "KERNELS",
     "METHODS",
     "RK4_STABLE",
+    "RTOL_MIN",
     "STEP_TOO_LARGE_STATUS",
     "SUCCESS_STATUS",
     "MethodOutput",
@@ -104,7 +105,7 @@ FAILURES: Mapping[int, str] = MappingProxyType(
 did not fail). RK4 fails only when its state leaves the finite range; Dormand-Prince when its
 step control gives up."""
 
-_RTOL_MIN = 100 * np.finfo(np.float64).eps
+RTOL_MIN = 100 * np.finfo(np.float64).eps
 """Smallest ``rtol`` of "dopri5", scipy's floor (which scipy clamps to, with a warning): below
 it the error estimate is rounding error, which no step size brings under the tolerance."""
 
@@ -239,7 +240,7 @@ def choose_kernel(method: str, size: int, n: int, threads: int | None = None) ->
     >>> choose_kernel("rk4", 3, 10, threads=2), choose_kernel("dopri5", 500, 10, threads=2)
     ('member', 'member')
     """
-    return _engine.choose_kernel(method, size, n, _check_threads(threads))
+    return _engine.choose_kernel(method, size, n, _threads(threads))
 
 
 def check_kernel(method: str, kernel: Any) -> str:
@@ -251,51 +252,21 @@ def check_kernel(method: str, kernel: Any) -> str:
         Naming the method, the allowed kernels and the value.
     """
     allowed = ("auto", *KERNELS.get(method, ()))
-    if not isinstance(kernel, str) or kernel not in allowed:
-        raise InvalidParameterError(
-            f"`kernel` must be one of {list(allowed)} for method {show_value(method)}, got "
-            f"{show_value(kernel)}"
-        )
-    return kernel
+    return choice("kernel", kernel, allowed, context=f" for method {show_value(method)}")
 
 
-def _check_threads(threads: Any) -> int:
-    if threads is None:
-        return _engine.default_threads()
-    if isinstance(threads, bool) or not isinstance(threads, numbers.Integral) or threads < 1:
-        raise InvalidParameterError(
-            f"`threads` must be an integer >= 1 or None, got {show_value(threads)}"
-        )
-    return int(threads)
-
-
-# -- validation of the batch functions' arguments (the rules and messages of simulate) --------
-def _check_real(name: str, value: Any, minimum: float, *, strict: bool, why: str = "") -> float:
-    """``value`` as a float, finite and > ``minimum`` (``strict``) or >= ``minimum``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InvalidParameterError(f"`{name}` must be a real number, got {show_value(value)}")
-    v = float(value)
-    if not (math.isfinite(v) and (v > minimum if strict else v >= minimum)):
-        rule = f"{'>' if strict else '>='} {minimum:.3g}{why}"
-        raise InvalidParameterError(f"`{name}` must be finite and {rule}, got {show_value(value)}")
-    return v
-
-
-def _check_pairs(collision_pairs: Any) -> str:
-    if not isinstance(collision_pairs, str) or collision_pairs not in COLLISION_PAIRS:
-        raise InvalidParameterError(
-            f"`collision_pairs` must be one of {sorted(COLLISION_PAIRS)}, got "
-            f"{show_value(collision_pairs)}"
-        )
-    return collision_pairs
+def _threads(threads: Any) -> int:
+    """``threads``, an integer >= 1, or None: the engine's default."""
+    checked = integer("threads", threads, 1, or_none=True)
+    return _engine.default_threads() if checked is None else checked
 
 
 def _check_grid(dt: Any, n_steps: Any, save_every: Any) -> tuple[float, int, int]:
     """(dt, n_steps, save_every): dt finite and > 0, integers n_steps >= 0 and save_every >= 1,
     and a finite end time n_steps dt."""
-    dt = _check_real("dt", dt, 0.0, strict=True)
-    n_steps = _check_int("n_steps", n_steps, 0)
-    save_every = _check_int("save_every", save_every, 1)
+    dt = real("dt", dt, above=0.0)
+    n_steps = integer("n_steps", n_steps, 0)
+    save_every = integer("save_every", save_every, 1)
     if not math.isfinite(n_steps * dt):
         raise InvalidParameterError(
             f"`n_steps * dt` (the end time) must be finite, got {n_steps} * {show_value(dt)}"
@@ -419,10 +390,10 @@ def rk4_batch(
         (:func:`check_frames_memory`).
     """
     kernel = check_kernel("rk4", kernel)
-    nthreads = _check_threads(threads)
+    nthreads = _threads(threads)
     dt, n_steps, save_every = _check_grid(dt, n_steps, save_every)
-    eps = _check_real("collision_distance", collision_distance, 0.0, strict=False)
-    extra_pairs = _check_pairs(collision_pairs)
+    eps = real("collision_distance", collision_distance, at_least=0.0)
+    extra_pairs = choice("collision_pairs", collision_pairs, sorted(COLLISION_PAIRS))
     y0, raw, bc = _engine.inputs(states0, coef, beacon)
     B, n = y0.shape[0], y0.shape[1]
     if kernel == "auto":
@@ -549,12 +520,12 @@ def dopri5_batch(
         As in :func:`rk4_batch`, and for ``rtol`` or ``atol`` outside the rules above.
     """
     check_kernel("dopri5", kernel)
-    nthreads = _check_threads(threads)
+    nthreads = _threads(threads)
     dt, n_steps, save_every = _check_grid(dt, n_steps, save_every)
-    rtol = _check_real("rtol", rtol, _RTOL_MIN, strict=False, why=" (100 eps)")
-    atol = _check_real("atol", atol, 0.0, strict=True)
-    thr = _check_real("collision_distance", collision_distance, 0.0, strict=False)
-    extra_pairs = _check_pairs(collision_pairs)
+    rtol = real("rtol", rtol, at_least=RTOL_MIN, note=" (100 eps)")
+    atol = real("atol", atol, above=0.0)
+    thr = real("collision_distance", collision_distance, at_least=0.0)
+    extra_pairs = choice("collision_pairs", collision_pairs, sorted(COLLISION_PAIRS))
     y0, raw, bc = _engine.inputs(states0, coef, beacon)
     check_frames_memory(n_steps, save_every, y0.shape[0], y0.shape[1])
     steps, extra = saved_steps(n_steps, save_every), _extra_pairs(y0.shape[1], extra_pairs)

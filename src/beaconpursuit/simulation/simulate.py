@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from ..checks import choice, instance, integer, real
 from ..errors import (
     CollisionError,
     IntegrationError,
@@ -28,10 +29,11 @@ from ..errors import (
     RunInterrupted,
     StepTooLargeError,
 )
-from ..params import PursuitParams, PursuitParamsBatch, _check_int
+from ..params import PursuitParams, PursuitParamsBatch
 from ..system.dynamics import kernel_coefficients
 from .initial import InitialCondition, as_initial, as_initials
 from .integrate import (
+    COLLISION_PAIRS,
     FAILURES,
     FIXED_STEP_METHODS,
     METHODS,
@@ -39,8 +41,6 @@ from .integrate import (
     MethodOutput,
     RawBatch,
     RunOptions,
-    _check_pairs,
-    _check_real,
     check_frames_memory,
     check_kernel,
     dopri5_batch,
@@ -81,12 +81,12 @@ def _check_settings(
 ) -> tuple[float, int, float, float, float, str]:
     """The settings of simulate and simulate_batch, checked by the engine's own rules."""
     return (
-        _check_real("dt", dt, 0.0, strict=True),
-        _check_int("save_every", save_every, 1),
-        _check_real("rtol", rtol, 0.0, strict=True),
-        _check_real("atol", atol, 0.0, strict=True),
-        _check_real("collision_distance", collision_distance, 0.0, strict=False),
-        _check_pairs(collision_pairs),
+        real("dt", dt, above=0.0),
+        integer("save_every", save_every, 1),
+        real("rtol", rtol, above=0.0),
+        real("atol", atol, above=0.0),
+        real("collision_distance", collision_distance, at_least=0.0),
+        choice("collision_pairs", collision_pairs, sorted(COLLISION_PAIRS)),
     )
 
 
@@ -121,12 +121,6 @@ def _check_span(t_span: Any, dt: float) -> tuple[float, float, int]:
     return t0, t1, n_steps
 
 
-def _check_params(params: Any) -> PursuitParams:
-    if not isinstance(params, PursuitParams):
-        raise InvalidParameterError(f"`params` must be a PursuitParams, got {type(params)!r}")
-    return params
-
-
 def _check_attrs(attrs: Any) -> dict[str, Any]:
     if attrs is None:
         return {}
@@ -152,7 +146,7 @@ def _members(
     if isinstance(params, PursuitParamsBatch):
         batch = members = params
     elif isinstance(params, Sequence):
-        members = tuple(_check_params(p) for p in params)
+        members = tuple(instance("params", p, PursuitParams) for p in params)
     else:
         raise InvalidParameterError(
             "`params` must be a PursuitParams, a sequence of them or a PursuitParamsBatch, got "
@@ -429,7 +423,7 @@ def simulate(
     >>> traj.status, traj.states.shape
     ('success', (11, 3, 3))
     """
-    params = _check_params(params)
+    params = instance("params", params, PursuitParams)
     if method not in METHODS:
         raise InvalidParameterError(f"`method` must be one of {sorted(METHODS)}, got {method!r}")
     dt, save_every, rtol, atol, threshold, pairs = _check_settings(

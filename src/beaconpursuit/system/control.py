@@ -15,7 +15,7 @@ import numpy.typing as npt
 from .._types import KAPPA, KAPPA_B, RHO, THETA, FloatArray
 from ..params import PursuitParams
 from .model import as_state, heading_frames
-from .shape import _check_apart, as_shape, separations
+from .shape import as_shape, check_apart, separations
 
 __all__ = ["u_beacon", "u_cb", "u_shape", "u_top_level"]
 
@@ -50,7 +50,7 @@ def u_cb(state: npt.ArrayLike, params: PursuitParams) -> FloatArray:
     d, db = separations(s, params.beacon)
     r_i_next = -d  # r_{i,i+1} = r_i - r_{i+1}
     dist = np.hypot(r_i_next[..., 0], r_i_next[..., 1])
-    _check_apart(dist, np.hypot(db[..., 0], db[..., 1]))
+    check_apart(dist, np.hypot(db[..., 0], db[..., 1]))
     w = r_i_next / dist[..., None]
     nu = params.speed
     v = nu[:, None] * x
@@ -70,7 +70,7 @@ def u_beacon(state: npt.ArrayLike, params: PursuitParams) -> FloatArray:
     _, y = heading_frames(s)
     d, db = separations(s, params.beacon)
     dist_b = np.hypot(db[..., 0], db[..., 1])
-    _check_apart(np.hypot(d[..., 0], d[..., 1]), dist_b)
+    check_apart(np.hypot(d[..., 0], d[..., 1]), dist_b)
     w = -db / dist_b[..., None]  # r_{i,b} / |r_{i,b}|
     return -params.mu_b * _dot(_rot(y, params.alpha_b), w)
 

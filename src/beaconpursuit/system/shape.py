@@ -24,6 +24,7 @@ from .model import as_state
 
 __all__ = [
     "as_shape",
+    "check_apart",
     "closure_residual",
     "consistency_residual",
     "constraint_residuals",
@@ -40,7 +41,15 @@ def separations(state: npt.ArrayLike, beacon: npt.ArrayLike) -> tuple[FloatArray
     return np.roll(r, -1, axis=-2) - r, np.asarray(beacon, dtype=float) - r
 
 
-def _check_apart(rho: FloatArray, rho_b: FloatArray) -> None:
+def check_apart(rho: FloatArray, rho_b: FloatArray) -> None:
+    """Raise unless every distance to the pursued agent (``rho``) and to the beacon
+    (``rho_b``) is > 0: where one is 0 the shape variables and the CB law are undefined.
+
+    Raises
+    ------
+    CoincidentAgentsError
+        Naming the first agents that coincide, or the agent on the beacon.
+    """
     if (rho <= 0).any():
         idx = np.unravel_index(int(np.argmin(rho)), rho.shape)
         i = int(idx[-1])
@@ -89,7 +98,7 @@ def shape_from_state(state: npt.ArrayLike, beacon: npt.ArrayLike = (0.0, 0.0)) -
     d, db = separations(s, b)
     rho = np.hypot(d[..., 0], d[..., 1])
     rho_b = np.hypot(db[..., 0], db[..., 1])
-    _check_apart(rho, rho_b)
+    check_apart(rho, rho_b)
     h = s[..., 2]
     ang_d = np.arctan2(d[..., 1], d[..., 0])  # direction of r_{i+1,i}
     ang_b = np.arctan2(db[..., 1], db[..., 0])
@@ -112,7 +121,7 @@ def as_shape(shape: npt.ArrayLike, n: int | None = None) -> FloatArray:
         raise ShapeError(f"`shape` must hold n={n} agents on axis -2, got shape {arr.shape}")
     if not np.isfinite(arr).all():
         raise ShapeError("`shape` must be finite, got NaN or inf")
-    _check_apart(arr[..., RHO], arr[..., RHO_B])
+    check_apart(arr[..., RHO], arr[..., RHO_B])
     return arr
 
 
