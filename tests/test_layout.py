@@ -45,7 +45,12 @@ ALLOWED: dict[str, set[str]] = {
 }
 # The compiled engine: its files may share private names (rule 6).
 ENGINE = ("simulation.engine",)
-PENDING_PRIVATE_WINGS = {"cli"}
+# Private modules outside the engine: each is run as a script (``python -m``) by the wheel's
+# build hook and the tests, and imported by no module of the package.
+SCRIPTS = {"cli._precompile"}
+# Subpackages whose __init__ is more than a table of contents: cli's is the command registry,
+# the group and the console script's entry point (DESIGN.md).
+ENTRY_POINTS = {"cli"}
 # Rule 3: these wings import only numpy, scipy, numba and the standard library at module level.
 LEAN_WINGS = {
     "system",
@@ -227,8 +232,7 @@ def test_no_private_name_crosses_files():
     """Rule 6: `_x` is private to its file; only the compiled engine shares private names."""
     crossing = []
     for path, module in ALL:
-        wing = module.split(".")[0]
-        if in_engine(module) or wing in PENDING_PRIVATE_WINGS:
+        if in_engine(module):
             continue
         for source, name in imported_names(path, module):
             private = name.startswith("_") and not name.startswith("__")
@@ -247,9 +251,12 @@ def test_private_modules_only_in_the_engine():
         if path.stem.startswith("_")
         and path.stem not in named
         and not in_engine(module)
-        and module.split(".")[0] not in PENDING_PRIVATE_WINGS
+        and module not in SCRIPTS
     ]
     assert not private, private
+    scripts = {module_file(m) for m in SCRIPTS}
+    users = [module for path, module in ALL if scripts & set(file_edges(path, module))]
+    assert not users, f"{users} import a module that only runs as a script: give it a name"
 
 
 def test_no_cycle_between_files():
@@ -280,7 +287,7 @@ SUBPACKAGES = [
     for path, module in ALL
     if path.name == "__init__.py"
     and path.parent != SRC
-    and module.split(".")[0] not in PENDING_PRIVATE_WINGS
+    and module not in ENTRY_POINTS
     and not in_engine(module)
 ]
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import click
 
-from ._common import _CONTEXT, _fail, command
+from .common import Failure, command
 
 __all__ = ["bench_command"]
 
@@ -30,7 +30,6 @@ def _find_suite(start: str | None) -> str | None:
 
 
 @command("bench")
-@click.command(context_settings=_CONTEXT)
 @click.option(
     "--quick", is_flag=True, help="Smaller problems: about a minute."
 )
@@ -51,8 +50,7 @@ def bench_command(ctx: click.Context, quick: bool, repo: str | None) -> None:
     """
     suite = _find_suite(repo)
     if suite is None:
-        _fail(ctx, "no benchmarks/suite.py here: run from a source checkout or pass --repo DIR")
-        return
+        raise Failure("no benchmarks/suite.py here: run from a source checkout or pass --repo DIR")
     import importlib.util
     import sys
     from pathlib import Path
