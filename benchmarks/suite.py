@@ -742,7 +742,7 @@ def installed_wheel() -> None:
 
 def _read_only_install(tmp: Path, built: Path, env: dict[str, str]) -> str:
     """The first uses as an account that may not write to the installed copy (numba caches in
-    its own folder, which the package seeds with the shipped files: ``engine.cache``)."""
+    its own folder, which the package seeds with the shipped files: ``numba_cache``)."""
     prefix: tuple[str, ...] = ()
     if os.geteuid() == 0:  # file modes do not stop root: run as nobody
         if shutil.which("setpriv") is None:

@@ -12,7 +12,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "beaconpursuit"
 
 # Shared vocabulary every wing may use; "" is the package root (the lazy API table).
-BASE = {"", "_types", "errors", "checks", "atomic"}
+BASE = {"", "_types", "errors", "checks", "atomic", "numba_cache"}
 # Which wings a wing may import (DESIGN.md, "Which wing may import which"); prefixes of
 # dotted module paths inside the package.
 ALLOWED: dict[str, set[str]] = {
@@ -20,6 +20,7 @@ ALLOWED: dict[str, set[str]] = {
     "errors": {""},
     "checks": {"", "_types", "errors"},
     "atomic": set(),
+    "numba_cache": set(),
     "params": BASE,
     "system": BASE | {"params", "system"},
     "theory": BASE | {"params", "system", "theory"},
@@ -61,6 +62,7 @@ LEAN_WINGS = {
     "checks",
     "_types",
     "atomic",
+    "numba_cache",
 }
 LEAN_THIRD_PARTY = {"numpy", "scipy", "numba"}
 

@@ -3,11 +3,14 @@
 This module is the table of contents of the public API: every public name is listed in
 ``_EXPORTS`` with the module that defines it. Names load on first use (PEP 562), so that
 ``import beaconpursuit`` and ``beaconpursuit --help`` do not pay for numba, scipy or xarray.
+The first name whose module brings numba in seeds numba's cache from the shipped files
+(:func:`.numba_cache.seed_shipped`) before it is returned.
 """
 
 from __future__ import annotations
 
 import importlib
+import sys
 from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
@@ -116,6 +119,10 @@ def __getattr__(name: str) -> Any:
     except KeyError:
         raise AttributeError(f"module 'beaconpursuit' has no attribute {name!r}") from None
     value = getattr(importlib.import_module(module, __name__), name)
+    if "numba" in sys.modules:  # compiled functions may run next: their cache first
+        from .numba_cache import seed_shipped
+
+        seed_shipped()
     globals()[name] = value
     return value
 

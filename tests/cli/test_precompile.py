@@ -159,7 +159,7 @@ def test_a_copy_installed_elsewhere_loads_every_kernel_the_public_api_uses(tmp_p
     for name in ENTRIES:
         assert stats[name][1] >= 1, f"{name} did not load from the cache"
     # installed where this account may not write (a system-wide install, a shared
-    # environment): numba caches in the account's own folder, which engine.cache seeds
+    # environment): numba caches in the account's own folder, which numba_cache seeds
     shared = Path(tempfile.mkdtemp(prefix="bp-ro-"))
     try:
         shared.chmod(0o755)

@@ -18,6 +18,7 @@ or in any command module, so ``beaconpursuit --help`` stays fast.
 from __future__ import annotations
 
 import contextlib
+import functools
 import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any
@@ -51,7 +52,9 @@ def command(
     """Make a function the subcommand ``name`` (a click group with ``group``), and register it.
 
     ``attrs`` go to :func:`click.command` (:func:`click.group`). A function that is a click
-    command already is registered as it is.
+    command already is registered as it is. The command seeds numba's cache from the shipped
+    files (:func:`beaconpursuit.numba_cache.seed_shipped`) before its body runs, so that a
+    read-only install loads the compiled functions of every wing instead of compiling them.
     """
 
     def register(func: Callable[..., Any]) -> click.Command:
@@ -61,10 +64,25 @@ def command(
         if not isinstance(func, click.Command):
             make = click.group if group else click.command
             cmd = make(context_settings=CONTEXT, **attrs)(func)
+        if cmd.callback is not None:
+            cmd.callback = _seeding(cmd.callback)
         COMMANDS[name] = cmd
         return cmd
 
     return register
+
+
+def _seeding(body: Callable[..., Any]) -> Callable[..., Any]:
+    """``body``, run after :func:`~beaconpursuit.numba_cache.seed_shipped`."""
+
+    @functools.wraps(body)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        from .. import numba_cache
+
+        numba_cache.seed_shipped()
+        return body(*args, **kwargs)
+
+    return run
 
 
 _LONG_TOKEN = 120

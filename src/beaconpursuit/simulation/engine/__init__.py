@@ -8,5 +8,4 @@
 * ``arith`` - the RK4 step's arithmetic beside the field (turns, swept distances, counts).
 * ``drivers`` - the choice of kernel, argument checks and the threads.
 * ``generate`` - :func:`~.generate.kernels`: the drivers with a law bound to every kernel.
-* ``cache`` - the shipped numba caches, seeded where an install is read-only.
 """

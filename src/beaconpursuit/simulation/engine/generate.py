@@ -25,9 +25,9 @@ from typing import Any
 import numba as nb
 from numba.core.registry import CPUDispatcher
 
+from ...numba_cache import seed_shipped
 from ...system.laws import PAPER_LAW, Law
 from . import blocks, dopri5, drivers, lanes, member
-from .cache import seed_shipped
 
 __all__ = ["Kernels", "kernels"]
 

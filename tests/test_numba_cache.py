@@ -1,4 +1,4 @@
-"""The shipped cache on a read-only install (``beaconpursuit.simulation.engine.cache``).
+"""The shipped cache on a read-only install (``beaconpursuit.numba_cache``).
 
 numba uses a package's ``__pycache__`` only where the process may write there; elsewhere it
 caches under the user's cache directory and would compile every kernel again. ``seed`` copies
@@ -24,13 +24,13 @@ import pytest
 
 import beaconpursuit
 from accounts import check_interpreter, non_writer, read_only, writable_again
-from beaconpursuit.simulation.engine import cache as _numba_cache
+from beaconpursuit import numba_cache as _numba_cache
 from beaconpursuit.simulation.engine import lanes as _kernels_small
 
 MODULE = textwrap.dedent(
     """
     import numba as nb
-    from beaconpursuit.simulation.engine import cache as _numba_cache
+    from beaconpursuit import numba_cache as _numba_cache
 
     @nb.njit(cache=True)
     def twice(x):
@@ -49,7 +49,7 @@ RUN = textwrap.dedent(
     """
     import json, sys
     if sys.argv[1] == "no-seed":
-        import beaconpursuit.simulation.engine.cache as c
+        import beaconpursuit.numba_cache as c
         c.seed = lambda namespace: []
     import seeded
     assert seeded.twice(3.0) == 6.0 and seeded.thrice(1.0) == 3.0
@@ -195,3 +195,106 @@ def test_a_namespace_without_dispatchers_copies_nothing():
 def test_the_one_seeding_call_imports_and_copies_nothing_where_numba_may_write():
     # this checkout's __pycache__ folders are writable: numba caches beside the sources
     assert _numba_cache.seed_shipped.__wrapped__() == ()
+
+
+# -- the one seeding call, for every wing ------------------------------------------------------
+SOURCE = Path(beaconpursuit.__file__).parent
+
+# The theory alone, through the public table: a stability map; then, per compiled function of
+# the package, (misses, hits), and whether the simulation was imported.
+THEORY = textwrap.dedent(
+    """
+    import json, sys
+    import numpy as np
+    if sys.argv[1] == "no-seed":
+        import beaconpursuit.numba_cache as c
+        c.seed_shipped = lambda: ()
+    import beaconpursuit as bp
+    from numba.core.registry import CPUDispatcher
+    axis = np.linspace(-3.0, 3.0, 8)
+    bp.stability_map(("alpha", axis), ("alpha0", axis), n=4, m=1, lam=0.5, margin=False)
+    stats = {}
+    for name, module in list(sys.modules.items()):
+        if name.startswith("beaconpursuit"):
+            for key, obj in vars(module).items():
+                if isinstance(obj, CPUDispatcher) and obj.__module__ == name:
+                    stats[name + "." + key] = (sum(obj.stats.cache_misses.values()),
+                                               sum(obj.stats.cache_hits.values()))
+    print(json.dumps([bp.__file__, stats, "beaconpursuit.simulation" in sys.modules]))
+    """
+)
+
+
+def _theory(site: Path, home: Path, mode: str, *, as_writer: bool) -> list:
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "PYTHONPATH")}
+    env.update(PYTHONPATH=str(site), HOME=str(home), XDG_CACHE_HOME=str(home / ".cache"))
+    if not as_writer:
+        check_interpreter(env)
+    done = subprocess.run(
+        [*([] if as_writer else non_writer()), sys.executable, "-c", THEORY, mode], env=env,
+        cwd=site, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+@pytest.mark.slow
+def test_a_read_only_install_used_for_the_theory_alone_loads_its_kernels(tree):
+    """No engine call in the process: the public table seeds before the theory's kernels."""
+    site = tree / "site"
+    shutil.copytree(SOURCE, site / "beaconpursuit", ignore=shutil.ignore_patterns(
+        "__pycache__", "*.pyc", "*.nbi", "*.nbc"))  # fmt: skip
+    # the owner compiles beside the sources, as the wheel's build does
+    _, built, _ = _theory(site, _home(tree, "owner"), "seed", as_writer=True)
+    entry = "beaconpursuit.theory.stability.kernels.conditions_serial"
+    assert built[entry][0] >= 1
+    read_only(site)
+    home = _home(tree, "user")
+    where, stats, simulation = _theory(site, home, "seed", as_writer=False)
+    assert Path(where).is_relative_to(site) and not simulation
+    compiled = {name: miss for name, (miss, _) in stats.items() if miss}
+    assert compiled == {}, f"compiled on a read-only install: {compiled}"
+    assert stats[entry][1] >= 1
+    assert any((home / ".cache" / "numba").rglob("kernels.conditions_serial-*.nbi"))
+    # the negative control: without the seed the same process compiles
+    _, stats, _ = _theory(site, _home(tree, "unseeded"), "no-seed", as_writer=False)
+    assert stats[entry][0] >= 1
+
+
+def test_the_public_table_seeds_for_the_first_name_that_brings_numba_in():
+    code = textwrap.dedent(
+        """
+        import sys
+        import beaconpursuit.numba_cache as c
+        calls = []
+        c.seed_shipped = lambda: calls.append(1)
+        import beaconpursuit as bp
+        bp.PursuitParams, bp.InvalidParameterError
+        light = (len(calls), "numba" in sys.modules)
+        bp.stability_map, bp.stability_report
+        print(light, len(calls))
+        """
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True, timeout=300)  # fmt: skip
+    # a light name neither loads numba nor seeds; the compiled ones seed (once: it is cached)
+    assert done.stdout.split("\n")[0] == "(0, False) 2"
+
+
+def test_every_command_seeds_before_its_body_and_help_does_not(monkeypatch):
+    from click.testing import CliRunner
+
+    from beaconpursuit.cli import COMMANDS, bench, cli, common
+
+    calls = []
+    monkeypatch.setattr(_numba_cache, "seed_shipped", lambda: calls.append(1))
+    monkeypatch.setattr(bench, "_find_suite", lambda start: None)
+    runner = CliRunner()
+    assert runner.invoke(cli, ["bench", "--help"]).exit_code == 0
+    assert calls == []
+    assert runner.invoke(cli, ["bench", "--quick"]).exit_code == 2  # its body ran: no suite
+    assert calls == [1]
+    # every registered command (and group) runs its body through the same seeding wrapper
+    seeding = common._seeding(lambda: None).__code__
+    for name, command in COMMANDS.items():
+        assert command.callback.__code__ is seeding, name

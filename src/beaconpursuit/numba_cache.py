@@ -1,16 +1,31 @@
-"""The wheel's compiled kernels, where numba looks when the install is read-only.
+"""The wheel's compiled functions, where numba looks when the install is read-only.
 
 The wheel carries numba's cache files beside the sources (``__pycache__/*.nbi``, ``*.nbc``;
-``hatch_build.py``). numba uses a package's own ``__pycache__`` only where the process may
-also write there; otherwise (a system-wide or shared install by another account, a
-read-only container image, a cluster's shared environment) it caches under the user's cache
-directory (``~/.cache/numba/<folder>_<hash of the path>``), finds nothing there, and compiles
-every kernel on its first use: seconds each, in every account and on every worker node.
+``hatch_build.py``) for every wing that compiles: the engine, the system's field, the theory
+(stability maps and margins, the pure-shape flow) and the classifier. numba uses a package's
+own ``__pycache__`` only where the process may also write there; otherwise (a system-wide or
+shared install by another account, a read-only container image, a cluster's shared
+environment) it caches under the user's cache directory (``~/.cache/numba/<folder>_<hash of
+the path>``), finds nothing there, and compiles every function on its first use: seconds each,
+in every account and on every worker node.
 
-:func:`seed_shipped` is the one place that does it, for every module of the package whose
-``__pycache__`` holds shipped files; the engine's drivers call it before their first kernel
-(the kernels of the theory and of the classifier are seeded by the same call, so a process
-that runs the theory before any simulation compiles those on a read-only install).
+:func:`seed_shipped` is the one place that seeds, once a process, for every module of the
+package whose ``__pycache__`` holds shipped files, and it must run before the first call of
+any compiled function (numba reads its index then). Three doors reach it, so that every path
+of a user does:
+
+* the package's lazy table (``beaconpursuit.__getattr__``): the first public name whose module
+  brings numba in (``bp.stability_map``, ``bp.simulate``, ``from beaconpursuit import ...``)
+  seeds before the name is returned; names that need no compiled code (``bp.PursuitParams``)
+  leave it for later, so that they stay light;
+* the command line: every command that :func:`beaconpursuit.cli.common.command` builds seeds
+  before its body runs (``--help`` does not);
+* the engine: :func:`beaconpursuit.simulation.engine.generate.kernels`, for code that imports
+  ``beaconpursuit.simulation`` modules directly.
+
+Where numba may write beside the sources (the usual install) or ``NUMBA_CACHE_DIR`` is set,
+the call imports nothing (not even numba) and costs a walk over the package's folders.
+
 :func:`seed` copies a module's shipped files to the folder that numba chose for each of its
 compiled functions, before their first use, so that numba loads them there. It copies nothing
 when numba caches beside the sources (the usual install), when numba looks in a folder the
@@ -40,11 +55,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import numba
-
 __all__ = ["seed", "seed_shipped"]
 
-_PACKAGE = Path(__file__).resolve().parents[2]  # src/beaconpursuit
+_PACKAGE = Path(__file__).resolve().parent  # src/beaconpursuit
 
 
 @functools.cache
@@ -96,6 +109,8 @@ def seed(namespace: Mapping[str, Any]) -> list[str]:
     """
     if os.environ.get("NUMBA_CACHE_DIR"):
         return []
+    import numba  # here: a writable install never needs it
+
     shipped = os.path.join(os.path.dirname(os.path.abspath(namespace["__file__"])), "__pycache__")
     copied = []
     for obj in list(namespace.values()):
