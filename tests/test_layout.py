@@ -12,7 +12,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "beaconpursuit"
 
 # Shared vocabulary every wing may use; "" is the package root (the lazy API table).
-BASE = {"", "_types", "errors", "checks", "atomic"}
+BASE = {"", "_types", "errors", "checks", "atomic", "numba_cache"}
 # Which wings a wing may import (DESIGN.md, "Which wing may import which"); prefixes of
 # dotted module paths inside the package.
 ALLOWED: dict[str, set[str]] = {
@@ -20,6 +20,7 @@ ALLOWED: dict[str, set[str]] = {
     "errors": {""},
     "checks": {"", "_types", "errors"},
     "atomic": set(),
+    "numba_cache": set(),
     "params": BASE,
     "system": BASE | {"params", "system"},
     "theory": BASE | {"params", "system", "theory"},
@@ -45,16 +46,12 @@ ALLOWED: dict[str, set[str]] = {
 }
 # The compiled engine: its files may share private names (rule 6).
 ENGINE = ("simulation.engine",)
-# Private names still shared between files, each waiting for the one checks module (checks.py)
-# or for the command line's common module; remove an entry when its name goes.
-PENDING_PRIVATE = {
-    ("params", "_check_int"),
-    ("simulation.integrate", "_check_pairs"),
-    ("simulation.integrate", "_check_real"),
-    ("simulation.integrate", "_RTOL_MIN"),
-    ("system.shape", "_check_apart"),
-}
-PENDING_PRIVATE_WINGS = {"cli"}
+# Private modules outside the engine: each is run as a script (``python -m``) by the wheel's
+# build hook and the tests, and imported by no module of the package.
+SCRIPTS = {"cli._precompile"}
+# Subpackages whose __init__ is more than a table of contents: cli's is the command registry,
+# the group and the console script's entry point (DESIGN.md).
+ENTRY_POINTS = {"cli"}
 # Rule 3: these wings import only numpy, scipy, numba and the standard library at module level.
 LEAN_WINGS = {
     "system",
@@ -65,6 +62,7 @@ LEAN_WINGS = {
     "checks",
     "_types",
     "atomic",
+    "numba_cache",
 }
 LEAN_THIRD_PARTY = {"numpy", "scipy", "numba"}
 
@@ -236,15 +234,13 @@ def test_no_private_name_crosses_files():
     """Rule 6: `_x` is private to its file; only the compiled engine shares private names."""
     crossing = []
     for path, module in ALL:
-        wing = module.split(".")[0]
-        if in_engine(module) or wing in PENDING_PRIVATE_WINGS:
+        if in_engine(module):
             continue
         for source, name in imported_names(path, module):
             private = name.startswith("_") and not name.startswith("__")
             if not private or in_engine(source) or in_engine(f"{source}.{name}".strip(".")):
                 continue
-            if (source, name) not in PENDING_PRIVATE:
-                crossing.append(f"{module} imports {name} from {source or 'the root'}")
+            crossing.append(f"{module} imports {name} from {source or 'the root'}")
     assert not crossing, "\n".join(crossing)
 
 
@@ -257,9 +253,12 @@ def test_private_modules_only_in_the_engine():
         if path.stem.startswith("_")
         and path.stem not in named
         and not in_engine(module)
-        and module.split(".")[0] not in PENDING_PRIVATE_WINGS
+        and module not in SCRIPTS
     ]
     assert not private, private
+    scripts = {module_file(m) for m in SCRIPTS}
+    users = [module for path, module in ALL if scripts & set(file_edges(path, module))]
+    assert not users, f"{users} import a module that only runs as a script: give it a name"
 
 
 def test_no_cycle_between_files():
@@ -290,7 +289,7 @@ SUBPACKAGES = [
     for path, module in ALL
     if path.name == "__init__.py"
     and path.parent != SRC
-    and module.split(".")[0] not in PENDING_PRIVATE_WINGS
+    and module not in ENTRY_POINTS
     and not in_engine(module)
 ]
 
