@@ -302,7 +302,7 @@ def test_equilibria_table_and_json(runner):
     assert result.exit_code == EXIT_OK, result.output
     assert "1.12909677" in result.output and "ccw" in result.output and "cw" in result.output
     result = runner.invoke(cli, ["equilibria", str(CIRCLING), "--json"])
-    rows = json.loads(result.output)
+    rows = json.loads(result.stdout)
     # leftmost branch of Figure 2: m = 1..9 without 5 (coincident agents), each in both directions
     assert sorted((r["direction"], r["m"]) for r in rows) == sorted(
         [(1, m) for m in (1, 2, 3, 4, 6, 7, 8, 9)]
@@ -311,7 +311,7 @@ def test_equilibria_table_and_json(runner):
     limited = json.loads(
         runner.invoke(
             cli, ["equilibria", str(CIRCLING), "--branch", "all", "--limit", "5", "--json"]
-        ).output
+        ).stdout
     )
     assert len(limited) == 5
 

@@ -252,3 +252,23 @@ def echo_json(document: Any, **kwargs: Any) -> None:
     import json
 
     click.echo(json.dumps(document, indent=2, **kwargs))
+
+
+TABLE_FORMATS = ("table", "csv", "tsv")
+"""The values of ``--format``: the rich table on screen, or comma / tab separated values."""
+
+
+def echo_rows(columns: Iterable[str], rows: Iterable[Iterable[Any]], fmt: str) -> None:
+    """Print a header row then ``rows`` on stdout as CSV (``fmt`` "csv") or TSV ("tsv").
+
+    Cells are written as they are (numbers at full precision, None as an empty cell).
+    """
+    import csv
+    import io
+
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, delimiter="\t" if fmt == "tsv" else ",", lineterminator="\n")
+    writer.writerow(list(columns))
+    for row in rows:
+        writer.writerow(["" if cell is None else cell for cell in row])
+    click.echo(buffer.getvalue(), nl=False)

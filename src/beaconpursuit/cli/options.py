@@ -210,3 +210,20 @@ class Axis(click.ParamType):
         if not rule[0]:
             self.fail(f"{name} {rule[1]}, got the range {show_value(text)}", param, ctx)
         return name, values
+
+
+FORMAT_HELP = (
+    "How the table is printed: table (for the screen), or csv / tsv on stdout for other "
+    "programs (a header row, then one row per line; nothing else on stdout)."
+)
+
+format_option: Decorator = click.option(
+    "--format",
+    "table_format",
+    type=click.Choice(["table", "csv", "tsv"]),
+    default="table",
+    show_default=True,
+    help=FORMAT_HELP,
+)
+"""``--format table|csv|tsv`` (parameter ``table_format``) of every command that prints a
+table (:func:`~.common.echo_rows` prints csv and tsv)."""

@@ -445,6 +445,20 @@ class Equilibrium:
         steps = 2.0 * self.kappa[:-1]
         return wrap_angle(phase + np.concatenate([[0.0], np.cumsum(steps)]))
 
+    def coincident_pairs(self, atol: float = DEFAULT_ATOL) -> tuple[tuple[int, int], ...]:
+        """The pairs of agents (i, j), i < j, that sit at one point of the orbit.
+
+        Two agents coincide when their angles about the beacon (:meth:`positions_angles`)
+        differ by at most ``atol`` radians modulo 2 pi (the chord over rho_b, dimensionless).
+        Such an equilibrium is listed only with ``allow_coincident=True``: it is a collision
+        in the plane, though the shape dynamics, blind to non-neighbours, have a fixed point
+        there. Empty for every other equilibrium.
+        """
+        phi = self.positions_angles()
+        gap = np.abs(wrap_angle(phi[:, None] - phi[None, :]))
+        i, j = np.nonzero(np.triu(gap <= atol, k=1))
+        return tuple((int(a), int(b)) for a, b in zip(i, j, strict=True))
+
     def place(self, beacon: npt.ArrayLike = (0.0, 0.0), phase: float = 0.0) -> FloatArray:
         """A physical state on this equilibrium.
 
