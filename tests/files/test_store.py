@@ -153,3 +153,34 @@ def test_csv_is_a_long_table_that_reads_back_exactly(traj, tmp_path):
     np.testing.assert_array_equal(table[:, 2:5], traj.states.reshape(T * n, 3))
     np.testing.assert_array_equal(table[:, 5:], traj.shape_variables().reshape(T * n, 5))
     assert lines[1].split(",")[1] == "0"  # agent is written as an integer
+
+
+def test_netcdf_follows_cf_and_decodes_cleanly(traj, tmp_path):
+    import shutil
+    import subprocess
+    import warnings
+
+    import xarray as xr
+
+    path = write_netcdf(traj, tmp_path / "run.nc")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with xr.open_dataset(path, engine="h5netcdf", decode_cf=True) as ds:
+            ds.load()
+    assert ds.attrs["Conventions"] == "CF-1.10"
+    assert ds["time"].attrs["standard_name"] == "time"
+    assert ds["time"].attrs["units"] == "s" and ds["time"].dtype == np.float64
+    np.testing.assert_array_equal(ds["time"].to_numpy(), traj.times)
+    units = {"x": "m", "y": "m", "rho": "m", "rho_b": "m"}
+    units.update(dict.fromkeys(("heading", "kappa", "theta", "kappa_b"), "rad"))
+    for name, unit in units.items():
+        assert ds[name].attrs["units"] == unit, name
+        assert ds[name].attrs["long_name"], name
+    back = read_trajectory(path)
+    np.testing.assert_array_equal(back.states, traj.states)
+    np.testing.assert_array_equal(back.times, traj.times)
+    ncdump = shutil.which("ncdump")
+    if ncdump:  # netcdf-bin is optional; when it is there the header must read
+        header = subprocess.run([ncdump, "-h", str(path)], capture_output=True, text=True)
+        assert header.returncode == 0, header.stderr
+        assert ':Conventions = "CF-1.10"' in header.stdout

@@ -41,11 +41,13 @@ STATUS_NAMES: tuple[str, ...] = ("success", "collision", "failed", "step_too_lar
 garbage); "interrupted": the caller stopped the run (Ctrl-C) and it holds what was integrated.
 """
 
+_CF_CONVENTIONS = "CF-1.10"  # the global Conventions attribute of to_xarray's datasets
+
 _SHAPE_ATTRS: dict[str, tuple[str, str]] = {
-    "rho": ("distance to the pursued agent i+1, |r_{i+1,i}|", "length"),
+    "rho": ("distance to the pursued agent i+1, |r_{i+1,i}|", "m"),
     "kappa": ("bearing of agent i+1 relative to the heading of agent i", "rad"),
     "theta": ("bearing of agent i-1 relative to the heading of agent i", "rad"),
-    "rho_b": ("distance to the beacon, |r_{b,i}|", "length"),
+    "rho_b": ("distance to the beacon, |r_{b,i}|", "m"),
     "kappa_b": ("bearing of the beacon relative to the heading of agent i", "rad"),
 }
 
@@ -281,7 +283,11 @@ class Trajectory:
 
         Data variables x, y, heading and the shape variables rho, kappa, theta, rho_b,
         kappa_b (`Scalar_Shape_DEFN`); non-scalar provenance is stored as JSON strings, so
-        the dataset can be written to NetCDF as it is.
+        the dataset can be written to NetCDF as it is. The attributes follow the CF
+        conventions (global ``Conventions = "CF-1.10"``): units ``m`` for distances, ``s``
+        for time and ``rad`` for angles (the model has no units of its own; as on the
+        robots, a length reads as metres and a time as seconds), a ``long_name`` on every
+        variable and the ``standard_name`` "time" on the time axis.
         """
         import xarray as xr
 
@@ -289,8 +295,8 @@ class Trajectory:
 
         dims = ("time", "agent")
         data: dict[str, Any] = {
-            "x": (dims, self.states[..., 0], {"long_name": "position x", "units": "length"}),
-            "y": (dims, self.states[..., 1], {"long_name": "position y", "units": "length"}),
+            "x": (dims, self.states[..., 0], {"long_name": "position x", "units": "m"}),
+            "y": (dims, self.states[..., 1], {"long_name": "position y", "units": "m"}),
             "heading": (
                 dims,
                 self.states[..., 2],
@@ -306,6 +312,7 @@ class Trajectory:
                 {"long_name": long_name, "units": units, "definition": "Scalar_Shape_DEFN"},
             )
         attrs: dict[str, Any] = {
+            "Conventions": _CF_CONVENTIONS,
             "beaconpursuit_version": __version__,
             "params": json.dumps(self.params.to_dict()),
             "settings": json.dumps(dict(self.settings), default=_json_default),
@@ -317,7 +324,11 @@ class Trajectory:
         for key, value in self.attrs.items():
             attrs[str(key)] = _attr_value(value)
         coords = {
-            "time": ("time", np.array(self.times), {"units": "time"}),
+            "time": (
+                "time",
+                np.array(self.times),
+                {"standard_name": "time", "long_name": "time", "units": "s", "axis": "T"},
+            ),
             "agent": ("agent", np.arange(self.n), {"long_name": "agent index (0-based)"}),
         }
         return xr.Dataset(data, coords=coords, attrs=attrs)
