@@ -37,7 +37,10 @@ from .equilibria import Equilibrium, evaluate_candidate
 from .stability import DEFAULT_TOL, StabilityReport, stability_margin, stability_report
 from .stability import kernels as _kern
 
-__all__ = ["Design", "InfeasibleDesignError", "design_orbit"]
+__all__ = ["SAVED_POINTS_PER_ORBIT", "Design", "InfeasibleDesignError", "design_orbit"]
+
+SAVED_POINTS_PER_ORBIT = 64
+"""Fewest saved frames per revolution of a designed scenario's orbit (its ``save_every``)."""
 
 # Width of the grid over each free angle, and of lambda, before the local refinement.
 _GRID_ANGLES = 72
@@ -125,7 +128,7 @@ class Design:
         t_end: float | None = None,
         dt: float | None = None,
         method: str = "rk4",
-        save_every: int = 100,
+        save_every: int | None = None,
         perturbation: float = 0.01,
         seed: int = 0,
     ) -> str:
@@ -143,7 +146,11 @@ class Design:
             fastest eigenvalue.
         method : str
             Integrator name (``simulate``'s registry).
-        save_every : int
+        save_every : int or None
+            Keep every this many steps. Default: as many as keep at least
+            :data:`SAVED_POINTS_PER_ORBIT` frames per revolution of the orbit, so that the
+            drawn polyline of the orbit stays within 0.2 % of its radius (the sagitta
+            R (1 - cos(pi / 64)) of each chord).
         perturbation : float
             Relative size of the initial perturbation (see :meth:`initial_state`).
         seed : int
@@ -162,6 +169,9 @@ class Design:
             t_end = max(t_decay, 20 * 2 * math.pi / self.turn_rate)
         steps = math.ceil(float(t_end) / dt - 1e-9)
         t_end = steps * dt
+        if save_every is None:
+            steps_per_orbit = 2.0 * math.pi / (self.turn_rate * dt)
+            save_every = max(1, math.floor(steps_per_orbit / SAVED_POINTS_PER_ORBIT))
         p = self.params
         state = self.initial_state(perturbation=perturbation, seed=seed)
         rows = ",\n".join(f"  [{x!r}, {y!r}, {h!r}]" for x, y, h in state.tolist())
