@@ -147,5 +147,5 @@ def test_quiet_comes_with_force_in_one_order():
     """The stack --quiet --force is one decorator: the same order wherever both are."""
     for path, cmd in LEAVES.items():
         names = [p.name for p in cmd.params if p.name in ("quiet", "force")]
-        if "quiet" in names and path != "bench":
+        if len(names) == 2:
             assert names == ["quiet", "force"], path

@@ -16,7 +16,8 @@ place that parses arguments, prints for the user or exits.
 * :mod:`.design` - ``design``;
 * :mod:`.robots` - ``export robotarium``, ``robustness``;
 * :mod:`.paper` - ``figure``, ``reproduce``, ``report``, ``animate``;
-* :mod:`.ensemble` - ``sweep``, ``basins``, ``sweep-plot``.
+* :mod:`.ensemble` - ``sweep``, ``basins``, ``sweep-plot``;
+* :mod:`.validate` - ``validate``.
 
 Bad input of any kind (a missing file, malformed TOML, an unknown key, a value that breaks a
 rule, a usage error) gives one line ``error: ...`` on stderr and exit status 2, never a
@@ -49,6 +50,7 @@ from . import robots as robots
 from . import paper as paper
 from . import ensemble as ensemble
 from . import bench as bench
+from . import validate as validate
 # isort: on
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_OK", "EXIT_STOPPED", "cli", "command", "main"]

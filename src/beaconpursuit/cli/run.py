@@ -120,7 +120,7 @@ _KEYS = {"`t_span`": "time.t_end", "`dt`": "integrator.dt", "`save_every`": "int
 scenario keys (``scenario_error`` knows only the [integrator] section)."""
 
 
-def _run_error(err: BeaconPursuitError) -> str:
+def run_error(err: BeaconPursuitError) -> str:
     """A ``simulate`` error on a scenario's values, with the scenario's key paths."""
     from ..errors import ResourceError
     from ..files.scenario import scenario_error
@@ -245,7 +245,7 @@ def run_command(
     interrupted = False
     try:
         bar = ProgressBar(loaded.name, quiet=quiet, unit="time units", origin=loaded.t_span[0])
-        with reworded(_run_error), bar:
+        with reworded(run_error), bar:
             traj = simulate(**loaded.simulate_arguments(), progress=bar.time)
     except RunInterrupted as stop:
         traj, interrupted = stop.trajectory, True

@@ -1,0 +1,107 @@
+"""``validate``: every check of ``run`` before it integrates, what would run, no run."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from beaconpursuit.cli import EXIT_BAD_INPUT, EXIT_OK, cli
+
+SMALL = """
+name = "small"
+[params]
+n = 3
+lam = 0.5
+mu = 1.0
+alpha = "pi/6"
+alpha0 = "pi/4"
+[initial]
+kind = "ring"
+radius = 1.0
+[time]
+t_end = 20.0
+[integrator]
+dt = 0.01
+save_every = 7
+[output]
+png = false
+"""
+
+
+@pytest.fixture
+def write(tmp_path):
+    def write(text):
+        path = tmp_path / "scenario.toml"
+        path.write_text(text)
+        return str(path)
+
+    return write
+
+
+def test_validate_says_what_run_would_do_and_does_not_run_it(write, monkeypatch):
+    from beaconpursuit.files.scenario import load_scenario
+    from beaconpursuit.simulation import simulate as simulate_module
+
+    path = write(SMALL)
+    real = simulate_module.simulate(**load_scenario(path).simulate_arguments())
+    spans = []
+    original = simulate_module.simulate
+
+    def recording(**kwargs):
+        spans.append(kwargs["t_span"])
+        return original(**kwargs)
+
+    monkeypatch.setattr(simulate_module, "simulate", recording)
+    result = CliRunner().invoke(cli, ["validate", path, "--json"])
+    assert result.exit_code == EXIT_OK, result.output
+    summary = json.loads(result.stdout)
+    assert (summary["n"], summary["method"], summary["t_span"]) == (3, "rk4", [0.0, 20.0])
+    assert summary["steps"] == 2000 and summary["save_every"] == 7
+    assert summary["frames"] == real.times.size
+    assert summary["frame_bytes"] == real.states.nbytes + real.times.nbytes
+    seconds = summary["seconds"]
+    assert 0 < seconds["low"] <= seconds["high"] < 60
+    assert seconds["steps_timed"] <= 200  # at most a tenth of the run is integrated
+    assert spans and all(t1 <= 2.0 + 1e-12 for _, t1 in spans)
+    text = CliRunner().invoke(cli, ["validate", path])
+    assert text.exit_code == EXIT_OK
+    lines = text.stdout.splitlines()
+    assert lines[0].startswith("small: valid scenario")
+    assert "2000 steps, 287 saved frames" in lines[1]
+    assert lines[2].startswith("memory: ") and lines[3].startswith("time: ")
+    quiet = CliRunner().invoke(cli, ["validate", path, "--quiet"])
+    assert quiet.exit_code == EXIT_OK and quiet.output == ""
+
+
+@pytest.mark.parametrize(
+    ("change", "line"),
+    [
+        (("lam = 0.5", "lam = 1.2"), "error: params.lam: must lie in the open interval"),
+        (("t_end = 20.0", "t_end = 20.005"), "must be a whole number of steps"),
+        (("t_end = 20.0", "t_end = 1e10"), "error: integrator.save_every: the saved frames need"),
+        (("dt = 0.01", "dt = 5.0"), "error: integrator.dt: "),
+        (
+            ('kind = "ring"\nradius = 1.0', 'kind = "explicit"\nstate = [[0,0,0],[0,0,1],[1,1,0]]'),
+            "error: ",
+        ),
+    ],
+)
+def test_validate_refuses_what_run_refuses_in_one_line(write, change, line):
+    path = write(SMALL.replace(*change))
+    validated = CliRunner().invoke(cli, ["validate", path])
+    assert validated.exit_code == EXIT_BAD_INPUT, validated.output
+    assert validated.stdout == ""
+    assert line in validated.stderr and len(validated.stderr.splitlines()) == 1
+    ran = CliRunner().invoke(cli, ["run", path, "--out", str(Path(path).parent / "out")])
+    assert ran.exit_code == EXIT_BAD_INPUT
+    assert ran.stderr == validated.stderr
+
+
+def test_validate_an_adaptive_method(write):
+    path = write(SMALL.replace("save_every = 7", 'save_every = 7\nmethod = "dopri5"'))
+    result = CliRunner().invoke(cli, ["validate", path])
+    assert result.exit_code == EXIT_OK, result.output
+    assert "method dopri5" in result.stdout and "adaptive steps" in result.stdout
