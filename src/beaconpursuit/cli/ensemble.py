@@ -428,7 +428,7 @@ def sweep_command(
                 f"cannot write the store --out {store!r}: {err.strerror or err}"
             ) from None
         raise
-    for line in _store_lines(run):
+    for line in [] if quiet else _store_lines(run):
         click.echo(line, err=True)
     files = {"store": str(run.path)}
     if nc_file is not None:

@@ -7,7 +7,7 @@ from typing import Any
 import click
 
 from .common import command, console, echo_json, echo_rows
-from .options import format_option, json_option, limit_option, scenario_argument
+from .options import format_option, json_option, limit_option, quiet_option, scenario_argument
 
 _COLUMNS = ("direction", "sigma", "m", "alpha*", "rho_b", "rho_i", "angular speed")
 _COINCIDENT_COLUMN = "coincident agents"
@@ -38,7 +38,7 @@ def _columns(include_coincident: bool) -> list[str]:
     return [*_COLUMNS, _COINCIDENT_COLUMN] if include_coincident else list(_COLUMNS)
 
 
-def _print_equilibria(title: str, found: Any, include_coincident: bool) -> None:
+def _print_equilibria(title: str, found: Any, include_coincident: bool, quiet: bool) -> None:
     from rich.table import Table
 
     out = console()
@@ -54,7 +54,7 @@ def _print_equilibria(title: str, found: Any, include_coincident: bool) -> None:
     if not found.equilibria and not found.families:
         out.print(no_equilibrium_line(found), soft_wrap=True)
     else:
-        if found.too_close:
+        if found.too_close and not quiet:
             out.print(left_out_line(found), soft_wrap=True)
         if not found.complete:
             out.print(f"incomplete: {found.reason}", soft_wrap=True)
@@ -144,6 +144,7 @@ _MACHINE_COLUMNS = (
     "0-based agent indices).",
 )
 @format_option
+@quiet_option
 def equilibria_command(
     scenario: str,
     as_json: bool,
@@ -151,6 +152,7 @@ def equilibria_command(
     limit: int | None,
     include_coincident: bool,
     table_format: str,
+    quiet: bool,
 ) -> None:
     """List the circling equilibria of SCENARIO's parameters (Theorem 1).
 
@@ -173,7 +175,7 @@ def equilibria_command(
         allow_coincident=include_coincident,
         min_distance=scenario_min_distance(loaded),
     )
-    left_out = coincident_line(found)
+    left_out = "" if quiet else coincident_line(found)
     if left_out:
         click.echo(f"note: {left_out}", err=True)
     if as_json:
@@ -183,14 +185,14 @@ def equilibria_command(
                 for eq in found.equilibria
             ]
         )
-        if found.too_close:
+        if found.too_close and not quiet:
             click.echo(f"note: {left_out_line(found)}", err=True)
     elif table_format != "table":
         columns = list(_MACHINE_COLUMNS if include_coincident else _MACHINE_COLUMNS[:-1])
         rows = [row[: len(columns)] for row in _machine_rows(found)]
         echo_rows(columns, rows, table_format)
-        if found.too_close:
+        if found.too_close and not quiet:
             click.echo(f"note: {left_out_line(found)}", err=True)
     else:
         title = f"{loaded.name}: circling equilibria ({branch} branch)"
-        _print_equilibria(title, found, include_coincident)
+        _print_equilibria(title, found, include_coincident, quiet)

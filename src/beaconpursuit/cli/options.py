@@ -21,7 +21,10 @@ FLOAT_OPEN_UNIT = click.FloatRange(0.0, 1.0, min_open=True, max_open=True)
 FLOAT_POSITIVE = click.FloatRange(min=0.0, min_open=True)
 
 FORCE_HELP = "Replace output files that exist already (without it, they are refused)."
-QUIET_HELP = "Draw no progress bar (none is drawn off a terminal either)."
+QUIET_HELP = (
+    "Print the result only: no progress bar (none is drawn off a terminal either), no note "
+    "on stderr, no line that explains the result."
+)
 SCHEDULER_HELP = (
     "Where the chunks run: local:N (a Dask cluster of N worker processes on this machine, N at "
     "most its CPU cores) or "
@@ -33,7 +36,7 @@ force_option: Decorator = click.option("--force", is_flag=True, help=FORCE_HELP)
 """``--force`` (parameter ``force``) of every command that writes files."""
 
 quiet_option: Decorator = click.option("--quiet", "-q", is_flag=True, help=QUIET_HELP)
-"""``--quiet`` (parameter ``quiet``) of every command with a progress bar."""
+"""``--quiet`` (parameter ``quiet``) of every command that prints more than its result."""
 
 
 def quiet_force_options(func: Callable[..., Any]) -> Callable[..., Any]:

@@ -245,8 +245,8 @@ def reproduce_command(out_dir: str, quiet: bool, force: bool) -> None:
 @command("report")
 @scenario_argument
 @out_dir_option("the report")
-@force_option
-def report_command(scenario: str, out_dir: str | None, force: bool) -> None:
+@quiet_force_options
+def report_command(scenario: str, out_dir: str | None, quiet: bool, force: bool) -> None:
     """Run SCENARIO and write its report: theory beside simulation.
 
     SCENARIO is a TOML scenario file, or the name of a shipped one (circling, spiral). Writes
@@ -261,7 +261,8 @@ def report_command(scenario: str, out_dir: str | None, force: bool) -> None:
     names = (".png", "-report.md", "-report.html")  # views.report.scenario_report's files
     refuse_existing([folder / f"{loaded.name}{end}" for end in names], force)
     # scenario_report reports three steps: the run, Theorems 1-2, the manifolds.
-    with _cannot_write("the report", folder), _Bar(f"report {loaded.name}", total=3) as bar:
+    bar = _Bar(f"report {loaded.name}", total=3, quiet=quiet)
+    with _cannot_write("the report", folder), bar:
         written = scenario_report(loaded, folder, progress=bar.step)
     _print_files(written)
 
@@ -387,13 +388,14 @@ def _movie_line(movie: Animation) -> str:
     show_default=True,
     help="At most this many frames, evenly spaced over the saved times.",
 )
-@force_option
+@quiet_force_options
 def animate_command(
     result: str,
     out_file: str | None,
     fps: float,
     trail: float,
     max_frames: int,
+    quiet: bool,
     force: bool,
 ) -> None:
     """Write a movie of the run in RESULT.nc (a NetCDF file of "beaconpursuit run").
@@ -415,6 +417,7 @@ def animate_command(
     except (OSError, ValueError) as err:  # a BeaconPursuitError that is a ValueError too
         raise Failure(f"cannot read {show_value(result)} as a NetCDF result file: {err}") from None
     with movie_errors(target):
-        movie = write_movie(traj, target, fps=fps, trail=trail, max_frames=max_frames)
+        movie = write_movie(traj, target, fps=fps, trail=trail, max_frames=max_frames, quiet=quiet)
     click.echo(f"wrote movie: {movie.path}")
-    click.echo(_movie_line(movie))
+    if not quiet:
+        click.echo(_movie_line(movie))

@@ -267,8 +267,8 @@ def run_command(
             files["movie"] = str(write_movie(traj, movie_path, quiet=quiet).path)
     if as_json:
         echo_json(summary)
-    else:
-        _print_summary(summary)
+    else:  # --quiet: the result without the comparison with Theorem 1
+        _print_summary({**summary, "equilibrium": None} if quiet else summary)
     if interrupted:
         where = f"; wrote what it reached to {str(folder)!r}" if files else ""
         raise Failure(

@@ -17,7 +17,14 @@ from .common import (
     refuse_existing,
     reworded,
 )
-from .options import Axis, force_option, json_option, limit_option, scenario_argument
+from .options import (
+    Axis,
+    force_option,
+    json_option,
+    limit_option,
+    quiet_option,
+    scenario_argument,
+)
 
 # The parameters a path may follow (theory.stability.PATH_PARAMETERS; spelled out here so that
 # --help imports nothing heavy, and held equal by a test).
@@ -48,12 +55,14 @@ def _verdict_text(verdict: str) -> str:
     show_default=True,
     help="auto: the closed form under A1-A4 on the leftmost branch, else minimal coordinates.",
 )
+@quiet_option
 def stability_command(
     scenario: str,
     as_json: bool,
     branch: str,
     limit: int | None,
     method: str,
+    quiet: bool,
 ) -> None:
     """Local stability of every circling equilibrium of SCENARIO's parameters.
 
@@ -144,7 +153,7 @@ def stability_command(
         out.print(f"continuum (2M = n), not analysed: {family.to_dict()}", soft_wrap=True)
     if not reports and not found.families:
         out.print(no_equilibrium_line(found), soft_wrap=True)
-    elif found.too_close:
+    elif found.too_close and not quiet:
         out.print(left_out_line(found), soft_wrap=True)
     if (reports or found.families) and not found.complete:
         out.print(

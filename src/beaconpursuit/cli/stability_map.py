@@ -237,9 +237,10 @@ def stability_map_command(
         share = summary[name] / exists if exists > 0 else 0.0
         click.echo(f"{name}: {summary[name]:.6g} of the grid ({share:.4g} of where it exists)")
     rate = summary["points_per_second"]
-    click.echo(
-        f"computed in {seconds:.3g} s: "
-        + (f"{rate:.3g} grid points per second" if rate else "too fast to time")
-    )
+    if not quiet:
+        click.echo(
+            f"computed in {seconds:.3g} s: "
+            + (f"{rate:.3g} grid points per second" if rate else "too fast to time")
+        )
     for kind, path in files.items():
         click.echo(f"wrote {kind}: {path}")
