@@ -272,3 +272,22 @@ def echo_rows(columns: Iterable[str], rows: Iterable[Iterable[Any]], fmt: str) -
     for row in rows:
         writer.writerow(["" if cell is None else cell for cell in row])
     click.echo(buffer.getvalue(), nl=False)
+
+
+def dict_rows(columns: Iterable[str], rows: Iterable[Mapping[str, Any]], fmt: str) -> None:
+    """:func:`echo_rows` of dicts: the cells of ``columns`` (the header row) of each.
+
+    Floats are written at full precision (``repr``), a NaN or infinity as ``nan`` / ``inf``.
+    """
+    columns = list(columns)
+    echo_rows(columns, ([_cell(row[c]) for c in columns] for row in rows), fmt)
+
+
+def _cell(value: Any) -> Any:
+    return repr(float(value)) if isinstance(value, float) else value
+
+
+def one_output(as_json: bool, table_format: str) -> None:
+    """Refuse ``--json`` together with ``--format csv`` or ``tsv`` (two outputs on stdout)."""
+    if as_json and table_format != "table":
+        raise Failure(f"--json and --format {table_format} both print on stdout: give one")

@@ -33,9 +33,11 @@ from .common import (
     cannot_write,
     command,
     console,
+    dict_rows,
     echo_json,
     figure_suffix_error,
     finite_or_none,
+    one_output,
     options_named,
     output_folder,
     refuse_existing,
@@ -44,6 +46,7 @@ from .common import (
 from .options import (
     figure_option,
     force_option,
+    format_option,
     json_option,
     out_dir_option,
     quiet_force_options,
@@ -359,6 +362,7 @@ def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
     "--nc", "nc_file", metavar="FILE", default=None, help="Also write the dataset (NetCDF4)."
 )
 @json_option()
+@format_option
 @quiet_force_options
 def sweep_command(
     sweep_file: str,
@@ -367,6 +371,7 @@ def sweep_command(
     resume: bool,
     nc_file: str | None,
     as_json: bool,
+    table_format: str,
     quiet: bool,
     force: bool,
 ) -> None:
@@ -403,6 +408,7 @@ def sweep_command(
     from ..errors import DistributedError
     from ..files.sweep_file import load_sweep
 
+    one_output(as_json, table_format)
     with reworded(_sweep_error):
         spec = SweepSpec.from_dict(load_sweep(sweep_file))
         _check_scheduler(scheduler)
@@ -439,6 +445,16 @@ def sweep_command(
     summary = _sweep_summary(run, sweep_file, files)
     if as_json:
         echo_json(summary)
+        return
+    if table_format != "table":  # one row per (point, basin), every basin
+        names = summary["parameters"]
+        rows = [
+            {**point["values"], "runs": point["runs"], **basin}
+            for point in summary["results"]
+            for basin in point["basins"]
+        ]
+        columns = (*names, "runs", "basin", "count", "fraction", "ci_low", "ci_high")
+        dict_rows(columns, rows, table_format)
         return
     for line in _sweep_header(summary):
         click.echo(line)
@@ -523,6 +539,7 @@ def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
 @scheduler_option
 @out_dir_option("the bar plot NAME-basins.png")
 @json_option("Print the basins (BasinResult.to_dict()) as JSON on stdout (and nothing else).")
+@format_option
 @quiet_force_options
 def basins_command(
     scenario: str,
@@ -531,6 +548,7 @@ def basins_command(
     scheduler: str | None,
     out_dir: str | None,
     as_json: bool,
+    table_format: str,
     quiet: bool,
     force: bool,
 ) -> None:
@@ -547,6 +565,7 @@ def basins_command(
     from ..errors import DistributedError
     from .paper import load_named_scenario
 
+    one_output(as_json, table_format)
     with reworded(_basins_error):
         loaded = load_named_scenario(scenario)
         _check_scheduler(scheduler)
@@ -583,6 +602,9 @@ def basins_command(
     summary["wall_time"] = seconds
     if as_json:
         echo_json(summary)
+    elif table_format != "table":
+        columns = ("basin", "count", "fraction", "ci_low", "ci_high", "radius", "settle_time")
+        dict_rows(columns, summary["basins"], table_format)
     else:
         _print_basins(summary, seconds)
 

@@ -13,7 +13,9 @@ from .common import (
     cannot_write,
     command,
     console,
+    dict_rows,
     echo_json,
+    one_output,
     options_named,
     output_folder,
     refuse_existing,
@@ -22,6 +24,7 @@ from .common import (
 from .options import (
     FLOAT_POSITIVE,
     force_option,
+    format_option,
     json_option,
     out_dir_option,
     quiet_force_options,
@@ -311,6 +314,7 @@ def _print_robustness(name: str, result: Any, files: dict[str, str]) -> None:
 )
 @out_dir_option("the figure")
 @json_option("Print the sweep as JSON on stdout.")
+@format_option
 @quiet_force_options
 def robustness_command(
     scenario: str,
@@ -320,6 +324,7 @@ def robustness_command(
     tolerance: float | None,
     out_dir: str | None,
     as_json: bool,
+    table_format: str,
     quiet: bool,
     force: bool,
     **levels: str | None,
@@ -342,6 +347,7 @@ def robustness_command(
       0  the sweep ran, even where a level's run collided (its status column says so)
       2  bad input; one line "error: ..." on stderr
     """
+    one_output(as_json, table_format)
     given = {kind: text for kind, text in levels.items() if text is not None}
     if len(given) > 1:
         named = " and ".join(_option(k) for k in given)
@@ -381,5 +387,8 @@ def robustness_command(
     files = {"figure": str(figure)}
     if as_json:
         echo_json({**result.to_dict(), "files": files})
+    elif table_format != "table":
+        rows = result.rows()
+        dict_rows(list(rows[0]) if rows else ["level"], rows, table_format)
     else:
         _print_robustness(loaded.name, result, files)

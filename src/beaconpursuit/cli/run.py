@@ -14,13 +14,21 @@ from .common import (
     Failure,
     cannot_write,
     command,
+    dict_rows,
     echo_json,
     finite_or_none,
+    one_output,
     output_folder,
     refuse_existing,
     reworded,
 )
-from .options import json_option, out_dir_option, quiet_force_options, scenario_argument
+from .options import (
+    format_option,
+    json_option,
+    out_dir_option,
+    quiet_force_options,
+    scenario_argument,
+)
 from .progress import ProgressBar
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -192,12 +200,14 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
     help="Also write a movie of the run: FILE (.mp4 or .gif) [default: NAME.mp4 in the "
     "output folder when the video extra is installed, else NAME.gif]. Put it after SCENARIO.",
 )
+@format_option
 @quiet_force_options
 def run_command(
     scenario: str,
     out_dir: str | None,
     as_json: bool,
     movie: str | None,
+    table_format: str,
     quiet: bool,
     force: bool,
 ) -> int:
@@ -225,6 +235,7 @@ def run_command(
     from ..errors import RunInterrupted
     from ..files.scenario import load_scenario
 
+    one_output(as_json, table_format)
     loaded = load_scenario(scenario)
     folder = output_folder(out_dir, loaded)
     movie_path = None
@@ -267,6 +278,9 @@ def run_command(
             files["movie"] = str(write_movie(traj, movie_path, quiet=quiet).path)
     if as_json:
         echo_json(summary)
+    elif table_format != "table":  # the final state, one row per agent; the exit status says how
+        columns = ("agent", "beacon_distance", "rho", "orbit_radius")
+        dict_rows(columns, summary["agents"], table_format)
     else:  # --quiet: the result without the comparison with Theorem 1
         _print_summary({**summary, "equilibrium": None} if quiet else summary)
     if interrupted:

@@ -12,14 +12,17 @@ from .common import (
     cannot_write,
     command,
     console,
+    dict_rows,
     echo_json,
     figure_suffix_error,
+    one_output,
     refuse_existing,
     reworded,
 )
 from .options import (
     Axis,
     force_option,
+    format_option,
     json_option,
     limit_option,
     quiet_option,
@@ -29,6 +32,9 @@ from .options import (
 # The parameters a path may follow (theory.stability.PATH_PARAMETERS; spelled out here so that
 # --help imports nothing heavy, and held equal by a test).
 _PATH_AXES = ("lam", "alpha", "alpha0", "mu")
+# the columns of --format csv/tsv
+_CSV_COLUMNS = ("direction", "sigma", "m", "rho_b", "verdict", "margin", "mode", "frequency")
+_CSV_COLUMNS += ("method",)
 _VERDICT_STYLE = {"stable": "green", "unstable": "bold red", "marginal": "yellow"}
 
 
@@ -55,6 +61,7 @@ def _verdict_text(verdict: str) -> str:
     show_default=True,
     help="auto: the closed form under A1-A4 on the leftmost branch, else minimal coordinates.",
 )
+@format_option
 @quiet_option
 def stability_command(
     scenario: str,
@@ -62,6 +69,7 @@ def stability_command(
     branch: str,
     limit: int | None,
     method: str,
+    table_format: str,
     quiet: bool,
 ) -> None:
     """Local stability of every circling equilibrium of SCENARIO's parameters.
@@ -80,6 +88,7 @@ def stability_command(
     from ..theory.stability import stability_report
     from .equilibria import left_out_line, no_equilibrium_line, scenario_min_distance
 
+    one_output(as_json, table_format)
     with reworded({"method": "--method"}):
         loaded = load_scenario(scenario)
         found = find_equilibria(
@@ -104,6 +113,23 @@ def stability_command(
             "equilibria": rows,
         }
         echo_json(document)
+        return
+    if table_format != "table":
+        rows = [
+            {
+                "direction": "ccw" if eq.direction > 0 else "cw",
+                "sigma": "".join("+" if s > 0 else "-" for s in eq.sigma),
+                "m": eq.m,
+                "rho_b": float(eq.rho_b),
+                "verdict": r.verdict,
+                "margin": float(r.margin),
+                "mode": r.leading_mode,
+                "frequency": float(r.frequency),
+                "method": r.method,
+            }
+            for eq, r in zip(found, reports, strict=True)
+        ]
+        dict_rows(_CSV_COLUMNS, rows, table_format)
         return
     from rich.table import Table
 
@@ -199,6 +225,7 @@ def _assumption_failures(params: Any) -> list[str]:
     help="Write the margin plot to FILE (.png, .svg or .pdf).",
 )
 @json_option("Print the path as JSON.")
+@format_option
 @force_option
 def stability_path_command(
     scenario: str,
@@ -206,6 +233,7 @@ def stability_path_command(
     m: int | None,
     out_file: str | None,
     as_json: bool,
+    table_format: str,
     force: bool,
 ) -> None:
     """Follow a leftmost equilibrium of SCENARIO along one parameter; where does stability change?
@@ -223,6 +251,7 @@ def stability_path_command(
     bad_out = figure_suffix_error("--out", out_file)
     if bad_out:
         raise Failure(bad_out)
+    one_output(as_json, table_format)
     refuse_existing([out_file], force)
     loaded = load_scenario(scenario)
     params = loaded.params
@@ -265,6 +294,19 @@ def stability_path_command(
         document = {"scenario": loaded.name, "source": loaded.source, **path.to_dict()}
         document["files"] = files
         echo_json(document)
+        return
+    if table_format != "table":  # the changes of stability, one row each
+        rows = [
+            {
+                name: float(c.value),
+                "transition": c.transition,
+                "mode": c.mode,
+                "kind": c.kind,
+                "frequency": float(c.frequency),
+            }
+            for c in path.changes
+        ]
+        dict_rows((name, "transition", "mode", "kind", "frequency"), rows, table_format)
         return
     direction = "ccw" if m % (2 * n) < n else "cw"
     click.echo(

@@ -11,8 +11,10 @@ from .common import (
     Failure,
     cannot_write,
     command,
+    dict_rows,
     echo_json,
     figure_suffix_error,
+    one_output,
     refuse_existing,
     reworded,
 )
@@ -23,6 +25,7 @@ from .options import (
     Angle,
     Axis,
     figure_option,
+    format_option,
     json_option,
     quiet_force_options,
     speed_option,
@@ -43,6 +46,9 @@ def _write_dataset(ds: Any, path: Path) -> None:
 
     write_dataset(ds, path)
 
+
+_SUMMARY_FRACTIONS = ("points", "exists", "stable", "marginal", "unstable", "collision_free_stable")
+"""The summary's numbers in the row of --format csv/tsv (fractions of the grid, but points)."""
 
 _BAND_POINTS = 500_000
 """Grid points of one band of rows of a large map (about a quarter second): the bar moves
@@ -104,6 +110,7 @@ once a band."""
 @figure_option("stability-map.png")
 @click.option("--nc", "nc_file", metavar="FILE", default=None, help="Also write the map (NetCDF).")
 @json_option("Print the summary as JSON.")
+@format_option
 @quiet_force_options
 @click.pass_context
 def stability_map_command(
@@ -122,6 +129,7 @@ def stability_map_command(
     out_file: str,
     nc_file: str | None,
     as_json: bool,
+    table_format: str,
     quiet: bool,
     force: bool,
 ) -> None:
@@ -142,6 +150,7 @@ def stability_map_command(
     bad_out = figure_suffix_error("--out", out_file)
     if bad_out:
         raise Failure(bad_out)
+    one_output(as_json, table_format)
     refuse_existing([out_file], force)
     refuse_existing([nc_file], force, "--nc")
     if xname == yname:
@@ -225,6 +234,15 @@ def stability_map_command(
     }
     if as_json:
         echo_json(summary)
+        return
+    if table_format != "table":  # the summary as one row
+        row = {
+            "x": xname, "x_low": summary["x"]["low"], "x_high": summary["x"]["high"],
+            "x_count": summary["x"]["count"], "y": yname, "y_low": summary["y"]["low"],
+            "y_high": summary["y"]["high"], "y_count": summary["y"]["count"],
+            **{k: summary[k] for k in _SUMMARY_FRACTIONS},
+        }  # fmt: skip
+        dict_rows(list(row), [row], table_format)
         return
     fixed_text = ", ".join(f"{k} = {v:g}" for k, v in summary["fixed"].items())
     click.echo(
