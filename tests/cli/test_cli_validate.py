@@ -105,3 +105,17 @@ def test_validate_an_adaptive_method(write):
     result = CliRunner().invoke(cli, ["validate", path])
     assert result.exit_code == EXIT_OK, result.output
     assert "method dopri5" in result.stdout and "adaptive steps" in result.stdout
+
+
+def test_validate_counts_the_copies_a_scipy_method_holds(write, monkeypatch):
+    """rk45 holds its frames three times over: a memory that fits one copy is refused."""
+    from beaconpursuit.simulation import integrate
+
+    path = write(SMALL.replace("save_every = 7", 'save_every = 7\nmethod = "rk45"'))
+    one_copy = 287 * (3 * 3 * 8 + 16)
+    monkeypatch.setattr(integrate, "available_memory", lambda: 2 * one_copy)
+    validated = CliRunner().invoke(cli, ["validate", path])
+    assert validated.exit_code == EXIT_BAD_INPUT, validated.output
+    assert validated.stderr.startswith("error: integrator.save_every: the saved frames need")
+    ran = CliRunner().invoke(cli, ["run", path, "--out", str(Path(path).parent / "out")])
+    assert ran.stderr == validated.stderr

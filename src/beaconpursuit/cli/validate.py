@@ -17,6 +17,8 @@ from .options import json_option, quiet_option, scenario_argument
 
 # run's [output] switches and the suffixes of their files (cli.run writes them)
 _SUFFIXES = {"netcdf": ".nc", "csv": ".csv", "png": ".png", "svg": ".svg"}
+_SLICED_METHODS = ("rk4", "dopri5")
+"""The compiled methods, which hold one copy of the saved frames (the others hold three)."""
 _TIMED_RUNS = 3
 """How many times the first steps are run and timed; their fastest and slowest give the range."""
 _TIMED_SECONDS = 0.05
@@ -113,7 +115,9 @@ def validate_command(scenario: str, as_json: bool, quiet: bool) -> int:
     method = arguments.get("method", "rk4")
     n_steps = round((t1 - t0) / dt)
     with reworded(run_error):
-        frames = check_frames_memory(n_steps, save_every, 1, n)
+        # simulate's rule: the scipy methods hold their frames three times over at once
+        copies = 1 if method in _SLICED_METHODS else 3
+        frames = check_frames_memory(n_steps, save_every, 1, n, copies=copies)
         estimate = _estimate(simulate, arguments, n_steps)
     short = estimate.pop("short_run")
     if short.status == "step_too_large":  # as run: a bad integrator.dt is bad input
