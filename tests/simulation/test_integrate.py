@@ -124,7 +124,7 @@ def test_status_codes_map_to_names():
     assert STATUS_NAMES[SUCCESS_STATUS] == "success"
     assert STATUS_NAMES[COLLISION_STATUS] == "collision"
     assert STATUS_NAMES[FAILED_STATUS] == "failed"
-    assert set(METHODS) == {"rk4", "dopri5", "dop853", "rk45"}
+    assert set(METHODS) == {"rk4", "dopri5", "dop853", "rk45", "rk23", "lsoda", "radau", "bdf"}
 
 
 def test_collision_pairs_registry():

@@ -201,7 +201,7 @@ def test_t_span_must_be_a_whole_number_of_steps():
 @pytest.mark.parametrize(
     ("option", "value", "pattern"),
     [
-        ("method", "euler", r"`method` must be one of \['dop853', 'dopri5', 'rk4', 'rk45'\]"),
+        ("method", "euler", r"`method` must be one of rk4, dopri5, dop853, rk45"),
         ("dt", 0.0, "`dt` must be finite and > 0"),
         ("dt", float("nan"), "`dt`"),
         ("save_every", 0, "`save_every` must be an integer >= 1"),

@@ -14,7 +14,8 @@ k (plus the initial state; the last step is always stored).
   time unit at dt = 0.01 for the six-agent rings of tests/test_engine_kernels.py).
 * ``"dopri5"`` - Dormand-Prince 5(4) with per-member step control and dense output, compiled
   (:func:`dopri5_batch`); accuracy set by ``rtol``/``atol``.
-* ``"dop853"``, ``"rk45"`` - :func:`scipy.integrate.solve_ivp` on the compiled field
+* ``"dop853"``, ``"rk45"``, ``"rk23"``, ``"lsoda"``, ``"radau"``, ``"bdf"`` -
+  :func:`scipy.integrate.solve_ivp` (its method of that name) on the compiled field
   (:func:`~beaconpursuit.system.dynamics.member_field`), with a terminal event on the
   smallest guarded distance.
 
@@ -78,6 +79,7 @@ __all__ = [
     "choose_kernel",
     "dopri5_batch",
     "member_output",
+    "resolve_method",
     "rk4_batch",
     "saved_count",
     "saved_steps",
@@ -598,6 +600,11 @@ class RunOptions:
     ``n_steps`` steps of ``dt`` span ``t_span``; the adaptive methods use ``dt`` and
     ``save_every`` only for the output grid, and ``rk4`` ignores ``rtol`` and ``atol``.
     ``kernel`` is "auto" or one of ``KERNELS[method]`` (only "auto" for the scipy methods).
+    ``t_eval``, for the adaptive methods, replaces that grid: the absolute output times,
+    increasing, within ``(t0, t0 + n_steps dt]`` or starting at ``t0`` (the frames are the
+    states at exactly those times, as :func:`scipy.integrate.solve_ivp` stores them); None:
+    the grid. A runner that does not read it is a fixed-step one (see
+    :data:`FIXED_STEP_METHODS`).
     """
 
     dt: float
@@ -608,6 +615,7 @@ class RunOptions:
     collision_distance: float = 1e-3
     collision_pairs: str = "pursuit"
     kernel: str = "auto"
+    t_eval: FloatArray | None = None
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -672,9 +680,62 @@ def _run_rk4(
     return _one_member(raw, t0, opt.dt)
 
 
+def _output_times(t0: float, opt: RunOptions) -> tuple[FloatArray, bool, bool]:
+    """The output times after t0 of an adaptive run at ``opt.t_eval``, from 0 (the initial
+    frame the integrators start with) to the end of the span ``n_steps dt``; whether that
+    initial frame and that end are extra ones (not in ``t_eval``)."""
+    assert opt.t_eval is not None
+    rel = np.asarray(opt.t_eval, dtype=float) - t0
+    end = opt.n_steps * opt.dt
+    lead, tail = bool(rel[0] > 0), bool(rel[-1] < end)
+    return np.concatenate([[0.0] if lead else [], rel, [end] if tail else []]), lead, tail
+
+
+def _drop_extra(out: MethodOutput, lead: bool, tail: bool) -> MethodOutput:
+    """``out`` without the frames at t0 and at the end of the span that the caller's
+    ``t_eval`` did not ask for; a frame where the run stopped early is kept."""
+    t, s = out.times, out.states
+    if tail and out.status == "success":
+        t, s = t[:-1], s[:-1]
+    if lead and t.size > 1:
+        t, s = t[1:], s[1:]
+    return dataclasses.replace(out, times=t, states=s)
+
+
+def _run_dopri5_at(
+    params: PursuitParams, initial: FloatArray, t0: float, opt: RunOptions
+) -> MethodOutput:
+    """ "dopri5" with the frames at ``opt.t_eval`` (its dense output at those times)."""
+    assert opt.t_eval is not None
+    grid, lead, tail = _output_times(t0, opt)
+    rtol = _check_real("rtol", opt.rtol, _RTOL_MIN, strict=False, why=" (100 eps)")
+    y0, raw, bc = _engine.inputs(
+        initial[None], kernel_coefficients(params)[None], params.beacon[None]
+    )
+    pairs = _extra_pairs(params.n, _check_pairs(opt.collision_pairs))
+    out = _engine.dopri5_outputs(grid.size, 1, params.n)
+    frames, status, stop_time, counts, agents, dist, failure = out
+    thr = opt.collision_distance
+    kernels(PAPER_LAW).run_dopri5(y0, raw, bc, grid, rtol, opt.atol, thr, pairs, out, 1)
+    stats = {"nfev": counts[:, 0], "accepted": counts[:, 1], "rejected": counts[:, 2]}
+    result = RawBatch(
+        np.zeros(grid.size, dtype=np.int64), frames, status, counts[:, 1].copy(), agents, dist,
+        stop_time, failure, "member", stats,
+    )  # fmt: skip
+    member = _one_member(result, t0, opt.dt)
+    times = t0 + grid
+    times[int(lead) : int(lead) + len(opt.t_eval)] = opt.t_eval  # the caller's times exactly
+    t, s = times, frames[:, 0]
+    if member.status != "success":
+        t, s = truncate_at_stop(times, frames[:, 0], member.stop_time)
+    return _drop_extra(dataclasses.replace(member, times=t, states=s), lead, tail)
+
+
 def _run_dopri5(
     params: PursuitParams, initial: FloatArray, t0: float, opt: RunOptions
 ) -> MethodOutput:
+    if opt.t_eval is not None:
+        return _run_dopri5_at(params, initial, t0, opt)
     raw = dopri5_batch(
         initial[None], kernel_coefficients(params)[None], params.beacon[None], dt=opt.dt,
         n_steps=opt.n_steps, save_every=opt.save_every, rtol=opt.rtol, atol=opt.atol,
@@ -701,7 +762,13 @@ def _run_scipy(
     solver: str, params: PursuitParams, initial: FloatArray, t0: float, opt: RunOptions
 ) -> MethodOutput:
     n = params.n
-    grid = t0 + saved_steps(opt.n_steps, opt.save_every) * opt.dt
+    lead = tail = False
+    if opt.t_eval is None:
+        grid = t0 + saved_steps(opt.n_steps, opt.save_every) * opt.dt
+    else:
+        rel, lead, tail = _output_times(t0, opt)
+        grid = t0 + rel
+        grid[int(lead) : int(lead) + len(opt.t_eval)] = opt.t_eval
     coef = kernel_coefficients(params)
     bx, by = float(params.beacon[0]), float(params.beacon[1])
     pairs = COLLISION_PAIRS[opt.collision_pairs](n)
@@ -737,13 +804,15 @@ def _run_scipy(
         times = np.append(times[times < t_e], t_e)
         states = np.concatenate([states[: times.size - 1], y_e[None]])
         d, i, j = _closest(y_e, params.beacon, pairs)
-        return MethodOutput(times, states, "collision", t_e, (i, j), d, stats=stats)
+        hit = MethodOutput(times, states, "collision", t_e, (i, j), d, stats=stats)
+        return _drop_extra(hit, lead, tail)
     if times.size == 0:
         times, states = grid[:1], initial[None].copy()
     status = "success" if sol.status == 0 else "failed"
     d, i, j = _closest(states[-1], params.beacon, pairs)
     t_stop = float(times[-1])
-    return MethodOutput(times, states, status, t_stop, (i, j), d, str(sol.message), stats)
+    out = MethodOutput(times, states, status, t_stop, (i, j), d, str(sol.message), stats)
+    return _drop_extra(out, lead, tail)
 
 
 METHODS: dict[str, Callable[[PursuitParams, FloatArray, float, RunOptions], MethodOutput]] = {
@@ -751,8 +820,46 @@ METHODS: dict[str, Callable[[PursuitParams, FloatArray, float, RunOptions], Meth
     "dopri5": _run_dopri5,
     "dop853": functools.partial(_run_scipy, "DOP853"),
     "rk45": functools.partial(_run_scipy, "RK45"),
+    "rk23": functools.partial(_run_scipy, "RK23"),
+    "lsoda": functools.partial(_run_scipy, "LSODA"),
+    "radau": functools.partial(_run_scipy, "Radau"),
+    "bdf": functools.partial(_run_scipy, "BDF"),
 }
-"""Integration methods: name -> runner with the contract in the module docstring."""
+"""Integration methods: name -> runner with the contract in the module docstring.
+
+"rk4" and "dopri5" are compiled; the others are :func:`scipy.integrate.solve_ivp`'s methods of
+the same name ("dop853" is scipy's "DOP853", "rk45" its "RK45", and so on; "radau", "bdf" and
+"lsoda" are implicit or stiffness-switching and estimate the Jacobian by finite differences, so
+they suit small rings). :func:`resolve_method` accepts any of them in any case, scipy's
+spelling included."""
 
 FIXED_STEP_METHODS: frozenset[str] = frozenset({"rk4"})
 """Methods that take the fixed step ``dt`` (the others use ``dt`` only for the output grid)."""
+
+
+def resolve_method(method: Any) -> str:
+    """The key of :data:`METHODS` that ``method`` names, in any case.
+
+    scipy's names (``"RK45"``, ``"DOP853"``, ``"RK23"``, ``"LSODA"``, ``"Radau"``, ``"BDF"``)
+    name the scipy routes; ``"RK4"`` and ``"DOPRI5"`` the compiled methods.
+
+    Raises
+    ------
+    InvalidParameterError
+        For a name that is not a method, listing the choices.
+
+    Examples
+    --------
+    >>> resolve_method("RK45"), resolve_method("Radau"), resolve_method("rk4")
+    ('rk45', 'radau', 'rk4')
+    """
+    if isinstance(method, str):
+        if method in METHODS:
+            return method
+        folded = {name.lower(): name for name in METHODS}
+        if method.lower() in folded:
+            return folded[method.lower()]
+    raise InvalidParameterError(
+        f'`method` must be one of {", ".join(METHODS)} (in any case: scipy\'s "RK45", '
+        f'"DOP853", "Radau", ... too), got {show_value(method)}'
+    )

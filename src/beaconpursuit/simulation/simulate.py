@@ -45,14 +45,18 @@ from .integrate import (
     check_kernel,
     dopri5_batch,
     member_output,
+    resolve_method,
     rk4_batch,
     saved_steps,
     step_too_large_reason,
 )
 from .trajectory import STATUS_NAMES, BatchResult, CollisionInfo, Trajectory, stop_message
 
-__all__ = ["simulate", "simulate_batch"]
+__all__ = ["DEFAULT_DT", "simulate", "simulate_batch"]
 
+DEFAULT_DT = 0.01
+"""``dt`` when none is given: the step of "rk4", and for the adaptive methods the step of the
+output grid ``t0 + k save_every dt`` (and t1) when no ``t_eval`` is given."""
 _STEP_RTOL = 1e-9  # t1 - t0 must be a whole number of steps dt to this relative tolerance
 _MAX_STEPS = 2**53
 """Most steps of one run: beyond 2^53 the float64 grid t0 + k dt no longer tells consecutive
@@ -90,8 +94,8 @@ def _check_settings(
     )
 
 
-def _check_span(t_span: Any, dt: float) -> tuple[float, float, int]:
-    """(t0, t1, n_steps); t1 - t0 must be a whole number of steps dt."""
+def _span(t_span: Any) -> tuple[float, float]:
+    """(t0, t1) of ``t_span``: finite, t1 > t0."""
     if isinstance(t_span, numbers.Real) and not isinstance(t_span, bool):
         t0, t1 = 0.0, float(t_span)
     else:
@@ -105,6 +109,12 @@ def _check_span(t_span: Any, dt: float) -> tuple[float, float, int]:
         raise InvalidParameterError(
             f"`t_span` must be finite with t1 > t0, got (t0, t1) = ({t0!r}, {t1!r})"
         )
+    return t0, t1
+
+
+def _check_span(t_span: Any, dt: float) -> tuple[float, float, int]:
+    """(t0, t1, n_steps); t1 - t0 must be a whole number of steps dt."""
+    t0, t1 = _span(t_span)
     steps = (t1 - t0) / dt
     if not steps <= _MAX_STEPS:  # also inf
         raise InvalidParameterError(
@@ -119,6 +129,90 @@ def _check_span(t_span: Any, dt: float) -> tuple[float, float, int]:
             f"(to {_STEP_RTOL:g} relative), got {steps:.12g} steps"
         )
     return t0, t1, n_steps
+
+
+def _whole_steps(t0: float, t1: float, dt: float) -> int | None:
+    """The number of steps dt in t1 - t0 when it is a whole one (to ``_STEP_RTOL``), else None."""
+    steps = (t1 - t0) / dt
+    if not steps <= _MAX_STEPS:
+        return None
+    k = round(steps)
+    return k if k >= 1 and abs(steps - k) <= _STEP_RTOL * max(1.0, steps) else None
+
+
+def _check_t_eval(t_eval: Any, t0: float, t1: float) -> npt.NDArray[np.float64] | None:
+    """``t_eval`` as a read-only float array: 1-D, finite, increasing, within [t0, t1]."""
+    if t_eval is None:
+        return None
+    try:
+        arr = np.array(t_eval, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(
+            f"`t_eval` must be an array of times or None, got {t_eval!r}"
+        ) from None
+    if arr.ndim != 1 or arr.size == 0 or not np.isfinite(arr).all():
+        raise InvalidParameterError(
+            f"`t_eval` must be a non-empty 1-D array of finite times, got shape {arr.shape}"
+        )
+    if np.any(np.diff(arr) <= 0):
+        k = int(np.argmax(np.diff(arr) <= 0))
+        raise InvalidParameterError(
+            f"`t_eval` must be increasing, got t_eval[{k}] = {arr[k]:g} then {arr[k + 1]:g}"
+        )
+    if arr[0] < t0 or arr[-1] > t1:
+        raise InvalidParameterError(
+            f"`t_eval` must lie within `t_span` ({t0:g}, {t1:g}), got times from {arr[0]:g} "
+            f"to {arr[-1]:g}"
+        )
+    arr.setflags(write=False)
+    return arr
+
+
+def _adaptive_grid(t0: float, t1: float, dt: float, save_every: int) -> npt.NDArray[np.float64]:
+    """Output times of an adaptive run whose ``t_span`` is not a whole number of ``dt``:
+    ``t0 + k save_every dt`` below t1, then t1."""
+    step = save_every * dt
+    k = np.arange(0, int(np.floor((t1 - t0) / step)) + 1, dtype=np.float64)
+    times = t0 + k * step
+    times = times[times < t1 - _STEP_RTOL * step]
+    return np.append(times, t1)
+
+
+def _rk4_picks(
+    t_eval: npt.NDArray[np.float64], t0: float, dt: float, n_steps: int
+) -> tuple[npt.NDArray[np.int64], int]:
+    """The grid steps of ``t_eval`` for fixed-step "rk4" and the ``save_every`` that saves
+    them (their greatest common divisor); each time must be a whole number of steps ``dt``
+    after t0 (to ``_STEP_RTOL``)."""
+    steps = (t_eval - t0) / dt
+    k = np.rint(steps)
+    off = np.abs(steps - k) > _STEP_RTOL * np.maximum(1.0, steps)
+    if off.any():
+        i = int(np.argmax(off))
+        raise InvalidParameterError(
+            f'`t_eval` must lie on the step grid t0 + k dt of the fixed-step method "rk4" '
+            f"(t0 = {t0:g}, dt = {dt:g}), got t_eval[{i}] = {t_eval[i]:.12g}, {steps[i]:.12g} "
+            'steps from t0; pick times on the grid, or an adaptive method ("dopri5", '
+            '"DOP853", ...) for times anywhere'
+        )
+    picks = k.astype(np.int64)
+    every = int(np.gcd.reduce(picks[picks > 0])) if np.any(picks > 0) else n_steps
+    return picks, max(1, every)
+
+
+def _pick_frames(
+    out: MethodOutput, t0: float, dt: float, picks: npt.NDArray[np.int64], t_eval: Any
+) -> MethodOutput:
+    """The frames of an "rk4" run at the steps ``picks`` (at the times ``t_eval``), and the
+    stop frame of a run that stopped early."""
+    steps = np.rint((out.times - t0) / dt).astype(np.int64)
+    keep = np.isin(steps, picks)
+    if out.status != "success":
+        keep[-1] = True
+    times = out.times[keep].copy()
+    on = np.isin(steps[keep], picks)
+    times[on] = np.asarray(t_eval)[np.searchsorted(picks, steps[keep][on])]
+    return dataclasses.replace(out, times=times, states=out.states[keep])
 
 
 def _check_params(params: Any) -> PursuitParams:
@@ -327,7 +421,8 @@ def simulate(
     t_span: float | tuple[float, float],
     *,
     method: str = "rk4",
-    dt: float = 0.01,
+    dt: float | None = None,
+    t_eval: npt.ArrayLike | None = None,
     save_every: int = 1,
     rtol: float = 1e-9,
     atol: float = 1e-12,
@@ -347,13 +442,25 @@ def simulate(
         (x, y, heading) per agent; an :class:`InitialCondition` also adds its provenance
         (``attrs["initial"]``, ``attrs["seed"]``).
     t_span : float or (float, float)
-        ``(t0, t1)``, or ``t1`` with ``t0 = 0``; ``t1 - t0`` must be a whole number of ``dt``.
+        ``(t0, t1)``, or ``t1`` with ``t0 = 0``. For "rk4" ``t1 - t0`` must be a whole number
+        of ``dt``; the adaptive methods take any span.
     method : str
-        Key of :data:`~beaconpursuit.simulation.integrate.METHODS`: "rk4" (fixed step,
-        compiled), "dopri5" (adaptive, compiled), "dop853", "rk45" (adaptive, scipy).
-    dt : float
-        Step of "rk4"; for every method the output grid is ``t0 + k * save_every * dt`` (and
-        ``t1``).
+        Key of :data:`~beaconpursuit.simulation.integrate.METHODS`, in any case: "rk4" (fixed
+        step, compiled), "dopri5" (adaptive Dormand-Prince 5(4), compiled), or one of
+        :func:`scipy.integrate.solve_ivp`'s methods by its own name ("RK45", "DOP853", "RK23",
+        "LSODA", "Radau", "BDF"), run on the compiled field. An unknown name raises, listing
+        the choices.
+    dt : float or None
+        Step of "rk4" (None: :data:`DEFAULT_DT` = 0.01). The adaptive methods choose their own
+        steps: for them ``dt`` only sets the output grid ``t0 + k * save_every * dt`` (and
+        ``t1``) when no ``t_eval`` is given (None: 0.01).
+    t_eval : array_like, shape (T,), or None
+        The times to store, as in :func:`scipy.integrate.solve_ivp`: increasing, within
+        ``t_span``; the trajectory holds exactly these times (the initial state only if
+        ``t0`` is among them), and the run still integrates to ``t1``. For "rk4" each time
+        must lie on the step grid ``t0 + k * dt`` (to 1e-9 of a step; an InvalidParameterError
+        names the first that does not); the adaptive methods take any times. Not with
+        ``save_every``.
     save_every : int
         Keep every ``save_every``-th frame of the grid (the last is always kept).
     rtol, atol : float
@@ -408,6 +515,12 @@ def simulate(
 
     Notes
     -----
+    Coming from :func:`scipy.integrate.solve_ivp`: ``simulate(params, y0, (t0, t1),
+    method="DOP853", t_eval=times)`` is the call ``solve_ivp(fun, (t0, t1), y0.ravel(),
+    method="DOP853", t_eval=times)`` on this system; ``traj.t`` and ``traj.y`` are the
+    solution's ``t`` and ``y`` (``y`` of shape (3n, T)). A run with ``t_eval`` (or an adaptive
+    run whose span is not a whole number of ``dt``) is one compiled call, not sliced.
+
     Long runs of the compiled methods go in slices of about :data:`SLICE_WORK` steps x (n +
     16) (0.1-0.4 s each; at least 120 steps), so that Ctrl-C stops them within a slice: on
     Ctrl-C the run stops after the running slice and raises
@@ -430,21 +543,38 @@ def simulate(
     ('success', (11, 3, 3))
     """
     params = _check_params(params)
-    if method not in METHODS:
-        raise InvalidParameterError(f"`method` must be one of {sorted(METHODS)}, got {method!r}")
+    method = resolve_method(method)
     dt, save_every, rtol, atol, threshold, pairs = _check_settings(
-        dt, save_every, rtol, atol, collision_distance, collision_pairs
-    )
+        DEFAULT_DT if dt is None else dt, save_every, rtol, atol, collision_distance,
+        collision_pairs,
+    )  # fmt: skip
     kernel = check_kernel(method, kernel)
     if not isinstance(throw, bool):
         raise InvalidParameterError(f"`throw` must be True or False, got {throw!r}")
     if progress is not None and not callable(progress):
         raise InvalidParameterError(f"`progress` must be callable or None, got {progress!r}")
-    t0, t1, n_steps = _check_span(t_span, dt)
+    t0, t1 = _span(t_span)
+    t_eval = _check_t_eval(t_eval, t0, t1)
+    if t_eval is not None and save_every != 1:
+        raise InvalidParameterError(
+            f"give `t_eval` or `save_every`, not both (got save_every = {save_every})"
+        )
+    picks = None
+    whole = _whole_steps(t0, t1, dt)
+    if method in FIXED_STEP_METHODS or (t_eval is None and whole is not None):
+        t0, t1, n_steps = _check_span(t_span, dt)
+        if t_eval is not None:
+            picks, save_every = _rk4_picks(t_eval, t0, dt, n_steps)
+            rk4_times, t_eval = t_eval, None
+    elif t_eval is None:
+        t_eval = _adaptive_grid(t0, t1, dt, save_every)
     extra = _check_attrs(attrs)
-    check_frames_memory(
-        n_steps, save_every, 1, params.n, copies=1 if method in _SLICED_METHODS else 3
-    )
+    copies = 1 if method in _SLICED_METHODS else 3
+    if t_eval is None:
+        check_frames_memory(n_steps, save_every, 1, params.n, copies=copies)
+    else:  # the span as one step: the adaptive methods take their output times from t_eval
+        n_steps, span_dt = 1, t1 - t0
+        check_frames_memory(t_eval.size + 1, 1, 1, params.n, copies=copies)
     run = METHODS[method]
     # the compiled runners only read the start: no copy of it for them
     y0 = as_initial(
@@ -453,8 +583,12 @@ def simulate(
     if isinstance(initial, InitialCondition):
         extra = {"initial": initial.to_dict(), "seed": initial.seed, **extra}
 
-    options = RunOptions(dt, n_steps, save_every, rtol, atol, threshold, pairs, kernel)
+    if t_eval is None:
+        options = RunOptions(dt, n_steps, save_every, rtol, atol, threshold, pairs, kernel)
+    else:
+        options = RunOptions(span_dt, 1, 1, rtol, atol, threshold, pairs, kernel, t_eval)
     sliced = method in _SLICED_METHODS and run is _BUILTIN_METHODS.get(method)
+    sliced = sliced and t_eval is None
     ctrl_c = False
     if sliced and n_steps > _slice_steps(params.n, save_every):
         out, ctrl_c = _run_sliced(_slice_runner(method, params), params, y0, t0, options, progress)
@@ -468,12 +602,23 @@ def simulate(
         except KeyboardInterrupt:
             out = MethodOutput(np.array([t0]), y0[None].copy(), "interrupted", t0, (-1, -1), np.nan)
             ctrl_c = True
+    if picks is not None:
+        out = _pick_frames(out, t0, dt, picks, rk4_times)
+    recorded = dataclasses.replace(options, dt=dt, n_steps=n_steps, save_every=save_every)
+    if options.t_eval is not None:  # the output times are the trajectory's own
+        recorded = dataclasses.replace(options, dt=dt, n_steps=whole, save_every=save_every)
     settings = {
         "method": method,
-        **{f.name: getattr(options, f.name) for f in dataclasses.fields(options)},
+        **{
+            f.name: getattr(recorded, f.name)
+            for f in dataclasses.fields(recorded)
+            if f.name != "t_eval"
+        },
         "fixed_step": method in FIXED_STEP_METHODS,
         **dict(out.stats),
     }
+    if options.t_eval is not None or picks is not None:
+        settings["t_eval"] = True
     reason = f"{method}: {out.message}" if out.status == "failed" and out.message else ""
     if out.status == "step_too_large":
         reason = out.message
