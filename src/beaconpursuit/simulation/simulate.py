@@ -30,6 +30,7 @@ from ..errors import (
 )
 from ..params import PursuitParams, PursuitParamsBatch, _check_int
 from ..system.dynamics import kernel_coefficients
+from .events import BuiltinEvent, check_events, locate_events
 from .initial import InitialCondition, as_initial, as_initials
 from .integrate import (
     FAILURES,
@@ -213,6 +214,41 @@ def _pick_frames(
     on = np.isin(steps[keep], picks)
     times[on] = np.asarray(t_eval)[np.searchsorted(picks, steps[keep][on])]
     return dataclasses.replace(out, times=times, states=out.states[keep])
+
+
+def _kept_frames(
+    out: MethodOutput,
+    t0: float,
+    dt: float,
+    picks: npt.NDArray[np.int64] | None,
+    rk4_times: Any,
+    wanted: npt.NDArray[np.float64] | None,
+) -> MethodOutput:
+    """The frames asked for of a run stored at every step for its events (and the stop
+    frame of a run that stopped early)."""
+    if picks is not None:
+        return _pick_frames(out, t0, dt, picks, rk4_times)
+    assert wanted is not None
+    keep = np.isin(out.times, wanted)
+    if out.status != "success":
+        keep[-1] = True
+    return dataclasses.replace(out, times=out.times[keep], states=out.states[keep])
+
+
+def _is_collision(event: Any) -> bool:
+    return isinstance(event, BuiltinEvent) and event.make is None
+
+
+def _stopped_by_event(out: MethodOutput, stop: tuple[float, Any, int]) -> MethodOutput:
+    """``out`` cut at a terminal event: the frames before it, then the event's state."""
+    t_stop, y_stop, k = stop
+    before = out.times < t_stop
+    times = np.append(out.times[before], t_stop)
+    states = np.concatenate([out.states[before], np.asarray(y_stop)[None]])
+    return dataclasses.replace(
+        out, times=times, states=states, status="event", stop_time=float(t_stop),
+        message=f"events[{k}]",
+    )  # fmt: skip
 
 
 def _check_params(params: Any) -> PursuitParams:
@@ -429,6 +465,7 @@ def simulate(
     collision_distance: float = 1e-3,
     collision_pairs: str = "pursuit",
     kernel: str = "auto",
+    events: Any = None,
     throw: bool = False,
     attrs: Mapping[str, Any] | None = None,
     progress: Callable[[float, float], None] | None = None,
@@ -475,6 +512,16 @@ def simulate(
         (:data:`~beaconpursuit.simulation.integrate.KERNELS`: "lanes", "member", "blocks"
         for "rk4"; "member" for "dopri5"); the scipy methods take only "auto". The kernel that
         ran is recorded in ``settings["kernel"]``; every RK4 kernel gives the same bits.
+    events : callable, sequence of callables, or None
+        Events as in :func:`scipy.integrate.solve_ivp`: each ``g(t, state) -> float`` with
+        ``state`` of shape (n, 3), optional attributes ``terminal`` (True, or the number of
+        zeros that stop the run) and ``direction``; or the built-in ones of
+        :mod:`~beaconpursuit.simulation.events` (``collision()``, ``radius_band(r_min,
+        r_max)``, ``settled(tol)``). Their zeros go to ``Trajectory.t_events`` and
+        ``y_events``, one array per event; a terminal one stops the run at its zero (status
+        "event"). Zeros are searched between steps ``dt`` (the run is stored at every step
+        for the search, then reduced to the frames asked for) and located by re-integrating
+        that step (see :mod:`~beaconpursuit.simulation.events`).
     throw : bool
         Raise instead of returning a collision, failure or step-too-large status.
     attrs : Mapping or None
@@ -486,7 +533,8 @@ def simulate(
     Returns
     -------
     Trajectory
-        Status "success", "collision" (truncated at the last good state), "failed", or for
+        Status "success", "event" (a terminal event stopped it at its zero), "collision"
+        (truncated at the last good state), "failed", or for
         "rk4" "step_too_large": a step turned an agent by more than pi rad, so ``dt`` cannot
         resolve the motion (the run stops at the last good state; the message names ``dt``
         and the estimate of the largest stable step,
@@ -559,7 +607,7 @@ def simulate(
         raise InvalidParameterError(
             f"give `t_eval` or `save_every`, not both (got save_every = {save_every})"
         )
-    picks = None
+    picks, rk4_times = None, None
     whole = _whole_steps(t0, t1, dt)
     if method in FIXED_STEP_METHODS or (t_eval is None and whole is not None):
         t0, t1, n_steps = _check_span(t_span, dt)
@@ -568,6 +616,17 @@ def simulate(
             rk4_times, t_eval = t_eval, None
     elif t_eval is None:
         t_eval = _adaptive_grid(t0, t1, dt, save_every)
+    events = check_events(events)
+    wanted = None  # with events: the times to keep of a run stored at every step dt
+    if events and method in FIXED_STEP_METHODS:
+        if picks is None:
+            picks = saved_steps(n_steps, save_every)
+            rk4_times = t0 + picks * dt
+        save_every = 1
+    elif events:
+        wanted = t0 + saved_steps(n_steps, save_every) * dt if t_eval is None else t_eval
+        fine = t0 + np.arange(int(np.floor((t1 - t0) / dt)) + 1) * dt
+        t_eval = np.union1d(wanted, fine[fine <= t1])
     extra = _check_attrs(attrs)
     copies = 1 if method in _SLICED_METHODS else 3
     if t_eval is None:
@@ -602,7 +661,14 @@ def simulate(
         except KeyboardInterrupt:
             out = MethodOutput(np.array([t0]), y0[None].copy(), "interrupted", t0, (-1, -1), np.nan)
             ctrl_c = True
-    if picks is not None:
+    record = None
+    if events:
+        stop = (out.stop_time, out.states[-1]) if out.status == "collision" else None
+        record = locate_events(events, params, out.times, out.states, stop)
+        out = _kept_frames(out, t0, dt, picks, rk4_times, wanted)
+        if record.stop is not None and not _is_collision(events[record.stop[2]]):
+            out = _stopped_by_event(out, record.stop)
+    elif picks is not None:
         out = _pick_frames(out, t0, dt, picks, rk4_times)
     recorded = dataclasses.replace(options, dt=dt, n_steps=n_steps, save_every=save_every)
     if options.t_eval is not None:  # the output times are the trajectory's own
@@ -620,6 +686,8 @@ def simulate(
     if options.t_eval is not None or picks is not None:
         settings["t_eval"] = True
     reason = f"{method}: {out.message}" if out.status == "failed" and out.message else ""
+    if out.status == "event":
+        reason = out.message
     if out.status == "step_too_large":
         reason = out.message
     message = stop_message(out.status, out.stop_time, out.agents, out.distance, threshold, reason)
@@ -644,7 +712,9 @@ def simulate(
         settings=settings,
         collision=collision,
         attrs=extra,
-        _owned=run is _BUILTIN_METHODS.get(method),
+        t_events=record.t_events if record is not None else (),
+        y_events=record.y_events if record is not None else (),
+        _owned=run is _BUILTIN_METHODS.get(method) and record is None,
     )
     if ctrl_c:
         raise RunInterrupted(f"interrupted at t = {traj.t_final:.6g}", trajectory=traj)

@@ -34,11 +34,14 @@ __all__ = [
     "truncate_at_stop",
 ]
 
-STATUS_NAMES: tuple[str, ...] = ("success", "collision", "failed", "step_too_large", "interrupted")
+STATUS_NAMES: tuple[str, ...] = (
+    "success", "collision", "failed", "step_too_large", "interrupted", "event",
+)  # fmt: skip
 """Run outcomes; the index is the integer status code of the compiled integrator.
 
 "step_too_large": a fixed step under-resolved the motion (the run stopped before it turned to
-garbage); "interrupted": the caller stopped the run (Ctrl-C) and it holds what was integrated.
+garbage); "interrupted": the caller stopped the run (Ctrl-C) and it holds what was integrated;
+"event": a terminal event of ``simulate(..., events=...)`` stopped it (solve_ivp's status 1).
 """
 
 _SHAPE_ATTRS: dict[str, tuple[str, str]] = {
@@ -109,6 +112,8 @@ def stop_message(
     if status == "step_too_large":
         why = reason or "the fixed step dt turned an agent by more than pi rad"
         return f"step too large after t = {stop_time:.6g}: {why}"
+    if status == "event":
+        return f"stopped by the terminal event {reason or 'of the run'} at t = {stop_time:.6g}"
     i, j = agents
     who = f"agent {i} and the beacon" if j == -1 else f"agents {i} and {j}"
     if status == "collision":
@@ -191,9 +196,20 @@ class Trajectory:
         Set when ``status == "collision"``.
     attrs : Mapping
         Provenance added by the caller (seed, initial condition, scenario).
+    t_events : tuple of ndarray, shape (m_k,)
+        As solve_ivp's ``t_events``: for each event of ``simulate(..., events=...)``, the
+        times of its zeros (empty tuple: no events were given).
+    y_events : tuple of ndarray, shape (m_k, n, 3)
+        The states at those times, in the layout of ``states``.
 
     Notes
     -----
+    Coming from :func:`scipy.integrate.solve_ivp`: ``t`` is ``times``; ``y`` is the states in
+    solve_ivp's layout, shape (3n, T), one column per time with the agents' (x, y, heading)
+    one after another (``y[:, k] == states[k].ravel()``, ``y[3 * i + 2]`` the heading of agent
+    i), a read-only view of ``states``. ``success`` is True for status "success" and, as in
+    solve_ivp, for a run that a terminal event stopped ("event").
+
     ``times`` and ``states`` are copied, so a Trajectory never changes when the caller's
     arrays do. The private keyword ``_owned=True`` (used by :func:`~beaconpursuit.simulate`)
     hands over arrays nothing else refers to, such as the integrator's fresh frames: they are
@@ -209,10 +225,17 @@ class Trajectory:
     settings: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     collision: CollisionInfo | None = None
     attrs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    t_events: Sequence[FloatArray] = ()
+    y_events: Sequence[FloatArray] = ()
     _: dataclasses.KW_ONLY
     _owned: dataclasses.InitVar[bool] = False
 
     def __post_init__(self, _owned: bool) -> None:
+        set_ = object.__setattr__
+        set_(self, "t_events", tuple(readonly(np.asarray(t, dtype=float)) for t in self.t_events))
+        set_(self, "y_events", tuple(readonly(np.asarray(y, dtype=float)) for y in self.y_events))
+        if len(self.t_events) != len(self.y_events):
+            raise ShapeError("`t_events` and `y_events` must hold one array per event")
         times = _readonly(self.times, owned=_owned)
         states = _readonly(self.states, owned=_owned)
         n = self.params.n
@@ -226,7 +249,6 @@ class Trajectory:
             raise ShapeError(
                 f"`status` must be one of {STATUS_NAMES}, got {show_value(self.status)}"
             )
-        set_ = object.__setattr__
         set_(self, "times", times)
         set_(self, "states", states)
         set_(self, "settings", _frozen_map(self.settings))
@@ -240,8 +262,19 @@ class Trajectory:
 
     @property
     def success(self) -> bool:
-        """True when the run reached the end of ``t_span``."""
-        return self.status == "success"
+        """True when the run reached the end of ``t_span`` or a terminal event stopped it."""
+        return self.status in ("success", "event")
+
+    @property
+    def t(self) -> FloatArray:
+        """``times``, by solve_ivp's name, shape (T,)."""
+        return self.times
+
+    @property
+    def y(self) -> FloatArray:
+        """The states in solve_ivp's layout, shape (3n, T): ``y[:, k] == states[k].ravel()``
+        (a read-only view)."""
+        return self.states.reshape(self.times.size, -1).T
 
     @property
     def n(self) -> int:
