@@ -111,7 +111,8 @@ def test_stability_json_equals_the_reports_heterogeneous(runner):
         report = stability_report(params, eq)
         assert row["method"] == "minimal"  # alpha_i differ: the numeric route
         assert row["verdict"] == report.verdict
-        assert row["margin"] == report.margin
+        assert row["spectral_abscissa"] == report.spectral_abscissa
+        assert row["margin"] == row["spectral_abscissa"]  # the deprecated alias
         assert row["frequency"] == report.frequency
     # Figure 2's run ends on m = 2 (radius 1.129): it must be stable.
     m2 = next(r for r in doc["equilibria"] if r["label"].startswith("ccw") and "m=2" in r["label"])
@@ -125,6 +126,7 @@ def test_stability_table_closed_form(runner, homogeneous):
     reports = [stability_report(params, eq) for eq in find_equilibria(params)]
     out = result.stdout
     assert "closed_form" in out and "sigma" not in out
+    assert "spectral abscissa" in out and "margin =" not in out
     for r in reports:
         assert f"{r.margin:.6g}" in out and f"{r.frequency:.6g}" in out
     stable = sum(r.verdict == "stable" for r in reports)

@@ -474,3 +474,24 @@ def test_errors_name_the_argument():
         st.stability_map(("alpha", [0.0]), ("alpha0", [0.0]), n=4, m=1)
     with pytest.raises(InvalidParameterError, match="no leftmost"):
         st.block_spectrum(0.5, 1.0, 0.1, 3.0, 1, 4)
+
+
+# -- the spectral abscissa by its name --------------------------------------------------------
+
+
+@pytest.mark.parametrize("case", draws(21, 4, n_max=6))
+def test_spectral_abscissa_is_the_largest_real_part_of_the_jacobian(case):
+    """The closed form, the report and its alias against the eigenvalues of a finite-difference
+    Jacobian of the shape dynamics in minimal coordinates (the independent route)."""
+    n, m, lam, mu, alpha, alpha0 = case
+    p, eq = equilibrium(*case)
+    closed = st.spectral_abscissa(lam, mu, alpha, alpha0, m, n)
+    numeric = st.stability_report(p, eq, method="minimal")
+    report = st.stability_report(p, eq, method="closed_form")
+    assert float(closed.spectral_abscissa) == pytest.approx(numeric.spectral_abscissa, abs=1e-5)
+    assert report.spectral_abscissa == pytest.approx(float(np.max(numeric.spectrum.real)),
+                                                     abs=1e-5)  # fmt: skip
+    assert report.margin == report.spectral_abscissa and closed.margin is closed[0]
+    assert st.stability_margin is st.spectral_abscissa
+    d = report.to_dict()
+    assert d["spectral_abscissa"] == d["margin"] == report.spectral_abscissa

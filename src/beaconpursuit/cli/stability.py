@@ -58,8 +58,8 @@ def stability_command(
     """Local stability of every circling equilibrium of SCENARIO's parameters.
 
     For each equilibrium (Theorem 1; needs A1-A3) its verdict from the 3n - 1 shape-space
-    eigenvalues (Sec. sec:Local_Stability, the constraint eigenvalues removed): the margin
-    (their largest real part, < 0 is stable), the mode k of that eigenvalue (closed form
+    eigenvalues (Sec. sec:Local_Stability, the constraint eigenvalues removed): the spectral
+    abscissa (their largest real part, < 0 is stable), the mode k of that eigenvalue (closed form
     only), its frequency |Im| (the Hopf frequency where stability changes) and the method:
     the closed form of Theorem THM:MAIN_Stability (A1-A4, leftmost branch), or finite
     differences of the full dynamics in minimal coordinates (any alpha_i, any branch).
@@ -108,7 +108,7 @@ def stability_command(
             "m",
             "rho_b",
             "verdict",
-            "margin",
+            "spectral abscissa",
             "mode k",
             "frequency",
             "method",
@@ -124,7 +124,7 @@ def stability_command(
                 "m": str(eq.m),
                 "rho_b": f"{eq.rho_b:.9g}",
                 "verdict": _verdict_text(r.verdict),
-                "margin": f"{r.margin:.6g}",
+                "spectral abscissa": f"{r.spectral_abscissa:.6g}",
                 "mode k": "-" if r.leading_mode is None else str(r.leading_mode),
                 "frequency": f"{r.frequency:.6g}",
                 "method": r.method,
@@ -135,8 +135,8 @@ def stability_command(
         counts["marginal"] = len(reports) - counts["stable"] - counts["unstable"]
         out.print(
             f"{len(reports)} equilibria: {counts['stable']} stable, {counts['unstable']} "
-            f"unstable, {counts['marginal']} marginal. margin = largest real part of the "
-            f"{3 * loaded.params.n - 1} shape-space eigenvalues; frequency = |Im| of that "
+            f"unstable, {counts['marginal']} marginal. spectral abscissa = largest real part "
+            f"of the {3 * loaded.params.n - 1} shape-space eigenvalues; frequency = |Im| of that "
             "eigenvalue",
             soft_wrap=True,
         )

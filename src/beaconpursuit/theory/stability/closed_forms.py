@@ -109,19 +109,26 @@ class Factorisation(NamedTuple):
 
 
 class Margin(NamedTuple):
-    """Output of :func:`stability_margin` (arrays, broadcast shape).
+    """Output of :func:`spectral_abscissa` (arrays, broadcast shape).
 
-    margin is the largest real part of the 3n - 1 shape-space eigenvalues (NaN where there is no
-    equilibrium); mode the k <= n/2 that carries it (k and n - k have conjugate roots; -1 where
-    none); frequency its imaginary part (>= 0); holds the corrected Theorem `THM:MAIN_Stability`;
-    exists the existence of the equilibrium (Theorem `prop:existenceProp`).
+    spectral_abscissa is the largest real part of the 3n - 1 shape-space eigenvalues (NaN where
+    there is no equilibrium; < 0: stable); mode the k <= n/2 that carries it (k and n - k have
+    conjugate roots; -1 where none); frequency its imaginary part (>= 0); holds the corrected
+    Theorem `THM:MAIN_Stability`; exists the existence of the equilibrium (Theorem
+    `prop:existenceProp`). ``margin`` is an alias of ``spectral_abscissa`` (the name it had; not
+    a gain or phase margin).
     """
 
-    margin: FloatArray
+    spectral_abscissa: FloatArray
     mode: npt.NDArray[np.int64]
     frequency: FloatArray
     holds: npt.NDArray[np.bool_]
     exists: npt.NDArray[np.bool_]
+
+    @property
+    def margin(self) -> FloatArray:
+        """Alias of :attr:`spectral_abscissa`."""
+        return self.spectral_abscissa
 
 
 # -- closed forms --------------------------------------------------------------------------------
@@ -570,11 +577,14 @@ def kernel_inputs(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> tuple[An
     return shape, flat
 
 
-def stability_margin(
+def spectral_abscissa(
     lam: npt.ArrayLike, mu: npt.ArrayLike, alpha: npt.ArrayLike, alpha0: npt.ArrayLike,
     m: npt.ArrayLike, n: npt.ArrayLike,
 ) -> Margin:  # fmt: skip
-    r"""Largest real part of the 3n - 1 shape-space eigenvalues of the leftmost equilibrium.
+    r"""Spectral abscissa of the leftmost equilibrium: the largest real part of its 3n - 1
+    shape-space eigenvalues (< 0: locally exponentially stable).
+
+    :func:`stability_margin` is the same function under the name it had.
 
     The k = 0 quadratic :math:`x^2 + \mu b x + \lambda\mu^2a^2` and the cubic factors of
     `Char_Poly_k_Factor` for k = 1..floor(n/2) are solved in closed form by a compiled (numba,
@@ -588,12 +598,13 @@ def stability_margin(
     Returns
     -------
     Margin
-        margin (NaN where there is no equilibrium), mode, frequency, holds, exists.
+        spectral_abscissa (NaN where there is no equilibrium; alias ``margin``), mode,
+        frequency, holds, exists.
 
     Examples
     --------
-    >>> r = stability_margin(0.5, 1.0, [0.0, 2.0], 0.3, 1, 4)
-    >>> r.holds.tolist(), bool(r.margin[0] < 0 < r.margin[1])
+    >>> r = spectral_abscissa(0.5, 1.0, [0.0, 2.0], 0.3, 1, 4)
+    >>> r.holds.tolist(), bool(r.spectral_abscissa[0] < 0 < r.spectral_abscissa[1])
     ([True, False], True)
     """
     mu_ = reals("mu", mu, above=0.0)
@@ -617,6 +628,11 @@ def stability_margin(
         mode = np.broadcast_to(mode.reshape(shape), out).copy()
         holds = np.broadcast_to(holds.reshape(shape), out).copy()
     return Margin(margin, mode, freq, holds, ~np.isnan(margin))
+
+
+stability_margin = spectral_abscissa
+"""Alias of :func:`spectral_abscissa` (the largest real part of the shape-space eigenvalues,
+not a gain or phase margin)."""
 
 
 def theorem_holds(
@@ -711,9 +727,14 @@ class BlockSpectrum:
         return self.eigenvalues[self.constraint]
 
     @property
-    def margin(self) -> float:
-        """Largest real part of :attr:`shape_space`."""
+    def spectral_abscissa(self) -> float:
+        """Largest real part of :attr:`shape_space` (< 0: stable)."""
         return float(np.max(self.shape_space.real))
+
+    @property
+    def margin(self) -> float:
+        """Alias of :attr:`spectral_abscissa`."""
+        return self.spectral_abscissa
 
 
 def _scalar_frame(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> _Frame:

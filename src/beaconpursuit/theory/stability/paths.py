@@ -96,8 +96,14 @@ class StabilityPath:
     m: int
     params: PursuitParams
 
+    @property
+    def spectral_abscissa(self) -> FloatArray:
+        """:attr:`margin` by its name: the spectral abscissa at each value, shape (N,)."""
+        return self.margin
+
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form (NaN margins as None)."""
+        """JSON-ready form (NaN values as None); ``"margin"`` repeats ``"spectral_abscissa"``
+        (a deprecated alias)."""
 
         def num(v: Any) -> list[Any]:
             return [None if not np.isfinite(x) else float(x) for x in v]
@@ -106,6 +112,7 @@ class StabilityPath:
             "parameter": self.parameter,
             "m": self.m,
             "values": num(self.values),
+            "spectral_abscissa": num(self.margin),
             "margin": num(self.margin),
             "exists": self.exists.tolist(),
             "verdict": [VERDICTS[int(c)] for c in self.verdict],
@@ -209,7 +216,7 @@ def stability_along_path(
         args = dict(base)
         args[parameter] = x
         r = stability_margin(args["lam"], args["mu"], args["alpha"], args["alpha0"], m, n)
-        return r._replace(margin=nu * r.margin, frequency=nu * r.frequency)
+        return r._replace(spectral_abscissa=nu * r.margin, frequency=nu * r.frequency)
 
     def a_of(x: float) -> float:
         args = dict(base)

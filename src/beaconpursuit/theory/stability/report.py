@@ -105,8 +105,10 @@ class StabilityReport:
         "stable" (every shape-space eigenvalue has real part < -tol: locally exponentially
         stable as a relative equilibrium), "unstable" (one > tol) or "marginal" (the largest
         within tol of 0: the linearisation is inconclusive).
-    margin : float
-        Largest real part of :attr:`spectrum` (1/time, with the params' speed).
+    spectral_abscissa : float
+        The spectral abscissa: the largest real part of :attr:`spectrum` (1/time, with the
+        params' speed; < 0 stable). ``margin`` is an alias (the name it had; not a gain or
+        phase margin).
     spectrum : ndarray of complex, shape (3n - 1,)
         Shape-space eigenvalues, constraint eigenvalues left out, by decreasing real part.
     modes : ndarray of int, shape (3n - 1,), or None
@@ -131,7 +133,7 @@ class StabilityReport:
     """
 
     verdict: str
-    margin: float
+    spectral_abscissa: float
     spectrum: npt.NDArray[np.complex128]
     modes: npt.NDArray[np.int64] | None
     constraint_eigenvalues: npt.NDArray[np.complex128]
@@ -150,15 +152,25 @@ class StabilityReport:
         """True for the verdict "stable"."""
         return self.verdict == "stable"
 
+    @property
+    def margin(self) -> float:
+        """Alias of :attr:`spectral_abscissa`."""
+        return self.spectral_abscissa
+
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form (complex numbers as [re, im] pairs)."""
+        """JSON-ready form (complex numbers as [re, im] pairs).
+
+        ``"spectral_abscissa"`` holds :attr:`spectral_abscissa`; ``"margin"`` the same number,
+        a deprecated alias kept for readers of older output.
+        """
 
         def opt(v: Any) -> Any:
             return None if v is None else np.asarray(v).tolist()
 
         return {
             "verdict": self.verdict,
-            "margin": float(self.margin),
+            "spectral_abscissa": float(self.spectral_abscissa),
+            "margin": float(self.spectral_abscissa),
             "spectrum": _pairs(self.spectrum),
             "modes": opt(self.modes),
             "constraint_eigenvalues": _pairs(self.constraint_eigenvalues),

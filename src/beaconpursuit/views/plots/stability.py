@@ -35,7 +35,7 @@ PARAMETER_LABELS = {
     "m": "m",
     "n": "n",
 }
-_MARGIN_LABEL = r"margin: max Re $\lambda$ (1/time)"
+_MARGIN_LABEL = r"spectral abscissa: max Re $\lambda$ (1/time)"
 _NO_EQUILIBRIUM = "0.82"
 # Verdict codes of VERDICTS, in increasing order: none, unstable, marginal, stable.
 _VERDICT_COLORS = (_NO_EQUILIBRIUM, "tab:red", "gold", "tab:blue")
