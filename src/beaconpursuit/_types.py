@@ -17,6 +17,8 @@ pursues agent i+1 (its successor) and is pursued by i-1.
 
 from __future__ import annotations
 
+import html
+from collections.abc import Sequence
 from typing import TypeAlias
 
 import numpy as np
@@ -31,6 +33,8 @@ __all__ = [
     "STATE_NAMES",
     "THETA",
     "FloatArray",
+    "html_summary",
+    "text_summary",
     "wrap_angle",
 ]
 
@@ -53,3 +57,29 @@ def wrap_angle(angle: npt.ArrayLike) -> FloatArray:
     """
     a = np.asarray(angle, dtype=float)
     return np.mod(a + np.pi, 2.0 * np.pi) - np.pi
+
+
+def text_summary(title: str, rows: Sequence[tuple[str, str]]) -> str:
+    """How a result reads in a terminal: ``Title(key=value, ...)`` on one line.
+
+    Examples
+    --------
+    >>> text_summary("Trajectory", [("n", "3"), ("status", "'success'")])
+    "Trajectory(n=3, status='success')"
+    """
+    return f"{title}(" + ", ".join(f"{k}={v}" for k, v in rows) + ")"
+
+
+def html_summary(title: str, rows: Sequence[tuple[str, str]]) -> str:
+    """How a result shows itself in Jupyter (``_repr_html_``): a small two-column table, the
+    title as its caption, every text escaped.
+
+    Examples
+    --------
+    >>> html_summary("Trajectory", [("n", "3")])
+    '<table><caption>Trajectory</caption><tr><th>n</th><td>3</td></tr></table>'
+    """
+    body = "".join(
+        f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in rows
+    )
+    return f"<table><caption>{html.escape(title)}</caption>{body}</table>"

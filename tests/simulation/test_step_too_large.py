@@ -106,7 +106,7 @@ def test_a_batch_stops_only_the_member_whose_step_is_too_large(kernel):
     plist = [CALM, STIFF, CALM]
     mixed = simulate_batch(plist, starts, 5.0, dt=0.1, save_every=5, kernel=kernel)
     assert mixed.status.tolist() == ["success", "step_too_large", "success"]
-    assert "'step_too_large': 1" in repr(mixed)
+    assert "step_too_large: 1" in repr(mixed)
     assert mixed.stop_time[1] == 0.0
     assert "dt = 0.1 turned an agent" in mixed.reasons[1]
     assert mixed.reasons[0] == mixed.reasons[2] == ""

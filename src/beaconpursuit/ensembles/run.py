@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from .._types import html_summary, text_summary
 from ..errors import InvalidParameterError, MissingDependencyError, SweepStoreError, show_value
 from ..files.store import write_dataset
 from ..files.sweep_store import StoredSweep, SweepLayout, open_sweep_store, read_sweep_store
@@ -160,6 +161,26 @@ class SweepRun:
     scheduler: str
     repaired: tuple[int, ...] = ()
     notes: tuple[str, ...] = ()
+
+    def _summary(self) -> list[tuple[str, str]]:
+        return [
+            ("points", str(self.spec.n_points)),
+            ("replicates", str(self.spec.replicates)),
+            ("n", str(self.spec.base.n)),
+            ("method", repr(self.spec.method)),
+            ("chunks", str(self.chunks_total)),
+            ("computed", str(len(self.computed))),
+            ("skipped", str(self.chunks_skipped)),
+            ("wall_time", f"{self.wall_time:.3g} s"),
+            ("store", str(self.path) if self.path is not None else "in memory"),
+        ]
+
+    def __repr__(self) -> str:
+        return text_summary("SweepRun", self._summary())
+
+    def _repr_html_(self) -> str:
+        """A small table for Jupyter: points, replicates, n, method, chunks, time, store."""
+        return html_summary("SweepRun", self._summary())
 
     @property
     def runs_computed(self) -> int:
@@ -483,6 +504,23 @@ class BasinResult:
     confidence: float
     params: PursuitParams
     dataset: Any
+
+    def _summary(self) -> list[tuple[str, str]]:
+        rows = [("runs", str(self.replicates)), ("n", str(self.params.n)),
+                ("seed", str(self.seed))]  # fmt: skip
+        pct = 100 * self.confidence
+        for k, label in enumerate(self.labels):
+            rows.append((
+                label,
+                f"{self.fractions[k]:.3f} ({self.counts[k]} runs; {pct:g} % CI "
+                f"{self.ci_low[k]:.3f}-{self.ci_high[k]:.3f})",
+            ))  # fmt: skip
+        return rows
+
+    def _repr_html_(self) -> str:
+        """A small table for Jupyter: runs, n, seed, and each basin's fraction, count and
+        Wilson interval."""
+        return html_summary("BasinResult", self._summary())
 
     def fraction(self, label: str) -> float:
         """The fraction of one basin (0 if no run reached it)."""

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._types import SHAPE_NAMES, FloatArray
+from .._types import SHAPE_NAMES, FloatArray, html_summary, text_summary
 from ..checks import readonly
 from ..errors import ShapeError, show_value
 from ..params import PursuitParams, PursuitParamsBatch
@@ -254,11 +254,31 @@ class Trajectory:
         set_(self, "settings", _frozen_map(self.settings))
         set_(self, "attrs", _frozen_map(self.attrs))
 
+    def _summary(self) -> list[tuple[str, str]]:
+        rows = [
+            ("n", str(self.n)),
+            ("frames", str(self.times.size)),
+            ("t", f"[{self.times[0]:g}, {self.t_final:g}]"),
+            ("method", repr(self.method)),
+            ("status", repr(self.status)),
+        ]
+        if self.collision is not None:
+            i, j = self.collision.agents
+            who = f"agent {i} and the beacon" if j == -1 else f"agents {i} and {j}"
+            rows.append(("collision", f"{who} at t = {self.collision.time:.6g}"))
+        if self.t_events:
+            rows.append(("events", str([int(t.size) for t in self.t_events])))
+        rho = self.beacon_distances()[-1]
+        rows.append(("final_rho_b", f"{float(rho.min()):.6g} to {float(rho.max()):.6g}"))
+        return rows
+
     def __repr__(self) -> str:
-        return (
-            f"Trajectory(n={self.n}, frames={self.times.size}, t=[{self.times[0]:g}, "
-            f"{self.t_final:g}], status={self.status!r}, method={self.method!r})"
-        )
+        return text_summary("Trajectory", self._summary())
+
+    def _repr_html_(self) -> str:
+        """A small table for Jupyter: n, frames, times, method, status, the final distances
+        to the beacon, and the message."""
+        return html_summary("Trajectory", [*self._summary(), ("message", self.message)])
 
     @property
     def success(self) -> bool:
@@ -421,9 +441,23 @@ class BatchResult:
         if len(self.params) != B or self.status.shape != (B,) or self.agents.shape != (B, 2):
             raise ShapeError(f"`params`, `status`, `agents` must hold B={B} members")
 
-    def __repr__(self) -> str:
+    def _summary(self) -> list[tuple[str, str]]:
         counts = {s: int(np.sum(self.status == s)) for s in STATUS_NAMES}
-        return f"BatchResult(size={self.size}, n={self.n}, frames={self.times.size}, {counts})"
+        return [
+            ("size", str(self.size)),
+            ("n", str(self.n)),
+            ("frames", str(self.times.size)),
+            ("t", f"[{self.times[0]:g}, {self.times[-1]:g}]"),
+            ("method", repr(str(self.settings.get("method", "")))),
+            ("status", ", ".join(f"{k}: {v}" for k, v in counts.items() if v)),
+        ]
+
+    def __repr__(self) -> str:
+        return text_summary("BatchResult", self._summary())
+
+    def _repr_html_(self) -> str:
+        """A small table for Jupyter: members, n, frames, times, method, status counts."""
+        return html_summary("BatchResult", self._summary())
 
     @property
     def size(self) -> int:

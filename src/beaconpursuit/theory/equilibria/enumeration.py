@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._types import html_summary, text_summary
 from ...checks import choice, integer, real
 from ...params import PursuitParams
 from .existence import (
@@ -272,6 +273,9 @@ def leftmost_equilibria(
     return tuple(x for x in items if isinstance(x, Equilibrium))
 
 
+_HTML_ROWS = 30  # equilibria listed by EquilibriumSet._repr_html_ (the rest counted)
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class EquilibriumSet:
     """The outcome of :func:`find_equilibria`.
@@ -308,6 +312,37 @@ class EquilibriumSet:
 
     def __len__(self) -> int:
         return len(self.equilibria)
+
+    def _summary(self) -> list[tuple[str, str]]:
+        ccw = sum(eq.direction > 0 for eq in self.equilibria)
+        rows = [
+            ("equilibria", str(len(self.equilibria))),
+            ("ccw", str(ccw)),
+            ("cw", str(len(self.equilibria) - ccw)),
+            ("branch", repr(self.branch)),
+            ("complete", str(self.complete)),
+            ("families", str(len(self.families))),
+            ("too_close", str(len(self.too_close))),
+        ]
+        if self.equilibria:
+            radii = [eq.rho_b for eq in self.equilibria]
+            rows.append(("rho_b", f"{min(radii):.6g} to {max(radii):.6g}"))
+        if self.reason:
+            rows.append(("reason", self.reason))
+        return rows
+
+    def __repr__(self) -> str:
+        return text_summary("EquilibriumSet", self._summary())
+
+    def _repr_html_(self) -> str:
+        """A small table for Jupyter: how many equilibria (per direction), the branch, whether
+        the search finished, the families, those left out, the radii, and the equilibria's
+        labels and radii."""
+        shown = self.equilibria[:_HTML_ROWS]
+        rows = [*self._summary(), *((eq.label, f"rho_b = {eq.rho_b:.9g}") for eq in shown)]
+        if len(self.equilibria) > len(shown):
+            rows.append(("...", f"{len(self.equilibria) - len(shown)} more"))
+        return html_summary("EquilibriumSet", rows)
 
     def __iter__(self) -> Iterator[Equilibrium]:
         return iter(self.equilibria)

@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..._types import FloatArray
+from ..._types import FloatArray, html_summary, text_summary
 from ...checks import choice, integers, positive, readonly
 from ...errors import InvalidParameterError
 from ...params import PursuitParams
@@ -156,6 +156,27 @@ class StabilityReport:
     def margin(self) -> float:
         """Alias of :attr:`spectral_abscissa`."""
         return self.spectral_abscissa
+
+    def _summary(self) -> list[tuple[str, str]]:
+        rows = [
+            ("verdict", repr(self.verdict)),
+            ("spectral_abscissa", f"{self.spectral_abscissa:.6g}"),
+            ("frequency", f"{self.frequency:.6g}"),
+            ("leading_mode", str(self.leading_mode)),
+            ("method", repr(self.method)),
+            ("n", str(self.params.n)),
+        ]
+        if self.equilibrium is not None:
+            rows.append(("equilibrium", self.equilibrium.label))
+        return rows
+
+    def __repr__(self) -> str:
+        return text_summary("StabilityReport", self._summary())
+
+    def _repr_html_(self) -> str:
+        """A small table for Jupyter: verdict, spectral abscissa, frequency, leading mode,
+        method, n, the equilibrium and the message."""
+        return html_summary("StabilityReport", [*self._summary(), ("message", self.message)])
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (complex numbers as [re, im] pairs).
