@@ -62,16 +62,19 @@ _EXPORTS: dict[str, str] = {
     "EquilibriumSet": ".theory.equilibria.enumeration",
     "alpha_star": ".theory.equilibria.existence",
     "equilibrium_values": ".theory.equilibria.existence",
+    "evaluate_candidate": ".theory.equilibria.existence",
     "existence_conditions": ".theory.equilibria.existence",
     "find_equilibria": ".theory.equilibria.enumeration",
     "identify_equilibrium": ".theory.equilibria.identify",
     "iter_equilibria": ".theory.equilibria.enumeration",
     "leftmost_equilibria": ".theory.equilibria.enumeration",
+    "named_equilibrium": ".theory.equilibria.existence",
     # theory: local stability (Theorem 2) and design
     "StabilityPath": ".theory.stability.paths",
     "StabilityReport": ".theory.stability.report",
     "block_spectrum": ".theory.stability.closed_forms",
     "linearization_blocks": ".theory.stability.closed_forms",
+    "spectral_abscissa": ".theory.stability.closed_forms",
     "stability_along_path": ".theory.stability.paths",
     "stability_map": ".theory.stability.maps",
     "stability_margin": ".theory.stability.closed_forms",
@@ -88,6 +91,7 @@ _EXPORTS: dict[str, str] = {
     "predict_manifold_motion": ".theory.pure_shape.flow",
     "pure_shape_from_shape": ".theory.pure_shape.variables",
     "pure_shape_rhs": ".theory.pure_shape.variables",
+    "invariance_margin": ".theory.pure_shape.reduced",
     "reduced_equilibria": ".theory.pure_shape.reduced",
     "reduced_rhs": ".theory.pure_shape.reduced",
     "shape_from_pure_shape": ".theory.pure_shape.variables",
@@ -206,7 +210,9 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         Equilibrium,
         alpha_star,
         equilibrium_values,
+        evaluate_candidate,
         existence_conditions,
+        named_equilibrium,
     )
     from .theory.equilibria.families import (  # noqa: F401
         EquilibriumFamily,
@@ -225,6 +231,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         manifold_state,
     )
     from .theory.pure_shape.reduced import (  # noqa: F401
+        invariance_margin,
         reduced_equilibria,
         reduced_rhs,
     )
@@ -239,6 +246,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .theory.stability.closed_forms import (  # noqa: F401
         block_spectrum,
         linearization_blocks,
+        spectral_abscissa,
         stability_margin,
         theorem_holds,
     )

@@ -560,3 +560,27 @@ def test_user_guide_example_runs():
     assert blocks
     for block in blocks:
         exec(compile(block, str(guide), "exec"), {})
+
+
+# -- plain names: named_equilibrium, include_coincident ------------------------------------------
+
+
+def test_plain_aliases_of_evaluate_candidate_and_allow_coincident():
+    import beaconpursuit as bp
+    from beaconpursuit.errors import InvalidParameterError as Invalid
+
+    assert bp.named_equilibrium is bp.evaluate_candidate
+    p = PursuitParams.from_common(6, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
+    plain = find_equilibria(p, branch="all")
+    both = find_equilibria(p, branch="all", allow_coincident=True)
+    alias = find_equilibria(p, branch="all", include_coincident=True)
+    assert len(both) > len(plain)  # n = 6 has orbits where non-neighbours share a point
+    assert [e.label for e in alias] == [e.label for e in both]
+    extra = next(e for e in both if e.label not in {q.label for q in plain})
+    got = bp.named_equilibrium(p, extra.sigma, extra.m, include_coincident=True)
+    assert got.label == extra.label
+    assert not isinstance(bp.named_equilibrium(p, extra.sigma, extra.m), type(extra))
+    with pytest.raises(Invalid, match="alias of `allow_coincident`"):
+        find_equilibria(p, allow_coincident=True, include_coincident=False)
+    with pytest.raises(Invalid, match="`include_coincident` must be True or False"):
+        find_equilibria(p, include_coincident="yes")

@@ -883,3 +883,25 @@ def test_attractivity_map_dataset():
     assert ds.outcome.values[0, 0, 0] == "circling" and bool(ds.attractive.values[0, 0, 0])
     with pytest.raises(InvalidParameterError, match="alpha0"):
         ps.attractivity_map(3, 1, [[0.1]], [0.2])
+
+
+# -- invariance_margin is D_k, the paper's denominator without mu ------------------------------
+
+
+@pytest.mark.parametrize(("n", "k", "mu"), [(3, 1, 1.0), (5, 2, 2.5), (8, 3, 0.4)])
+def test_invariance_margin_times_mu_is_the_denominator_of_rho1(n, k, mu):
+    from beaconpursuit.theory.pure_shape.reduced import (
+        invariance_margin,
+        reduced_equilibria,
+        reduced_rhs,
+    )
+
+    p = PursuitParams.from_common(n, lam=0.5, mu=mu, alpha0=np.pi / 4, alpha=np.pi / 6)
+    d_k = invariance_margin(p, k)
+    paper = (1 - 0.5) * np.sin(k * np.pi / n - np.pi / 6) + 0.5 * np.cos(np.pi / 4)
+    assert d_k == pytest.approx(paper, rel=1e-15) and d_k > 0  # no factor mu
+    rho1 = 2 * 0.5 * np.sin(k * np.pi / n) / (mu * d_k)  # eqn:rho1_equilibrium, mu D_k below
+    eq = reduced_equilibria(p, k)[0]
+    assert eq.rho1 == pytest.approx(rho1, rel=1e-12)
+    # the independent route: that rho1 is a fixed point of the reduced flow
+    np.testing.assert_allclose(reduced_rhs(0.0, [k * np.pi / n, rho1], p, k), 0.0, atol=1e-12)

@@ -20,6 +20,7 @@ from .existence import (
     evaluate_candidate,
     existence_conditions,
     m_period,
+    named_equilibrium,
 )
 from .families import EquilibriumFamily, equilibrium_families
 from .identify import EquilibriumMatch, identify_equilibrium
@@ -44,4 +45,5 @@ __all__ = [
     "iter_equilibria",
     "leftmost_equilibria",
     "m_period",
+    "named_equilibrium",
 ]

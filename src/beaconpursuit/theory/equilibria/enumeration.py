@@ -55,6 +55,7 @@ from .existence import (
     alpha_star_at,
     assess,
     check_candidate,
+    coincident_choice,
     equilibrium_context,
     full_range,
     m_period,
@@ -416,6 +417,7 @@ def find_equilibria(
     atol: float = DEFAULT_ATOL,
     allow_coincident: bool = False,
     min_distance: float = DEFAULT_MIN_DISTANCE,
+    include_coincident: bool | None = None,
 ) -> EquilibriumSet:
     """Circling equilibria of ``params`` with the rejected candidates and any families.
 
@@ -438,6 +440,8 @@ def find_equilibria(
         collision distance of ``simulate``). What was left out is counted in
         :attr:`EquilibriumSet.left_out` and listed with the code ``too_close`` among the
         rejected candidates.
+    include_coincident : bool or None
+        Alias of ``allow_coincident`` (the command line's ``--include-coincident``).
 
     Returns
     -------
@@ -464,6 +468,7 @@ def find_equilibria(
     4
     """
     choice("branch", branch, _BRANCHES)
+    allow_coincident = coincident_choice(allow_coincident, include_coincident)
     ctx = equilibrium_context(params)
     limit = integer("limit", limit, 0, or_none=True)
     floor = real("min_distance", min_distance, at_least=0.0)

@@ -629,8 +629,11 @@ def evaluate_candidate(
     atol: float = DEFAULT_ATOL,
     allow_coincident: bool = False,
     min_distance: float = DEFAULT_MIN_DISTANCE,
+    include_coincident: bool | None = None,
 ) -> Equilibrium | RejectedCandidate:
     """The equilibrium named (direction, sigma, m), or the reason it does not exist.
+
+    :func:`named_equilibrium` is the same function under a plain name.
 
     The name is canonicalised first (flip sigma so that 2M - n > 0, reduce m modulo
     :func:`m_period`, leftmost branch when cos alpha* = 0), so the result carries the name
@@ -654,6 +657,9 @@ def evaluate_candidate(
         Smallest rho_b and rho_i accepted, >= 0 (default :data:`DEFAULT_MIN_DISTANCE`, the
         collision distance of ``simulate``); a closer equilibrium is rejected with the code
         ``too_close``. 0 accepts every equilibrium of Theorem 1.
+    include_coincident : bool or None
+        ``allow_coincident`` by the name of the command line's ``--include-coincident``
+        (None: ``allow_coincident`` decides; give one of the two).
 
     Returns
     -------
@@ -667,6 +673,7 @@ def evaluate_candidate(
     >>> evaluate_candidate(p, (-1, -1, -1), 1).label  # the same as (+,+,+), m = 1
     'ccw sigma=(+,+,+) m=1'
     """
+    allow_coincident = coincident_choice(allow_coincident, include_coincident)
     ctx = equilibrium_context(params)
     sig = _as_sigma(sigma, ctx.n)
     m = integer("m", m)
@@ -686,3 +693,29 @@ def evaluate_candidate(
     code = near[0].code if near else results[0].code
     reason = "; ".join(f"{DIRECTION_NAME[r.direction]}: {r.reason}" for r in results)
     return RejectedCandidate(0, sig, M, m, a, code, reason)
+
+
+named_equilibrium = evaluate_candidate
+"""The equilibrium named (direction, sigma, m): :func:`evaluate_candidate` by a plain name."""
+
+
+def coincident_choice(allow_coincident: Any, include_coincident: Any) -> bool:
+    """``allow_coincident``, or its alias ``include_coincident`` when that is given.
+
+    Raises
+    ------
+    InvalidParameterError
+        When both are given and differ, or one is not a bool.
+    """
+    for name, value in (("allow_coincident", allow_coincident),
+                        ("include_coincident", include_coincident)):  # fmt: skip
+        if not isinstance(value, bool | np.bool_ | None):
+            raise InvalidParameterError(f"`{name}` must be True or False, got {value!r}")
+    if include_coincident is None:
+        return bool(allow_coincident)
+    if allow_coincident and not include_coincident:
+        raise InvalidParameterError(
+            "`include_coincident` is an alias of `allow_coincident`: give one of them, got "
+            f"allow_coincident={allow_coincident!r}, include_coincident={include_coincident!r}"
+        )
+    return bool(include_coincident)

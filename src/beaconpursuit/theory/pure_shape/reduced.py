@@ -190,13 +190,18 @@ def reduced_rhs_a6(t: float, y: npt.ArrayLike, params: PursuitParams, k: int) ->
 
 
 def invariance_margin(params: PursuitParams, k: int) -> float:
-    r"""The left side of `eqn:invarianceCondition`, D_k (the bracket of `eqn:rho1_equilibrium`).
+    r"""D_k, the left side of `eqn:invarianceCondition`: the bracket of `eqn:rho1_equilibrium`,
+    without its factor mu.
 
     .. math:: D_k = (1-\lambda)\sin(\tfrac{k\pi}{n} - \alpha) + \lambda\cos\alpha_0
 
-    D_k > 0: the two circling equilibria of :func:`reduced_equilibria` exist. D_k <= 0: Delta is
-    positively invariant (`prop:invariantRegionReducedDynamics`). Values within
-    :data:`MARGIN_ATOL` of 0 count as 0.
+    It is dimensionless. The paper's denominator of `eqn:rho1_equilibrium` is mu D_k, so the
+    equilibrium radius is ``rho_1 = 2 lam sin(k pi / n) / (mu * invariance_margin(p, k))``; as
+    mu > 0, both have the same sign. D_k > 0: the two circling equilibria of
+    :func:`reduced_equilibria` exist. D_k <= 0: Delta is positively invariant
+    (`prop:invariantRegionReducedDynamics`). Values within :data:`MARGIN_ATOL` of 0 count as 0.
+    The name says how far the parameters are from the invariance condition D_k <= 0; it is not
+    a stability margin.
 
     Examples
     --------
