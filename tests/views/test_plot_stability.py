@@ -161,3 +161,12 @@ def test_integer_axes_outline_cells_between_opposite_signs():
     }
     assert vertical == expected and expected
     assert any(c.get_label() == "existence boundary" for c in ax.collections)
+
+
+def test_axis_and_colour_bar_name_the_spectral_abscissa(square):
+    ax = plot_stability_map(square)
+    bar = ax.figure.axes[1]
+    assert bar.get_ylabel().startswith("spectral abscissa") and "margin" not in bar.get_ylabel()
+    params = PursuitParams.from_common(10, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
+    path = stability_along_path(params, "alpha", np.linspace(-1.0, 1.0, 21), m=1)
+    assert plot_stability_path(path).get_ylabel().startswith("spectral abscissa")
