@@ -117,3 +117,15 @@ def test_bad_t_eval_names_the_rule(t_eval, pattern):
 def test_t_eval_and_save_every_do_not_mix():
     with pytest.raises(InvalidParameterError, match="not both"):
         simulate(ring_params(), ring_state(4, 1.0), 1.0, t_eval=[0.5], save_every=2)
+
+
+def test_simulate_batch_takes_method_names_in_any_case():
+    from beaconpursuit.simulation.simulate import simulate_batch
+
+    p, y0 = ring_params(), np.stack([ring_state(4, 1.0), ring_state(4, 2.0)])
+    a = simulate_batch(p, y0, 1.0, method="DOPRI5", dt=0.1)
+    b = simulate_batch(p, y0, 1.0, method="dopri5", dt=0.1)
+    np.testing.assert_array_equal(a.states, b.states)
+    assert a.settings["method"] == "dopri5"
+    with pytest.raises(InvalidParameterError, match="for simulate_batch"):
+        simulate_batch(p, y0, 1.0, method="RK45")

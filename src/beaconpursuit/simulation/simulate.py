@@ -749,7 +749,7 @@ def simulate_batch(
         (:func:`~beaconpursuit.simulation.initial.as_initials`); an error names the first
         member that breaks a rule (```initials[b]`: agents i and j coincide ...``).
     method : {"rk4", "dopri5"}
-        Fixed-step RK4, or Dormand-Prince 5(4) with each member's own step control
+        In any case. Fixed-step RK4, or Dormand-Prince 5(4) with each member's own step control
         (accuracy set by ``rtol``, ``atol``; ``dt`` and ``save_every`` then set the output
         grid only).
     t_span, dt, save_every, rtol, atol, collision_distance, collision_pairs, kernel, attrs
@@ -790,6 +790,7 @@ def simulate_batch(
     if B == 0:
         raise InvalidParameterError("`initials` must hold at least one member, got B=0")
     members, n, beacon, coef = _members(params, B)
+    method = resolve_method(method)
     if method not in _BATCH_METHODS:
         raise InvalidParameterError(
             f"`method` must be one of {sorted(_BATCH_METHODS)} for simulate_batch, got {method!r}"
