@@ -293,7 +293,7 @@ def test_design_then_run_reaches_the_radius(runner, tmp_path):
     result = runner.invoke(cli, ["design", "--n", "8", "--radius", "1.5", "--out", str(toml)])
     assert result.exit_code == EXIT_OK, result.output
     design = design_orbit(8, 1.5)
-    assert f"margin = {design.margin:.6g}" in result.stdout
+    assert f"spectral abscissa = {design.spectral_abscissa:.6g}" in result.stdout
     assert f"mu = {design.params.mu_common:.9g}" in result.stdout
     assert "predicted radius rho_b = 1.5" in result.stdout
     assert load_scenario(toml).name == "orbit"
@@ -311,7 +311,8 @@ def test_design_json_with_limits(runner, tmp_path):
     assert result.exit_code == EXIT_OK, result.output
     doc = json.loads(result.stdout)
     design = design_orbit(5, 2.0, lam=0.5, direction=-1, max_turn_rate=1.0)
-    assert doc["margin"] == design.margin and doc["m"] == design.m
+    assert doc["spectral_abscissa"] == design.spectral_abscissa and doc["m"] == design.m
+    assert doc["margin"] == doc["spectral_abscissa"]  # the deprecated alias
     assert doc["direction"] == -1 and doc["predicted_radius"] == pytest.approx(2.0, rel=1e-12)
     assert doc["file"] == str(toml) and load_scenario(toml).params == design.params
 

@@ -145,7 +145,7 @@ def design_command(
         f"{float(p.alpha[0]):.9g}, alpha0 = {p.alpha0:.9g}, speed = {p.speed_common:.9g}"
     )
     click.echo(
-        f"predicted radius rho_b = {design.equilibrium.rho_b:.9g}, margin = "
+        f"predicted radius rho_b = {design.equilibrium.rho_b:.9g}, spectral abscissa = "
         f"{design.margin:.6g} 1/time (a perturbation shrinks by {design.decay_per_orbit:.3g} "
         f"per orbit), turn rate {design.turn_rate:.6g}"
     )

@@ -60,7 +60,8 @@ class Design:
     equilibrium : Equilibrium
         The predicted circling equilibrium (radius ``equilibrium.rho_b`` = ``radius``).
     margin : float
-        Largest real part of its 3n - 1 shape-space eigenvalues (1/time), < 0.
+        The spectral abscissa: the largest real part of its 3n - 1 shape-space eigenvalues
+        (1/time), < 0; also :attr:`spectral_abscissa`.
     report : StabilityReport
     radius : float
     turn_rate : float
@@ -87,18 +88,24 @@ class Design:
         return self.equilibrium.direction
 
     @property
+    def spectral_abscissa(self) -> float:
+        """:attr:`margin` by its name: the largest real part of the shape-space eigenvalues."""
+        return self.margin
+
+    @property
     def decay_per_orbit(self) -> float:
         """exp(2 pi margin R / nu): the factor a perturbation shrinks by in one orbit."""
         return math.exp(2.0 * math.pi * self.margin / self.turn_rate)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
+        """JSON-ready form; ``"margin"`` repeats ``"spectral_abscissa"`` (a deprecated alias)."""
         return {
             "params": self.params.to_dict(),
             "m": self.m,
             "direction": self.direction,
             "radius": self.radius,
             "turn_rate": self.turn_rate,
+            "spectral_abscissa": self.margin,
             "margin": self.margin,
             "decay_per_orbit": self.decay_per_orbit,
             "free": list(self.free),
