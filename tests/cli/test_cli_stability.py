@@ -111,7 +111,8 @@ def test_stability_json_equals_the_reports_heterogeneous(runner):
         report = stability_report(params, eq)
         assert row["method"] == "minimal"  # alpha_i differ: the numeric route
         assert row["verdict"] == report.verdict
-        assert row["margin"] == report.margin
+        assert row["spectral_abscissa"] == report.spectral_abscissa
+        assert row["margin"] == row["spectral_abscissa"]  # the deprecated alias
         assert row["frequency"] == report.frequency
     # Figure 2's run ends on m = 2 (radius 1.129): it must be stable.
     m2 = next(r for r in doc["equilibria"] if r["label"].startswith("ccw") and "m=2" in r["label"])
@@ -125,6 +126,7 @@ def test_stability_table_closed_form(runner, homogeneous):
     reports = [stability_report(params, eq) for eq in find_equilibria(params)]
     out = result.stdout
     assert "closed_form" in out and "sigma" not in out
+    assert "spectral abscissa" in out and "margin =" not in out
     for r in reports:
         assert f"{r.margin:.6g}" in out and f"{r.frequency:.6g}" in out
     stable = sum(r.verdict == "stable" for r in reports)
@@ -291,7 +293,7 @@ def test_design_then_run_reaches_the_radius(runner, tmp_path):
     result = runner.invoke(cli, ["design", "--n", "8", "--radius", "1.5", "--out", str(toml)])
     assert result.exit_code == EXIT_OK, result.output
     design = design_orbit(8, 1.5)
-    assert f"margin = {design.margin:.6g}" in result.stdout
+    assert f"spectral abscissa = {design.spectral_abscissa:.6g}" in result.stdout
     assert f"mu = {design.params.mu_common:.9g}" in result.stdout
     assert "predicted radius rho_b = 1.5" in result.stdout
     assert load_scenario(toml).name == "orbit"
@@ -309,7 +311,8 @@ def test_design_json_with_limits(runner, tmp_path):
     assert result.exit_code == EXIT_OK, result.output
     doc = json.loads(result.stdout)
     design = design_orbit(5, 2.0, lam=0.5, direction=-1, max_turn_rate=1.0)
-    assert doc["margin"] == design.margin and doc["m"] == design.m
+    assert doc["spectral_abscissa"] == design.spectral_abscissa and doc["m"] == design.m
+    assert doc["margin"] == doc["spectral_abscissa"]  # the deprecated alias
     assert doc["direction"] == -1 and doc["predicted_radius"] == pytest.approx(2.0, rel=1e-12)
     assert doc["file"] == str(toml) and load_scenario(toml).params == design.params
 
