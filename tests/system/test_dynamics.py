@@ -137,3 +137,31 @@ def test_shape_ode_alone_preserves_constraints_and_matches_full_simulation():
     diff = shapes - from_full
     diff[..., ANGLES] = wrap_angle(diff[..., ANGLES])
     assert np.abs(diff).max() < 1e-7
+
+
+def test_a_table_of_one_row_comes_broadcast_on_request():
+    from beaconpursuit.params import PursuitParams, PursuitParamsBatch
+    from beaconpursuit.system.dynamics import kernel_coefficients
+
+    def bits(a):
+        return np.ascontiguousarray(a).view(np.int64)
+
+    # every agent shares its parameters: the one row, stride 0 on the agent axis, read-only
+    p = PursuitParams.from_common(9000, lam=0.35, mu=1.3, alpha0=-0.2, alpha=0.4, speed=1.1)
+    row, full = kernel_coefficients(p, broadcast=True), kernel_coefficients(p)
+    assert row.shape == full.shape and row.strides == (0, 8) and not row.flags.writeable
+    assert np.array_equal(bits(row), bits(full))
+    batch = PursuitParamsBatch.from_common(9000, lam=[0.35] * 3, mu=1.3, alpha0=-0.2, alpha=0.4)
+    one = kernel_coefficients(batch, broadcast=True)
+    assert one.shape == (3, 9000, 9) and one.strides == (0, 0, 8)
+    assert np.array_equal(bits(one), bits(kernel_coefficients(batch)))
+    # rows that differ (per agent, or per member) come whole, with the same bits
+    rng = np.random.default_rng(5)
+    varied = (
+        p.replace(alpha=rng.uniform(0.1, 0.5, 9000)),
+        PursuitParamsBatch.from_common(50, lam=[0.3, 0.6], mu=1.0, alpha0=0.7, alpha=0.2),
+    )
+    for params in varied:
+        got, want = kernel_coefficients(params, broadcast=True), kernel_coefficients(params)
+        assert got.flags.c_contiguous and got.flags.writeable
+        assert np.array_equal(bits(got), bits(want))

@@ -664,8 +664,8 @@ def _run_rk4(
     params: PursuitParams, initial: FloatArray, t0: float, opt: RunOptions
 ) -> MethodOutput:
     raw = rk4_batch(
-        initial[None], kernel_coefficients(params)[None], params.beacon[None], dt=opt.dt,
-        n_steps=opt.n_steps, save_every=opt.save_every,
+        initial[None], kernel_coefficients(params, broadcast=True)[None], params.beacon[None],
+        dt=opt.dt, n_steps=opt.n_steps, save_every=opt.save_every,
         collision_distance=opt.collision_distance, collision_pairs=opt.collision_pairs,
         kernel=opt.kernel,
     )  # fmt: skip
@@ -676,8 +676,8 @@ def _run_dopri5(
     params: PursuitParams, initial: FloatArray, t0: float, opt: RunOptions
 ) -> MethodOutput:
     raw = dopri5_batch(
-        initial[None], kernel_coefficients(params)[None], params.beacon[None], dt=opt.dt,
-        n_steps=opt.n_steps, save_every=opt.save_every, rtol=opt.rtol, atol=opt.atol,
+        initial[None], kernel_coefficients(params, broadcast=True)[None], params.beacon[None],
+        dt=opt.dt, n_steps=opt.n_steps, save_every=opt.save_every, rtol=opt.rtol, atol=opt.atol,
         collision_distance=opt.collision_distance, collision_pairs=opt.collision_pairs,
         kernel=opt.kernel,
     )  # fmt: skip

@@ -142,7 +142,7 @@ def _members(
     them, n, beacons (B, 2), coefficient tables (B, n, 9)); one set shared by every member
     gives one table, broadcast."""
     if isinstance(params, PursuitParams):
-        coef = kernel_coefficients(params)
+        coef = kernel_coefficients(params, broadcast=True)
         return (
             (params,) * B,
             params.n,
@@ -227,7 +227,7 @@ def _slice_runner(
 ) -> Callable[[PursuitParams, Any, float, RunOptions], MethodOutput]:
     """The runner of ``method`` ("rk4" or "dopri5") with the coefficient table computed once
     for all the slices (at n = 2 x 10^5 it takes as long as 10 steps)."""
-    coef, beacon = kernel_coefficients(params)[None], params.beacon[None]
+    coef, beacon = kernel_coefficients(params, broadcast=True)[None], params.beacon[None]
 
     def run(params: PursuitParams, y: Any, t0: float, opt: RunOptions) -> MethodOutput:
         grid = {"dt": opt.dt, "n_steps": opt.n_steps, "save_every": opt.save_every}

@@ -40,21 +40,39 @@ __all__ = [
 N_COEF = 9
 
 
-def kernel_coefficients(params: PursuitParams | PursuitParamsBatch) -> FloatArray:
+def kernel_coefficients(
+    params: PursuitParams | PursuitParamsBatch, *, broadcast: bool = False
+) -> FloatArray:
     """The per-agent coefficient table of the compiled kernels, shape (n, 9), or (B, n, 9) for
     a :class:`~beaconpursuit.params.PursuitParamsBatch`.
 
     See :data:`N_COEF` for the column order. Every member of a batch gets the bits of its own
     table: ``kernel_coefficients(batch)[b]`` equals ``kernel_coefficients(batch[b])``.
+
+    With ``broadcast=True``, a table whose rows are all one (every agent, and every member,
+    shares its parameters, as from ``from_common`` with a scalar ``alpha``) comes as that row
+    broadcast, a read-only view with stride 0 on the agent (and member) axis: the same values
+    without the table in memory. The engine (``rk4_batch``, ``dopri5_batch``) reads such a
+    table in O(1) and builds a full one only for the kernels that read every row. Other tables
+    come whole, as without it.
+
+    Examples
+    --------
+    >>> p = PursuitParams.from_common(4, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.2)
+    >>> row = kernel_coefficients(p, broadcast=True)
+    >>> row.shape, row.strides, bool((row == kernel_coefficients(p)).all())
+    ((4, 9), (0, 8), True)
     """
     if isinstance(params, PursuitParamsBatch):
         return _table(
-            params.lam, params.mu, params.mu_b, params.alpha, params.alpha_b, params.speed
-        )
+            params.lam, params.mu, params.mu_b, params.alpha, params.alpha_b, params.speed,
+            broadcast,
+        )  # fmt: skip
     p = params
     one = _table(
-        np.array([p.lam]), p.mu[None], p.mu_b[None], p.alpha[None], p.alpha_b[None], p.speed[None]
-    )
+        np.array([p.lam]), p.mu[None], p.mu_b[None], p.alpha[None], p.alpha_b[None], p.speed[None],
+        broadcast,
+    )  # fmt: skip
     return one[0]
 
 
@@ -78,11 +96,13 @@ def _table(
     alpha: FloatArray,
     alpha_b: FloatArray,
     speed: FloatArray,
+    broadcast: bool = False,
 ) -> FloatArray:
     """The table (B, n, 9) of B members: ``lam`` (B,), the per-agent fields (B, n).
 
     The columns are those of one member's formulas, value by value (the same numpy functions
     on the same values, so the same bits); a field whose values are all one is computed once.
+    ``broadcast``: one row for all comes as that row, broadcast (read-only).
     """
     B, n = speed.shape
     lam = _common(lam)
@@ -103,7 +123,10 @@ def _table(
         rest,
     )
     if all(c.size == 1 for c in columns):  # one row for all: copied whole rows at a time
-        return np.repeat(np.concatenate(columns)[None], B * n, axis=0).reshape(B, n, N_COEF)
+        row = np.concatenate(columns)
+        if broadcast:
+            return np.broadcast_to(row, (B, n, N_COEF))
+        return np.repeat(row[None], B * n, axis=0).reshape(B, n, N_COEF)
     out = np.empty((B, n, N_COEF))
     rows = out.reshape(-1, N_COEF)
     flat = [c if c.size == 1 else np.broadcast_to(c, (B, n)).reshape(-1) for c in columns]

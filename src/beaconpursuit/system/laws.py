@@ -62,7 +62,9 @@ class Law:
     fold : callable
         ``fold(coef)``: the table (..., n, COEF_SLOTS) of the field's coefficients from
         ``kernel_coefficients`` tables (..., n, 9); columns from ``n_coef`` on are unused.
-        Column 0 is the agent's speed.
+        Column 0 is the agent's speed. It works row by row (each row of the result from the
+        same row of ``coef``): the engine folds the one row of a ring whose rows are all the
+        same, or of a table broadcast over its agents or members.
 
     Raises
     ------

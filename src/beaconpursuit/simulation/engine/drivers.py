@@ -96,8 +96,10 @@ def inputs(states0: Any, coef: Any, beacon: Any) -> tuple[np.ndarray, np.ndarray
 
     A read-only array (a ``Trajectory``'s frames, a broadcast beacon) is a numba type of its
     own, so it would compile every kernel a second time, and miss the cache that ``pip
-    install`` ships (``cli._precompile``): it is copied. The coefficients are folded per kernel.
-    The checks are one pass over each array (4-5 ms for n = 10^6 agents), nothing per step.
+    install`` ships (``cli._precompile``): it is copied. The coefficients are not: each kernel
+    folds what it reads (:func:`_fold`), and a table broadcast over its agents or members
+    (stride 0, ``kernel_coefficients(..., broadcast=True)``) is checked and folded on its one
+    row. The checks are one pass over each array, nothing per step.
 
     Raises
     ------
@@ -144,11 +146,31 @@ def inputs(states0: Any, coef: Any, beacon: Any) -> tuple[np.ndarray, np.ndarray
         ("coef", raw, InvalidParameterError),
         ("beacon", bc, InvalidParameterError),
     ):
-        finite = np.isfinite(arr)
+        # the first index in the rows that a broadcast repeats is the first in the whole
+        one = _compact(arr)
+        finite = np.isfinite(one)
         if not finite.all():
-            where = tuple(int(i) for i in np.unravel_index(np.argmin(finite), arr.shape))
+            where = tuple(int(i) for i in np.unravel_index(np.argmin(finite), one.shape))
             raise error(f"`{name}` must be finite, got {arr[where]} at index {where}")
     return y0, raw, bc
+
+
+def _compact(arr: np.ndarray) -> np.ndarray:
+    """``arr`` cut to its first entry along every axis it repeats (stride 0: a broadcast), a
+    view that holds each of its values."""
+    return arr[tuple(slice(0, 1) if s == 0 else slice(None) for s in arr.strides)]
+
+
+def _fold(raw: np.ndarray) -> np.ndarray:
+    """The folded table (B, n, 7) of ``kernel_coefficients`` tables raw (B, n, 9), C-contiguous
+    and writable as the kernels take it; rows that a broadcast repeats are folded once (a fold
+    works row by row, :class:`~beaconpursuit.system.laws.Law`)."""
+    B, n = raw.shape[0], raw.shape[1]
+    b, m = (1 if s == 0 else size for s, size in zip(raw.strides[:2], (B, n), strict=True))
+    if (b, m) == (B, n):
+        return folded_coefficients(raw)
+    folded = folded_coefficients(raw[:b, :m])
+    return np.ascontiguousarray(np.broadcast_to(folded, (B, n, folded.shape[-1])))
 
 
 def rk4_outputs(frames: int, size: int, n: int) -> tuple[np.ndarray, ...]:
@@ -387,23 +409,25 @@ def run_rk4(kernel, y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threa
     if kernel == "blocks":
         _rk4_blocks(y0, raw, beacon, dt, n_steps, every, thr2, extra, out, threads)
         return
-    coef = folded_coefficients(raw)
-    args = (y0, coef, beacon, dt, n_steps, every, thr2, extra, *out)
+    args = (beacon, dt, n_steps, every, thr2, extra, *out)
     if kernel == "lanes":
 
         def groups(g0: int, g1: int, *args: Any) -> None:  # a workspace for each chunk
             rk4_groups(g0, g1, *args, *lanes_workspace(y0.shape[1]))
 
-        _over_threads(groups, -(-y0.shape[0] // LANES), threads, args)
+        _over_threads(groups, -(-y0.shape[0] // LANES), threads, (y0, _fold(raw), *args))
     else:
-        member = (y0, coef, uniform(coef), *args[2:])
-        _over_threads(rk4_members, y0.shape[0], threads, member)
+        # a member whose rows are all the same reads its first row alone: when every member's
+        # are, the table of first rows (B, 1, 7) is all the kernel needs
+        same = uniform(raw)
+        coef = _fold(raw[:, :1] if same.all() else raw)
+        _over_threads(rk4_members, y0.shape[0], threads, (y0, coef, same, *args))
 
 
 def run_dopri5(y0, raw, beacon, grid, rtol, atol, thr, extra, out, threads) -> None:
     """Dormand-Prince 5(4); raw coefficients as :func:`run_rk4`; out = (frames, status,
     stop_time, counts (B, 3), agents, dist, why) from :func:`dopri5_outputs`."""
-    args = (y0, folded_coefficients(raw), beacon, grid, rtol, atol, thr, extra, *out)
+    args = (y0, _fold(raw), beacon, grid, rtol, atol, thr, extra, *out)
 
     def members(b0: int, b1: int, *args: Any) -> None:  # a workspace for each chunk
         dopri5_members(b0, b1, *args, *dopri5_workspace(y0.shape[1]))

@@ -187,7 +187,17 @@ def arrange(coef, rows, out):  # pragma: no cover - compiled
 def uniform(coef) -> np.ndarray:
     """Per member of coef (B, n, k), folded (k = 7) or raw (k = 9, ``kernel_coefficients``):
     do all its agents' rows have the same bits? Then :func:`layout` arranges one row, and no
-    block copies its coefficients."""
+    block copies its coefficients.
+
+    A table broadcast over the agents (stride 0: one row, ``kernel_coefficients(...,
+    broadcast=True)``) is uniform without a look at its rows; one broadcast over the members
+    is looked at once, for all of them.
+    """
+    B = coef.shape[0]
+    if coef.strides[1] == 0:
+        return np.ones(B, dtype=np.bool_)
+    if B > 1 and coef.strides[0] == 0:
+        return np.repeat(uniform(coef[:1]), B)
     bits = np.ascontiguousarray(coef).view(np.int64)
     if bits.shape[1] <= _UNIFORM_ROWS:
         return (bits == bits[:, :1]).all(axis=(1, 2))
