@@ -541,7 +541,7 @@ def public_api(quick: bool) -> None:
         ring, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=0.3 * np.pi / ring
     )
     y_ring = ring_state(ring, ring / (2 * np.pi), jitter=0.01, seed=1)
-    c_ring = kernel_coefficients(p_ring)[None]
+    c_ring = kernel_coefficients(p_ring, broadcast=True)[None]  # the table simulate passes
     ring_calls = side_by_side(
         lambda: rk4_batch(
             y_ring[None], c_ring, p_ring.beacon[None], n_steps=ring_steps, dt=DT,
