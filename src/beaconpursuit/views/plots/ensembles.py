@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from matplotlib import patheffects
 from matplotlib.axes import Axes
 from matplotlib.colors import LinearSegmentedColormap, ListedColormap
 from matplotlib.figure import Figure
@@ -242,18 +243,25 @@ def plot_basins(result: Any, *, select: Mapping[str, Any] | None = None, ax: Axe
     colors = [_colors(labels)[i] for i in keep]
     ax.bar(pos, frac[keep], color=colors, edgecolor="black", linewidth=0.6)
     err = np.vstack([frac[keep] - lo[keep], hi[keep] - frac[keep]])
-    ax.errorbar(pos, frac[keep], yerr=err, fmt="none", ecolor="black", capsize=4, linewidth=1)
-    for p, f in zip(pos, frac[keep], strict=True):
-        ax.annotate(
-            f"{f:.1%}", (p, f), textcoords="offset points", xytext=(0, 3), ha="center", fontsize=8
-        )
+    # A white edge keeps the whisker visible where it runs inside a dark bar (collision: black).
+    halo = [patheffects.withStroke(linewidth=2.6, foreground="white")]
+    bars = ax.errorbar(pos, frac[keep], yerr=err, fmt="none", ecolor="black", capsize=4,
+                       linewidth=1, capthick=1)  # fmt: skip
+    for artist in (*bars.lines[1], *bars.lines[2]):
+        artist.set_path_effects(halo)
+    # Each percentage sits above its whisker's upper cap (half the cap's marker height, 2 pt,
+    # plus a 3 pt gap), where neither the bar nor the whisker runs through it.
+    top = np.fmax(hi[keep], frac[keep])
+    for p, f, y in zip(pos, frac[keep], top, strict=True):
+        ax.annotate(f"{f:.1%}", (p, y), textcoords="offset points", xytext=(0, 5), ha="center",
+                    va="bottom", fontsize=8, gid="basin-percentage")  # fmt: skip
     ax.set_xticks(
         pos,
         [_short(labels[i]).replace(" sigma=", "\nsigma=") for i in keep],
         fontsize=7,
         rotation=0,
     )
-    ax.set_ylim(0.0, 1.05)
+    ax.set_ylim(0.0, 1.12)  # room for a percentage above a whisker that reaches 1
     ax.set_ylabel("fraction of random starts")
     ax.set_title(f"basins of attraction ({total} runs, {level:.0%} Wilson intervals)")
     return ax
