@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 from beaconpursuit import InvalidParameterError
 from beaconpursuit.files.scenario import parse_scenario
-from beaconpursuit.robots import BeaconMotion, Disturbances, robustness_sweep, simulate_robots
+from beaconpursuit.robots import (
+    DISTURBANCE_KINDS,
+    BeaconMotion,
+    Disturbances,
+    robustness_sweep,
+    simulate_robots,
+)
 from beaconpursuit.theory.design import design_orbit
 from beaconpursuit.views.plots import plot_robot_run, plot_robustness
 
@@ -38,3 +46,19 @@ def test_plot_robot_run_shows_the_beacon_track(design):
     x = track.get_xdata()
     np.testing.assert_allclose(x[[0, -1]], design.params.beacon[0] + np.array([0.0, 0.5]))
     assert ax.get_aspect() == 1.0
+
+
+@pytest.mark.parametrize("kind", sorted(DISTURBANCE_KINDS))
+def test_robustness_axis_names_its_unit_once(kind):
+    unit = DISTURBANCE_KINDS[kind].unit
+    levels = np.array([0.0, 0.05, 0.1])
+    result = SimpleNamespace(
+        levels=levels, status=("ok", "ok", "collision"), disturbance=kind, unit=unit,
+        settings={"tolerance": 0.02, "scenario": "s"}, radius_error=levels,
+        max_radius_error=2 * levels, spacing_error=levels, reference_radius=1.0,
+    )  # fmt: skip
+    for ax in plot_robustness(result):
+        label = ax.get_xlabel()
+        assert label.count(unit) == 1, label  # "(rad) [rad]" named it twice
+        assert label.endswith(f"({unit})")
+        assert "[" not in label

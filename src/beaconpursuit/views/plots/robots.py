@@ -22,11 +22,12 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["plot_robot_run", "plot_robustness"]
 
+# The axis names; the unit comes from the sweep (``RobustnessResult.unit``), once.
 _LABELS = {
-    "noise": "bearing noise std (rad)",
+    "noise": "bearing noise std",
     "delay": "sensing delay",
     "period": "sample period",
-    "speed_spread": "speed spread (relative)",
+    "speed_spread": "speed spread",
     "beacon_speed": "beacon speed",
     "beacon_jump": "beacon jump distance",
 }
@@ -79,7 +80,7 @@ def plot_robustness(result: RobustnessResult, axes: Sequence[Axes] | None = None
     x = result.levels
     failed = np.array([s != "ok" for s in result.status])
     name = _LABELS.get(result.disturbance, result.disturbance)
-    xlabel = f"{name} [{result.unit}]"
+    xlabel = f"{name} ({result.unit})" if result.unit else name
     tol = float(result.settings.get("tolerance", np.nan))
     ra, sa = axes
     ra.plot(x, 100 * result.radius_error, "o-", label="RMS over the window")
