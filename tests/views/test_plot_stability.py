@@ -161,3 +161,39 @@ def test_integer_axes_outline_cells_between_opposite_signs():
     }
     assert vertical == expected and expected
     assert any(c.get_label() == "existence boundary" for c in ax.collections)
+
+
+# -- what a reader sees: the eigenvalues' symbol is not the law's lambda ----------------------
+
+
+def names_lambda(text):
+    return any(s in text for s in (r"\lambda", "\u03bb", "lambda"))
+
+
+@pytest.mark.parametrize(
+    ("axes", "fixed"),
+    [
+        ((("alpha", ALPHA), ("alpha0", ALPHA0)), {"lam": 0.5}),  # the title holds lambda
+        ((("lam", np.linspace(0.1, 0.9, 17)), ("alpha0", ALPHA0)), {"alpha": 0.5}),  # x axis
+    ],
+    ids=["title", "axis"],
+)
+def test_map_colour_bar_label_sits_clear_of_the_title_and_its_lambda(axes, fixed):
+    from drawn import box, draw, overlap
+
+    ax = plot_stability_map(stability_map(*axes, n=10, m=1, **fixed))
+    label = ax.figure.axes[1].yaxis.label  # the colour bar's
+    draw(ax.figure)
+    assert label.get_text() and not overlap(box(label), box(ax.title))
+    beside = [ax.title.get_text(), ax.get_xlabel(), ax.get_ylabel()]
+    assert any(names_lambda(t) for t in beside)  # lambda names the law's parameter here ...
+    assert not names_lambda(label.get_text())  # ... so the eigenvalues do not take its symbol
+
+
+def test_path_and_spectrum_axes_keep_lambda_for_the_parameter():
+    p = PursuitParams.from_common(5, lam=0.5, mu=1.0, alpha0=0.3, alpha=0.1)
+    ax = plot_stability_path(stability_along_path(p, "lam", np.linspace(0.1, 0.9, 17), m=1))
+    assert names_lambda(ax.get_xlabel()) and not names_lambda(ax.get_ylabel())
+    ax = plot_spectrum(stability_report(p, m=1))
+    assert not names_lambda(ax.get_xlabel() + ax.get_ylabel())
+    assert "eigenvalue" in ax.get_xlabel() and "eigenvalue" in ax.get_ylabel()

@@ -35,7 +35,8 @@ PARAMETER_LABELS = {
     "m": "m",
     "n": "n",
 }
-_MARGIN_LABEL = r"margin: max Re $\lambda$ (1/time)"
+# No symbol for the eigenvalues: lambda is the law's parameter, in the titles and on the axes.
+_MARGIN_LABEL = "margin: largest Re of the eigenvalues (1/time)"
 _NO_EQUILIBRIUM = "0.82"
 # Verdict codes of VERDICTS, in increasing order: none, unstable, marginal, stable.
 _VERDICT_COLORS = (_NO_EQUILIBRIUM, "tab:red", "gold", "tab:blue")
@@ -356,8 +357,8 @@ def plot_spectrum(report: StabilityReport, ax: Axes | None = None) -> Axes:
             xytext=(6, 6),
             fontsize=8,
         )
-    ax.set_xlabel(r"Re $\lambda$ (1/time)")
-    ax.set_ylabel(r"Im $\lambda$ (1/time)")
+    ax.set_xlabel("Re of the eigenvalue (1/time)")
+    ax.set_ylabel("Im of the eigenvalue (1/time)")
     eq = report.equilibrium
     name = f"{eq.label}: " if eq is not None else ""
     ax.set_title(
