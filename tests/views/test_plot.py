@@ -128,3 +128,61 @@ def test_plot_run_and_save(tmp_path):
 def test_save_figure_refuses_unknown_formats(tmp_path):
     with pytest.raises(InvalidParameterError, match=r"`path` must end in one of \.pdf, \.png"):
         save_figure(Figure(), tmp_path / "run.jpg")
+
+
+# -- a run that stopped on a collision says so on its figure --------------------------------
+
+
+@pytest.fixture(scope="module")
+def crash():
+    """Agents 0 and 1 start 0.1 apart, heading at each other: the run stops on a collision."""
+    from beaconpursuit import simulate
+
+    params = PursuitParams.from_common(3, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 3)
+    start = np.array([[1.0, 0.0, np.pi], [0.9, 0.0, 0.0], [-1.0, 0.5, 0.0]])
+    traj = simulate(params, start, (0.0, 2.0), dt=0.01)
+    assert traj.status == "collision" and traj.collision is not None
+    return traj
+
+
+def test_collision_rings_the_colliding_agents_where_they_stopped(crash):
+    from drawn import box, draw
+
+    ax = plot_trajectories(crash)
+    (ring,) = [line for line in ax.get_lines() if line.get_gid() == "collision"]
+    i, j = crash.collision.agents
+    np.testing.assert_allclose(ring.get_xydata(), crash.states[-1, [i, j], :2])
+    assert "collision" in [t.get_text() for t in ax.get_legend().get_texts()]
+    (note,) = [t for t in ax.texts if t.get_gid() == "collision-note"]
+    assert f"{crash.collision.time:.4g}" in note.get_text()
+    assert str(i) in note.get_text() and str(j) in note.get_text()
+    draw(ax.figure)
+    assert ax.bbox.contains(*box(note).p0) and ax.bbox.contains(*box(note).p1)  # inside
+
+
+def test_collision_time_is_marked_in_every_shape_panel(crash):
+    axes = plot_shape_variables(crash)
+    for ax in axes:
+        (line,) = [ln for ln in ax.get_lines() if ln.get_gid() == "collision-time"]
+        assert list(line.get_xdata()) == [crash.collision.time] * 2
+    assert f"{crash.collision.time:.4g}" in axes[0].get_title(loc="left")
+
+
+def test_collision_with_the_beacon_rings_the_agent_and_the_beacon():
+    from beaconpursuit.simulation.trajectory import CollisionInfo
+
+    ok = circling(n=3)
+    hit = Trajectory(ok.times, ok.states, ok.params, "collision",
+                     collision=CollisionInfo(float(ok.times[-1]), (2, -1), 1e-4))  # fmt: skip
+    ax = plot_trajectories(hit)
+    (ring,) = [line for line in ax.get_lines() if line.get_gid() == "collision"]
+    np.testing.assert_allclose(ring.get_xydata(), [ok.states[-1, 2, :2], ok.params.beacon])
+    assert "beacon" in next(t.get_text() for t in ax.texts if t.get_gid() == "collision-note")
+
+
+def test_a_run_that_ended_normally_marks_no_collision():
+    traj = circling()
+    ax = plot_trajectories(traj)
+    assert not [a for a in ax.get_children() if str(a.get_gid()).startswith("collision")]
+    axes = plot_shape_variables(traj)
+    assert not [ln for ax in axes for ln in ax.get_lines() if ln.get_gid() == "collision-time"]

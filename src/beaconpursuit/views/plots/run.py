@@ -77,7 +77,9 @@ def plot_trajectories(traj: Trajectory, ax: Axes | None = None) -> Axes:
     -------
     matplotlib.axes.Axes
         The axes drawn on (``ax.figure`` is its figure). The aspect ratio is equal, so circles
-        look round.
+        look round. A run that stopped on a collision has the colliding agents' last positions
+        ringed (the line with gid ``"collision"``, in the legend) and a note of who collided
+        and when.
 
     Examples
     --------
@@ -112,12 +114,63 @@ def plot_trajectories(traj: Trajectory, ax: Axes | None = None) -> Axes:
     )
     bx, by = traj.params.beacon
     ax.plot([bx], [by], marker="*", ms=14, color="crimson", ls="none", label="beacon", zorder=4)
+    _mark_collision(ax, traj)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     ax.set_title(f"{traj.n} agents, t = {traj.times[0]:g} to {traj.t_final:g} ({traj.status})")
     ax.legend(loc="upper right", fontsize="x-small", ncols=2, framealpha=0.8)
     return ax
+
+
+def _collision(traj: Trajectory) -> tuple[float, tuple[int, ...]] | None:
+    """The stop time of a run that stopped on a collision and the agents involved (no beacon);
+    None for any other run."""
+    if traj.status != "collision":
+        return None
+    info = traj.collision
+    if info is None:  # a collision status without its record: the time, but nobody to mark
+        return traj.t_final, ()
+    return float(info.time), tuple(int(i) for i in info.agents if i >= 0)
+
+
+def _mark_collision(ax: Axes, traj: Trajectory) -> None:
+    """Ring the colliding agents' last positions (the agent and the beacon for a beacon
+    collision) and say who collided when, on a run that stopped on a collision."""
+    hit = _collision(traj)
+    if hit is None:
+        return
+    time, agents = hit
+    info = traj.collision
+    last = traj.states[-1]
+    points = [last[i, :2] for i in agents]
+    if info is not None and -1 in info.agents:
+        points.append(np.asarray(traj.params.beacon, dtype=float))
+    if info is None:
+        who = "collision"
+    elif info.agents[1] == -1:
+        who = f"agent {info.agents[0]} hit the beacon"
+    else:
+        who = f"agents {info.agents[0]} and {info.agents[1]} collided"
+    text = f"{who} at t = {time:.4g}"
+    if not points:
+        ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize="small", color="crimson",
+                gid="collision-note")  # fmt: skip
+        return
+    xy = np.array(points)
+    ax.plot(xy[:, 0], xy[:, 1], "o", ms=13, mfc="none", mec="crimson", mew=2.0, ls="none",
+            zorder=5, gid="collision", label="collision")  # fmt: skip
+    # The note goes from the point towards the middle of the drawing, so it stays inside it.
+    where = xy.mean(axis=0)
+    (x0, y0), (x1, y1) = ax.dataLim.get_points()
+    right = where[0] > 0.5 * (x0 + x1)
+    above = where[1] > 0.5 * (y0 + y1)
+    ax.annotate(text, tuple(where), xytext=(-12 if right else 12, -16 if above else 16),
+                textcoords="offset points", ha="right" if right else "left",
+                va="top" if above else "bottom",
+                fontsize="small", color="crimson", zorder=6, gid="collision-note",
+                bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "crimson", "alpha": 0.9},
+                arrowprops={"arrowstyle": "-", "color": "crimson", "lw": 1.0})  # fmt: skip
 
 
 def plot_shape_variables(traj: Trajectory, axes: Sequence[Axes] | None = None) -> list[Axes]:
@@ -134,7 +187,9 @@ def plot_shape_variables(traj: Trajectory, axes: Sequence[Axes] | None = None) -
     Returns
     -------
     list of matplotlib.axes.Axes
-        The five panels. Angles are wrapped to [-pi, pi); the line breaks at each wrap.
+        The five panels. Angles are wrapped to [-pi, pi); the line breaks at each wrap. On a
+        run that stopped on a collision a dashed line (gid ``"collision-time"``) marks the
+        time in every panel.
 
     Raises
     ------
@@ -164,6 +219,13 @@ def plot_shape_variables(traj: Trajectory, axes: Sequence[Axes] | None = None) -
             ax.plot(t, values[:, i], color=colors[i], lw=0.9)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
+    hit = _collision(traj)
+    if hit is not None:
+        for ax in axes:
+            ax.axvline(hit[0], color="crimson", ls="--", lw=1.0, gid="collision-time")
+        # Above the top panel, clear of the lines (the right-hand title may hold other notes).
+        axes[0].set_title(f"dashed: collision at t = {hit[0]:.4g}", loc="left",
+                          fontsize="small", color="crimson")  # fmt: skip
     axes[-1].set_xlabel("time")
     return axes
 
