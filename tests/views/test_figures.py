@@ -290,3 +290,53 @@ def test_figures_need_no_display_and_no_pyplot(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
     assert (tmp_path / "tree.png").stat().st_size > 0
+
+
+# -- what a reader sees (after a draw, in the PNG's pixels) ------------------------------------
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_no_text_is_cut_off_and_no_title_sits_on_a_label(built, name):
+    from drawn import colliding_labels, draw, outside
+
+    fig = draw(built[name].figure)
+    assert outside(fig) == []  # every title, label, tick label and note inside the figure
+    assert colliding_labels(fig) == []
+
+
+def test_circling_legend_leaves_the_paths_clear(built):
+    from drawn import box, draw, overlap
+
+    fig = draw(built["circling"].figure)
+    paths = fig.axes[0]
+    assert not overlap(box(paths.get_legend()), paths.bbox)
+    title = fig.get_suptitle()
+    assert "pi/6, pi/7, pi/8" in title  # the agents' order, not a set's (changes run to run)
+
+
+def _vertices_in(line, bbox):
+    xy = line.get_transform().transform(line.get_xydata())
+    return int(bbox.count_contains(xy[np.isfinite(xy).all(axis=1)]))
+
+
+def test_phase_portrait_streamlines_are_visible_and_the_legend_hides_no_curve(built):
+    from matplotlib.colors import to_rgba
+
+    from drawn import box, draw
+
+    ax = built["phase-portrait"].figure.axes[0]
+    (stream,) = [c for c in ax.collections if c.get_gid() == "streamlines"]
+    assert len(stream.get_segments()) > 50
+    assert min(stream.get_linewidths()) >= 0.6  # 0.6 pt lines shaded by speed were near white
+    colors = np.atleast_2d(stream.get_colors())
+    rgba = np.array([to_rgba(c) for c in colors])
+    assert rgba[:, :3].max() <= 0.7  # at most a mid grey: visible on white and under Delta
+    assert rgba[:, 3].min() >= 0.9
+    fills = [c for c in ax.collections if c is not stream and c.get_zorder() < stream.get_zorder()]
+    assert fills  # Delta's shading lies under the streamlines, not over them
+    draw(ax.figure)
+    legend = box(ax.get_legend())
+    curves = [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 2]  # nullclines, paths
+    assert curves
+    hidden = [(ln.get_label(), _vertices_in(ln, legend)) for ln in curves]
+    assert [h for h in hidden if h[1]] == []  # upper right, it hid the kappa_1-nullcline

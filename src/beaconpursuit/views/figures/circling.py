@@ -238,7 +238,9 @@ def circling_figure(*, scenario: Any = None, trajectory: Trajectory | None = Non
                 label=rf"Theorem 1 orbit $\rho_b$ = {rho_b:.6g} ({state})", gid="theorem1-orbit",
             )
         )  # fmt: skip
-        ax.legend(loc="upper right", fontsize="x-small", ncols=2, framealpha=0.85)
+        # Under the paths, not on them: inside, it hid a quarter of the orbit.
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncols=6,
+                  fontsize="x-small", framealpha=0.85)  # fmt: skip
         ax_d.axhline(rho_b, color="black", ls="--", lw=1.2, gid="theorem1-radius",
                      label=rf"Theorem 1 $\rho_b$ = {rho_b:.6g}")  # fmt: skip
         ax_d.legend(loc="upper right", fontsize="small")
@@ -265,7 +267,8 @@ def circling_figure(*, scenario: Any = None, trajectory: Trajectory | None = Non
     ax_e.set_ylabel(r"max$_i\,|\rho_{ib} - \rho_b|$")
     ax_e.grid(True, alpha=0.3, which="both")
     p = traj.params
-    alphas = ", ".join(sorted({_pi_fraction(float(a)) for a in p.alpha}, key=len))
+    # In the agents' order (a set's order changes with the string hash seed, run to run).
+    alphas = ", ".join(dict.fromkeys(_pi_fraction(float(a)) for a in p.alpha))
     fig.suptitle(
         f"fig:circling: n = {p.n}, $\\alpha_i$ in {{{alphas}}}, $\\alpha_0$ = "
         f"{_pi_fraction(p.alpha0)}, $\\mu$ = {p.mu_common:g}, $\\lambda$ = {p.lam:g}",
@@ -354,6 +357,7 @@ def shape_variables_figure(
         "Shape variables of the Figure 2 run; dashed: the equilibrium values of Theorem 1"
         + ("" if eq is None else f" ({eq.label})"),
         fontsize=10,
+        wrap=True,  # the equilibrium's label makes it wider than the figure
     )
     values, meanings = nums.freeze()
     return FigureResult(

@@ -312,7 +312,8 @@ def phase_portrait_figure(
                       ms=4, mew=0.8, markevery=max(1, int(shown.sum()) // 60), zorder=6,
                       label="full simulation", gid="full-simulation")  # fmt: skip
     ax.plot([start[0]], [start[1]], "o", color="black", ms=8, zorder=7, gid="spiral-start")
-    extend_legend(ax, [full], loc="upper right", fontsize=8, framealpha=0.9)
+    # Upper left: only streamlines there (upper right, the legend hid the kappa_1-nullcline).
+    extend_legend(ax, [full], loc="upper left", fontsize=8, framealpha=0.9)
     ax.set_title(
         f"fig:phasePortrait: n = {p.n}, k = {k}, $\\mu$ = {p.mu_common:g}, "
         f"$\\lambda$ = {p.lam:g}, $\\alpha_0$ = {p.alpha0:.4g}, "

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -16,6 +15,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["plot_phase_portrait"]
 
+# Colour and line width of the streamlines of the reduced field.
+_STREAMLINE_COLOR = "0.55"
+_STREAMLINE_WIDTH = 0.75
 # Trajectory colours: none of the nullclines' green and olive or the asymptote's red.
 _TRAJECTORY_COLORS = ("tab:blue", "tab:orange", "tab:purple", "tab:brown", "tab:pink", "black")
 
@@ -45,18 +47,21 @@ def plot_phase_portrait(portrait: PhasePortrait, ax: Axes | None = None) -> Axes
     K, R = portrait.kappa1, portrait.rho1
     # The grid's first row sits just above rho_1 = 0 (the field is singular there), which
     # breaks the even spacing streamplot needs: stream from the second row up.
+    # One mid grey for every streamline: shading by speed left the slow parts near white (the
+    # field grows without bound as rho_1 -> 0), and the direction is what the portrait shows.
     dk, dr = portrait.d_kappa1[1:], portrait.d_rho1[1:]
-    ax.streamplot(
+    stream = ax.streamplot(
         K,
         R[1:],
         dk,
         dr,
-        color=np.log1p(np.hypot(dk, dr)),
-        cmap="Greys",
+        color=_STREAMLINE_COLOR,
         density=1.2,
-        linewidth=0.6,
-        arrowsize=0.8,
+        linewidth=_STREAMLINE_WIDTH,
+        arrowsize=1.0,
+        zorder=1.5,
     )
+    stream.lines.set_gid("streamlines")
     handles: list[Line2D | Patch] = []
     delta = portrait.delta
     if delta.positively_invariant:
@@ -67,6 +72,7 @@ def plot_phase_portrait(portrait: PhasePortrait, ax: Axes | None = None) -> Axes
             levels=[0.5, 1.5],
             colors=["tab:blue"],
             alpha=0.15,
+            zorder=0.5,  # under the streamlines, which it would wash out
         )
         handles.append(Patch(color="tab:blue", alpha=0.15, label=r"$\Delta$ (invariant)"))
     ax.plot(K, portrait.kappa1_nullcline, color="tab:green", lw=1.5)
