@@ -197,3 +197,18 @@ def test_path_and_spectrum_axes_keep_lambda_for_the_parameter():
     ax = plot_spectrum(stability_report(p, m=1))
     assert not names_lambda(ax.get_xlabel() + ax.get_ylabel())
     assert "eigenvalue" in ax.get_xlabel() and "eigenvalue" in ax.get_ylabel()
+
+
+def test_path_labels_stay_inside_the_axes_when_the_margin_barely_rises_over_zero():
+    from beaconpursuit.theory.design import design_orbit
+    from drawn import box, draw, overlap
+
+    p = design_orbit(8, 1.5).params  # along lam its margin rises to only ~0.006 above zero
+    path = stability_along_path(p, "lam", np.linspace(0.05, 0.95, 120), m=1)
+    assert path.changes and np.nanmax(path.margin) < 0.1 * -np.nanmin(path.margin)
+    ax = plot_stability_path(path)
+    draw(ax.figure)
+    for text in ax.texts:
+        b = box(text)
+        assert ax.bbox.y0 <= b.y0 and b.y1 <= ax.bbox.y1, text.get_text()
+        assert not overlap(b, box(ax.title))

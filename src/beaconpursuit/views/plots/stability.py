@@ -285,14 +285,21 @@ def plot_stability_path(path: StabilityPath, ax: Axes | None = None) -> Axes:
         ax.plot(
             xs, np.zeros(len(xs)), "o", color="tab:red", ms=6, zorder=4, label="change of stability"
         )
+        # The labels lean into the larger side of the zero line: above it, when the margin
+        # barely rises over 0, they ran out of the axes into the title.
+        finite = np.asarray(path.margin, dtype=float)
+        finite = finite[np.isfinite(finite)]
+        up = finite.size == 0 or finite.max() >= -finite.min()
         for c in path.changes:
             ax.annotate(
                 f"k={c.mode} {c.kind}",
                 (c.value, 0.0),
                 textcoords="offset points",
-                xytext=(4, 6),
+                xytext=(4, 6) if up else (4, -6),
+                va="bottom" if up else "top",
                 fontsize=8,
-                rotation=45,
+                rotation=45 if up else -45,
+                rotation_mode="anchor",
             )
     ax.set_xlabel(_label(path.parameter))
     ax.set_ylabel(_MARGIN_LABEL)
