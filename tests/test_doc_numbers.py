@@ -281,6 +281,24 @@ def test_scenario_defaults_are_the_codes():
         assert got == doc_default("scenario.md", "`[robustness.beacon]`", key), key
 
 
+def test_scenario_angle_grammar_is_the_parsers():
+    """The implied products the Conventions list, and the forms it refuses, as eval_angle
+    reads them: the strings are taken from the doc's own sentence."""
+    from beaconpursuit.files.toml import eval_angle
+
+    text = " ".join((DOCS / "scenario.md").read_text(encoding="utf-8").split())
+    text = text[text.index("A product with `pi`") :]
+    said = re.search(r", so (.*?) are (.*?)\. Nothing else is implied: (.*?) are errors", text)
+    assert said, "docs/scenario.md no longer states the implied products"
+    implied, meant, refused = (re.findall(r'`"([^"`]+)"`', part) for part in said.groups())
+    assert len(implied) == len(meant) >= 3 and len(refused) >= 3
+    for short, long in zip(implied, meant, strict=True):
+        assert "*" not in short and eval_angle(short) == eval_angle(long), short
+    for bad in refused:
+        with pytest.raises(ValueError, match=r"not an arithmetic|only numbers"):
+            eval_angle(bad)
+
+
 def test_scenario_robotarium_preset_is_the_codes():
     from beaconpursuit.robots.robotarium import ROBOTARIUM
 
