@@ -65,8 +65,17 @@ html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
     "secondary_sidebar_items": ["page-toc"],
+    # One row at 1280 px: the top bar names the pages by the short titles of index.md's
+    # toctree, the first five of them, and a "More" menu holds the rest (docs/check_nav.py
+    # checks it in a browser).
+    "header_links_before_dropdown": 5,
 }
-html_static_path: list[str] = []
+# The user-guide pages have no sub-pages, so the left sidebar would hold only its heading:
+# drop it there (the API reference and the gallery keep their section navigation). Exact page
+# names, not a pattern: Sphinx warns when a page matches two patterns.
+html_sidebars = {page.stem: [] for page in HERE.glob("*.md")}
+html_static_path = ["_static"]
+html_css_files = ["custom.css"]
 html_show_sourcelink = False
 
 # -- sphinx-gallery ----------------------------------------------------------------------------
