@@ -54,3 +54,17 @@ def test_each_percentage_sits_above_its_whisker_cap(fractions, half_widths):
     assert all(box(t).y1 <= top for t in labels)  # inside the axes, under the title
     assert not any(overlap(box(t), box(ax.title)) for t in labels)
 
+
+
+def test_sigma_runs_read_as_counts_not_numbers():
+    labels = ["ccw sigma=(+,+,+,+,+,+,+,+,+,+) m=2", "cw sigma=(+,+,+,+,+,+,+,+,-,-) m=1"]
+    result = SimpleNamespace(labels=labels, fractions=np.array([0.6, 0.4]),
+                             ci_low=np.array([0.5, 0.3]), ci_high=np.array([0.7, 0.5]),
+                             counts=np.array([6, 4]), confidence=0.95)  # fmt: skip
+    ax = plot_basins(result)
+    ticks = [t.get_text() for t in ax.get_xticklabels()]
+    assert ticks == ["ccw m=2\nsigma=+\u00d710", "cw m=1\nsigma=+\u00d78,-\u00d72"]
+    for tick, label in zip(ticks, labels, strict=True):  # the runs give back every sign
+        runs = [r.split("\u00d7") for r in tick.split("sigma=")[1].split(",")]
+        signs = ",".join(",".join([s] * int(k)) for s, k in runs)
+        assert f"sigma=({signs})" in label

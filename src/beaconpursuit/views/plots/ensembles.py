@@ -48,7 +48,8 @@ _EQUILIBRIUM_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:olive", "tab:
 
 
 def _short(label: str) -> str:
-    """A basin name that fits under a bar: sigma by runs, ``ccw m=2 sigma=+8-2``."""
+    """A basin name that fits under a bar: sigma by runs, ``ccw m=2 sigma=+×8,-×2`` (eight
+    plus signs, then two minus signs; "+10" would read as a number)."""
     if " sigma=(" not in label or label.count(",") < 4:
         return label
     head, rest = label.split(" sigma=(", 1)
@@ -59,7 +60,7 @@ def _short(label: str) -> str:
             runs[-1][1] += 1
         else:
             runs.append([s, 1])
-    return f"{head} {m} sigma=" + "".join(f"{s}{k}" for s, k in runs)
+    return f"{head} {m} sigma=" + ",".join(f"{s}\u00d7{k}" for s, k in runs)
 
 
 def _new_axes(size: tuple[float, float]) -> Axes:
