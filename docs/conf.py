@@ -54,6 +54,12 @@ autodoc_default_options = {"members": True, "member-order": "bysource"}
 autodoc_typehints = "none"  # the numpydoc sections give the types, with their shapes
 autodoc_mock_imports: list[str] = []
 autosummary_generate = False  # the API pages are written by hand: nothing generated in docs/
+# The summary of a module is its docstring's first sentence, cut at the first ". ": the paper's
+# "Sec. 3" would end it there ("The beacon-referenced CB pursuit law (Sec."). autosummary
+# reads this tuple of abbreviations at each cut.
+import sphinx.ext.autosummary as _autosummary  # noqa: E402
+
+_autosummary.WELL_KNOWN_ABBREVIATIONS = (*_autosummary.WELL_KNOWN_ABBREVIATIONS, "Sec.", "Secs.")
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
