@@ -54,6 +54,12 @@ autodoc_default_options = {"members": True, "member-order": "bysource"}
 autodoc_typehints = "none"  # the numpydoc sections give the types, with their shapes
 autodoc_mock_imports: list[str] = []
 autosummary_generate = False  # the API pages are written by hand: nothing generated in docs/
+# The summary of a module is its docstring's first sentence, cut at the first ". ": the paper's
+# "Sec. 3" would end it there ("The beacon-referenced CB pursuit law (Sec."). autosummary
+# reads this tuple of abbreviations at each cut.
+import sphinx.ext.autosummary as _autosummary  # noqa: E402
+
+_autosummary.WELL_KNOWN_ABBREVIATIONS = (*_autosummary.WELL_KNOWN_ABBREVIATIONS, "Sec.", "Secs.")
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
@@ -65,8 +71,17 @@ html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
     "secondary_sidebar_items": ["page-toc"],
+    # One row at 1280 px: the top bar names the pages by the short titles of index.md's
+    # toctree, the first five of them, and a "More" menu holds the rest (docs/check_nav.py
+    # checks it in a browser).
+    "header_links_before_dropdown": 5,
 }
-html_static_path: list[str] = []
+# The user-guide pages have no sub-pages, so the left sidebar would hold only its heading:
+# drop it there (the API reference and the gallery keep their section navigation). Exact page
+# names, not a pattern: Sphinx warns when a page matches two patterns.
+html_sidebars = {page.stem: [] for page in HERE.glob("*.md")}
+html_static_path = ["_static"]
+html_css_files = ["custom.css"]
 html_show_sourcelink = False
 
 # -- sphinx-gallery ----------------------------------------------------------------------------

@@ -170,3 +170,54 @@ def test_axis_and_colour_bar_name_the_spectral_abscissa(square):
     params = PursuitParams.from_common(10, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
     path = stability_along_path(params, "alpha", np.linspace(-1.0, 1.0, 21), m=1)
     assert plot_stability_path(path).get_ylabel().startswith("spectral abscissa")
+
+
+# -- what a reader sees: the eigenvalues' symbol is not the law's lambda ----------------------
+
+
+def names_lambda(text):
+    return any(s in text for s in (r"\lambda", "\u03bb", "lambda"))
+
+
+@pytest.mark.parametrize(
+    ("axes", "fixed"),
+    [
+        ((("alpha", ALPHA), ("alpha0", ALPHA0)), {"lam": 0.5}),  # the title holds lambda
+        ((("lam", np.linspace(0.1, 0.9, 17)), ("alpha0", ALPHA0)), {"alpha": 0.5}),  # x axis
+    ],
+    ids=["title", "axis"],
+)
+def test_map_colour_bar_label_sits_clear_of_the_title_and_its_lambda(axes, fixed):
+    from drawn import box, draw, overlap
+
+    ax = plot_stability_map(stability_map(*axes, n=10, m=1, **fixed))
+    label = ax.figure.axes[1].yaxis.label  # the colour bar's
+    draw(ax.figure)
+    assert label.get_text() and not overlap(box(label), box(ax.title))
+    beside = [ax.title.get_text(), ax.get_xlabel(), ax.get_ylabel()]
+    assert any(names_lambda(t) for t in beside)  # lambda names the law's parameter here ...
+    assert not names_lambda(label.get_text())  # ... so the eigenvalues do not take its symbol
+
+
+def test_path_and_spectrum_axes_keep_lambda_for_the_parameter():
+    p = PursuitParams.from_common(5, lam=0.5, mu=1.0, alpha0=0.3, alpha=0.1)
+    ax = plot_stability_path(stability_along_path(p, "lam", np.linspace(0.1, 0.9, 17), m=1))
+    assert names_lambda(ax.get_xlabel()) and not names_lambda(ax.get_ylabel())
+    ax = plot_spectrum(stability_report(p, m=1))
+    assert not names_lambda(ax.get_xlabel() + ax.get_ylabel())
+    assert "eigenvalue" in ax.get_xlabel() and "eigenvalue" in ax.get_ylabel()
+
+
+def test_path_labels_stay_inside_the_axes_when_the_margin_barely_rises_over_zero():
+    from beaconpursuit.theory.design import design_orbit
+    from drawn import box, draw, overlap
+
+    p = design_orbit(8, 1.5).params  # along lam its margin rises to only ~0.006 above zero
+    path = stability_along_path(p, "lam", np.linspace(0.05, 0.95, 120), m=1)
+    assert path.changes and np.nanmax(path.margin) < 0.1 * -np.nanmin(path.margin)
+    ax = plot_stability_path(path)
+    draw(ax.figure)
+    for text in ax.texts:
+        b = box(text)
+        assert ax.bbox.y0 <= b.y0 and b.y1 <= ax.bbox.y1, text.get_text()
+        assert not overlap(b, box(ax.title))

@@ -35,7 +35,8 @@ PARAMETER_LABELS = {
     "m": "m",
     "n": "n",
 }
-_MARGIN_LABEL = r"spectral abscissa: max Re $\lambda$ (1/time)"
+# No symbol for the eigenvalues: lambda is the law's parameter, in the titles and on the axes.
+_MARGIN_LABEL = "spectral abscissa: largest Re of the eigenvalues (1/time)"
 _NO_EQUILIBRIUM = "0.82"
 # Verdict codes of VERDICTS, in increasing order: none, unstable, marginal, stable.
 _VERDICT_COLORS = (_NO_EQUILIBRIUM, "tab:red", "gold", "tab:blue")
@@ -284,14 +285,21 @@ def plot_stability_path(path: StabilityPath, ax: Axes | None = None) -> Axes:
         ax.plot(
             xs, np.zeros(len(xs)), "o", color="tab:red", ms=6, zorder=4, label="change of stability"
         )
+        # The labels lean into the larger side of the zero line: above it, when the margin
+        # barely rises over 0, they ran out of the axes into the title.
+        finite = np.asarray(path.margin, dtype=float)
+        finite = finite[np.isfinite(finite)]
+        up = finite.size == 0 or finite.max() >= -finite.min()
         for c in path.changes:
             ax.annotate(
                 f"k={c.mode} {c.kind}",
                 (c.value, 0.0),
                 textcoords="offset points",
-                xytext=(4, 6),
+                xytext=(4, 6) if up else (4, -6),
+                va="bottom" if up else "top",
                 fontsize=8,
-                rotation=45,
+                rotation=45 if up else -45,
+                rotation_mode="anchor",
             )
     ax.set_xlabel(_label(path.parameter))
     ax.set_ylabel(_MARGIN_LABEL)
@@ -356,8 +364,8 @@ def plot_spectrum(report: StabilityReport, ax: Axes | None = None) -> Axes:
             xytext=(6, 6),
             fontsize=8,
         )
-    ax.set_xlabel(r"Re $\lambda$ (1/time)")
-    ax.set_ylabel(r"Im $\lambda$ (1/time)")
+    ax.set_xlabel("Re of the eigenvalue (1/time)")
+    ax.set_ylabel("Im of the eigenvalue (1/time)")
     eq = report.equilibrium
     name = f"{eq.label}: " if eq is not None else ""
     ax.set_title(
