@@ -119,3 +119,19 @@ def test_validate_counts_the_copies_a_scipy_method_holds(write, monkeypatch):
     assert validated.stderr.startswith("error: integrator.save_every: the saved frames need")
     ran = CliRunner().invoke(cli, ["run", path, "--out", str(Path(path).parent / "out")])
     assert ran.stderr == validated.stderr
+
+
+@pytest.mark.parametrize("name", ["RK4", "DOPRI5"])
+def test_validate_takes_a_method_name_in_any_case_as_run_does(write, monkeypatch, name):
+    """simulate resolves "RK4" and "DOPRI5" to the compiled methods, which hold one copy of
+    the frames: validate must not count three, nor call them adaptive or scipy's."""
+    from beaconpursuit.simulation import integrate
+
+    path = write(SMALL.replace("save_every = 7", f'save_every = 7\nmethod = "{name}"'))
+    one_copy = 287 * (3 * 3 * 8 + 16)
+    monkeypatch.setattr(integrate, "available_memory", lambda: 2 * one_copy)
+    result = CliRunner().invoke(cli, ["validate", path, "--json"])
+    assert result.exit_code == EXIT_OK, result.output
+    summary = json.loads(result.stdout)
+    assert summary["method"] == name.lower()
+    assert summary["seconds"]["adaptive"] is (name == "DOPRI5")

@@ -103,7 +103,7 @@ def validate_command(scenario: str, as_json: bool, quiet: bool) -> int:
       2  it is not; one line "error: ..." on stderr (the same line as run's)
     """
     from ..files.scenario import load_scenario
-    from ..simulation.integrate import FIXED_STEP_METHODS, check_frames_memory
+    from ..simulation.integrate import FIXED_STEP_METHODS, check_frames_memory, resolve_method
     from ..simulation.simulate import simulate
     from .run import run_error
 
@@ -112,9 +112,10 @@ def validate_command(scenario: str, as_json: bool, quiet: bool) -> int:
     n = loaded.params.n
     t0, t1 = loaded.t_span
     dt, save_every = arguments["dt"], arguments.get("save_every", 1)
-    method = arguments.get("method", "rk4")
     n_steps = round((t1 - t0) / dt)
     with reworded(run_error):
+        # as simulate reads it: "RK4" and "DOPRI5" are the compiled methods
+        method = resolve_method(arguments.get("method", "rk4"))
         # simulate's rule: the scipy methods hold their frames three times over at once
         copies = 1 if method in _SLICED_METHODS else 3
         frames = check_frames_memory(n_steps, save_every, 1, n, copies=copies)
