@@ -168,3 +168,19 @@ def test_bad_event_attributes_name_the_rule():
         radius_band(1.0, 0.5)
     with pytest.raises(TypeError, match="needs the run's parameters"):
         settled()(0.0, ring_state(3, 1.0))
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: radius_band(-1.0, 2.0), "`r_min` must be finite and >= 0, got -1.0"),
+        (lambda: radius_band(1.2345, 1.234), "`r_max` must be finite and > 1.2345, got 1.234"),
+        (lambda: radius_band(0.5, float("inf")), "`r_max` must be finite, got inf"),
+        (lambda: radius_band(True, 2.0), "`r_min` must be a real number, got True"),
+        (lambda: settled(0.0), "`tol` must be finite and > 0, got 0.0"),
+    ],
+)
+def test_event_arguments_are_checked_by_the_rules_of_checks(make, message):
+    with pytest.raises(InvalidParameterError) as err:
+        make()
+    assert str(err.value) == message

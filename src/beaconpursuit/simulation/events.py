@@ -40,6 +40,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .._types import FloatArray
+from ..checks import real
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ..system.dynamics import kernel_coefficients, member_field
@@ -112,8 +113,10 @@ def radius_band(
     terminal, direction
         As for any event (module docstring).
     """
-    lo = _number("r_min", r_min, 0.0)
-    hi = _number("r_max", r_max, lo, strict=True)
+    lo = real("r_min", r_min, at_least=0.0)
+    hi = real("r_max", r_max)
+    if not hi > lo:  # the bound in full: real() would show r_min to 3 digits
+        raise InvalidParameterError(f"`r_max` must be finite and > {lo:g}, got {show_value(r_max)}")
 
     def make(params: PursuitParams) -> EventFunction:
         beacon = np.asarray(params.beacon, dtype=float)
@@ -148,7 +151,7 @@ def settled(
     terminal, direction
         As for any event (module docstring).
     """
-    tol = _number("tol", tol, 0.0, strict=True)
+    tol = real("tol", tol, above=0.0)
 
     def make(params: PursuitParams) -> EventFunction:
         beacon = np.asarray(params.beacon, dtype=float)
@@ -164,16 +167,6 @@ def settled(
         return g
 
     return BuiltinEvent(f"settled({tol:g})", make, terminal, direction)
-
-
-def _number(name: str, value: Any, minimum: float, *, strict: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InvalidParameterError(f"`{name}` must be a real number, got {show_value(value)}")
-    v = float(value)
-    if not (math.isfinite(v) and (v > minimum if strict else v >= minimum)):
-        rule = f"{'>' if strict else '>='} {minimum:g}"
-        raise InvalidParameterError(f"`{name}` must be finite and {rule}, got {show_value(value)}")
-    return v
 
 
 @dataclasses.dataclass(frozen=True)
