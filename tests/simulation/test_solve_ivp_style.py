@@ -129,3 +129,30 @@ def test_simulate_batch_takes_method_names_in_any_case():
     assert a.settings["method"] == "dopri5"
     with pytest.raises(InvalidParameterError, match="for simulate_batch"):
         simulate_batch(p, y0, 1.0, method="RK45")
+
+
+def test_dopri5_at_t_eval_reads_a_shared_table_on_its_one_row(monkeypatch):
+    """simulate(t_eval=...) on "dopri5" hands the engine the broadcast coefficient table of a
+    ring whose agents share their parameters, as every other compiled run does, with the
+    bits of the full table."""
+    from beaconpursuit.simulation import integrate
+
+    seen = []
+    inputs = integrate._engine.inputs
+
+    def recording(states0, coef, beacon):
+        seen.append(np.asarray(coef).strides)
+        return inputs(states0, coef, beacon)
+
+    def full_table(states0, coef, beacon):
+        return inputs(states0, np.array(coef), beacon)
+
+    p, y0, t_eval = ring_params(), ring_state(4, 1.0), [0.0, 0.25, 0.6, 1.0]
+    monkeypatch.setattr(integrate._engine, "inputs", recording)
+    at = simulate(p, y0, 1.0, method="dopri5", t_eval=t_eval)
+    assert seen and all(strides[1] == 0 for strides in seen)
+    monkeypatch.setattr(integrate._engine, "inputs", full_table)
+    full = simulate(p, y0, 1.0, method="dopri5", t_eval=t_eval)
+    assert at.status == full.status == "success"
+    assert at.times.tolist() == full.times.tolist()
+    assert at.states.tobytes() == full.states.tobytes()

@@ -550,12 +550,15 @@ def _dopri5_raw(
     extra: npt.NDArray[np.int64],
     threads: int,
     law: Law = PAPER_LAW,
+    times: FloatArray | None = None,
 ) -> RawBatch:
-    """:func:`dopri5_batch` on arrays as :func:`_engine.inputs` returns them, unchecked."""
+    """:func:`dopri5_batch` on arrays as :func:`_engine.inputs` returns them, unchecked; the
+    frames at ``times`` after the start (``steps * dt`` unless given)."""
     B, n = y0.shape[0], y0.shape[1]
     out = _engine.dopri5_outputs(steps.size, B, n)
     frames, status, stop_time, counts, agents, dist, failure = out
-    kernels(law).run_dopri5(y0, raw, bc, steps * dt, rtol, atol, thr, extra, out, threads)
+    grid = steps * dt if times is None else times
+    kernels(law).run_dopri5(y0, raw, bc, grid, rtol, atol, thr, extra, out, threads)
     stats = {"nfev": counts[:, 0], "accepted": counts[:, 1], "rejected": counts[:, 2]}
     return RawBatch(
         steps, frames, status, counts[:, 1].copy(), agents, dist, stop_time, failure, "member",
@@ -681,26 +684,21 @@ def _run_dopri5_at(
     grid, lead, tail = _output_times(t0, opt)
     rtol = real("rtol", opt.rtol, at_least=RTOL_MIN, note=" (100 eps)")
     y0, raw, bc = _engine.inputs(
-        initial[None], kernel_coefficients(params)[None], params.beacon[None]
+        initial[None], kernel_coefficients(params, broadcast=True)[None], params.beacon[None]
     )
     pairs = _extra_pairs(
         params.n, choice("collision_pairs", opt.collision_pairs, sorted(COLLISION_PAIRS))
     )
-    out = _engine.dopri5_outputs(grid.size, 1, params.n)
-    frames, status, stop_time, counts, agents, dist, failure = out
-    thr = opt.collision_distance
-    kernels(PAPER_LAW).run_dopri5(y0, raw, bc, grid, rtol, opt.atol, thr, pairs, out, 1)
-    stats = {"nfev": counts[:, 0], "accepted": counts[:, 1], "rejected": counts[:, 2]}
-    result = RawBatch(
-        np.zeros(grid.size, dtype=np.int64), frames, status, counts[:, 1].copy(), agents, dist,
-        stop_time, failure, "member", stats,
+    result = _dopri5_raw(
+        y0, raw, bc, steps=np.zeros(grid.size, dtype=np.int64), dt=opt.dt, rtol=rtol,
+        atol=opt.atol, thr=opt.collision_distance, extra=pairs, threads=1, times=grid,
     )  # fmt: skip
     member = _one_member(result, t0, opt.dt)
     times = t0 + grid
     times[int(lead) : int(lead) + len(opt.t_eval)] = opt.t_eval  # the caller's times exactly
-    t, s = times, frames[:, 0]
+    t, s = times, result.states[:, 0]
     if member.status != "success":
-        t, s = truncate_at_stop(times, frames[:, 0], member.stop_time)
+        t, s = truncate_at_stop(times, result.states[:, 0], member.stop_time)
     return _drop_extra(dataclasses.replace(member, times=t, states=s), lead, tail)
 
 
