@@ -162,6 +162,19 @@ def test_ctrl_c_during_a_run_of_one_call_keeps_the_finished_run(monkeypatch):
     assert traj.status == "success" and traj.t_final == 3e4
 
 
+@pytest.mark.parametrize("options", [{"t_eval": np.linspace(0.0, 3e4, 301)}, {"dt": 0.7}])
+def test_ctrl_c_during_one_dopri5_call_at_given_times_keeps_the_finished_run(options):
+    """A "dopri5" run at t_eval (or on a span that is no whole number of dt) is one compiled
+    call, not sliced: Ctrl-C during it keeps the finished run, as for any one call."""
+    simulate(P5, Y5, 1.0, method="dopri5", t_eval=[0.0, 1.0])  # compiled before the clock
+    timer = _interrupt_after(0.3)
+    with pytest.raises(RunInterrupted) as info:
+        simulate(P5, Y5, 3e4, method="dopri5", **options)  # a second or more
+    timer.join()
+    traj = info.value.trajectory
+    assert traj.status == "success" and traj.t_final == 3e4
+
+
 def test_ctrl_c_in_a_scipy_method_keeps_the_initial_state():
     timer = _interrupt_after(0.5)
     with pytest.raises(RunInterrupted) as info:

@@ -640,12 +640,11 @@ def simulate(
         options = RunOptions(dt, n_steps, save_every, rtol, atol, threshold, pairs, kernel)
     else:
         options = RunOptions(span_dt, 1, 1, rtol, atol, threshold, pairs, kernel, t_eval)
-    sliced = method in _SLICED_METHODS and run is _BUILTIN_METHODS.get(method)
-    sliced = sliced and t_eval is None
+    compiled = method in _SLICED_METHODS and run is _BUILTIN_METHODS.get(method)
     ctrl_c = False
-    if sliced and n_steps > _slice_steps(params.n, save_every):
+    if compiled and t_eval is None and n_steps > _slice_steps(params.n, save_every):
         out, ctrl_c = _run_sliced(_slice_runner(method, params), params, y0, t0, options, progress)
-    elif sliced:  # one compiled call: a Ctrl-C during it keeps the finished run
+    elif compiled:  # one compiled call (a t_eval run too): a Ctrl-C during it keeps the run
         with _CtrlC() as noted:
             out = run(params, y0, t0, options)
         ctrl_c = noted.hit
