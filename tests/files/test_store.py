@@ -110,6 +110,17 @@ def test_read_trajectory_restores_the_run(traj, tmp_path):
     assert dict(back.settings) == json.loads(json.dumps(dict(traj.settings)))
     assert back.attrs["scenario"] == traj.attrs["scenario"]
     assert back.attrs["seed"] == traj.attrs["seed"]
+    assert sorted(back.attrs) == sorted(traj.attrs)  # no attribute of the file's own
+
+
+def test_a_trajectory_read_back_writes_the_conventions_of_today(traj, tmp_path, monkeypatch):
+    """Conventions is the writer's attribute, not provenance: a run read from an old file is
+    written with the writer's current value."""
+    from beaconpursuit.simulation import trajectory as trajectory_module
+
+    back = read_trajectory(write_netcdf(traj, tmp_path / "run.nc"))
+    monkeypatch.setattr(trajectory_module, "_CF_CONVENTIONS", "CF-1.11")
+    assert back.to_xarray().attrs["Conventions"] == "CF-1.11"
 
 
 def test_collision_round_trips(tmp_path):

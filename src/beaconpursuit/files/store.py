@@ -50,8 +50,11 @@ CSV_COLUMNS: tuple[str, ...] = ("time", "agent", *STATE_NAMES, *SHAPE_NAMES)
 
 # Attributes that Trajectory.to_xarray always writes; the rest are the caller's provenance.
 _RUN_ATTRS = frozenset(
-    {"beaconpursuit_version", "params", "settings", "status", "message", "method", "collision"}
-)
+    {
+        "Conventions", "beaconpursuit_version", "params", "settings", "status", "message",
+        "method", "collision",
+    }
+)  # fmt: skip
 
 
 def _write_netcdf_bytes(dataset: Any, path: str | PathLike[str]) -> Path:
