@@ -72,7 +72,7 @@ def test_portrait_text_and_bad_input(runner, tmp_path):
     assert "asymptote kappa_1 = 2.61799" in result.output
     bad = runner.invoke(cli, ["portrait", *FIG5[:2], "--k", "5", *FIG5[4:]])
     assert bad.exit_code == EXIT_BAD_INPUT
-    assert bad.output.strip().startswith("error: `k` must be an integer in 1..n-1")
+    assert bad.output.strip().startswith("error: --k must be an integer in 1..n-1")
     bad = runner.invoke(cli, ["portrait", *FIG5[:-1], "7pie/12"])
     assert bad.exit_code == EXIT_BAD_INPUT
     assert "--alpha" in bad.output and len(bad.output.strip().splitlines()) == 1

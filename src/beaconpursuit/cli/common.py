@@ -18,6 +18,7 @@ or in any command module, so ``beaconpursuit --help`` stays fast.
 from __future__ import annotations
 
 import contextlib
+import re
 import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any
@@ -104,10 +105,34 @@ def exit_code(err: BaseException) -> int:
 
 
 def options_named(message: str, names: Mapping[str, str]) -> str:
-    """The message with the backticked argument names of the library replaced by options."""
+    """The message with the backticked argument names of the library replaced by options.
+
+    An element of an argument counts as the argument: with ``{"mu": "--mu"}`` both `` `mu` ``
+    and `` `mu[0]` `` become ``--mu``.
+    """
     for arg, option in names.items():
-        message = message.replace(f"`{arg}`", option)
+        message = re.sub(rf"`{re.escape(arg)}(\[[^`\]]*\])?`", option.replace("\\", r"\\"), message)
     return message
+
+
+def option_names(cmd: click.Command | None) -> dict[str, str]:
+    """The command's options by the name of their Python argument: ``{"lam": "--lam"}``.
+
+    Each option is named by its first long form (``--max-turn-rate``). A group gives the
+    options of all its subcommands (the first one wins where two share an argument name).
+    """
+    names: dict[str, str] = {}
+    if cmd is None:
+        return names
+    for param in cmd.params:
+        if isinstance(param, click.Option) and param.name:
+            longs = [o for o in param.opts if o.startswith("--")]
+            names.setdefault(param.name, (longs or param.opts)[0])
+    if isinstance(cmd, click.Group):
+        for sub in cmd.commands.values():
+            for arg, option in option_names(sub).items():
+                names.setdefault(arg, option)
+    return names
 
 
 @contextlib.contextmanager
@@ -142,7 +167,9 @@ class Group(click.Group):
     """The group of every command: the one place where an exception becomes an exit status.
 
     Its :meth:`invoke` turns a library error and Ctrl-C into :class:`Failure` and
-    :data:`EXIT_INTERRUPTED`; its :meth:`main` prints every failure as one ``error:`` line.
+    :data:`EXIT_INTERRUPTED`, and names the options the user typed where a message names the
+    library's arguments (`` `lam` `` -> ``--lam``, from the command's click parameters, see
+    :func:`option_names`); its :meth:`main` prints every failure as one ``error:`` line.
     Called with no arguments at all it prints its help on stdout and exits with 0: click
     raises that as a usage error (``NoArgsIsHelpError``), which would otherwise be squashed
     into one ``error:`` line.
@@ -156,7 +183,15 @@ class Group(click.Group):
             error_line("interrupted")
             raise click.exceptions.Exit(EXIT_INTERRUPTED) from None
         except BeaconPursuitError as err:
-            raise Failure(err, exit_code(err)) from None
+            names = option_names(self._invoked(ctx))
+            raise Failure(options_named(str(err), names), exit_code(err)) from None
+        except Failure as err:
+            err.message = options_named(err.message, option_names(self._invoked(ctx)))
+            raise
+
+    def _invoked(self, ctx: click.Context) -> click.Command | None:
+        name = ctx.invoked_subcommand
+        return self.get_command(ctx, name) if name else None
 
     def main(  # type: ignore[override]
         self,
