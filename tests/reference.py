@@ -213,6 +213,6 @@ def random_state_quadratic(
                 pos[i] = p
                 break
         else:
-            raise ValueError(f"could not place agent {i} of n={n}")
+            raise ValueError(f"could not place agent {i + 1} of n={n}")
     headings = gen.uniform(-np.pi, np.pi, size=n)
     return np.column_stack([pos, headings])

@@ -3,6 +3,11 @@
 Every error derives from :class:`BeaconPursuitError` and from the matching built-in, so callers
 may catch either ``BeaconPursuitError`` or, say, ``ValueError``. Messages name the argument, the
 rule and the value received; :func:`show_value` renders that value, cut to a line.
+
+Messages number agents from 1 to n, as the paper does ("agents 1 and 2 coincide" for rows 0 and
+1 of a state array); arrays and fields such as ``CollisionInfo.agents`` and
+``CollisionError.agents`` keep the 0-based index. Messages cite the paper by its printed numbers
+(Theorem 1, equation (22)); docstrings cite it by the labels of its source.
 """
 
 from __future__ import annotations
@@ -158,8 +163,8 @@ class StepTooLargeError(IntegrationError):
 class CollisionError(BeaconPursuitError, RuntimeError):
     """Two agents (or an agent and the beacon) came closer than the collision threshold.
 
-    Raised by ``simulate(..., throw=True)``; carries the time and the agents involved
-    (``agents[1] == -1`` means the beacon).
+    Raised by ``simulate(..., throw=True)``; carries the time and the agents involved, as
+    0-based indices (``agents[1] == -1`` means the beacon); the message numbers them from 1.
     """
 
     def __init__(self, message: str, *, time: float, agents: tuple[int, int]) -> None:

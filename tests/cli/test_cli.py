@@ -76,7 +76,7 @@ BAD_INPUT = [
     (SMALL.replace('alpha0 = "pi/4"', "alpha0 = -1e308"), "params.alpha0: must be an angle"),
     (
         CRASH.replace("[0.9, 0.0, 0.0]", "[1.0, 0.0, 0.0]"),
-        "initial.state: agents 0 and 1 coincide",
+        "initial.state: agents 1 and 2 coincide",
     ),
 ]
 

@@ -160,7 +160,7 @@ def test_figure_prints_every_number_beside_its_meaning(runner, built, tmp_path, 
     (fig,) = built
     assert (tmp_path / "binary-tree.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     text = result.stdout
-    assert "wrote figure: binary-tree.png" in text and "fig:tree_1" in text
+    assert "wrote figure: binary-tree.png" in text and "binary-tree (Figure 3)" in text
     assert len(fig.numbers) > 10
     for key, value in fig.numbers.items():
         assert key in text

@@ -304,12 +304,12 @@ BAD = [
     (
         variant(initial={"kind": "explicit", "state": [[0, 1, 0], [2, 2, 1], [0, 1, "pi"]]}),
         "initial.state",
-        "agents 0 and 2 coincide",
+        "agents 1 and 3 coincide",
     ),
     (
         variant(initial={"kind": "explicit", "state": [[0, 1, 0], [0, 0, 1], [2, 2, 0]]}),
         "initial.state",
-        "agent 1 sits on the beacon",
+        "agent 2 sits on the beacon",
     ),
     (variant(output={"png": "yes"}), "output.png", "must be a boolean (true or false)"),
     (variant(output={"name": "../x"}), "output.name", "it names files"),

@@ -209,9 +209,9 @@ def test_as_initial_validates():
         as_initial(bad, 3)
     bad = good.copy()
     bad[2, :2] = bad[0, :2]
-    with pytest.raises(CoincidentAgentsError, match="agents 0 and 2"):
+    with pytest.raises(CoincidentAgentsError, match="agents 1 and 3"):
         as_initial(bad, 3)
-    with pytest.raises(CoincidentAgentsError, match="agent 1 sits on the beacon"):
+    with pytest.raises(CoincidentAgentsError, match="agent 2 sits on the beacon"):
         as_initial(good, 3, beacon=good[1, :2])
     with pytest.raises(ShapeError):
         as_initial("three agents", 3)
@@ -224,10 +224,10 @@ def test_as_initial_finds_the_first_coincident_pair_without_comparing_every_pair
     np.testing.assert_array_equal(as_initial(state, n), state)
     state[[150_000, 7, 90_000], :2] = state[199_999, :2]
     state[[5, 160_000], :2] = (-0.0, 2.0), (0.0, 2.0)  # -0.0 == 0.0, as numpy compares
-    with pytest.raises(CoincidentAgentsError, match="agents 5 and 160000 coincide"):
+    with pytest.raises(CoincidentAgentsError, match="agents 6 and 160001 coincide"):
         as_initial(state, n)
     state[5, 1] = 3.0
-    with pytest.raises(CoincidentAgentsError, match="agents 7 and 90000 coincide"):
+    with pytest.raises(CoincidentAgentsError, match="agents 8 and 90001 coincide"):
         as_initial(state, n)
 
 
@@ -281,7 +281,7 @@ def test_as_initials_shapes_and_beacons():
         as_initials("two members", 3)
     with pytest.raises(InvalidParameterError, match="`beacon` must be a finite point"):
         as_initials(good, 3, beacon=np.zeros((3, 2)))
-    with pytest.raises(CoincidentAgentsError, match=r"`initials\[1\]`: agent 2 sits on"):
+    with pytest.raises(CoincidentAgentsError, match=r"`initials\[1\]`: agent 3 sits on"):
         as_initials(good, 3, beacon=[[9.0, 9.0], good[1, 2, :2]])
 
 
@@ -293,7 +293,7 @@ def test_as_initials_checks_alone_only_the_members_whose_keys_repeat(monkeypatch
     assert as_initials(good, 5) is good
     bad = good.copy()
     bad[2, 4, :2] = bad[2, 1, :2]
-    with pytest.raises(CoincidentAgentsError, match=r"`initials\[2\]`: agents 1 and 4"):
+    with pytest.raises(CoincidentAgentsError, match=r"`initials\[2\]`: agents 2 and 5"):
         as_initials(bad, 5)
 
 

@@ -68,12 +68,12 @@ def test_head_on_start_stops_with_collision():
     assert tr.t_final == tr.collision.time
     assert tr.times.size == 11
     assert np.isfinite(tr.states).all()
-    assert "agents 0 and 1" in tr.message
+    assert "agents 1 and 2" in tr.message
     assert "t = 0.1" in tr.message
 
 
 def test_head_on_start_with_throw_raises_collision_error():
-    with pytest.raises(CollisionError, match="agents 0 and 1") as info:
+    with pytest.raises(CollisionError, match="agents 1 and 2") as info:
         simulate(head_on_params(), HEAD_ON, 1.0, throw=True)
     assert info.value.time == pytest.approx(0.10)
     assert info.value.agents == (0, 1)
@@ -87,7 +87,7 @@ def test_agent_beacon_collision_names_the_beacon():
     tr = simulate(p, y0, 1.0)
     assert tr.status == "collision"
     assert tr.collision.agents == (0, -1)
-    assert "agent 0 and the beacon" in tr.message
+    assert "agent 1 and the beacon" in tr.message
 
 
 def test_start_inside_the_threshold_is_a_collision_at_t0():
@@ -227,7 +227,7 @@ def test_bad_params_and_initial_states():
         simulate(fig2_params(), y0[:5], 1.0)
     bad = y0.copy()
     bad[3, :2] = bad[4, :2]
-    with pytest.raises(CoincidentAgentsError, match="agents 3 and 4"):
+    with pytest.raises(CoincidentAgentsError, match="agents 4 and 5"):
         simulate(fig2_params(), bad, 1.0)
 
 
@@ -285,18 +285,18 @@ def test_batch_start_errors_name_the_first_member_that_breaks_a_rule():
     with pytest.raises(ShapeError, match=r"`initials\[3\]` must be finite, got NaN or inf"):
         simulate_batch(p, bad, 1.0)
     bad[1, 1, :2] = bad[1, 0, :2]
-    with pytest.raises(CoincidentAgentsError, match=r"`initials\[1\]`: agents 0 and 1 coincide"):
+    with pytest.raises(CoincidentAgentsError, match=r"`initials\[1\]`: agents 1 and 2 coincide"):
         simulate_batch(p, bad, 1.0)
     bad = good.copy()
     bad[2, 0, :2] = p.beacon
-    with pytest.raises(CoincidentAgentsError, match=r"`initials\[2\]`: agent 0 sits on the"):
+    with pytest.raises(CoincidentAgentsError, match=r"`initials\[2\]`: agent 1 sits on the"):
         simulate_batch(p, bad, 1.0)
     # each member's own beacon: on another member's beacon is no error
     plist = [p.replace(beacon=(5.0 + b, 0.0)) for b in range(5)]
     bad[2, 0, :2] = plist[3].beacon
     assert simulate_batch(plist, bad, 0.1).success.all()
     bad[3, 1, :2] = plist[3].beacon
-    with pytest.raises(CoincidentAgentsError, match=r"`initials\[3\]`: agent 1 sits on the"):
+    with pytest.raises(CoincidentAgentsError, match=r"`initials\[3\]`: agent 2 sits on the"):
         simulate_batch(plist, bad, 0.1)
     with pytest.raises(ShapeError, match=r"`initials` must have shape \(B, 2, 3\)"):
         simulate_batch(p, np.zeros((2, 3, 3)), 1.0)
@@ -309,11 +309,11 @@ def test_large_initial_states_are_checked_without_comparing_every_pair():
     assert simulate(p, y0, 0.02).success
     bad = y0.copy()
     bad[4000, :2] = bad[17, :2]
-    with pytest.raises(CoincidentAgentsError, match="agents 17 and 4000 coincide"):
+    with pytest.raises(CoincidentAgentsError, match="agents 18 and 4001 coincide"):
         simulate(p, bad, 0.02)
     bad = y0.copy()
     bad[3, :2] = p.beacon
-    with pytest.raises(CoincidentAgentsError, match="agent 3 sits on the beacon"):
+    with pytest.raises(CoincidentAgentsError, match="agent 4 sits on the beacon"):
         simulate(p, bad, 0.02)
     with pytest.raises(ShapeError, match="finite"):
         simulate(p, np.where(y0 == y0[9, 0], np.nan, y0), 0.02)

@@ -121,10 +121,10 @@ def test_known_configuration():
 
 def test_coincident_agents_raise():
     state = np.array([[0.0, 1.0, 0.0], [0.0, 1.0, 1.0], [1.0, 1.0, 2.0]])
-    with pytest.raises(CoincidentAgentsError, match="agents 0 and 1 coincide"):
+    with pytest.raises(CoincidentAgentsError, match="agents 1 and 2 coincide"):
         shape_from_state(state)
     on_beacon = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])
-    with pytest.raises(CoincidentAgentsError, match="agent 0 sits on the beacon"):
+    with pytest.raises(CoincidentAgentsError, match="agent 1 sits on the beacon"):
         shape_from_state(on_beacon)
 
 

@@ -411,7 +411,7 @@ def test_boundary_candidates_are_rejected_with_reason():
     assert codes[(1, 2)] == "coincident" and codes[(-1, 6)] == "coincident"
     assert all(r.boundary for r in res.rejected if r.code in {"rho_zero", "coincident"})
     m2 = evaluate_candidate(p, (1,) * 4, 2)
-    assert isinstance(m2, RejectedCandidate) and "agents 0 and 2" in m2.reason
+    assert isinstance(m2, RejectedCandidate) and "agents 1 and 3" in m2.reason
     stacked = evaluate_candidate(p, (1,) * 4, 2, allow_coincident=True)
     assert isinstance(stacked, Equilibrium)
     assert_relative_equilibrium(stacked, p)

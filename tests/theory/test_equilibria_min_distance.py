@@ -105,7 +105,7 @@ def test_an_agent_close_to_its_successor_is_left_out_too():
     p = PursuitParams.from_common(3, lam=0.5, mu=1.0, alpha0=0.3, alpha=[a0, 0.3, 0.3])
     got = evaluate_candidate(p, (1, 1, 1), 1, direction=1)
     assert isinstance(got, RejectedCandidate) and got.code == "too_close"
-    assert "rho_0 = " in got.reason and "agents 0 and 1" in got.reason
+    assert "rho_1 = " in got.reason and "agents 1 and 2" in got.reason
     eq = evaluate_candidate(p, (1, 1, 1), 1, direction=1, min_distance=0.0)
     assert isinstance(eq, Equilibrium)
     assert eq.rho_b > 0.1 and abs(eq.rho[0]) < DEFAULT_MIN_DISTANCE

@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from beaconpursuit.views.figures import FIGURES
+from beaconpursuit.views.paper_labels import in_words
 from beaconpursuit.views.report import (
     REPORT_FILES,
     errata_sections,
@@ -121,10 +122,10 @@ def test_the_errata_come_from_the_source_tree(reproduced):
     assert names[:2] == ["Circling equilibria (Theorem 1)", "Local stability (Theorem 2)"]
     out, _, _ = reproduced
     md = (out / "report.md").read_text(encoding="utf-8")
-    for section, items in sections:
-        assert f"### {section}" in md
+    for section, items in sections:  # cited by the paper's numbers, not its labels
+        assert f"### {in_words(section)}" in md
         for item in items:
-            assert item in md
+            assert in_words(item) in md
 
 
 def test_missing_errata_give_a_note(tmp_path):

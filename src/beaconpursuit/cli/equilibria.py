@@ -38,7 +38,8 @@ def _print_equilibria(title: str, found: Any) -> None:
         if found.too_close:
             out.print(left_out_line(found), soft_wrap=True)
         if not found.complete:
-            out.print(f"incomplete: {found.reason}", soft_wrap=True)
+            why = found.reason or "stopped after the --limit given"
+            out.print(f"incomplete: {why}", soft_wrap=True)
 
 
 _LIST_THEM = "; set integrator.collision_distance = 0 to list them"
@@ -69,7 +70,7 @@ def scenario_min_distance(loaded: Any) -> float:
     type=click.Choice(["leftmost", "all"]),
     default="leftmost",
     show_default=True,
-    help="leftmost: sigma all +1 (Remark leftbranch, any n); all: every sigma (2^n, lazily).",
+    help="leftmost: sigma all +1 (Remark 3, any n); all: every sigma (2^n, lazily).",
 )
 @limit_option
 def equilibria_command(scenario: str, as_json: bool, branch: str, limit: int | None) -> None:

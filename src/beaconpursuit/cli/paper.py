@@ -124,9 +124,11 @@ def _print_figure(result: FigureResult, path: Path) -> None:
     from rich.text import Text
 
     from ..views.figures import format_value
+    from ..views.paper_labels import in_words
 
     out = console()
-    label = f" ({result.label})" if result.label else ""
+    shown = in_words(result.label)
+    label = f" ({shown})" if result.label and not result.title.startswith(shown) else ""
     table = Table(title=Text(f"{result.name}{label}: {result.title}"))
     table.add_column("number")
     table.add_column("value", justify="right", overflow="fold")
@@ -167,11 +169,11 @@ def figure_command(
 
     \b
     NAME is one of
-      circling                 fig:circling, Figure 2: ten agents reach Theorem 1's orbit
+      circling                 Figure 2: ten agents reach Theorem 1's orbit
       shape-variables          the shape variables of that run, with the equilibrium values
-      binary-tree              fig:tree_1: the solution tree of Theorem 1
-      pure-shape-trajectories  fig:pureShapeTrajectories, Figure 4: a spiral on M_2
-      phase-portrait           fig:phasePortrait, Figure 5: the reduced flow on M_2
+      binary-tree              Figure 3: the solution tree of Theorem 1
+      pure-shape-trajectories  Figure 4: a spiral on M_2
+      phase-portrait           Figure 5: the reduced flow on M_2
       stability-map            Theorem 2: stability over (alpha, alpha_0)
 
     Each is rebuilt from its shipped scenario (examples/circling.toml or examples/spiral.toml).

@@ -131,7 +131,7 @@ def manifold_command(scenario: str, as_json: bool) -> None:
     """Is SCENARIO's initial state on a pure-shape manifold M_k, and what happens on it?
 
     Reports the nearest M_k and the distance to every M_k, and what the reduced flow
-    (`eqn:dynamics_on_manifold`) predicts from the state: circling at rho_1*, spiral out,
+    (equation (80) of the paper) predicts from the state: circling at rho_1*, spiral out,
     spiral in then out. Needs A1-A4 (one speed, gain, alpha_0 and alpha).
     """
     from ..files.scenario import load_scenario

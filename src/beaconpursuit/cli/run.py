@@ -105,13 +105,24 @@ def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
     match = identify_equilibrium(traj.final_state, traj.params)
     eq = match.equilibrium
     distances = traj.beacon_distances()[-1]
+    reason = match.reason
+    if eq is None:
+        from ..theory.equilibria import find_equilibria
+
+        found = find_equilibria(traj.params, branch="all")
+        if not len(found):
+            # none exists at all: say so, and which condition of Theorem 1 fails
+            reason = (
+                "no circling equilibrium exists for these parameters: "
+                + (found.reason.split(": ", 1)[-1])
+            )
     return {
         "reached": bool(match.matched),
         "label": eq.label if eq is not None else None,
         "predicted": eq.to_dict() if eq is not None else None,
         "simulated_rho_b": float(distances.mean()),
         "shape_distance": finite_or_none(match.distance),
-        "reason": match.reason,
+        "reason": reason,
     }
 
 
@@ -146,7 +157,7 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
     for row in summary["agents"]:
         radius = row["orbit_radius"]
         table.add_row(
-            str(row["agent"]),
+            str(row["agent"] + 1),
             f"{row['beacon_distance']:.9g}",
             f"{row['rho']:.9g}",
             "inf" if radius is None else f"{radius:.9g}",
@@ -171,9 +182,10 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
                 soft_wrap=True,
             )
         else:
-            console.print(
-                f"Theorem 1: no circling equilibrium reached: {eq['reason']}", soft_wrap=True
-            )
+            reason = eq["reason"]
+            if not reason.startswith("no circling equilibrium exists"):
+                reason = f"no circling equilibrium reached: {reason}"
+            console.print(f"Theorem 1: {reason}", soft_wrap=True)
     for kind, path in summary["files"].items():
         console.print(f"wrote {kind}: {path}", soft_wrap=True)
 

@@ -58,10 +58,10 @@ def stability_command(
     """Local stability of every circling equilibrium of SCENARIO's parameters.
 
     For each equilibrium (Theorem 1; needs A1-A3) its verdict from the 3n - 1 shape-space
-    eigenvalues (Sec. sec:Local_Stability, the constraint eigenvalues removed): the margin
+    eigenvalues (Section 5, the constraint eigenvalues removed): the margin
     (their largest real part, < 0 is stable), the mode k of that eigenvalue (closed form
     only), its frequency |Im| (the Hopf frequency where stability changes) and the method:
-    the closed form of Theorem THM:MAIN_Stability (A1-A4, leftmost branch), or finite
+    the closed form of Theorem 2 (A1-A4, leftmost branch), or finite
     differences of the full dynamics in minimal coordinates (any alpha_i, any branch).
     Equilibria closer than the scenario's [integrator] collision_distance are left out, as in
     ``equilibria``.

@@ -358,7 +358,7 @@ def _reason(o: Outcome, opt: ClassifyOptions) -> str:
     window = f"over t in [{o.t_window:.4g}, {o.t_final:.4g}]"
     if o.label == "collision" and o.collision is not None:
         i, j = o.collision.agents
-        who = f"agent {i} and the beacon" if j == -1 else f"agents {i} and {j}"
+        who = f"agent {i + 1} and the beacon" if j == -1 else f"agents {i + 1} and {j + 1}"
         return f"collision of {who} at t = {o.collision.time:.6g}"
     if o.label == "failed" and o.status == "step_too_large":
         return (

@@ -37,7 +37,7 @@ _RUN_ATTRS: Mapping[str, tuple[str, str]] = {
     "status": ("integrator status: success, collision, failed or step_too_large", ""),
     "equilibrium": ("name of the circling equilibrium reached, e.g. ccw sigma=(+,+) m=1", ""),
     "eq_direction": ("direction of the equilibrium reached: +1 ccw, -1 cw, 0 none", ""),
-    "eq_m": ("m of the equilibrium reached (Closure_Bye_Product_1), -1 none", ""),
+    "eq_m": ("m of the equilibrium reached (equation (29)), -1 none", ""),
     "eq_sigma": ("sigma of the equilibrium reached, e.g. (+,+,-); empty: none", ""),
     "eq_distance": ("shape-space distance of the last frame to that equilibrium", ""),
     "final_radius": ("mean rho_ib of the last frame", "length"),

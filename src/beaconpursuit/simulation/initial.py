@@ -146,7 +146,7 @@ def as_initial(
     on_beacon = (s[:, 0] == bx) & (s[:, 1] == by)
     if on_beacon.any():
         raise CoincidentAgentsError(
-            f"`initial`: agent {int(np.argmax(on_beacon))} sits on the beacon "
+            f"`initial`: agent {int(np.argmax(on_beacon)) + 1} sits on the beacon "
             "(kappa_ib is undefined)"
         )
     return s
@@ -244,12 +244,13 @@ def _check_states(s: FloatArray, beacon: FloatArray | None, label: Callable[[int
         if pair is not None:
             i, j = pair
             raise CoincidentAgentsError(
-                f"{label(m)}: agents {i} and {j} coincide at {r[i].tolist()}"
+                f"{label(m)}: agents {i + 1} and {j + 1} coincide at {r[i].tolist()}"
             )
         if beacon is not None and on[m]:
             at = np.all(r == beacon[m if beacon.shape[0] > 1 else 0], axis=-1)
             raise CoincidentAgentsError(
-                f"{label(m)}: agent {int(np.argmax(at))} sits on the beacon (kappa_ib is undefined)"
+                f"{label(m)}: agent {int(np.argmax(at)) + 1} sits on the beacon "
+                "(kappa_ib is undefined)"
             )
 
 
@@ -387,7 +388,7 @@ def _place(
     while placed < n:
         if misses >= tries:
             raise InvalidParameterError(
-                f"could not place agent {placed} of n={n} in a disc of `radius`={radius:g} at "
+                f"could not place agent {placed + 1} of n={n} in a disc of `radius`={radius:g} at "
                 f"`min_separation`={sep:g} in `max_tries`={tries} draws"
             )
         k = min(n - placed + (n - placed) // 4 + 16, 1 << 18)

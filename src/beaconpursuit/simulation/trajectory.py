@@ -110,7 +110,7 @@ def stop_message(
         why = reason or "the fixed step dt turned an agent by more than pi rad"
         return f"step too large after t = {stop_time:.6g}: {why}"
     i, j = agents
-    who = f"agent {i} and the beacon" if j == -1 else f"agents {i} and {j}"
+    who = f"agent {i + 1} and the beacon" if j == -1 else f"agents {i + 1} and {j + 1}"
     if status == "collision":
         return (
             f"collision: {who} came within {distance:.3g} (collision_distance = {threshold:g}); "

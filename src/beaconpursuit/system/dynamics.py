@@ -227,7 +227,7 @@ def shape_rhs_simplified(t: float, shape: npt.ArrayLike, params: PursuitParams) 
     if not params.satisfies_a1_a3():
         raise InvalidParameterError(
             "`params` must satisfy A1-A3 (common speed, mu_i = mu_i^b = mu, common alpha_0) "
-            "for CL_dynamics_n_simplified; use shape_rhs for the general form"
+            "for the shape dynamics (9); use shape_rhs for the general form"
         )
     sh = as_shape(shape, params.n)
     mu, lam, a0, nu = params.mu_common, params.lam, params.alpha0, params.speed_common

@@ -46,13 +46,13 @@ def _check_apart(rho: FloatArray, rho_b: FloatArray) -> None:
         i = int(idx[-1])
         n = rho.shape[-1]
         raise CoincidentAgentsError(
-            f"agents {i} and {(i + 1) % n} coincide (rho_{i} = 0): the shape variables "
-            "of Scalar_Shape_DEFN and the CB law are undefined"
+            f"agents {i + 1} and {(i + 1) % n + 1} coincide (rho_{i + 1} = 0): the shape variables "
+            "of equation (2) and the CB law are undefined"
         )
     if (rho_b <= 0).any():
         i = int(np.unravel_index(int(np.argmin(rho_b)), rho_b.shape)[-1])
         raise CoincidentAgentsError(
-            f"agent {i} sits on the beacon (rho_{i}b = 0): kappa_{i}b is undefined"
+            f"agent {i + 1} sits on the beacon (rho_{i + 1}b = 0): kappa_{i + 1}b is undefined"
         )
 
 
@@ -178,7 +178,8 @@ def state_from_shape(
         worst = float(np.max(err)) / scale
         if worst > rtol:
             raise ShapeError(
-                f"`shape` is not consistent (FINAL_Constraint_1/2 violated): the rebuilt state "
+                "`shape` is not consistent (the constraints (3)-(4) are violated): the rebuilt "
+                "state "
                 f"differs by {worst:.3g} relative, more than rtol={rtol:g} (n={n})"
             )
     return state

@@ -198,7 +198,8 @@ def _candidate_ms(n: int, m: int | None, direction: int | None) -> list[int]:
         mm = int(m) % (2 * n)
         if mm in (0, n):
             raise InvalidParameterError(
-                f"`m` = {m} gives sin(m pi / n) = 0: no circling equilibrium (positive_2)"
+                f"`m` = {m} gives sin(m pi / n) = 0: no circling equilibrium (condition (22) of "
+                "the paper fails: each agent would sit on the agent it pursues)"
             )
         s = 1 if mm < n else -1
         if direction is not None and direction != s:

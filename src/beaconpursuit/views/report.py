@@ -47,6 +47,7 @@ from .figures.scenarios import (
     shipped_scenario,
     source_root,
 )
+from .paper_labels import in_words
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..files.scenario import Scenario
@@ -141,8 +142,9 @@ def _errata_block(doc: Document, path: str | PathLike[str] | None) -> None:
         "read when this report was made; the numbers that show each one are in that file)."
     )
     for section, items in errata_sections(text):
-        doc.heading(section, level=3)
-        doc.bullets(items or ["(no items)"])
+        # the errata cite the paper by its labels; the report by its numbers
+        doc.heading(in_words(section), level=3)
+        doc.bullets([in_words(item) for item in items] or ["(no items)"])
 
 
 # -- the reproduction ---------------------------------------------------------------------------
@@ -178,8 +180,9 @@ def paper_claims(
 def _png(result: FigureResult, path: Path) -> DocFigure:
     written = result.save(path)
     caption = f"{result.title}. {result.caption}"
-    if result.label:
-        caption = f"`{result.label}`: " + caption
+    shown = in_words(result.label)
+    if result.label and not result.title.startswith(shown):
+        caption = f"{shown}: " + caption
     return DocFigure(f"figures/{written.name}", written.read_bytes(), result.name, caption)
 
 
@@ -253,7 +256,7 @@ def reproduce(
     _claims_block(doc, claims)
     doc.heading("Figures")
     for name, result in figures.items():
-        doc.heading(f"{name}" + (f" (`{result.label}`)" if result.label else ""), level=3)
+        doc.heading(f"{name}" + (f" ({in_words(result.label)})" if result.label else ""), level=3)
         doc.figure(pictures[name])
         doc.paragraph(f"Rebuilt from `{result.scenario}`. The numbers it shows:")
         doc.table(["number", "value", "meaning"], number_rows(result.numbers, result.meanings))
@@ -346,7 +349,7 @@ def _manifold_block(doc: Document, traj: Trajectory) -> None:
         ["", "theory", "simulation"],
         [
             ["manifold", f"M_{run.k}", f"max residual {float(np.max(run.distance)):.2e}"],
-            ["D_k (eqn:invarianceCondition)", f"{run.delta.margin:.6g}", ""],
+            ["D_k (equation (83))", f"{run.delta.margin:.6g}", ""],
             ["outcome", pred.outcome, f"rho_1 {_fmt(float(run.rho1[0]), 6)} -> "
              f"{_fmt(float(run.rho1[-1]), 6)}"],
             ["kappa_1(t_end)", _fmt(float(np.mod(run.reduced_kappa1[-1] + np.pi, 2 * np.pi)

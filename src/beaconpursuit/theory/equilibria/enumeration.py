@@ -146,11 +146,13 @@ def _group(ctx: Context, M: int, m: int, s: int, atol: float, allow_coincident: 
             _, _, code, reason = check_candidate(ctx, np.ones(n), M, m, a, s, atol)
         else:
             code = "rho_negative"
-            bad = np.flatnonzero(~strict_p & ~strict_m).tolist()
+            bad = ", ".join(str(i + 1) for i in np.flatnonzero(~strict_p & ~strict_m))
             reason = (
-                f"positive_2: s sin(alpha* + sigma_i alpha_i) <= 0 for both signs at agents {bad}"
+                "the second condition of Theorem 1, s sin(alpha* + sigma_i alpha_i) > 0, fails "
+                f"for both signs sigma_i at agents {bad}"
                 if bad
-                else f"positive_2 allows {int((strict_p & ~strict_m).sum())} forced and "
+                else "the second condition of Theorem 1, s sin(alpha* + sigma_i alpha_i) > 0, "
+                f"allows {int((strict_p & ~strict_m).sum())} forced and "
                 f"{int((strict_p & strict_m).sum())} free plus signs, not M = {M}"
             )
         yield RejectedCandidate(s, leftmost, M, m, a, code, reason)
@@ -358,14 +360,15 @@ def _why_empty(rejected: list[RejectedCandidate], branch: str, min_distance: flo
     text = (
         "no circling equilibrium on "
         + ("any branch" if branch == "all" else "the leftmost branch")
-        + f": all {len(rejected)} candidate groups fail the strict conditions of "
-        "Proposition_4 (ccw) / CoNd__2 (cw)"
+        + f": all {len(rejected)} candidate groups fail the strict conditions of Theorem 1 "
+        "((24) counter-clockwise, (31) clockwise)"
     )
     if boundary:
         r = boundary[0]
         text += (
-            f"; {len(boundary)} lie on the boundary (rho_b -> infinity, rho_i = 0 or agents "
-            f"coinciding), e.g. {DIRECTION_NAME[r.direction]} M={r.M} m={r.m}: {r.reason}"
+            f"; {len(boundary)} lie on their boundary (an orbit of infinite radius, or agents "
+            f"on the agent they pursue), e.g. {DIRECTION_NAME[r.direction]} M={r.M} m={r.m}: "
+            f"{r.reason}"
         )
     return text
 
@@ -476,7 +479,7 @@ def find_equilibria(
                     None,
                     "no_closure",
                     f"2M - n = 0 and sum alpha_i = {ctx.total:.6g} is not a multiple of pi: "
-                    "cond_on_alpha_star has no solution",
+                    "equation (30) has no solution",
                 )
             )
     reason = ""

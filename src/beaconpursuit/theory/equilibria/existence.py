@@ -67,7 +67,7 @@ def equilibrium_context(params: PursuitParams) -> Context:
     ]
     if failed:
         raise InvalidParameterError(
-            "`params` must satisfy A1-A3 for Theorem prop:existenceProp; fails " + ", ".join(failed)
+            "`params` must satisfy A1-A3 for Theorem 1; fails " + ", ".join(failed)
         )
     return Context(
         params.n,
@@ -133,7 +133,8 @@ def m_period(n: int, M: int) -> int:
     q = 2 * M - n
     if q == 0:
         raise InvalidParameterError(
-            f"`M` = n/2 = {M} gives 2M - n = 0 (Prop_4_cond_on_M fails): m does not fix alpha*"
+            f"`M` = n/2 = {M} gives 2M - n = 0 (condition (23) of Theorem 1 fails): m does not "
+            "fix alpha*"
         )
     return 2 * abs(q)
 
@@ -280,38 +281,44 @@ def check_candidate(ctx: Context, sigma: FloatArray, M: int, m: int, a: float, s
     radius = orbit_radius_margin(ctx, a, s)
     spacing = s * np.sin(a + sigma * ctx.alpha)
     failures: list[tuple[str, str]] = []
-    tag = "positive_1" if s > 0 else "CoNd__2 (first)"
+    # `Proposition_4` (s = +1) and `CoNd__2` (s = -1): equations (24) and (31) of the paper
+    where = "(equation (24), counter-clockwise)" if s > 0 else "(equation (31), clockwise)"
+    first = f"the first condition of Theorem 1 {where}, lam cos(alpha_0) + s(1-lam) sin(alpha*)"
+    first += " > 0,"
     if radius < -atol:
         failures.append(
             (
                 "rho_b_negative",
-                f"{tag}: lam cos(alpha_0) + s(1-lam) sin(alpha*) = {radius:.6g} < 0 (rho_b < 0)",
+                f"{first} fails: it is {radius:.6g}, so the orbit radius rho_b would be negative",
             )
         )
     elif radius <= atol:
         failures.append(
             (
                 "rho_b_infinite",
-                f"{tag}: lam cos(alpha_0) + s(1-lam) sin(alpha*) = "
-                f"{radius:.3g}, zero within atol (rho_b -> infinity)",
+                f"{first} fails: it is {radius:.3g}, zero within atol, so the orbit radius rho_b "
+                "would be infinite",
             )
         )
     neg = np.flatnonzero(spacing < -atol)
     zero = np.flatnonzero(np.abs(spacing) <= atol)
-    tag = "positive_2" if s > 0 else "CoNd__2 (second)"
+    second = f"the second condition of Theorem 1 {where}, s sin(alpha* + sigma_i alpha_i) > 0,"
     if neg.size:
+        who = ", ".join(str(i + 1) for i in neg)
         failures.append(
             (
                 "rho_negative",
-                f"{tag}: s sin(alpha* + sigma_i alpha_i) < 0 (rho_i < 0) for agents {neg.tolist()}",
+                f"{second} fails for agents {who}: the distance rho_i to the agent pursued "
+                "would be negative",
             )
         )
     if zero.size:
-        pairs = ", ".join(f"{i}-{(i + 1) % ctx.n}" for i in zero)
+        pairs = ", ".join(f"{i + 1} and {(i + 1) % ctx.n + 1}" for i in zero)
         failures.append(
             (
                 "rho_zero",
-                f"{tag}: s sin(alpha* + sigma_i alpha_i) = 0: agents {pairs} coincide (rho_i = 0)",
+                f"{second} fails: it is 0, so each agent would sit on the agent it pursues "
+                f"(rho_i = 0 for agents {pairs})",
             )
         )
     order = ("rho_b_negative", "rho_negative", "rho_b_infinite", "rho_zero")
@@ -594,8 +601,8 @@ def _too_close(eq: Equilibrium, min_distance: float) -> str:
     i = int(np.argmin(rho))
     if not rho[i] >= min_distance:
         return (
-            f"rho_{i} = {rho[i]:.3g} < min_distance = {min_distance:g}: agents {i} and "
-            f"{(i + 1) % eq.n} would sit within the collision distance of each other"
+            f"rho_{i + 1} = {rho[i]:.3g} < min_distance = {min_distance:g}: agents {i + 1} and "
+            f"{(i + 1) % eq.n + 1} would sit within the collision distance of each other"
         )
     return ""
 
@@ -609,8 +616,9 @@ def assess(ctx, sigma, M, m, a, s, atol, allow_coincident, family=False, min_dis
         if pair is not None:
             code = "coincident"
             reason = (
-                f"agents {pair[0]} and {pair[1]} sit at one point of the orbit (a collision; "
-                "the shape dynamics, blind to non-neighbours, still have a fixed point there)"
+                f"agents {pair[0] + 1} and {pair[1] + 1} sit at one point of the orbit "
+                "(a collision; the shape dynamics, blind to non-neighbours, still have a fixed "
+                "point there)"
             )
         else:
             reason = _too_close(eq, min_distance)

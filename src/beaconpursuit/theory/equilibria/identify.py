@@ -167,7 +167,12 @@ def identify_equilibrium(
     best = min(valid, key=lambda e: _shape_distance(shape, e))
     dist = _shape_distance(shape, best)
     ok = dist <= tol
-    reason = "" if ok else f"nearest equilibrium {best.label} is {dist:.3g} away (> tol={tol:g})"
+    reason = (
+        ""
+        if ok
+        else f"the nearest equilibrium, {best.label}, is {dist:.3g} away in shape (more than "
+        f"the tolerance {tol:g})"
+    )
     own = next(iter(tried.values()))
     if not ok and isinstance(own, RejectedCandidate) and own.code == "too_close":
         reason += f"; the state's own candidate m={own.m} is left out: {own.reason}"

@@ -89,7 +89,7 @@ def reduced_rhs(t: float, y: npt.ArrayLike, params: PursuitParams, k: int) -> Fl
     >>> np.round(reduced_rhs(0.0, [5 * np.pi / 6, 1e9], p, 2), 6).tolist()
     [0.0, 0.866025]
     """
-    k, mu, lam, alpha, alpha0, nu = reduced_coefficients(params, k, "eqn:dynamics_on_manifold")
+    k, mu, lam, alpha, alpha0, nu = reduced_coefficients(params, k, "the reduced flow (80)")
     arr = np.asarray(y, dtype=float)
     if arr.shape[-1:] != (2,):
         raise ShapeError(f"`y` must have shape (..., 2) = (kappa_1, rho_1), got {arr.shape}")
@@ -130,7 +130,7 @@ def a6_angles(params: PursuitParams, k: int) -> tuple[float, float, float]:
     >>> round(g * 12, 12), round(ap / np.pi, 12), round(am / np.pi, 12)
     (1.0, 0.75, 0.166666666667)
     """
-    k, _, _, alpha, alpha0, _ = reduced_coefficients(params, k, "eqn:gammaAlphaDefns")
+    k, _, _, alpha, alpha0, _ = reduced_coefficients(params, k, "equation (87)")
     n = params.n
     return (2 * k - n) / (4 * n), (alpha0 + alpha) / 2, (alpha0 - alpha) / 2
 
@@ -205,7 +205,7 @@ def invariance_margin(params: PursuitParams, k: int) -> float:
     >>> round(invariance_margin(p, 2), 6)
     -0.353553
     """
-    k, _, lam, alpha, alpha0, _ = reduced_coefficients(params, k, "eqn:invarianceCondition")
+    k, _, lam, alpha, alpha0, _ = reduced_coefficients(params, k, "equation (83)")
     return (1 - lam) * math.sin(k * math.pi / params.n - alpha) + lam * math.cos(alpha0)
 
 
@@ -354,7 +354,7 @@ def reduced_equilibria(params: PursuitParams, k: int) -> tuple[ReducedEquilibriu
     >>> [(e.direction, e.kind) for e in eq]
     [(1, 'stable focus'), (-1, 'unstable focus')]
     """
-    k, mu, lam, _, _, _ = reduced_coefficients(params, k, "eqn:rho1_equilibrium")
+    k, mu, lam, _, _, _ = reduced_coefficients(params, k, "equation (82)")
     n = params.n
     margin = invariance_margin(params, k)
     if margin <= MARGIN_ATOL:
@@ -430,7 +430,7 @@ def delta_region(params: PursuitParams, k: int) -> DeltaRegion:
     >>> d.positively_invariant, bool(d.contains(np.pi, 1.0)), bool(d.contains(0.0, 1.0))
     (True, True, False)
     """
-    k, _, _, _, _, _ = reduced_coefficients(params, k, "prop:invariantRegionReducedDynamics")
+    k, _, _, _, _, _ = reduced_coefficients(params, k, "Theorem 4")
     c = k * math.pi / params.n
     margin = invariance_margin(params, k)
     return DeltaRegion(

@@ -68,7 +68,7 @@ def check_manifold_index(n: Any, k: Any) -> tuple[int, int]:
     n, k = integer("n", n, 2), integer("k", k)
     if not 1 <= k <= n - 1:
         raise InvalidParameterError(
-            f"`k` must be an integer in 1..n-1 = 1..{n - 1} (prop:invariantManifold), got {k}"
+            f"`k` must be an integer in 1..n-1 = 1..{n - 1} (Theorem 3), got {k}"
         )
     return n, k
 
@@ -498,7 +498,7 @@ def pure_shape_rhs(t: float, z: npt.ArrayLike, params: PursuitParams) -> FloatAr
     >>> bool(np.abs(rate[2:]).max() < 1e-14)
     True
     """
-    mu, lam, alpha, alpha0, nu = homogeneous(params, "CL_dynamics_n_shape3")
+    mu, lam, alpha, alpha0, nu = homogeneous(params, "the shape dynamics (51)")
     arr = _as_pure_shape(z, params.n)
     _, rho1, a = split_pure_shape(arr)
     _check_positive_lengths(rho1, a)

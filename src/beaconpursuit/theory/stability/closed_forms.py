@@ -723,7 +723,8 @@ def _scalar_frame(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> _Frame:
     if not f.exists:
         raise InvalidParameterError(
             f"no leftmost-branch circling equilibrium for m={int(m)}, n={int(n)}: "
-            f"Proposition_4/CoNd__2 fail (a = {float(f.a):.6g}, sin(m pi/n) sign {int(f.s)})"
+            f"the conditions (24)/(31) of Theorem 1 fail (a = {float(f.a):.6g}, "
+            f"sin(m pi/n) sign {int(f.s)})"
         )
     return f
 

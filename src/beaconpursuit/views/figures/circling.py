@@ -43,7 +43,7 @@ MATCH_TOL = 1e-6
 _RATE_WINDOW = 0.1
 
 _CAPTION_FIG2 = (
-    "Figure 2 of the paper (fig:circling): a collective of 10 agents with alpha_1 = alpha_2 = "
+    "Figure 2 of the paper: a collective of 10 agents with alpha_1 = alpha_2 = "
     "alpha_3 = pi/6, alpha_4 = alpha_5 = alpha_6 = pi/7, alpha_7 = ... = alpha_10 = pi/8, "
     "alpha_0 = pi/4, mu = 1 and lambda = 0.5 converges to a circling equilibrium about the "
     "beacon; the dashed circle is the orbit Theorem 1 predicts for the equilibrium reached."
@@ -116,7 +116,7 @@ def circling_prediction(traj: Trajectory) -> CirclingPrediction:
     params = traj.params
     if not params.satisfies_a1_a3():
         raise InvalidParameterError(
-            "Theorem 1 (prop:existenceProp) needs A1-A3 (common speed, gains and alpha_0); "
+            "Theorem 1 needs A1-A3 (common speed, gains and alpha_0); "
             "the run's parameters break them"
         )
     match = identify_equilibrium(traj.final_state, params, tol=MATCH_TOL)
@@ -159,7 +159,7 @@ def _pi_fraction(x: float) -> str:
 def _record_law(nums: NumberTable, traj: Trajectory) -> None:
     p = traj.params
     nums.add("n", p.n, "number of agents")
-    nums.add("lam", p.lam, "lambda, weight of the beacon term in u_i_top_level")
+    nums.add("lam", p.lam, "lambda, weight of the beacon term in equation (5)")
     nums.add("mu", p.mu_common, "mu = mu_i = mu_i^b (A2)")
     nums.add("alpha0", p.alpha0, "alpha_0, bearing offset to the beacon (rad, A3)")
     nums.add(
@@ -215,8 +215,8 @@ def circling_figure(*, scenario: Any = None, trajectory: Trajectory | None = Non
     if eq is not None:
         nums.add("equilibrium", eq.label, "(direction, sigma, m) of Theorem 1 reached by the run")
         nums.add("direction", eq.direction, "+1 counter-clockwise, -1 clockwise")
-        nums.add("m", eq.m, "m of Closure_Bye_Product_1, sum kappa_i = m pi")
-        nums.add("alpha_star", eq.alpha_star, "alpha* of alpha_star_soln (rad)")
+        nums.add("m", eq.m, "m of equation (29), sum kappa_i = m pi")
+        nums.add("alpha_star", eq.alpha_star, "alpha* of equation (25) (rad)")
         rho_b = nums.add("predicted_radius", eq.rho_b, "rho_b of Theorem 1 (find_equilibria)")
         nums.add("predicted_rho", tuple(float(r) for r in eq.rho), "rho_i of Theorem 1")
         nums.add("predicted_angular_speed", eq.angular_speed, "direction nu / rho_b (rad/time)")
@@ -267,7 +267,7 @@ def circling_figure(*, scenario: Any = None, trajectory: Trajectory | None = Non
     p = traj.params
     alphas = ", ".join(sorted({_pi_fraction(float(a)) for a in p.alpha}, key=len))
     fig.suptitle(
-        f"fig:circling: n = {p.n}, $\\alpha_i$ in {{{alphas}}}, $\\alpha_0$ = "
+        f"Figure 2: n = {p.n}, $\\alpha_i$ in {{{alphas}}}, $\\alpha_0$ = "
         f"{_pi_fraction(p.alpha0)}, $\\mu$ = {p.mu_common:g}, $\\lambda$ = {p.lam:g}",
         fontsize=10,
     )
@@ -365,7 +365,7 @@ def shape_variables_figure(
         meanings=meanings,
         scenario=display_source(scen),
         caption=(
-            "Scalar shape variables (Scalar_Shape_DEFN) of the Figure 2 run against time, "
-            "with the values of eqn:equilibriumValuesFromTheorem at the equilibrium reached."
+            "Scalar shape variables (equation (2)) of the Figure 2 run against time, "
+            "with the values of equation (26) at the equilibrium reached."
         ),
     )

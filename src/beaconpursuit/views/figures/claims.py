@@ -184,7 +184,7 @@ def theorem1_claim(
     return Claim(
         key="theorem1-radius",
         title="Theorem 1: the circling radius is set by the control parameters",
-        paper="prop:existenceProp, eqn:equilibriumValuesFromTheorem, fig:circling",
+        paper="Theorem 1, equation (26), Figure 2",
         statement=(
             "Every relative equilibrium is a circling equilibrium about the beacon, with radius "
             "rho_b = lambda / (mu lambda cos alpha_0 + mu (1 - lambda) sin kappa_ib sin alpha*) "
@@ -313,9 +313,9 @@ def stability_claim(
     return Claim(
         key="stability",
         title="Theorem 2: the stability verdict against perturbed simulations",
-        paper="THM:MAIN_Stability, its corollaries, sec:Local_Stability",
+        paper="Theorem 2, Corollaries 1 and 2, Section 5",
         statement=(
-            "The conditions NeCeSSaRy_CONDn_MAIN on the characteristic polynomials P_k decide "
+            "The conditions (40) on the characteristic polynomials P_k decide "
             "the local stability of the circling equilibria (necessary conditions in the paper; "
             "corrected at k = 0 and also sufficient, docs/errata.md)."
         ),
@@ -375,16 +375,15 @@ def manifold_claim(trajectory: Trajectory, *, samples: int = 7) -> Claim:
     return Claim(
         key="manifold",
         title="Theorems 3 and 4: the run stays on M_k, follows the reduced flow, stays in Delta",
-        paper="prop:invariantManifold, eqn:dynamics_on_manifold, "
-        "prop:invariantRegionReducedDynamics, fig:pureShapeTrajectories",
+        paper="Theorem 3, equation (80), Theorem 4, Figure 4",
         statement=(
-            "M_k is invariant, with the 2-dimensional reduced dynamics eqn:dynamics_on_manifold;"
+            "M_k is invariant, with the 2-dimensional reduced dynamics (80);"
             " when D_k <= 0 the region Delta = (k pi/n, k pi/n + pi) x (0, inf) is positively "
             "invariant."
         ),
         theory=(
             f"on M_{run.k} the shape stays on the manifold (residual 0) and (kappa_1, rho_1) follow"
-            f" eqn:dynamics_on_manifold; D_{run.k} = {delta.margin:.6g} <= 0, so Delta is "
+            f" the reduced flow (80); D_{run.k} = {delta.margin:.6g} <= 0, so Delta is "
             "invariant"
         ),
         simulation=(
@@ -452,7 +451,7 @@ def asymptote_claim(scenario: Scenario, *, horizon: float = SPIRAL_HORIZON) -> C
     return Claim(
         key="asymptote",
         title="Sec. 7: kappa_1 approaches the asymptote gamma_{k,n} pi + alpha_0^+",
-        paper="sec:reducedDynamics, eqn:gammaAlphaDefns, fig:phasePortrait",
+        paper="Section 7, equation (87), Figure 5",
         statement=(
             "When cos(gamma_{k,n} pi - alpha_0^+) cos(gamma_{k,n} pi + alpha_0^-) <= 0, "
             "trajectories in Delta spiral out with kappa_1 approaching gamma_{k,n} pi + alpha_0^+ "

@@ -105,7 +105,7 @@ def manifold_run(traj: Trajectory) -> ManifoldRun:
 
     params = traj.params
     if not params.is_homogeneous():
-        raise InvalidParameterError("the pure-shape manifolds M_k need A1-A4 (Sec. sec:Pure_Shape)")
+        raise InvalidParameterError("the pure-shape manifolds M_k need A1-A4 (Section 6)")
     shape = traj.shape_variables()
     member = manifold_membership(shape[0], atol=ON_MANIFOLD_ATOL)
     if not member.on_manifold:
@@ -149,7 +149,7 @@ def _record_manifold(nums: NumberTable, run: ManifoldRun) -> None:
     nums.add("k", run.k, "the run starts on M_k")
     nums.add("manifold_residual", float(np.max(run.distance)),
              "max_t manifold_distance(shape(t), k): the run stays on M_k")  # fmt: skip
-    nums.add("D_k", run.delta.margin, "invariance_margin, eqn:invarianceCondition (<= 0: no "
+    nums.add("D_k", run.delta.margin, "invariance_margin, equation (83) (<= 0: no "
              "circling equilibrium on M_k, Delta positively invariant)")  # fmt: skip
     nums.add("asymptote_kappa1", run.asymptote.kappa1, "kappa_1 -> kappa_inf (rad)")
 
@@ -199,7 +199,7 @@ def pure_shape_trajectories_figure(
     ax, ax_d = fig.subplots(1, 2, width_ratios=[1.15, 1.0])
     plot_trajectories(traj, ax)
     ax.set_title(
-        f"fig:pureShapeTrajectories: n = {traj.n}, $\\alpha_0$ = {traj.params.alpha0:.4g}, "
+        f"Figure 4: n = {traj.n}, $\\alpha_0$ = {traj.params.alpha0:.4g}, "
         f"$\\alpha$ = {float(traj.params.alpha[0]):.4g}; on $M_{run.k}$ "
         f"(residual {float(np.max(run.distance)):.1e})",
         fontsize=9,
@@ -207,7 +207,7 @@ def pure_shape_trajectories_figure(
     colors = agent_colors(traj.n)
     for i in range(traj.n):
         ax_d.plot(traj.times, dist[:, i], color=colors[i], lw=1.4 if i == 0 else 0.9,
-                  ls="-" if i == 0 else "--", label=f"agent {i}")  # fmt: skip
+                  ls="-" if i == 0 else "--", label=f"agent {i + 1}")  # fmt: skip
     v = run.asymptote.radial_speed
     t_end = traj.t_final
     ax_d.plot(traj.times, dist[-1].mean() + v * (traj.times - t_end), color="black", ls=":",
@@ -230,7 +230,7 @@ def pure_shape_trajectories_figure(
         meanings=meanings,
         scenario=display_source(scen),
         caption=(
-            "Spiralling-out trajectories of the full space dynamics (Explicit_MODEL) for n = 3, "
+            "Spiralling-out trajectories of the full space dynamics (equation (1)) for n = 3, "
             "with alpha_0 = 11 pi/12 and alpha_1 = alpha_2 = alpha_3 = 7 pi/12; the formation "
             "keeps its shape (it stays on M_2) while its distance to the beacon grows."
         ),
@@ -280,7 +280,7 @@ def phase_portrait_figure(
     _record_law(nums, traj)
     _record_manifold(nums, run)
     gamma, a_plus, a_minus = a6_angles(p, k)
-    nums.add("gamma_kn", gamma, "gamma_{k,n} = (2k - n)/(4n), eqn:gammaAlphaDefns")
+    nums.add("gamma_kn", gamma, "gamma_{k,n} = (2k - n)/(4n), equation (87)")
     nums.add("alpha0_plus", a_plus, "alpha_0^+ = (alpha_0 + alpha)/2 (rad)")
     nums.add("alpha0_minus", a_minus, "alpha_0^- = (alpha_0 - alpha)/2 (rad)")
     nums.add("asymptote_over_pi", run.asymptote.kappa1 / math.pi,
@@ -314,7 +314,7 @@ def phase_portrait_figure(
     ax.plot([start[0]], [start[1]], "o", color="black", ms=8, zorder=7, gid="spiral-start")
     extend_legend(ax, [full], loc="upper right", fontsize=8, framealpha=0.9)
     ax.set_title(
-        f"fig:phasePortrait: n = {p.n}, k = {k}, $\\mu$ = {p.mu_common:g}, "
+        f"Figure 5: n = {p.n}, k = {k}, $\\mu$ = {p.mu_common:g}, "
         f"$\\lambda$ = {p.lam:g}, $\\alpha_0$ = {p.alpha0:.4g}, "
         f"$\\alpha$ = {float(p.alpha[0]):.4g};"
         f"\nasymptote $\\kappa_1$ = {run.asymptote.kappa1:.6g} = "
@@ -332,7 +332,7 @@ def phase_portrait_figure(
         meanings=meanings,
         scenario=display_source(scen),
         caption=(
-            "The (kappa_1, rho_1) phase portrait for the dynamics eqn:dynamics_on_manifold with "
+            "The (kappa_1, rho_1) phase portrait for the dynamics (80) with "
             "n = 3, k = 2, mu = 2, lambda = 1/2, alpha_0 = 11 pi/12 and alpha = 7 pi/12. The "
             "shaded area is the positively invariant region Delta; trajectories approach the "
             "asymptote kappa_1 = gamma_{2,3} pi + alpha_0^+ = 5 pi/6. The trajectory from the "

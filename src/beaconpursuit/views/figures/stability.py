@@ -166,7 +166,7 @@ def stability_map_figure(
     point = stability_margin(p4.lam, mu4, al4, a04, k, p4.n)
     nums.add("fig4_exists", bool(point.exists), "right: the equilibrium exists at Figure 4's point")
     d_k = invariance_margin(p4, k)
-    nums.add("fig4_D_k", d_k, "right: D_k there (eqn:invarianceCondition; = lambda a)")
+    nums.add("fig4_D_k", d_k, "right: D_k there (equation (83); = lambda a)")
     star4 = _mark(ax4, al4, a04, f"Figure 4 ($D_{k}$ = {d_k:.4g}: no equilibrium)", "fig4-point")
     extend_legend(ax4, [star4], loc="lower right", fontsize=8, framealpha=0.9)
     ax4.set_title(
@@ -175,7 +175,7 @@ def stability_map_figure(
         fontsize=9,
     )
     fig.suptitle(
-        "Stability of the leftmost circling equilibrium (THM:MAIN_Stability, corrected) over "
+        "Stability of the leftmost circling equilibrium (Theorem 2, corrected) over "
         "($\\alpha$, $\\alpha_0$): blue stable, red unstable, grey no equilibrium",
         fontsize=10,
     )

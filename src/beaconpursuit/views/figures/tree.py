@@ -134,7 +134,7 @@ def solution_tree(params: PursuitParams) -> tuple[TreeLeaf, ...]:
                 if got.sigma != sigma:
                     renamed.append(got.label)
         if not found:
-            note = "none: the conditions of Proposition_4 / CoNd__2 fail for every m"
+            note = "none: the conditions (24) / (31) of Theorem 1 fail for every m"
         elif renamed and n > 2 * M:
             note = f"same as sigma={_sigma_text(tuple(-s for s in sigma))}"
         elif renamed:
@@ -243,7 +243,7 @@ def binary_tree_figure(*, scenario: Any = None, n: int = _DEFAULT_TREE_N) -> Fig
     ax.legend(handles=handles, loc="lower left", fontsize=8, framealpha=0.9)
     alphas = ", ".join(f"{a:.4g}" for a in params.alpha)
     ax.set_title(
-        f"fig:tree_1: the solutions of angle_condition_n, $\\alpha_c^* = \\pi - \\alpha^*$; "
+        f"Figure 3: the solutions of equation (27), $\\alpha_c^* = \\pi - \\alpha^*$; "
         f"{len(distinct)} circling equilibria\n"
         f"n = {n}, $\\alpha_i$ = {alphas}, $\\alpha_0$ = {params.alpha0:.4g}, "
         f"$\\lambda$ = {params.lam:g}, $\\mu$ = {params.mu_common:g}",
@@ -259,7 +259,7 @@ def binary_tree_figure(*, scenario: Any = None, n: int = _DEFAULT_TREE_N) -> Fig
         meanings=meanings,
         scenario=display_source(scen),
         caption=(
-            "Graphical representation of all possible solutions of angle_condition_n, where "
+            "Graphical representation of all possible solutions of equation (27), where "
             "alpha_c* = pi - alpha*; each branch that gives a circling equilibrium is labelled "
             "with its sigma and the m of each equilibrium (Theorem 1)."
         ),

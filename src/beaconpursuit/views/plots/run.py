@@ -94,7 +94,7 @@ def plot_trajectories(traj: Trajectory, ax: Axes | None = None) -> Axes:
     states = traj.states
     colors = _colors(traj.n)
     for i in range(traj.n):
-        label = f"agent {i}" if traj.n <= _MAX_LEGEND_AGENTS else None
+        label = f"agent {i + 1}" if traj.n <= _MAX_LEGEND_AGENTS else None
         ax.plot(states[:, i, 0], states[:, i, 1], color=colors[i], lw=1.0, label=label)
     ax.scatter(states[0, :, 0], states[0, :, 1], s=18, facecolors="none", edgecolors=colors)
     ax.scatter(states[-1, :, 0], states[-1, :, 1], s=24, color=colors, zorder=3)
