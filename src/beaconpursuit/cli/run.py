@@ -93,6 +93,10 @@ def _summary(scenario: Scenario, traj: Trajectory, files: Mapping[str, str]) -> 
     }
 
 
+_ALL_BRANCHES_UP_TO = 12
+"""Up to this n, a run that reaches no equilibrium is told whether any exists on any branch."""
+
+
 def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
     """Theorem 1 beside the simulation: the circling equilibrium nearest the final state.
 
@@ -109,12 +113,15 @@ def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
     if eq is None:
         from ..theory.equilibria import find_equilibria
 
-        found = find_equilibria(traj.params, branch="all")
+        # every branch only while 2^n sign patterns stay few: a proof of none costs them all
+        every = traj.n <= _ALL_BRANCHES_UP_TO
+        found = find_equilibria(traj.params, branch="all" if every else "leftmost", limit=1)
         if not len(found):
-            # none exists at all: say so, and which condition of Theorem 1 fails
+            # none exists: say so, and which condition of Theorem 1 fails
+            where = "" if every else " on the leftmost branch"
             reason = (
-                "no circling equilibrium exists for these parameters: "
-                + (found.reason.split(": ", 1)[-1])
+                f"no circling equilibrium exists{where} for these parameters: "
+                + found.reason.split(": ", 1)[-1]
             )
     return {
         "reached": bool(match.matched),
