@@ -57,7 +57,8 @@ def _print_equilibria(title: str, found: Any, include_coincident: bool, quiet: b
         if found.too_close and not quiet:
             out.print(left_out_line(found), soft_wrap=True)
         if not found.complete:
-            out.print(f"incomplete: {found.reason}", soft_wrap=True)
+            why = found.reason or "stopped after the --limit given"
+            out.print(f"incomplete: {why}", soft_wrap=True)
 
 
 _LIST_THEM = "; set integrator.collision_distance = 0 to list them"
@@ -133,7 +134,7 @@ _MACHINE_COLUMNS = (
     type=click.Choice(["leftmost", "all"]),
     default="leftmost",
     show_default=True,
-    help="leftmost: sigma all +1 (Remark leftbranch, any n); all: every sigma (2^n, lazily).",
+    help="leftmost: sigma all +1 (Remark 3, any n); all: every sigma (2^n, lazily).",
 )
 @limit_option
 @click.option(

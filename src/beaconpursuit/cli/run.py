@@ -101,6 +101,10 @@ def _summary(scenario: Scenario, traj: Trajectory, files: Mapping[str, str]) -> 
     }
 
 
+_ALL_BRANCHES_UP_TO = 12
+"""Up to this n, a run that reaches no equilibrium is told whether any exists on any branch."""
+
+
 def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
     """Theorem 1 beside the simulation: the circling equilibrium nearest the final state.
 
@@ -113,13 +117,27 @@ def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
     match = identify_equilibrium(traj.final_state, traj.params)
     eq = match.equilibrium
     distances = traj.beacon_distances()[-1]
+    reason = match.reason
+    if eq is None:
+        from ..theory.equilibria import find_equilibria
+
+        # every branch only while 2^n sign patterns stay few: a proof of none costs them all
+        every = traj.n <= _ALL_BRANCHES_UP_TO
+        found = find_equilibria(traj.params, branch="all" if every else "leftmost", limit=1)
+        if not len(found):
+            # none exists: say so, and which condition of Theorem 1 fails
+            where = "" if every else " on the leftmost branch"
+            reason = (
+                f"no circling equilibrium exists{where} for these parameters: "
+                + found.reason.split(": ", 1)[-1]
+            )
     return {
         "reached": bool(match.matched),
         "label": eq.label if eq is not None else None,
         "predicted": eq.to_dict() if eq is not None else None,
         "simulated_rho_b": float(distances.mean()),
         "shape_distance": finite_or_none(match.distance),
-        "reason": match.reason,
+        "reason": reason,
     }
 
 
@@ -154,7 +172,7 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
     for row in summary["agents"]:
         radius = row["orbit_radius"]
         table.add_row(
-            str(row["agent"]),
+            str(row["agent"] + 1),
             f"{row['beacon_distance']:.9g}",
             f"{row['rho']:.9g}",
             "inf" if radius is None else f"{radius:.9g}",
@@ -179,9 +197,10 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
                 soft_wrap=True,
             )
         else:
-            console.print(
-                f"Theorem 1: no circling equilibrium reached: {eq['reason']}", soft_wrap=True
-            )
+            reason = eq["reason"]
+            if not reason.startswith("no circling equilibrium exists"):
+                reason = f"no circling equilibrium reached: {reason}"
+            console.print(f"Theorem 1: {reason}", soft_wrap=True)
     for kind, path in summary["files"].items():
         console.print(f"wrote {kind}: {path}", soft_wrap=True)
 

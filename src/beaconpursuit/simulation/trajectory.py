@@ -117,7 +117,7 @@ def stop_message(
     if status == "event":
         return f"stopped by the terminal event {reason or 'of the run'} at t = {stop_time:.6g}"
     i, j = agents
-    who = f"agent {i} and the beacon" if j == -1 else f"agents {i} and {j}"
+    who = f"agent {i + 1} and the beacon" if j == -1 else f"agents {i + 1} and {j + 1}"
     if status == "collision":
         return (
             f"collision: {who} came within {distance:.3g} (collision_distance = {threshold:g}); "
