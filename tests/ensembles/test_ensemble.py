@@ -350,3 +350,25 @@ def test_basins_of_a_dopri5_scenario_run_on_dopri5(tmp_path):
     path.write_text(text.replace('method = "rk4"', 'method = "RK45"'))
     with pytest.raises(InvalidParameterError, match=r"integrator.method 'RK45' is not one of"):
         basins(load_scenario(path), 4)
+
+
+def test_sweep_dataset_units_are_cf_units(reference, tmp_path):
+    import warnings
+
+    ds = reference.dataset
+    units = {name: ds[name].attrs.get("units") for name in ds.data_vars}
+    assert units["final_radius"] == units["min_distance"] == "m"
+    assert units["settle_time"] == units["stop_time"] == units["period"] == "s"
+    assert units["growth"] == units["shape_spread"] == "1"
+    assert "units" not in ds["outcome"].attrs  # text has no unit
+    assert not {"length", "time"} & set(units.values())
+    path = tmp_path / "sweep.nc"
+    ds.to_netcdf(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        back = xr.open_dataset(path, decode_cf=True)
+        try:
+            assert back["settle_time"].dtype.kind == "f"  # "s" is a unit, not a timedelta
+            np.testing.assert_array_equal(back["final_radius"], ds["final_radius"])
+        finally:
+            back.close()
