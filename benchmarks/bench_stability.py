@@ -66,11 +66,11 @@ def main() -> None:
     a0 = np.linspace(-np.pi, np.pi, 1000)
     kw = {"n": 10, "m": 3, "lam": 0.5}
     st.stability_map(("alpha", al[:64]), ("alpha0", a0[:64]), **kw)  # compile
-    st.stability_map(("alpha", al[:64]), ("alpha0", a0[:64]), margin=False, **kw)
+    st.stability_map(("alpha", al[:64]), ("alpha0", a0[:64]), spectral_abscissa=False, **kw)
     P = al.size * a0.size
     t_m, ds = best_of(lambda: st.stability_map(("alpha", al), ("alpha0", a0), **kw), 3)
-    t_v, dv = best_of(lambda: st.stability_map(("alpha", al), ("alpha0", a0), margin=False,
-                                               **kw), 3)  # fmt: skip
+    t_v, dv = best_of(lambda: st.stability_map(("alpha", al), ("alpha0", a0),
+                                               spectral_abscissa=False, **kw), 3)  # fmt: skip
     A, A0 = np.meshgrid(al, a0)
     t_k, _ = best_of(lambda: st.stability_margin(0.5, 1.0, A, A0, 3, 10), 3)
     t_h, _ = best_of(lambda: st.theorem_holds(0.5, A, A0, 3, 10), 3)

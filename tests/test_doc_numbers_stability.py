@@ -83,7 +83,7 @@ def test_quick_start_map_fraction():
 
 
 def test_quick_start_design():
-    """`mu = 1.051, margin = -0.200, rho_b = 2.000`, and the closed form's ~1e-5 agreement."""
+    """`mu = 1.051, spectral abscissa = -0.200, rho_b = 2.000`; the closed form agrees to ~1e-5."""
     d = design_orbit(5, 2.0, lam=0.5, speed=1.0, max_turn_rate=1.0)
     p = d.params
     (eq,) = [e for e in find_equilibria(p).equilibria if e.m == d.m]

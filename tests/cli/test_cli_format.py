@@ -70,7 +70,7 @@ def test_stability_rows_agree_with_its_json(fmt):
     document = json.loads(runner.invoke(cli, ["stability", str(CIRCLING), "--json"]).stdout)
     assert len(rows) == len(document["equilibria"]) == 16
     for row, eq in zip(rows, document["equilibria"], strict=True):
-        assert float(row["margin"]) == eq["margin"]
+        assert float(row["spectral_abscissa"]) == eq["spectral_abscissa"]
         assert row["verdict"] == eq["verdict"]
 
 
@@ -142,5 +142,5 @@ def test_no_equilibrium_is_a_header_alone():
     out = CliRunner().invoke(cli, ["stability", str(SPIRAL), "--format", "csv"])
     assert out.exit_code == EXIT_OK
     assert out.stdout.splitlines() == [
-        "direction,sigma,m,rho_b,verdict,margin,mode,frequency,method"
+        "direction,sigma,m,rho_b,verdict,spectral_abscissa,mode,frequency,method"
     ]

@@ -114,7 +114,7 @@ def test_export_writes_the_files_of_export_robotarium(runner, tmp_path):
         f"wrote design: {out / 'design.json'}",
     ]
     assert lines[3].startswith("robotarium: 5 robots, radius 0.5 m, speed 0.0900901 m/s")
-    assert "m = 1 (ccw), margin -0.0721868 1/s; 152 iterations" in lines[3]
+    assert "m = 1 (ccw), spectral abscissa -0.0721868 1/s; 152 iterations" in lines[3]
     direct = export_robotarium(
         load_scenario(ROBOTARIUM), tmp_path / "direct", duration=5.0, seed=4, los_filter=0.3
     )

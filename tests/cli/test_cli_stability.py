@@ -179,7 +179,8 @@ def test_stability_map_fractions_equal_the_dataset(runner, tmp_path):
     assert summary["points_per_second"] > 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     back = xr.load_dataset(nc, engine="h5netcdf")
-    np.testing.assert_array_equal(back.margin.values, ds.margin.values)
+    np.testing.assert_array_equal(back.spectral_abscissa.values, ds.spectral_abscissa.values)
+    assert "margin" not in back
     np.testing.assert_array_equal(back.exists.values, ds.exists.values)
     assert back.attrs["beaconpursuit_version"] and back.attrs["lam"] == 0.5
     text = runner.invoke(cli, [*MAP, *MAP_AXES, "--out", str(tmp_path / "map.svg")])
@@ -333,3 +334,32 @@ def test_design_infeasible_and_bad_input(runner, tmp_path, args, fragments):
     base = ["design", "--n", "8"] + ([] if "--radius" in args else ["--radius", "1.5"])
     one_error_line(runner.invoke(cli, [*base, *args, "--out", str(toml)]), *fragments)
     assert not toml.exists()
+
+
+def test_stability_map_variable_margin_is_an_alias(runner, tmp_path, monkeypatch):
+    """``--variable margin`` draws what ``--variable spectral-abscissa`` (the default) draws."""
+    import beaconpursuit.views.plots as plots
+
+    drawn = []
+    real = plots.plot_stability_map
+
+    def spy(ds, ax=None, *, variable):
+        out = real(ds, ax, variable=variable)
+        (mesh,) = [c for c in out.collections if c.get_array() is not None
+                   and c.get_array().ndim == 2]  # fmt: skip
+        legend = [t.get_text() for t in out.get_legend().get_texts()]
+        drawn.append((np.ma.filled(mesh.get_array(), np.nan), legend, variable))
+        return out
+
+    monkeypatch.setattr(plots, "plot_stability_map", spy)
+    for k, extra in enumerate(([], ["--variable", "spectral-abscissa"], ["--variable", "margin"])):
+        out = tmp_path / f"map{k}.png"
+        result = runner.invoke(cli, [*MAP, *MAP_AXES, "--out", str(out), "--quiet", *extra])
+        assert result.exit_code == EXIT_OK, result.output
+    assert len(drawn) == 3 and {d[2] for d in drawn} == {"spectral_abscissa"}
+    for values, legend, _ in drawn[1:]:
+        np.testing.assert_array_equal(values, drawn[0][0])
+        assert legend == drawn[0][1] and "spectral abscissa = 0" in legend
+    assert np.isfinite(drawn[0][0]).any()
+    helptext = " ".join(runner.invoke(cli, ["stability-map", "--help"]).output.split())
+    assert "spectral-abscissa" in helptext and "deprecated alias" in helptext

@@ -408,11 +408,12 @@ def test_map_is_the_closed_form_over_a_grid():
     al = np.linspace(-np.pi, np.pi, 41)
     a0 = np.linspace(-np.pi, np.pi, 37)
     ds = st.stability_map(("alpha", al), ("alpha0", a0), n=7, m=2, lam=0.4, mu=1.5)
-    assert ds.margin.dims == ("alpha0", "alpha") and ds.margin.shape == (37, 41)
+    g = ds.spectral_abscissa
+    assert g.dims == ("alpha0", "alpha") and g.shape == (37, 41) and "margin" not in ds
     A, A0 = np.meshgrid(al, a0)
     assert np.array_equal(ds.exists.values, st.equilibrium_exists(0.4, A, A0, 2, 7))
     r = st.stability_margin(0.4, 1.5, A, A0, 2, 7)
-    assert np.array_equal(ds.margin.values, r.margin, equal_nan=True)
+    assert np.array_equal(ds.spectral_abscissa.values, r.margin, equal_nan=True)
     v = ds.verdict.values
     assert np.array_equal(v == -2, ~ds.exists.values)
     # the grid kernel carries the leading mode and root from point to point: check it against
@@ -424,12 +425,14 @@ def test_map_is_the_closed_form_over_a_grid():
         mn = (2, 7) if grid is ds else (4, 9)  # (m, n)
         ys, xs = np.nonzero(grid.exists.values)
         for j in rng.choice(ys.size, 40, replace=False):
-            pt = {**fixed, grid.margin.dims[0]: float(grid[grid.margin.dims[0]][ys[j]]),
-                  grid.margin.dims[1]: float(grid[grid.margin.dims[1]][xs[j]])}  # fmt: skip
+            gd = grid.spectral_abscissa
+            pt = {**fixed, gd.dims[0]: float(grid[gd.dims[0]][ys[j]]),
+                  gd.dims[1]: float(grid[gd.dims[1]][xs[j]])}  # fmt: skip
             sp = st.block_spectrum(pt["lam"], pt["mu"], pt["alpha"], pt["alpha0"], *mn)
-            assert float(grid.margin.values[ys[j], xs[j]]) == pytest.approx(sp.margin, abs=1e-9)
+            assert float(gd.values[ys[j], xs[j]]) == pytest.approx(sp.margin, abs=1e-9)
     assert np.array_equal(v == 1, ds.exists.values & (r.margin < -st.DEFAULT_TOL))
-    fast = st.stability_map(("alpha", al), ("alpha0", a0), n=7, m=2, lam=0.4, margin=False)
+    fast = st.stability_map(("alpha", al), ("alpha0", a0), n=7, m=2, lam=0.4,
+                          spectral_abscissa=False)
     clear = ds.verdict.values != 0
     assert np.array_equal(fast.verdict.values[clear], v[clear])
     # axes over the integers, with the collision flag
@@ -495,3 +498,25 @@ def test_spectral_abscissa_is_the_largest_real_part_of_the_jacobian(case):
     assert st.stability_margin is st.spectral_abscissa
     d = report.to_dict()
     assert d["spectral_abscissa"] == d["margin"] == report.spectral_abscissa
+
+
+def test_map_carries_the_spectral_abscissa_under_its_name():
+    """The map's ``spectral_abscissa`` is ``spectral_abscissa()`` of the closed form, point by
+    point (speed scales it); ``margin=`` is an alias of the keyword, refused when it disagrees."""
+    al, lam = np.linspace(-2.5, 2.5, 9), np.linspace(0.1, 0.9, 5)
+    ds = st.stability_map(("alpha", al), ("lam", lam), n=6, m=1, alpha0=0.7, mu=1.2, speed=2.0)
+    assert "spectral_abscissa" in ds and "margin" not in ds
+    for j, i in ((0, 0), (2, 4), (4, 8), (1, 6), (3, 2)):
+        one = st.spectral_abscissa(lam[j], 1.2, al[i], 0.7, 1, 6)
+        want = 2.0 * float(one.spectral_abscissa)
+        got = float(ds.spectral_abscissa.values[j, i])
+        assert (np.isnan(got) and np.isnan(want)) or got == pytest.approx(want, rel=1e-12)
+    assert np.isfinite(ds.spectral_abscissa.values).any()
+    kw = {"n": 6, "m": 1, "alpha0": 0.7}
+    fast = st.stability_map(("alpha", al), ("lam", lam), spectral_abscissa=False, **kw)
+    alias = st.stability_map(("alpha", al), ("lam", lam), margin=False, **kw)
+    assert "spectral_abscissa" not in fast and fast.identical(alias)
+    both = st.stability_map(("alpha", al), ("lam", lam), margin=True, spectral_abscissa=True, **kw)
+    assert "spectral_abscissa" in both
+    with pytest.raises(InvalidParameterError, match="alias of `spectral_abscissa`"):
+        st.stability_map(("alpha", al), ("lam", lam), margin=True, spectral_abscissa=False, **kw)

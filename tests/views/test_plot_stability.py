@@ -40,17 +40,18 @@ def contours(ax, label):
 def test_map_draws_the_zero_contour_where_the_margin_changes_sign(square):
     ax = plot_stability_map(square)
     assert isinstance(ax, Axes) and isinstance(ax.figure, Figure)
-    (zero,) = contours(ax, "margin = 0")
+    (zero,) = contours(ax, "spectral abscissa = 0")
     assert list(zero.levels) == [0.0]
     vertices = np.concatenate([seg for seg in zero.allsegs[0] if len(seg)])
     assert len(vertices) > 10
     # Every vertex lies where the (linearly interpolated) margin is zero, inside the region
     # where the equilibrium exists.
-    margin = RegularGridInterpolator((ALPHA0, ALPHA), square.margin.values)
+    margin = RegularGridInterpolator((ALPHA0, ALPHA), square.spectral_abscissa.values)
     values = margin(vertices[:, ::-1])
     finite = values[np.isfinite(values)]
     assert finite.size > 0.9 * values.size
-    assert np.max(np.abs(finite)) < 1e-9 * np.nanmax(np.abs(square.margin.values)) + 1e-12
+    scale = np.nanmax(np.abs(square.spectral_abscissa.values))
+    assert np.max(np.abs(finite)) < 1e-9 * scale + 1e-12
     (boundary,) = contours(ax, "existence boundary")
     assert list(boundary.levels) == [0.5]
     assert ax.get_xlabel() == PARAMETER_LABELS["alpha"] and "alpha0" in ax.get_ylabel()
@@ -73,22 +74,22 @@ def test_map_without_a_sign_change_has_no_zero_contour():
     )  # fmt: skip
     assert bool((ds.verdict == 1).all())
     ax = plot_stability_map(ds)
-    assert contours(ax, "margin = 0") == [] and contours(ax, "existence boundary") == []
+    assert contours(ax, "spectral abscissa = 0") == [] and contours(ax, "existence boundary") == []
 
 
 @pytest.mark.parametrize("variable", ["verdict", "frequency", "mode"])
 def test_map_other_variables_keep_the_contours(square, variable):
     ax = plot_stability_map(square, variable=variable)
-    assert len(contours(ax, "margin = 0")) == 1
+    assert len(contours(ax, "spectral abscissa = 0")) == 1
 
 
 def test_map_of_the_theorem_only_and_bad_variables():
     ds = stability_map(("lam", np.linspace(0.05, 0.95, 30)), ("alpha", ALPHA), n=10, m=1,
-                       alpha0=0.8, margin=False)  # fmt: skip
-    with pytest.raises(InvalidParameterError, match="no 'margin'"):
+                       alpha0=0.8, spectral_abscissa=False)  # fmt: skip
+    with pytest.raises(InvalidParameterError, match="no 'spectral_abscissa'"):
         plot_stability_map(ds)
     ax = plot_stability_map(ds, variable="verdict")
-    assert len(contours(ax, "margin = 0")) == 1
+    assert len(contours(ax, "spectral abscissa = 0")) == 1
     with pytest.raises(InvalidParameterError, match="`variable` must be one of"):
         plot_stability_map(ds, variable="exists")
 
@@ -108,7 +109,7 @@ def test_path_marks_each_change():
     assert len(path.changes) == 2 and not path.exists.all()
     ax = plot_stability_path(path)
     lines = {line.get_label(): line for line in ax.get_lines()}
-    np.testing.assert_array_equal(lines["margin"].get_ydata(), path.margin)
+    np.testing.assert_array_equal(lines["spectral abscissa"].get_ydata(), path.spectral_abscissa)
     marks = lines["change of stability"]
     np.testing.assert_array_equal(marks.get_xdata(), [c.value for c in path.changes])
     np.testing.assert_array_equal(marks.get_ydata(), 0.0)
@@ -143,9 +144,9 @@ def test_integer_axes_outline_cells_between_opposite_signs():
     m, n = np.arange(1, 10), np.arange(2, 13)
     ds = stability_map(("m", m), ("n", n), lam=0.5, alpha=0.1, alpha0=0.3)
     ax = plot_stability_map(ds)
-    (zero,) = [c for c in ax.collections if c.get_label() == "margin = 0"]
+    (zero,) = [c for c in ax.collections if c.get_label() == "spectral abscissa = 0"]
     assert isinstance(zero, LineCollection) and not isinstance(zero, ContourSet)
-    g = ds.margin.values
+    g = ds.spectral_abscissa.values
     # Every vertical edge at m + 1/2 separates two existing cells of opposite sign, and
     # every such pair of cells has its edge drawn.
     vertical = {
@@ -221,3 +222,24 @@ def test_path_labels_stay_inside_the_axes_when_the_margin_barely_rises_over_zero
         b = box(text)
         assert ax.bbox.y0 <= b.y0 and b.y1 <= ax.bbox.y1, text.get_text()
         assert not overlap(b, box(ax.title))
+
+
+def test_map_legend_names_the_spectral_abscissa_and_margin_is_an_alias(square):
+    """The dashed line's legend entry reads "spectral abscissa = 0"; ``variable="margin"`` and a
+    Dataset that still calls its variable ``margin`` draw the same figure data."""
+    ax = plot_stability_map(square)
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "spectral abscissa = 0" in texts and not any("margin" in t for t in texts)
+
+    def drawn(ax):
+        (mesh,) = [c for c in ax.collections if c.get_array() is not None
+                   and c.get_array().ndim == 2]  # fmt: skip
+        legend = [t.get_text() for t in ax.get_legend().get_texts()]
+        return np.ma.filled(mesh.get_array(), np.nan), legend, mesh.colorbar.ax.get_ylabel()
+
+    want = drawn(ax)
+    old = square.rename({"spectral_abscissa": "margin"})
+    for other in (plot_stability_map(square, variable="margin"), plot_stability_map(old)):
+        got = drawn(other)
+        np.testing.assert_array_equal(got[0], want[0])
+        assert got[1:] == want[1:]

@@ -86,7 +86,7 @@ def design_command(
 
     Searches the parameters not fixed by options (alpha, alpha0, lam, and m unless given) for
     the leftmost-branch circling equilibrium of radius R that is locally exponentially stable
-    with the best margin (Theorem 2), within the robots' turn-rate and gain
+    with the most negative spectral abscissa (Theorem 2), within the robots' turn-rate and gain
     limits; mu follows from the radius. Writes a scenario that starts near the orbit.
     Example:
 

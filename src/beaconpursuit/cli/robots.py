@@ -92,7 +92,8 @@ def export_group() -> None:
     type=int,
     default=None,
     metavar="M",
-    help="Formation (leftmost-branch m) [the stable one with the best margin].",
+    help="Formation (leftmost-branch m) [the stable one with the most negative spectral "
+    "abscissa].",
 )
 @click.option(
     "--duration",
@@ -147,7 +148,7 @@ def export_robotarium_command(
     upload it with the controller, or run it locally with 'python main.py [ITERATIONS]
     [--headless]'), beacon_controller.py (numpy only; 'python beacon_controller.py' checks it
     offline) and design.json (the design, the limits, the seed, the package version), and
-    prints the design: radius, speed, formation m and margin. See docs/robots.md.
+    prints the design: radius, speed, formation m and spectral abscissa. See docs/robots.md.
 
     \b
     Exit status:
@@ -204,8 +205,8 @@ def export_robotarium_command(
     sense = "ccw" if design["direction"] > 0 else "cw"
     click.echo(
         f"robotarium: {controller['n']} robots, radius {design['radius']:.6g} m, speed "
-        f"{controller['speed']:.6g} m/s, m = {design['m']} ({sense}), margin "
-        f"{design['margin']:.6g} 1/s; {provenance['iterations']} iterations "
+        f"{controller['speed']:.6g} m/s, m = {design['m']} ({sense}), spectral abscissa "
+        f"{design['spectral_abscissa']:.6g} 1/s; {provenance['iterations']} iterations "
         f"({provenance['duration']:.6g} s)"
     )
 

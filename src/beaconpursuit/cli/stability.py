@@ -33,7 +33,8 @@ from .options import (
 # --help imports nothing heavy, and held equal by a test).
 _PATH_AXES = ("lam", "alpha", "alpha0", "mu")
 # the columns of --format csv/tsv
-_CSV_COLUMNS = ("direction", "sigma", "m", "rho_b", "verdict", "margin", "mode", "frequency")
+_CSV_COLUMNS = ("direction", "sigma", "m", "rho_b", "verdict", "spectral_abscissa", "mode")
+_CSV_COLUMNS += ("frequency",)
 _CSV_COLUMNS += ("method",)
 _VERDICT_STYLE = {"stable": "green", "unstable": "bold red", "marginal": "yellow"}
 
@@ -122,7 +123,7 @@ def stability_command(
                 "m": eq.m,
                 "rho_b": float(eq.rho_b),
                 "verdict": r.verdict,
-                "margin": float(r.margin),
+                "spectral_abscissa": float(r.spectral_abscissa),
                 "mode": r.leading_mode,
                 "frequency": float(r.frequency),
                 "method": r.method,
@@ -222,7 +223,7 @@ def _assumption_failures(params: Any) -> list[str]:
     "out_file",
     metavar="FILE",
     default=None,
-    help="Write the margin plot to FILE (.png, .svg or .pdf).",
+    help="Write the spectral-abscissa plot to FILE (.png, .svg or .pdf).",
 )
 @json_option("Print the path as JSON.")
 @format_option

@@ -47,6 +47,9 @@ def _write_dataset(ds: Any, path: Path) -> None:
     write_dataset(ds, path)
 
 
+# --variable -> the Dataset variable plot_stability_map draws ("margin": the deprecated alias).
+_PLOTTED = {"spectral-abscissa": "spectral_abscissa", "margin": "spectral_abscissa",
+            "verdict": "verdict", "frequency": "frequency", "mode": "mode"}  # fmt: skip
 _SUMMARY_FRACTIONS = ("points", "exists", "stable", "marginal", "unstable", "collision_free_stable")
 """The summary's numbers in the row of --format csv/tsv (fractions of the grid, but points)."""
 
@@ -98,14 +101,14 @@ once a band."""
     type=FLOAT_POSITIVE,
     default=1e-7,
     show_default=True,
-    help="Half-width of the marginal band of the margin.",
+    help="Half-width of the marginal band of the spectral abscissa.",
 )
 @click.option(
     "--variable",
-    type=click.Choice(["margin", "verdict", "frequency", "mode"]),
-    default="margin",
+    type=click.Choice(["spectral-abscissa", "verdict", "frequency", "mode", "margin"]),
+    default="spectral-abscissa",
     show_default=True,
-    help="What the heat map shows.",
+    help="What the heat map shows (margin: a deprecated alias of spectral-abscissa).",
 )
 @figure_option("stability-map.png")
 @click.option("--nc", "nc_file", metavar="FILE", default=None, help="Also write the map (NetCDF).")
@@ -136,9 +139,10 @@ def stability_map_command(
     """Map the stability of the leftmost equilibrium over two parameters (closed form).
 
     Each axis is NAME=LO:HI:COUNT (LO, HI may be angles such as -pi or 7pi/12); the other
-    parameters are fixed by their options. Draws the margin (blue stable, red unstable, grey:
-    no equilibrium) with the existence boundary and the marginal line margin = 0, and prints
-    the fractions of the grid where the equilibrium exists and is stable. Example:
+    parameters are fixed by their options. Draws the spectral abscissa (largest real part of the
+    eigenvalues; blue stable, red unstable, grey: no equilibrium) with the existence boundary
+    and the line spectral abscissa = 0, and prints the fractions of the grid where the
+    equilibrium exists and is stable. Example:
 
     \b
       beaconpursuit stability-map --x alpha=-pi:pi:400 --y alpha0=-pi:pi:400 \\
@@ -210,7 +214,8 @@ def stability_map_command(
         for done, (kind, file) in enumerate(targets, start=bands + 1):
             with cannot_write(f"cannot write {show_value(file)}", BeaconPursuitError):
                 if kind == "figure":
-                    save_figure(plot_stability_map(ds, variable=variable).figure, Path(file))
+                    ax = plot_stability_map(ds, variable=_PLOTTED[variable])
+                    save_figure(ax.figure, Path(file))
                 else:
                     _write_dataset(ds, Path(file))
             files[kind] = file

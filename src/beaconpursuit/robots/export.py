@@ -176,7 +176,8 @@ def export_robotarium(
         Orbit radius (m) and cruise speed (m/s); defaults of
         :func:`~beaconpursuit.robots.robotarium.design_for_robotarium` (0.5 m, 0.09 m/s).
     m : int, optional
-        The formation (leftmost-branch label); default the stable one with the best margin.
+        The formation (leftmost-branch label); default the stable one with the most negative
+        spectral abscissa.
     duration : float
         Experiment length (s); ``ceil(duration / 0.033)`` iterations.
     perturbation : float
@@ -238,7 +239,7 @@ def export_robotarium(
         "radius": design.radius,
         "m": design.m,
         "direction": design.direction,
-        "margin": design.margin,
+        "spectral_abscissa": design.spectral_abscissa,
         "turn_rate": design.turn_rate,
     }
     controller = _fill(

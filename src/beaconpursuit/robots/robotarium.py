@@ -9,7 +9,7 @@ the commanded curvature; :class:`RobotariumAdapter` scales (v, omega) first
 (:class:`~beaconpursuit.robots.controller.ActuatorLimits`), so the clip never acts.
 
 :func:`design_for_robotarium` chooses an orbit radius and a speed that fit the arena and leave
-wheel speed for transients, and parameters with the best stability margin
+wheel speed for transients, and parameters with the most negative spectral abscissa
 (:func:`~beaconpursuit.theory.design.design_orbit`); :func:`fit_to_arena` does the same for the
 shape parameters (lambda, alpha, alpha0) of a given scenario.
 """
@@ -191,7 +191,7 @@ def fit_to_arena(
     The orbit radius is 1 / (mu a) (`eqn:equilibriumValuesFromTheorem`), with a independent of
     mu, and stability depends on neither mu nor nu; so a new mu puts the same formation on the
     arena's radius, and a new speed only changes the time scale. Of the formations m that the
-    parameters make stable, the one with the best margin is kept (or ``m``).
+    parameters make stable, the one with the most negative spectral abscissa is kept (or ``m``).
 
     Raises
     ------

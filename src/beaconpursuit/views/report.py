@@ -312,7 +312,8 @@ def _theorem1_block(doc: Document, traj: Trajectory) -> None:
                 ["settled (below " + f"{SETTLE_TOL:g})", "",
                  f"from t = {_fmt(pred.settle_time, 5)}"],
                 ["angular speed", _fmt(eq.angular_speed), _fmt(pred.simulated_angular_speed)],
-                ["Theorem 2", f"{verdict.verdict}, margin {verdict.margin:.4g}",
+                ["Theorem 2",
+                 f"{verdict.verdict}, spectral abscissa {verdict.spectral_abscissa:.4g}",
                  "reached" if pred.reached else "not reached"],
             ],
         )  # fmt: skip
@@ -320,9 +321,9 @@ def _theorem1_block(doc: Document, traj: Trajectory) -> None:
         rows = []
         for e in listed.equilibria[:24]:
             r = stability_report(params, e)
-            rows.append([e.label, _fmt(e.rho_b, 8), r.verdict, f"{r.margin:.4g}"])
+            rows.append([e.label, _fmt(e.rho_b, 8), r.verdict, f"{r.spectral_abscissa:.4g}"])
         doc.paragraph(f"The {len(listed)} equilibria of the leftmost branch, with Theorem 2:")
-        doc.table(["equilibrium", "rho_b", "verdict", "margin"], rows)
+        doc.table(["equilibrium", "rho_b", "verdict", "spectral abscissa"], rows)
     else:
         doc.paragraph(f"No circling equilibrium on the leftmost branch: {listed.reason}")
 

@@ -1,7 +1,7 @@
 """Stability over a grid of two parameters: the closed forms of Theorem 2, vectorised.
 
-One compiled, parallel pass (:mod:`.kernels`) gives the verdict, the margin and the existence of
-the leftmost-branch equilibrium at every point of the grid.
+One compiled, parallel pass (:mod:`.kernels`) gives the verdict, the spectral abscissa and the
+existence of the leftmost-branch equilibrium at every point of the grid.
 """
 
 from __future__ import annotations
@@ -35,9 +35,10 @@ def stability_map(
     mu: float = 1.0,
     speed: float = 1.0,
     tol: float = DEFAULT_TOL,
-    margin: bool = True,
+    spectral_abscissa: bool | None = None,
+    margin: bool | None = None,
 ) -> Any:
-    """Verdict, margin and existence of the leftmost equilibrium over a grid of two parameters.
+    """Verdict, spectral abscissa, existence of the leftmost equilibrium over two parameters.
 
     Closed form and vectorised (one compiled, parallel pass). The two axes are any two of
     :data:`MAP_PARAMETERS`; every other parameter is fixed by its keyword.
@@ -49,12 +50,14 @@ def stability_map(
     n, m, lam, alpha, alpha0, mu : scalars
         The fixed parameters (each required unless it is an axis; mu defaults to 1).
     speed : float
-        Common speed nu (scales the margin).
+        Common speed nu (scales the spectral abscissa and the frequency).
     tol : float
         Marginal band of the verdict.
-    margin : bool
+    spectral_abscissa : bool, default True
         False skips the roots and evaluates only the corrected Theorem `THM:MAIN_Stability`
         (faster); the verdict is then "stable" / "unstable" / "none", without "marginal".
+    margin : bool, optional
+        Deprecated alias of ``spectral_abscissa`` (the name it had; not a gain or phase margin).
 
     Returns
     -------
@@ -62,17 +65,36 @@ def stability_map(
         Dimensions (y name, x name). Variables: ``exists`` (the equilibrium exists,
         `Proposition_4`/`CoNd__2`), ``collision_free`` (gcd(m, n) = 1: no two agents share a
         point of the orbit), ``verdict`` (int8 codes of :data:`VERDICTS`), ``theorem_holds``, and
-        with ``margin``: ``margin``, ``mode``, ``frequency``.
+        with ``spectral_abscissa``: ``spectral_abscissa`` (the largest real part of the 3n - 1
+        shape-space eigenvalues, 1/time; NaN where there is no equilibrium), ``mode``,
+        ``frequency``. The Dataset has no ``margin`` variable: ``spectral_abscissa`` is it
+        under its name (``plot_stability_map`` still reads ``margin`` from older files).
+
+    Raises
+    ------
+    InvalidParameterError
+        For a bad axis or parameter, or ``spectral_abscissa`` and ``margin`` both given with
+        different values.
 
     Examples
     --------
     >>> ds = stability_map(("alpha", np.linspace(-1, 1, 5)), ("alpha0", np.linspace(0, 1, 3)),
     ...                    n=6, m=1, lam=0.5)
-    >>> ds.margin.shape, sorted(ds.data_vars)[:3]
+    >>> ds.spectral_abscissa.shape, sorted(ds.data_vars)[:3]
     ((3, 5), ['collision_free', 'exists', 'frequency'])
     """
     import xarray as xr
 
+    if margin is not None and spectral_abscissa is not None and bool(margin) != bool(
+        spectral_abscissa
+    ):
+        raise InvalidParameterError(
+            f"`margin` is an alias of `spectral_abscissa`; got margin={margin!r} and "
+            f"spectral_abscissa={spectral_abscissa!r}"
+        )
+    spectral_abscissa = bool(
+        spectral_abscissa if spectral_abscissa is not None else True if margin is None else margin
+    )
     fixed: dict[str, Any] = {"n": n, "m": m, "lam": lam, "alpha": alpha, "alpha0": alpha0}
     fixed["mu"] = mu
     axes = []
@@ -109,14 +131,14 @@ def stability_map(
     mm = np.broadcast_to(integers("m", grid["m"]), shape)
     nn = np.broadcast_to(integers("n", grid["n"], 2), shape)
     data: dict[str, Any] = {"collision_free": (np.gcd(mm, nn) == 1)}
-    if margin:
+    if spectral_abscissa:
         r = stability_margin(grid["lam"], grid["mu"], *args[1:])
         g, w = (r.margin, r.frequency) if speed == 1.0 else (speed * r.margin, speed * r.frequency)
         data.update(
             exists=np.broadcast_to(r.exists, shape),
             verdict=verdict_codes(np.broadcast_to(g, shape), tol),
             theorem_holds=np.broadcast_to(r.holds, shape),
-            margin=np.broadcast_to(g, shape),
+            spectral_abscissa=np.broadcast_to(g, shape),
             mode=np.broadcast_to(r.mode, shape),
             frequency=np.broadcast_to(w, shape),
         )

@@ -7,7 +7,8 @@ simulation's with :mod:`beaconpursuit.simulation`, and says whether they agree:
 * :func:`theorem1_claim`: Theorem `prop:existenceProp` sets the orbit radius rho_b; the
   Figure 2 run and runs from other seeds settle on listed equilibria, at their radius.
 * :func:`stability_claim`: Theorem `THM:MAIN_Stability` (corrected, ``docs/errata.md``) against
-  simulations from perturbed equilibria: returns or leaves, with the fitted rate beside the margin.
+  simulations from perturbed equilibria: returns or leaves, with the fitted rate beside the
+  spectral abscissa.
 * :func:`manifold_claim`: Theorem `prop:invariantManifold`: a run started on M_k stays on it
   (its residual along the run) and follows the reduced flow `eqn:dynamics_on_manifold`; and
   `prop:invariantRegionReducedDynamics`: it stays in Delta.
@@ -332,7 +333,7 @@ def stability_claim(
             "equilibrium",
             "rho_b",
             "verdict",
-            "margin",
+            "spectral abscissa",
             "fitted rate",
             "simulation",
             "deviation t=0 -> end",
@@ -342,12 +343,13 @@ def stability_claim(
         rows=tuple(rows),
         note=(
             "Each equilibrium of the Figure 2 law (heterogeneous alpha_i, so the verdict and "
-            "margin come from the full dynamics in minimal coordinates, stability_report) is "
+            "spectral abscissa come from the full dynamics in minimal coordinates, "
+            "stability_report) is "
             f"placed about the beacon, every coordinate perturbed by N(0, {amplitude:g}), and "
             f"simulated to t = {horizon:g} (RK4, dt = 0.01). The deviation is the distance of "
             "the shape from the equilibrium's (angles wrapped, lengths / rho_b); the fitted rate "
-            "is the slope of its logarithm in the linear regime, beside the margin (the largest "
-            "real part of the 3n - 1 shape-space eigenvalues)."
+            "is the slope of its logarithm in the linear regime, beside the spectral abscissa "
+            "(the largest real part of the 3n - 1 shape-space eigenvalues)."
         ),
     )
 

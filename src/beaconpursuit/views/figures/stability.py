@@ -6,7 +6,7 @@ draws it for the two shipped scenarios, under A4:
 
 * left, the Figure 2 law (n = 10, lambda = 1/2, mu = 1) for the leftmost equilibrium m that the
   Figure 2 run reaches, with Figure 2's alpha_i range at its alpha_0 (its alpha_i differ, so the
-  run sits beside the map, not on it; its own margin is printed);
+  run sits beside the map, not on it; its own spectral abscissa is printed);
 * right, the Figure 4 law (n = 3, lambda = 1/2, mu = 2) for m = k of the manifold M_k its start
   lies on, with the Figure 4 point. Outside the existence region D_k <= 0
   (`eqn:invarianceCondition`: D_k = lambda a), so the reduced flow has no circling equilibrium
@@ -44,7 +44,7 @@ def _record_map(nums: NumberTable, prefix: str, ds: Any) -> None:
     nums.add(f"{prefix}_exists_fraction", float(exists.mean()),
              "fraction of the grid where the leftmost equilibrium exists")  # fmt: skip
     nums.add(f"{prefix}_stable_fraction", float(stable.mean()),
-             "fraction of the grid where it is stable (margin < -tol)")  # fmt: skip
+             "fraction of the grid where it is stable (spectral abscissa < -tol)")  # fmt: skip
     nums.add(f"{prefix}_stable_of_existing", float(stable.sum() / max(1, exists.sum())),
              "stable fraction of the existence region")  # fmt: skip
 
@@ -62,7 +62,7 @@ def stability_map_figure(
     spiral_scenario: Any = None,
     resolution: int = 181,
 ) -> FigureResult:
-    """The margin of the leftmost circling equilibrium over (alpha, alpha_0), two panels.
+    """The spectral abscissa of the leftmost circling equilibrium over (alpha, alpha_0), two panels.
 
     Each panel is :func:`~beaconpursuit.views.plots.plot_stability_map` of
     :func:`~beaconpursuit.theory.stability.stability_map` over alpha, alpha_0 in [-pi, pi]:
@@ -138,18 +138,20 @@ def stability_map_figure(
     homog = stability_margin(p2.lam, p2.mu_common, mean, a0, eq.m, p2.n)
     star2 = _mark(ax2, mean, a0, f"Figure 2 (mean $\\alpha_i$ = {mean:.4g})", "fig2-point")
     nums.add("fig2_mean_alpha_margin", float(homog.margin),
-             "left: margin of the map at (mean alpha_i, alpha_0)")  # fmt: skip
+             "left: spectral abscissa of the map at (mean alpha_i, alpha_0)")  # fmt: skip
     own = stability_report(p2, eq)
     nums.add(
         "fig2_run_margin",
         own.margin,
-        f"margin of the Figure 2 equilibrium itself (heterogeneous alpha_i, {own.method})",
+        "spectral abscissa of the Figure 2 equilibrium itself (heterogeneous alpha_i, "
+        f"{own.method})",
     )
     nums.add("fig2_run_verdict", own.verdict, "its verdict")
     extend_legend(ax2, [segment, star2], loc="lower right", fontsize=8, framealpha=0.9)
     ax2.set_title(
         f"Figure 2 law: n = {p2.n}, m = {eq.m}, $\\lambda$ = {p2.lam:g}, $\\mu$ = "
-        f"{p2.mu_common:g}; the run's equilibrium: {own.verdict}, margin {own.margin:.4g}",
+        f"{p2.mu_common:g};\nthe run's equilibrium: {own.verdict}, spectral abscissa "
+        f"{own.spectral_abscissa:.4g}",
         fontsize=9,
     )
     # Right: the Figure 4 law.

@@ -3,8 +3,8 @@ r"""Plots of local stability (Sec. `sec:Local_Stability`): maps, paths and spect
 :func:`plot_stability_map` draws a :func:`~beaconpursuit.theory.stability.stability_map`
 Dataset, :func:`plot_stability_path` a :class:`~beaconpursuit.theory.stability.StabilityPath`
 and :func:`plot_spectrum` the eigenvalues of a
-:class:`~beaconpursuit.theory.stability.StabilityReport`. The margin is the largest real part of
-the 3n - 1 shape-space eigenvalues: negative is stable.
+:class:`~beaconpursuit.theory.stability.StabilityReport`. The spectral abscissa is the largest
+real part of the 3n - 1 shape-space eigenvalues: negative is stable.
 """
 
 from __future__ import annotations
@@ -41,7 +41,11 @@ _NO_EQUILIBRIUM = "0.82"
 # Verdict codes of VERDICTS, in increasing order: none, unstable, marginal, stable.
 _VERDICT_COLORS = (_NO_EQUILIBRIUM, "tab:red", "gold", "tab:blue")
 _VERDICT_NAMES = ("none", "unstable", "marginal", "stable")
-_MAP_VARIABLES = ("margin", "verdict", "frequency", "mode")
+_MAP_VARIABLES = ("spectral_abscissa", "verdict", "frequency", "mode")
+# Deprecated names of map variables (the Dataset variable ``margin`` of older files included).
+_MAP_ALIASES = {"margin": "spectral_abscissa"}
+# The legend label of the dashed line where the spectral abscissa is 0.
+_ZERO_LABEL = "spectral abscissa = 0"
 
 
 def _label(name: str) -> str:
@@ -105,13 +109,16 @@ def _cell_boundaries(ax: Axes, x: Any, y: Any, z: Any, level: float, **kwargs: A
     return lines
 
 
-def plot_stability_map(ds: Any, ax: Axes | None = None, *, variable: str = "margin") -> Axes:
+def plot_stability_map(
+    ds: Any, ax: Axes | None = None, *, variable: str = "spectral_abscissa"
+) -> Axes:
     r"""Draw a stability map over two parameters as a heat map.
 
-    ``variable="margin"``: a diverging colour map of the margin centred at 0 (blue stable, red
-    unstable), grey where the leftmost equilibrium does not exist. Over it, as contours: the
-    existence boundary (solid black) and the marginal line margin = 0 (dashed; the zero of the
-    margin, where the verdict changes between stable and unstable). On an integer axis (m, n)
+    ``variable="spectral_abscissa"``: a diverging colour map of the spectral abscissa (largest
+    real part of the shape-space eigenvalues) centred at 0 (blue stable, red unstable), grey
+    where the leftmost equilibrium does not exist. Over it, as contours: the existence boundary
+    (solid black) and the line spectral abscissa = 0 (dashed; where the verdict changes between
+    stable and unstable). On an integer axis (m, n)
     these follow the edges of the cells instead of interpolated contours. Other variables:
     ``"verdict"`` (stable / marginal / unstable / none), ``"frequency"`` (abs(Im) of the leading
     eigenvalue) and ``"mode"`` (its mode k), with the same contours.
@@ -122,20 +129,23 @@ def plot_stability_map(ds: Any, ax: Axes | None = None, *, variable: str = "marg
         From :func:`beaconpursuit.theory.stability.stability_map`, dims (y name, x name).
     ax : matplotlib.axes.Axes, optional
         Where to draw; a new figure when omitted. A colour bar is added beside it.
-    variable : {"margin", "verdict", "frequency", "mode"}
+    variable : {"spectral_abscissa", "verdict", "frequency", "mode"}
+        ``"margin"`` is accepted as a deprecated alias of ``"spectral_abscissa"``. A Dataset
+        that holds ``margin`` instead of ``spectral_abscissa`` (files written before the rename)
+        is read the same way.
 
     Returns
     -------
     matplotlib.axes.Axes
         The axes, labelled with the parameter names. The contours (a ContourSet, or a
         LineCollection of cell edges) are in ``ax.collections`` with the labels "existence
-        boundary" and "margin = 0" (:meth:`get_label`).
+        boundary" and "spectral abscissa = 0" (:meth:`get_label`).
 
     Raises
     ------
     InvalidParameterError
-        For an unknown ``variable``, or one the Dataset lacks (``margin=False`` maps hold only
-        ``verdict``).
+        For an unknown ``variable``, or one the Dataset lacks (``spectral_abscissa=False`` maps
+        hold only ``verdict``).
 
     Examples
     --------
@@ -143,15 +153,17 @@ def plot_stability_map(ds: Any, ax: Axes | None = None, *, variable: str = "marg
     >>> ds = stability_map(("alpha", np.linspace(-3, 3, 31)), ("alpha0", np.linspace(-3, 3, 21)),
     ...                    n=5, m=1, lam=0.5)
     >>> ax = plot_stability_map(ds)
-    >>> sorted(c.get_label() for c in ax.collections if c.get_label().startswith(("e", "m")))
-    ['existence boundary', 'margin = 0']
+    >>> sorted(c.get_label() for c in ax.collections if c.get_label().startswith(("e", "s")))
+    ['existence boundary', 'spectral abscissa = 0']
     """
-    choice("variable", variable, _MAP_VARIABLES)
+    choice("variable", variable, _MAP_VARIABLES + tuple(_MAP_ALIASES))
+    variable = _MAP_ALIASES.get(variable, variable)
+    if "spectral_abscissa" not in ds and "margin" in ds:  # a file from before the rename
+        ds = ds.rename({"margin": "spectral_abscissa"})
     if variable not in ds:
         raise InvalidParameterError(
-            f"the Dataset has no {show_value(variable)} (a map made with margin=False holds only "
-            f"the "
-            "verdict); use variable='verdict'"
+            f"the Dataset has no {show_value(variable)} (a map made with "
+            "spectral_abscissa=False holds only the verdict); use variable='verdict'"
         )
     if ax is None:
         ax = _new_axes((6.8, 5.2))
@@ -170,7 +182,7 @@ def plot_stability_map(ds: Any, ax: Axes | None = None, *, variable: str = "marg
     else:
         values = np.ma.masked_where(~exists, np.asarray(ds[variable].values, dtype=float))
         values = np.ma.masked_invalid(values)
-        if variable == "margin":
+        if variable == "spectral_abscissa":
             # Centred at 0 with each side scaled to its own extreme, so that a shallow stable
             # region stays visible beside a deep unstable one.
             finite = values.compressed()
@@ -192,21 +204,21 @@ def plot_stability_map(ds: Any, ax: Axes | None = None, *, variable: str = "marg
             )
         mesh = ax.pcolormesh(x, y, values, cmap=cmap, norm=norm, shading="nearest")
         bar = ax.figure.colorbar(mesh, ax=ax, label=label)
-        if variable == "margin":  # each half of the bar gets ticks, however short its range
+        if variable == "spectral_abscissa":  # each half of the bar gets ticks, however short
             vmin, vmax = float(norm.vmin), float(norm.vmax)
             bar.set_ticks(np.unique(np.r_[np.linspace(vmin, 0, 3), np.linspace(0, vmax, 5)]))
             bar.ax.yaxis.set_major_formatter("{x:.3g}")
         handles.append(Patch(color=_NO_EQUILIBRIUM, label="no equilibrium"))
-    if "margin" in ds:
-        zero_of = np.where(exists, np.asarray(ds["margin"].values, dtype=float), np.nan)
-    else:  # margin=False: the verdict's stable/unstable boundary inside the existence region
+    if "spectral_abscissa" in ds:
+        zero_of = np.where(exists, np.asarray(ds["spectral_abscissa"].values, dtype=float), np.nan)
+    else:  # spectral_abscissa=False: the verdict's stable/unstable boundary where it exists
         zero_of = np.where(exists, -np.asarray(ds["verdict"].values, dtype=float), np.nan)
     # On an integer axis (m, n) the map is a set of cells, not samples of a smooth field:
     # outline the cells instead of interpolating contours between them.
     cells = np.issubdtype(x.dtype, np.integer) or np.issubdtype(y.dtype, np.integer)
     for label, field, level, style in (
         ("existence boundary", exists.astype(float), 0.5, "-"),
-        ("margin = 0", zero_of, 0.0, "--"),
+        (_ZERO_LABEL, zero_of, 0.0, "--"),
     ):
         if cells:
             drawn = _cell_boundaries(ax, x, y, field, level, linestyles=style)
@@ -230,9 +242,9 @@ def _bad_grey(name: str) -> Any:
 
 
 def plot_stability_path(path: StabilityPath, ax: Axes | None = None) -> Axes:
-    """Draw the margin of the leftmost equilibrium along a parameter path.
+    """Draw the spectral abscissa of the leftmost equilibrium along a parameter path.
 
-    The margin against the parameter, the zero line, every located change of stability (a
+    The spectral abscissa against the parameter, the zero line, every located change of stability (a
     marker on the zero line labelled with its mode k and kind, "hopf" or "real"), the
     parameter ranges where the equilibrium does not exist (shaded grey) and the existence
     boundaries (dotted).
@@ -247,9 +259,9 @@ def plot_stability_path(path: StabilityPath, ax: Axes | None = None) -> Axes:
     Returns
     -------
     matplotlib.axes.Axes
-        The margin is the line labelled "margin", the changes the line labelled "change of
-        stability" (its data are the refined parameter values, at margin 0), their labels the
-        axes' texts.
+        The spectral abscissa is the line labelled "spectral abscissa", the changes the line
+        labelled "change of stability" (its data are the refined parameter values, at spectral
+        abscissa 0), their labels the axes' texts.
 
     Examples
     --------
@@ -263,7 +275,7 @@ def plot_stability_path(path: StabilityPath, ax: Axes | None = None) -> Axes:
     if ax is None:
         ax = _new_axes((7.0, 4.2))
     v = np.asarray(path.values, dtype=float)
-    ax.plot(v, path.margin, color="tab:blue", lw=1.5, label="margin")
+    ax.plot(v, path.spectral_abscissa, color="tab:blue", lw=1.5, label="spectral abscissa")
     ax.axhline(0.0, color="black", lw=0.8, label="_zero")
     if not path.exists.all():
         ax.fill_between(
@@ -285,9 +297,9 @@ def plot_stability_path(path: StabilityPath, ax: Axes | None = None) -> Axes:
         ax.plot(
             xs, np.zeros(len(xs)), "o", color="tab:red", ms=6, zorder=4, label="change of stability"
         )
-        # The labels lean into the larger side of the zero line: above it, when the margin
-        # barely rises over 0, they ran out of the axes into the title.
-        finite = np.asarray(path.margin, dtype=float)
+        # The labels lean into the larger side of the zero line: above it, when the spectral
+        # abscissa barely rises over 0, they ran out of the axes into the title.
+        finite = np.asarray(path.spectral_abscissa, dtype=float)
         finite = finite[np.isfinite(finite)]
         up = finite.size == 0 or finite.max() >= -finite.min()
         for c in path.changes:
@@ -369,7 +381,9 @@ def plot_spectrum(report: StabilityReport, ax: Axes | None = None) -> Axes:
     eq = report.equilibrium
     name = f"{eq.label}: " if eq is not None else ""
     ax.set_title(
-        f"{name}{report.verdict}, margin {report.margin:.4g} ({report.method})", fontsize=9
+        f"{name}{report.verdict}, spectral abscissa {report.spectral_abscissa:.4g} "
+        f"({report.method})",
+        fontsize=9,
     )
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
