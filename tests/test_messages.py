@@ -19,31 +19,14 @@ from beaconpursuit.files.scenario import parse_scenario
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.simulation.initial import random_state
 from beaconpursuit.simulation.integrate import check_kernel
+from scenarios import small_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 LONG = "x" * 5000
 # A message names the argument, the rule and a value or two of at most about 80 characters.
 SHORT_MESSAGE = 5 * SHOWN_CHARACTERS
 
-SMALL = """
-name = "small"
-[params]
-n = 3
-lam = 0.5
-mu = 1.0
-alpha = "pi/6"
-alpha0 = "pi/4"
-[initial]
-kind = "ring"
-radius = 1.0
-[time]
-t_end = 1.0
-[integrator]
-dt = 0.01
-save_every = 10
-[output]
-png = false
-"""
+SMALL = small_scenario(png=False)
 
 
 def test_show_value_keeps_short_values_as_their_repr():

@@ -15,27 +15,12 @@ from click.testing import CliRunner
 from beaconpursuit import __version__
 from beaconpursuit.cli import COMMANDS, EXIT_BAD_INPUT, EXIT_OK, EXIT_STOPPED, cli, main
 from beaconpursuit.files.store import decode_attrs, read_netcdf
+from scenarios import small_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 CIRCLING = ROOT / "examples" / "circling.toml"
 
-SMALL = """
-name = "small"
-[params]
-n = 3
-lam = 0.5
-mu = 1.0
-alpha = "pi/6"
-alpha0 = "pi/4"
-[initial]
-kind = "ring"
-radius = 1.0
-[time]
-t_end = 1.0
-[integrator]
-dt = 0.01
-save_every = 10
-"""
+SMALL = small_scenario()
 
 CRASH = """
 name = "crash"

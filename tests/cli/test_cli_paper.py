@@ -21,28 +21,11 @@ from beaconpursuit.views import animate as A
 from beaconpursuit.views import figures as F
 from beaconpursuit.views import report as R
 from optional import require_module
+from scenarios import small_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 
-SMALL = """
-name = "small"
-[params]
-n = 3
-lam = 0.5
-mu = 1.0
-alpha = "pi/6"
-alpha0 = "pi/4"
-[initial]
-kind = "ring"
-radius = 1.0
-[time]
-t_end = 2.0
-[integrator]
-dt = 0.02
-save_every = 5
-[output]
-png = false
-"""
+SMALL = small_scenario(t_end=2.0, dt=0.02, save_every=5, png=False)
 
 
 @pytest.fixture

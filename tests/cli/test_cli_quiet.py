@@ -10,29 +10,12 @@ from click.testing import CliRunner
 from beaconpursuit.cli import EXIT_OK, cli
 from beaconpursuit.cli.common import COMMANDS
 from beaconpursuit.cli.options import QUIET_HELP
+from scenarios import small_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 CIRCLING = ROOT / "examples" / "circling.toml"
 
-SMALL = """
-name = "small"
-[params]
-n = 3
-lam = 0.5
-mu = 1.0
-alpha = "pi/6"
-alpha0 = "pi/4"
-[initial]
-kind = "ring"
-radius = 1.0
-[time]
-t_end = 2.0
-[integrator]
-dt = 0.01
-save_every = 10
-[output]
-png = false
-"""
+SMALL = small_scenario(t_end=2.0, png=False)
 
 # Every command with a progress bar, a note on stderr or a line that explains its result.
 TALKATIVE = (

@@ -9,26 +9,9 @@ import pytest
 from click.testing import CliRunner
 
 from beaconpursuit.cli import EXIT_BAD_INPUT, EXIT_OK, cli
+from scenarios import small_scenario
 
-SMALL = """
-name = "small"
-[params]
-n = 3
-lam = 0.5
-mu = 1.0
-alpha = "pi/6"
-alpha0 = "pi/4"
-[initial]
-kind = "ring"
-radius = 1.0
-[time]
-t_end = 20.0
-[integrator]
-dt = 0.01
-save_every = 7
-[output]
-png = false
-"""
+SMALL = small_scenario(t_end=20.0, save_every=7, png=False)
 
 
 @pytest.fixture
