@@ -41,7 +41,10 @@ N_COEF = 9
 
 
 def kernel_coefficients(
-    params: PursuitParams | PursuitParamsBatch, *, broadcast: bool = False
+    params: PursuitParams | PursuitParamsBatch,
+    *,
+    broadcast: bool = False,
+    successor: npt.ArrayLike | None = None,
 ) -> FloatArray:
     """The per-agent coefficient table of the compiled kernels, shape (n, 9), or (B, n, 9) for
     a :class:`~beaconpursuit.params.PursuitParamsBatch`.
@@ -56,6 +59,11 @@ def kernel_coefficients(
     table in O(1) and builds a full one only for the kernels that read every row. Other tables
     come whole, as without it.
 
+    With ``successor`` (shape (n,), a pursuit graph's map,
+    :meth:`~beaconpursuit.system.model.PursuitGraph.array`), column 1 is nu_{s(i)}/nu_i, and an
+    agent without a target (-1) gets the row of lambda = 1 (the beacon term alone; its column 1
+    is 1). The paper's ring (i + 1) gives the same bits as without it.
+
     Examples
     --------
     >>> p = PursuitParams.from_common(4, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.2)
@@ -63,6 +71,8 @@ def kernel_coefficients(
     >>> row.shape, row.strides, bool((row == kernel_coefficients(p)).all())
     ((4, 9), (0, 8), True)
     """
+    if successor is not None:
+        return _graph_table(params, np.asarray(successor, dtype=np.int64))
     if isinstance(params, PursuitParamsBatch):
         return _table(
             params.lam, params.mu, params.mu_b, params.alpha, params.alpha_b, params.speed,
@@ -74,6 +84,29 @@ def kernel_coefficients(
         broadcast,
     )  # fmt: skip
     return one[0]
+
+
+def _graph_table(
+    params: PursuitParams | PursuitParamsBatch, succ: npt.NDArray[np.int64]
+) -> FloatArray:
+    """The table of :func:`kernel_coefficients` for the successor map ``succ`` (n,)."""
+    n = params.n
+    if succ.shape != (n,):
+        raise InvalidParameterError(f"`successor` must have shape ({n},), got {succ.shape}")
+    ring = np.arange(1, n + 1) % n
+    out = np.array(kernel_coefficients(params))  # (n, 9) or (B, n, 9), writable
+    if np.array_equal(succ, ring):
+        return out
+    nu = np.broadcast_to(params.speed, out.shape[:-1])
+    mu_b = np.broadcast_to(params.mu_b, out.shape[:-1])
+    has = succ >= 0
+    target = np.where(has, succ, np.arange(n))
+    out[..., 1] = np.where(has, nu[..., target] / nu, 1.0)
+    head = ~has
+    out[..., head, 2] = mu_b[..., head]
+    out[..., head, 5] = 0.0
+    out[..., head, 8] = 0.0
+    return out
 
 
 _TABLE_ROWS = 4096

@@ -32,14 +32,26 @@ from typing import Any
 
 import numba as nb
 import numpy as np
+import numpy.typing as npt
 
 from .._types import FloatArray
+from ..checks import instance, integers
 from ..errors import InvalidParameterError
-from ..params import PursuitParams
+from ..params import PursuitParams, PursuitParamsBatch
 from .arith import fma
+from .beacons import BeaconMotion, Encoded, Fixed, as_beacons, encode, path_of
 from .dynamics import kernel_coefficients
+from .model import PursuitGraph, as_graph
 
-__all__ = ["COEF_SLOTS", "PAPER_LAW", "Law", "folded_coefficients", "paper_field"]
+__all__ = [
+    "COEF_SLOTS",
+    "PAPER_LAW",
+    "Law",
+    "LawSetup",
+    "Resolved",
+    "folded_coefficients",
+    "paper_field",
+]
 
 COEF_SLOTS = 7
 """Coefficients per agent that the kernels pass to a field (p0 .. p6)."""
@@ -162,3 +174,185 @@ def folded_coefficients(coef: FloatArray) -> FloatArray:
 PAPER_LAW = Law(name="paper", field=paper_field, n_coef=COEF_SLOTS, fold=folded_coefficients)
 """The paper's law, `u_i_top_level` on `Explicit_MODEL` (:func:`paper_field`,
 :func:`folded_coefficients`)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Resolved:
+    """A :class:`LawSetup` made concrete for n agents: what the kernels read.
+
+    Attributes
+    ----------
+    setup : LawSetup
+    n : int
+    successor : ndarray of int64, shape (n,)
+        The pursuit graph (-1: no target).
+    beacon_of : ndarray of int64, shape (n,)
+        The beacon of each agent, 0 .. K-1.
+    beacons : tuple of BeaconMotion, length K
+    encoded : Encoded
+        The beacons for the compiled kernels.
+    fixed_beacon : ndarray, shape (2,), or None
+        The one fixed beacon when the run is the paper's configuration (the ring i + 1 and
+        one beacon at rest), so that the paper's kernels apply; else None.
+    """
+
+    setup: LawSetup
+    n: int
+    successor: npt.NDArray[np.int64]
+    beacon_of: npt.NDArray[np.int64]
+    beacons: tuple[BeaconMotion, ...]
+    encoded: Encoded
+    fixed_beacon: FloatArray | None
+
+    @property
+    def law(self) -> Law:
+        """The law's field and table."""
+        return self.setup.law
+
+    def coefficients(self, params: PursuitParams | PursuitParamsBatch) -> FloatArray:
+        """``kernel_coefficients`` (n, 9) or (B, n, 9) for this graph."""
+        if self.fixed_beacon is not None:
+            return kernel_coefficients(params)
+        return kernel_coefficients(params, successor=self.successor)
+
+    def beacon_path(self, times: npt.ArrayLike) -> FloatArray:
+        """Every beacon's position at ``times``, shape (T, K, 2)."""
+        return path_of(self.beacons, times)
+
+    def agent_beacons(self, times: npt.ArrayLike) -> FloatArray:
+        """The beacon of every agent at ``times``, shape (T, n, 2)."""
+        return self.beacon_path(times)[:, self.beacon_of]
+
+
+@dataclasses.dataclass(frozen=True)
+class LawSetup:
+    """The closed loop beyond the parameters: the law, the pursuit graph and the beacons.
+
+    The default (every field None, the law :data:`PAPER_LAW`) is the paper's system: the ring
+    i -> i + 1 and one beacon at rest at ``params.beacon``.
+
+    Parameters
+    ----------
+    law : Law
+        The field of one agent (:data:`PAPER_LAW`, `u_i_top_level`; or a user law).
+    graph : PursuitGraph, sequence of int, or None
+        The successor map (None: i + 1 mod n).
+    beacons : BeaconMotion, point, sequence of them, or None
+        The beacons and their motions (:mod:`~beaconpursuit.system.beacons`); None: one fixed
+        beacon at ``params.beacon``. When given, ``params.beacon`` must be left at (0, 0).
+    beacon_of : sequence of int, shape (n,), or None
+        The beacon (0-based) that each agent references; None: all beacon 0 (with one beacon
+        only).
+
+    Raises
+    ------
+    InvalidParameterError
+        If a field has the wrong type, ``beacon_of`` names a beacon that is not there, or
+        several beacons are given without ``beacon_of``.
+
+    Examples
+    --------
+    >>> from beaconpursuit.system.beacons import Circle
+    >>> setup = LawSetup(graph=PursuitGraph.cyclic(4, 3), beacons=Circle(radius=2.0, omega=0.1))
+    >>> p = PursuitParams.from_common(4, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.2)
+    >>> r = setup.resolve(p)
+    >>> r.fixed_beacon is None, r.beacon_path([0.0]).shape
+    (True, (1, 1, 2))
+    """
+
+    law: Law = PAPER_LAW
+    graph: PursuitGraph | None = None
+    beacons: tuple[BeaconMotion, ...] | None = None
+    beacon_of: tuple[int, ...] | None = None
+
+    def __post_init__(self) -> None:
+        instance("law", self.law, Law)
+        if self.graph is not None and not isinstance(self.graph, PursuitGraph):
+            object.__setattr__(self, "graph", PursuitGraph(self.graph))
+        if self.beacons is not None:
+            object.__setattr__(self, "beacons", as_beacons(self.beacons))
+        if self.beacon_of is not None:
+            of = integers("beacon_of", self.beacon_of, 0)
+            if of.ndim != 1:
+                raise InvalidParameterError(
+                    f"`beacon_of` must be a list of beacon indices, got shape {of.shape}"
+                )
+            k = 1 if self.beacons is None else len(self.beacons)
+            if of.size and of.max() >= k:
+                raise InvalidParameterError(
+                    f"`beacon_of` names beacon {int(of.max())} (0-based) but there are only {k}"
+                )
+            object.__setattr__(self, "beacon_of", tuple(int(v) for v in of))
+        elif self.beacons is not None and len(self.beacons) > 1:
+            raise InvalidParameterError(
+                f"with {len(self.beacons)} beacons give `beacon_of`, the beacon of each agent"
+            )
+
+    @classmethod
+    def of(
+        cls,
+        law: Law | None = None,
+        graph: Any = None,
+        beacons: Any = None,
+        beacon_of: Any = None,
+    ) -> LawSetup:
+        """The setup from the keyword arguments of ``simulate`` (None: the default of each)."""
+        return cls(PAPER_LAW if law is None else law, graph, beacons, beacon_of)
+
+    def is_default(self) -> bool:
+        """True for the paper's system (any n)."""
+        return (
+            self.law is PAPER_LAW
+            and (self.graph is None or self.graph.is_ring())
+            and self.beacons is None
+        )
+
+    def resolve(self, params: PursuitParams | PursuitParamsBatch) -> Resolved:
+        """This setup for the n agents of ``params``.
+
+        Raises
+        ------
+        InvalidParameterError
+            If the graph or ``beacon_of`` is not for n agents, or ``beacons`` is given while
+            ``params.beacon`` is not (0, 0).
+        """
+        n = params.n
+        graph = as_graph(self.graph, n)
+        lead = np.asarray(params.beacon).reshape(-1, 2)
+        if self.beacons is not None and np.any(lead != 0.0):
+            raise InvalidParameterError(
+                "give the beacon either in `params.beacon` or in `beacons`, not both "
+                f"(params.beacon = {tuple(lead[0].tolist())})"
+            )
+        beacons = self.beacons
+        if beacons is None:
+            beacons = (Fixed(lead[0]),)
+        of = np.zeros(n, dtype=np.int64) if self.beacon_of is None else np.array(self.beacon_of)
+        if of.shape != (n,):
+            raise InvalidParameterError(f"`beacon_of` must list n = {n} agents, got {of.size}")
+        fixed = None
+        if graph.is_ring() and len(beacons) == 1 and isinstance(beacons[0], Fixed):
+            fixed = beacons[0].at
+        of.setflags(write=False)
+        return Resolved(self, n, graph.array(), of, beacons, encode(beacons), fixed)
+
+    def closed_forms_apply(self, params: PursuitParams) -> str | None:
+        """Why the paper's closed forms (Theorems 1 and 2, the pure-shape manifolds) do not
+        hold for this setup and ``params``, in one line; None when they do.
+
+        They hold for the paper's law with lambda in (0, 1), one beacon at rest, and a graph
+        that is one cycle through all n agents (the ring i + 1, or any other single cycle,
+        which is the ring with the agents relabelled in pursuit order).
+        """
+        if self.law is not PAPER_LAW:
+            return f"the law is {self.law.name!r}, not the paper's"
+        if not 0.0 < params.lam < 1.0:
+            return f"lambda = {params.lam:g} lies outside the open interval (0, 1)"
+        if self.beacons is not None and len(self.beacons) > 1:
+            return f"there are {len(self.beacons)} beacons"
+        if self.beacons is not None and not isinstance(self.beacons[0], Fixed):
+            return f"the beacon moves ({self.beacons[0].kind})"
+        graph = as_graph(self.graph, params.n)
+        if graph.ring_order() is None:
+            return f"the pursuit graph ({graph.describe()}) is not one cycle through all agents"
+        return None
