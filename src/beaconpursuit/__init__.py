@@ -47,6 +47,17 @@ _EXPORTS: dict[str, str] = {
     "constraint_residuals": ".system.shape",
     "shape_from_state": ".system.shape",
     "state_from_shape": ".system.shape",
+    "closed_loop_rhs": ".system.field",
+    "PAPER_LAW": ".system.laws",
+    "Law": ".system.laws",
+    "LawSetup": ".system.laws",
+    "PursuitGraph": ".system.model",
+    "BeaconMotion": ".system.beacons",
+    "Circle": ".system.beacons",
+    "ConstantVelocity": ".system.beacons",
+    "Custom": ".system.beacons",
+    "Fixed": ".system.beacons",
+    "Waypoints": ".system.beacons",
     # simulation
     "METHODS": ".simulation.integrate",
     "InitialCondition": ".simulation.initial",
@@ -185,6 +196,14 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         CollisionInfo,
         Trajectory,
     )
+    from .system.beacons import (  # noqa: F401
+        BeaconMotion,
+        Circle,
+        ConstantVelocity,
+        Custom,
+        Fixed,
+        Waypoints,
+    )
     from .system.control import (  # noqa: F401
         u_beacon,
         u_cb,
@@ -195,6 +214,17 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         full_rhs,
         shape_rhs,
         shape_rhs_simplified,
+    )
+    from .system.field import (  # noqa: F401
+        closed_loop_rhs,
+    )
+    from .system.laws import (  # noqa: F401
+        PAPER_LAW,
+        Law,
+        LawSetup,
+    )
+    from .system.model import (  # noqa: F401
+        PursuitGraph,
     )
     from .system.shape import (  # noqa: F401
         closure_residual,
