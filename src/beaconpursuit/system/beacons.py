@@ -82,8 +82,19 @@ class BeaconMotion:
     def _code(self) -> tuple[int, list[float], FloatArray]:
         raise NotImplementedError
 
+    def _key(self) -> tuple[Any, ...]:
+        """What two equal motions share: their kind, values and (custom) function."""
+        return (self.kind, repr(self._code()[1]), self._code()[2].tobytes(),
+                id(getattr(self, "path", None)))  # fmt: skip
 
-@dataclasses.dataclass(frozen=True)
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and self._key() == other._key()  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
 class Fixed(BeaconMotion):
     """A beacon at rest at ``position`` (the paper's)."""
 
@@ -104,7 +115,7 @@ class Fixed(BeaconMotion):
         return FIXED, [float(self.at[0]), float(self.at[1])], np.empty((0, 3))
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class ConstantVelocity(BeaconMotion):
     """b(t) = ``start`` + ``velocity`` t."""
 
@@ -128,7 +139,7 @@ class ConstantVelocity(BeaconMotion):
         return DRIFT, p, np.empty((0, 3))
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class Circle(BeaconMotion):
     """b(t) = ``center`` + ``radius`` (cos(omega t + phase), sin(omega t + phase)); ``omega``
     in rad per unit time, counter-clockwise when positive."""
@@ -157,7 +168,7 @@ class Circle(BeaconMotion):
         return CIRCLE, p, np.empty((0, 3))
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class Waypoints(BeaconMotion):
     """Straight segments through ``points`` (W, 2) at constant ``speed``, from points[0] at
     t = 0; then at rest at the last point, or, with ``loop``, back to the first and round
@@ -211,7 +222,7 @@ class Waypoints(BeaconMotion):
         return WAYPOINTS, [float(self.loop), float(tab[-1, 0])], tab
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class Custom(BeaconMotion):
     """b(t) = ``path(t, *params)``: a user function compiled with ``numba.njit`` that returns
     the pair (x, y), with up to six parameters (missing ones are 0).

@@ -176,7 +176,7 @@ PAPER_LAW = Law(name="paper", field=paper_field, n_coef=COEF_SLOTS, fold=folded_
 :func:`folded_coefficients`)."""
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class Resolved:
     """A :class:`LawSetup` made concrete for n agents: what the kernels read.
 
