@@ -40,9 +40,9 @@ def test_frozen():
         ({"n": 1}, "`n` must be an integer >= 2, got 1"),
         ({"n": 2.5}, "`n` must be an integer"),
         ({"n": True}, "`n` must be an integer"),
-        ({"lam": 0.0}, "`lam` must lie in the open interval (0, 1), got 0.0"),
-        ({"lam": 1.0}, "`lam` must lie in the open interval (0, 1), got 1.0"),
-        ({"lam": 1.2}, "got 1.2"),
+        ({"lam": -0.1}, "`lam` must lie in the closed interval [0, 1], got -0.1"),
+        ({"lam": 1.2}, "`lam` must lie in the closed interval [0, 1], got 1.2"),
+        ({"lam": 1.0 + 1e-15}, "`lam` must lie in the closed interval [0, 1]"),
         ({"lam": float("nan")}, "`lam` must be finite"),
         ({"lam": "half"}, "`lam` must be a real number"),
         ({"mu": -1.0}, "`mu[0]` must be > 0, got -1.0"),
@@ -123,3 +123,11 @@ def test_value_semantics_and_dict():
     d = a.to_dict()
     assert d["n"] == 4 and d["alpha"] == [0.3] * 4 and d["beacon"] == [0.0, 0.0]
     assert PursuitParams(**d) == a
+
+
+@pytest.mark.parametrize("lam", [0.0, 1.0, 0, 1, np.float64(1.0)])
+def test_lambda_endpoints_are_accepted(lam):
+    """The law is defined on [0, 1]: 0 is pure CB pursuit, 1 beacon tracking alone."""
+    p = make(lam=lam)
+    assert p.lam == float(lam) and isinstance(p.lam, float)
+    assert p.replace(lam=0.5).replace(lam=lam) == p

@@ -108,7 +108,8 @@ def test_members_are_the_pursuit_params_of_their_rows():
     ("kw", "needle"),
     [
         ({"n": 1}, "`n` must be an integer >= 2, got 1"),
-        ({"lam": np.r_[0.5, 0.5, 1.0]}, "member 2: `lam` must lie in the open interval (0, 1)"),
+        ({"lam": np.r_[0.5, 0.5, 1.5]}, "member 2: `lam` must lie in the closed interval [0, 1]"),
+        ({"lam": np.r_[0.5, -0.0 - 1e-300]}, "member 1: `lam` must lie in the closed interval"),
         ({"lam": [0.5, np.nan]}, "member 1: `lam` must be finite"),
         ({"mu": [[1.0] * N, [1.0, -1.0, 1.0, 1.0]]}, "member 1: `mu[1]` must be > 0, got -1.0"),
         ({"mu_b": [[1.0], [1.0], [0.0]]}, "member 2: `mu_b[0]` must be > 0, got 0.0"),
@@ -259,3 +260,10 @@ def test_simulate_batch_gives_the_same_bits_for_a_batch_and_for_a_list():
         simulate_batch(batch[:2], starts, 1.0)
     with pytest.raises(InvalidParameterError, match="must be a PursuitParams, a sequence"):
         simulate_batch(0.5, starts, 1.0)
+
+
+def test_lambda_endpoints_are_accepted():
+    batch = PursuitParamsBatch(n=3, lam=[0.0, 0.5, 1.0], mu=1.0, mu_b=1.0, alpha=0.2, alpha_b=0.3)
+    assert batch.lam.tolist() == [0.0, 0.5, 1.0]
+    assert [p.lam for p in batch] == [0.0, 0.5, 1.0]
+    assert batch[0] == PursuitParams(n=3, lam=0.0, mu=1.0, mu_b=1.0, alpha=0.2, alpha_b=0.3)

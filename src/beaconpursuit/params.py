@@ -80,14 +80,18 @@ class PursuitParams:
 
     Implements the parameter set of `u_i_top_level`, `u_CB_i` and `u_Beacon_i`:
 
-    .. math:: u_i = (1-\lambda) u_{CB}^i + \lambda u_B^i, \qquad \lambda \in (0, 1).
+    .. math:: u_i = (1-\lambda) u_{CB}^i + \lambda u_B^i, \qquad \lambda \in [0, 1].
+
+    The law is defined on the closed interval: lambda = 0 is the original cyclic CB pursuit (the
+    beacon term off), lambda = 1 beacon tracking alone. The paper's analysis (Theorems 1-3)
+    keeps to the open interval (0, 1), and the theory functions refuse the endpoints.
 
     Parameters
     ----------
     n : int
         Number of agents, >= 2. Agent i pursues agent i+1 (mod n).
     lam : float
-        Weight lambda of the beacon term, in the open interval (0, 1).
+        Weight lambda of the beacon term, in the closed interval [0, 1].
     mu : float or array_like, shape (n,)
         CB gains mu_i > 0.
     mu_b : float or array_like, shape (n,)
@@ -128,8 +132,8 @@ class PursuitParams:
     def __post_init__(self) -> None:
         n = integer("n", self.n, 2)
         lam = real("lam", self.lam)
-        if not 0.0 < lam < 1.0:
-            raise InvalidParameterError(f"`lam` must lie in the open interval (0, 1), got {lam}")
+        if not 0.0 <= lam <= 1.0:
+            raise InvalidParameterError(f"`lam` must lie in the closed interval [0, 1], got {lam}")
         set_ = object.__setattr__
         set_(self, "n", n)
         set_(self, "lam", lam)
@@ -488,7 +492,7 @@ def _bad_members(n: int, f: dict[str, FloatArray]) -> npt.NDArray[np.bool_]:
     """Which members break a rule of :class:`PursuitParams` (B,), in one pass per field."""
     lam = f["lam"]
     with np.errstate(invalid="ignore"):
-        bad = ~((lam > 0.0) & (lam < 1.0))  # NaN fails both
+        bad = ~((lam >= 0.0) & (lam <= 1.0))  # NaN fails both
         for name in _AGENT_FIELDS:
             a = f[name]
             # NaN and inf fail both tests

@@ -101,11 +101,13 @@ def full_flow(params, state, t_end, t_eval):
 # -- the change of variables ---------------------------------------------------------------------
 
 
+@pytest.mark.parametrize("lam", [None, 0.0, 1.0])
 @pytest.mark.parametrize("n", [2, 3, 5, 8])
-def test_transformed_field_is_the_chain_rule(n):
+def test_transformed_field_is_the_chain_rule(n, lam):
+    """Also at the endpoints lambda = 0 and 1, where pure_shape_rhs is documented valid."""
     rng = np.random.default_rng(100 + n)
     for _ in range(15):
-        p = random_params(rng, n)
+        p = random_params(rng, n, **({} if lam is None else {"lam": lam}))
         sh = shape_from_state(random_state(rng, n), p.beacon)
         z = ps.pure_shape_from_shape(sh)
         expected = pushforward(sh, shape_rhs_simplified(0.0, sh, p))

@@ -33,6 +33,7 @@ from scipy import optimize
 from ..checks import integer, positive, real
 from ..errors import InfeasibleDesignError, InvalidParameterError, show_value
 from ..params import PursuitParams
+from .assumptions import open_lambda
 from .equilibria import Equilibrium, evaluate_candidate
 from .stability import DEFAULT_TOL, StabilityReport, stability_margin, stability_report
 from .stability import kernels as _kern
@@ -272,7 +273,8 @@ def design_orbit(
     direction : {+1, -1}, optional
         Counter-clockwise (default) or clockwise; implied by ``m`` when given.
     lam, alpha0, alpha : float, optional
-        Fix these; the others are searched.
+        Fix these; the others are searched. A fixed ``lam`` must lie in the open interval
+        (0, 1), the setting of Theorem 2; a searched one stays inside ``lam_bounds``.
     speed : float
         The robots' (common, constant) speed nu.
     max_turn_rate : float, optional
@@ -320,7 +322,7 @@ def design_orbit(
             f"`lam_bounds` must satisfy 0 < lo < hi < 1, got {show_value(tuple(lam_bounds))}"
         )
     fixed = {
-        "lam": real("lam", lam, above=0.0, below=1.0, or_none=True),
+        "lam": None if lam is None else open_lambda("The orbit design (Theorem 2)", lam),
         "alpha0": real("alpha0", alpha0, or_none=True),
         "alpha": real("alpha", alpha, or_none=True),
     }

@@ -24,6 +24,7 @@ from ..._types import KAPPA, KAPPA_B, RHO, RHO_B, FloatArray, wrap_angle
 from ...checks import instance, integer, point, readonly, real
 from ...errors import InvalidParameterError, show_value
 from ...params import PursuitParams
+from ..assumptions import open_lambda
 
 #: Margin for the strict inequalities: a value within DEFAULT_ATOL of 0 is on the boundary
 #: (rho_i = 0, rho_ib -> infinity, agents coincide), not an equilibrium. The margins compared
@@ -56,6 +57,7 @@ class Context(NamedTuple):
 
 def equilibrium_context(params: PursuitParams) -> Context:
     instance("params", params, PursuitParams)
+    open_lambda("Theorem 1", params.lam)
     failed = [
         name
         for name, ok in (

@@ -34,6 +34,7 @@ from .reduced import (
     reduced_equilibria,
     reduced_field,
 )
+from .variables import homogeneous
 
 __all__ = [
     "FIGURE5_K",
@@ -653,6 +654,7 @@ def predict_manifold_motion(
     >>> pred.k, pred.on_manifold, pred.outcome
     (2, True, 'spiral-in-then-out')
     """
+    homogeneous(params, "the manifold prediction")
     shape = shape_from_state(state, params.beacon)
     member = manifold_membership(shape, atol=atol)
     k = member.k

@@ -16,6 +16,7 @@ from ...checks import instance, integer
 from ...errors import CoincidentAgentsError, InvalidParameterError, ShapeError
 from ...params import PursuitParams
 from ...system.shape import as_shape
+from ..assumptions import open_lambda
 
 __all__ = [
     "KAPPA_TILDE",
@@ -73,9 +74,14 @@ def check_manifold_index(n: Any, k: Any) -> tuple[int, int]:
     return n, k
 
 
-def homogeneous(params: PursuitParams, what: str) -> tuple[float, float, float, float, float]:
-    """(mu, lam, alpha, alpha0, nu) under A1-A4, or raise naming the assumption."""
+def homogeneous(
+    params: PursuitParams, what: str, *, interior: bool = True
+) -> tuple[float, float, float, float, float]:
+    """(mu, lam, alpha, alpha0, nu) under A1-A4 and, with ``interior``, lambda in (0, 1), or
+    raise naming the assumption."""
     instance("params", params, PursuitParams)
+    if interior:
+        open_lambda(what[:1].upper() + what[1:], params.lam)
     if not params.is_homogeneous():
         failed = [
             name
@@ -475,7 +481,8 @@ def pure_shape_rhs(t: float, z: npt.ArrayLike, params: PursuitParams) -> FloatAr
         Unused (autonomous); kept for the ``rhs(t, y, params)`` convention.
     z : array_like, shape (..., 5n + 2)
     params : PursuitParams
-        Must satisfy A1-A4.
+        Must satisfy A1-A4; any lambda in [0, 1] (the field is the shape dynamics written in
+        the new variables, so it holds at the endpoints too).
 
     Returns
     -------
@@ -498,7 +505,8 @@ def pure_shape_rhs(t: float, z: npt.ArrayLike, params: PursuitParams) -> FloatAr
     >>> bool(np.abs(rate[2:]).max() < 1e-14)
     True
     """
-    mu, lam, alpha, alpha0, nu = homogeneous(params, "the shape dynamics (51)")
+    # A change of variables of the shape dynamics: valid for every lambda in [0, 1].
+    mu, lam, alpha, alpha0, nu = homogeneous(params, "the shape dynamics (51)", interior=False)
     arr = _as_pure_shape(z, params.n)
     _, rho1, a = split_pure_shape(arr)
     _check_positive_lengths(rho1, a)

@@ -19,6 +19,7 @@ import numpy.typing as npt
 from ..._types import FloatArray
 from ...checks import integers, readonly, reals
 from ...errors import InvalidParameterError, ShapeError, show_value
+from ..assumptions import open_lambda
 from . import kernels as _kern
 
 # Mirror of the shape variables: (rho, kappa, theta, rho_b, kappa_b) -> (rho, -kappa, ...).
@@ -38,7 +39,7 @@ class _Frame(NamedTuple):
 
 
 def broadcast_frame(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> _Frame:
-    lam_ = reals("lam", lam, above=0.0, below=1.0)
+    lam_ = open_lambda("Theorem 2", lam)
     al = reals("alpha", alpha, note=" (radians)")
     a0 = reals("alpha0", alpha0, note=" (radians)")
     m_ = integers("m", m)
@@ -566,7 +567,7 @@ def corollary_two(
 
 
 def kernel_inputs(lam: Any, alpha: Any, alpha0: Any, m: Any, n: Any) -> tuple[Any, ...]:
-    lam_ = reals("lam", lam, above=0.0, below=1.0)
+    lam_ = open_lambda("Theorem 2", lam)
     arrays = np.broadcast_arrays(
         lam_, reals("alpha", alpha, note=" (radians)"), reals("alpha0", alpha0, note=" (radians)"),
         integers("m", m), integers("n", n, 2),

@@ -18,6 +18,7 @@ from ..._types import FloatArray
 from ...checks import choice, instance, integers, readonly
 from ...errors import InvalidParameterError
 from ...params import PursuitParams
+from ..assumptions import open_lambda
 from .closed_forms import Margin, broadcast_frame, stability_margin
 from .report import DEFAULT_TOL, VERDICTS, verdict_codes
 
@@ -145,6 +146,7 @@ class StabilityPath:
 
 def _homogeneous(params: PursuitParams) -> dict[str, float]:
     instance("params", params, PursuitParams)
+    open_lambda("Theorem 2", params.lam)
     if not params.is_homogeneous():
         raise InvalidParameterError(
             "`params` must satisfy A1-A4 (common speed, mu_i = mu_i^b, common alpha_0 and alpha) "

@@ -44,9 +44,10 @@ import numpy as np
 import numpy.typing as npt
 
 from ..._types import FloatArray, html_summary, text_summary
-from ...checks import choice, integers, positive, readonly
+from ...checks import choice, instance, integers, positive, readonly
 from ...errors import InvalidParameterError
 from ...params import PursuitParams
+from ..assumptions import open_lambda
 from ..equilibria import Equilibrium, RejectedCandidate, evaluate_candidate
 from .closed_forms import (
     block_spectrum,
@@ -263,7 +264,9 @@ def stability_report(
     Raises
     ------
     InvalidParameterError
-        If the equilibrium does not exist, or the closed form is asked for where it does not
+        If lambda is 0 or 1 (the setting of Theorem 2 is lambda in (0, 1); the numeric route for
+        any lambda is :func:`~beaconpursuit.theory.equilibria.numeric.numeric_stability`), the
+        equilibrium does not exist, or the closed form is asked for where it does not
         apply, or its spectrum is beyond floating point (rho_b below
         :data:`SMALLEST_RADIUS`: the eigenvalues grow like 1 / rho_b).
 
@@ -276,6 +279,8 @@ def stability_report(
     """
     choice("method", method, _METHODS)
     tol = positive("tol", tol)
+    instance("params", params, PursuitParams)
+    open_lambda("The stability report (Theorem 2; numeric_stability takes any lambda)", params.lam)
     eq = _resolve_equilibrium(params, equilibrium, m)
     eq_obj = eq if isinstance(eq, Equilibrium) else None
     if eq_obj is not None and not eq_obj.rho_b >= SMALLEST_RADIUS:
