@@ -41,7 +41,7 @@ png = false
 
 BAD_INPUT = [
     # (file text, key named in the error line)
-    (SMALL.replace("lam = 0.5", "lam = 1.2"), "params.lam: must lie in the open interval"),
+    (SMALL.replace("lam = 0.5", "lam = 1.2"), "params.lam: must lie in the closed interval"),
     (SMALL.replace("mu = 1.0", "mu = -2.0"), "params.mu: must be > 0, got -2.0"),
     (SMALL.replace("n = 3", "n = 1"), "params.n: must be an integer >= 2, got 1"),
     (SMALL.replace('alpha = "pi/6"', 'alpha = "pi/"'), "params.alpha: angle expression"),
@@ -242,7 +242,7 @@ def test_python_m_bad_input_is_one_line_no_traceback(scenario_file, tmp_path):
     assert proc.returncode == 2
     assert proc.stdout == ""
     assert proc.stderr.splitlines() == [
-        "error: params.lam: must lie in the open interval (0, 1), got 1.2"
+        "error: params.lam: must lie in the closed interval [0, 1], got 1.2"
     ]
 
 

@@ -469,7 +469,7 @@ def test_basins_table(runner, scenario_file, tmp_path):
         (None, ["--replicates", "0"], ["--replicates"]),
         (None, ["--seed", "-1"], ["--seed"]),
         (None, ["--scheduler", "local"], ["--scheduler must be local:N"]),
-        (("lam = 0.5", "lam = 1.5"), [], ["params.lam: must lie in the open interval"]),
+        (("lam = 0.5", "lam = 1.5"), [], ["params.lam: must lie in the closed interval"]),
     ],
 )
 def test_basins_bad_input(runner, scenario_file, tmp_path, change, extra, fragments):

@@ -62,7 +62,7 @@ def test_validate_says_what_run_would_do_and_does_not_run_it(write, monkeypatch)
 @pytest.mark.parametrize(
     ("change", "line"),
     [
-        (("lam = 0.5", "lam = 1.2"), "error: params.lam: must lie in the open interval"),
+        (("lam = 0.5", "lam = 1.2"), "error: params.lam: must lie in the closed interval"),
         (("t_end = 20.0", "t_end = 20.005"), "must be a whole number of steps"),
         (("t_end = 20.0", "t_end = 1e10"), "error: integrator.save_every: the saved frames need"),
         (("dt = 0.01", "dt = 5.0"), "error: integrator.dt: "),

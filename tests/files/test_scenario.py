@@ -231,8 +231,8 @@ def test_seeds_reproduce_the_start():
 
 BAD = [
     # (data, key, words of the message)
-    (variant(params={"lam": 1.2}), "params.lam", "must lie in the open interval (0, 1), got 1.2"),
-    (variant(params={"lam": 0}), "params.lam", "open interval (0, 1), got 0.0"),
+    (variant(params={"lam": 1.2}), "params.lam", "must lie in the closed interval [0, 1], got 1.2"),
+    (variant(params={"lam": -1}), "params.lam", "closed interval [0, 1], got -1.0"),
     (variant(params={"lam": "half"}), "params.lam", "must be a number, got string 'half'"),
     (variant(params={"lam": None}), "params.lam", "required key is missing"),
     (variant(params={"n": 1}), "params.n", "must be an integer >= 2, got 1"),

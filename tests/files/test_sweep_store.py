@@ -110,7 +110,7 @@ def test_ranges_and_points():
         (('alpha0 = ["pi/5", "pi/4"]', "alpha0 = []"), r"^grid.alpha0: empty range"),
         (("num = 3", "step = -0.1"), r"^grid.lam.step: must be > 0"),
         (("stop = 0.6, num = 3", "stop = 0.3, step = 0.1"), r"^grid.lam.stop: empty range"),
-        (("stop = 0.6", "stop = 1.2"), r"^grid.lam\[2\]: must lie in the open interval \(0, 1\)"),
+        (("stop = 0.6", "stop = 1.2"), r"^grid.lam\[2\]: must lie in the closed interval \[0, 1\]"),
         (('"pi/4"]', '"pi/4 +"]'), r"^grid.alpha0\[1\]: angle expression"),
         (("radius = 2.0", "radius = 2.0\nseed = 3"), r"^initial.seed: the seed of each run"),
         (("dt = 0.02", 'dt = 0.02\nmethod = "dop853"'), r"^integrator.method: sweeps run"),

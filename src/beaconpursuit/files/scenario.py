@@ -2,8 +2,8 @@
 
 A scenario file is read with :mod:`tomllib` and validated into a frozen :class:`Scenario`; every
 failure is a :class:`~beaconpursuit.errors.ScenarioError` whose message starts with the key path
-(``params.lam: must lie in the open interval (0, 1), got 1.2``). The format is documented key by
-key in ``docs/scenario.md``; in short::
+(``params.lam: must lie in the closed interval [0, 1], got 1.2``). The format is documented key
+by key in ``docs/scenario.md``; in short::
 
     name = "circling"
     [params]      n, lam, mu, mu_b, alpha, alpha0 | alpha_b, speed, beacon
@@ -690,7 +690,7 @@ def parse_scenario(
     ... ''')
     Traceback (most recent call last):
     ...
-    beaconpursuit.errors.ScenarioError: params.lam: must lie in the open interval (0, 1), got 1.2
+    beaconpursuit.errors.ScenarioError: params.lam: must lie in the closed interval [0, 1], got 1.2
     """
     data = loads_toml(text, source=source)
     return scenario_from_dict(data, source=source, default_name=default_name)
