@@ -202,7 +202,7 @@ def test_existing_store_without_resume_is_refused_untouched(runner, finished):
             [],
             ["grid.lam.num: empty range"],
         ),
-        (("lam = [0.4, 0.6]", "lam = [0.4, 1.6]"), [], ["grid.lam[1]: must lie in the open"]),
+        (("lam = [0.4, 0.6]", "lam = [0.4, 1.6]"), [], ["grid.lam[1]: must lie in the closed"]),
         (None, ["--scheduler", "local:0"], ["--scheduler must be local:N", "'local:0'"]),
         (None, ["--scheduler", "127.0.0.1:8786"], ["tcp://HOST:8786, got '127.0.0.1:8786'"]),
         (None, ["--scheduler", "local:99999999999999999999"], [LOCAL_N, "'local:999"]),

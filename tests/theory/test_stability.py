@@ -431,8 +431,9 @@ def test_map_is_the_closed_form_over_a_grid():
             sp = st.block_spectrum(pt["lam"], pt["mu"], pt["alpha"], pt["alpha0"], *mn)
             assert float(gd.values[ys[j], xs[j]]) == pytest.approx(sp.margin, abs=1e-9)
     assert np.array_equal(v == 1, ds.exists.values & (r.margin < -st.DEFAULT_TOL))
-    fast = st.stability_map(("alpha", al), ("alpha0", a0), n=7, m=2, lam=0.4,
-                          spectral_abscissa=False)
+    fast = st.stability_map(
+        ("alpha", al), ("alpha0", a0), n=7, m=2, lam=0.4, spectral_abscissa=False
+    )
     clear = ds.verdict.values != 0
     assert np.array_equal(fast.verdict.values[clear], v[clear])
     # axes over the integers, with the collision flag

@@ -5,6 +5,8 @@
 * :mod:`.enumeration` - every equilibrium of a parameter set, leftmost branch or all branches.
 * :mod:`.families` - the continua of even n with 2M = n.
 * :mod:`.identify` - which equilibrium a state is at.
+* :mod:`.numeric` - relative equilibria and their stability for any law, pursuit graph and
+  beacons at rest, by Newton on the shape dynamics (where the closed forms do not apply).
 """
 
 from .enumeration import EquilibriumSet, find_equilibria, iter_equilibria, leftmost_equilibria
@@ -24,6 +26,12 @@ from .existence import (
 )
 from .families import EquilibriumFamily, equilibrium_families
 from .identify import EquilibriumMatch, identify_equilibrium
+from .numeric import (
+    NumericEquilibrium,
+    NumericStability,
+    numeric_stability,
+    relative_equilibrium,
+)
 
 __all__ = [
     "DEFAULT_ATOL",
@@ -34,6 +42,8 @@ __all__ = [
     "EquilibriumMatch",
     "EquilibriumSet",
     "ExistenceCheck",
+    "NumericEquilibrium",
+    "NumericStability",
     "RejectedCandidate",
     "alpha_star",
     "equilibrium_families",
@@ -46,4 +56,6 @@ __all__ = [
     "leftmost_equilibria",
     "m_period",
     "named_equilibrium",
+    "numeric_stability",
+    "relative_equilibrium",
 ]

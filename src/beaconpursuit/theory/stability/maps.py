@@ -85,8 +85,10 @@ def stability_map(
     """
     import xarray as xr
 
-    if margin is not None and spectral_abscissa is not None and bool(margin) != bool(
-        spectral_abscissa
+    if (
+        margin is not None
+        and spectral_abscissa is not None
+        and bool(margin) != bool(spectral_abscissa)
     ):
         raise InvalidParameterError(
             f"`margin` is an alias of `spectral_abscissa`; got margin={margin!r} and "
