@@ -320,3 +320,12 @@ def test_bad_input():
     found = relative_equilibrium(p, state)
     with pytest.raises(InvalidParameterError, match="has 3 agents"):
         numeric_stability(common(4, 0.2), found)
+
+
+def test_the_doc_defaults_are_the_codes():
+    """docs/equilibria.md quotes the default tolerance of relative_equilibrium."""
+    import inspect
+
+    sig = inspect.signature(relative_equilibrium)
+    assert sig.parameters["tol"].default == 1e-10
+    assert sig.parameters["max_iter"].default == 50
