@@ -257,6 +257,31 @@ def test_lambda_one_circles_at_the_beacon_radius():
     assert np.sum(np.abs(s.eigenvalues) < 1e-6) == 3  # the other agents' phases
 
 
+def test_lambda_zero_circles_only_where_pure_pursuit_can():
+    """lambda = 0 (pure CB pursuit): u_CB is -mu sin(kappa_i - alpha) plus the line of sight's
+    turning rate over nu, so a rigid rotation needs kappa_i = alpha. The regular polygon
+    (kappa_i = pi / n) circles for alpha = pi / n at any radius (a continuum: an eigenvalue 0)
+    about any centre (the beacon plays no part: translations turn at +-i omega in the turning
+    frame); for another alpha there is no relative equilibrium."""
+    n = 5
+    p = common(n, PI / n, lam=0.0)
+    phi = 2 * PI * np.arange(n) / n
+    start = perturbed(np.stack([1.5 * np.cos(phi), 1.5 * np.sin(phi), phi + PI / 2], -1), 7, 0.01)
+    found = relative_equilibrium(p, start)
+    assert found.converged, found.message
+    np.testing.assert_allclose(found.radius, found.radius[0], atol=1e-9)
+    np.testing.assert_allclose(found.rates * found.radius, 1.0, atol=1e-9)  # nu = omega r
+    gaps = np.mod(np.diff(np.arctan2(found.state[:, 1], found.state[:, 0])), 2 * PI)
+    np.testing.assert_allclose(gaps, 2 * PI / n, atol=1e-9)
+    assert rigid_rotation_error(p, found) < 1e-9
+    s = numeric_stability(p, found)
+    assert s.verdict == "marginal"
+    for mode in (0.0, 1j * found.omega, -1j * found.omega):
+        assert np.abs(s.eigenvalues - mode).min() < 1e-6
+    other = relative_equilibrium(common(n, 0.1, lam=0.0), start)
+    assert not other.converged and np.isfinite(other.residual)
+
+
 # -- refusals and failures -----------------------------------------------------------------------
 
 
