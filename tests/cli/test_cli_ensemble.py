@@ -202,7 +202,7 @@ def test_existing_store_without_resume_is_refused_untouched(runner, finished):
             [],
             ["grid.lam.num: empty range"],
         ),
-        (("lam = [0.4, 0.6]", "lam = [0.4, 1.6]"), [], ["grid.lam[1]: must lie in the open"]),
+        (("lam = [0.4, 0.6]", "lam = [0.4, 1.6]"), [], ["grid.lam[1]: must lie in the closed"]),
         (None, ["--scheduler", "local:0"], ["--scheduler must be local:N", "'local:0'"]),
         (None, ["--scheduler", "127.0.0.1:8786"], ["tcp://HOST:8786, got '127.0.0.1:8786'"]),
         (None, ["--scheduler", "local:99999999999999999999"], [LOCAL_N, "'local:999"]),
@@ -469,7 +469,7 @@ def test_basins_table(runner, scenario_file, tmp_path):
         (None, ["--replicates", "0"], ["--replicates"]),
         (None, ["--seed", "-1"], ["--seed"]),
         (None, ["--scheduler", "local"], ["--scheduler must be local:N"]),
-        (("lam = 0.5", "lam = 1.5"), [], ["params.lam: must lie in the open interval"]),
+        (("lam = 0.5", "lam = 1.5"), [], ["params.lam: must lie in the closed interval"]),
     ],
 )
 def test_basins_bad_input(runner, scenario_file, tmp_path, change, extra, fragments):
