@@ -1,10 +1,12 @@
 """Ensembles of runs: the table of contents.
 
 * :mod:`.spec` - a sweep: parameter grids x replicates, and the seed of every run.
+* :mod:`.setups` - the law setup of a sweep as data, and the axes over it (beacon_speed).
 * :mod:`.run` - running a sweep (here or on Dask), reading it back, basins of one point.
 * :mod:`.chunks` - one chunk of runs: simulate and classify.
 * :mod:`.distributed` - the Dask scheduler and its workers.
-* :mod:`.classify` - labelled outcomes of runs; :mod:`.signals` the compiled signals behind them.
+* :mod:`.classify` - labelled outcomes of runs; :mod:`.signals` the compiled signals behind them,
+  :mod:`.beacon_frame` those of any graph and beacons (each agent's own beacon frame).
 * :mod:`.results` - the dataset of a sweep, with Wilson score intervals.
 """
 
@@ -29,13 +31,23 @@ from .run import (
     sweep_layout,
     sweep_to_netcdf,
 )
-from .spec import DEFAULT_CHUNK_SIZE, SWEEP_METHODS, SWEEP_PARAMETERS, SweepSpec, run_seed
+from .setups import SETUP_AXES, setup_from_table, setup_to_table, with_beacon_speed
+from .spec import (
+    DEFAULT_CHUNK_SIZE,
+    SWEEP_AXES,
+    SWEEP_METHODS,
+    SWEEP_PARAMETERS,
+    SweepSpec,
+    run_seed,
+)
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",
     "LABELS",
     "PENDING",
     "RESULT_FIELDS",
+    "SETUP_AXES",
+    "SWEEP_AXES",
     "SWEEP_METHODS",
     "SWEEP_PARAMETERS",
     "BasinResult",
@@ -53,7 +65,10 @@ __all__ = [
     "read_sweep",
     "run_seed",
     "run_sweep",
+    "setup_from_table",
+    "setup_to_table",
     "sweep_layout",
     "sweep_to_netcdf",
     "wilson_interval",
+    "with_beacon_speed",
 ]

@@ -9,6 +9,7 @@ not on the worker, not on how many there are, not on the order chunks run in.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import types
 from collections.abc import Mapping
@@ -18,7 +19,8 @@ import numpy as np
 
 from .. import __version__
 from ..simulation.simulate import simulate_batch
-from .classify import classify_batch
+from .classify import BatchOutcome, classify_batch
+from .setups import setup_keywords, setup_to_table
 from .spec import SweepSpec, run_seed
 
 __all__ = ["RESULT_FIELDS", "STATUS_CODES", "run_chunk", "sigma_bits"]
@@ -97,28 +99,59 @@ def run_chunk(spec_json: str, chunk: int, threads: int | None = None) -> dict[st
     shape = (len(points), len(reps))
     at_points = spec.batch_params(points)
     params = at_points[np.repeat(np.arange(len(points)), len(reps))]  # point-major, as the runs
+    # Points with different setups (a beacon_speed axis) run in separate batches, one setup
+    # each: the engine sees one setup per call. Without a setup there is one group.
+    groups: dict[str, list[int]] = {}
+    members: list[tuple[Any, Any]] = []
+    for k, p in enumerate(points):
+        if spec.setup is None:
+            members.append((at_points[k], None))
+            groups.setdefault("", []).append(k)
+            continue
+        point, setup = spec.point_member(p)
+        members.append((point, setup))
+        key = json.dumps(setup_to_table(setup), sort_keys=True) + repr(point.beacon.tolist())
+        groups.setdefault(key, []).append(k)
     starts, seeds = [], []
     for k, p in enumerate(points):
-        point = at_points[k]
+        point, setup = members[k]
         for r in reps:
             seed = run_seed(spec.seed, p, r)
-            starts.append(spec.initial_state(p, r, point, seed=seed))
+            starts.append(spec.initial_state(p, r, point, seed=seed, setup=setup))
             seeds.append(seed)
     if threads is not None:
         import numba
 
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-    batch = simulate_batch(
-        params,
-        np.stack(starts),
-        spec.t_span,
-        dt=spec.dt,
-        save_every=spec.save_every,
-        collision_distance=spec.collision_distance,
-        collision_pairs=spec.collision_pairs,
-        **spec.solver_options,
-    )
-    out = classify_batch(batch, spec.classify)
+    starts_all = np.stack(starts)
+    R = len(reps)
+    parts = []
+    for ks in groups.values():
+        runs = (np.asarray(ks)[:, None] * R + np.arange(R)).reshape(-1)
+        point, setup = members[ks[0]]
+        group = params[runs] if len(groups) > 1 else params
+        if setup is None and spec.setup is not None:
+            group = group.replace(beacon=point.beacon)
+        batch = simulate_batch(
+            group,
+            starts_all[runs] if len(groups) > 1 else starts_all,
+            spec.t_span,
+            dt=spec.dt,
+            save_every=spec.save_every,
+            collision_distance=spec.collision_distance,
+            collision_pairs=spec.collision_pairs,
+            **spec.solver_options,
+            **setup_keywords(setup),
+        )
+        parts.append((runs, batch, classify_batch(batch, spec.classify, setup=setup)))
+    if len(parts) == 1:
+        _, batch, out = parts[0]
+        stop_time = batch.stop_time
+    else:
+        out = _merge([(runs, o) for runs, _, o in parts], len(params))
+        stop_time = np.empty(len(params))
+        for runs, batch, _ in parts:
+            stop_time[runs] = batch.stop_time
     B = len(params)
     eq_direction = np.zeros(B, np.int8)
     eq_m = np.full(B, -1, np.int32)
@@ -135,7 +168,7 @@ def run_chunk(spec_json: str, chunk: int, threads: int | None = None) -> dict[st
         "eq_sigma": eq_sigma,
         "collision_i": out.collision_agents[:, 0],
         "collision_j": out.collision_agents[:, 1],
-        "stop_time": batch.stop_time,
+        "stop_time": stop_time,
         "seed": np.array(seeds, np.int64),
     }
     arrays = {}
@@ -143,3 +176,24 @@ def run_chunk(spec_json: str, chunk: int, threads: int | None = None) -> dict[st
         value = values[name] if name in values else getattr(out, name)
         arrays[name] = np.ascontiguousarray(np.asarray(value).astype(dtype).reshape(shape))
     return {"chunk": int(chunk), "version": __version__, "runs": B, "arrays": arrays}
+
+
+def _merge(parts: list[tuple[np.ndarray, BatchOutcome]], size: int) -> BatchOutcome:
+    """One BatchOutcome of ``size`` runs from the outcomes of groups of them (their run
+    indices and outcomes)."""
+    first = parts[0][1]
+    values: dict[str, Any] = {}
+    for f in dataclasses.fields(BatchOutcome):
+        if f.name in ("options", "equilibria"):
+            continue
+        proto = np.asarray(getattr(first, f.name))
+        values[f.name] = np.empty((size, *proto.shape[1:]), dtype=proto.dtype)
+        if proto.dtype.kind == "U":
+            values[f.name] = np.empty(size, dtype=f"<U{max(len(s) for s in STATUS_CODES)}")
+    equilibria: list[Any] = [None] * size
+    for runs, o in parts:
+        for name in values:
+            values[name][runs] = getattr(o, name)
+        for j, eq in zip(runs.tolist(), o.equilibria, strict=True):
+            equilibria[j] = eq
+    return BatchOutcome(equilibria=tuple(equilibria), options=first.options, **values)

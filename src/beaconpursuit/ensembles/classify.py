@@ -30,6 +30,28 @@ Labels (:data:`LABELS`; the index is the integer code stored in sweep results):
 ``not_settled``
     Anything else: still moving at the end, aperiodic, or too short to tell.
 
+Beyond the paper's system (a :class:`~beaconpursuit.system.laws.LawSetup`: another law,
+pursuit graph, moving or several beacons), the same labels are read in each agent's own
+beacon frame:
+
+* A graph that is one cycle through all agents with one beacon at rest is the paper's ring
+  with the agents relabelled in pursuit order: the numbers above are those of the relabelled
+  run (sigma then lists the agents in pursuit order from agent 1).
+* Any other graph, or a moving beacon, or several: the shape variables are, per agent, the
+  distance and bearing of its target s(i), its heading relative to the target's, and the
+  distance and bearing of its own beacon at each frame's time
+  (:mod:`~beaconpursuit.ensembles.beacon_frame`); a target in another beacon's group does
+  not count (circling is judged per beacon group). ``circling`` means that they are constant
+  over the window (``shape_spread`` <= ``tol``): every agent keeps its distance to its own
+  beacon, each beacon group turning rigidly about its beacon. ``spiral_*`` and ``periodic``
+  read every agent's distance to its own beacon; the pure-shape numbers are the ring's and
+  are NaN.
+* A circling run is named by an equilibrium (direction, sigma, m) only where the paper's
+  closed forms hold (``setup.closed_forms_apply(params)`` is None: the paper's law, lambda in
+  (0, 1), one beacon at rest, one cycle through all agents) and A1-A3 hold; elsewhere it is
+  ``circling`` without a name, its ``settle_time`` the time from which every agent's distance
+  to its beacon stays within ``tol`` of its final value.
+
 Every array of a :class:`BatchOutcome` has shape (B,); NaN (or -1 for integers) where a number
 does not apply. Classifying a batch is vectorised over members: the equilibrium is identified
 once per group of members that read off the same candidate (same parameters, direction, sigma,
@@ -50,7 +72,11 @@ from ..checks import instance, integer, positive, readonly, real
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams, PursuitParamsBatch
 from ..simulation.trajectory import BatchResult, CollisionInfo, Trajectory
+from ..system.beacons import Fixed
+from ..system.laws import LawSetup
+from ..system.model import as_graph
 from ..theory.equilibria import Equilibrium
+from .beacon_frame import general_period, general_settle, general_window
 from .signals import (
     final_shapes,
     identify_settled,
@@ -404,7 +430,12 @@ def _check_options(options: ClassifyOptions | None) -> ClassifyOptions:
     return ClassifyOptions() if options is None else options
 
 
-def classify(trajectory: Trajectory, options: ClassifyOptions | None = None) -> Outcome:
+def classify(
+    trajectory: Trajectory,
+    options: ClassifyOptions | None = None,
+    *,
+    setup: LawSetup | None = None,
+) -> Outcome:
     """The outcome of one run (see the module docstring for the labels and their numbers).
 
     Parameters
@@ -413,6 +444,9 @@ def classify(trajectory: Trajectory, options: ClassifyOptions | None = None) -> 
         The run; its saved frames should be evenly spaced in time (every method's output grid).
     options : ClassifyOptions, optional
         Tolerances; the defaults when omitted.
+    setup : LawSetup or None
+        The run's law, graph and beacons; None: the trajectory's own (``trajectory.setup``),
+        else the paper's system.
 
     Returns
     -------
@@ -445,11 +479,17 @@ def classify(trajectory: Trajectory, options: ClassifyOptions | None = None) -> 
         closest,
         [trajectory.params],
         opt,
+        _setup_of(trajectory, setup),
     )
     return batch.member(0)
 
 
-def classify_batch(batch: BatchResult, options: ClassifyOptions | None = None) -> BatchOutcome:
+def classify_batch(
+    batch: BatchResult,
+    options: ClassifyOptions | None = None,
+    *,
+    setup: LawSetup | None = None,
+) -> BatchOutcome:
     """Outcomes of every member of a :class:`BatchResult`, vectorised over members.
 
     Parameters
@@ -457,6 +497,9 @@ def classify_batch(batch: BatchResult, options: ClassifyOptions | None = None) -
     batch : BatchResult
         From :func:`~beaconpursuit.simulation.simulate.simulate_batch`.
     options : ClassifyOptions, optional
+    setup : LawSetup or None
+        The batch's law, graph and beacons; None: the batch's own (``batch.setup``), else the
+        paper's system.
 
     Returns
     -------
@@ -475,7 +518,74 @@ def classify_batch(batch: BatchResult, options: ClassifyOptions | None = None) -
         batch.distances,
         batch.params,
         opt,
+        _setup_of(batch, setup),
     )
+
+
+def _setup_of(run: Any, setup: LawSetup | None) -> LawSetup | None:
+    instance("setup", setup, LawSetup, or_none=True)
+    if setup is None:
+        setup = getattr(run, "setup", None)
+    if setup is not None and setup.is_default() and setup.beacon_of is None:
+        return None
+    return setup
+
+
+@dataclasses.dataclass(frozen=True)
+class _Frames:
+    """How the classifier reads a run of a law setup: each agent's beacon over the frames
+    (``ab`` (S or 1, n, 2) plus ``off`` (B, 2)), the successor map, and which members may
+    be named by an equilibrium."""
+
+    ab: FloatArray
+    off: FloatArray
+    succ: np.ndarray
+    nameable: np.ndarray
+
+    def window(self, w0: int) -> FloatArray:
+        return self.ab[w0:] if self.ab.shape[0] > 1 else self.ab
+
+
+def _plan(
+    setup: LawSetup,
+    times: FloatArray,
+    states: FloatArray,
+    params: Sequence[PursuitParams],
+) -> tuple[FloatArray, Sequence[PursuitParams], _Frames | None, np.ndarray]:
+    """(states, params, frames, nameable) of a run of ``setup``: the ring's path on states
+    relabelled in pursuit order when the graph is one cycle and the beacon one at rest
+    (frames None), else the beacon frame's."""
+    B = states.shape[1]
+    members = list(params)
+    nameable = np.array([setup.closed_forms_apply(p) is None for p in members], dtype=bool)
+    resolved = setup.resolve(members[0])
+    beacons = resolved.beacons
+    off = np.stack([p.beacon for p in members]) if setup.beacons is None else np.zeros((B, 2))
+    order = as_graph(setup.graph, resolved.n).ring_order()
+    if order is not None and len(beacons) == 1 and isinstance(beacons[0], Fixed):
+        at = beacons[0].at
+        idx = np.asarray(order)
+        if setup.beacons is None and np.array_equal(idx, np.arange(resolved.n)):
+            return states, members, None, nameable
+        moved = []
+        for p in members:
+            fields = {f: getattr(p, f)[idx] for f in ("mu", "mu_b", "alpha", "alpha_b", "speed")}
+            if setup.beacons is not None:
+                fields["beacon"] = at
+            moved.append(p.replace(**fields))
+        return states[:, :, idx], moved, None, nameable
+    ab = (
+        resolved.agent_beacons(times)
+        if any(not isinstance(b, Fixed) for b in beacons)
+        else (resolved.agent_beacons(times[:1]))
+    )
+    # Circling is judged per beacon group: a pursuit link to another beacon's group does not
+    # count in the shape (its length changes when the groups turn at different rates).
+    succ = resolved.successor
+    of = resolved.beacon_of
+    own = np.where(succ >= 0, of[np.maximum(succ, 0)] == of, False)
+    frames = _Frames(ab, off, np.where(own, succ, -1), nameable)
+    return states, members, frames, np.zeros(B, dtype=bool)
 
 
 def _classify_arrays(
@@ -487,9 +597,14 @@ def _classify_arrays(
     closest: FloatArray,
     params: Sequence[PursuitParams],
     opt: ClassifyOptions,
+    setup: LawSetup | None = None,
 ) -> BatchOutcome:
     """The classifier on arrays: times (S,), states (S, B, n, 3), per-member status etc. (B,)."""
     S, B = states.shape[0], states.shape[1]
+    frames: _Frames | None = None
+    nameable = None
+    if setup is not None:
+        states, params, frames, nameable = _plan(setup, times, states, params)
     nan = np.full(B, np.nan)
     # (B, 2); a batch holds them as one array
     beacon = (
@@ -497,6 +612,10 @@ def _classify_arrays(
         if isinstance(params, PursuitParamsBatch)
         else np.stack([p.beacon for p in params])
     )
+    if nameable is None:  # the paper's system: its closed forms need lambda in (0, 1)
+        lam = np.asarray([p.lam for p in params] if not isinstance(params, PursuitParamsBatch)
+                         else params.lam, dtype=float)  # fmt: skip
+        nameable = (lam > 0.0) & (lam < 1.0)
     code = np.full(B, _NOT_SETTLED, dtype=np.int8)
     status = np.asarray(status).astype(str)
     # a step too large for the motion: its frames up to the stop are good, the run is not
@@ -515,12 +634,17 @@ def _classify_arrays(
     out["t_window"] = np.where(collided | failed, np.nan, times[w0])
     live = np.flatnonzero(~(collided | failed))
     if live.size and S - w0 >= 3:
-        win = window_numbers(states[w0:], beacon, live)
+        if frames is None:
+            win = window_numbers(states[w0:], beacon, live)
+        else:
+            win = general_window(states[w0:], frames.window(w0), frames.off, frames.succ, live)
         for name in ("shape_spread", "rho_b_spread", "final_radius", "growth", "monotonicity",
                      "pure_shape_spread", "manifold_distance"):  # fmt: skip
             out[name][live] = win[name]
         manifold_k[live] = win["manifold_k"]
-        sub = _decide(times, states, w0, live, win, params, beacon, opt, equilibria, out)
+        sub = _decide(
+            times, states, w0, live, win, params, beacon, opt, equilibria, out, nameable, frames
+        )
         code[live] = sub
     return BatchOutcome(
         code=code,
@@ -544,14 +668,21 @@ def _decide(
     opt: ClassifyOptions,
     equilibria: list[Equilibrium | None],
     out: dict[str, Any],
+    nameable: np.ndarray,
+    frames: _Frames | None,
 ) -> np.ndarray:
-    """Labels of the live members (not collided, not failed); fills the numbers in ``out``."""
+    """Labels of the live members (not collided, not failed); fills the numbers in ``out``.
+
+    A settled member that may not be named (``nameable`` False: the closed forms do not hold
+    for its setup) is circling without an equilibrium."""
     code = np.full(live.size, _NOT_SETTLED, dtype=np.int8)
     spread, growth = win["shape_spread"], win["growth"]
     settled = spread <= opt.tol  # NaN compares False
     radius = np.full(live.size, np.nan)
     eq_dist = np.full(live.size, np.nan)
-    idx = np.flatnonzero(settled)
+    unnamed = settled & ~nameable[live]
+    code[unnamed] = _CIRCLING
+    idx = np.flatnonzero(settled & nameable[live])
     if idx.size:
         last = states[-1, live[idx]]
         shapes = final_shapes(last, beacon[live[idx]])
@@ -565,10 +696,16 @@ def _decide(
             elif circle:
                 code[j], radius[j] = _CIRCLING, win["final_radius"][j]
     out["eq_distance"][live] = eq_dist
-    circ = np.flatnonzero(code == _CIRCLING)
+    circ = np.flatnonzero((code == _CIRCLING) & ~unnamed)
     if circ.size:
         first_in = settle_index(states, beacon, live[circ], radius[circ], opt.tol)
         out["settle_time"][live[circ]] = times[first_in]
+    own = np.flatnonzero(unnamed)
+    if own.size:
+        ab = frames.ab if frames is not None else np.zeros((1, states.shape[2], 2))
+        off = frames.off if frames is not None else beacon
+        first_in = general_settle(states, ab, off, live[own], opt.tol)
+        out["settle_time"][live[own]] = times[first_in]
     moving = code == _NOT_SETTLED
     steady = win["ordered"] & (win["monotonicity"] >= opt.monotonicity) & moving
     code[steady & (growth > opt.growth)] = _OUT
@@ -576,7 +713,12 @@ def _decide(
     rest = np.flatnonzero(moving & (code == _NOT_SETTLED) & np.isfinite(spread))
     if rest.size:
         dt = float(np.median(np.diff(times[w0:])))
-        period, corr = period_of(states[w0:], beacon, live[rest], dt)
+        if frames is None:
+            period, corr = period_of(states[w0:], beacon, live[rest], dt)
+        else:
+            period, corr = general_period(
+                states[w0:], frames.window(w0), frames.off, live[rest], dt
+            )
         out["period"][live[rest]] = period
         out["periodicity"][live[rest]] = corr
         periodic = (corr >= opt.periodicity) & (np.abs(growth[rest]) <= opt.growth)

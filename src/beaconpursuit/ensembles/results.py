@@ -23,6 +23,7 @@ from .. import __version__
 from ..errors import InvalidParameterError, show_value
 from .chunks import RESULT_FIELDS, STATUS_CODES
 from .classify import LABELS
+from .setups import setup_to_table
 from .spec import SweepSpec
 
 __all__ = ["PENDING", "results_dataset", "wilson_interval"]
@@ -135,6 +136,25 @@ def _basins(outcome: np.ndarray, arrays: Mapping[str, np.ndarray], n: int):
     return basin.astype(f"<U{width}"), names
 
 
+def _setup_attrs(spec: SweepSpec) -> dict[str, Any]:
+    """The law setup in attributes: the law's name, the graph and the beacons (JSON)."""
+    table = setup_to_table(spec.setup) or {}
+    setup = spec.setup
+    n = spec.base.n
+    ring = [(i + 1) % n for i in range(n)]
+    return {
+        "law": table.get("name", "paper"),
+        "law_name": "paper" if setup is None else setup.law.name,
+        "graph": json.dumps(
+            ring if setup is None or setup.graph is None else list(setup.graph.successor)
+        ),
+        "beacons": json.dumps(
+            table.get("beacons", [{"motion": "fixed", "at": spec.base.beacon.tolist()}])
+        ),
+        "beacon_of": json.dumps(table.get("beacon_of", [0] * spec.base.n)),
+    }
+
+
 def results_dataset(
     spec: SweepSpec,
     arrays: Mapping[str, np.ndarray],
@@ -161,7 +181,11 @@ def results_dataset(
         Dims (the grid's parameters..., replicate) for a grid, (point, replicate) for a list of
         points (with one coordinate per parameter along ``point``), (replicate,) for a single
         point; plus ``basin`` for the summary: ``basin_count``, ``basin_fraction``,
-        ``basin_ci_low``, ``basin_ci_high`` and ``runs`` (runs computed per point).
+        ``basin_ci_low``, ``basin_ci_high`` and ``runs`` (runs computed per point). A grid
+        axis over the setup (``beacon_speed``) is a dimension and coordinate like a
+        parameter's. Attributes record the setup: ``law`` ("paper" or "module:NAME"),
+        ``law_name``, ``graph`` (the successor list, JSON, 0-based), ``beacons`` (JSON list
+        of motion tables) and ``beacon_of`` (JSON).
     """
     import xarray as xr
 
@@ -246,6 +270,7 @@ def results_dataset(
         "confidence": float(confidence),
         "labels": json.dumps(list(LABELS)),
         "complete": int(bool(done.all())),
+        **_setup_attrs(spec),
     }
     for key, value in (attrs or {}).items():
         meta[str(key)] = value if isinstance(value, str | int | float) else json.dumps(value)

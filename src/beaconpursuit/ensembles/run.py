@@ -41,6 +41,7 @@ from ..errors import InvalidParameterError, MissingDependencyError, SweepStoreEr
 from ..files.store import write_dataset
 from ..files.sweep_store import StoredSweep, SweepLayout, open_sweep_store, read_sweep_store
 from ..params import PursuitParams
+from ..system.laws import LawSetup
 from .chunks import RESULT_FIELDS as RESULT_FIELDS
 from .chunks import run_chunk
 from .classify import ClassifyOptions
@@ -49,7 +50,9 @@ from .distributed import run_on_dask
 from .results import PENDING as PENDING
 from .results import results_dataset
 from .results import wilson_interval as wilson_interval
+from .setups import setup_to_table
 from .spec import DEFAULT_CHUNK_SIZE as DEFAULT_CHUNK_SIZE
+from .spec import SWEEP_AXES as SWEEP_AXES
 from .spec import SWEEP_METHODS as SWEEP_METHODS
 from .spec import SWEEP_PARAMETERS as SWEEP_PARAMETERS
 from .spec import SweepSpec as SweepSpec
@@ -59,6 +62,7 @@ __all__ = [
     "DEFAULT_CHUNK_SIZE",
     "PENDING",
     "RESULT_FIELDS",
+    "SWEEP_AXES",
     "SWEEP_METHODS",
     "SWEEP_PARAMETERS",
     "BasinResult",
@@ -490,6 +494,8 @@ class BasinResult:
     params : PursuitParams
     dataset : xarray.Dataset
         Every run (dims replicate; basin for the summary).
+    setup : LawSetup or None
+        The law, pursuit graph and beacons of the runs (None: the paper's system).
     """
 
     labels: tuple[str, ...]
@@ -504,6 +510,7 @@ class BasinResult:
     confidence: float
     params: PursuitParams
     dataset: Any
+    setup: LawSetup | None = None
 
     def _summary(self) -> list[tuple[str, str]]:
         rows = [("runs", str(self.replicates)), ("n", str(self.params.n)),
@@ -551,6 +558,7 @@ class BasinResult:
             "seed": self.seed,
             "confidence": self.confidence,
             "params": self.params.to_dict(),
+            **({"law": setup_to_table(self.setup)} if self.setup is not None else {}),
             "settled": self.settled,
             "never_settled": self.never_settled,
             "basins": [
@@ -612,6 +620,7 @@ def _from_scenario(obj: Any) -> dict[str, Any]:
         "initial": {"kind": kind, **args},
         "seed": obj.initial.seed,
         "name": getattr(obj, "name", "basins"),
+        "setup": getattr(obj, "setup", None),
     }
 
 
@@ -631,6 +640,7 @@ def basins(
     resume: bool = False,
     progress: Callable[[SweepProgress], None] | None = None,
     confidence: float = 0.95,
+    setup: LawSetup | None = None,
 ) -> BasinResult:
     """Basins of attraction of one parameter point: the fraction of random starts per outcome.
 
@@ -654,6 +664,11 @@ def basins(
     classify : ClassifyOptions or None
     chunk_size, scheduler, out, resume, progress, confidence
         As in :func:`run_sweep`.
+    setup : LawSetup or None
+        The law, pursuit graph and beacons (None: the scenario's ``[law]``, else the paper's
+        system). Random starts are centred on the beacon at t0 (several beacons: the mean of
+        the agents' beacons). A circling run is named by an equilibrium only where the
+        paper's closed forms hold (:mod:`~beaconpursuit.ensembles.classify`).
 
     Returns
     -------
@@ -702,6 +717,7 @@ def basins(
         classify=classify if classify is not None else ClassifyOptions(),
         chunk_size=chunk_size,
         name=base["name"],
+        setup=setup if setup is not None else base.get("setup"),
     )
     run = run_sweep(
         spec, out, scheduler=scheduler, resume=resume, progress=progress, confidence=confidence
@@ -731,4 +747,5 @@ def basins(
         confidence=float(confidence),
         params=spec.base,
         dataset=ds,
+        setup=spec.setup,
     )

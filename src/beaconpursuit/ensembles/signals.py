@@ -59,7 +59,9 @@ _TWO_PI = 2.0 * math.pi
 _MIN_PER_THREAD = 32  # members per thread below which splitting the work costs more than it saves
 
 
-def _split(kernel: Callable[..., None], members: np.ndarray, out: np.ndarray, *args: Any) -> None:
+def split_members(
+    kernel: Callable[..., None], members: np.ndarray, out: np.ndarray, *args: Any
+) -> None:
     """Run ``kernel(*args, members, out)`` over slices of the members on numba's thread count.
 
     The kernels release the GIL and fill one row of ``out`` per member, so each slice runs on
@@ -88,12 +90,12 @@ def window_start(times: FloatArray, window: float, min_frames: int) -> int:
 
 
 @nb.njit(cache=True, nogil=True)
-def _wrap(a):  # pragma: no cover - compiled
+def wrap_compiled(a):  # pragma: no cover - compiled
     return (a + np.pi) % _TWO_PI - np.pi  # wrap_angle: [-pi, pi), for any angle
 
 
 @nb.njit(cache=True, nogil=True)
-def _near(a):  # pragma: no cover - compiled
+def near_angle(a):  # pragma: no cover - compiled
     """wrap_angle for a difference of two wrapped angles, in [-2 pi, 2 pi]: no fmod."""
     if a >= np.pi:
         return a - _TWO_PI
@@ -117,11 +119,11 @@ def _frame(st, t, b, bx, by, ang, head, out):  # pragma: no cover - compiled
         ang[i] = np.arctan2(dy, dx)
         # The heading is unwrapped (it grows while the agents circle): wrap it once, then every
         # difference below lies within 2 pi of [-pi, pi).
-        head[i] = _wrap(st[t, b, i, 2])
-        out[i, 4] = _near(np.arctan2(ey, ex) - head[i])
+        head[i] = wrap_compiled(st[t, b, i, 2])
+        out[i, 4] = near_angle(np.arctan2(ey, ex) - head[i])
     for i in range(n):
-        out[i, 1] = _near(ang[i] - head[i])
-        out[i, 2] = _near(_near(ang[(i - 1) % n] + np.pi) - head[i])
+        out[i, 1] = near_angle(ang[i] - head[i])
+        out[i, 2] = near_angle(near_angle(ang[(i - 1) % n] + np.pi) - head[i])
     return True
 
 
@@ -131,15 +133,15 @@ def _pure(sh, z):  # pragma: no cover - compiled
     n = sh.shape[0]
     rho1 = sh[0, 0]
     for i in range(n):
-        z[i, 0] = _near(sh[i, 1] - sh[(i + 1) % n, 1])
-        z[i, 1] = _near(sh[i, 2] - sh[i, 1])
-        z[i, 2] = _near(sh[i, 4] - sh[i, 1])
+        z[i, 0] = near_angle(sh[i, 1] - sh[(i + 1) % n, 1])
+        z[i, 1] = near_angle(sh[i, 2] - sh[i, 1])
+        z[i, 2] = near_angle(sh[i, 4] - sh[i, 1])
         z[i, 3] = sh[i, 0] / rho1
         z[i, 4] = sh[i, 3] / rho1
 
 
 @nb.njit(cache=True, nogil=True)
-def _sign(x):  # pragma: no cover - compiled
+def sign_of(x):  # pragma: no cover - compiled
     return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
 
 
@@ -166,7 +168,7 @@ def _window_member(st, b, bx, by, row):  # pragma: no cover - compiled
         total = 0.0
         for i in range(n):
             for c in (1, 2, 4):
-                max_ang = max(max_ang, abs(_near(cur[i, c] - fin[i, c])))
+                max_ang = max(max_ang, abs(near_angle(cur[i, c] - fin[i, c])))
             for c in (0, 3):
                 max_len = max(max_len, abs(cur[i, c] - fin[i, c]))
             rb_min[i] = min(rb_min[i], cur[i, 3])
@@ -177,7 +179,7 @@ def _window_member(st, b, bx, by, row):  # pragma: no cover - compiled
         _pure(cur, z)
         for i in range(n):
             for c in range(3):
-                max_pure = max(max_pure, abs(_near(z[i, c] - zf[i, c])))
+                max_pure = max(max_pure, abs(near_angle(z[i, c] - zf[i, c])))
             for c in range(3, 5):
                 max_pure = max(max_pure, abs(z[i, c] - zf[i, c]) / abs(zf[i, c]))
     rb_range = 0.0
@@ -194,18 +196,18 @@ def _window_member(st, b, bx, by, row):  # pragma: no cover - compiled
         g[k] /= max(size, 1)
         start += size
     growth = g[2] - g[0]
-    ordered = _sign(g[1] - g[0]) * _sign(g[2] - g[1]) > 0
+    ordered = sign_of(g[1] - g[0]) * sign_of(g[2] - g[1]) > 0
     same = 0
     for t in range(L - 1):
-        same += _sign(logm[t + 1] - logm[t]) == _sign(growth)
+        same += sign_of(logm[t + 1] - logm[t]) == sign_of(growth)
     # Nearest pure-shape manifold M_k (eqn:invariantManifoldDefn) of the last frame.
     best_k, best_d = -1, np.inf
     for k in range(1, n):
         psi = (n - 2 * k) * np.pi / n
         d2 = 0.0
         for i in range(n):
-            d2 += zf[i, 0] ** 2 + _near(zf[i, 1] - psi) ** 2
-            d2 += _near(zf[i, 2] - 0.5 * psi) ** 2 + (zf[i, 3] - 1.0) ** 2
+            d2 += zf[i, 0] ** 2 + near_angle(zf[i, 1] - psi) ** 2
+            d2 += near_angle(zf[i, 2] - 0.5 * psi) ** 2 + (zf[i, 3] - 1.0) ** 2
             d2 += (zf[i, 4] - 1.0 / (2.0 * np.sin(k * np.pi / n))) ** 2
         if np.sqrt(d2) < best_d:
             best_k, best_d = k, np.sqrt(d2)
@@ -247,7 +249,7 @@ def window_numbers(states: FloatArray, beacon: FloatArray, members: np.ndarray) 
     st = np.ascontiguousarray(states, dtype=np.float64)
     bc = np.ascontiguousarray(beacon, dtype=np.float64)
     out = np.empty((members.size, len(WINDOW_FIELDS)))
-    _split(_window, np.asarray(members, np.int64), out, st, bc[:, 0].copy(), bc[:, 1].copy())
+    split_members(_window, np.asarray(members, np.int64), out, st, bc[:, 0].copy(), bc[:, 1].copy())
     numbers = {name: out[:, k] for k, name in enumerate(WINDOW_FIELDS)}
     numbers["ordered"] = out[:, 4] > 0.5
     numbers["manifold_k"] = np.where(np.isfinite(out[:, 7]), out[:, 7], -1).astype(np.int64)
@@ -317,7 +319,7 @@ def min_pair_distance(states: FloatArray) -> FloatArray:
     """Smallest distance between any two agents over the frames; states (S, B, n, >=2) -> (B,)."""
     st = np.ascontiguousarray(states, dtype=np.float64)
     out = np.empty(st.shape[1])
-    _split(_min_pairs, np.arange(st.shape[1], dtype=np.int64), out, st)
+    split_members(_min_pairs, np.arange(st.shape[1], dtype=np.int64), out, st)
     return out
 
 
@@ -465,6 +467,6 @@ def period_of(
     st = np.ascontiguousarray(states, dtype=np.float64)
     bc = np.ascontiguousarray(beacon, dtype=np.float64)
     out = np.empty((len(members), 2))
-    _split(_periods, np.asarray(members, np.int64), out, st, bc[:, 0].copy(), bc[:, 1].copy(),
-           float(dt))  # fmt: skip
+    args = (st, bc[:, 0].copy(), bc[:, 1].copy(), float(dt))
+    split_members(_periods, np.asarray(members, np.int64), out, *args)
     return out[:, 0], out[:, 1]

@@ -27,11 +27,22 @@ from ..params import PursuitParams, PursuitParamsBatch
 from ..simulation.initial import INITIAL_KINDS, initial_from_spec
 from ..simulation.integrate import COLLISION_PAIRS, RTOL_MIN
 from ..simulation.simulate import simulate_batch
+from ..system.laws import LawSetup
 from .classify import ClassifyOptions
+from .setups import (
+    SETUP_AXES,
+    check_beacon_speed,
+    member_setup,
+    setup_from_table,
+    setup_to_table,
+    start_beacon,
+    with_beacon_speed,
+)
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",
     "DEFAULT_FRAMES",
+    "SWEEP_AXES",
     "SWEEP_METHODS",
     "SWEEP_PARAMETERS",
     "SweepSpec",
@@ -53,6 +64,10 @@ SWEEP_PARAMETERS: Mapping[str, tuple[str, ...]] = types.MappingProxyType(
 ``mu`` is the common gain of A2 and sets ``mu_b`` too, unless ``mu_b`` is also varied;
 ``alpha0`` is the common beacon offset of A3; ``alpha`` the common neighbour offset of A4.
 """
+
+SWEEP_AXES: tuple[str, ...] = (*SWEEP_PARAMETERS, *SETUP_AXES)
+"""Every axis a sweep may vary: the parameters of :data:`SWEEP_PARAMETERS`, then those of the
+law setup (``beacon_speed``: the linear speed of every moving beacon)."""
 
 DEFAULT_CHUNK_SIZE = 500
 """Runs per chunk when the sweep does not say (fewer when a chunk's frames would not fit)."""
@@ -111,9 +126,9 @@ def _check_axes(axes: Any) -> tuple[tuple[str, tuple[float, ...]], ...]:
     seen: set[str] = set()
     for item in axes:
         name, values = item
-        if name not in SWEEP_PARAMETERS:
+        if name not in SWEEP_AXES:
             raise InvalidParameterError(
-                f"`grid.{name}`: unknown parameter; a sweep varies {', '.join(SWEEP_PARAMETERS)}"
+                f"`grid.{name}`: unknown parameter; a sweep varies {', '.join(SWEEP_AXES)}"
             )
         if name in seen:
             raise _bad(f"grid.{name}", "is given twice", name)
@@ -128,9 +143,9 @@ def _check_axes(axes: Any) -> tuple[tuple[str, tuple[float, ...]], ...]:
 def _check_points(names: Any, values: Any) -> tuple[tuple[str, ...], tuple[tuple[float, ...], ...]]:
     names = tuple(str(v) for v in names)
     for name in names:
-        if name not in SWEEP_PARAMETERS:
+        if name not in SWEEP_AXES:
             raise InvalidParameterError(
-                f"`points.{name}`: unknown parameter; a sweep varies {', '.join(SWEEP_PARAMETERS)}"
+                f"`points.{name}`: unknown parameter; a sweep varies {', '.join(SWEEP_AXES)}"
             )
     if len(set(names)) != len(names):
         raise _bad("points", "must name each parameter once", list(names))
@@ -167,7 +182,9 @@ class SweepSpec:
         The parameters every point starts from.
     axes : sequence of (str, sequence of float)
         The Cartesian grid: (parameter, values) per axis, the first axis varying slowest.
-        Parameters are the keys of :data:`SWEEP_PARAMETERS`. Empty: one point, ``base``.
+        Parameters are :data:`SWEEP_AXES`: the keys of :data:`SWEEP_PARAMETERS` and
+        ``beacon_speed`` (the linear speed of every moving beacon of ``setup``,
+        :func:`~beaconpursuit.ensembles.setups.with_beacon_speed`). Empty: one point, ``base``.
     points : (names, rows) or None
         An explicit list instead of a grid: ``names`` (parameters) and one row of values per
         point. Give ``axes`` or ``points``, not both.
@@ -194,6 +211,10 @@ class SweepSpec:
     chunk_size : int or None
         Runs per chunk (the unit of work, of storage and of resumption); None: the default.
     name, description : str
+    setup : LawSetup or None
+        The law, pursuit graph and beacons of every run (None: the paper's system). Runs of
+        points with different setups (a ``beacon_speed`` axis) are simulated in separate
+        batches, one setup each.
 
     Raises
     ------
@@ -219,11 +240,13 @@ class SweepSpec:
     chunk_size: int | None = None
     name: str = "sweep"
     description: str = ""
+    setup: LawSetup | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         if not isinstance(self.base, PursuitParams):
             raise _bad("params", "must be a PursuitParams", self.base)
+        self._check_setup()
         set_(self, "axes", _check_axes(self.axes))
         if self.points is not None:
             if self.axes:
@@ -274,12 +297,32 @@ class SweepSpec:
             checks = [dict(zip(self.points[0], row, strict=True)) for row in self.points[1]]
         else:
             checks = [{name: v} for name, vals in self.axes for v in vals]
+        for name in SETUP_AXES:
+            if name in self.names:
+                values = [c[name] for c in checks if name in c]
+                check_beacon_speed(self.setup, tuple(values))
         for values in checks:
             try:
                 self._params_at(values)
             except BeaconPursuitError as err:
                 where = ", ".join(f"{k} = {v:g}" for k, v in values.items())
                 raise InvalidParameterError(f"point with {where}: {err}") from None
+
+    def _check_setup(self) -> None:
+        setup = self.setup
+        if setup is None:
+            return
+        if not isinstance(setup, LawSetup):
+            raise _bad("law", "must be a LawSetup or None", setup)
+        # Canonical: the paper's system is None, so that its form and digest are as they were
+        # before sweeps took a setup (and stores written then still resume).
+        setup = setup_from_table(setup_to_table(setup), self.base.n)
+        if setup is not None:
+            try:
+                setup.resolve(self.base)
+            except BeaconPursuitError as err:
+                raise InvalidParameterError(f"`law`: {err}") from None
+        object.__setattr__(self, "setup", setup)
 
     def _check_initial(self, initial: Any) -> dict[str, Any]:
         if not isinstance(initial, Mapping):
@@ -308,7 +351,11 @@ class SweepSpec:
             )
         try:
             initial_from_spec(
-                kind, self.base.n, beacon=self.base.beacon, **self._seed_argument(kind, 0), **args
+                kind,
+                self.base.n,
+                beacon=start_beacon(self.base, self.setup, self.t_span[0]),
+                **self._seed_argument(kind, 0),
+                **args,
             )
         except BeaconPursuitError as err:
             raise InvalidParameterError(f"`initial`: {err}") from None
@@ -409,6 +456,8 @@ class SweepSpec:
         base = self.base
         fields: dict[str, Any] = {f: getattr(base, f) for f in ("lam", *_PARAM_ARRAYS)}
         for name, value in values.items():
+            if name in SETUP_AXES:
+                continue
             for field in SWEEP_PARAMETERS[name]:
                 if field == "mu_b" and name == "mu" and "mu_b" in self.names:
                     continue
@@ -416,9 +465,27 @@ class SweepSpec:
         batch = PursuitParamsBatch(n=base.n, **fields)
         return batch if batch.size == index.size else batch[np.zeros(index.size, np.intp)]
 
+    def point_setup(self, point: int) -> LawSetup | None:
+        """The law setup of point index ``point`` (``setup`` with its ``beacon_speed``)."""
+        return self._setup_at(self.point_values(point))
+
+    def _setup_at(self, values: Mapping[str, float]) -> LawSetup | None:
+        if "beacon_speed" in values and self.setup is not None:
+            return with_beacon_speed(self.setup, values["beacon_speed"])
+        return self.setup
+
+    def point_member(self, point: int) -> tuple[PursuitParams, LawSetup | None]:
+        """What the runs of point ``point`` are simulated with: (params, setup), a setup
+        with one fixed beacon moved into ``params.beacon``
+        (:func:`~beaconpursuit.ensembles.setups.member_setup`)."""
+        values = self.point_values(point)
+        return member_setup(self._params_at(values), self._setup_at(values))
+
     def _params_at(self, values: Mapping[str, float]) -> PursuitParams:
         fields: dict[str, float] = {}
         for name, value in values.items():
+            if name in SETUP_AXES:
+                continue
             for field in SWEEP_PARAMETERS[name]:
                 if field == "mu_b" and name == "mu" and "mu_b" in self.names:
                     continue
@@ -426,11 +493,19 @@ class SweepSpec:
         return self.base.replace(**fields) if fields else self.base
 
     def initial_state(
-        self, point: int, replicate: int, params: PursuitParams, *, seed: int | None = None
+        self,
+        point: int,
+        replicate: int,
+        params: PursuitParams,
+        *,
+        seed: int | None = None,
+        setup: LawSetup | None = None,
     ) -> np.ndarray:
         """The start (n, 3) of run (point, replicate), from its seed :func:`run_seed`.
 
-        ``seed`` passes that seed when the caller has it already.
+        ``seed`` passes that seed when the caller has it already. The start is centred on
+        ``params.beacon``, or on the beacon of ``setup`` (the point's, from
+        :meth:`point_member`) at t0 (the mean of the agents' beacons when there are several).
         """
         spec = dict(self.initial)
         kind = spec.pop("kind")
@@ -440,7 +515,8 @@ class SweepSpec:
             spec["seed"] = seed
         # The recipe was checked at construction (through initial_from_spec, which this
         # matches): call the kind's function directly, it is once per run.
-        return INITIAL_KINDS[kind](params.n, beacon=params.beacon, **spec)
+        beacon = start_beacon(params, setup, self.t_span[0])
+        return INITIAL_KINDS[kind](params.n, beacon=beacon, **spec)
 
     # -- chunks --------------------------------------------------------------------------------
     @property
@@ -500,6 +576,9 @@ class SweepSpec:
             },
             "classify": self.classify.to_dict(),
             "run": {"chunk_size": self.chunk_size},
+            # Of a setup only: the form (and digest) of a sweep of the paper's system is as it
+            # was before sweeps took a setup.
+            **({"law": setup_to_table(self.setup)} if self.setup is not None else {}),
         }
 
     def digest(self) -> str:
@@ -537,6 +616,7 @@ class SweepSpec:
             "integrator",
             "classify",
             "run",
+            "law",
         }
         unknown = sorted(set(data) - allowed)
         if unknown:
@@ -581,5 +661,6 @@ class SweepSpec:
             chunk_size=dict(data.get("run", {})).get("chunk_size"),
             name=data.get("name", "sweep"),
             description=data.get("description", ""),
+            setup=setup_from_table(data.get("law"), base.n),
             **integ,
         )

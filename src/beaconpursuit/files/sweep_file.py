@@ -20,6 +20,9 @@ checks the ranges of the ``[classify]`` tolerances); this module does not run an
     [integrator]  dt, save_every, collision_distance, collision_pairs (RK4, the batched engine)
     [classify]    window, tol, growth, monotonicity, periodicity, pure_shape_tol, min_frames
     [run]         chunk_size
+    [law]         the law, pursuit graph and beacons, as in a scenario (name, graph, beacon_of,
+                  [[law.beacons]]); [grid] may then vary beacon_speed (every moving beacon's
+                  linear speed)
 
 Angles (``alpha``, ``alpha0``, ``alpha_b`` and their grid values, range ends included) may be
 strings such as ``"7pi/12"``.
@@ -56,6 +59,7 @@ SWEEP_KEYS: tuple[str, ...] = (
     "integrator",
     "classify",
     "run",
+    "law",
 )
 """Top-level keys of a sweep file."""
 
@@ -69,7 +73,10 @@ _SWEPT: dict[str, tuple[str, ...]] = {
     "alpha0": ("alpha_b",),
     "speed": ("speed",),
 }
+# Axes over the law setup, as beaconpursuit.ensembles.SETUP_AXES (a test keeps the two equal).
+_SETUP_SWEPT = ("beacon_speed",)
 _ANGLES = frozenset({"alpha", "alpha0"})
+_LAW_KEYS = ("name", "graph", "beacon_of", "beacons")
 # The batched engine's methods, as beaconpursuit.ensembles.SWEEP_METHODS (a test
 # keeps the two equal); the tolerances are of "dopri5" only.
 _METHODS = ("rk4", "dopri5")
@@ -150,14 +157,19 @@ def _axis_values(name: str, raw: Any, key: str) -> list[float]:
 def _unknown_parameter(name: str, key: str) -> ScenarioError:
     import difflib
 
-    close = difflib.get_close_matches(name, list(_SWEPT), n=1)
+    names = [*_SWEPT, *_SETUP_SWEPT]
+    close = difflib.get_close_matches(name, names, n=1)
     hint = f" (did you mean {close[0]}?)" if close else ""
-    return ScenarioError(f"unknown parameter{hint}; a sweep varies {', '.join(_SWEPT)}", key=key)
+    return ScenarioError(f"unknown parameter{hint}; a sweep varies {', '.join(names)}", key=key)
 
 
 def _check_value(params: PursuitParams, values: Mapping[str, float], key: str) -> None:
     fields: dict[str, float] = {}
     for name, value in values.items():
+        if name in _SETUP_SWEPT:
+            if not value >= 0:
+                raise ScenarioError(f"must be >= 0, got {value:g}", key=key)
+            continue
         for field in _SWEPT[name]:
             fields[field] = value
     try:
@@ -174,7 +186,7 @@ def _read_grid(data: Any, params: PursuitParams) -> dict[str, Any]:
     axes = []
     for name, raw in data.items():
         key = f"grid.{name}"
-        if name not in _SWEPT:
+        if name not in _SWEPT and name not in _SETUP_SWEPT:
             raise _unknown_parameter(name, key)
         values = _axis_values(name, raw, key)
         for i, v in enumerate(values):
@@ -197,7 +209,7 @@ def _read_points(data: Any, params: PursuitParams) -> dict[str, Any]:
         if not isinstance(raw, Mapping):
             raise ScenarioError(f"must be a table [[points]], got {show_value(raw)}", key=key)
         for name in raw:
-            if name not in _SWEPT:
+            if name not in _SWEPT and name not in _SETUP_SWEPT:
                 raise _unknown_parameter(name, f"{key}.{name}")
         if names is None:
             names = list(raw)
@@ -237,6 +249,42 @@ def _read_initial(data: Any) -> dict[str, Any]:
         required = signature[name].default is inspect.Parameter.empty
         if name in table or required:
             out[name] = table.get(name, _INITIAL_READERS.get(name, read_number))
+    return out
+
+
+def _read_law(data: Any) -> dict[str, Any]:
+    """The [law] table as plain data, its keys checked; the sweep builds the setup from it
+    (``SweepSpec.from_dict``: the law, graph and beacon motions are checked there)."""
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"must be a table [law], got {show_value(data)}", key="law")
+    table = Table(data, "law", _LAW_KEYS)
+    out: dict[str, Any] = {}
+    if "name" in table:
+        out["name"] = table.get("name", read_string)
+    if "graph" in table:
+        graph = data["graph"]
+        if not isinstance(graph, str | Mapping):
+            raise ScenarioError(
+                "must be 'ring', 'chain', {step = k}, {cycles = [...]} or {successor = [...]}"
+                f", got {show_value(graph)}",
+                key="law.graph",
+            )
+        out["graph"] = graph if isinstance(graph, str) else dict(graph)
+    if "beacon_of" in table:
+        raw = data["beacon_of"]
+        if not isinstance(raw, list):
+            raise ScenarioError(
+                f"must be a list of beacon indices, got {raw!r}", key="law.beacon_of"
+            )
+        out["beacon_of"] = [read_int(v, f"law.beacon_of[{i}]") for i, v in enumerate(raw)]
+    if "beacons" in table:
+        beacons = data["beacons"]
+        if not isinstance(beacons, list) or not beacons:
+            raise ScenarioError("must be one or more [[law.beacons]] tables", key="law.beacons")
+        for k, b in enumerate(beacons):
+            if not isinstance(b, Mapping) or "motion" not in b:
+                raise ScenarioError("must be a table with a `motion`", key=f"law.beacons[{k}]")
+        out["beacons"] = [dict(b) for b in beacons]
     return out
 
 
@@ -328,6 +376,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str | None = None) -> di
         "integrator": integrator,
         "classify": _read_section(data.get("classify"), "classify", _CLASSIFY),
         "run": run,
+        **({"law": _read_law(data["law"])} if "law" in root else {}),
     }
 
 
