@@ -126,9 +126,10 @@ def test_a_setup_round_trips_through_the_canonical_form_and_its_digest():
     assert "law" not in plain.to_dict()
     assert SweepSpec(BASE, setup=CIRCLE, **SHORT).digest() != plain.digest()
     other = LawSetup(beacons=Circle(center=(0.0, 0.0), radius=1.0, omega=0.2))
-    assert SweepSpec(BASE, setup=other, **SHORT).digest() != SweepSpec(
-        BASE, setup=CIRCLE, **SHORT
-    ).digest()
+    assert (
+        SweepSpec(BASE, setup=other, **SHORT).digest()
+        != SweepSpec(BASE, setup=CIRCLE, **SHORT).digest()
+    )
 
 
 def test_the_law_table_is_read_with_key_paths():
