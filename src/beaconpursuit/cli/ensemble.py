@@ -240,6 +240,7 @@ def _sweep_summary(run: SweepRun, source: str, files: Mapping[str, str]) -> dict
         "source": source,
         "digest": spec.digest(),
         "parameters": list(spec.names),
+        **({"law": spec.to_dict()["law"]} if spec.setup is not None else {}),
         "points": spec.n_points,
         "replicates": spec.replicates,
         "seed": spec.seed,
@@ -323,12 +324,27 @@ def _rate(summary: Mapping[str, Any]) -> str:
     return f"on {solver['method']} (rtol {solver['rtol']:g}, atol {solver['atol']:g})"
 
 
+def _law_line(law: Mapping[str, Any]) -> str:
+    """The sweep's [law] in one line: the law, the graph and the beacons (agents 1..n)."""
+    graph = law.get("graph", "ring")
+    if isinstance(graph, Mapping):
+        succ = graph["successor"]
+        graph = ", ".join(
+            f"{i + 1}->{s + 1}" if s >= 0 else f"{i + 1}->beacon only" for i, s in enumerate(succ)
+        )
+    beacons = law.get("beacons") or [{"motion": "fixed"}]
+    motions = ", ".join(str(b["motion"]) for b in beacons)
+    return f"law {law.get('name', 'paper')}; pursuit graph {graph}; beacons: {motions}"
+
+
 def _sweep_header(summary: Mapping[str, Any]) -> list[str]:
     computed, total = summary["chunks_computed"], summary["chunks_total"]
     lines = [
         f"{summary['sweep']}: {summary['points']} points x {summary['replicates']} replicates = "
         f"{summary['runs']} runs in {total} chunks, seed {summary['seed']}"
     ]
+    if "law" in summary:
+        lines.append(_law_line(summary["law"]))
     if computed:
         lines.append(
             f"computed {computed} chunks ({summary['runs_computed']} runs) in "
@@ -381,7 +397,11 @@ def sweep_command(
     settled); at the end a table gives, per parameter point, the fraction of its runs in each
     basin with its Wilson interval. The results go to the Zarr store --out as chunks finish
     (read them with read_sweep; --nc also writes NetCDF). The file format is in
-    docs/ensembles.md; see examples/sweep.toml.
+    docs/ensembles.md; see examples/sweep.toml. A [law] table (as in a scenario) runs the
+    sweep on another law, pursuit graph or beacons, and its [grid] may then vary
+    beacon_speed, the speed of every moving beacon, e.g. beacon_speed = { start = 0.0,
+    stop = 0.2, num = 5 }; a circling run is named by an equilibrium only where the paper's
+    closed forms hold.
 
     \b
     The store and --resume:
@@ -560,7 +580,9 @@ def basins_command(
     atol; a scipy method is refused), classifies each run and prints which
     fraction settles on which circling equilibrium, which never settles (spirals, periodic,
     not settled) and which collide, each with its Wilson interval. Writes the bar plot
-    NAME-basins.png. SCENARIO is a TOML scenario file or a shipped one (circling).
+    NAME-basins.png. SCENARIO is a TOML scenario file or a shipped one (circling); its [law]
+    table (another law, pursuit graph, moving or several beacons) is run as it says, a
+    circling run then named by an equilibrium only where the paper's closed forms hold.
     """
     from ..errors import DistributedError
     from .paper import load_named_scenario
