@@ -86,8 +86,9 @@ def _import(ref: str, key: str) -> Any:
 def law_reference(law: Law) -> str:
     """The name of ``law`` in a sweep's canonical form: "paper" or "module:NAME".
 
-    A user law is found as a module-level name of the module that defines its field (or its
-    ``fold``), so that a worker process can import it again.
+    A user law is found as a module-level name: of the module that defines its field or its
+    ``fold`` first, then of any imported module, so that a worker process can import it
+    again.
 
     Raises
     ------
@@ -96,14 +97,19 @@ def law_reference(law: Law) -> str:
     """
     if law is PAPER_LAW:
         return "paper"
-    for fn in (law.field.py_func, law.fold):
-        module = sys.modules.get(getattr(fn, "__module__", "") or "")
-        for attr, value in vars(module or types.SimpleNamespace()).items():
-            if value is law:
-                return f"{module.__name__}:{attr}"
+    first = [getattr(fn, "__module__", None) for fn in (law.field.py_func, law.fold)]
+    names = [m for m in (*first, "__main__") if m] + sorted(set(sys.modules) - set(first))
+    for name in names:
+        module = sys.modules.get(name)
+        try:
+            found = [attr for attr, value in vars(module).items() if value is law]
+        except TypeError:  # a module without a namespace
+            continue
+        if found:
+            return f"{name}:{sorted(found)[0]}"
     raise InvalidParameterError(
-        f"the law {law.name!r} must be a module-level name of the module that defines its "
-        "field (module:NAME), so that a sweep can record it and its workers import it"
+        f"the law {law.name!r} must be a module-level name of an imported module (module:NAME),"
+        " so that a sweep can record it and its workers import it"
     )
 
 
