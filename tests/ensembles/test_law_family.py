@@ -316,3 +316,49 @@ def test_basin_fractions_against_the_beacon_speed():
     again = run_sweep(spec).dataset
     for name in ("outcome", "final_radius", "settle_time", "shape_spread"):
         np.testing.assert_array_equal(again[name], ds[name])
+
+
+SCENARIO = """
+name = "few"
+[params]
+n = 3
+lam = 0.5
+mu = 1.0
+alpha = "pi/6"
+alpha0 = "pi/4"
+{beacon}
+[initial]
+kind = "random"
+seed = 3
+radius = 2.0
+[time]
+t_end = 30.0
+[integrator]
+dt = 0.05
+"""
+
+
+class _WithLaw:
+    """A scenario with a `setup` (the files wing's Scenario.setup, read from its [law])."""
+
+    def __init__(self, scenario, setup):
+        self._scenario, self.setup = scenario, setup
+
+    def __getattr__(self, name):
+        return getattr(self._scenario, name)
+
+
+def test_basins_take_the_scenarios_law_and_record_it():
+    from beaconpursuit.ensembles import basins
+    from beaconpursuit.files.scenario import parse_scenario
+
+    plain = parse_scenario(SCENARIO.format(beacon="beacon = [1.0, 0.0]"))
+    moved = _WithLaw(parse_scenario(SCENARIO.format(beacon="")), LawSetup(beacons=Fixed((1, 0))))
+    a, b = basins(moved, 8), basins(plain, 8)
+    assert a.labels == b.labels and a.counts.tolist() == b.counts.tolist()
+    np.testing.assert_array_equal(a.dataset["final_radius"], b.dataset["final_radius"])
+    assert a.to_dict()["law"]["beacons"] == [{"motion": "fixed", "at": [1.0, 0.0]}]
+    assert "law" not in b.to_dict() and b.setup is None
+    # the keyword wins over the scenario's table
+    c = basins(moved, 8, setup=LawSetup(beacons=Fixed((0.0, 1.0))))
+    assert c.to_dict()["law"]["beacons"][0]["at"] == [0.0, 1.0]

@@ -511,6 +511,8 @@ def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
         f"starts ({summary['initial']}, seed {summary['seed']}), t = {t0:g}..{t1:g}"
     )
     out.print(Text(head), soft_wrap=True)
+    if "law" in summary:
+        out.print(Text(_law_line(summary["law"])), soft_wrap=True)
     table = Table()
     table.add_column("basin", overflow="fold")
     table.add_column("count", justify="right")
