@@ -362,3 +362,79 @@ def test_basins_take_the_scenarios_law_and_record_it():
     # the keyword wins over the scenario's table
     c = basins(moved, 8, setup=LawSetup(beacons=Fixed((0.0, 1.0))))
     assert c.to_dict()["law"]["beacons"][0]["at"] == [0.0, 1.0]
+
+
+def test_beacon_frame_numbers_match_numpy_for_a_moving_beacon_and_a_chain():
+    """The compiled window, settle and period numbers of the beacon frame, against the same
+    quantities written here with numpy from positions, headings and the beacon's path."""
+    from beaconpursuit._types import wrap_angle
+    from beaconpursuit.ensembles.beacon_frame import general_period, general_settle, general_window
+    from beaconpursuit.simulation.initial import random_state
+
+    n, L = 4, 60
+    times = np.linspace(10.0, 40.0, L)
+    runs = [simulate_batch(BASE, random_state(4, seed=s, radius=2.0)[None], 40.0, dt=0.05,
+                           save_every=10) for s in range(3)]  # fmt: skip
+    states = np.concatenate([r.states[-L:] for r in runs], axis=1)  # (L, 3, n, 3)
+    motion = Circle(center=(0.5, -0.2), radius=1.5, omega=0.07, phase=0.3)
+    succ = np.array([1, 2, 3, -1])  # a chain: agent 4 pursues nobody
+    ab = np.repeat(motion.position(times)[:, None], n, axis=1)  # (L, n, 2)
+    off = np.array([[0.0, 0.0], [0.1, 0.0], [0.0, -0.3]])
+    members = np.arange(3)
+    win = general_window(states, ab, off, succ, members)
+    settle = general_settle(states, ab, off, members, 1e-2)
+    period, corr = general_period(states, ab, off, members, float(times[1] - times[0]))
+    for b in members:
+        r, h = states[:, b, :, :2], states[:, b, :, 2]
+        e = ab + off[b] - r
+        rho_b = np.hypot(e[..., 0], e[..., 1])
+        kappa_b = wrap_angle(np.arctan2(e[..., 1], e[..., 0]) - h)
+        d = r[:, [1, 2, 3]] - r[:, :3]
+        rho = np.concatenate([np.hypot(d[..., 0], d[..., 1]), np.ones((L, 1))], axis=1)
+        kappa = np.concatenate([wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - h[:, :3]),
+                                np.zeros((L, 1))], axis=1)  # fmt: skip
+        phi = np.concatenate([wrap_angle(h[:, 1:] - h[:, :3]), np.zeros((L, 1))], axis=1)
+        ang = max(np.abs(wrap_angle(v - v[-1])).max() for v in (kappa, phi, kappa_b))
+        lengths = max(np.abs(v - v[-1]).max() for v in (rho, rho_b)) / rho_b[-1].mean()
+        assert win["shape_spread"][b] == pytest.approx(max(ang, lengths), rel=1e-9, abs=1e-12)
+        assert win["final_radius"][b] == pytest.approx(rho_b[-1].mean(), rel=1e-12)
+        spread = np.ptp(rho_b, axis=0).max() / rho_b.mean()
+        assert win["rho_b_spread"][b] == pytest.approx(spread, rel=1e-9)
+        logm = np.log(rho_b.mean(axis=1))
+        thirds = [logm[i].mean() for i in np.array_split(np.arange(L), 3)]
+        assert win["growth"][b] == pytest.approx(thirds[2] - thirds[0], rel=1e-9, abs=1e-13)
+        # settled from the first frame after the last one off by more than tol
+        off_by = np.abs(rho_b / rho_b[-1] - 1.0).max(axis=1) > 1e-2
+        first = (np.flatnonzero(off_by)[-1] + 1) if off_by.any() else 0
+        assert settle[b] == min(first, L - 1)
+        x = rho_b - rho_b.mean(axis=0)
+        r0 = (x * x).sum() / L
+        lag = round(float(period[b] / (times[1] - times[0]))) if np.isfinite(period[b]) else None
+        if lag is not None:  # the autocorrelation near that lag is the reported one
+            at = [(x[: L - k] * x[k:]).sum() / (L - k) / r0 for k in (lag - 1, lag, lag + 1)]
+            assert max(at) == pytest.approx(corr[b], abs=0.05)
+    assert np.isnan(win["pure_shape_spread"]).all() and (win["manifold_k"] == -1).all()
+
+
+def test_the_beacon_frame_reads_a_ring_at_rest_as_the_rings_kernels_do():
+    """Two routes to the same numbers: on the ring with a fixed beacon the beacon-frame
+    kernels give the ring kernels' distances to the beacon, growth and period."""
+    from beaconpursuit.ensembles.beacon_frame import general_period, general_window
+    from beaconpursuit.ensembles.signals import period_of, window_numbers
+    from beaconpursuit.simulation.initial import random_state
+
+    q = BASE.replace(beacon=(0.7, -0.4))
+    starts = np.stack([random_state(4, beacon=q.beacon, seed=s, radius=2.0) for s in range(4)])
+    tail = simulate_batch(q, starts, 40.0, dt=0.05, save_every=5).states[-80:]
+    members = np.arange(4)
+    beacon = np.tile(q.beacon, (4, 1))
+    ring = window_numbers(tail, beacon, members)
+    frame = general_window(tail, np.zeros((1, 4, 2)), beacon, np.array([1, 2, 3, 0]), members)
+    for name in ("rho_b_spread", "final_radius", "growth", "monotonicity"):
+        np.testing.assert_allclose(frame[name], ring[name], rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(frame["ordered"], ring["ordered"])
+    np.testing.assert_allclose(
+        general_period(tail, np.zeros((1, 4, 2)), beacon, members, 0.25),
+        period_of(tail, beacon, members, 0.25),
+        rtol=1e-12,
+    )
