@@ -22,7 +22,8 @@ import numba
 import numpy as np
 
 from beaconpursuit import LawSetup, PursuitParams, simulate, simulate_batch
-from beaconpursuit.ensembles import ClassifyOptions, SweepSpec, basins, classify, run_sweep
+from beaconpursuit.ensembles import ClassifyOptions, SweepSpec, basins, run_sweep
+from beaconpursuit.ensembles.classify import classify
 from beaconpursuit.system.laws import Law, folded_coefficients, paper_field
 
 U_MAX = 0.8
@@ -56,7 +57,7 @@ def main() -> None:
 
     starts = np.stack([start, start[::-1].copy()])
     batch = simulate_batch(p, starts, 20.0, dt=0.05, law=SATURATED)
-    print(f"simulate_batch: {batch.states.shape[1]} members, {list(batch.status)}")
+    print(f"simulate_batch: {batch.states.shape[1]} members, {batch.status.tolist()}")
 
     setup = LawSetup(law=SATURATED)
     short = {"t_span": (0.0, 20.0), "dt": 0.05, "initial": {"kind": "random", "radius": 2.0}}
