@@ -14,7 +14,7 @@ holds the setup as the scenario's ``[law]`` table (``docs/scenario.md``):
     beacons = [{motion = "circle", center = [...], radius = ..., omega = ..., phase = ...}, ...]
 
 :data:`SETUP_AXES` are the grid axes over the setup. ``beacon_speed`` is the linear speed
-|v| of every moving beacon (:func:`with_beacon_speed`).
+``|v|`` of every moving beacon (:func:`with_beacon_speed`).
 """
 
 from __future__ import annotations
@@ -46,6 +46,7 @@ from ..system.model import PursuitGraph
 
 __all__ = [
     "SETUP_AXES",
+    "check_beacon_speed",
     "law_reference",
     "member_setup",
     "setup_from_table",
@@ -241,10 +242,10 @@ def check_beacon_speed(setup: LawSetup | None, values: tuple[float, ...]) -> Non
 
 
 def with_beacon_speed(setup: LawSetup, speed: float) -> LawSetup:
-    r"""``setup`` with every moving beacon at linear speed ``speed`` (|v|, length per time).
+    r"""``setup`` with every moving beacon at linear speed ``speed`` (``|v|``, length per time).
 
     A :class:`Circle` keeps its centre, radius, phase and sense of rotation: omega = +-speed /
-    radius. A :class:`ConstantVelocity` keeps its start and direction: velocity = speed v/|v|.
+    radius. A :class:`ConstantVelocity` keeps its start and direction: velocity = ``speed v / |v|``.
     :class:`Waypoints` keep their points and loop: their speed is ``speed``. At ``speed`` 0
     each of them is a :class:`Fixed` beacon where it is at t = 0 (it rests there for good).
     Fixed beacons are left as they are.
