@@ -19,7 +19,9 @@ solve_ivp's own root finding on the dense output, so a zero is as accurate as th
 re-integration. Two zeros within one ``dt`` that leave g with the same sign at both ends are
 not seen (solve_ivp misses those within one of its steps too).
 
-Built-in events, bound to the run's parameters when the run starts:
+Built-in events, bound to the run's parameters (and its law, graph and beacons) when the run
+starts; their distances and bearings to "the beacon" are each agent's to its own beacon where
+it is at t:
 
 * :func:`collision` - the run's own collision stop (its guard, ``collision_distance``).
 * :func:`radius_band` - every agent's distance to the beacon enters a band ``[r_min, r_max]``.
@@ -44,6 +46,8 @@ from ..checks import real
 from ..errors import InvalidParameterError, show_value
 from ..params import PursuitParams
 from ..system.dynamics import kernel_coefficients, member_field
+from ..system.field import member_rates
+from ..system.laws import Resolved
 
 __all__ = [
     "BuiltinEvent",
@@ -69,13 +73,15 @@ class BuiltinEvent:
     ----------
     name : str
     make : callable
-        ``make(params) -> g`` (None for :func:`collision`, which is the run's own stop).
+        ``make(params, resolved=None) -> g`` (None for :func:`collision`, which is the run's
+        own stop); ``resolved`` is the run's law, graph and beacons
+        (:meth:`~beaconpursuit.system.laws.LawSetup.resolve`; None: the paper's system).
     terminal : bool or int
     direction : float
     """
 
     name: str
-    make: Callable[[PursuitParams], EventFunction] | None
+    make: Callable[..., EventFunction] | None
     terminal: bool | int = False
     direction: float = 0.0
 
@@ -118,11 +124,11 @@ def radius_band(
     if not hi > lo:  # the bound in full: real() would show r_min to 3 digits
         raise InvalidParameterError(f"`r_max` must be finite and > {lo:g}, got {show_value(r_max)}")
 
-    def make(params: PursuitParams) -> EventFunction:
-        beacon = np.asarray(params.beacon, dtype=float)
+    def make(params: PursuitParams, resolved: Resolved | None = None) -> EventFunction:
+        where = _beacons_at(params, resolved)
 
         def g(t: float, state: FloatArray) -> float:
-            rho = np.hypot(*(np.asarray(state)[:, :2] - beacon).T)
+            rho = np.hypot(*(np.asarray(state)[:, :2] - where(t)).T)
             return float(np.max(np.maximum(lo - rho, rho - hi)))
 
         return g
@@ -153,12 +159,12 @@ def settled(
     """
     tol = real("tol", tol, above=0.0)
 
-    def make(params: PursuitParams) -> EventFunction:
-        beacon = np.asarray(params.beacon, dtype=float)
+    def make(params: PursuitParams, resolved: Resolved | None = None) -> EventFunction:
+        where = _beacons_at(params, resolved)
 
         def g(t: float, state: FloatArray) -> float:
             s = np.asarray(state)
-            d = beacon - s[:, :2]
+            d = where(t) - s[:, :2]
             rho = np.hypot(d[:, 0], d[:, 1])
             kappa_b = np.angle(np.exp(1j * (np.arctan2(d[:, 1], d[:, 0]) - s[:, 2])))
             spread = (rho.max() - rho.min()) / rho.mean()
@@ -167,6 +173,44 @@ def settled(
         return g
 
     return BuiltinEvent(f"settled({tol:g})", make, terminal, direction)
+
+
+def _beacons_at(params: PursuitParams, resolved: Resolved | None) -> Callable[[float], FloatArray]:
+    """``where(t)``: every agent's own beacon at t, shape (n, 2) (or (2,) for the paper's
+    system)."""
+    if resolved is None:
+        beacon = np.asarray(params.beacon, dtype=float)
+        return lambda t: beacon
+    return lambda t: resolved.agent_beacons([float(t)])[0]
+
+
+def _field(
+    params: PursuitParams, resolved: Resolved | None
+) -> Callable[[float, FloatArray], FloatArray]:
+    """The run's closed-loop field ``fun(t, y (3n,)) -> (3n,)`` for solve_ivp."""
+    n = params.n
+    if resolved is None:
+        coef = kernel_coefficients(params)
+        bx, by = float(params.beacon[0]), float(params.beacon[1])
+        trig = np.empty((n, 2))
+
+        def paper(t: float, y: FloatArray) -> FloatArray:
+            out = np.empty((n, 3))
+            member_field(y.reshape(n, 3), coef, bx, by, trig, out)
+            return out.reshape(-1)
+
+        return paper
+    r = resolved
+    P = np.ascontiguousarray(r.law.fold(r.coefficients(params)))
+    rates = member_rates(r.law)
+
+    def law(t: float, y: FloatArray) -> FloatArray:
+        out = np.empty((n, 3))
+        bxy = np.ascontiguousarray(r.beacon_path([float(t)])[0])
+        rates(np.ascontiguousarray(y.reshape(n, 3)), P, r.successor, r.beacon_of, bxy, out)
+        return out.reshape(-1)
+
+    return law
 
 
 @dataclasses.dataclass(frozen=True)
@@ -240,6 +284,8 @@ def locate_events(
     times: FloatArray,
     states: FloatArray,
     collision_stop: tuple[float, FloatArray] | None = None,
+    *,
+    resolved: Resolved | None = None,
 ) -> EventRecord:
     """The zeros of ``events`` along a run stored at ``times`` (T,), ``states`` (T, n, 3).
 
@@ -249,23 +295,21 @@ def locate_events(
     linear interpolation of g between the two frames. Zeros come out in time order per event;
     the first zero that completes a terminal event's count stops the run: the zeros after it
     are dropped. :func:`collision` records ``collision_stop`` (the run's own stop).
+    ``resolved``: the run's law, graph and beacons (None: the paper's system), which the
+    re-integration and the built-in events follow (the beacons where they are at t).
     """
     n = params.n
-    coef = kernel_coefficients(params)
-    bx, by = float(params.beacon[0]), float(params.beacon[1])
-    trig = np.empty((n, 2))
-
-    def fun(t: float, y: FloatArray) -> FloatArray:
-        out = np.empty((n, 3))
-        member_field(y.reshape(n, 3), coef, bx, by, trig, out)
-        return out.reshape(-1)
+    fun = _field(params, resolved)
 
     found: list[list[tuple[float, FloatArray]]] = []
     for k, ev in enumerate(events):
         if isinstance(ev, BuiltinEvent) and ev.make is None:
             found.append([collision_stop] if collision_stop is not None else [])
             continue
-        g = ev.make(params) if isinstance(ev, BuiltinEvent) else ev
+        if isinstance(ev, BuiltinEvent):
+            g = ev.make(params) if resolved is None else ev.make(params, resolved)
+        else:
+            g = ev
         direction = _direction(ev, k)
         values = np.array([float(g(float(t), s)) for t, s in zip(times, states, strict=True)])
         zeros: list[tuple[float, FloatArray]] = []

@@ -53,7 +53,8 @@ from ..checks import choice, integer, real
 from ..errors import InvalidParameterError, ResourceError, show_value
 from ..params import PursuitParams
 from ..system.dynamics import kernel_coefficients, member_field
-from ..system.laws import PAPER_LAW, Law, folded_coefficients
+from ..system.field import member_rates
+from ..system.laws import PAPER_LAW, Law, Resolved, folded_coefficients
 from .engine import drivers as _engine
 from .engine.arith import RK4_STABLE, heading_gain
 from .engine.generate import kernels
@@ -578,7 +579,9 @@ class RunOptions:
     increasing, within ``(t0, t0 + n_steps dt]`` or starting at ``t0`` (the frames are the
     states at exactly those times, as :func:`scipy.integrate.solve_ivp` stores them); None:
     the grid. A runner that does not read it is a fixed-step one (see
-    :data:`FIXED_STEP_METHODS`).
+    :data:`FIXED_STEP_METHODS`). ``resolved``: the law, pursuit graph and beacons of the run
+    (:meth:`~beaconpursuit.system.laws.LawSetup.resolve`); None: the paper's system, with the
+    beacon at rest at ``params.beacon``.
     """
 
     dt: float
@@ -590,6 +593,7 @@ class RunOptions:
     collision_pairs: str = "pursuit"
     kernel: str = "auto"
     t_eval: FloatArray | None = None
+    resolved: Resolved | None = None
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -642,14 +646,33 @@ def member_output(raw: RawBatch, t0: float, dt: float) -> MethodOutput:
     return _one_member(raw, t0, dt)
 
 
+def _member_inputs(
+    params: PursuitParams, t0: float, opt: RunOptions
+) -> tuple[FloatArray, FloatArray, dict[str, Any]]:
+    """The coefficient table (1, n, 9), the beacon (1, 2) and the law's keywords of one
+    member's call of :func:`rk4_batch` or :func:`dopri5_batch` that starts at t0.
+
+    The paper's system (``opt.resolved`` None) and any law on the ring with one beacon at rest
+    run the paper's kernels (the law's); every other setup the general ones, which read the
+    graph and the beacons from ``resolved`` at the stage times."""
+    r = opt.resolved
+    if r is None:
+        return kernel_coefficients(params, broadcast=True)[None], params.beacon[None], {}
+    if r.fixed_beacon is not None:
+        coef = kernel_coefficients(params, broadcast=True)[None]
+        return coef, np.asarray(r.fixed_beacon, dtype=float)[None], {"law": r.law}
+    keywords = {"law": r.law, "resolved": r, "t0": t0}
+    return r.coefficients(params)[None], np.zeros((1, 2)), keywords
+
+
 def _run_rk4(
     params: PursuitParams, initial: FloatArray, t0: float, opt: RunOptions
 ) -> MethodOutput:
+    coef, beacon, law = _member_inputs(params, t0, opt)
     raw = rk4_batch(
-        initial[None], kernel_coefficients(params, broadcast=True)[None], params.beacon[None],
-        dt=opt.dt, n_steps=opt.n_steps, save_every=opt.save_every,
+        initial[None], coef, beacon, dt=opt.dt, n_steps=opt.n_steps, save_every=opt.save_every,
         collision_distance=opt.collision_distance, collision_pairs=opt.collision_pairs,
-        kernel=opt.kernel,
+        kernel=opt.kernel, **law,
     )  # fmt: skip
     return _one_member(raw, t0, opt.dt)
 
@@ -681,17 +704,18 @@ def _run_dopri5_at(
 ) -> MethodOutput:
     """ "dopri5" with the frames at ``opt.t_eval`` (its dense output at those times)."""
     assert opt.t_eval is not None
+    if opt.resolved is not None and opt.resolved.fixed_beacon is None:
+        return _run_dopri5_pieces(params, initial, t0, opt)
     grid, lead, tail = _output_times(t0, opt)
     rtol = real("rtol", opt.rtol, at_least=RTOL_MIN, note=" (100 eps)")
-    y0, raw, bc = _engine.inputs(
-        initial[None], kernel_coefficients(params, broadcast=True)[None], params.beacon[None]
-    )
+    coef, beacon, law = _member_inputs(params, t0, opt)
+    y0, raw, bc = _engine.inputs(initial[None], coef, beacon)
     pairs = _extra_pairs(
         params.n, choice("collision_pairs", opt.collision_pairs, sorted(COLLISION_PAIRS))
     )
     result = _dopri5_raw(
         y0, raw, bc, steps=np.zeros(grid.size, dtype=np.int64), dt=opt.dt, rtol=rtol,
-        atol=opt.atol, thr=opt.collision_distance, extra=pairs, threads=1, times=grid,
+        atol=opt.atol, thr=opt.collision_distance, extra=pairs, threads=1, times=grid, **law,
     )  # fmt: skip
     member = _one_member(result, t0, opt.dt)
     times = t0 + grid
@@ -702,16 +726,53 @@ def _run_dopri5_at(
     return _drop_extra(dataclasses.replace(member, times=t, states=s), lead, tail)
 
 
+def _run_dopri5_pieces(
+    params: PursuitParams, initial: FloatArray, t0: float, opt: RunOptions
+) -> MethodOutput:
+    """ "dopri5" at ``opt.t_eval`` for a setup of the general kernels: one call of
+    :func:`dopri5_batch` from each output time to the next (each starts its step control
+    afresh, at the absolute time of its start, where the beacons are)."""
+    assert opt.t_eval is not None and opt.resolved is not None
+    grid, lead, tail = _output_times(t0, opt)
+    times = t0 + grid
+    times[int(lead) : int(lead) + len(opt.t_eval)] = opt.t_eval
+    frames = [np.array(initial, dtype=float)]
+    stats: dict[str, Any] = {}
+    best: MethodOutput | None = None
+    y = frames[0]
+    for k in range(grid.size - 1):
+        gap = float(grid[k + 1] - grid[k])
+        piece = dataclasses.replace(opt, dt=gap, n_steps=1, save_every=1, t_eval=None)
+        out = _run_dopri5(params, y, float(times[k]), piece)
+        for key, value in out.stats.items():
+            stats[key] = stats.get(key, 0) + value if key != "kernel" else value
+        if best is None or out.distance < best.distance:
+            best = out
+        if out.status != "success":
+            t = np.append(times[: k + 1], out.stop_time)
+            s = np.stack([*frames, out.states[-1]])
+            stop = dataclasses.replace(out, times=t, states=s, stats=stats)
+            return _drop_extra(stop, lead, tail)
+        y = np.array(out.states[-1])
+        frames.append(y)
+    assert best is not None
+    done = dataclasses.replace(
+        best, times=times, states=np.stack(frames), status="success",
+        stop_time=float(times[-1]), message="", stats=stats,
+    )  # fmt: skip
+    return _drop_extra(done, lead, tail)
+
+
 def _run_dopri5(
     params: PursuitParams, initial: FloatArray, t0: float, opt: RunOptions
 ) -> MethodOutput:
     if opt.t_eval is not None:
         return _run_dopri5_at(params, initial, t0, opt)
+    coef, beacon, law = _member_inputs(params, t0, opt)
     raw = dopri5_batch(
-        initial[None], kernel_coefficients(params, broadcast=True)[None], params.beacon[None],
-        dt=opt.dt, n_steps=opt.n_steps, save_every=opt.save_every, rtol=opt.rtol, atol=opt.atol,
-        collision_distance=opt.collision_distance, collision_pairs=opt.collision_pairs,
-        kernel=opt.kernel,
+        initial[None], coef, beacon, dt=opt.dt, n_steps=opt.n_steps, save_every=opt.save_every,
+        rtol=opt.rtol, atol=opt.atol, collision_distance=opt.collision_distance,
+        collision_pairs=opt.collision_pairs, kernel=opt.kernel, **law,
     )  # fmt: skip
     return _one_member(raw, t0, opt.dt)
 
@@ -719,7 +780,8 @@ def _run_dopri5(
 def _closest(
     state: FloatArray, beacon: FloatArray, pairs: npt.NDArray[np.int64]
 ) -> tuple[float, int, int]:
-    """Smallest guarded distance of one state (n, 3) and its pair (j = -1: the beacon)."""
+    """Smallest guarded distance of one state (n, 3) and its pair (j = -1: the beacon);
+    ``beacon`` (2,), or (n, 2): every agent's own."""
     r = state[:, :2]
     d_pair = np.hypot(*(r[pairs[:, 1]] - r[pairs[:, 0]]).T)
     d_all = np.concatenate([d_pair, np.hypot(*(beacon - r).T)])
@@ -727,6 +789,53 @@ def _closest(
     if k < d_pair.size:
         return float(d_all[k]), int(pairs[k, 0]), int(pairs[k, 1])
     return float(d_all[k]), k - d_pair.size, -1
+
+
+def _graph_pairs(successor: npt.NDArray[np.int64], collision_pairs: str) -> npt.NDArray[np.int64]:
+    """The guarded pairs of a pursuit graph: its pairs (i, s(i)) (unique, i < j) for
+    "pursuit", every pair for "all"."""
+    n = successor.size
+    if collision_pairs != "pursuit":
+        return COLLISION_PAIRS[collision_pairs](n)
+    has = successor >= 0
+    pairs = np.sort(np.stack([np.arange(n)[has], successor[has]], axis=-1), axis=-1)
+    return np.ascontiguousarray(np.unique(pairs.reshape(-1, 2), axis=0), dtype=np.int64)
+
+
+def _scipy_field(
+    params: PursuitParams, r: Resolved | None
+) -> tuple[Callable[[float, FloatArray], FloatArray], Callable[[float], FloatArray]]:
+    """The field ``fun(t, y (3n,)) -> (3n,)`` of the run and ``where(t)``: every agent's own
+    beacon at t, shape (n, 2) (or (2,): one beacon at rest for all)."""
+    n = params.n
+    trig = np.empty((n, 2))
+    if r is None or (r.fixed_beacon is not None and r.law is PAPER_LAW):
+        coef = kernel_coefficients(params)
+        at = params.beacon if r is None else np.asarray(r.fixed_beacon, dtype=float)
+        bx, by = float(at[0]), float(at[1])
+
+        def fixed(t: float, y: FloatArray) -> FloatArray:
+            out = np.empty((n, 3))
+            member_field(y.reshape(n, 3), coef, bx, by, trig, out)
+            return out.reshape(-1)
+
+        return fixed, lambda t: at
+    P = np.ascontiguousarray(r.law.fold(r.coefficients(params)))
+    rates = member_rates(r.law)
+    moving = r.fixed_beacon is None and any(b.velocity_bound() != 0.0 for b in r.beacons)
+    still = np.ascontiguousarray(r.beacon_path([0.0])[0])
+
+    def general(t: float, y: FloatArray) -> FloatArray:
+        out = np.empty((n, 3))
+        bxy = np.ascontiguousarray(r.beacon_path([t])[0]) if moving else still
+        rates(np.ascontiguousarray(y.reshape(n, 3)), P, r.successor, r.beacon_of, bxy, out)
+        return out.reshape(-1)
+
+    def where(t: float) -> FloatArray:
+        bxy = r.beacon_path([t])[0] if moving else still
+        return bxy[r.beacon_of]
+
+    return general, where
 
 
 def _run_scipy(
@@ -740,21 +849,18 @@ def _run_scipy(
         rel, lead, tail = _output_times(t0, opt)
         grid = t0 + rel
         grid[int(lead) : int(lead) + len(opt.t_eval)] = opt.t_eval
-    coef = kernel_coefficients(params)
-    bx, by = float(params.beacon[0]), float(params.beacon[1])
-    pairs = COLLISION_PAIRS[opt.collision_pairs](n)
-    trig = np.empty((n, 2))
-    d0, i0, j0 = _closest(initial, params.beacon, pairs)
+    r = opt.resolved
+    fun, where = _scipy_field(params, r)
+    if r is None:
+        pairs = COLLISION_PAIRS[opt.collision_pairs](n)
+    else:
+        pairs = _graph_pairs(np.asarray(r.successor), opt.collision_pairs)
+    d0, i0, j0 = _closest(initial, where(t0), pairs)
     if d0 < opt.collision_distance:
         return MethodOutput(grid[:1], initial[None].copy(), "collision", t0, (i0, j0), d0)
 
-    def fun(t: float, y: FloatArray) -> FloatArray:
-        out = np.empty((n, 3))
-        member_field(y.reshape(n, 3), coef, bx, by, trig, out)
-        return out.reshape(-1)
-
     def event(t: float, y: FloatArray) -> float:
-        return _closest(y.reshape(n, 3), params.beacon, pairs)[0] - opt.collision_distance
+        return _closest(y.reshape(n, 3), where(t), pairs)[0] - opt.collision_distance
 
     event.terminal = True  # type: ignore[attr-defined]
     event.direction = -1  # type: ignore[attr-defined]
@@ -774,14 +880,14 @@ def _run_scipy(
         y_e = np.asarray(sol.y_events[0][0], dtype=float).reshape(n, 3)
         times = np.append(times[times < t_e], t_e)
         states = np.concatenate([states[: times.size - 1], y_e[None]])
-        d, i, j = _closest(y_e, params.beacon, pairs)
+        d, i, j = _closest(y_e, where(t_e), pairs)
         hit = MethodOutput(times, states, "collision", t_e, (i, j), d, stats=stats)
         return _drop_extra(hit, lead, tail)
     if times.size == 0:
         times, states = grid[:1], initial[None].copy()
     status = "success" if sol.status == 0 else "failed"
-    d, i, j = _closest(states[-1], params.beacon, pairs)
     t_stop = float(times[-1])
+    d, i, j = _closest(states[-1], where(t_stop), pairs)
     out = MethodOutput(times, states, status, t_stop, (i, j), d, str(sol.message), stats)
     return _drop_extra(out, lead, tail)
 

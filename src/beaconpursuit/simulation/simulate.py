@@ -23,6 +23,7 @@ import numpy.typing as npt
 
 from ..checks import choice, instance, integer, real
 from ..errors import (
+    CoincidentAgentsError,
     CollisionError,
     IntegrationError,
     InvalidParameterError,
@@ -31,6 +32,7 @@ from ..errors import (
 )
 from ..params import PursuitParams, PursuitParamsBatch
 from ..system.dynamics import kernel_coefficients
+from ..system.laws import Law, LawSetup, Resolved
 from .events import BuiltinEvent, check_events, locate_events
 from .initial import InitialCondition, as_initial, as_initials
 from .integrate import (
@@ -261,10 +263,16 @@ def _check_attrs(attrs: Any) -> dict[str, Any]:
 
 def _members(
     params: Any, B: int
-) -> tuple[Sequence[PursuitParams], int, npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+) -> tuple[
+    Sequence[PursuitParams],
+    int,
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    PursuitParams | PursuitParamsBatch,
+]:
     """simulate_batch's ``params`` for B members: (the members' params as the result keeps
-    them, n, beacons (B, 2), coefficient tables (B, n, 9)); one set shared by every member
-    gives one table, broadcast."""
+    them, n, beacons (B, 2), coefficient tables (B, n, 9), the params as one object: the
+    shared set or the batch); one set shared by every member gives one table, broadcast."""
     if isinstance(params, PursuitParams):
         coef = kernel_coefficients(params, broadcast=True)
         return (
@@ -272,6 +280,7 @@ def _members(
             params.n,
             np.broadcast_to(params.beacon, (B, 2)),
             np.broadcast_to(coef, (B, *coef.shape)),
+            params,
         )
     if isinstance(params, PursuitParamsBatch):
         batch = members = params
@@ -288,7 +297,31 @@ def _members(
         )
     if not isinstance(params, PursuitParamsBatch):
         batch = PursuitParamsBatch.from_params(members)
-    return members, batch.n, batch.beacon, kernel_coefficients(batch)
+    return members, batch.n, batch.beacon, kernel_coefficients(batch), batch
+
+
+def _batch_inputs(
+    params: PursuitParams | PursuitParamsBatch,
+    r: Resolved,
+    beacon: npt.NDArray[np.float64],
+    coef: npt.NDArray[np.float64],
+    t0: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], dict[str, Any]]:
+    """The beacons (B, 2), coefficient tables (B, n, 9) and the law's keywords of a batch
+    that runs the setup ``r`` (the members' own beacons and tables are ``beacon``, ``coef``)."""
+    B = beacon.shape[0]
+    if r.fixed_beacon is not None:  # the paper's kernels, generated from the law's field
+        if r.setup.beacons is not None:
+            beacon = np.broadcast_to(np.asarray(r.fixed_beacon, dtype=float), (B, 2))
+        return beacon, coef, {"law": r.law}
+    if r.setup.beacons is None and np.any(beacon != beacon[:1]):
+        raise InvalidParameterError(
+            "the members' `params.beacon` differ: with a pursuit graph other than the ring "
+            "the members share one setup; give the beacon in `beacons`"
+        )
+    table = r.coefficients(params)
+    table = np.broadcast_to(table, (B, *table.shape[-2:])) if table.ndim == 2 else table
+    return np.zeros((B, 2)), table, {"law": r.law, "resolved": r, "t0": t0}
 
 
 def _reasons(raw: RawBatch, dt: float) -> list[str]:
@@ -346,28 +379,107 @@ def _grid_time(t0: float, dt: float, base: int, tau: float) -> tuple[float, int 
     return t0 + (base * dt + tau), None
 
 
-def _slice_runner(
-    method: str, params: PursuitParams
-) -> Callable[[PursuitParams, Any, float, RunOptions], MethodOutput]:
-    """The runner of ``method`` ("rk4" or "dopri5") with the coefficient table computed once
-    for all the slices (at n = 2 x 10^5 it takes as long as 10 steps)."""
-    coef, beacon = kernel_coefficients(params, broadcast=True)[None], params.beacon[None]
+def _setup_of(
+    params: PursuitParams | PursuitParamsBatch, law: Any, graph: Any, beacons: Any, beacon_of: Any
+) -> Resolved | None:
+    """The run's law, graph and beacons for the n agents of ``params``, checked; None for the
+    paper's system (the law of the paper on the ring with one beacon at rest at
+    ``params.beacon``), which runs the package's own code."""
+    if law is not None and not isinstance(law, Law):
+        raise InvalidParameterError(
+            f"`law` must be a Law (beaconpursuit.Law) or None, got {type(law).__name__}"
+        )
+    setup = LawSetup.of(law, graph, beacons, beacon_of)
+    resolved = setup.resolve(params)  # checks the graph, beacon_of and beacons against params
+    return None if setup.is_default() else resolved
 
-    def run(params: PursuitParams, y: Any, t0: float, opt: RunOptions) -> MethodOutput:
+
+def _setup_settings(r: Resolved) -> dict[str, Any]:
+    """What ``settings`` records of a run's setup (nothing for the paper's system)."""
+    return {
+        "law": r.law.name,
+        "graph": [int(v) for v in r.successor],
+        "beacons": [b.to_dict() for b in r.beacons],
+        "beacon_of": [int(v) for v in r.beacon_of],
+    }
+
+
+def _guard_point(initial: Any, r: Resolved | None, beacon: Any) -> Any:
+    """The beacon that ``as_initial`` checks the start against: ``beacon`` for the paper's
+    system, the one beacon at rest of the paper's kernels, else a point off every agent (the
+    agents are checked against their own beacons at t0 by :func:`_check_own_beacons`)."""
+    if r is None:
+        return beacon
+    if r.fixed_beacon is not None:
+        return r.fixed_beacon if r.setup.beacons is not None else beacon
+    if isinstance(initial, InitialCondition):
+        initial = initial.state
+    try:
+        xy = np.asarray(initial, dtype=float)[..., :2]
+    except (TypeError, ValueError, IndexError):
+        return (0.0, 0.0)  # as_initial names what is wrong with it
+    finite = np.abs(xy[np.isfinite(xy)])
+    return (float(finite.max(initial=0.0)) + 1.0, 0.0)
+
+
+def _check_own_beacons(states: npt.NDArray[np.float64], r: Resolved | None, t0: float) -> None:
+    """Refuse a start (n, 3) or (B, n, 3) where an agent sits on its own beacon at t0 (the
+    bearing kappa_ib is undefined there), as ``as_initial`` refuses one on the beacon."""
+    if r is None or r.fixed_beacon is not None:
+        return  # as_initial has checked the one beacon at rest
+    own = r.agent_beacons([t0])[0]
+    on = (states[..., 0] == own[:, 0]) & (states[..., 1] == own[:, 1])
+    if on.any():
+        where = np.unravel_index(int(np.argmax(on)), on.shape)
+        label = "`initial`" if states.ndim == 2 else f"`initials[{int(where[0])}]`"
+        i = int(where[-1])
+        raise CoincidentAgentsError(
+            f"{label}: agent {i + 1} sits on its beacon (beacon {int(r.beacon_of[i]) + 1} of "
+            f"{len(r.beacons)}) at t0 = {t0:g} (kappa_ib is undefined)"
+        )
+
+
+def _compiled_inputs(
+    params: PursuitParams, r: Resolved | None
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], dict[str, Any]]:
+    """The coefficient table (1, n, 9), the beacon (1, 2) and the law's keywords of one
+    member's compiled call; with the general kernels the call also takes ``t0``."""
+    if r is None:
+        return kernel_coefficients(params, broadcast=True)[None], params.beacon[None], {}
+    if r.fixed_beacon is not None:
+        coef = kernel_coefficients(params, broadcast=True)[None]
+        return coef, np.asarray(r.fixed_beacon, dtype=float)[None], {"law": r.law}
+    return r.coefficients(params)[None], np.zeros((1, 2)), {"law": r.law, "resolved": r}
+
+
+def _slice_runner(
+    method: str, params: PursuitParams, resolved: Resolved | None
+) -> Callable[[PursuitParams, Any, float, RunOptions, float], MethodOutput]:
+    """The runner of ``method`` ("rk4" or "dopri5") with the coefficient table computed once
+    for all the slices (at n = 2 x 10^5 it takes as long as 10 steps); ``start`` is the
+    absolute time where a slice starts (where the beacons are)."""
+    coef, beacon, law = _compiled_inputs(params, resolved)
+
+    def run(
+        params: PursuitParams, y: Any, t0: float, opt: RunOptions, start: float
+    ) -> MethodOutput:
         grid = {"dt": opt.dt, "n_steps": opt.n_steps, "save_every": opt.save_every}
         guard = {"collision_distance": opt.collision_distance, "kernel": opt.kernel}
         guard["collision_pairs"] = opt.collision_pairs
+        keywords = {**law, "t0": start} if "resolved" in law else law
         if method == "rk4":
-            raw = rk4_batch(y[None], coef, beacon, **grid, **guard)
+            raw = rk4_batch(y[None], coef, beacon, **grid, **guard, **keywords)
         else:
-            raw = dopri5_batch(y[None], coef, beacon, **grid, **guard, rtol=opt.rtol, atol=opt.atol)
+            raw = dopri5_batch(
+                y[None], coef, beacon, **grid, **guard, rtol=opt.rtol, atol=opt.atol, **keywords
+            )
         return member_output(raw, t0, opt.dt)
 
     return run
 
 
 def _run_sliced(
-    run: Callable[[PursuitParams, Any, float, RunOptions], MethodOutput],
+    run: Callable[[PursuitParams, Any, float, RunOptions, float], MethodOutput],
     params: PursuitParams,
     y0: npt.NDArray[np.float64],
     t0: float,
@@ -376,8 +488,9 @@ def _run_sliced(
 ) -> tuple[MethodOutput, bool]:
     """``run`` in slices of :func:`_slice_steps` steps; (its output, whether Ctrl-C cut it).
 
-    Each slice starts from the last state of the one before, at relative time 0 (the field is
-    autonomous); its boundaries are whole numbers of ``save_every`` (or lie between two saved
+    Each slice starts from the last state of the one before, at relative time 0 (the paper's
+    field is autonomous; a setup with moving beacons is told the slice's absolute start time
+    ``t0 + s0 dt``); its boundaries are whole numbers of ``save_every`` (or lie between two saved
     steps), so the saved frames and their times are those of one call. For "rk4" the states
     are the same bits too; "dopri5" restarts its step control at each boundary. The closest
     approach is the smallest of the slices' (the first on a tie).
@@ -397,7 +510,7 @@ def _run_sliced(
             s1 = min(total, s0 + length)
             if length < every:
                 s1 = min(s1, (s0 // every + 1) * every)
-            out = run(params, y, 0.0, dataclasses.replace(opt, n_steps=s1 - s0))
+            out = run(params, y, 0.0, dataclasses.replace(opt, n_steps=s1 - s0), t0 + s0 * dt)
             ended = out.status != "success"
             on = saved_steps(s1 - s0, every)[: out.times.size - ended] + s0
             last = grid[count - 1] if count else -1
@@ -463,8 +576,16 @@ def simulate(
     throw: bool = False,
     attrs: Mapping[str, Any] | None = None,
     progress: Callable[[float, float], None] | None = None,
+    law: Law | None = None,
+    graph: Any = None,
+    beacons: Any = None,
+    beacon_of: Any = None,
 ) -> Trajectory:
     """Integrate the closed loop `Explicit_MODEL` + `u_i_top_level` from one initial state.
+
+    By default the system is the paper's: its law on the ring i -> i + 1, with one beacon at
+    rest at ``params.beacon``. ``law``, ``graph``, ``beacons`` and ``beacon_of`` choose
+    another member of the law family (:class:`~beaconpursuit.system.laws.LawSetup`).
 
     Parameters
     ----------
@@ -523,6 +644,24 @@ def simulate(
     progress : callable or None
         ``progress(t, t1)`` after each slice of a long run, with the time reached (a run of
         one slice never calls it).
+    law : Law or None
+        The closed-loop field of one agent (:class:`~beaconpursuit.system.laws.Law`); None:
+        the paper's law `u_i_top_level` (:data:`~beaconpursuit.system.laws.PAPER_LAW`), for
+        any lambda in [0, 1] (0: cyclic pursuit alone, 1: beacon tracking alone).
+    graph : PursuitGraph, sequence of int, shape (n,), or None
+        The pursuit graph: ``graph[i]`` is the agent s(i) that agent i pursues (0-based; -1:
+        none, the agent steers by its beacon alone),
+        :class:`~beaconpursuit.system.model.PursuitGraph` (``cyclic(n, step)``, ``chain(n)``,
+        ``cycles(sizes)``). None: the ring s(i) = i + 1 mod n. The guard (``collision_pairs=
+        "pursuit"``) watches the pairs (i, s(i)).
+    beacons : BeaconMotion, point (x, y), sequence of them, or None
+        The beacons and how they move (:mod:`~beaconpursuit.system.beacons`: ``Fixed``,
+        ``ConstantVelocity``, ``Circle``, ``Waypoints``, ``Custom``); time is the run's own
+        (a beacon is at ``position(t)`` at time t of ``t_span``). None: one beacon at rest at
+        ``params.beacon``; when given, ``params.beacon`` must be left at (0, 0).
+    beacon_of : sequence of int, shape (n,), or None
+        The beacon (0-based) that each agent references, its `u_Beacon_i` term and its shape
+        variables (rho_ib, kappa_ib); needed with several beacons. None: every agent beacon 0.
 
     Returns
     -------
@@ -537,9 +676,12 @@ def simulate(
     Raises
     ------
     InvalidParameterError
-        For a bad option, naming the argument, the rule and the value.
+        For a bad option, naming the argument, the rule and the value; for a ``graph`` or
+        ``beacon_of`` that is not for n agents, or ``beacons`` given with ``params.beacon``
+        not (0, 0).
     ShapeError, CoincidentAgentsError
-        For a bad initial state.
+        For a bad initial state (two agents on one point, or an agent on its own beacon at
+        t0).
     CollisionError
         With ``throw=True``, on a collision (``.time``, ``.agents``).
     StepTooLargeError
@@ -576,6 +718,18 @@ def simulate(
     bit for bit. The scipy methods are not sliced: Ctrl-C reaches their Python code at once,
     and their interrupted trajectory holds the initial state only.
 
+    The law family: the paper's system runs the package's own kernels (the same bits as
+    without these keywords); another law on the ring with one beacon at rest runs the same
+    kernels generated from its field; any other setup (another graph, moving or several
+    beacons) runs the general compiled kernels, which read each agent's target and its
+    beacon at the stage times. The scipy methods evaluate the law's field
+    (:func:`~beaconpursuit.system.field.member_rates`) with the beacons where they are at t.
+    A slice of a long run with moving beacons starts at its absolute time; "rk4" then gives
+    the same states as one call to rounding (the stage times are summed from the slice's
+    start). ``settings`` records the setup of a run that is not the paper's system:
+    ``"law"`` (its name), ``"graph"`` (the successor list), ``"beacons"`` (each beacon's
+    ``to_dict()``) and ``"beacon_of"``.
+
     Examples
     --------
     >>> from beaconpursuit.simulation.initial import ring_state
@@ -585,6 +739,7 @@ def simulate(
     ('success', (11, 3, 3))
     """
     params = instance("params", params, PursuitParams)
+    resolved = _setup_of(params, law, graph, beacons, beacon_of)
     method = resolve_method(method)
     dt, save_every, rtol, atol, threshold, pairs = _check_settings(
         DEFAULT_DT if dt is None else dt, save_every, rtol, atol, collision_distance,
@@ -631,19 +786,22 @@ def simulate(
     run = METHODS[method]
     # the compiled runners only read the start: no copy of it for them
     y0 = as_initial(
-        initial, params.n, beacon=params.beacon, copy=run is not _BUILTIN_METHODS.get(method)
-    )
+        initial, params.n, beacon=_guard_point(initial, resolved, params.beacon),
+        copy=run is not _BUILTIN_METHODS.get(method),
+    )  # fmt: skip
+    _check_own_beacons(y0, resolved, t0)
     if isinstance(initial, InitialCondition):
         extra = {"initial": initial.to_dict(), "seed": initial.seed, **extra}
 
-    if t_eval is None:
-        options = RunOptions(dt, n_steps, save_every, rtol, atol, threshold, pairs, kernel)
-    else:
-        options = RunOptions(span_dt, 1, 1, rtol, atol, threshold, pairs, kernel, t_eval)
+    grid = (dt, n_steps, save_every) if t_eval is None else (span_dt, 1, 1)
+    options = RunOptions(
+        *grid, rtol, atol, threshold, pairs, kernel, t_eval=t_eval, resolved=resolved
+    )
     compiled = method in _SLICED_METHODS and run is _BUILTIN_METHODS.get(method)
     ctrl_c = False
     if compiled and t_eval is None and n_steps > _slice_steps(params.n, save_every):
-        out, ctrl_c = _run_sliced(_slice_runner(method, params), params, y0, t0, options, progress)
+        runner = _slice_runner(method, params, resolved)
+        out, ctrl_c = _run_sliced(runner, params, y0, t0, options, progress)
     elif compiled:  # one compiled call (a t_eval run too): a Ctrl-C during it keeps the run
         with _CtrlC() as noted:
             out = run(params, y0, t0, options)
@@ -657,7 +815,7 @@ def simulate(
     record = None
     if events:
         stop = (out.stop_time, out.states[-1]) if out.status == "collision" else None
-        record = locate_events(events, params, out.times, out.states, stop)
+        record = locate_events(events, params, out.times, out.states, stop, resolved=resolved)
         out = _kept_frames(out, t0, dt, picks, rk4_times, wanted)
         if record.stop is not None and not _is_collision(events[record.stop[2]]):
             out = _stopped_by_event(out, record.stop)
@@ -671,11 +829,13 @@ def simulate(
         **{
             f.name: getattr(recorded, f.name)
             for f in dataclasses.fields(recorded)
-            if f.name != "t_eval"
+            if f.name not in ("t_eval", "resolved")
         },
         "fixed_step": method in FIXED_STEP_METHODS,
         **dict(out.stats),
     }
+    if resolved is not None:
+        settings.update(_setup_settings(resolved))
     if options.t_eval is not None or picks is not None:
         settings["t_eval"] = True
     reason = f"{method}: {out.message}" if out.status == "failed" and out.message else ""
@@ -707,6 +867,7 @@ def simulate(
         attrs=extra,
         t_events=record.t_events if record is not None else (),
         y_events=record.y_events if record is not None else (),
+        setup=None if resolved is None else resolved.setup,
         _owned=run is _BUILTIN_METHODS.get(method) and record is None,
     )
     if ctrl_c:
@@ -728,6 +889,10 @@ def simulate_batch(
     collision_pairs: str = "pursuit",
     kernel: str = "auto",
     attrs: Mapping[str, Any] | None = None,
+    law: Law | None = None,
+    graph: Any = None,
+    beacons: Any = None,
+    beacon_of: Any = None,
 ) -> BatchResult:
     """Advance B independent members in one compiled call, on parallel threads.
 
@@ -746,7 +911,12 @@ def simulate_batch(
         (accuracy set by ``rtol``, ``atol``; ``dt`` and ``save_every`` then set the output
         grid only).
     t_span, dt, save_every, rtol, atol, collision_distance, collision_pairs, kernel, attrs
-        As in :func:`simulate`. For "rk4", "auto" runs members innermost ("lanes") for
+        As in :func:`simulate`.
+    law, graph, beacons, beacon_of
+        As in :func:`simulate`: one setup for the whole batch (every member runs the same
+        law, graph and beacons, each with its own parameters). With ``beacons`` None and a
+        setup other than the ring with one beacon at rest, the members must share
+        ``params.beacon``. For "rk4", "auto" runs members innermost ("lanes") for
         ensembles large enough to fill groups of 8 members (about 16 or more on 2 threads,
         rings up to 4096 agents), a member per thread ("member") otherwise, and shares one
         large ring's steps among the threads ("blocks") from 20,000 agents when there are
@@ -782,7 +952,8 @@ def simulate_batch(
     B = arr.shape[0]
     if B == 0:
         raise InvalidParameterError("`initials` must hold at least one member, got B=0")
-    members, n, beacon, coef = _members(params, B)
+    members, n, beacon, coef, whole = _members(params, B)
+    resolved = _setup_of(whole, law, graph, beacons, beacon_of)
     method = resolve_method(method)
     if method not in _BATCH_METHODS:
         raise InvalidParameterError(
@@ -795,14 +966,18 @@ def simulate_batch(
     t0, _, n_steps = _check_span(t_span, dt)
     extra = _check_attrs(attrs)
     check_frames_memory(n_steps, save_every, B, n)
-    y0 = as_initials(arr, n, beacon=beacon)
+    law_keywords: dict[str, Any] = {}
+    if resolved is not None:
+        beacon, coef, law_keywords = _batch_inputs(whole, resolved, beacon, coef, t0)
+    y0 = as_initials(arr, n, beacon=_guard_point(arr, resolved, beacon))
+    _check_own_beacons(y0, resolved, t0)
     common = {
         "dt": dt, "n_steps": n_steps, "save_every": save_every,
         "collision_distance": threshold, "collision_pairs": pairs, "kernel": kernel,
     }  # fmt: skip
     adaptive = method == "dopri5"
     tolerances = {"rtol": rtol, "atol": atol} if adaptive else {}
-    raw = _BATCH_METHODS[method](y0, coef, beacon, **common, **tolerances)
+    raw = _BATCH_METHODS[method](y0, coef, beacon, **common, **tolerances, **law_keywords)
     settings = {
         "method": method,
         "dt": dt,
@@ -816,6 +991,8 @@ def simulate_batch(
         "kernel": raw.kernel,
         **{name: int(np.sum(v)) for name, v in raw.stats.items()},
     }
+    if resolved is not None:
+        settings.update(_setup_settings(resolved))
     return BatchResult(
         times=t0 + raw.steps * dt,
         states=raw.states,
@@ -827,5 +1004,6 @@ def simulate_batch(
         settings=settings,
         attrs=extra,
         reasons=_reasons(raw, dt),
+        setup=None if resolved is None else resolved.setup,
         _owned=True,
     )

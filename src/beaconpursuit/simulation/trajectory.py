@@ -18,11 +18,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._types import SHAPE_NAMES, FloatArray, html_summary, text_summary
-from ..checks import readonly
+from .._types import SHAPE_NAMES, FloatArray, html_summary, text_summary, wrap_angle
+from ..checks import instance, readonly
 from ..errors import ShapeError, show_value
 from ..params import PursuitParams, PursuitParamsBatch
 from ..system.control import u_top_level
+from ..system.field import member_rates
+from ..system.laws import LawSetup, Resolved
 from ..system.shape import shape_from_state
 
 __all__ = [
@@ -53,6 +55,18 @@ _SHAPE_ATTRS: dict[str, tuple[str, str]] = {
     "rho_b": ("distance to the beacon, |r_{b,i}|", "m"),
     "kappa_b": ("bearing of the beacon relative to the heading of agent i", "rad"),
 }
+_GRAPH_SHAPE_ATTRS: dict[str, tuple[str, str]] = {
+    "rho": ("distance to the pursued agent s(i), |r_{s(i),i}| (NaN: no target)", "m"),
+    "kappa": ("bearing of agent s(i) relative to the heading of agent i (NaN: no target)", "rad"),
+    "theta": (
+        "bearing of the agent that pursues i (the first by index) relative to the heading of "
+        "agent i (NaN: nobody pursues i)",
+        "rad",
+    ),
+    "rho_b": ("distance to the agent's own beacon where it is at the time, |r_{b(i),i}|", "m"),
+    "kappa_b": ("bearing of the agent's own beacon relative to the heading of agent i", "rad"),
+}
+"""The shape variables' attributes for a run on another pursuit graph or beacons."""
 
 
 def _readonly(a: npt.ArrayLike, *, owned: bool = False) -> FloatArray:
@@ -153,6 +167,62 @@ class CollisionInfo:
         return {"time": self.time, "agents": list(self.agents), "distance": self.distance}
 
 
+def _graph_shape(
+    states: FloatArray, successor: npt.NDArray[np.int64], own: FloatArray
+) -> FloatArray:
+    """`Scalar_Shape_DEFN` on a pursuit graph, shape (T, n, 5): rho_i, kappa_i towards the
+    target s(i) (NaN without one), theta_i the bearing of the agent that pursues i (the first
+    by index when several do; NaN when none does), rho_ib, kappa_ib towards each agent's own
+    beacon ``own`` (T, n, 2). On the ring with one beacon it is :func:`shape_from_state`."""
+    n = successor.size
+    r, h = states[..., :2], states[..., 2]
+    has = successor >= 0
+    target = np.where(has, successor, np.arange(n))
+    d = r[..., target, :] - r
+    db = own - r
+    ang_d = np.arctan2(d[..., 1], d[..., 0])
+    ang_b = np.arctan2(db[..., 1], db[..., 0])
+    pred = np.full(n, -1, dtype=np.int64)
+    for i in range(n - 1, -1, -1):  # the lowest index that pursues j is written last
+        if successor[i] >= 0:
+            pred[successor[i]] = i
+    nan = np.nan
+    rho = np.where(has, np.hypot(d[..., 0], d[..., 1]), nan)
+    kappa = np.where(has, wrap_angle(ang_d - h), nan)
+    theta = np.where(pred >= 0, wrap_angle(ang_d[..., np.maximum(pred, 0)] + np.pi - h), nan)
+    rho_b = np.hypot(db[..., 0], db[..., 1])
+    kappa_b = wrap_angle(ang_b - h)
+    return np.stack([rho, kappa, theta, rho_b, kappa_b], axis=-1)
+
+
+def _law_controls(
+    states: FloatArray, times: FloatArray, params: PursuitParams, r: Resolved
+) -> FloatArray:
+    """u_i of the setup's law at every frame, shape (T, n): dh_i/dt over nu_i."""
+    n = params.n
+    P = np.ascontiguousarray(r.law.fold(r.coefficients(params)))
+    rates = member_rates(r.law)
+    where = r.beacon_path(times)
+    out = np.empty((n, 3))
+    u = np.empty(states.shape[:-1])
+    for k in range(times.size):
+        rates(
+            np.ascontiguousarray(states[k]), P, r.successor, r.beacon_of,
+            np.ascontiguousarray(where[k]), out,
+        )  # fmt: skip
+        u[k] = out[:, 2]
+    return u / params.speed
+
+
+def _resolve(setup: LawSetup | None, params: PursuitParams) -> tuple[Any, Resolved | None]:
+    """(the setup as a result keeps it, None for the paper's system; its resolution)."""
+    if setup is None:
+        return None, None
+    instance("setup", setup, LawSetup)
+    r = setup.resolve(params)
+    return (None, None) if setup.is_default() else (setup, r)
+
+
 def _attr_value(value: Any) -> Any:
     """A NetCDF-storable attribute: str, int64, float as they are; anything else as JSON."""
     if isinstance(value, str | float | np.floating):
@@ -203,6 +273,13 @@ class Trajectory:
         times of its zeros (empty tuple: no events were given).
     y_events : tuple of ndarray, shape (m_k, n, 3)
         The states at those times, in the layout of ``states``.
+    setup : LawSetup or None
+        The law, pursuit graph and beacons of the run
+        (:class:`~beaconpursuit.system.laws.LawSetup`); None for the paper's system (its law
+        on the ring i -> i + 1 with one beacon at rest at ``params.beacon``). The beacon
+        quantities (:attr:`beacon_path`, :meth:`beacon_distances`, the shape variables) are
+        each agent's own beacon where it is at each time, and the pursuit quantities its
+        target s(i).
 
     Notes
     -----
@@ -229,11 +306,15 @@ class Trajectory:
     attrs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     t_events: Sequence[FloatArray] = ()
     y_events: Sequence[FloatArray] = ()
+    setup: LawSetup | None = None
     _: dataclasses.KW_ONLY
     _owned: dataclasses.InitVar[bool] = False
 
     def __post_init__(self, _owned: bool) -> None:
         set_ = object.__setattr__
+        setup, resolved = _resolve(self.setup, self.params)
+        set_(self, "setup", setup)
+        set_(self, "_resolved", resolved)
         set_(self, "t_events", tuple(readonly(np.asarray(t, dtype=float)) for t in self.t_events))
         set_(self, "y_events", tuple(readonly(np.asarray(y, dtype=float)) for y in self.y_events))
         if len(self.t_events) != len(self.y_events):
@@ -270,6 +351,12 @@ class Trajectory:
             rows.append(("collision", f"{who} at t = {self.collision.time:.6g}"))
         if self.t_events:
             rows.append(("events", str([int(t.size) for t in self.t_events])))
+        r = self._resolved
+        if r is not None:
+            kinds = ", ".join(b.kind for b in r.beacons)
+            rows.append(("law", repr(r.law.name)))
+            rows.append(("graph", str(r.successor.tolist())))
+            rows.append(("beacons", f"{len(r.beacons)} ({kinds})"))
         rho = self.beacon_distances()[-1]
         rows.append(("final_rho_b", f"{float(rho.min()):.6g} to {float(rho.max()):.6g}"))
         return rows
@@ -313,21 +400,71 @@ class Trajectory:
         """The last saved time."""
         return float(self.times[-1])
 
+    @property
+    def beacon_path(self) -> FloatArray:
+        """Every beacon's position at ``times``, shape (T, K, 2) (K = 1 for the paper's
+        system: ``params.beacon`` at every time)."""
+        r: Resolved | None = self._resolved
+        if r is None:
+            out = np.broadcast_to(self.params.beacon, (self.times.size, 1, 2)).copy()
+        else:
+            out = r.beacon_path(self.times)
+        return readonly(out)
+
+    @property
+    def beacon_of(self) -> npt.NDArray[np.int64]:
+        """The beacon (0-based) that each agent references, shape (n,)."""
+        r: Resolved | None = self._resolved
+        out = np.zeros(self.n, dtype=np.int64) if r is None else np.array(r.beacon_of)
+        out.setflags(write=False)
+        return out
+
+    @property
+    def successor(self) -> npt.NDArray[np.int64]:
+        """The pursuit graph: the agent s(i) that agent i pursues (-1: none), shape (n,)."""
+        r: Resolved | None = self._resolved
+        out = (np.arange(1, self.n + 1) % self.n) if r is None else np.array(r.successor)
+        out = out.astype(np.int64)
+        out.setflags(write=False)
+        return out
+
+    def agent_beacons(self) -> FloatArray:
+        """Each agent's own beacon at every frame, shape (T, n, 2)."""
+        return self.beacon_path[:, self.beacon_of]
+
     def shape_variables(self) -> FloatArray:
-        """Scalar shape variables `Scalar_Shape_DEFN` of every frame, shape (T, n, 5)."""
-        return shape_from_state(self.states, self.params.beacon)
+        """Scalar shape variables `Scalar_Shape_DEFN` of every frame, shape (T, n, 5).
+
+        On another pursuit graph or beacons, rho_i and kappa_i are taken towards the target
+        s(i) (NaN for an agent without one), theta_i is the bearing of the agent that pursues
+        i (the first by index when several do; NaN when none does), and rho_ib, kappa_ib
+        towards the agent's own beacon where it is at each time.
+        """
+        r: Resolved | None = self._resolved
+        if r is None:
+            return shape_from_state(self.states, self.params.beacon)
+        return _graph_shape(self.states, np.asarray(r.successor), self.agent_beacons())
 
     def beacon_distances(self) -> FloatArray:
-        """Agent-beacon distances rho_ib of every frame, shape (T, n)."""
-        d = self.params.beacon - self.states[..., :2]
+        """Agent-beacon distances rho_ib of every frame, shape (T, n): each agent's to its
+        own beacon at that time."""
+        if self._resolved is None:
+            d = self.params.beacon - self.states[..., :2]
+        else:
+            d = self.agent_beacons() - self.states[..., :2]
         return np.hypot(d[..., 0], d[..., 1])
 
     def orbit_radii(self) -> FloatArray:
-        """Instantaneous turning radii ``1/abs(u_i)`` (`u_i_top_level`), shape (T, n).
+        """Instantaneous turning radii ``1/abs(u_i)`` (`u_i_top_level`, or the run's law),
+        shape (T, n).
 
         inf where u = 0.
         """
-        u = np.abs(u_top_level(self.states, self.params))
+        r: Resolved | None = self._resolved
+        if r is None:
+            u = np.abs(u_top_level(self.states, self.params))
+        else:
+            u = np.abs(_law_controls(self.states, self.times, self.params, r))
         with np.errstate(divide="ignore"):
             return np.where(u > 0, 1.0 / np.where(u > 0, u, 1.0), np.inf)
 
@@ -335,7 +472,10 @@ class Trajectory:
         """An :class:`xarray.Dataset` with dims (time, agent) and the provenance as attrs.
 
         Data variables x, y, heading and the shape variables rho, kappa, theta, rho_b,
-        kappa_b (`Scalar_Shape_DEFN`); non-scalar provenance is stored as JSON strings, so
+        kappa_b (`Scalar_Shape_DEFN`); for a run on another law, pursuit graph or beacons
+        also ``beacon_x``, ``beacon_y`` (time, beacon): the beacons' path, ``beacon_of`` and
+        ``successor`` (agent), the shape variables taken as in :meth:`shape_variables`;
+        non-scalar provenance is stored as JSON strings, so
         the dataset can be written to NetCDF as it is. The attributes follow the CF
         conventions (global ``Conventions = "CF-1.10"``): units ``m`` for distances, ``s``
         for time and ``rad`` for angles (the model has no units of its own; as on the
@@ -357,8 +497,9 @@ class Trajectory:
             ),
         }
         shape = self.shape_variables()
+        names = _SHAPE_ATTRS if self._resolved is None else _GRAPH_SHAPE_ATTRS
         for k, name in enumerate(SHAPE_NAMES):
-            long_name, units = _SHAPE_ATTRS[name]
+            long_name, units = names[name]
             data[name] = (
                 dims,
                 shape[..., k],
@@ -384,6 +525,30 @@ class Trajectory:
             ),
             "agent": ("agent", np.arange(self.n), {"long_name": "agent index (0-based)"}),
         }
+        if self._resolved is not None:
+            path = self.beacon_path
+            for axis, key in enumerate(("beacon_x", "beacon_y")):
+                long_name = f"beacon position {key[-1]} (the beacon's path)"
+                data[key] = (
+                    ("time", "beacon"),
+                    path[..., axis],
+                    {"long_name": long_name, "units": "m"},
+                )
+            data["beacon_of"] = (
+                "agent",
+                np.array(self.beacon_of),
+                {"long_name": "beacon of the agent (0-based)"},
+            )
+            data["successor"] = (
+                "agent",
+                np.array(self.successor),
+                {"long_name": "agent pursued, s(i) (0-based; -1: none)"},
+            )
+            coords["beacon"] = (
+                "beacon",
+                np.arange(path.shape[1]),
+                {"long_name": "beacon index (0-based)"},
+            )
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -413,6 +578,9 @@ class BatchResult:
         Per member, why a failed member failed, or why the step of a "step_too_large" member
         was too large ("" for the others, and for a state that left the finite range); empty:
         no reasons given.
+    setup : LawSetup or None
+        The law, pursuit graph and beacons that every member ran (as in
+        :class:`Trajectory`; None: the paper's system).
 
     Notes
     -----
@@ -430,12 +598,15 @@ class BatchResult:
     settings: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     attrs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     reasons: Sequence[str] = ()
+    setup: LawSetup | None = None
     _: dataclasses.KW_ONLY
     _owned: dataclasses.InitVar[bool] = False
 
     def __post_init__(self, _owned: bool) -> None:
         set_ = object.__setattr__
         set_(self, "reasons", tuple(map(str, self.reasons)))
+        if self.setup is not None and len(self.params):
+            set_(self, "setup", _resolve(self.setup, self.params[0])[0])
         for name in ("times", "states", "stop_time", "distances"):
             set_(self, name, _readonly(getattr(self, name), owned=_owned))
         for name, dtype in (("status", np.str_), ("agents", np.int64)):
@@ -485,6 +656,16 @@ class BatchResult:
         """Which members reached the final time, shape (B,)."""
         return self.status == "success"
 
+    def beacon_path(self, b: int = 0) -> FloatArray:
+        """The beacons' positions of member b at ``times``, shape (S, K, 2): the same for
+        every member when the setup gives its beacons, else member b's ``params.beacon``."""
+        if not -self.size <= b < self.size:
+            raise IndexError(f"member index {b} out of range for a batch of {self.size}")
+        params = self.params[b % self.size]
+        if self.setup is None:
+            return readonly(np.broadcast_to(params.beacon, (self.times.size, 1, 2)).copy())
+        return readonly(self.setup.resolve(params).beacon_path(self.times))
+
     def member(self, b: int) -> Trajectory:
         """Member b as a :class:`Trajectory`, truncated at its stop time."""
         if not -self.size <= b < self.size:
@@ -509,4 +690,5 @@ class BatchResult:
             settings=self.settings,
             collision=collision,
             attrs={**self.attrs, "member": b},
+            setup=self.setup,
         )
