@@ -74,20 +74,29 @@ def unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def control(states: np.ndarray, bp: BatchParams, x: np.ndarray | None = None) -> np.ndarray:
+def control(
+    states: np.ndarray,
+    bp: BatchParams,
+    x: np.ndarray | None = None,
+    successor: Sequence[int] | None = None,
+) -> np.ndarray:
     """u_i of `u_i_top_level` from the vector forms, states (B, n, 3) -> (B, n).
 
     ``x`` (B, n, 2) gives the heading vectors x_i instead of (cos h_i, sin h_i): the law is
     linear in them, which is how the lifted RK4 of :func:`rk4` evaluates it between steps.
+    ``successor`` (n,): agent i pursues ``successor[i]`` instead of i + 1 (every agent has a
+    target here).
     """
     r = states[..., :2]
     h = states[..., 2]
     if x is None:
         x = np.stack([np.cos(h), np.sin(h)], axis=-1)
     y = np.stack([-x[..., 1], x[..., 0]], axis=-1)  # y_i: x_i turned counter-clockwise by pi/2
-    r_next = np.roll(r, -1, axis=-2)
-    x_next = np.roll(x, -1, axis=-2)
-    nu, nu_next = bp.speed, np.roll(bp.speed, -1, axis=-1)
+    n = states.shape[-2]
+    s = (np.arange(n) + 1) % n if successor is None else np.asarray(successor)
+    r_next = r[..., s, :]
+    x_next = x[..., s, :]
+    nu, nu_next = bp.speed, bp.speed[..., s]
 
     r_i_next = r - r_next  # r_{i,i+1}
     dist = np.linalg.norm(r_i_next, axis=-1)
@@ -100,11 +109,14 @@ def control(states: np.ndarray, bp: BatchParams, x: np.ndarray | None = None) ->
     return (1.0 - bp.lam) * u_cb + bp.lam * u_b
 
 
-def field(states: np.ndarray, bp: BatchParams) -> np.ndarray:
+def field(
+    states: np.ndarray, bp: BatchParams, successor: Sequence[int] | None = None
+) -> np.ndarray:
     """Closed-loop field of `Explicit_MODEL`, states (B, n, 3) -> (B, n, 3)."""
     h = states[..., 2]
     nu = bp.speed
-    return np.stack([nu * np.cos(h), nu * np.sin(h), nu * control(states, bp)], axis=-1)
+    u = control(states, bp, successor=successor)
+    return np.stack([nu * np.cos(h), nu * np.sin(h), nu * u], axis=-1)
 
 
 def saved_steps(n_steps: int, save_every: int) -> list[int]:
@@ -153,19 +165,21 @@ def rk4(
     dt: float,
     n_steps: int,
     save_every: int = 1,
+    successor: Sequence[int] | None = None,
 ) -> np.ndarray:
     """The engine's RK4: classical RK4 on the lifted state (x, y, h, x_i), projected each step.
 
     Within a step the heading vector x_i is a state of its own, dx_i/dt = (dh_i/dt) y_i, so a
     stage needs no sine or cosine; the step ends with x_i = (cos h_i, sin h_i) of the new h_i.
-    Batches (B, n, 3); frames (S, B, n, 3), time first.
+    Batches (B, n, 3); frames (S, B, n, 3), time first. ``successor``: as in :func:`control`.
     """
     y = np.array(states0, dtype=float)
     bp = BatchParams.of(params, y.shape[0])
     nu = bp.speed[..., None]
 
     def rates(state, xv):
-        return np.concatenate([nu * xv, (bp.speed * control(state, bp, xv))[..., None]], -1)
+        u = control(state, bp, xv, successor)
+        return np.concatenate([nu * xv, (bp.speed * u)[..., None]], -1)
 
     def turn(x0, xv, t):  # x0 + t * (x turned by a right angle), t = (stage step) * dh/dt
         return np.stack([x0[..., 0] - xv[..., 1] * t, x0[..., 1] + xv[..., 0] * t], axis=-1)
