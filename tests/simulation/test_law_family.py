@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import json
 
 import numba as nb
 import numpy as np
@@ -267,6 +268,20 @@ def test_two_beacons_joined_by_one_link_against_dop853(method):
     ds = traj.to_xarray()
     np.testing.assert_array_equal(ds["beacon_x"].values, traj.beacon_path[..., 0])
     np.testing.assert_array_equal(ds["successor"].values, TWO["successor"])
+    np.testing.assert_array_equal(ds["rho_b"].values, traj.shape_variables()[..., 3])
+
+
+def test_a_variant_run_writes_to_netcdf(tmp_path):
+    xr = pytest.importorskip("xarray")
+    p = params(4)
+    motion, _ = MOVING["circle"]
+    traj = simulate(p, start(4), 1.0, dt=0.1, method="DOP853", beacons=motion, graph=[2, 3, 0, 1])
+    traj.to_xarray().to_netcdf(tmp_path / "run.nc", engine="h5netcdf")
+    with xr.open_dataset(tmp_path / "run.nc", engine="h5netcdf") as back:
+        np.testing.assert_array_equal(back["beacon_y"].values, traj.beacon_path[..., 1])
+        np.testing.assert_array_equal(back["kappa"].values, traj.shape_variables()[..., 1])
+        settings = json.loads(back.attrs["settings"])
+    assert settings["beacons"] == [motion.to_dict()] and settings["graph"] == [2, 3, 0, 1]
 
 
 def test_an_event_follows_the_moving_beacon():
@@ -298,11 +313,19 @@ def test_a_user_law_equal_to_the_papers_gives_the_same_bits():
     paper = simulate(p, y0, 1.0, dt=0.01)
     np.testing.assert_array_equal(mine.states, paper.states)
     assert mine.settings["law"] == "copy" and "law" not in paper.settings
+    assert mine.settings["graph"] == [1, 2, 3, 0] and mine.setup.law is COPY
+    # the turning radii come from the run's law: here the paper's, by its other code
+    np.testing.assert_allclose(mine.orbit_radii(), paper.orbit_radii(), rtol=1e-12)
+    adaptive = simulate(p, y0, 1.0, dt=0.1, method="dopri5", law=COPY)
+    np.testing.assert_array_equal(
+        adaptive.states, simulate(p, y0, 1.0, dt=0.1, method="dopri5").states
+    )
     y0s = np.stack([y0, start(4, seed=2), start(4, seed=3)])
     batch = simulate_batch(p, y0s, 1.0, dt=0.01, law=COPY)
     same = simulate_batch(p, y0s, 1.0, dt=0.01)
     np.testing.assert_array_equal(batch.states, same.states)
     assert batch.setup is not None and batch.setup.law is COPY and same.setup is None
+    assert batch.settings["law"] == "copy" and "law" not in same.settings
     np.testing.assert_array_equal(batch.member(1).states, same.member(1).states)
     assert batch.member(1).setup is batch.setup
 
