@@ -620,8 +620,8 @@ def simulate(
     collision_distance : float
         Stop when a guarded distance falls below this, >= 0 (0: only non-finite states stop).
     collision_pairs : {"pursuit", "all"}
-        Guard the pursuit pairs (i, i+1) or every pair of agents; agent-beacon distances are
-        always guarded.
+        Guard the pursuit pairs (i, s(i)) of the graph (the ring's (i, i+1) by default) or
+        every pair of agents; each agent's distance to its own beacon is always guarded.
     kernel : str
         "auto", or a compiled kernel of the method to force
         (:data:`~beaconpursuit.simulation.integrate.KERNELS`: "lanes", "member", "blocks"

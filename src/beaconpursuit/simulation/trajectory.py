@@ -263,7 +263,9 @@ class Trajectory:
     method : str
         Key of :data:`beaconpursuit.simulation.integrate.METHODS`.
     settings : Mapping
-        method, dt, save_every, rtol, atol, collision_distance, collision_pairs, n_steps.
+        method, dt, save_every, rtol, atol, collision_distance, collision_pairs, n_steps;
+        for a run that is not the paper's system also law (its name), graph (the successor
+        list), beacons (each beacon's ``to_dict()``) and beacon_of (a list, 0-based).
     collision : CollisionInfo or None
         Set when ``status == "collision"``.
     attrs : Mapping
