@@ -28,6 +28,7 @@ from beaconpursuit.simulation.simulate import simulate, simulate_batch
 from beaconpursuit.system.beacons import Circle, ConstantVelocity, Fixed
 from beaconpursuit.system.laws import Law, folded_coefficients, paper_field
 from beaconpursuit.system.model import PursuitGraph
+from beaconpursuit.system.shape import shape_from_state
 
 GENERAL_KERNELS = "resolved" in inspect.signature(integrate.rk4_batch).parameters
 needs_general = pytest.mark.skipif(
@@ -232,6 +233,11 @@ def test_a_moving_beacon_against_dop853_on_the_numpy_field(kind, method):
     np.testing.assert_allclose(traj.shape_variables()[..., 3], rho_b, rtol=1e-14)
     np.testing.assert_allclose(traj.beacon_distances(), rho_b, rtol=1e-14)
     assert traj.settings["beacons"] == [motion.to_dict()]
+    # on the ring, frame by frame, they are the paper's shape variables about b(t)
+    for k in (0, 17, 40):
+        at = motion.position(traj.times[k])
+        expected = shape_from_state(traj.states[k], at)
+        np.testing.assert_array_equal(traj.shape_variables()[k], expected)
 
 
 TWO = {
