@@ -13,6 +13,7 @@ place that parses arguments, prints for the user or exits.
 * :mod:`.pure_shape` - ``portrait``, ``manifold``;
 * :mod:`.stability` - ``stability``, ``stability-path``;
 * :mod:`.stability_map` - ``stability-map``;
+* :mod:`.continuation` - ``continue``;
 * :mod:`.design` - ``design``;
 * :mod:`.robots` - ``export robotarium``, ``robustness``;
 * :mod:`.paper` - ``figure``, ``reproduce``, ``report``, ``animate``;
@@ -45,6 +46,7 @@ from . import equilibria as equilibria
 from . import pure_shape as pure_shape
 from . import stability as stability
 from . import stability_map as stability_map
+from . import continuation as continuation
 from . import design as design
 from . import robots as robots
 from . import paper as paper

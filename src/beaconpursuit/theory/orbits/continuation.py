@@ -73,6 +73,7 @@ STATUSES = {
     "period_limit": "the period exceeded its limit (a homoclinic approach)",
     "collapsed": "the orbit shrank onto an equilibrium",
     "near_collision": "the orbit came closer than min_distance to the beacon or an agent",
+    "left_domain": "the parameter left its domain (lam in (0, 1), mu > 0)",
 }
 
 
@@ -366,7 +367,13 @@ def continue_equilibria(
         return isinstance(_eq_point(params, parameter, key, x)[1], Equilibrium)
 
     for value in values:
-        p, eq = _eq_point(params, parameter, key, float(value))
+        try:
+            p, eq = _eq_point(params, parameter, key, float(value))
+        except InvalidParameterError as err:
+            if not rows:
+                raise
+            status, message = "left_domain", f"{STATUSES['left_domain']}: {err}"
+            break
         if not isinstance(eq, Equilibrium):
             if not rows:
                 raise InvalidParameterError(
@@ -554,6 +561,9 @@ def _run(
         ref_f = point.shot.fT
         new, why = correct(cfg, X_pred, ref_z, ref_f / np.linalg.norm(ref_f), (tangent, X_pred))
         if new is None:
+            if "domain" in why:
+                status, message = "left_domain", why
+                break
             ds *= 0.5
             if ds < min_step:
                 status = "integration_failed" if "integration" in why else "step_too_small"
@@ -783,6 +793,7 @@ def hopf_branch(
     max_iter: int = 6,
     period_limit: float | None = None,
     min_distance: float = 0.01,
+    bounds: tuple[float, float] | None = None,
 ) -> Branch:
     r"""The periodic branch born at a Hopf point of a circling equilibrium, continued.
 
@@ -813,6 +824,8 @@ def hopf_branch(
     step, min_step, max_step, max_points, tol, rtol, max_iter, period_limit, min_distance
         As :func:`continue_periodic`. The branch ends, status ``"collapsed"``, when the
         amplitude falls below epsilon / 10 (back onto an equilibrium).
+    bounds : tuple (low, high), optional
+        A parameter range that the branch must also stay in.
 
     Returns
     -------
@@ -862,13 +875,17 @@ def hopf_branch(
         return _branch("periodic", parameter, [], [], "newton_failed", why, name, params)
     t = branch_tangent(first.A, t0)
     width = abs(stop - pH)
+    lo, hi = pH - width, pH + width
+    if bounds is not None:
+        b0, b1 = sorted(real("bounds", v) for v in bounds)
+        lo, hi = max(lo, b0), min(hi, b1)
     limit = 50.0 * float(first.X[N]) if period_limit is None else period_limit
     return _run(
         cfg,
         first,
         t,
-        pH - width,
-        pH + width,
+        lo,
+        hi,
         step=h,
         min_step=hmin,
         max_step=hmax,
