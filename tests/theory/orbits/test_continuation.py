@@ -320,3 +320,16 @@ def test_branch_to_dict_is_strict_json(far_branch, equilibria):
         back = json.loads(text)
         assert len(back["values"]) == len(b) and back["status"] == b.status
     assert "torus" in repr(far_branch)
+
+
+# -- the numbers docs/stability.md quotes ("Continuation and Hopf points") ------------------------
+
+
+def test_doc_hopf_case(equilibria, hopf, near_branch, far_branch):
+    assert f"{hopf.value:.6f}" == "0.637389"
+    assert f"{hopf.frequency:.5f}" == "1.32179"
+    assert hopf.transition == "unstable->stable"
+    assert f"{2 * np.pi / hopf.frequency:.4f}" == "4.7535"
+    assert near_branch.period[0] == pytest.approx(4.7535, abs=1e-4)
+    (torus, *_) = [b for b in far_branch.bifurcations if b.kind == "torus"]
+    assert f"{torus.value:.5f}" == "0.63456" and torus.transition == "stable->unstable"
