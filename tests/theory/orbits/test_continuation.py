@@ -333,3 +333,28 @@ def test_doc_hopf_case(equilibria, hopf, near_branch, far_branch):
     assert near_branch.period[0] == pytest.approx(4.7535, abs=1e-4)
     (torus, *_) = [b for b in far_branch.bifurcations if b.kind == "torus"]
     assert f"{torus.value:.5f}" == "0.63456" and torus.transition == "stable->unstable"
+
+
+def test_fold_of_a_subcritical_branch():
+    """n = 5, alpha_0 = 1, alpha = 0, m = 2 along lam: a subcritical Hopf point; the unstable
+    orbits born on the stable side turn back at a fold, where a multiplier passes +1."""
+    p = PursuitParams.from_common(5, lam=0.4, mu=1.0, alpha0=1.0, alpha=0.0)
+    eqs = continue_equilibria(p, NAME, "lam", 0.5, points=21)
+    (h,) = [b for b in eqs.bifurcations if b.kind == "hopf"]
+    b = hopf_branch(p, h, stop=0.6, epsilon=0.01, step=0.02, max_points=30)
+    assert (b.values[:5] > h.value).all() and not b.stable[:5].any()  # subcritical
+    (fold,) = [x for x in b.bifurcations if x.kind == "fold"]
+    i = fold.index
+    # the turning point of the parameter, between the two points it names
+    assert int(np.argmax(b.values)) in (i, i + 1)
+    assert b.values.max() <= fold.value < b.values.max() + 1e-4
+    # a nontrivial real multiplier crosses +1 there (the trivial one stays at 1)
+
+    def second(k):
+        mult = b.spectrum[k]
+        others = np.delete(mult, np.argmin(np.abs(mult - 1.0)))
+        real = others[np.abs(others.imag) < 1e-9].real
+        return real[np.argmin(np.abs(real - 1.0))]
+
+    assert (second(i) - 1.0) * (second(i + 1) - 1.0) < 0
+    assert fold.transition == "unstable->stable"

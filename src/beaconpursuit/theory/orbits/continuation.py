@@ -522,7 +522,12 @@ def _periodic_bifurcations(parameter: str, rows: list, tangents: list) -> list[B
             w, _ = _crossing(oa, ob, near(-1.0 + 0j, True))
             found.append(
                 BifurcationPoint(
-                    "period_doubling", parameter, pa + w * (pb - pa), i, 0.0, transition(a, b)
+                    "period_doubling",
+                    parameter,
+                    float(pa + w * (pb - pa)),
+                    i,
+                    0.0,
+                    transition(a, b),
                 )
             )
         ca = int(np.sum((np.abs(oa) > 1.0) & (np.abs(oa.imag) >= 1e-7)))
@@ -530,7 +535,9 @@ def _periodic_bifurcations(parameter: str, rows: list, tangents: list) -> list[B
         if ca != cb:
             w, angle = _crossing(oa, ob, near(1j, False))
             found.append(
-                BifurcationPoint("torus", parameter, pa + w * (pb - pa), i, angle, transition(a, b))
+                BifurcationPoint(
+                    "torus", parameter, float(pa + w * (pb - pa)), i, angle, transition(a, b)
+                )
             )
     return found
 

@@ -208,14 +208,21 @@ class MinimalFlow:
         self.params = with_parameter(params, parameter, value)
         self.n = params.n
         self.N = 3 * params.n - 1
-        self.hp = _FD_STEP * max(1.0, abs(value))
+        h = _FD_STEP * max(1.0, abs(value))
 
         def table(p: PursuitParams) -> FloatArray:
             return np.ascontiguousarray(kernel_coefficients(p), dtype=float)
 
+        def beside(x: float) -> tuple[FloatArray, float]:
+            # one-sided at the edge of the domain (lam near 0 or 1, mu near 0)
+            try:
+                return table(with_parameter(params, parameter, x)), x
+            except InvalidParameterError:
+                return self.coef, value
+
         self.coef = table(self.params)
-        self.coef_p = table(with_parameter(params, parameter, value + self.hp))
-        self.coef_m = table(with_parameter(params, parameter, value - self.hp))
+        (self.coef_p, up), (self.coef_m, down) = beside(value + h), beside(value - h)
+        self.hp = 0.5 * (up - down) if up != down else 1.0
         self.bx, self.by = (float(v) for v in self.params.beacon)
 
     def field(self, z: FloatArray) -> tuple[FloatArray, float]:
