@@ -358,3 +358,24 @@ def test_fold_of_a_subcritical_branch():
 
     assert (second(i) - 1.0) * (second(i + 1) - 1.0) < 0
     assert fold.transition == "unstable->stable"
+
+
+def test_heterogeneous_branch_against_the_numpy_minimal_jacobian():
+    """Figure 2's parameters (alpha_i differ; no closed form of Theorem 2): the spectrum along
+    one alpha_i against theory.stability.minimal_jacobian (numpy central differences of
+    full_rhs, written apart from the compiled one here)."""
+    from beaconpursuit.theory.equilibria import leftmost_equilibria
+    from beaconpursuit.theory.stability import minimal_jacobian
+
+    alpha = [np.pi / 6] * 3 + [np.pi / 7] * 3 + [np.pi / 8] * 4
+    p = PursuitParams.from_common(10, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=alpha)
+    eq = leftmost_equilibria(p)[0]
+    b = continue_equilibria(p, eq, "alpha[3]", 1.2, points=6)
+    assert b.status == "completed" and np.isfinite(b.spectrum).all()
+    for value, spec in zip(b.values, b.spectrum, strict=True):
+        q = with_parameter(p, "alpha[3]", value)
+        assert q.alpha[3] == value and q.alpha[4] == np.pi / 7
+        e = named_equilibrium(q, eq.sigma, eq.m, direction=eq.direction)
+        ref = np.linalg.eigvals(minimal_jacobian(q, e))
+        assert spec[0].real == pytest.approx(ref.real.max(), abs=1e-6)
+        np.testing.assert_allclose(np.sort(np.abs(spec)), np.sort(np.abs(ref)), atol=1e-5)
