@@ -90,8 +90,9 @@ class BifurcationPoint:
         On an equilibrium branch "hopf" (a complex pair crosses the imaginary axis), "real" (a
         real eigenvalue crosses 0) or "existence_boundary" (rho_b -> infinity or rho_i -> 0);
         on a periodic branch "fold" (the parameter turns back; a multiplier passes +1),
-        "period_doubling" (a multiplier passes -1) or "torus" (a complex pair crosses the unit
-        circle, Neimark-Sacker).
+        "branch_point" (a multiplier passes +1 without a fold: a pitchfork or transcritical
+        bifurcation of orbits, where another branch crosses), "period_doubling" (a multiplier
+        passes -1) or "torus" (a complex pair crosses the unit circle, Neimark-Sacker).
     parameter : str
     value : float
         The parameter value: refined by root finding on equilibrium branches, interpolated
@@ -518,6 +519,18 @@ def _periodic_bifurcations(parameter: str, rows: list, tangents: list) -> list[B
                 BifurcationPoint("fold", parameter, float(value), i, 0.0, transition(a, b))
             )
         oa, ob = a["others"], b["others"]
+        if ta * tb >= 0 and np.sign(np.prod(oa - 1.0).real) != np.sign(np.prod(ob - 1.0).real):
+            w, _ = _crossing(oa, ob, near(1.0 + 0j, True))
+            found.append(
+                BifurcationPoint(
+                    "branch_point",
+                    parameter,
+                    float(pa + w * (pb - pa)),
+                    i,
+                    0.0,
+                    transition(a, b),
+                )
+            )
         if np.sign(np.prod(oa + 1.0).real) != np.sign(np.prod(ob + 1.0).real):
             w, _ = _crossing(oa, ob, near(-1.0 + 0j, True))
             found.append(
@@ -532,8 +545,9 @@ def _periodic_bifurcations(parameter: str, rows: list, tangents: list) -> list[B
             )
         ca = int(np.sum((np.abs(oa) > 1.0) & (np.abs(oa.imag) >= 1e-7)))
         cb = int(np.sum((np.abs(ob) > 1.0) & (np.abs(ob.imag) >= 1e-7)))
-        if ca != cb:
-            w, angle = _crossing(oa, ob, near(1j, False))
+        pick = near(1j, False)
+        if ca != cb and (abs(pick(oa)) - 1.0) * (abs(pick(ob)) - 1.0) < 0:
+            w, angle = _crossing(oa, ob, pick)
             found.append(
                 BifurcationPoint(
                     "torus", parameter, float(pa + w * (pb - pa)), i, angle, transition(a, b)

@@ -33,6 +33,7 @@ _MARKERS = {
     "real": ("s", "tab:purple"),
     "existence_boundary": ("x", "0.3"),
     "fold": ("D", "tab:green"),
+    "branch_point": ("P", "tab:cyan"),
     "period_doubling": ("v", "tab:brown"),
     "torus": ("^", "tab:orange"),
 }
