@@ -379,3 +379,20 @@ def test_heterogeneous_branch_against_the_numpy_minimal_jacobian():
         ref = np.linalg.eigvals(minimal_jacobian(q, e))
         assert spec[0].real == pytest.approx(ref.real.max(), abs=1e-6)
         np.testing.assert_allclose(np.sort(np.abs(spec)), np.sort(np.abs(ref)), atol=1e-5)
+
+
+def test_continue_periodic_takes_an_orbit_object_and_stops_at_the_hopf_point(far_branch, hopf):
+    from types import SimpleNamespace
+
+    i = 8
+    p = with_parameter(BASE, "lam", far_branch.values[i])
+    orbit = SimpleNamespace(state0=far_branch.states[i], period=far_branch.period[i],
+                            index_shift=0)  # fmt: skip
+    b = continue_periodic(p, orbit, "lam", 0.7, step=0.02, max_points=60)
+    # back along the branch towards the Hopf point, where the orbits shrink onto the equilibrium
+    assert b.status == "collapsed", b.message
+    assert (np.diff(b.amplitude) < 0).all()
+    assert b.values[-1] == pytest.approx(hopf.value, abs=1e-4)
+    with pytest.raises(InvalidParameterError, match="index_shift"):
+        continue_periodic(p, SimpleNamespace(state0=orbit.state0, period=1.0, index_shift=1),
+                          "lam", 0.7)  # fmt: skip

@@ -478,6 +478,10 @@ def _summary(cfg: ShootingSettings, pt: ShootingPoint) -> dict[str, Any]:
     }  # fmt: skip
 
 
+def _amplitude(cfg: ShootingSettings, pt: ShootingPoint) -> float:
+    return float(_summary(cfg, pt)["amp"])
+
+
 def _crossing(before: Any, after: Any, pick: Callable[[Any], Any]) -> tuple[float, float]:
     """Linear interpolation weight of the multiplier ``pick`` chooses crossing the unit circle,
     and its angle."""
@@ -734,7 +738,9 @@ def continue_periodic(
     Returns
     -------
     Branch
-        Status ``"newton_failed"`` (and no points) when the start does not converge.
+        Status ``"newton_failed"`` (and no points) when the start does not converge;
+        ``"collapsed"`` when the amplitude falls below the smaller of step / 2 and a tenth of
+        the first orbit's (the branch reaches a Hopf point, where it meets an equilibrium).
 
     Raises
     ------
@@ -768,7 +774,7 @@ def continue_periodic(
         max_step=hmax,
         max_points=max_points,
         period_limit=limit,
-        floor=0.0,
+        floor=min(0.5 * h, 0.1 * _amplitude(cfg, first)),
         name=name,
     )
 
