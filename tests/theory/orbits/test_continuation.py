@@ -236,6 +236,7 @@ def section_distances(params, orbit_state, start, T, periods):
     return np.array(out)
 
 
+@pytest.mark.slow
 def test_stability_agrees_with_runs_on_both_sides(far_branch, hopf):
     b = far_branch
     assert b.stable[0] and not b.stable[-1]
