@@ -1,0 +1,59 @@
+"""Relative periodic orbits: the precessing trajectories that leave M_k (Sec. `sec:Pure_Shape`).
+
+* :mod:`.symmetry` - the rotation about the beacon and the cyclic relabelling, acting on states.
+* :mod:`.variational` - the compiled field, its Jacobian, and DOP853 flows with monodromy.
+* :mod:`.shooting` - :class:`PeriodicOrbit` and :func:`find_periodic_orbit` (Newton shooting
+  with phase conditions), the shooting residual, comparing orbits.
+* :mod:`.floquet` - :class:`Floquet`: monodromy (variational and finite differences),
+  multipliers with the trivial ones set apart, the stability verdict.
+* :mod:`.seeds` - :func:`orbit_seed`: a state and a period guess from a run that does not settle.
+"""
+
+from .floquet import Floquet, floquet_multipliers, monodromy, monodromy_fd, multipliers_of
+from .seeds import OrbitSeed, orbit_seed, shape_features
+from .shooting import (
+    PeriodicOrbit,
+    find_periodic_orbit,
+    orbit_amplitude,
+    precession_of,
+    same_orbit,
+    shooting_residual,
+)
+from .symmetry import (
+    act,
+    act_inverse,
+    check_index_shift,
+    rotation_generator,
+    shift_allowed,
+    tangent_act_inverse,
+    wrapped_difference,
+)
+from .variational import field_jacobian, flow, flow_with_monodromy, sample_flow
+
+__all__ = [
+    "Floquet",
+    "OrbitSeed",
+    "PeriodicOrbit",
+    "act",
+    "act_inverse",
+    "check_index_shift",
+    "field_jacobian",
+    "find_periodic_orbit",
+    "floquet_multipliers",
+    "flow",
+    "flow_with_monodromy",
+    "monodromy",
+    "monodromy_fd",
+    "multipliers_of",
+    "orbit_amplitude",
+    "orbit_seed",
+    "precession_of",
+    "rotation_generator",
+    "same_orbit",
+    "sample_flow",
+    "shape_features",
+    "shift_allowed",
+    "shooting_residual",
+    "tangent_act_inverse",
+    "wrapped_difference",
+]
