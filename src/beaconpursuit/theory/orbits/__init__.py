@@ -13,8 +13,10 @@ from .floquet import Floquet, floquet_multipliers, monodromy, monodromy_fd, mult
 from .seeds import OrbitSeed, orbit_seed, shape_features
 from .shooting import (
     PeriodicOrbit,
+    dense_orbit,
     find_periodic_orbit,
     orbit_amplitude,
+    orbit_distance,
     precession_of,
     same_orbit,
     shooting_residual,
@@ -28,7 +30,7 @@ from .symmetry import (
     tangent_act_inverse,
     wrapped_difference,
 )
-from .variational import field_jacobian, flow, flow_with_monodromy, sample_flow
+from .variational import field_jacobian, flow, flow_with_monodromy, sample_flow, solve_flow
 
 __all__ = [
     "Floquet",
@@ -37,6 +39,7 @@ __all__ = [
     "act",
     "act_inverse",
     "check_index_shift",
+    "dense_orbit",
     "field_jacobian",
     "find_periodic_orbit",
     "floquet_multipliers",
@@ -46,6 +49,7 @@ __all__ = [
     "monodromy_fd",
     "multipliers_of",
     "orbit_amplitude",
+    "orbit_distance",
     "orbit_seed",
     "precession_of",
     "rotation_generator",
@@ -54,6 +58,7 @@ __all__ = [
     "shape_features",
     "shift_allowed",
     "shooting_residual",
+    "solve_flow",
     "tangent_act_inverse",
     "wrapped_difference",
 ]

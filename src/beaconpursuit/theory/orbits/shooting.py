@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from scipy.optimize import minimize_scalar
 
 from ..._types import FloatArray, wrap_angle
 from ...checks import instance, integer, positive, readonly, real
@@ -44,12 +45,14 @@ from .symmetry import (
     tangent_act_inverse,
     wrapped_difference,
 )
-from .variational import field_jacobian, flow, flow_with_monodromy, sample_flow
+from .variational import field_jacobian, flow, flow_with_monodromy, sample_flow, solve_flow
 
 __all__ = [
     "PeriodicOrbit",
+    "dense_orbit",
     "find_periodic_orbit",
     "orbit_amplitude",
+    "orbit_distance",
     "precession_of",
     "same_orbit",
     "shooting_residual",
@@ -358,30 +361,76 @@ def _failed(x: FloatArray, T: float, phi: float, k: int, it: int, message: str) 
     )  # fmt: skip
 
 
+def orbit_distance(
+    params: PursuitParams,
+    orbit: PeriodicOrbit,
+    state: npt.ArrayLike,
+    *,
+    samples: int = _SAMPLES,
+) -> float:
+    """How far a state's shape is from the orbit's shape curve.
+
+    The largest difference of :func:`~beaconpursuit.theory.orbits.seeds.shape_features`
+    (rho, rho_b and the cosines and sines of the angles; rotation about the beacon removed)
+    between ``state`` and the nearest point of the orbit, the nearest over every relabelling
+    that is a symmetry of ``params``. The orbit is sampled at ``samples`` points of its
+    period and the nearest sample refined on DOP853's dense output.
+
+    Parameters
+    ----------
+    params : PursuitParams
+    orbit : PeriodicOrbit
+    state : array_like, shape (n, 3)
+
+    Returns
+    -------
+    float
+    """
+    x = as_state(state, params.n)
+    sol = dense_orbit(params, orbit)
+    times = np.linspace(0.0, orbit.period, integer("samples", samples, 8))
+    curve = shape_features(
+        shape_from_state(sol.sol(times).T.reshape(-1, params.n, 3), params.beacon)
+    )
+    target = shape_features(shape_from_state(x, params.beacon))
+    best = math.inf
+    for k in (k for k in range(params.n) if shift_allowed(params, k)):
+        rolled = np.roll(target, k, axis=0)
+
+        def dist(t: float, rolled: FloatArray = rolled) -> float:
+            at = sol.sol(t).reshape(params.n, 3)
+            return float(
+                np.max(np.abs(shape_features(shape_from_state(at, params.beacon)) - rolled))
+            )
+
+        j = int(np.argmin(np.max(np.abs(curve - rolled), axis=(1, 2))))
+        lo, hi = times[max(j - 1, 0)], times[min(j + 1, times.size - 1)]
+        found = minimize_scalar(dist, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
+        best = min(best, float(found.fun), dist(float(times[j])))
+    return best
+
+
+def dense_orbit(params: PursuitParams, orbit: PeriodicOrbit, *, rtol: float = 1e-11) -> Any:
+    """scipy's solve_ivp solution over one period from ``orbit.state0`` with dense output
+    (``.sol(t)`` gives the flattened state, shape (3n,), at any t in [0, period])."""
+    return solve_flow(params, orbit.state0, orbit.period, rtol=rtol, dense_output=True)
+
+
 def same_orbit(
     params: PursuitParams,
     a: PeriodicOrbit,
     b: PeriodicOrbit,
     *,
-    tol: float = 1e-5,
-    samples: int = _SAMPLES,
+    tol: float = 1e-6,
 ) -> bool:
-    """Whether two orbits are one: the same period and precession (to ``tol`` relative), and
-    the start of ``b`` lies on ``a``'s shape curve up to a relabelling that is a symmetry.
-
-    The shapes are compared (rotation about the beacon removed) over ``samples`` points of
-    ``a``'s period, densely enough that ``tol`` times 1e3 (a sampling gap) decides.
-    """
-    if a.n != b.n or abs(a.period - b.period) > tol * max(1.0, a.period):
+    """Whether two orbits are one: the same index shift, period and precession (to ``tol``,
+    relative for the period), and the start of ``b`` on the shape curve of ``a`` up to a
+    relabelling (:func:`orbit_distance` <= ``tol``)."""
+    tol = positive("tol", tol)
+    if a.n != b.n or a.index_shift != b.index_shift:
         return False
-    k_ok = [k for k in range(params.n) if shift_allowed(params, k)]
-    _, states = sample_flow(params, a.state0, a.period, samples)
-    curve = shape_features(shape_from_state(states, params.beacon))
-    target = shape_features(shape_from_state(b.state0, params.beacon))
-    gap = float(np.max(np.abs(np.diff(curve, axis=0))))
-    for k in k_ok:
-        rolled = np.roll(target, k, axis=0)
-        if float(np.min(np.max(np.abs(curve - rolled), axis=(1, 2)))) <= gap + 1e3 * tol:
-            # the precession is fixed by the shape curve and the period: compare it too
-            return abs(float(wrap_angle(a.precession - b.precession))) <= 1e3 * tol or k != 0
-    return False
+    if abs(a.period - b.period) > tol * max(1.0, a.period):
+        return False
+    if abs(float(wrap_angle(a.precession - b.precession))) > tol:
+        return False
+    return orbit_distance(params, a, b.state0) <= tol

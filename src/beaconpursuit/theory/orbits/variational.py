@@ -14,6 +14,7 @@ is integrated beside the state; Phi(T) is the monodromy of the flow over [0, T].
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -26,7 +27,7 @@ from ...params import PursuitParams
 from ...system.dynamics import kernel_coefficients
 from ...system.model import as_state
 
-__all__ = ["field_jacobian", "flow", "flow_with_monodromy", "sample_flow"]
+__all__ = ["field_jacobian", "flow", "flow_with_monodromy", "sample_flow", "solve_flow"]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -285,3 +286,26 @@ def sample_flow(
         t_eval=times,
     )  # fmt: skip
     return times, sol.y.T.reshape(samples, params.n, 3)
+
+
+def solve_flow(
+    params: PursuitParams,
+    state: npt.ArrayLike,
+    duration: float,
+    *,
+    rtol: float = 1e-12,
+    atol: float = 1e-12,
+    **options: Any,
+) -> Any:
+    """scipy's solve_ivp result (DOP853) for the flattened state (3n,) over [0, duration];
+    ``options`` go to solve_ivp (``dense_output=True``, ``t_eval``, ``events``).
+
+    Raises
+    ------
+    IntegrationError
+    """
+    x = as_state(state, params.n)
+    coef, bx, by = _setup(params)
+    return _solve(
+        lambda t, y: _state_rhs(y, coef, bx, by), x.reshape(-1), duration, rtol, atol, **options
+    )
