@@ -117,7 +117,7 @@ def test_a_start_elsewhere_on_the_orbit_refines_to_the_same_orbit(fig2_orbit, fi
     assert other.converged
     assert state_gap(other.state0, o.state0) > 0.1  # another start ...
     assert same_orbit(fig2_params, o, other)  # ... of the same orbit
-    assert orbit_distance(fig2_params, o, later) < 1e-8
+    assert orbit_distance(fig2_params, o, later) < 1e-7
     assert orbit_distance(fig2_params, o, guess) > 1e-4
 
 

@@ -62,6 +62,8 @@ __all__ = [
 _LOOSE_UNTIL = 1e-6
 _LOOSE_RTOL = 1e-9
 _SAMPLES = 400
+#: Step halvings tried before Newton gives up on a direction.
+_HALVINGS = 8
 
 
 @dataclasses.dataclass(frozen=True)
@@ -301,39 +303,55 @@ def find_periodic_orbit(
         phi = real("precession_guess", precession_guess)
     rows = _phase_rows(x.copy(), b, params)
     d = x.size
-    norm = math.inf
     rtol = _LOOSE_RTOL
-    message = f"no convergence in {max_iter} Newton steps"
+
+    def evaluate(x: FloatArray, T: float, phi: float) -> tuple[FloatArray, FloatArray, float]:
+        res, jac = shooting_residual(params, x, T, phi, index_shift=k, rtol=rtol, jacobian=True)
+        values, grad = rows(x)
+        return (
+            np.concatenate([res, values]),
+            np.vstack([jac, grad]),
+            float(np.max(np.abs(res))),
+        )
+
     steps = 0
+    try:
+        full, jac, norm = evaluate(x, T, phi)
+    except IntegrationError as exc:
+        return _failed(x, T, phi, k, 0, f"the flow could not be integrated: {exc}")
+    message = f"no convergence in {max_iter} Newton steps"
     while True:
-        try:
-            res, jac = shooting_residual(params, x, T, phi, index_shift=k, rtol=rtol, jacobian=True)
-        except IntegrationError as exc:
-            norm, message = math.inf, f"the flow could not be integrated: {exc}"
-            break
-        norm = float(np.max(np.abs(res)))
         if norm < _LOOSE_UNTIL and rtol > 1e-12:
             rtol = 1e-12  # the last steps need the tight flow: evaluate again with it
+            full, jac, norm = evaluate(x, T, phi)
             continue
         if norm < tol and rtol <= 1e-12:
             message = f"residual {norm:.2g} < tol {tol:g} after {steps} Newton steps"
             break
         if steps == max_iter:
             break
-        values, grad = rows(x)
-        step, *_ = np.linalg.lstsq(
-            np.vstack([jac, grad]), -np.concatenate([res, values]), rcond=None
-        )
+        step, *_ = np.linalg.lstsq(jac, -full, rcond=None)
         largest = float(np.max(np.abs(step[:d])))
         # a step that would move an agent by more than half a unit leaves Newton's region
         scale = 0.5 / largest if largest > 0.5 else 1.0
-        x = x + scale * step[:d].reshape(x.shape)
-        T = T + scale * step[d]
-        phi = phi + scale * step[d + 1]
-        steps += 1
-        if not (T > 0 and math.isfinite(T)):
-            norm, message = math.inf, f"the period left (0, inf): {T:.3g}"
+        merit = float(full @ full)
+        for _ in range(_HALVINGS):  # backtrack until the residual falls
+            x_new = x + scale * step[:d].reshape(x.shape)
+            T_new, phi_new = T + scale * step[d], phi + scale * step[d + 1]
+            if T_new > 0:
+                try:
+                    trial = evaluate(x_new, T_new, phi_new)
+                except IntegrationError:
+                    trial = None
+                if trial is not None and float(trial[0] @ trial[0]) < merit:
+                    break
+            scale *= 0.5
+        else:
+            message = f"no step lowers the residual {norm:.2g} (after {steps} Newton steps)"
             break
+        x, T, phi = x_new, T_new, phi_new
+        full, jac, norm = trial
+        steps += 1
     converged = norm < tol and rtol <= 1e-12
     x[:, 2] = wrap_angle(x[:, 2])
     try:
@@ -388,7 +406,9 @@ def orbit_distance(
     """
     x = as_state(state, params.n)
     sol = dense_orbit(params, orbit)
-    times = np.linspace(0.0, orbit.period, integer("samples", samples, 8))
+    T = orbit.period
+    times = np.linspace(0.0, T, integer("samples", samples, 8), endpoint=False)
+    h = times[1]
     curve = shape_features(
         shape_from_state(sol.sol(times).T.reshape(-1, params.n, 3), params.beacon)
     )
@@ -398,14 +418,17 @@ def orbit_distance(
         rolled = np.roll(target, k, axis=0)
 
         def dist(t: float, rolled: FloatArray = rolled) -> float:
-            at = sol.sol(t).reshape(params.n, 3)
+            # the shape is T-periodic: a time before 0 is the same shape a period later
+            at = sol.sol(float(np.mod(t, T))).reshape(params.n, 3)
             return float(
                 np.max(np.abs(shape_features(shape_from_state(at, params.beacon)) - rolled))
             )
 
         j = int(np.argmin(np.max(np.abs(curve - rolled), axis=(1, 2))))
-        lo, hi = times[max(j - 1, 0)], times[min(j + 1, times.size - 1)]
-        found = minimize_scalar(dist, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
+        found = minimize_scalar(
+            dist, bounds=(times[j] - h, times[j] + h), method="bounded",
+            options={"xatol": 1e-10 * max(1.0, T)},
+        )  # fmt: skip
         best = min(best, float(found.fun), dist(float(times[j])))
     return best
 

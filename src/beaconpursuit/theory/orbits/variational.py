@@ -174,8 +174,34 @@ def field_jacobian(params: PursuitParams, state: npt.ArrayLike) -> tuple[FloatAr
     return f, jac.reshape(3 * n, 3 * n)
 
 
+class _BudgetError(Exception):
+    """Raised inside solve_ivp's callback when the evaluations run past the budget."""
+
+
+#: Field evaluations allowed per time unit (and a floor): DOP853 at rtol 1e-12 needs about a
+#: dozen per time unit on the orbits of Figure 2; far more means the step size collapsed
+#: (agents about to meet), where an integration would run for minutes.
+EVALUATIONS_PER_TIME = 400
+EVALUATIONS_FLOOR = 20000
+
+
 def _solve(fun, y0: FloatArray, duration: float, rtol: float, atol: float, **kw):
-    sol = solve_ivp(fun, (0.0, duration), y0, method="DOP853", rtol=rtol, atol=atol, **kw)
+    budget = EVALUATIONS_FLOOR + EVALUATIONS_PER_TIME * abs(duration)
+    count = [0]
+
+    def counted(t: float, y: FloatArray) -> FloatArray:
+        count[0] += 1
+        if count[0] > budget:
+            raise _BudgetError
+        return fun(t, y)
+
+    try:
+        sol = solve_ivp(counted, (0.0, duration), y0, method="DOP853", rtol=rtol, atol=atol, **kw)
+    except _BudgetError:
+        raise IntegrationError(
+            f"DOP853 took more than {budget:.0f} field evaluations over a time of "
+            f"{duration:.6g}: the step size collapsed (agents may be about to meet)"
+        ) from None
     if sol.status != 0 or not np.isfinite(sol.y[:, -1]).all():
         raise IntegrationError(
             f"DOP853 failed over a time of {duration:.6g}: {sol.message} (agents may have met)"
