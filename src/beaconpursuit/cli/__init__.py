@@ -17,6 +17,7 @@ place that parses arguments, prints for the user or exits.
 * :mod:`.robots` - ``export robotarium``, ``robustness``;
 * :mod:`.paper` - ``figure``, ``reproduce``, ``report``, ``animate``;
 * :mod:`.ensemble` - ``sweep``, ``basins``, ``sweep-plot``;
+* :mod:`.orbits` - ``orbits``;
 * :mod:`.validate` - ``validate``.
 
 Bad input of any kind (a missing file, malformed TOML, an unknown key, a value that breaks a
@@ -49,6 +50,7 @@ from . import design as design
 from . import robots as robots
 from . import paper as paper
 from . import ensemble as ensemble
+from . import orbits as orbits
 from . import bench as bench
 from . import validate as validate
 # isort: on
