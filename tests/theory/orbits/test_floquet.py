@@ -99,6 +99,7 @@ def test_past_the_torus_bifurcation_the_orbit_is_unstable(unstable):
     params, orbit = unstable
     fl = floquet_multipliers(params, orbit)
     assert not fl.stable and fl.largest > 1.1
+    assert fl.largest == pytest.approx(1.25, abs=0.005)  # docs/orbits.md
     assert abs(fl.multipliers[0].imag) > 0.1  # a complex pair: Neimark-Sacker
     fd = multipliers_of(params, orbit, monodromy_fd(params, orbit))
     assert fd.largest == pytest.approx(fl.largest, abs=1e-5)
