@@ -13,10 +13,11 @@ Its shape variables (`Scalar_Shape_DEFN`) are periodic with period T. The unknow
 .. math:: F(x_0, T, \varphi) = g(\varphi, k)^{-1}\,\Phi_T(x_0) - x_0 = 0
 
 (headings compared modulo 2 pi) with two phase conditions that remove the two directions
-along which solutions come in families: a Poincare condition f(x_ref) . (x_0 - x_ref) = 0
-(the start may slide along the orbit) and a rotation gauge, the bearing of agent 0 from the
-beacon held at that of the guess (the orbit may be rotated about the beacon). Newton's
-method takes dF/dx_0 from the variational equations
+along which solutions come in families: a Poincare condition c . (x_0 - x_ref) = 0, c the
+flow at the guess x_ref less its part along the rotation (the start may slide along the
+orbit), and a rotation gauge, the bearing of agent 0 from the beacon held at that of the
+guess (the orbit may be rotated about the beacon). Newton's method takes dF/dx_0 from the
+variational equations
 (:func:`~beaconpursuit.theory.orbits.variational.flow_with_monodromy`).
 """
 
@@ -224,9 +225,16 @@ def orbit_amplitude(
 
 
 def _phase_rows(x_ref: FloatArray, beacon: FloatArray, params: PursuitParams):
-    """The two phase conditions at the reference: values and gradients."""
+    """The two phase conditions at the reference: values and gradients.
+
+    The Poincare plane is normal to the flow with its rotation part taken out (the part along
+    the rotation about the beacon): near a circling equilibrium the flow is almost a rotation,
+    and the plain flow direction would make the two conditions nearly the same condition.
+    """
     f_ref, _ = field_jacobian(params, x_ref)
     f_ref = f_ref.reshape(-1)
+    xi = rotation_generator(x_ref, beacon).reshape(-1)
+    f_ref = f_ref - (f_ref @ xi) / (xi @ xi) * xi
     bearing_ref = math.atan2(x_ref[0, 1] - beacon[1], x_ref[0, 0] - beacon[0])
 
     def rows(x: FloatArray) -> tuple[FloatArray, FloatArray]:
