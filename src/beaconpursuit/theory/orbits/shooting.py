@@ -294,6 +294,13 @@ def find_periodic_orbit(
         Bad arguments, or an ``index_shift`` that is not a symmetry of ``params``.
     ShapeError
         A ``state_guess`` of the wrong shape or not finite.
+
+    Notes
+    -----
+    A circling equilibrium solves the same equations for every period (with the precession
+    its angular speed times the period), and there the equations are singular: a guess that
+    is almost an equilibrium refines to nothing useful. Near a Hopf point, start from the
+    equilibrium moved by a finite amplitude along the crossing eigenvector.
     """
     instance("params", params, PursuitParams)
     x = np.array(as_state(state_guess, params.n), dtype=float)
