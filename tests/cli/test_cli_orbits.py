@@ -8,10 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from scipy.integrate import solve_ivp
 
 from beaconpursuit.cli import EXIT_BAD_INPUT, EXIT_OK, cli
 from beaconpursuit.files.scenario import load_scenario
-from beaconpursuit.theory.orbits import act, flow
+from beaconpursuit.theory.orbits import act
+from reference import BatchParams, field
 from scenarios import small_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -28,6 +30,11 @@ def found():
 
 def test_json_lists_refined_orbits_with_their_numbers(found):
     params = load_scenario(CIRCLING).params
+    bp = BatchParams.of(params, 1)
+
+    def rhs(t, y):
+        return field(y.reshape(1, -1, 3), bp).ravel()
+
     assert found["runs"] == RUNS and found["seed"] == 19
     assert found["orbits"], "no orbit among the first 30 starts of basins' seed 19"
     for orbit in found["orbits"]:
@@ -39,10 +46,15 @@ def test_json_lists_refined_orbits_with_their_numbers(found):
         largest = max(np.hypot(*z) for z in orbit["multipliers"])
         assert orbit["stable"] == bool(largest < 1.0)
         assert 0 < orbit["basin_fraction"] <= 1 and orbit["runs"] >= 1
-        # the orbit returns, turned by its precession (the orbit code's flow, at rtol 1e-12)
-        end = flow(params, state0, orbit["period"])
+        # the orbit returns, turned by its precession: scipy's DOP853 at rtol 1e-12 on the
+        # plain-numpy reference field (not the orbit code's compiled one)
+        sol = solve_ivp(rhs, (0.0, orbit["period"]), state0.ravel(), method="DOP853",
+                        rtol=1e-12, atol=1e-12)  # fmt: skip
+        end = sol.y[:, -1].reshape(-1, 3)
         turned = act(state0, orbit["precession"], orbit["index_shift"], params.beacon)
-        assert np.abs(end[:, :2] - turned[:, :2]).max() < 1e-8
+        gap = end - turned
+        gap[:, 2] = np.angle(np.exp(1j * gap[:, 2]))
+        assert np.abs(gap).max() < 1e-7
     total = sum(o["runs"] for o in found["orbits"]) + found["unrefined"]
     assert total <= found["candidates"] <= RUNS
     assert sum(found["outcomes"].values()) == RUNS
