@@ -36,7 +36,7 @@ ALLOWED: dict[str, set[str]] = {
         "theory.equilibria",
         "theory.orbits",
     },
-    "files": BASE | {"params", "files", "simulation.trajectory", "simulation.initial"},
+    "files": BASE | {"params", "system", "files", "simulation.trajectory", "simulation.initial"},
     "robots": BASE | {"params", "system", "simulation", "robots", "theory.design"},
     "views": BASE
     | {"params", "system", "theory", "simulation", "ensembles", "files", "robots", "views"},

@@ -7,6 +7,7 @@ key in ``docs/scenario.md``; in short::
 
     name = "circling"
     [params]      n, lam, mu, mu_b, alpha, alpha0 | alpha_b, speed, beacon
+    [law]         name, graph, beacon_of; [[law.beacons]] motion and its keys
     [initial]     kind = "random" | "ring" | "explicit", and that kind's arguments
     [time]        t0, t_end
     [integrator]  method, dt, save_every, rtol, atol, collision_distance, collision_pairs,
@@ -21,6 +22,9 @@ headings of an explicit state) may be numbers or strings such as ``"7*pi/12"``.
 :meth:`Scenario.to_dict` gives the resolved scenario (every default filled in, every angle a
 number, the seed drawn if the file had none): loading it back with :func:`scenario_from_dict`
 gives the same scenario, which is what results carry as provenance.
+The optional ``[law]`` table (:mod:`.law_table`) names the law, the pursuit graph and the
+beacons beyond the paper's; it is read into :attr:`Scenario.setup`, a
+:class:`~beaconpursuit.system.laws.LawSetup` (the paper's system when the file has none).
 The optional ``[robustness]`` table (disturbances beyond the paper's assumptions, for the robot
 runs of :mod:`beaconpursuit.robots`) is validated here and kept, resolved, as the read-only
 mapping :attr:`Scenario.robustness`; ``robots.Disturbances.from_mapping`` reads it.
@@ -45,9 +49,13 @@ from typing import Any
 from ..errors import BeaconPursuitError, ScenarioError, show_value
 from ..params import PursuitParams
 from ..simulation.initial import INITIAL_KINDS, InitialCondition, initial_from_spec
+from ..system.laws import LawSetup
+from .law_table import read_law_table
 from .toml import (
+    BACKTICKED,
     REQUIRED,
     Table,
+    dumps_toml,
     loads_toml,
     read_angle,
     read_angles,
@@ -60,6 +68,7 @@ from .toml import (
     read_points,
     read_string,
     read_text_file,
+    scenario_error,
 )
 
 __all__ = [
@@ -73,7 +82,8 @@ __all__ = [
 ]
 
 _TOP_KEYS = (
-    "name", "description", "params", "initial", "time", "integrator", "output", "robustness"
+    "name", "description", "params", "law", "initial", "time", "integrator", "output",
+    "robustness",
 )  # fmt: skip
 _PARAM_KEYS = ("n", "lam", "mu", "mu_b", "alpha", "alpha0", "alpha_b", "speed", "beacon")
 
@@ -133,8 +143,6 @@ _INITIAL_FROM_PARAMS = frozenset({"n", "beacon", "rng"})
 # Tolerance of the whole-number-of-steps rule, as in simulation.simulate.
 _STEP_RTOL = 1e-9
 _NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
-# "`lam` must lie in ...", "`mu_b[2]` must be > 0", "`initial`: agents 0 and 1 coincide".
-_BACKTICKED = re.compile(r"^`(?P<name>[A-Za-z_]\w*)(?P<index>\[\d+\])?`:?\s*(?P<rest>.*)$", re.S)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -160,6 +168,12 @@ class Scenario:
     robustness : Mapping or None
         The resolved ``[robustness]`` table (nested read-only mappings, every default filled
         in, the seed drawn), or None when the file has none.
+    setup : LawSetup
+        The law, the pursuit graph and the beacons of the ``[law]`` table (the paper's system,
+        ``LawSetup()``, when the file has none).
+    law_table : Mapping or None
+        The resolved ``[law]`` table (read-only; every angle a number, the graph spelled
+        out), or None when the file has none.
     """
 
     name: str
@@ -171,6 +185,8 @@ class Scenario:
     output: Mapping[str, Any]
     source: str | None = None
     robustness: Mapping[str, Any] | None = None
+    setup: LawSetup = dataclasses.field(default_factory=LawSetup)
+    law_table: Mapping[str, Any] | None = None
 
     def __repr__(self) -> str:
         return (
@@ -184,6 +200,8 @@ class Scenario:
         object.__setattr__(self, "output", types.MappingProxyType(dict(self.output)))
         if self.robustness is not None:
             object.__setattr__(self, "robustness", _freeze(self.robustness))
+        if self.law_table is not None:
+            object.__setattr__(self, "law_table", _freeze(self.law_table))
 
     @property
     def seed(self) -> int | None:
@@ -205,10 +223,17 @@ class Scenario:
         if self.initial.kind == "explicit":
             initial["state"] = self.initial.state.tolist()
         output = {k: v for k, v in self.output.items() if v is not None}
+        params = self.params.to_dict()
+        law: dict[str, Any] = {}
+        if self.law_table is not None:
+            law = {"law": _thaw(self.law_table)}
+            if "beacons" in self.law_table:
+                del params["beacon"]  # the beacons are those of [[law.beacons]]
         out = {
             "name": self.name,
             "description": self.description,
-            "params": self.params.to_dict(),
+            "params": params,
+            **law,
             "initial": initial,
             "time": {"t0": self.t_span[0], "t_end": self.t_span[1]},
             "integrator": dict(self.integrator),
@@ -218,13 +243,20 @@ class Scenario:
             out["robustness"] = _thaw(self.robustness)
         return out
 
+    def to_toml(self) -> str:
+        """The resolved scenario (:meth:`to_dict`) as TOML text; :func:`parse_scenario` reads
+        it back to the same scenario."""
+        return dumps_toml(self.to_dict())
+
     def simulate_arguments(self) -> dict[str, Any]:
         """Keyword arguments for :func:`beaconpursuit.simulation.simulate.simulate`.
 
         ``params``, ``initial`` (the :class:`InitialCondition`, from which ``simulate`` records
         ``attrs["initial"]`` and ``attrs["seed"]``), ``t_span``, the integrator settings and
         ``attrs`` carrying the provenance: ``scenario`` (the resolved scenario,
-        :meth:`to_dict`), ``scenario_name`` and ``scenario_source``. Run it with
+        :meth:`to_dict`, with its ``[law]`` table), ``scenario_name`` and
+        ``scenario_source``; and, when :attr:`setup` is not the paper's system, its ``law``,
+        ``graph``, ``beacons`` and ``beacon_of``. Run it with
         ``simulate(**scenario.simulate_arguments())``.
 
         Examples
@@ -250,47 +282,24 @@ class Scenario:
             "scenario_name": self.name,
             "scenario_source": self.source or "",
         }
+        setup = self.setup
+        law: dict[str, Any] = {}
+        if not setup.is_default():
+            law = {"law": setup.law, "graph": setup.graph, "beacons": setup.beacons,
+                   "beacon_of": setup.beacon_of}  # fmt: skip
         return {
             "params": self.params,
             "initial": self.initial,
             "t_span": self.t_span,
             **self.integrator,
+            **law,
             "attrs": attrs,
         }
 
 
-def scenario_error(
-    error: BeaconPursuitError,
-    section: str = "integrator",
-    *,
-    aliases: Mapping[str, str] | None = None,
-) -> ScenarioError:
-    """Restate an error raised on a scenario's values with the key path of ``section``.
-
-    Errors name their argument in backticks (```dt` must be > 0, got 0``); the result names the
-    key instead (``integrator.dt: must be > 0, got 0``). Use it on errors that ``simulate``
-    raises for the arguments of :meth:`Scenario.simulate_arguments`. ``aliases`` renames
-    arguments whose key differs (``{"initial": "state"}``).
-
-    Examples
-    --------
-    >>> from beaconpursuit.errors import InvalidParameterError
-    >>> str(scenario_error(InvalidParameterError("`method` must be one of ['rk4'], got 'x'")))
-    "integrator.method: must be one of ['rk4'], got 'x'"
-    """
-    if isinstance(error, ScenarioError):
-        return error
-    match = _BACKTICKED.match(str(error))
-    if match is None:
-        return ScenarioError(str(error), key=section)
-    name = (aliases or {}).get(match["name"], match["name"])
-    key = f"{section}.{name}{match['index'] or ''}"
-    return ScenarioError(match["rest"], key=key)
-
-
 def _params_error(error: BeaconPursuitError, raw: Mapping[str, Any]) -> ScenarioError:
     """Map a PursuitParams error to the [params] key the user wrote."""
-    match = _BACKTICKED.match(str(error))
+    match = BACKTICKED.match(str(error))
     if match is None:
         return ScenarioError(str(error), key="params")
     name, index = match["name"], match["index"] or ""
@@ -344,7 +353,7 @@ def read_params_table(data: Any) -> PursuitParams:
         raise _params_error(err, table.data) from None
 
 
-def _read_initial(data: Any, params: PursuitParams) -> InitialCondition:
+def _read_initial(data: Any, params: PursuitParams, beacon: Any) -> InitialCondition:
     raw = {"kind": "random"} if data is None else data
     if not isinstance(raw, Mapping):
         Table(raw, "initial", ())  # raises the type error
@@ -373,7 +382,7 @@ def _read_initial(data: Any, params: PursuitParams) -> InitialCondition:
     if kwargs.get("seed", 0) < 0:
         raise ScenarioError(f"must be >= 0, got {kwargs['seed']}", key="initial.seed")
     try:
-        return initial_from_spec(kind, params.n, beacon=params.beacon, **kwargs)
+        return initial_from_spec(kind, params.n, beacon=beacon, **kwargs)
     except BeaconPursuitError as err:
         raise scenario_error(err, "initial", aliases={"initial": "state"}) from None
 
@@ -618,7 +627,8 @@ def scenario_from_dict(
     Parameters
     ----------
     data : Mapping
-        Top-level keys name, description, params, initial, time, integrator, output.
+        Top-level keys name, description, params, law, initial, time, integrator, output,
+        robustness.
     source : str, optional
         Where it came from, for messages and provenance.
     default_name : str
@@ -640,18 +650,29 @@ def scenario_from_dict(
     description = root.get("description", read_string, "")
     params = read_params_table(_required_table(root, "params"))
     t_span = _read_time(_required_table(root, "time"))
+    setup, law_table = LawSetup(), None
+    beacon = params.beacon
+    if "law" in data:
+        folder = Path(source).parent if source else None
+        setup, law_table = read_law_table(
+            data["law"], params, params_beacon="beacon" in data["params"], folder=folder
+        )
+        if setup.beacons is not None:
+            # The random and ring starts centre on the first beacon where the run starts.
+            beacon = setup.beacons[0].position(t_span[0])
     integrator = _read_integrator(data.get("integrator"))
     _check_whole_steps(t_span, integrator["dt"])
     output = _read_output(data.get("output"), name)
-    initial = _read_initial(data.get("initial"), params)
+    initial = _read_initial(data.get("initial"), params, beacon)
     robustness = (
         _read_robustness(data["robustness"], params, t_span, integrator)
         if "robustness" in data
         else None
     )
     return Scenario(
-        name, description, params, initial, t_span, integrator, output, source, robustness
-    )
+        name, description, params, initial, t_span, integrator, output, source, robustness,
+        setup, law_table,
+    )  # fmt: skip
 
 
 def parse_scenario(

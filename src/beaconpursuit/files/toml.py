@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 import difflib
+import json
 import math
 import numbers
 import operator
@@ -19,11 +20,13 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from ..errors import ScenarioError, show_value
+from ..errors import BeaconPursuitError, ScenarioError, show_value
 
 __all__ = [
+    "BACKTICKED",
     "REQUIRED",
     "Table",
+    "dumps_toml",
     "eval_angle",
     "read_angle",
     "read_angles",
@@ -35,10 +38,15 @@ __all__ = [
     "read_point",
     "read_points",
     "read_string",
+    "scenario_error",
 ]
 
 REQUIRED: Any = object()
 """Sentinel default: the key must be present."""
+
+BACKTICKED = re.compile(r"^`(?P<name>[A-Za-z_]\w*)(?P<index>\[\d+\])?`:?\s*(?P<rest>.*)$", re.S)
+"""An error message that names its argument first: "`lam` must lie in ...", "`mu_b[2]` must
+be > 0", "`initial`: agents 0 and 1 coincide"."""
 
 _BINARY: dict[type[ast.operator], Callable[[float, float], float]] = {
     ast.Add: operator.add,
@@ -335,3 +343,118 @@ def read_text_file(path: str | PathLike[str], what: str) -> str:
     except (OSError, UnicodeDecodeError) as err:
         reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
         raise ScenarioError(f"cannot read {what} file {show_value(str(p))}: {reason}") from None
+
+
+def scenario_error(
+    error: BeaconPursuitError,
+    section: str = "integrator",
+    *,
+    aliases: Mapping[str, str] | None = None,
+) -> ScenarioError:
+    """Restate an error raised on a scenario's values with the key path of ``section``.
+
+    Errors name their argument in backticks (```dt` must be > 0, got 0``); the result names the
+    key instead (``integrator.dt: must be > 0, got 0``). Use it on errors that ``simulate``
+    raises for the arguments of :meth:`Scenario.simulate_arguments`. ``aliases`` renames
+    arguments whose key differs (``{"initial": "state"}``).
+
+    Examples
+    --------
+    >>> from beaconpursuit.errors import InvalidParameterError
+    >>> str(scenario_error(InvalidParameterError("`method` must be one of ['rk4'], got 'x'")))
+    "integrator.method: must be one of ['rk4'], got 'x'"
+    """
+    if isinstance(error, ScenarioError):
+        return error
+    match = BACKTICKED.match(str(error))
+    if match is None:
+        return ScenarioError(str(error), key=section)
+    name = (aliases or {}).get(match["name"], match["name"])
+    key = f"{section}.{name}{match['index'] or ''}"
+    return ScenarioError(match["rest"], key=key)
+
+
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _toml_key(name: str) -> str:
+    return name if _BARE_KEY.fullmatch(name) else json.dumps(name, ensure_ascii=False)
+
+
+def _toml_value(value: Any, where: str) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        if not math.isfinite(value):
+            raise ScenarioError(f"cannot write {value} to TOML (not finite)", key=where)
+        return repr(float(value))
+    if isinstance(value, str):
+        # JSON's escapes (\" \\ \n \t \uXXXX ...) are TOML's basic-string escapes.
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, list | tuple):
+        items = (_toml_value(v, f"{where}[{i}]") for i, v in enumerate(value))
+        return "[" + ", ".join(items) + "]"
+    if isinstance(value, Mapping):
+        pairs = (f"{_toml_key(k)} = {_toml_value(v, f'{where}.{k}')}" for k, v in value.items())
+        return "{" + ", ".join(pairs) + "}"
+    raise ScenarioError(
+        f"cannot write {type(value).__name__} {show_value(value)} to TOML", key=where
+    )
+
+
+def _is_table_list(value: Any) -> bool:
+    return (
+        isinstance(value, list | tuple)
+        and bool(value)
+        and all(isinstance(v, Mapping) for v in value)
+    )
+
+
+def _write_table(lines: list[str], path: tuple[str, ...], table: Mapping[str, Any]) -> None:
+    # A mapping of one key is written inline ({step = 2}); larger ones as [tables], and lists
+    # of mappings as [[arrays of tables]], after the plain keys (TOML's order).
+    def is_table(v: Any) -> bool:
+        return isinstance(v, Mapping) and len(v) != 1
+
+    for key, value in table.items():
+        if not is_table(value) and not _is_table_list(value):
+            lines.append(f"{_toml_key(key)} = {_toml_value(value, '.'.join((*path, key)))}")
+    for key, value in table.items():
+        dotted = ".".join(_toml_key(k) for k in (*path, key))
+        if is_table(value):
+            lines += ["", f"[{dotted}]"]
+            _write_table(lines, (*path, key), value)
+        elif _is_table_list(value):
+            for item in value:
+                lines += ["", f"[[{dotted}]]"]
+                _write_table(lines, (*path, key), item)
+
+
+def dumps_toml(data: Mapping[str, Any]) -> str:
+    """TOML text of a mapping of plain values, such as :meth:`Scenario.to_dict`'s.
+
+    Nested mappings become tables (a mapping of one key an inline table), lists of mappings
+    arrays of tables; :func:`loads_toml` reads the text back to an equal mapping.
+
+    Raises
+    ------
+    ScenarioError
+        For a value TOML cannot hold (None, NaN, inf, an object), naming its key path.
+
+    Examples
+    --------
+    >>> print(dumps_toml({"name": "a", "law": {"graph": {"step": 2}, "beacons": [{"r": 1.0}]}}))
+    name = "a"
+    <BLANKLINE>
+    [law]
+    graph = {step = 2}
+    <BLANKLINE>
+    [[law.beacons]]
+    r = 1.0
+    <BLANKLINE>
+    """
+    lines: list[str] = []
+    _write_table(lines, (), data)
+    return "\n".join(lines).lstrip("\n") + "\n"
