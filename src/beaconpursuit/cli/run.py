@@ -67,7 +67,13 @@ _WRITERS: Mapping[str, tuple[str, Callable[[Trajectory, Path], None]]] = {
 
 
 def _summary(scenario: Scenario, traj: Trajectory, files: Mapping[str, str]) -> dict[str, Any]:
-    """The run's outcome as plain Python: what the table shows and ``--json`` prints."""
+    """The run's outcome as plain Python: what the table shows and ``--json`` prints.
+
+    Theorem 1's prediction (``equilibrium``) only where the paper's closed forms hold for the
+    scenario's law, graph, beacons and lambda; elsewhere ``closed_forms`` says which
+    assumption fails and ``beacon_groups`` gives what the run measures of each beacon's group.
+    """
+    fails = scenario.setup.closed_forms_apply(scenario.params)
     distances = traj.beacon_distances()[-1]
     rho = traj.shape_variables()[-1, :, 0]
     radii = traj.orbit_radii()[-1]
@@ -96,16 +102,75 @@ def _summary(scenario: Scenario, traj: Trajectory, files: Mapping[str, str]) -> 
             "spread": float(distances.max() - distances.min()),
         },
         "collision": traj.collision.to_dict() if traj.collision else None,
-        "equilibrium": _theorem1_prediction(traj),
+        "equilibrium": _theorem1_prediction(scenario, traj) if fails is None else None,
+        **(
+            {}
+            if fails is None
+            else {"closed_forms": fails, "beacon_groups": _groups(scenario, traj)}
+        ),
         "files": dict(files),
     }
+
+
+def _groups(scenario: Scenario, traj: Trajectory) -> list[dict[str, Any]]:
+    """Each beacon's group at the end of the run: its agents, where the beacon is, and the
+    mean and spread of their distances to it."""
+    import numpy as np
+
+    setup = scenario.setup
+    resolved = setup.resolve(scenario.params)
+    where = resolved.beacon_path([traj.t_final])[0]  # (K, 2)
+    of = resolved.beacon_of
+    end = traj.final_state[:, :2]
+    distances = np.hypot(*(end - where[of]).T)
+    out = []
+    for k, beacon in enumerate(resolved.beacons):
+        agents = np.flatnonzero(of == k)
+        if not agents.size:
+            continue
+        d = distances[agents]
+        out.append(
+            {
+                "beacon": k,
+                "motion": beacon.kind,
+                "position": [float(v) for v in where[k]],
+                "agents": [int(i) for i in agents],
+                "mean_distance": float(d.mean()),
+                "spread": float(d.max() - d.min()),
+            }
+        )
+    return out
+
+
+def _paper_view(scenario: Scenario, traj: Trajectory) -> tuple[Any, Any]:
+    """The final state and parameters as the paper's system: the agents in pursuit order
+    (a single cycle through all agents is the ring i + 1 relabelled) and the beacon at rest
+    where the setup puts it."""
+    import dataclasses
+
+    from ..system.model import as_graph
+
+    setup, params = scenario.setup, traj.params
+    state = traj.final_state
+    order = list(as_graph(setup.graph, params.n).ring_order() or range(params.n))
+    if order != list(range(params.n)):
+        state = state[order]
+        params = dataclasses.replace(
+            params, **{f: getattr(params, f)[order] for f in _AGENT_FIELDS}
+        )
+    if setup.beacons is not None:  # one beacon at rest (the closed forms hold)
+        params = dataclasses.replace(params, beacon=setup.beacons[0].position(0.0))
+    return state, params
+
+
+_AGENT_FIELDS = ("mu", "mu_b", "alpha", "alpha_b", "speed")
 
 
 _ALL_BRANCHES_UP_TO = 12
 """Up to this n, a run that reaches no equilibrium is told whether any exists on any branch."""
 
 
-def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
+def _theorem1_prediction(scenario: Scenario, traj: Trajectory) -> dict[str, Any] | None:
     """Theorem 1 beside the simulation: the circling equilibrium nearest the final state.
 
     ``None`` when Theorem 1 does not apply (A1-A3 fail) or the run did not end normally.
@@ -114,7 +179,8 @@ def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
         return None
     from ..theory.equilibria import identify_equilibrium
 
-    match = identify_equilibrium(traj.final_state, traj.params)
+    state, params = _paper_view(scenario, traj)
+    match = identify_equilibrium(state, params)
     eq = match.equilibrium
     distances = traj.beacon_distances()[-1]
     reason = match.reason
@@ -123,7 +189,7 @@ def _theorem1_prediction(traj: Trajectory) -> dict[str, Any] | None:
 
         # every branch only while 2^n sign patterns stay few: a proof of none costs them all
         every = traj.n <= _ALL_BRANCHES_UP_TO
-        found = find_equilibria(traj.params, branch="all" if every else "leftmost", limit=1)
+        found = find_equilibria(params, branch="all" if every else "leftmost", limit=1)
         if not len(found):
             # none exists: say so, and which condition of Theorem 1 fails
             where = "" if every else " on the leftmost branch"
@@ -146,12 +212,18 @@ _KEYS = {"`t_span`": "time.t_end", "`dt`": "integrator.dt", "`save_every`": "int
 scenario keys (``scenario_error`` knows only the [integrator] section)."""
 
 
+_LAW_ARGUMENTS = ("`law`", "`graph`", "`beacons`", "`beacon_of`")
+"""simulate's arguments that come from the scenario's [law] table."""
+
+
 def run_error(err: BeaconPursuitError) -> str:
     """A ``simulate`` error on a scenario's values, with the scenario's key paths."""
     from ..errors import ResourceError
     from ..files.scenario import scenario_error
 
     text = str(err)
+    if text.startswith(_LAW_ARGUMENTS):
+        return str(scenario_error(err, "law"))
     if isinstance(err, ResourceError) or text.startswith("`dt` = "):
         for arg, key in _KEYS.items():
             text = text.replace(arg, key)
@@ -167,7 +239,7 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
     table = Table(title=f"{summary['scenario']}: final state at t = {summary['t_final']:g}")
     table.add_column("agent", justify="right")
     table.add_column("beacon distance rho_ib", justify="right")
-    table.add_column("rho_i (to agent i+1)", justify="right")
+    table.add_column(summary.get("rho_label", "rho_i (to agent i+1)"), justify="right")
     table.add_column("orbit radius 1/|u_i|", justify="right")
     for row in summary["agents"]:
         radius = row["orbit_radius"]
@@ -201,8 +273,23 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
             if not reason.startswith("no circling equilibrium exists"):
                 reason = f"no circling equilibrium reached: {reason}"
             console.print(f"Theorem 1: {reason}", soft_wrap=True)
+    if summary.get("closed_forms"):
+        console.print(f"closed forms do not apply: {summary['closed_forms']}", soft_wrap=True)
+    for group in summary.get("beacon_groups", ()):
+        console.print(_group_line(group), soft_wrap=True)
     for kind, path in summary["files"].items():
         console.print(f"wrote {kind}: {path}", soft_wrap=True)
+
+
+def _group_line(group: Mapping[str, Any]) -> str:
+    """One beacon's group in words (agents and beacons numbered from 1)."""
+    x, y = group["position"]
+    agents = ", ".join(str(i + 1) for i in group["agents"])
+    return (
+        f"beacon {group['beacon'] + 1} ({group['motion']}, at ({x:.6g}, {y:.6g})): agents "
+        f"{agents}: mean distance to it {group['mean_distance']:.9g} (spread max - min "
+        f"{group['spread']:.3g})"
+    )
 
 
 @command("run")
@@ -232,10 +319,15 @@ def run_command(
 ) -> int:
     """Simulate the TOML scenario file SCENARIO and write its results.
 
-    Prints a table of the final state (each agent's distance to the beacon, its distance
+    Prints a table of the final state (each agent's distance to its beacon, its distance
     rho_i to the agent it pursues, its orbit radius 1/|u_i|) and a status line, and writes
     the NetCDF file NAME.nc and the figure NAME.png (as set in [output]) into the output
     folder, and with --animate a movie of the run. See docs/scenario.md for the file format.
+
+    Where the paper's closed forms hold (its law, lambda in (0, 1), one beacon at rest, one
+    cycle through all agents) the final state is compared with Theorem 1's prediction; for
+    another law, graph, beacons or lambda of the [law] table one line says which assumption
+    fails, and one line per beacon gives its group's mean distance to it at the end.
 
     \b
     Exit status:
@@ -301,7 +393,10 @@ def run_command(
         columns = ("agent", "beacon_distance", "rho", "orbit_radius")
         dict_rows(columns, summary["agents"], table_format)
     else:  # --quiet: the result without the comparison with Theorem 1
-        _print_summary({**summary, "equilibrium": None} if quiet else summary)
+        shown = {**summary, "equilibrium": None, "closed_forms": None} if quiet else summary
+        if not loaded.setup.is_default():
+            shown = {**shown, "rho_label": "rho_i (to its target)"}
+        _print_summary(shown)
     if interrupted:
         where = f"; wrote what it reached to {str(folder)!r}" if files else ""
         raise Failure(

@@ -1,4 +1,5 @@
-r"""Movies of a run: the agents with trails, the beacon, Theorem 1's orbit and a time stamp.
+r"""Movies of a run: the agents with trails, the beacons as they move, Theorem 1's orbit and a
+time stamp.
 
 :func:`animate` renders the frames off screen (matplotlib's Agg canvas, no display, no pyplot)
 and writes
@@ -153,6 +154,9 @@ def _frame_indices(T: int, max_frames: int) -> FloatArray:
 
 
 def _reached_orbit(traj: Trajectory) -> Equilibrium | None:
+    setup = getattr(traj, "setup", None)
+    if setup is not None and not setup.is_default():
+        return None  # Theorem 1's orbit is drawn about the paper's beacon, on the ring
     if not traj.params.satisfies_a1_a3():
         return None
     from ..theory.equilibria import identify_equilibrium
@@ -181,7 +185,7 @@ class _Scene:
     def __init__(self, traj: Trajectory, size: tuple[int, int], orbit: Equilibrium | None):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-        from .figures.circling import agent_colors
+        from .plots.run import agent_colors_of, beacon_colors, beacon_layout
 
         self.traj = traj
         w, h = size
@@ -191,9 +195,11 @@ class _Scene:
         ax = self.fig.add_axes((0.11, 0.08, 0.85, 0.84))
         self.ax = ax
         xy = traj.states[..., :2]
-        beacon = traj.params.beacon
-        lo = np.minimum(xy.reshape(-1, 2).min(axis=0), beacon)
-        hi = np.maximum(xy.reshape(-1, 2).max(axis=0), beacon)
+        path, _ = beacon_layout(traj)
+        self.beacon_path = path
+        beacon = path[0, 0]
+        lo = np.minimum(xy.reshape(-1, 2).min(axis=0), path.reshape(-1, 2).min(axis=0))
+        hi = np.maximum(xy.reshape(-1, 2).max(axis=0), path.reshape(-1, 2).max(axis=0))
         if orbit is not None:
             lo = np.minimum(lo, beacon - orbit.rho_b)
             hi = np.maximum(hi, beacon + orbit.rho_b)
@@ -205,7 +211,7 @@ class _Scene:
         ax.set_xlabel("x")
         ax.set_ylabel("y")
         ax.grid(True, alpha=0.25)
-        colors = agent_colors(traj.n)
+        colors = agent_colors_of(traj)
         self.trails = [
             ax.plot([], [], color=colors[i], lw=1.0, alpha=0.8)[0] for i in range(traj.n)
         ]
@@ -215,8 +221,19 @@ class _Scene:
             xy[0, :, 0], xy[0, :, 1], np.cos(heading), np.sin(heading), color=colors,
             angles="xy", scale=22, width=0.005, zorder=5,
         )  # fmt: skip
-        ax.plot([beacon[0]], [beacon[1]], marker="*", ms=15, color="crimson", ls="none",
-                zorder=6, label="beacon")  # fmt: skip
+        k = path.shape[1]
+        shades = beacon_colors(k)
+        moving = [b for b in range(k) if np.any(path[:, b] != path[:1, b])]
+        # a moving beacon leaves its path behind it, as an agent its trail
+        self.beacon_trails = {
+            b: ax.plot([], [], ls="--", lw=1.0, color=shades[b], zorder=2)[0] for b in moving
+        }
+        self.beacons = [
+            ax.plot([path[0, b, 0]], [path[0, b, 1]], marker="*", ms=15, color=shades[b],
+                    mec=shades[b] if k == 1 else "black", ls="none", zorder=6,
+                    label=("beacon" if k == 1 else "beacons") if b == 0 else None)[0]
+            for b in range(k)
+        ]  # fmt: skip
         if orbit is not None:
             ax.add_patch(
                 Circle(tuple(beacon), orbit.rho_b, fill=False, ls="--", lw=1.3, color="black",
@@ -240,6 +257,10 @@ class _Scene:
         self.heads.set_offsets(now[:, :2])
         self.arrows.set_offsets(now[:, :2])
         self.arrows.set_UVC(np.cos(now[:, 2]), np.sin(now[:, 2]))
+        for b, marker in enumerate(self.beacons):
+            marker.set_data(self.beacon_path[index, b, :1], self.beacon_path[index, b, 1:])
+        for b, line in self.beacon_trails.items():
+            line.set_data(self.beacon_path[: index + 1, b, 0], self.beacon_path[: index + 1, b, 1])
         self.stamp.set_text(f"t = {t[index]:8.2f}")
         self.canvas.draw()
         rgba = np.asarray(self.canvas.buffer_rgba())

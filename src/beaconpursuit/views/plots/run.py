@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
@@ -29,6 +30,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
 
 __all__ = [
+    "agent_colors_of",
+    "beacon_colors",
+    "beacon_layout",
     "plot_run",
     "plot_shape_variables",
     "plot_trajectories",
@@ -55,6 +59,63 @@ def _colors(n: int) -> FloatArray:
     return cmap(np.linspace(0.0, 1.0, n) if n > 10 else np.arange(n) % 10)
 
 
+def beacon_layout(traj: Trajectory) -> tuple[FloatArray, npt.NDArray[np.int64]]:
+    """The beacons of a run: their path (T, K, 2) at ``traj.times`` and the beacon of each
+    agent (n,), from ``traj.beacon_path`` and ``traj.beacon_of``.
+
+    A trajectory that carries neither (built by hand from the paper's quantities) has the
+    paper's one beacon at rest at ``traj.params.beacon``.
+    """
+    path = getattr(traj, "beacon_path", None)
+    if path is None:
+        at = np.asarray(traj.params.beacon, dtype=float)
+        return np.broadcast_to(at, (traj.times.size, 1, 2)), np.zeros(traj.n, dtype=np.int64)
+    of = getattr(traj, "beacon_of", None)
+    of = np.zeros(traj.n, dtype=np.int64) if of is None else np.asarray(of, dtype=np.int64)
+    return np.asarray(path, dtype=float).reshape(traj.times.size, -1, 2), of
+
+
+def beacon_colors(k: int) -> FloatArray:
+    """The colour of each of k beacons: crimson for the paper's one beacon; with several,
+    one tab10 colour each, which their agents share."""
+    from matplotlib import colormaps
+    from matplotlib.colors import to_rgba
+
+    if k == 1:
+        return np.array([to_rgba("crimson")])
+    return colormaps["tab10"](np.arange(k) % 10)
+
+
+def agent_colors_of(traj: Trajectory) -> FloatArray:
+    """The colour of each agent (n, 4): one per agent with one beacon (tab10, viridis beyond
+    ten agents), and with several beacons the colour of the agent's beacon."""
+    path, of = beacon_layout(traj)
+    if path.shape[1] == 1:
+        return _colors(traj.n)
+    return beacon_colors(path.shape[1])[of]
+
+
+def _moves(path: FloatArray) -> bool:
+    """Whether a beacon's path (T, 2) leaves its first point."""
+    return bool(np.any(path != path[:1]))
+
+
+def _draw_beacons(ax: Axes, traj: Trajectory) -> None:
+    """Each beacon's path (a dashed line, gid ``beacon-path-k``) when it moves, and its
+    position at the end (a star, gid ``beacon-k``), in its colour."""
+    path, _ = beacon_layout(traj)
+    k = path.shape[1]
+    colors = beacon_colors(k)
+    for b in range(k):
+        name = "beacon" if k == 1 else f"beacon {b + 1}"
+        if _moves(path[:, b]):
+            ax.plot(path[:, b, 0], path[:, b, 1], ls="--", lw=1.2, color=colors[b], zorder=2,
+                    gid=f"beacon-path-{b}", label=f"{name}'s path")  # fmt: skip
+        edge = colors[b] if k == 1 else "black"
+        ax.plot([path[-1, b, 0]], [path[-1, b, 1]], marker="*", ms=14, color=colors[b],
+                mec=edge, ls="none", label=name, zorder=4, gid=f"beacon-{b}")  # fmt: skip
+
+
 def _break_wraps(values: FloatArray) -> FloatArray:
     """Insert NaN where a wrapped angle jumps by more than pi, so lines do not cross the plot."""
     out = np.array(values, dtype=float)
@@ -64,7 +125,11 @@ def _break_wraps(values: FloatArray) -> FloatArray:
 
 
 def plot_trajectories(traj: Trajectory, ax: Axes | None = None) -> Axes:
-    """Draw the path of every agent in the plane, with start/end markers and the beacon.
+    """Draw the path of every agent in the plane, with start/end markers and the beacons.
+
+    A moving beacon's path is a dashed line (gid ``"beacon-path-k"``), and every beacon is
+    a star where it is at the end (gid ``"beacon-k"``); with several beacons each agent
+    (gid ``"agent-i"``) takes the colour of its beacon.
 
     Parameters
     ----------
@@ -94,10 +159,15 @@ def plot_trajectories(traj: Trajectory, ax: Axes | None = None) -> Axes:
     if ax is None:
         ax = Figure(figsize=(5.5, 5.0), layout="constrained").add_subplot()
     states = traj.states
-    colors = _colors(traj.n)
+    colors = agent_colors_of(traj)
+    _, of = beacon_layout(traj)
+    groups = len(set(of.tolist())) > 1
     for i in range(traj.n):
         label = f"agent {i + 1}" if traj.n <= _MAX_LEGEND_AGENTS else None
-        ax.plot(states[:, i, 0], states[:, i, 1], color=colors[i], lw=1.0, label=label)
+        if groups:  # one legend entry per beacon's group
+            label = f"agents of beacon {of[i] + 1}" if i == np.flatnonzero(of == of[i])[0] else None
+        ax.plot(states[:, i, 0], states[:, i, 1], color=colors[i], lw=1.0, label=label,
+                gid=f"agent-{i}")  # fmt: skip
     ax.scatter(states[0, :, 0], states[0, :, 1], s=18, facecolors="none", edgecolors=colors)
     ax.scatter(states[-1, :, 0], states[-1, :, 1], s=24, color=colors, zorder=3)
     ends = states[-1]
@@ -112,8 +182,7 @@ def plot_trajectories(traj: Trajectory, ax: Axes | None = None) -> Axes:
         width=0.004,
         zorder=3,
     )
-    bx, by = traj.params.beacon
-    ax.plot([bx], [by], marker="*", ms=14, color="crimson", ls="none", label="beacon", zorder=4)
+    _draw_beacons(ax, traj)
     _mark_collision(ax, traj)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x")
@@ -145,7 +214,8 @@ def _mark_collision(ax: Axes, traj: Trajectory) -> None:
     last = traj.states[-1]
     points = [last[i, :2] for i in agents]
     if info is not None and -1 in info.agents:
-        points.append(np.asarray(traj.params.beacon, dtype=float))
+        path, of = beacon_layout(traj)  # the beacon of the agent that hit it, at the end
+        points.append(path[-1, of[info.agents[0]]])
     if info is None:
         who = "collision"
     elif info.agents[1] == -1:
@@ -207,7 +277,7 @@ def plot_shape_variables(traj: Trajectory, axes: Sequence[Axes] | None = None) -
         )
     shape = traj.shape_variables()
     t = traj.times
-    colors = _colors(traj.n)
+    colors = agent_colors_of(traj)
     for ax, (column, label, is_angle) in zip(axes, _SHAPE_PANELS, strict=True):
         values = shape[:, :, column]
         if is_angle:
