@@ -15,6 +15,7 @@ from click.testing import CliRunner
 from beaconpursuit import __version__
 from beaconpursuit.cli import COMMANDS, EXIT_BAD_INPUT, EXIT_OK, EXIT_STOPPED, cli, main
 from beaconpursuit.files.store import decode_attrs, read_netcdf
+from law_family import needs_lambda_zero, needs_setup
 from scenarios import small_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -62,6 +63,17 @@ BAD_INPUT = [
     (
         CRASH.replace("[0.9, 0.0, 0.0]", "[1.0, 0.0, 0.0]"),
         "initial.state: agents 1 and 2 coincide",
+    ),
+    # the [law] table
+    (SMALL + '[law]\nname = "no_such_laws:LAW"\n', "law.name: cannot import module"),
+    (SMALL + "[law]\ngraph = {step = 3}\n", "law.graph.step: must not be a multiple of n = 3"),
+    (SMALL + "[law]\nbeacon_of = [0, 0]\n", "law.beacon_of: must list n = 3 beacons"),
+    (SMALL + '[law]\n[[law.beacons]]\nmotion = "spiral"\n', "law.beacons[0].motion: must be"),
+    (SMALL + "[law]\nsped = 1\n", "law.sped: unknown key"),
+    (
+        SMALL.replace("[params]", "[params]\nbeacon = [1.0, 0.0]")
+        + '[law]\n[[law.beacons]]\nmotion = "fixed"\n',
+        "params.beacon: give the beacon either in [params] beacon or in [[law.beacons]]",
     ),
 ]
 
@@ -379,3 +391,64 @@ def test_angle_options_beyond_the_bound_are_one_line(runner, tmp_path, monkeypat
     lines = result.stderr.splitlines()
     assert len(lines) == 1 and "must be an angle within +-1e+06 rad" in lines[0]
     assert list(tmp_path.iterdir()) == []
+
+
+# -- the law family ------------------------------------------------------------------------------
+
+LAW_EXAMPLES = {
+    # example -> the line that says which assumption of the closed forms fails
+    "moving_beacon": "closed forms do not apply: the beacon moves (circle)",
+    "two_beacons": "closed forms do not apply: there are 2 beacons",
+    "lambda_zero": "closed forms do not apply: lambda = 0 lies outside the open interval (0, 1)",
+}
+
+
+@needs_setup
+@pytest.mark.parametrize(
+    "name",
+    [pytest.param(n, marks=needs_lambda_zero) if n == "lambda_zero" else n for n in LAW_EXAMPLES],
+)
+def test_the_law_examples_run_and_say_why_no_closed_form(runner, tmp_path, name):
+    from beaconpursuit.files.scenario import load_scenario
+
+    path = ROOT / "examples" / f"{name}.toml"
+    result = runner.invoke(cli, ["run", str(path), "--out", str(tmp_path)])
+    assert result.exit_code == EXIT_OK, result.output
+    assert LAW_EXAMPLES[name] in result.stdout.splitlines()
+    assert "predicted rho_b" not in result.stdout and "Theorem 1" not in result.stdout
+    summary = json.loads(
+        runner.invoke(cli, ["run", str(path), "--out", str(tmp_path), "--force", "--json"]).stdout
+    )
+    assert summary["equilibrium"] is None
+    assert LAW_EXAMPLES[name].endswith(summary["closed_forms"])
+    # each group's mean distance to its beacon, from the file's last frame and the motions
+    s = load_scenario(path)
+    ds = read_netcdf(summary["files"]["netcdf"])
+    end = np.c_[ds["x"].to_numpy()[-1], ds["y"].to_numpy()[-1]]
+    beacons = s.setup.beacons or (None,)
+    of = np.array(s.setup.beacon_of or [0] * s.params.n)
+    for group in summary["beacon_groups"]:
+        k = group["beacon"]
+        at = s.params.beacon if beacons[k] is None else beacons[k].position(summary["t_final"])
+        members = np.flatnonzero(of == k)
+        assert group["agents"] == members.tolist()
+        d = np.hypot(*(end[members] - at).T)
+        assert group["mean_distance"] == pytest.approx(d.mean(), rel=1e-12)
+        line = f"beacon {k + 1} ({group['motion']}, at "
+        assert any(
+            x.startswith(line) and f"{d.mean():.9g}" in x for x in result.stdout.splitlines()
+        )
+    assert len(summary["beacon_groups"]) == len(beacons)
+
+
+@needs_setup
+def test_a_relabelled_ring_about_a_placed_beacon_is_compared_with_theorem_1(
+    runner, scenario_file, tmp_path
+):
+    # agents 1 -> 3 -> 2 -> 1: one cycle through all, so the closed forms hold
+    text = SMALL + '[law]\ngraph = {step = 2}\n[[law.beacons]]\nmotion = "fixed"\nat = [1.0, 0.5]\n'
+    out = str(tmp_path / "out")
+    result = runner.invoke(cli, ["run", str(scenario_file(text)), "--json", "--out", out])
+    assert result.exit_code == EXIT_OK, result.output
+    summary = json.loads(result.stdout)
+    assert "closed_forms" not in summary and summary["equilibrium"] is not None

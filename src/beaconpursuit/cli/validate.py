@@ -82,6 +82,20 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 60.0:.3g} min"
 
 
+def _law_words(loaded: Any) -> str:
+    """The scenario's law, graph and beacons in one line (agents numbered from 1)."""
+    from ..system.laws import PAPER_LAW
+    from ..system.model import as_graph
+
+    setup = loaded.setup
+    law = "the paper's law" if setup.law is PAPER_LAW else f"the law {setup.law.name!r}"
+    graph = as_graph(setup.graph, loaded.params.n).describe()
+    beacons = setup.beacons or ()
+    kinds = ", ".join(b.kind for b in beacons) or "fixed"
+    count = f"{len(beacons)} beacons" if len(beacons) > 1 else "one beacon"
+    return f"{law} on {graph}, {count} ({kinds})"
+
+
 @command("validate")
 @scenario_argument
 @json_option("Print what would run as JSON on stdout.")
@@ -150,6 +164,9 @@ def validate_command(scenario: str, as_json: bool, quiet: bool) -> int:
         "short_run_status": short.status,
         "existing_files": exist,
     }
+    if loaded.law_table is not None:
+        summary["law"] = loaded.to_dict()["law"]
+        summary["closed_forms"] = loaded.setup.closed_forms_apply(loaded.params)
     if as_json:
         echo_json(summary)
         return EXIT_OK
@@ -161,6 +178,8 @@ def validate_command(scenario: str, as_json: bool, quiet: bool) -> int:
         f"would run: {n} agents, method {method}, t = {t0:g}..{t1:g}, {grid} dt = {dt:g}: "
         f"{n_steps} steps, {frames} saved frames (save_every {save_every})"
     )
+    if not loaded.setup.is_default():
+        click.echo(f"law: {_law_words(loaded)}")
     click.echo(
         f"memory: {_size(summary['frame_bytes'])} for the saved frames ({frames} frames x {n} "
         "agents x (x, y, heading) as float64, and their times)"
