@@ -452,3 +452,24 @@ def test_a_relabelled_ring_about_a_placed_beacon_is_compared_with_theorem_1(
     assert result.exit_code == EXIT_OK, result.output
     summary = json.loads(result.stdout)
     assert "closed_forms" not in summary and summary["equilibrium"] is not None
+
+
+@needs_setup
+def test_two_beacons_first_group_settles_on_theorem_1s_circle_for_three(runner, tmp_path):
+    """docs/law_family.md: agents 1-3 pursue only within their group about beacon 1, so they
+    are the paper's system for n = 3 and end on Theorem 1's circle, radius 0.828427."""
+    import math
+
+    from beaconpursuit.params import PursuitParams
+    from beaconpursuit.theory.equilibria import find_equilibria
+
+    path = ROOT / "examples" / "two_beacons.toml"
+    result = runner.invoke(cli, ["run", str(path), "--out", str(tmp_path), "--json"])
+    assert result.exit_code == EXIT_OK, result.output
+    first = json.loads(result.stdout)["beacon_groups"][0]
+    assert first["agents"] == [0, 1, 2] and first["position"] == [-3.0, 0.0]
+    three = PursuitParams.from_common(3, lam=0.5, mu=1.0, alpha0=math.pi / 4, alpha=math.pi / 6)
+    radii = [eq.rho_b for eq in find_equilibria(three, branch="all")]
+    nearest = min(radii, key=lambda r: abs(r - first["mean_distance"]))
+    assert abs(first["mean_distance"] - nearest) < 1e-6 and first["spread"] < 1e-6
+    assert f"{nearest:.6f}" == "0.828427"
