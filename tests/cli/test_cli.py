@@ -473,3 +473,20 @@ def test_two_beacons_first_group_settles_on_theorem_1s_circle_for_three(runner, 
     nearest = min(radii, key=lambda r: abs(r - first["mean_distance"]))
     assert abs(first["mean_distance"] - nearest) < 1e-6 and first["spread"] < 1e-6
     assert f"{nearest:.6f}" == "0.828427"
+
+
+@needs_setup
+def test_validate_names_the_law_graph_and_beacons(runner):
+    result = runner.invoke(cli, ["validate", str(ROOT / "examples" / "two_beacons.toml")])
+    assert result.exit_code == EXIT_OK, result.output
+    assert (
+        "law: the paper's law on the successor map 1->2, 2->3, 3->1, 4->5, 5->6, 6->1, "
+        "2 beacons (fixed, fixed)"
+    ) in result.stdout.splitlines()
+    data = json.loads(
+        runner.invoke(
+            cli, ["validate", str(ROOT / "examples" / "two_beacons.toml"), "--json"]
+        ).stdout
+    )
+    assert data["law"]["beacon_of"] == [0, 0, 0, 1, 1, 1]
+    assert data["closed_forms"] == "there are 2 beacons"

@@ -409,10 +409,15 @@ def scenario_report(
     doc.figure(
         DocFigure(png.name, png.read_bytes(), scen.name, "The run: paths and shape variables")
     )
-    _tell(progress, "Theorem 1 and 2")
-    _theorem1_block(doc, traj)
-    _tell(progress, "pure-shape manifolds")
-    _manifold_block(doc, traj)
+    fails = scen.setup.closed_forms_apply(scen.params)
+    if fails is None:
+        _tell(progress, "Theorem 1 and 2")
+        _theorem1_block(doc, traj)
+        _tell(progress, "pure-shape manifolds")
+        _manifold_block(doc, traj)
+    else:  # another law, graph, beacons or lambda: the paper's theorems say nothing here
+        doc.heading("The paper's closed forms")
+        doc.paragraph(f"They do not apply to this scenario: {fails}.")
     md = out / f"{scen.name}-report.md"
     page = out / f"{scen.name}-report.html"
     write_text(md, render_markdown(doc))
