@@ -166,6 +166,16 @@ def test_a_user_law_is_imported():
     assert scenario_from_dict(s.to_dict()).setup.law is user_laws.SAME_AS_PAPER
 
 
+def test_a_module_that_fails_to_import_is_one_line(tmp_path):
+    (tmp_path / "broken_laws_1.py").write_text("raise RuntimeError('first\\nsecond')\n")
+    (tmp_path / "s.toml").write_text(dumps_toml(with_law({"name": "broken_laws_1:LAW"})))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(tmp_path / "s.toml")
+    assert str(info.value) == (
+        "law.name: cannot import module 'broken_laws_1': RuntimeError: first second"
+    )
+
+
 def test_a_module_beside_the_scenario_file_is_found(tmp_path):
     (tmp_path / "beside_laws_1.py").write_text(
         "from beaconpursuit.system.laws import PAPER_LAW as LAW\n"

@@ -115,8 +115,9 @@ def _import_attribute(spec: str, key: str, folder: Path | None) -> Any:
         try:
             obj: Any = importlib.import_module(module_name)
         except Exception as err:  # an import runs user code: any failure is the file's
+            reason = " ".join(str(err).split())  # one line, whatever the module raised
             raise ScenarioError(
-                f"cannot import module {show_value(module_name)}: {type(err).__name__}: {err}",
+                f"cannot import module {show_value(module_name)}: {type(err).__name__}: {reason}",
                 key=key,
             ) from None
     for part in attribute.split("."):

@@ -653,7 +653,7 @@ def scenario_from_dict(
     setup, law_table = LawSetup(), None
     beacon = params.beacon
     if "law" in data:
-        folder = Path(source).parent if source else None
+        folder = Path(source).resolve().parent if source else None
         setup, law_table = read_law_table(
             data["law"], params, params_beacon="beacon" in data["params"], folder=folder
         )
