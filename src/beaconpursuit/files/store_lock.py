@@ -31,6 +31,8 @@ except ImportError:  # pragma: no cover
 __all__ = ["StoreLock", "lock_path", "pid_alive"]  # pid_alive: from ..atomic
 
 
+
+
 def lock_path(path: str | PathLike[str]) -> Path:
     """The lock file of the store at ``path``: ``.NAME.lock`` in the same folder."""
     p = Path(path)
