@@ -49,11 +49,11 @@ import numpy.typing as npt
 from scipy.integrate import solve_ivp
 
 from .._types import FloatArray
-from ..checks import choice, integer, real
-from ..errors import InvalidParameterError, ResourceError, show_value
+from ..checks import choice, instance, integer, real
+from ..errors import InvalidParameterError, ResourceError, ShapeError, show_value
 from ..params import PursuitParams
 from ..system.dynamics import kernel_coefficients, member_field
-from ..system.laws import PAPER_LAW, Law, folded_coefficients
+from ..system.laws import PAPER_LAW, Law, Resolved, folded_coefficients
 from .engine import drivers as _engine
 from .engine.arith import RK4_STABLE, heading_gain
 from .engine.generate import kernels
@@ -65,6 +65,7 @@ __all__ = [
     "FAILED_STATUS",
     "FAILURES",
     "FIXED_STEP_METHODS",
+    "GENERAL_KERNEL",
     "KERNELS",
     "METHODS",
     "RK4_STABLE",
@@ -219,6 +220,53 @@ def _extra_pairs(n: int, collision_pairs: str) -> npt.NDArray[np.int64]:
     return np.ascontiguousarray(pairs[~pursuit])
 
 
+def _graph_extra(successor: npt.NDArray[np.int64], collision_pairs: str) -> npt.NDArray[np.int64]:
+    """The guarded pairs beyond the graph's pursuit pairs (i, s(i)), which the general kernels
+    check themselves: none for "pursuit", every other pair for "all"."""
+    n = successor.size
+    if collision_pairs == "pursuit":
+        return np.zeros((0, 2), dtype=np.int64)
+    pairs = COLLISION_PAIRS[collision_pairs](n)
+    own = np.zeros((n, n), dtype=bool)
+    i = np.flatnonzero(successor >= 0)
+    own[i, successor[i]] = own[successor[i], i] = True
+    return np.ascontiguousarray(pairs[~own[pairs[:, 0], pairs[:, 1]]])
+
+
+GENERAL_KERNEL = "general"
+"""The name in ``RawBatch.kernel`` of the kernels that run any graph, beacons and law (a run
+with ``resolved`` whose ``fixed_beacon`` is None): ``engine.general``."""
+
+
+def _general(resolved: Any, n: int) -> Resolved | None:
+    """``resolved`` checked for n agents: the general kernels' setup, or None for today's
+    kernels (``resolved`` None, or the paper's configuration, ``fixed_beacon`` set)."""
+    if resolved is None:
+        return None
+    instance("resolved", resolved, Resolved)
+    if resolved.n != n:
+        raise ShapeError(
+            f"`resolved` is for n = {resolved.n} agents but `states0` holds {n} agents"
+        )
+    return None if resolved.fixed_beacon is not None else resolved
+
+
+def _law_of(law: Law, resolved: Any) -> Law:
+    """The law of a run: ``law`` when given, else that of ``resolved`` (when given)."""
+    instance("law", law, Law)
+    if law is PAPER_LAW and isinstance(resolved, Resolved):
+        return resolved.law
+    return law
+
+
+def _fixed_beacon(resolved: Resolved | None, bc: FloatArray) -> FloatArray:
+    """The beacons (B, 2) of today's kernels: those given, or the one of ``resolved``'s own
+    ``beacons`` (a setup whose beacon is a Fixed motion rather than ``params.beacon``)."""
+    if resolved is None or resolved.fixed_beacon is None or resolved.setup.beacons is None:
+        return bc
+    return np.ascontiguousarray(np.broadcast_to(resolved.fixed_beacon, bc.shape), np.float64)
+
+
 # -- kernels ----------------------------------------------------------------------------------
 KERNELS: Mapping[str, tuple[str, ...]] = _engine.KERNELS
 """The compiled kernels of each compiled method: "rk4" -> ("lanes", "member", "blocks"),
@@ -336,6 +384,8 @@ def rk4_batch(
     kernel: str = "auto",
     threads: int | None = None,
     law: Law = PAPER_LAW,
+    resolved: Resolved | None = None,
+    t0: float = 0.0,
 ) -> RawBatch:
     """Fixed-step RK4 (the lifted form of the module docstring) for B independent members in
     one compiled call.
@@ -372,7 +422,19 @@ def rk4_batch(
         Worker threads (None: ``numba.get_num_threads()``).
     law : Law
         The closed-loop law (:mod:`~beaconpursuit.system.laws`); ``coef`` is folded by its
-        ``fold``.
+        ``fold``. Left at :data:`~beaconpursuit.system.laws.PAPER_LAW` with ``resolved``
+        given: ``resolved.law``.
+    resolved : Resolved or None
+        A :class:`~beaconpursuit.system.laws.LawSetup` resolved for the n agents. When its
+        ``fixed_beacon`` is None (a pursuit graph other than the ring i + 1, moving or several
+        beacons), the general kernels run it (``RawBatch.kernel`` is :data:`GENERAL_KERNEL`,
+        whatever ``kernel`` names): ``coef`` is ``resolved.coefficients(params)``, ``beacon``
+        is ignored, the beacons are placed at every stage's time ``t0 + k dt + c dt``, and
+        ``collision_pairs="pursuit"`` guards the graph's pairs (i, s(i)); every agent is
+        guarded against its own beacon. Otherwise (None, or the paper's configuration) the
+        kernels above run, with the same bits as without it.
+    t0 : float
+        The time of the initial state (where the moving beacons are), finite.
 
     Returns
     -------
@@ -396,29 +458,47 @@ def rk4_batch(
     dt, n_steps, save_every = _check_grid(dt, n_steps, save_every)
     eps = real("collision_distance", collision_distance, at_least=0.0)
     extra_pairs = choice("collision_pairs", collision_pairs, sorted(COLLISION_PAIRS))
-    y0, raw, bc = _engine.inputs(states0, coef, beacon)
+    t0 = real("t0", t0)
+    law = _law_of(law, resolved)
+    y0, raw, bc = _states_and_table(states0, coef, beacon, resolved)
     B, n = y0.shape[0], y0.shape[1]
-    if kernel == "auto":
+    general = _general(resolved, n)
+    if general is not None:
+        kernel = GENERAL_KERNEL
+    elif kernel == "auto":
         kernel = _engine.choose_kernel("rk4", B, n, nthreads)
     check_frames_memory(n_steps, save_every, B, n)
     steps = saved_steps(n_steps, save_every)
     out = _engine.rk4_outputs(steps.size, B, n)
     frames, status, stop, agents, dist = out
-    extra = _extra_pairs(n, extra_pairs)
-    run = kernels(law).run_rk4
-    run(kernel, y0, raw, bc, dt, n_steps, save_every, eps * eps, extra, out, nthreads)
+    succ = None
+    if general is None:
+        extra = _extra_pairs(n, extra_pairs)
+        run = kernels(law).run_rk4
+        bc = _fixed_beacon(resolved, bc)
+        run(kernel, y0, raw, bc, dt, n_steps, save_every, eps * eps, extra, out, nthreads)
+    else:
+        succ = general.successor
+        extra = _graph_extra(succ, extra_pairs)
+        kern = kernels(law, general.encoded.path)
+        kern.general_rk4(
+            y0, raw, succ, general.beacon_of, general.encoded, t0, dt,
+            n_steps, save_every, eps * eps, extra, out, nthreads,
+        )  # fmt: skip
     failure = np.where(status == FAILED_STATUS, _STATE_NOT_FINITE, 0).astype(np.int64)
     stable = np.full(B, np.nan)
     big = np.flatnonzero(status == STEP_TOO_LARGE_STATUS)
     if big.size:  # frames after a stop repeat the last good state
-        stable[big] = stable_dt(raw[big], frames[-1, big])
+        stable[big] = stable_dt(raw[big], frames[-1, big], successor=succ)
     return RawBatch(
         steps, frames, status, stop, agents, dist, stop * dt, failure, kernel, {"nfev": 4 * stop},
         stable,
     )  # fmt: skip
 
 
-def stable_dt(coef: npt.ArrayLike, states: npt.ArrayLike) -> FloatArray:
+def stable_dt(
+    coef: npt.ArrayLike, states: npt.ArrayLike, *, successor: npt.ArrayLike | None = None
+) -> FloatArray:
     r"""Estimate of the largest stable RK4 step of each member at a state.
 
     :data:`RK4_STABLE` (2.785, RK4's stability interval on the negative real axis) over the
@@ -439,6 +519,9 @@ def stable_dt(coef: npt.ArrayLike, states: npt.ArrayLike) -> FloatArray:
     coef : array_like, shape (B, n, 9)
         :func:`~beaconpursuit.system.dynamics.kernel_coefficients` per member.
     states : array_like, shape (B, n, 3)
+    successor : array_like of int, shape (n,), or None
+        The pursuit graph s(i) (-1: no target) whose distances rho_i = |r_{s(i)} - r_i| enter
+        G; None: the ring i + 1.
 
     Returns
     -------
@@ -453,7 +536,7 @@ def stable_dt(coef: npt.ArrayLike, states: npt.ArrayLike) -> FloatArray:
     0.0553
     """
     folded = folded_coefficients(np.asarray(coef, dtype=np.float64))
-    return RK4_STABLE / heading_gain(folded, states)
+    return RK4_STABLE / heading_gain(folded, states, successor=successor)
 
 
 def step_too_large_reason(dt: float, stable: float) -> str:
@@ -486,6 +569,8 @@ def dopri5_batch(
     kernel: str = "auto",
     threads: int | None = None,
     law: Law = PAPER_LAW,
+    resolved: Resolved | None = None,
+    t0: float = 0.0,
 ) -> RawBatch:
     """Dormand-Prince 5(4) for B independent members, each with its own step control.
 
@@ -508,8 +593,11 @@ def dopri5_batch(
         here it is an error), ``atol`` finite and > 0 (as in :func:`~beaconpursuit.simulate`:
         with ``atol = 0`` a component that is exactly 0 makes the error scale 0 / 0).
     kernel : {"auto", "member"}
-    threads, law
-        As in :func:`rk4_batch`.
+    threads, law, resolved, t0
+        As in :func:`rk4_batch` (a general setup's ``RawBatch.kernel`` is
+        :data:`GENERAL_KERNEL`; its guard bounds how fast an agent closes on its beacon by the
+        beacon's ``velocity_bound()``, and resamples every step of a custom path, whose bound
+        is unknown).
 
     Returns
     -------
@@ -528,13 +616,43 @@ def dopri5_batch(
     atol = real("atol", atol, above=0.0)
     thr = real("collision_distance", collision_distance, at_least=0.0)
     extra_pairs = choice("collision_pairs", collision_pairs, sorted(COLLISION_PAIRS))
-    y0, raw, bc = _engine.inputs(states0, coef, beacon)
+    t0 = real("t0", t0)
+    law = _law_of(law, resolved)
+    y0, raw, bc = _states_and_table(states0, coef, beacon, resolved)
+    general = _general(resolved, y0.shape[1])
     check_frames_memory(n_steps, save_every, y0.shape[0], y0.shape[1])
-    steps, extra = saved_steps(n_steps, save_every), _extra_pairs(y0.shape[1], extra_pairs)
-    return _dopri5_raw(
-        y0, raw, bc, steps=steps, dt=dt, rtol=rtol, atol=atol, thr=thr, extra=extra,
-        threads=nthreads, law=law,
+    steps = saved_steps(n_steps, save_every)
+    if general is None:
+        return _dopri5_raw(
+            y0, raw, _fixed_beacon(resolved, bc), steps=steps, dt=dt, rtol=rtol, atol=atol,
+            thr=thr, extra=_extra_pairs(y0.shape[1], extra_pairs), threads=nthreads, law=law,
+        )  # fmt: skip
+    B, n = y0.shape[0], y0.shape[1]
+    out = _engine.dopri5_outputs(steps.size, B, n)
+    frames, status, stop_time, counts, agents, dist, failure = out
+    bound = [b.velocity_bound() for b in general.beacons]
+    kern = kernels(law, general.encoded.path)
+    kern.general_dopri5(
+        y0, raw, general.successor, general.beacon_of, general.encoded,
+        bound, t0, steps * dt, rtol, atol, thr, _graph_extra(general.successor, extra_pairs),
+        out, nthreads,
     )  # fmt: skip
+    stats = {"nfev": counts[:, 0], "accepted": counts[:, 1], "rejected": counts[:, 2]}
+    return RawBatch(
+        steps, frames, status, counts[:, 1].copy(), agents, dist, stop_time, failure,
+        GENERAL_KERNEL, stats,
+    )  # fmt: skip
+
+
+def _states_and_table(
+    states0: Any, coef: Any, beacon: Any, resolved: Any
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`_engine.inputs` of the arguments; a general setup's ``beacon`` is ignored (its
+    beacons are its own), so zeros of the members' shape stand in for it."""
+    if resolved is not None and getattr(resolved, "fixed_beacon", 0) is None:
+        size = np.shape(states0)[0] if np.ndim(states0) >= 1 else 0
+        beacon = np.zeros((size, 2))
+    return _engine.inputs(states0, coef, beacon)
 
 
 def _dopri5_raw(

@@ -129,7 +129,7 @@ def sweep_min2(ax0, ay0, ax1, ay1):  # pragma: no cover - compiled
     return num, den
 
 
-def heading_gain(coef: FloatArray, states: FloatArray) -> FloatArray:
+def heading_gain(coef: FloatArray, states: FloatArray, successor=None) -> FloatArray:
     r"""The largest heading gain G of each member: folded coefficients P (..., n, 7) of
     ``system.laws.folded_coefficients``, states (..., n, 3); returns (...).
 
@@ -138,11 +138,20 @@ def heading_gain(coef: FloatArray, states: FloatArray) -> FloatArray:
 
     bounds the heading rate of ``system.laws.paper_field``, |dh_i/dt| <= G, and the row sums
     |d(dh_i/dt)/dh_i| + |d(dh_i/dt)/dh_{i+1}| of its Jacobian, at the state's distances rho_i
-    to the pursued agents. RK4 is stable on the headings for about G dt <= :data:`RK4_STABLE`.
+    to the pursued agents (``successor`` (n,) the pursuit graph, -1 no target: a distance of 1,
+    its virtual target's; None: the ring i + 1). RK4 is stable on the headings for about
+    G dt <= :data:`RK4_STABLE`.
     """
     P = np.asarray(coef, dtype=np.float64)
     y = np.asarray(states, dtype=np.float64)
-    d = np.roll(y[..., :2], -1, axis=-2) - y[..., :2]
+    if successor is None:
+        d = np.roll(y[..., :2], -1, axis=-2) - y[..., :2]
+    else:
+        s = np.asarray(successor, dtype=np.int64)
+        target = np.where(s >= 0, s, np.arange(s.size))
+        d = y[..., target, :2] - y[..., :2]
+        d[..., s < 0, 0] = 1.0
+        d[..., s < 0, 1] = 0.0
     rho = np.hypot(d[..., 0], d[..., 1])
     with np.errstate(divide="ignore"):
         g = np.hypot(P[..., 1], P[..., 2]) + np.hypot(P[..., 3], P[..., 4])
