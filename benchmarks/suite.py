@@ -14,11 +14,13 @@ calls :func:`main`). It prints
    wall second; adaptive methods count the dt = 0.01 steps of simulated time they cover),
    the ratio to a baseline run in the same process, the fraction of the machine limit, and
    the target of issue 6 with its verdict;
-4. the public calls against the engine on the same prepared arrays: ``simulate_batch`` and
+4. the general kernels (any pursuit graph, moving and several beacons) against the fast
+   ones on the same work, the paper's ring (``bench_general.py``);
+5. the public calls against the engine on the same prepared arrays: ``simulate_batch`` and
    ``simulate`` beside ``rk4_batch`` (10,000 x 10 members, 200 steps, and one ring of 10^6
    agents, 20 steps, end frame only), as public / engine, and the set-up of 10,000 members
    with their own alpha as a ``PursuitParamsBatch``;
-5. memory (peak resident set of a fresh process) and compile times (fresh process, empty
+6. memory (peak resident set of a fresh process) and compile times (fresh process, empty
    and then warm numba cache; ``import beaconpursuit`` must compile nothing).
 
 Rates are medians of repeats; ``spread`` is (max - min) / median of the repeats.
@@ -433,6 +435,19 @@ def single_large(quick: bool, lim: float, lim_mem: float) -> list[Row]:
     return rows
 
 
+# -- the general kernels against the fast ones -------------------------------------------------
+def general_kernels(quick: bool) -> None:
+    """``bench_general.py``'s rows: the general kernels (any graph and beacons) against the
+    fast ones on the paper's ring, which both run with the same bits."""
+    path = ROOT / "benchmarks" / "bench_general.py"
+    spec = importlib.util.spec_from_file_location("bench_general", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    print("\ngeneral kernels (any graph, moving and several beacons) on the paper's ring: ratio =")
+    print("general time / fast time (the circle row: moving / fixed beacon, both general)")
+    module.print_rows(module.rows(quick))
+
+
 # -- the public calls against the engine on the same work ------------------------------------
 PUBLIC_TARGET = 1.10
 """The public call may take at most this many times the engine call on the same work."""
@@ -824,6 +839,7 @@ def main(argv: list[str] | None = None) -> int:
     rows += single_large(quick, lim, lim_mem)
     print()
     print_rows(rows)
+    general_kernels(quick)
     public_api(quick)
     memory(quick)
     compile_times(quick)

@@ -44,6 +44,8 @@ ENTRIES = (
     "simulation.engine.blocks.rk4_arc",
     "simulation.engine.blocks.guard_steps",
     "simulation.engine.dopri5.dopri5_members",
+    "simulation.engine.general.rk4_members",
+    "simulation.engine.general.dopri5_members",
     "system.dynamics.member_field",
     "system.dynamics.field_batch",
     "theory.stability.kernels.margin_kernel",
@@ -83,6 +85,13 @@ _FIRST_USES = textwrap.dedent(
         rk4_batch(y0, coef, beacon, dt=0.01, n_steps=2, kernel=kernel, threads=2)
     p, y0, coef, beacon = batch(4, 2)
     dopri5_batch(y0, coef, beacon, dt=0.01, n_steps=2, collision_pairs="all")
+    # the general kernels: a chain on a fixed and a moving beacon
+    from beaconpursuit import Circle, Fixed, LawSetup, PursuitGraph
+    setup = LawSetup(graph=PursuitGraph.chain(4), beacons=(Fixed((0.0, 0.0)), Circle(radius=1.0)),
+                     beacon_of=[0, 0, 0, 1])
+    r = setup.resolve(p)
+    for run in (rk4_batch, dopri5_batch):
+        run(y0, np.stack([r.coefficients(p)] * 2), None, dt=0.01, n_steps=2, resolved=r)
     for method in ("rk4", "dopri5", "dop853"):
         simulate(p, y0[0], (0.0, 0.05), dt=0.01, method=method)
     full_rhs(0.0, y0, p)

@@ -48,6 +48,8 @@ CASES: dict[str, tuple[int, int, str]] = {
     # more than engine.member._UNIFORM_ROWS agents: the compiled uniform-coefficients check
     "blocks": (5000, 1, "blocks"),
     "dopri5": (4, 1, "dopri5"),
+    # the general kernels (engine.general): a chain on two beacons, RK4 and Dormand-Prince
+    "general": (4, 2, "general"),
     # one state and a batch: a broadcast table of one member is C-contiguous, of more not
     "field": (4, 2, "field"),
     # the compiled parts of the theory and of the classifier (scipy: a build dependency)
@@ -58,12 +60,13 @@ CASES: dict[str, tuple[int, int, str]] = {
 
 PARTS: tuple[tuple[str, ...], ...] = (
     ("lanes", "field", "classify"),
-    ("member ring", "member blocks", "blocks", "dopri5"),
+    ("member ring", "member blocks", "blocks", "dopri5", "general"),
     ("theory",),
 )
 """Labels compiled in one process each by ``--build``, in parallel. The parts share no
 compiled function (the lanes kernel's and the field's helpers are inlined by numba;
-"classify" runs its batch on the lanes kernel), so that no two processes write the cache
+"classify" runs its batch on the lanes kernel; "general" calls ``member``'s and ``dopri5``'s
+helpers, so it shares their part), so that no two processes write the cache
 index of the same function: ``--build`` checks that the sets of functions they compiled are
 disjoint."""
 
@@ -98,6 +101,8 @@ def first_use(label: str) -> float:
         full_rhs(0.0, y0, p)
         member_field(y0[0].copy(), kernel_coefficients(p), 0.0, 0.0, np.empty((n, 2)),
                      np.empty((n, 3)))  # fmt: skip
+    elif what == "general":
+        _general(p, y0)
     elif what == "dopri5":
         y, raw, bc = _engine.inputs(y0, coef, beacon)
         out = _engine.dopri5_outputs(steps.size, B, n)
@@ -109,6 +114,25 @@ def first_use(label: str) -> float:
         if not (out[1] == 0).all():  # a run that stopped would skip the stepping kernels
             raise RuntimeError(f"the first use of {label!r} stopped its run")
     return time.perf_counter() - start
+
+
+def _general(p, y0: np.ndarray) -> None:
+    """The public API's first calls of the general kernels: ``rk4_batch`` and
+    ``dopri5_batch`` with a resolved setup off the paper's configuration."""
+    from ..simulation.integrate import dopri5_batch, rk4_batch
+    from ..system.beacons import Circle, Fixed
+    from ..system.laws import LawSetup
+    from ..system.model import PursuitGraph
+
+    n, B = y0.shape[1], y0.shape[0]
+    beacons = (Fixed((0.0, 0.0)), Circle(radius=1.0, omega=0.1))
+    setup = LawSetup(graph=PursuitGraph.chain(n), beacons=beacons, beacon_of=[0] * (n - 1) + [1])
+    r = setup.resolve(p)
+    coef = np.broadcast_to(r.coefficients(p), (B, n, 9))
+    for run in (rk4_batch, dopri5_batch):
+        out = run(y0, coef, None, dt=0.01, n_steps=2, resolved=r, threads=2)
+        if not (out.status == 0).all():
+            raise RuntimeError("the first use of 'general' stopped its run")
 
 
 def _theory(p) -> None:
