@@ -25,6 +25,7 @@ from beaconpursuit.simulation.integrate import (
     GENERAL_KERNEL,
     STEP_TOO_LARGE_STATUS,
     SUCCESS_STATUS,
+    choose_kernel,
     dopri5_batch,
     rk4_batch,
 )
@@ -363,6 +364,25 @@ def test_one_or_two_threads_give_the_same_bits():
         two = run(ys, _table(r, p, B), None, dt=DT, n_steps=150, resolved=r, threads=2)
         assert np.array_equal(one.states, two.states)
         assert np.array_equal(one.distance, two.distance)
+
+
+def test_members_innermost_give_each_members_own_bits():
+    """An ensemble runs members innermost (lanes of 8); each member alone runs on its own:
+    the same bits, stops included (collisions at different steps, lanes that idle)."""
+    n, B = 4, 19
+    p = _params(n, beacon=(0.0, 30.0))
+    r = LawSetup(graph=PursuitGraph([2, 3, 0, 1])).resolve(p)
+    ys = np.stack([_head_on(n, 0, 2, gap=0.05 + 0.02 * b) for b in range(B)])
+    assert choose_kernel("rk4", B, n, 1) == "lanes" and choose_kernel("rk4", 1, n, 1) == "member"
+    kw = {"dt": 0.001, "n_steps": 120, "save_every": 7, "resolved": r, "threads": 1}
+    whole = rk4_batch(ys, _table(r, p, B), None, **kw)
+    hit = whole.status == COLLISION_STATUS
+    assert hit.any() and not hit.all()
+    for b in range(B):
+        one = rk4_batch(ys[b : b + 1], _table(r, p), None, **kw)
+        assert np.array_equal(one.states[:, 0], whole.states[:, b])
+        for f in ("status", "stop_step", "agents", "distance"):
+            assert np.array_equal(getattr(one, f)[0], getattr(whole, f)[b]), f
 
 
 # -- (g) a user law equal to the paper's --------------------------------------------------------

@@ -75,12 +75,15 @@ from .dopri5 import (
     _dense,
     _error_norm,
 )
-from .drivers import _fold, _over_threads
+from .drivers import _fold, _over_threads, choose_kernel
+from .lanes import LANES
 from .member import save_rows
 
 __all__ = [
     "dopri5_members",
     "dopri5_workspace",
+    "lanes_workspace",
+    "rk4_lanes",
     "rk4_members",
     "rk4_workspace",
     "run_dopri5",
@@ -287,6 +290,318 @@ def rk4_members(
         status[b], stop[b] = s, step
         agents[b, 0], agents[b, 1] = int(best[2]), int(best[3])
         dist[b] = math.sqrt(best[0] / best[1])
+
+
+# -- RK4 with members innermost (ensembles) ---------------------------------------------------
+# Members run LANES at a time, one per lane, as in ``lanes``: a flat workspace of records,
+# a sentinel record -1 and one record per agent, each of _LF fields of LANES numbers. The
+# passes over the lanes of one record read and write that record alone at compile-time
+# offsets, so they vectorise across members; the target's state, at any record s(i), is
+# first copied into the record's own fields (the graph is the same for every member). The
+# guard's running result moves from record i - 1 to record i, a constant offset. Every
+# member's arithmetic is that of :func:`rk4_members`, operation for operation: the same bits.
+# A lane whose member stops idles until its group ends.
+_L = LANES
+_LY, _LT, _LS, _LS2, _LJ, _LA, _LP, _LN, _LG = 0, 3, 5, 9, 13, 17, 20, 27, 30
+_LF = 36
+_LR = _LF * _L  # one record
+
+
+def lanes_workspace(n: int, K: int) -> tuple[np.ndarray, ...]:
+    """The workspace of one :func:`rk4_lanes` call: records ((n + 1) _LR,), beacon
+    positions (3, K, 2), the lanes' members, active flags (LANES,) and guard (6, LANES)."""
+    return (
+        np.zeros((n + 1) * _LR), np.zeros((3, K, 2)), np.zeros(_L, np.int64),
+        np.zeros(_L, np.int64), np.zeros((6, _L)),
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _ltarget(w, r, i, succ, ps, vs):  # pragma: no cover - compiled
+    """Record r's target fields J = the stage state (positions at ps, vectors at vs) of
+    agent s(i), or a virtual target a unit ahead when s(i) = -1."""
+    L = _L
+    j = succ[i]
+    if j >= 0:
+        q = j * _LR + _LR
+        for m in range(L):
+            w[r + _LJ * L + m] = w[q + ps * L + m]
+            w[r + (_LJ + 1) * L + m] = w[q + (ps + 1) * L + m]
+            w[r + (_LJ + 2) * L + m] = w[q + vs * L + m]
+            w[r + (_LJ + 3) * L + m] = w[q + (vs + 1) * L + m]
+    else:
+        for m in range(L):
+            xi, yi = w[r + ps * L + m], w[r + (ps + 1) * L + m]
+            si, ci = w[r + vs * L + m], w[r + (vs + 1) * L + m]
+            w[r + _LJ * L + m] = xi + ci
+            w[r + (_LJ + 1) * L + m] = yi + si
+            w[r + (_LJ + 2) * L + m] = si
+            w[r + (_LJ + 3) * L + m] = ci
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _lrate(w, r, m, ps, vs, bx, by):  # pragma: no cover - compiled
+    """The field of lane m of record r (stage state at ps, vs; target in J)."""
+    L = _L
+    return agent_rate(
+        w[r + ps * L + m], w[r + (ps + 1) * L + m], w[r + vs * L + m], w[r + (vs + 1) * L + m],
+        w[r + _LJ * L + m], w[r + (_LJ + 1) * L + m], w[r + (_LJ + 2) * L + m],
+        w[r + (_LJ + 3) * L + m], bx, by,
+        w[r + _LP * L + m], w[r + (_LP + 1) * L + m], w[r + (_LP + 2) * L + m],
+        w[r + (_LP + 3) * L + m], w[r + (_LP + 4) * L + m], w[r + (_LP + 5) * L + m],
+        w[r + (_LP + 6) * L + m],
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _lstage(w, n, succ, of, bxy, h, first, ps, vs, os):  # pragma: no cover - compiled
+    """Stages 1-3 over the agents: k from positions at field ps and heading vectors at vs;
+    acc = k (first != 0) or acc + 2 k; positions y + h k and the turned vectors into the
+    fields at os (constants where inlined)."""
+    L = _L
+    f1 = first != 0.0
+    w2 = select(f1, 1.0, 2.0)
+    for i in range(n):
+        r = i * _LR + _LR
+        _ltarget(w, r, i, succ, ps, vs)
+        k = of[i]
+        bx, by = bxy[k, 0], bxy[k, 1]
+        for m in range(L):
+            kx, ky, kh = _lrate(w, r, m, ps, vs, bx, by)
+            w[r + _LA * L + m] = fma(w2, kx, select(f1, -0.0, w[r + _LA * L + m]))
+            w[r + (_LA + 1) * L + m] = fma(w2, ky, select(f1, -0.0, w[r + (_LA + 1) * L + m]))
+            w[r + (_LA + 2) * L + m] = fma(w2, kh, select(f1, -0.0, w[r + (_LA + 2) * L + m]))
+            sn, cs = turn(
+                w[r + _LT * L + m], w[r + (_LT + 1) * L + m], w[r + vs * L + m],
+                w[r + (vs + 1) * L + m], h, kh,
+            )  # fmt: skip
+            w[r + os * L + m] = fma(h, kx, w[r + _LY * L + m])
+            w[r + (os + 1) * L + m] = fma(h, ky, w[r + (_LY + 1) * L + m])
+            w[r + (os + 2) * L + m] = sn
+            w[r + (os + 3) * L + m] = cs
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _lstage1(w, n, succ, of, bxy, h):  # pragma: no cover - compiled
+    """Stage 1: from the step's start (y, its vectors) into S."""
+    _lstage(w, n, succ, of, bxy, h, 1.0, _LY, _LT, _LS)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _lstage2(w, n, succ, of, bxy, h):  # pragma: no cover - compiled
+    """Stage 2: from S into S2."""
+    _lstage(w, n, succ, of, bxy, h, 0.0, _LS, _LS + 2, _LS2)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _lstage3(w, n, succ, of, bxy, h):  # pragma: no cover - compiled
+    """Stage 3: from S2 into S."""
+    _lstage(w, n, succ, of, bxy, h, 0.0, _LS2, _LS2 + 2, _LS)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _lstage4(w, n, succ, of, bxy, h6):  # pragma: no cover - compiled
+    """Stage 4: k4 from S; the new state N = y + h6 (acc + k4)."""
+    L = _L
+    for i in range(n):
+        r = i * _LR + _LR
+        _ltarget(w, r, i, succ, _LS, _LS + 2)
+        k = of[i]
+        bx, by = bxy[k, 0], bxy[k, 1]
+        for m in range(L):
+            kx, ky, kh = _lrate(w, r, m, _LS, _LS + 2, bx, by)
+            w[r + _LN * L + m] = fma(h6, w[r + _LA * L + m] + kx, w[r + _LY * L + m])
+            w[r + (_LN + 1) * L + m] = fma(
+                h6, w[r + (_LA + 1) * L + m] + ky, w[r + (_LY + 1) * L + m]
+            )
+            w[r + (_LN + 2) * L + m] = fma(
+                h6, w[r + (_LA + 2) * L + m] + kh, w[r + (_LY + 2) * L + m]
+            )
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _lguard(w, n, succ, of, b0, b1, start):  # pragma: no cover - compiled
+    """The guard of the step Y -> N (``start``: of the state Y alone) as :func:`_guard`, per
+    lane: the running result of agents 0 .. i in record i's fields G (num, den, i, j, bad
+    position, bad heading), from record i - 1's (the sentinel's for agent 0)."""
+    L = _L
+    nf = _LY if start else _LN
+    for m in range(L):
+        w[_LG * L + m] = np.inf
+        w[(_LG + 1) * L + m] = 1.0
+        for c in range(2, 6):
+            w[(_LG + c) * L + m] = -1.0 if c < 4 else 0.0
+    for i in range(n):
+        r = i * _LR + _LR
+        p = r - _LR
+        j = succ[i]
+        has = j >= 0
+        q = j * _LR + _LR if has else r
+        for m in range(L):  # the target's two ends into J
+            w[r + _LJ * L + m] = w[q + _LY * L + m]
+            w[r + (_LJ + 1) * L + m] = w[q + (_LY + 1) * L + m]
+            w[r + (_LJ + 2) * L + m] = w[q + nf * L + m]
+            w[r + (_LJ + 3) * L + m] = w[q + (nf + 1) * L + m]
+        k = of[i]
+        b0x, b0y, b1x, b1y = b0[k, 0], b0[k, 1], b1[k, 0], b1[k, 1]
+        fi = float(i)
+        lo, hi = float(min(i, j)), float(max(i, j))
+        for m in range(L):
+            x0, z0 = w[r + _LY * L + m], w[r + (_LY + 1) * L + m]
+            x1, z1 = w[r + nf * L + m], w[r + (nf + 1) * L + m]
+            h0, h1 = w[r + (_LY + 2) * L + m], w[r + (nf + 2) * L + m]
+            bn, bd = w[p + _LG * L + m], w[p + (_LG + 1) * L + m]
+            bi, bj = w[p + (_LG + 2) * L + m], w[p + (_LG + 3) * L + m]
+            num, den = sweep_min2(b0x - x0, b0y - z0, b1x - x1, b1y - z1)
+            c = num * bd < bn * den
+            bn, bd = select(c, num, bn), select(c, den, bd)
+            bi, bj = select(c, fi, bi), select(c, -1.0, bj)
+            num, den = sweep_min2(
+                w[r + _LJ * L + m] - x0, w[r + (_LJ + 1) * L + m] - z0,
+                w[r + (_LJ + 2) * L + m] - x1, w[r + (_LJ + 3) * L + m] - z1,
+            )  # fmt: skip
+            c = has & (num * bd < bn * den)
+            w[r + _LG * L + m] = select(c, num, bn)
+            w[r + (_LG + 1) * L + m] = select(c, den, bd)
+            w[r + (_LG + 2) * L + m] = select(c, lo, bi)
+            w[r + (_LG + 3) * L + m] = select(c, hi, bj)
+            bad = not ((abs(x1) <= _BIG) & (abs(z1) <= _BIG))
+            w[r + (_LG + 4) * L + m] = select(bad, 1.0, w[p + (_LG + 4) * L + m])
+            dh = abs(h1 - h0)
+            hd = select(dh <= _BIG, select(dh <= TURN_MAX, 0.0, 0.5), 1.0)
+            w[r + (_LG + 5) * L + m] = max(w[p + (_LG + 5) * L + m], hd)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _lcommit(w, n):  # pragma: no cover - compiled
+    """Y = N and its heading vectors, every record."""
+    L = _L
+    for i in range(n):
+        r = i * _LR + _LR
+        for k in range(3 * L):  # the three fields as one block: vector moves
+            w[r + _LY * L + k] = w[r + _LN * L + k]
+        for m in range(L):
+            sn, cs = sincos(w[r + (_LN + 2) * L + m])
+            w[r + _LT * L + m] = sn
+            w[r + (_LT + 1) * L + m] = cs
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _lsave(w, n, frames, f0, f1, b, m):  # pragma: no cover - compiled
+    """frames[f0:f1, b] = lane m's state Y."""
+    L = _L
+    for f in range(f0, f1):
+        for i in range(n):
+            for c in range(3):
+                frames[f, b, i, c] = w[i * _LR + _LR + (_LY + c) * L + m]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _lverdict(w, n, m, extra, first, thr2, gres):  # pragma: no cover - compiled
+    """Status of lane m's step (``_verdict``): its guard over the agents (record n - 1), the
+    pairs of ``extra``; updates its best (num, den, i, j) in gres[:4, m]."""
+    L = _L
+    gl = n * _LR  # record n - 1
+    gn, gd = w[gl + _LG * L + m], w[gl + (_LG + 1) * L + m]
+    gi, gj = w[gl + (_LG + 2) * L + m], w[gl + (_LG + 3) * L + m]
+    nf = _LY if first else _LN
+    for p in range(extra.shape[0]):
+        i, j = extra[p, 0], extra[p, 1]
+        ri, rj = i * _LR + _LR, j * _LR + _LR
+        num, den = sweep_min2(
+            w[rj + _LY * L + m] - w[ri + _LY * L + m],
+            w[rj + (_LY + 1) * L + m] - w[ri + (_LY + 1) * L + m],
+            w[rj + nf * L + m] - w[ri + nf * L + m],
+            w[rj + (nf + 1) * L + m] - w[ri + (nf + 1) * L + m],
+        )  # fmt: skip
+        if num * gd < gn * den:
+            gn, gd, gi, gj = num, den, float(i), float(j)
+    if w[gl + (_LG + 4) * L + m] != 0.0:
+        return 2
+    if gn * gres[1, m] < gres[0, m] * gd:
+        gres[0, m], gres[1, m], gres[2, m], gres[3, m] = gn, gd, gi, gj
+    if gn < thr2 * gd:
+        return 1
+    head = w[gl + (_LG + 5) * L + m]
+    return 0 if head == 0.0 else (2 if head == 1.0 else 3)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def rk4_lanes(
+    g0, g1, y0, coef, succ, of, kinds, bp, table, rows, t0, dt, n_steps, every, thr2, extra,
+    frames, status, stop, agents, dist, w, bw, who, live, gres,
+):  # pragma: no cover - compiled  # fmt: skip
+    """RK4 of the groups g0 .. g1-1 of LANES members (members innermost); arguments and
+    outputs as :func:`rk4_members`, the workspace from :func:`lanes_workspace`. The same bits
+    as :func:`rk4_members`."""
+    L = _L
+    B, n = y0.shape[0], y0.shape[1]
+    S = frames.shape[0]
+    bs, bh, be = bw[0], bw[1], bw[2]
+    h2, h6 = 0.5 * dt, dt / 6.0
+    for grp in range(g0, g1):
+        for m in range(L):
+            b = min(grp * L + m, B - 1)  # a lane past the ensemble repeats its last member
+            who[m] = b
+            live[m] = 1 if grp * L + m < B else 0
+            gres[0, m], gres[1, m], gres[2, m], gres[3, m] = np.inf, 1.0, -1.0, -1.0
+            for i in range(n):
+                r = i * _LR + _LR
+                for c in range(3):
+                    w[r + (_LY + c) * L + m] = y0[b, i, c]
+                for c in range(7):
+                    w[r + (_LP + c) * L + m] = coef[b, i, c]
+                sn, cs = sincos(y0[b, i, 2])
+                w[r + _LT * L + m] = sn
+                w[r + (_LT + 1) * L + m] = cs
+        _place(kinds, bp, table, rows, t0, bs)
+        _lguard(w, n, succ, of, bs, bs, True)
+        step, frame = 0, np.int64(1)
+        for m in range(L):
+            if live[m] == 0:
+                continue
+            s = _lverdict(w, n, m, extra, True, thr2, gres)
+            if s != 0:
+                _lsave(w, n, frames, np.int64(0), S, who[m], m)
+                status[who[m]], stop[who[m]], live[m] = s, 0, 0
+            else:
+                _lsave(w, n, frames, np.int64(0), np.int64(1), who[m], m)
+        alive = 0
+        for m in range(L):
+            alive += live[m]
+        while alive > 0 and step < n_steps:
+            tk = t0 + step * dt
+            _place(kinds, bp, table, rows, tk, bs)
+            _place(kinds, bp, table, rows, tk + h2, bh)
+            _place(kinds, bp, table, rows, t0 + (step + 1) * dt, be)
+            _lstage1(w, n, succ, of, bs, h2)
+            _lstage2(w, n, succ, of, bh, h2)
+            _lstage3(w, n, succ, of, bh, dt)
+            _lstage4(w, n, succ, of, be, h6)
+            _lguard(w, n, succ, of, bs, be, False)
+            for m in range(L):
+                if live[m] == 0:
+                    continue
+                s = _lverdict(w, n, m, extra, False, thr2, gres)
+                if s != 0:  # its last good state is the step's start, Y
+                    _lsave(w, n, frames, frame, S, who[m], m)
+                    status[who[m]], stop[who[m]], live[m] = s, step, 0
+                    alive -= 1
+            _lcommit(w, n)
+            step += 1
+            if step % every == 0 or step == n_steps:
+                for m in range(L):
+                    if live[m] != 0:
+                        _lsave(w, n, frames, frame, frame + 1, who[m], m)
+                frame += 1
+        for m in range(L):
+            b = who[m]
+            if live[m] != 0:
+                _lsave(w, n, frames, frame, S, b, m)
+                status[b], stop[b] = 0, step
+            if grp * L + m < B:
+                agents[b, 0], agents[b, 1] = int(gres[2, m]), int(gres[3, m])
+                dist[b] = math.sqrt(gres[0, m] / gres[1, m])
 
 
 # -- Dormand-Prince ---------------------------------------------------------------------------
@@ -637,6 +952,14 @@ def run_rk4(y0, raw, succ, of, enc, t0, dt, n_steps, every, thr2, extra, out, th
     n, graph = y0.shape[1], _arrays(succ, of, enc)
     K = graph[2].size
     args = (y0, _fold(raw), *graph, float(t0), dt, n_steps, every, thr2, extra, *out)
+
+    if choose_kernel("rk4", y0.shape[0], n, threads) == "lanes":  # members innermost
+
+        def groups(g0: int, g1: int, *args) -> None:
+            rk4_lanes(g0, g1, *args, *lanes_workspace(n, K))
+
+        _over_threads(groups, -(-y0.shape[0] // LANES), threads, args)
+        return
 
     def members(b0: int, b1: int, *args) -> None:  # a workspace for each chunk
         rk4_members(b0, b1, *args, *rk4_workspace(n, K))
