@@ -45,6 +45,7 @@ ENTRIES = (
     "simulation.engine.blocks.guard_steps",
     "simulation.engine.dopri5.dopri5_members",
     "simulation.engine.general.rk4_members",
+    "simulation.engine.general.rk4_lanes",
     "simulation.engine.general.dopri5_members",
     "system.dynamics.member_field",
     "system.dynamics.field_batch",
@@ -90,8 +91,10 @@ _FIRST_USES = textwrap.dedent(
     setup = LawSetup(graph=PursuitGraph.chain(4), beacons=(Fixed((0.0, 0.0)), Circle(radius=1.0)),
                      beacon_of=[0, 0, 0, 1])
     r = setup.resolve(p)
-    for run in (rk4_batch, dopri5_batch):
-        run(y0, np.stack([r.coefficients(p)] * 2), None, dt=0.01, n_steps=2, resolved=r)
+    for run, size in ((rk4_batch, 2), (rk4_batch, 16), (dopri5_batch, 2)):
+        ys = np.concatenate([y0] * (size // 2))
+        run(ys, np.stack([r.coefficients(p)] * size), None, dt=0.01, n_steps=2, resolved=r,
+            threads=2)
     for method in ("rk4", "dopri5", "dop853"):
         simulate(p, y0[0], (0.0, 0.05), dt=0.01, method=method)
     full_rhs(0.0, y0, p)

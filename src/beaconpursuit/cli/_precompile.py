@@ -128,9 +128,11 @@ def _general(p, y0: np.ndarray) -> None:
     beacons = (Fixed((0.0, 0.0)), Circle(radius=1.0, omega=0.1))
     setup = LawSetup(graph=PursuitGraph.chain(n), beacons=beacons, beacon_of=[0] * (n - 1) + [1])
     r = setup.resolve(p)
-    coef = np.broadcast_to(r.coefficients(p), (B, n, 9))
-    for run in (rk4_batch, dopri5_batch):
-        out = run(y0, coef, None, dt=0.01, n_steps=2, resolved=r, threads=2)
+    # B members one at a time, and an ensemble of 16 with members innermost (RK4)
+    y16 = np.concatenate([y0] * (16 // B))
+    for run, ys in ((rk4_batch, y0), (rk4_batch, y16), (dopri5_batch, y0)):
+        coef = np.broadcast_to(r.coefficients(p), (ys.shape[0], n, 9))
+        out = run(ys, coef, None, dt=0.01, n_steps=2, resolved=r, threads=2)
         if not (out.status == 0).all():
             raise RuntimeError("the first use of 'general' stopped its run")
 

@@ -11,15 +11,22 @@ beacon b(i) (``beacon_of`` (n,)), and K beacons in the encoding of ``system.beac
 module global ``agent_rate``, bound by ``generate.kernels`` as in the other kernels; a
 ``Custom`` beacon's function is bound there in place of ``system.beacons.custom_path``.
 
-RK4 (:func:`rk4_members`) is the lifted RK4 of ``arith.turn``, with the fast kernels'
-operations in their order: the stage at t_k (the step's start t0 + k dt), two at
-t_k + dt / 2 and the last at t0 + (k + 1) dt; on the paper's ring with one fixed beacon it
-gives their bits. Each stage is one pass over the agents that reads the stage before from
-one pair of buffers and writes the next into another (the target s(i) may be any agent).
-The guard at the step's end is the fast kernels': the closest approach along the straight
-step of every agent to its own beacon (the beacon's positions at the two ends) and of every
-pursuit pair (i, s(i)), in the order beacon 0, pair (0, s(0)), beacon 1, ..., then the pairs
-of ``extra``; finiteness; the step's turn against ``arith.TURN_MAX``.
+RK4 is the lifted RK4 of ``arith.turn``, with the fast kernels' operations in their order:
+the stage at t_k (the step's start t0 + k dt), two at t_k + dt / 2 and the last at
+t0 + (k + 1) dt; on the paper's ring with one fixed beacon it gives their bits. Each stage is
+one pass over the agents that reads the stage before from one set of fields and writes the
+next into another (the target s(i) may be any agent). Two layouts, the same bits
+(``tests/simulation/test_general_kernels.py``): :func:`rk4_lanes` runs an ensemble with
+members innermost, eight per SIMD group as ``lanes`` does (the graph is the same for every
+member), and :func:`rk4_members` one member at a time with its agents in records of eight;
+either way a pass first copies each agent's operands that live elsewhere (its target's
+stage state, its beacon's position) into its own record, so that the field vectorises.
+Unlike the fast kernels, the stages of a step cannot be fused block by block (a target may
+be anywhere), so a large ring streams its state through memory once a stage. The guard at
+the step's end is the fast kernels': the closest approach along the straight step of every
+agent to its own beacon (the beacon's positions at the two ends) and of every pursuit pair
+(i, s(i)), in the order beacon 0, pair (0, s(0)), beacon 1, ..., then the pairs of
+``extra``; finiteness; the step's turn against ``arith.TURN_MAX``.
 
 Dormand-Prince (:func:`dopri5_members`) is ``dopri5.dopri5_members`` with this field: the
 same step control, dense output and guard, the beacons at each stage's time. Its test of
@@ -27,7 +34,7 @@ whether a step may meet the threshold bounds how fast an agent closes on its bea
 agent's speed plus the beacon's speed bound ``vb`` (K,) (inf for a custom path: every step
 is resampled).
 
-Members run one per thread at a time (``drivers``' threads); nothing is allocated in
+Groups of members, or members, run on ``drivers``' threads; nothing is allocated in
 compiled code.
 """
 
@@ -121,175 +128,10 @@ def _rate(i, sx, tx, succ, of, P, bxy):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _stage(y, ty, sx, tx, succ, of, P, bxy, h, first, acc, ox, ot):  # pragma: no cover
-    """Stages 1-3 of the lifted RK4: k from (sx, tx); acc = k (first != 0) or acc + 2 k;
-    ox = y + h k (positions), ot = the turned heading vectors (``arith.turn``)."""
-    f1 = first != 0.0
-    w2 = select(f1, 1.0, 2.0)
-    for i in range(y.shape[1]):
-        kx, ky, kh = _rate(i, sx, tx, succ, of, P, bxy)
-        acc[0, i] = fma(w2, kx, select(f1, -0.0, acc[0, i]))
-        acc[1, i] = fma(w2, ky, select(f1, -0.0, acc[1, i]))
-        acc[2, i] = fma(w2, kh, select(f1, -0.0, acc[2, i]))
-        sn, cs = turn(ty[0, i], ty[1, i], tx[0, i], tx[1, i], h, kh)
-        ox[0, i] = fma(h, kx, y[0, i])
-        ox[1, i] = fma(h, ky, y[1, i])
-        ot[0, i] = sn
-        ot[1, i] = cs
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def _last(y, sx, tx, succ, of, P, bxy, h6, acc, yn):  # pragma: no cover - compiled
-    """Stage 4: k4 from (sx, tx); the new state yn = y + h6 (acc + k4)."""
-    for i in range(y.shape[1]):
-        kx, ky, kh = _rate(i, sx, tx, succ, of, P, bxy)
-        yn[0, i] = fma(h6, acc[0, i] + kx, y[0, i])
-        yn[1, i] = fma(h6, acc[1, i] + ky, y[1, i])
-        yn[2, i] = fma(h6, acc[2, i] + kh, y[2, i])
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _trig(y, ty):  # pragma: no cover - compiled
     """ty (2, n) = (sin, cos) of the headings y[2]."""
     for i in range(y.shape[1]):
         ty[0, i], ty[1, i] = sincos(y[2, i])
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def _guard(y0, y1, b0, b1, succ, of, extra, g):  # pragma: no cover - compiled
-    """The guard of the step y0 -> y1 (3, n) with the beacons at b0, b1 (K, 2) into g:
-    (num, den, i, j, bad position, bad heading) as ``member``'s step result.
-
-    Candidates in order: beacon 0, pair (0, s(0)), beacon 1, ..., then ``extra``; the first
-    of ties wins. A pursuit pair is reported (min, max), the beacon as j = -1."""
-    n = y0.shape[1]
-    bn, bd, bi, bj = np.inf, 1.0, -1.0, -1.0
-    pos, head = 0.0, 0.0
-    for i in range(n):
-        x0, z0, x1, z1 = y0[0, i], y0[1, i], y1[0, i], y1[1, i]
-        k = of[i]
-        num, den = sweep_min2(b0[k, 0] - x0, b0[k, 1] - z0, b1[k, 0] - x1, b1[k, 1] - z1)
-        if num * bd < bn * den:
-            bn, bd, bi, bj = num, den, float(i), -1.0
-        j = succ[i]
-        if j >= 0:
-            num, den = sweep_min2(
-                y0[0, j] - x0, y0[1, j] - z0, y1[0, j] - x1, y1[1, j] - z1
-            )  # fmt: skip
-            if num * bd < bn * den:
-                bn, bd, bi, bj = num, den, float(min(i, j)), float(max(i, j))
-        if not ((abs(x1) <= _BIG) & (abs(z1) <= _BIG)):
-            pos = 1.0
-        dh = abs(y1[2, i] - y0[2, i])
-        head = max(head, select(dh <= _BIG, select(dh <= TURN_MAX, 0.0, 0.5), 1.0))
-    for p in range(extra.shape[0]):
-        i, j = extra[p, 0], extra[p, 1]
-        num, den = sweep_min2(
-            y0[0, j] - y0[0, i], y0[1, j] - y0[1, i],
-            y1[0, j] - y1[0, i], y1[1, j] - y1[1, i],
-        )  # fmt: skip
-        if num * bd < bn * den:
-            bn, bd, bi, bj = num, den, float(i), float(j)
-    g[0], g[1], g[2], g[3], g[4], g[5] = bn, bd, bi, bj, pos, head
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _verdict(g, thr2, best):  # pragma: no cover - compiled
-    """Status of a step from its guard g; updates best (num, den, i, j) (``member``'s)."""
-    if g[4] != 0.0:
-        return 2
-    if g[0] * best[1] < best[0] * g[1]:
-        best[0], best[1], best[2], best[3] = g[0], g[1], g[2], g[3]
-    if g[0] < thr2 * g[1]:
-        return 1
-    return 0 if g[5] == 0.0 else (2 if g[5] == 1.0 else 3)
-
-
-def rk4_workspace(n: int, K: int) -> tuple[np.ndarray, ...]:
-    """The workspace of one :func:`rk4_members` call on members of n agents and K beacons:
-    rows (8, 3, n), beacon positions (3, K, 2), guard result (6,), best (4,)."""
-    return np.zeros((8, 3, n)), np.zeros((3, K, 2)), np.empty(6), np.empty(4)
-
-
-@nb.njit(cache=True, nogil=True, error_model="numpy")
-def rk4_members(
-    b0,
-    b1,
-    y0,
-    coef,
-    succ,
-    of,
-    kinds,
-    bp,
-    table,
-    rows,
-    t0,
-    dt,
-    n_steps,
-    every,
-    thr2,
-    extra,
-    frames,
-    status,
-    stop,
-    agents,
-    dist,
-    w,
-    bw,
-    g,
-    best,
-):  # pragma: no cover - compiled
-    """RK4 of members b0 .. b1-1 (a thread's share of an ensemble).
-
-    y0 (B, n, 3), folded coef (B, n, 7), succ, of (n,) int64, the beacons' encoding (kinds
-    (K,), params (K, 6), table (K, W, 3), rows (K,)), start time t0, dt, n_steps, save every
-    ``every`` steps, squared threshold thr2, extra guarded pairs (P, 2); writes frames (S, B,
-    n, 3), status, stop step, agents (B, 2), closest approach (B,) as ``member``'s kernels.
-    The workspace from :func:`rk4_workspace` follows.
-    """
-    n = y0.shape[1]
-    y, yn, acc = w[0], w[1], w[2]
-    ty, sa, ta, sb, tb = w[3], w[4], w[5], w[6], w[7]
-    bs, bh, be = bw[0], bw[1], bw[2]  # beacons at the step's start, middle and end
-    h2, h6 = 0.5 * dt, dt / 6.0
-    for b in range(b0, b1):
-        P = coef[b]
-        for i in range(n):
-            for c in range(3):
-                y[c, i] = y0[b, i, c]
-        _trig(y, ty)
-        best[0], best[1], best[2], best[3] = np.inf, 1.0, -1.0, -1.0
-        _place(kinds, bp, table, rows, t0, bs)
-        _guard(y, y, bs, bs, succ, of, extra, g)
-        s = _verdict(g, thr2, best)
-        save_rows(y, n, frames, np.int64(0), b)
-        frame, step = np.int64(1), 0
-        while s == 0 and step < n_steps:
-            tk = t0 + step * dt
-            _place(kinds, bp, table, rows, tk, bs)
-            _place(kinds, bp, table, rows, tk + h2, bh)
-            _place(kinds, bp, table, rows, t0 + (step + 1) * dt, be)
-            _stage(y, ty, y, ty, succ, of, P, bs, h2, 1.0, acc, sa, ta)
-            _stage(y, ty, sa, ta, succ, of, P, bh, h2, 0.0, acc, sb, tb)
-            _stage(y, ty, sb, tb, succ, of, P, bh, dt, 0.0, acc, sa, ta)
-            _last(y, sa, ta, succ, of, P, be, h6, acc, yn)
-            _guard(y, yn, bs, be, succ, of, extra, g)
-            s = _verdict(g, thr2, best)
-            if s != 0:
-                break
-            for i in range(n):
-                for c in range(3):
-                    y[c, i] = yn[c, i]
-            _trig(y, ty)
-            step += 1
-            if step % every == 0 or step == n_steps:
-                save_rows(y, n, frames, frame, b)
-                frame += 1
-        for f in range(frame, frames.shape[0]):
-            save_rows(y, n, frames, f, b)
-        status[b], stop[b] = s, step
-        agents[b, 0], agents[b, 1] = int(best[2]), int(best[3])
-        dist[b] = math.sqrt(best[0] / best[1])
 
 
 # -- RK4 with members innermost (ensembles) ---------------------------------------------------
@@ -602,6 +444,291 @@ def rk4_lanes(
             if grp * L + m < B:
                 agents[b, 0], agents[b, 1] = int(gres[2, m]), int(gres[3, m])
                 dist[b] = math.sqrt(gres[0, m] / gres[1, m])
+
+
+# -- RK4 of one member at a time, agents in chunks of 8 (single runs, small ensembles) ----------
+# The member's agents live in records of 8, agent i in lane i % 8 of record i // 8, each
+# record _AF fields of 8 numbers; a pass copies every agent's operands that sit elsewhere
+# (its target's stage state, its beacon) into its own lane first, so that the field of a
+# record's 8 agents is evaluated at compile-time offsets and vectorises across them (the
+# layout of ``lanes`` with agents in the lanes). The guard's candidates are formed per lane
+# the same way and then scanned in agent order, so that the result and its ties are those of
+# :func:`rk4_lanes`. Lanes past the last agent repeat it and are never read out.
+_AY, _AT, _AS, _AS2, _AJ, _AA, _AP, _AN, _AB, _AE = 0, 3, 5, 9, 13, 17, 20, 27, 30, 32
+_ABN, _ABD, _APN, _APD, _AFL = 34, 35, 36, 37, 38
+_AF = 39
+_AR = _AF * _L  # one record
+
+
+def rk4_workspace(n: int, K: int) -> tuple[np.ndarray, ...]:
+    """The workspace of one :func:`rk4_members` call on members of n agents and K beacons:
+    records, beacon positions (3, K, 2), guard result (6,), best (4,)."""
+    recs = -(-n // _L)
+    return np.zeros(recs * _AR), np.zeros((3, K, 2)), np.empty(6), np.empty(4)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _agather(w, k, n, succ, of, bxy, ps, vs):  # pragma: no cover - compiled
+    """Record k's lanes: the target's stage state (positions at ps, vectors at vs; a virtual
+    target a unit ahead when s(i) = -1) into J, the agent's beacon into B."""
+    L = _L
+    r = k * _AR
+    for m in range(L):
+        i = min(k * L + m, n - 1)
+        j = succ[i]
+        if j >= 0:
+            q = (j // L) * _AR + j % L
+            w[r + _AJ * L + m] = w[q + ps * L]
+            w[r + (_AJ + 1) * L + m] = w[q + (ps + 1) * L]
+            w[r + (_AJ + 2) * L + m] = w[q + vs * L]
+            w[r + (_AJ + 3) * L + m] = w[q + (vs + 1) * L]
+        else:
+            xi, yi = w[r + ps * L + m], w[r + (ps + 1) * L + m]
+            si, ci = w[r + vs * L + m], w[r + (vs + 1) * L + m]
+            w[r + _AJ * L + m] = xi + ci
+            w[r + (_AJ + 1) * L + m] = yi + si
+            w[r + (_AJ + 2) * L + m] = si
+            w[r + (_AJ + 3) * L + m] = ci
+        kb = of[i]
+        w[r + _AB * L + m] = bxy[kb, 0]
+        w[r + (_AB + 1) * L + m] = bxy[kb, 1]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _arate(w, r, m, ps, vs):  # pragma: no cover - compiled
+    """The field of lane m of record r (stage state at ps, vs; target in J, beacon in B)."""
+    L = _L
+    return agent_rate(
+        w[r + ps * L + m], w[r + (ps + 1) * L + m], w[r + vs * L + m], w[r + (vs + 1) * L + m],
+        w[r + _AJ * L + m], w[r + (_AJ + 1) * L + m], w[r + (_AJ + 2) * L + m],
+        w[r + (_AJ + 3) * L + m], w[r + _AB * L + m], w[r + (_AB + 1) * L + m],
+        w[r + _AP * L + m], w[r + (_AP + 1) * L + m], w[r + (_AP + 2) * L + m],
+        w[r + (_AP + 3) * L + m], w[r + (_AP + 4) * L + m], w[r + (_AP + 5) * L + m],
+        w[r + (_AP + 6) * L + m],
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _astage(w, n, succ, of, bxy, h, first, ps, vs, os):  # pragma: no cover - compiled
+    """Stages 1-3 (``_lstage``'s arithmetic) over the records; the field offsets are
+    constants where inlined. Every target's stage state is read before any is written: the
+    stages alternate between S and S2."""
+    L = _L
+    f1 = first != 0.0
+    w2 = select(f1, 1.0, 2.0)
+    for k in range(-(-n // L)):
+        r = k * _AR
+        _agather(w, k, n, succ, of, bxy, ps, vs)
+        for m in range(L):
+            kx, ky, kh = _arate(w, r, m, ps, vs)
+            w[r + _AA * L + m] = fma(w2, kx, select(f1, -0.0, w[r + _AA * L + m]))
+            w[r + (_AA + 1) * L + m] = fma(w2, ky, select(f1, -0.0, w[r + (_AA + 1) * L + m]))
+            w[r + (_AA + 2) * L + m] = fma(w2, kh, select(f1, -0.0, w[r + (_AA + 2) * L + m]))
+            sn, cs = turn(
+                w[r + _AT * L + m], w[r + (_AT + 1) * L + m], w[r + vs * L + m],
+                w[r + (vs + 1) * L + m], h, kh,
+            )  # fmt: skip
+            w[r + os * L + m] = fma(h, kx, w[r + _AY * L + m])
+            w[r + (os + 1) * L + m] = fma(h, ky, w[r + (_AY + 1) * L + m])
+            w[r + (os + 2) * L + m] = sn
+            w[r + (os + 3) * L + m] = cs
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _astage1(w, n, succ, of, bxy, h):  # pragma: no cover - compiled
+    _astage(w, n, succ, of, bxy, h, 1.0, _AY, _AT, _AS)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _astage2(w, n, succ, of, bxy, h):  # pragma: no cover - compiled
+    _astage(w, n, succ, of, bxy, h, 0.0, _AS, _AS + 2, _AS2)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _astage3(w, n, succ, of, bxy, h):  # pragma: no cover - compiled
+    _astage(w, n, succ, of, bxy, h, 0.0, _AS2, _AS2 + 2, _AS)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _astage4(w, n, succ, of, bxy, h6):  # pragma: no cover - compiled
+    """Stage 4: k4 from S; the new state N = y + h6 (acc + k4)."""
+    L = _L
+    for k in range(-(-n // L)):
+        r = k * _AR
+        _agather(w, k, n, succ, of, bxy, _AS, _AS + 2)
+        for m in range(L):
+            kx, ky, kh = _arate(w, r, m, _AS, _AS + 2)
+            w[r + _AN * L + m] = fma(h6, w[r + _AA * L + m] + kx, w[r + _AY * L + m])
+            w[r + (_AN + 1) * L + m] = fma(
+                h6, w[r + (_AA + 1) * L + m] + ky, w[r + (_AY + 1) * L + m]
+            )
+            w[r + (_AN + 2) * L + m] = fma(
+                h6, w[r + (_AA + 2) * L + m] + kh, w[r + (_AY + 2) * L + m]
+            )
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _aguard(w, n, succ, of, b0, b1, extra, start, g):  # pragma: no cover - compiled
+    """The guard of the step Y -> N (``start``: of the state Y alone) into g (num, den, i, j,
+    bad position, bad heading), as :func:`_lguard` and :func:`_lverdict` form it for a lane:
+    the candidates per lane, then scanned in agent order, then ``extra``."""
+    L = _L
+    nf = _AY if start else _AN
+    recs = -(-n // L)
+    for k in range(recs):
+        r = k * _AR
+        for m in range(L):  # the target's two ends into J, the beacon's into B and E
+            i = min(k * L + m, n - 1)
+            j = succ[i]
+            q = (j // L) * _AR + j % L if j >= 0 else r + m
+            w[r + _AJ * L + m] = w[q + _AY * L]
+            w[r + (_AJ + 1) * L + m] = w[q + (_AY + 1) * L]
+            w[r + (_AJ + 2) * L + m] = w[q + nf * L]
+            w[r + (_AJ + 3) * L + m] = w[q + (nf + 1) * L]
+            kb = of[i]
+            w[r + _AB * L + m], w[r + (_AB + 1) * L + m] = b0[kb, 0], b0[kb, 1]
+            w[r + _AE * L + m], w[r + (_AE + 1) * L + m] = b1[kb, 0], b1[kb, 1]
+        for m in range(L):
+            x0, z0 = w[r + _AY * L + m], w[r + (_AY + 1) * L + m]
+            x1, z1 = w[r + nf * L + m], w[r + (nf + 1) * L + m]
+            num, den = sweep_min2(
+                w[r + _AB * L + m] - x0, w[r + (_AB + 1) * L + m] - z0,
+                w[r + _AE * L + m] - x1, w[r + (_AE + 1) * L + m] - z1,
+            )  # fmt: skip
+            w[r + _ABN * L + m] = num
+            w[r + _ABD * L + m] = den
+            num, den = sweep_min2(
+                w[r + _AJ * L + m] - x0, w[r + (_AJ + 1) * L + m] - z0,
+                w[r + (_AJ + 2) * L + m] - x1, w[r + (_AJ + 3) * L + m] - z1,
+            )  # fmt: skip
+            w[r + _APN * L + m] = num
+            w[r + _APD * L + m] = den
+            bad = not ((abs(x1) <= _BIG) & (abs(z1) <= _BIG))
+            dh = abs(w[r + (nf + 2) * L + m] - w[r + (_AY + 2) * L + m])
+            hd = select(dh <= _BIG, select(dh <= TURN_MAX, 0.0, 0.5), 1.0)
+            w[r + _AFL * L + m] = select(bad, 2.0, 0.0) + hd
+    bn, bd, bi, bj = np.inf, 1.0, -1.0, -1.0
+    pos, head = 0.0, 0.0
+    for i in range(n):
+        a = (i // L) * _AR + i % L
+        num, den = w[a + _ABN * L], w[a + _ABD * L]
+        if num * bd < bn * den:
+            bn, bd, bi, bj = num, den, float(i), -1.0
+        j = succ[i]
+        if j >= 0:
+            num, den = w[a + _APN * L], w[a + _APD * L]
+            if num * bd < bn * den:
+                bn, bd, bi, bj = num, den, float(min(i, j)), float(max(i, j))
+        fl = w[a + _AFL * L]
+        if fl >= 2.0:
+            pos, fl = 1.0, fl - 2.0
+        head = max(head, fl)
+    for p in range(extra.shape[0]):
+        i, j = extra[p, 0], extra[p, 1]
+        ai, aj = (i // L) * _AR + i % L, (j // L) * _AR + j % L
+        num, den = sweep_min2(
+            w[aj + _AY * L] - w[ai + _AY * L], w[aj + (_AY + 1) * L] - w[ai + (_AY + 1) * L],
+            w[aj + nf * L] - w[ai + nf * L], w[aj + (nf + 1) * L] - w[ai + (nf + 1) * L],
+        )  # fmt: skip
+        if num * bd < bn * den:
+            bn, bd, bi, bj = num, den, float(i), float(j)
+    g[0], g[1], g[2], g[3], g[4], g[5] = bn, bd, bi, bj, pos, head
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _acommit(w, n):  # pragma: no cover - compiled
+    """Y = N and its heading vectors, every record."""
+    L = _L
+    for k in range(-(-n // L)):
+        r = k * _AR
+        for q in range(3 * L):  # the three fields as one block: vector moves
+            w[r + _AY * L + q] = w[r + _AN * L + q]
+        for m in range(L):
+            sn, cs = sincos(w[r + (_AN + 2) * L + m])
+            w[r + _AT * L + m] = sn
+            w[r + (_AT + 1) * L + m] = cs
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _asave(w, n, frames, f0, f1, b):  # pragma: no cover - compiled
+    """frames[f0:f1, b] = the state Y."""
+    L = _L
+    for f in range(f0, f1):
+        for i in range(n):
+            a = (i // L) * _AR + i % L
+            for c in range(3):
+                frames[f, b, i, c] = w[a + (_AY + c) * L]
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _verdict(g, thr2, best):  # pragma: no cover - compiled
+    """Status of a step from its guard g; updates best (num, den, i, j) (``member``'s)."""
+    if g[4] != 0.0:
+        return 2
+    if g[0] * best[1] < best[0] * g[1]:
+        best[0], best[1], best[2], best[3] = g[0], g[1], g[2], g[3]
+    if g[0] < thr2 * g[1]:
+        return 1
+    return 0 if g[5] == 0.0 else (2 if g[5] == 1.0 else 3)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def rk4_members(
+    b0, b1, y0, coef, succ, of, kinds, bp, table, rows, t0, dt, n_steps, every, thr2, extra,
+    frames, status, stop, agents, dist, w, bw, g, best,
+):  # pragma: no cover - compiled  # fmt: skip
+    """RK4 of members b0 .. b1-1, one at a time (a thread's share of an ensemble).
+
+    y0 (B, n, 3), folded coef (B, n, 7), succ, of (n,) int64, the beacons' encoding (kinds
+    (K,), params (K, 6), table (K, W, 3), rows (K,)), start time t0, dt, n_steps, save every
+    ``every`` steps, squared threshold thr2, extra guarded pairs (P, 2); writes frames (S, B,
+    n, 3), status, stop step, agents (B, 2), closest approach (B,) as ``member``'s kernels.
+    The workspace from :func:`rk4_workspace` follows. The same bits as :func:`rk4_lanes`.
+    """
+    L = _L
+    n = y0.shape[1]
+    S = frames.shape[0]
+    bs, bh, be = bw[0], bw[1], bw[2]
+    h2, h6 = 0.5 * dt, dt / 6.0
+    for b in range(b0, b1):
+        for i in range(-(-n // L) * L):
+            src = min(i, n - 1)  # lanes past the last agent repeat it
+            a = (i // L) * _AR + i % L
+            for c in range(3):
+                w[a + (_AY + c) * L] = y0[b, src, c]
+            for c in range(7):
+                w[a + (_AP + c) * L] = coef[b, src, c]
+            sn, cs = sincos(y0[b, src, 2])
+            w[a + _AT * L] = sn
+            w[a + (_AT + 1) * L] = cs
+        best[0], best[1], best[2], best[3] = np.inf, 1.0, -1.0, -1.0
+        _place(kinds, bp, table, rows, t0, bs)
+        _aguard(w, n, succ, of, bs, bs, extra, True, g)
+        s = _verdict(g, thr2, best)
+        _asave(w, n, frames, np.int64(0), np.int64(1), b)
+        frame, step = np.int64(1), 0
+        while s == 0 and step < n_steps:
+            tk = t0 + step * dt
+            _place(kinds, bp, table, rows, tk, bs)
+            _place(kinds, bp, table, rows, tk + h2, bh)
+            _place(kinds, bp, table, rows, t0 + (step + 1) * dt, be)
+            _astage1(w, n, succ, of, bs, h2)
+            _astage2(w, n, succ, of, bh, h2)
+            _astage3(w, n, succ, of, bh, dt)
+            _astage4(w, n, succ, of, be, h6)
+            _aguard(w, n, succ, of, bs, be, extra, False, g)
+            s = _verdict(g, thr2, best)
+            if s != 0:
+                break
+            _acommit(w, n)
+            step += 1
+            if step % every == 0 or step == n_steps:
+                _asave(w, n, frames, frame, frame + 1, b)
+                frame += 1
+        _asave(w, n, frames, frame, S, b)
+        status[b], stop[b] = s, step
+        agents[b, 0], agents[b, 1] = int(best[2]), int(best[3])
+        dist[b] = math.sqrt(best[0] / best[1])
 
 
 # -- Dormand-Prince ---------------------------------------------------------------------------
