@@ -29,7 +29,7 @@ from beaconpursuit.simulation.integrate import (
     dopri5_batch,
     rk4_batch,
 )
-from beaconpursuit.system.beacons import Circle, ConstantVelocity, Custom, Fixed
+from beaconpursuit.system.beacons import Circle, ConstantVelocity, Custom, Fixed, Waypoints
 from beaconpursuit.system.dynamics import kernel_coefficients
 from beaconpursuit.system.laws import Law, LawSetup, folded_coefficients, paper_field
 from beaconpursuit.system.model import PursuitGraph
@@ -200,6 +200,23 @@ def test_a_chain_with_a_moving_beacon_matches_the_numpy_rk4_from_t0():
 
     out = rk4_batch(y0[None], _table(r, p), None, dt=DT, n_steps=250, resolved=r, t0=t0)
     ref = _numpy_rk4(y0, p, r.successor, at, t0, 250)
+    assert np.abs(out.states[:, 0] - ref).max() < 1e-11
+
+
+def test_waypoints_in_a_loop_match_the_numpy_rk4():
+    """The compiled waypoint table (bisection, wrap-around of a loop) against numpy's
+    interpolation of the motion's own ``position``."""
+    n = 4
+    p = _params(n)
+    path = Waypoints(points=((2.0, 0.0), (0.0, 2.0), (-2.0, 0.0)), speed=3.0, loop=True)
+    r = LawSetup(graph=PursuitGraph.cyclic(n, 3), beacons=path).resolve(p)
+    y0 = _start(n, seed=9)
+
+    def at(t):
+        return np.broadcast_to(path.position(t), (n, 2))
+
+    out = rk4_batch(y0[None], _table(r, p), None, dt=DT, n_steps=300, resolved=r, t0=0.7)
+    ref = _numpy_rk4(y0, p, r.successor, at, 0.7, 300)
     assert np.abs(out.states[:, 0] - ref).max() < 1e-11
 
 
