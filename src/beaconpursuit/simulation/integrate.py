@@ -227,10 +227,10 @@ def _graph_extra(successor: npt.NDArray[np.int64], collision_pairs: str) -> npt.
     if collision_pairs == "pursuit":
         return np.zeros((0, 2), dtype=np.int64)
     pairs = COLLISION_PAIRS[collision_pairs](n)
-    own = np.zeros((n, n), dtype=bool)
     i = np.flatnonzero(successor >= 0)
-    own[i, successor[i]] = own[successor[i], i] = True
-    return np.ascontiguousarray(pairs[~own[pairs[:, 0], pairs[:, 1]]])
+    j = successor[i]
+    own = np.minimum(i, j) * n + np.maximum(i, j)  # the graph's pairs as keys i n + j, i < j
+    return np.ascontiguousarray(pairs[~np.isin(pairs[:, 0] * n + pairs[:, 1], own)])
 
 
 GENERAL_KERNEL = "general"
