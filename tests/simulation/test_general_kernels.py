@@ -345,6 +345,12 @@ def test_a_step_too_large_stops_with_a_stable_step_estimate():
     out = rk4_batch(_start(n)[None], _table(r, p), None, dt=0.5, n_steps=10, resolved=r)
     assert out.status[0] == STEP_TOO_LARGE_STATUS
     assert 0.0 < out.stable_dt[0] < 0.5
+    # an ensemble of them, members innermost: the same stop and estimate for each
+    ys = np.stack([_start(n, seed=s) for s in range(16)])
+    many = rk4_batch(ys, _table(r, p, 16), None, dt=0.5, n_steps=10, resolved=r, threads=1)
+    assert np.array_equal(many.states[:, 0], out.states[:, 0])
+    assert (many.status == STEP_TOO_LARGE_STATUS).all()
+    assert many.stable_dt[0] == out.stable_dt[0]
 
 
 # -- (e) a custom path equal to a circle --------------------------------------------------------
@@ -383,15 +389,17 @@ def test_one_or_two_threads_give_the_same_bits():
         assert np.array_equal(one.distance, two.distance)
 
 
-def test_members_innermost_give_each_members_own_bits():
+@pytest.mark.parametrize("pairs", ["pursuit", "all"])
+def test_members_innermost_give_each_members_own_bits(pairs):
     """An ensemble runs members innermost (lanes of 8); each member alone runs on its own:
     the same bits, stops included (collisions at different steps, lanes that idle)."""
     n, B = 4, 19
     p = _params(n, beacon=(0.0, 30.0))
     r = LawSetup(graph=PursuitGraph([2, 3, 0, 1])).resolve(p)
-    ys = np.stack([_head_on(n, 0, 2, gap=0.05 + 0.02 * b) for b in range(B)])
+    ys = np.stack([_head_on(n, 0, 2 if b % 3 else 1, gap=0.05 + 0.02 * b) for b in range(B)])
     assert choose_kernel("rk4", B, n, 1) == "lanes" and choose_kernel("rk4", 1, n, 1) == "member"
-    kw = {"dt": 0.001, "n_steps": 120, "save_every": 7, "resolved": r, "threads": 1}
+    kw = {"dt": 0.001, "n_steps": 120, "save_every": 7, "resolved": r, "threads": 1,
+          "collision_pairs": pairs}  # fmt: skip
     whole = rk4_batch(ys, _table(r, p, B), None, **kw)
     hit = whole.status == COLLISION_STATUS
     assert hit.any() and not hit.all()
