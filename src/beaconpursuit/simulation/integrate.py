@@ -627,15 +627,40 @@ def dopri5_batch(
             y0, raw, _fixed_beacon(resolved, bc), steps=steps, dt=dt, rtol=rtol, atol=atol,
             thr=thr, extra=_extra_pairs(y0.shape[1], extra_pairs), threads=nthreads, law=law,
         )  # fmt: skip
+    return _dopri5_general(
+        y0, raw, general, steps=steps, dt=dt, rtol=rtol, atol=atol, thr=thr,
+        extra=_graph_extra(general.successor, extra_pairs), threads=nthreads, law=law, t0=t0,
+    )  # fmt: skip
+
+
+def _dopri5_general(
+    y0: FloatArray,
+    raw: FloatArray,
+    general: Resolved,
+    *,
+    steps: npt.NDArray[np.int64],
+    dt: float,
+    rtol: float,
+    atol: float,
+    thr: float,
+    extra: npt.NDArray[np.int64],
+    threads: int,
+    law: Law,
+    t0: float,
+    times: FloatArray | None = None,
+) -> RawBatch:
+    """:func:`dopri5_batch` on the general kernels, on arrays as :func:`_engine.inputs`
+    returns them, unchecked (``extra`` from the graph, as ``_graph_extra`` gives it); the
+    frames at ``times`` after t0 (``steps * dt`` unless given), as :func:`_dopri5_raw`."""
     B, n = y0.shape[0], y0.shape[1]
-    out = _engine.dopri5_outputs(steps.size, B, n)
+    grid = steps * dt if times is None else times
+    out = _engine.dopri5_outputs(grid.size, B, n)
     frames, status, stop_time, counts, agents, dist, failure = out
     bound = [b.velocity_bound() for b in general.beacons]
     kern = kernels(law, general.encoded.path)
     kern.general_dopri5(
-        y0, raw, general.successor, general.beacon_of, general.encoded,
-        bound, t0, steps * dt, rtol, atol, thr, _graph_extra(general.successor, extra_pairs),
-        out, nthreads,
+        y0, raw, general.successor, general.beacon_of, general.encoded, bound, t0, grid, rtol,
+        atol, thr, extra, out, threads,
     )  # fmt: skip
     stats = {"nfev": counts[:, 0], "accepted": counts[:, 1], "rejected": counts[:, 2]}
     return RawBatch(
