@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from beaconpursuit.errors import CoincidentAgentsError, InvalidParameterError, ShapeError
-from beaconpursuit.simulation import initial as initial_module
+from beaconpursuit.simulation.engine import coincide
 from beaconpursuit.simulation.initial import (
     INITIAL_KINDS,
     InitialCondition,
@@ -306,29 +306,128 @@ def test_as_initials_shapes_and_beacons():
         as_initials(good, 3, beacon=[[9.0, 9.0], good[1, 2, :2]])
 
 
-def test_as_initials_checks_alone_only_the_members_whose_keys_repeat(monkeypatch):
-    """Two positions that share a key by chance are no coincidence: a member flagged by its
-    keys is checked exactly, and passes."""
+def test_as_initials_checks_alone_the_members_the_scan_is_unsure_of(monkeypatch):
+    """A member that the compiled scan leaves unsure is checked exactly: it passes, or names
+    its agents as the member-by-member check does."""
     good = np.stack([ring_state(5, 1.0 + b) for b in range(4)])
-    monkeypatch.setattr(initial_module, "_position_keys", lambda s: np.zeros(s.shape[:2]))
+    calls = []
+
+    def unsure(s, beacon, threads=None):
+        calls.append(s.shape)
+        return np.full(s.shape[0], coincide.UNSURE, np.int8)
+
+    monkeypatch.setattr(coincide, "flag_members", unsure)
     assert as_initials(good, 5) is good
+    assert calls == [good.shape]
     bad = good.copy()
     bad[2, 4, :2] = bad[2, 1, :2]
     with pytest.raises(CoincidentAgentsError, match=r"`initials\[2\]`: agents 2 and 5"):
         as_initials(bad, 5)
+    beacons = np.zeros((4, 2))
+    beacons[1] = good[1, 3, :2]
+    with pytest.raises(CoincidentAgentsError, match=r"`initials\[1\]`: agent 4 sits on"):
+        as_initials(good, 5, beacon=beacons)
 
 
-def test_position_keys_tell_apart_mirrored_swapped_and_lattice_positions():
-    # a ring has (x, y) and (-x, -y), and (x, y) and (y, x); a lattice has x + y = x' + y'
-    s = ring_state(10_000, 1000.0)
-    i, j = np.meshgrid(np.arange(100.0), np.arange(100.0))
-    lattice = np.stack([i.ravel(), j.ravel(), np.zeros(i.size)], axis=-1)
-    for state in (s, lattice, -0.5 * lattice):
-        keys = np.sort(initial_module._position_keys(state[None]), axis=-1)
-        assert not (keys[:, 1:] == keys[:, :-1]).any()
-    zero = np.array([[[0.0, 1.0, 0.0], [-0.0, 1.0, 0.0]]])  # one position
-    k = initial_module._position_keys(zero)
-    assert k[0, 0] == k[0, 1]
+def _code(state, beacon=None):
+    """The code that an independent numpy check gives a member (n, 3)."""
+    if not np.isfinite(state).all():
+        return coincide.NOT_FINITE
+    r = state[:, :2] + 0.0  # -0.0 and 0.0: one position
+    if np.unique(r, axis=0).shape[0] < len(r):
+        return coincide.COINCIDENT
+    if beacon is not None and np.all(r == beacon, axis=-1).any():
+        return coincide.ON_BEACON
+    return coincide.FINE
+
+
+def _lattice(k, scale=1.0):
+    i, j = np.meshgrid(np.arange(k, dtype=float), np.arange(k, dtype=float))
+    return np.stack([scale * i.ravel(), scale * j.ravel(), np.zeros(i.size)], axis=-1)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_compiled_scan_agrees_with_numpy_on_hard_positions(threads):
+    """Rings (x, y beside -x, -y and y, x), lattices (few bits set, x + y = x' + y'), -0.0,
+    in one table and in buckets (from coincide.LARGE_N agents), with planted twins."""
+    rng = np.random.default_rng(5)
+    big = coincide.LARGE_N + 1000
+    states = [
+        ring_state(10_000, 1000.0),
+        _lattice(100),
+        _lattice(100, -0.5),
+        ring_state(big, 1e4),
+        _lattice(300),  # 90,000 agents: buckets
+        rng.random((big, 3)),
+    ]
+    for state in states:
+        n = len(state)
+        cases = [state]
+        twin = state.copy()
+        i, j = rng.choice(n, 2, replace=False)
+        twin[j, :2] = twin[i, :2]
+        cases.append(twin)
+        zero = state.copy()
+        zero[i, :2], zero[j, :2] = (0.0, 7.5), (-0.0, 7.5)
+        cases.append(zero)
+        swapped = state.copy()
+        swapped[j, :2] = swapped[i, 1::-1]  # (y, x) of agent i: no twin unless x == y
+        cases.append(swapped)
+        nan = twin.copy()
+        nan[rng.integers(n), rng.integers(3)] = np.nan
+        cases.append(nan)
+        for case in cases:
+            got = coincide.flag_members(case[None], np.zeros((0, 2)), threads)
+            assert got.tolist() == [_code(case)]
+        beacon = state[rng.integers(n), :2]
+        got = coincide.flag_members(state[None], beacon[None], threads)
+        assert got.tolist() == [_code(state, beacon)] == [coincide.ON_BEACON]
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_compiled_scan_codes_every_member_of_a_batch(threads):
+    rng = np.random.default_rng(8)
+    B, n = 3000, 50  # 150,000 agents: shared among the threads
+    states = rng.uniform(-5.0, 5.0, (B, n, 3))
+    beacons = rng.uniform(-5.0, 5.0, (B, 2))
+    for _ in range(60):
+        b, i, j = rng.integers(B), rng.integers(n), rng.integers(n)
+        kind = rng.integers(3)
+        if kind == 0:
+            states[b, i, rng.integers(3)] = np.inf
+        elif kind == 1 and i != j:
+            states[b, j, :2] = states[b, i, :2]
+        else:
+            states[b, i, :2] = beacons[b]
+    want = [_code(s, c) for s, c in zip(states, beacons, strict=True)]
+    assert coincide.flag_members(states, beacons, threads).tolist() == want
+    assert len(set(want)) == 4
+
+
+def test_a_bucket_that_overflows_leaves_the_member_to_the_exact_check():
+    """Agents that share one position share a hash: their bucket overflows, the scan is
+    unsure, and the exact check names the first pair (i the smallest agent with a twin)."""
+    n = coincide.LARGE_N
+    state = np.random.default_rng(2).random((n, 3))
+    state[n // 2 :, :2] = state[n - 1, :2]
+    state[[3, n - 10], :2] = (5.0, 5.0)
+    assert coincide.flag_members(state[None], np.zeros((0, 2)), 2).tolist() == [coincide.UNSURE]
+    with pytest.raises(CoincidentAgentsError, match=f"agents 4 and {n - 9} coincide"):
+        as_initial(state, n)
+
+
+def test_the_scan_takes_read_only_and_strided_states_without_compiling():
+    n = coincide.LARGE_N
+    state = ring_state(n, 1e4)
+    frozen = InitialCondition("explicit", state).state  # read-only
+    assert not frozen.flags.writeable
+    fortran = np.asfortranarray(state)
+    for s in (frozen, fortran, np.broadcast_to(state[:50], (3, 50, 3)).copy()[:, ::2]):
+        as_initials(s[None] if s.ndim == 2 else s, s.shape[-2])
+    beacon = np.broadcast_to(np.array([0.5, 0.5]), (3, 2))  # read-only
+    as_initials(np.stack([ring_state(30, 2.0)] * 3), 30, beacon=beacon)
+    for f in (coincide.scan_members, coincide.bucket_agents, coincide.bucket_twins):
+        assert len(f.signatures) == 1
 
 
 def test_initial_from_spec_registry_and_provenance():

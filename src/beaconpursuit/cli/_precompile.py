@@ -19,7 +19,8 @@ entry and compiles on first use as before, and so does a run with ``NUMBA_CACHE_
 
 Besides the engine, the first uses cover the compiled parts of the theory (the closed-form
 stability margin and conditions, serial and parallel, the factored spectrum, the orbit
-design, the reduced flow on the pure-shape manifolds) and of the classifier's signals: the
+design, the reduced flow on the pure-shape manifolds), of the start check (the scan of the
+agents' positions) and of the classifier's signals: the
 module lives with the command line, the one wing that may import both theory and simulation
 (DESIGN.md); ``cli/__init__`` does not import it, so ``beaconpursuit --help`` never loads
 numpy for it. The build hook's environment installs numpy, scipy, numba and click (which
@@ -50,6 +51,8 @@ CASES: dict[str, tuple[int, int, str]] = {
     "dopri5": (4, 1, "dopri5"),
     # one state and a batch: a broadcast table of one member is C-contiguous, of more not
     "field": (4, 2, "field"),
+    # the start check's compiled scan: a ring of engine.coincide.LARGE_N agents, in buckets
+    "start": (65536, 1, "start"),
     # the compiled parts of the theory and of the classifier (scipy: a build dependency)
     "theory": (4, 1, "theory"),
     "classify": (4, 3, "classify"),
@@ -57,15 +60,15 @@ CASES: dict[str, tuple[int, int, str]] = {
 """The first uses, by label."""
 
 PARTS: tuple[tuple[str, ...], ...] = (
-    ("lanes", "field", "classify"),
+    ("lanes", "field", "start", "classify"),
     ("member ring", "member blocks", "blocks", "dopri5"),
     ("theory",),
 )
 """Labels compiled in one process each by ``--build``, in parallel. The parts share no
 compiled function (the lanes kernel's and the field's helpers are inlined by numba;
-"classify" runs its batch on the lanes kernel), so that no two processes write the cache
-index of the same function: ``--build`` checks that the sets of functions they compiled are
-disjoint."""
+"classify" runs its batch on the lanes kernel and checks its start with the scan of
+"start"), so that no two processes write the cache index of the same function: ``--build``
+checks that the sets of functions they compiled are disjoint."""
 
 
 def _ring(n: int, radius: float) -> np.ndarray:
@@ -93,6 +96,11 @@ def first_use(label: str) -> float:
         _theory(p)
     elif what == "classify":
         _classify(p, y0)
+    elif what == "start":
+        from ..simulation.initial import as_initial, as_initials
+
+        as_initial(y0[0], n, beacon=p.beacon)  # past initial._FEW agents: the compiled scan
+        as_initials(np.stack([_ring(4, 2.0 + b) for b in range(3)]), 4)  # one table a member
     elif what == "field":
         full_rhs(0.0, y0[0], p)
         full_rhs(0.0, y0, p)

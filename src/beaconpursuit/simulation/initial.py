@@ -113,14 +113,12 @@ def as_initial(
         ) from None
     if s.shape != (n, 3):
         raise ShapeError(f"`initial` must have shape ({n}, 3) = (x, y, heading), got {s.shape}")
-    _check_states(s[None], None, lambda b: "`initial`")
-    bx, by = point("beacon", beacon)
-    on_beacon = (s[:, 0] == bx) & (s[:, 1] == by)
-    if on_beacon.any():
-        raise CoincidentAgentsError(
-            f"`initial`: agent {int(np.argmax(on_beacon)) + 1} sits on the beacon "
-            "(kappa_ib is undefined)"
-        )
+    try:
+        b = point("beacon", beacon)[None]
+    except InvalidParameterError:
+        _check_states(s[None], None, lambda m: "`initial`")  # a bad state names itself first
+        raise
+    _check_states(s[None], b, lambda m: "`initial`")
     return s
 
 
@@ -181,54 +179,51 @@ def as_initials(initials: Any, n: int, *, beacon: npt.ArrayLike = (0.0, 0.0)) ->
     return s
 
 
-_KEY_SLOPE = 0.7548776662466927  # 1 over the plastic number: no simple ratio of coordinates
-
-
-def _position_keys(s: FloatArray) -> FloatArray:
-    """A key of each agent's position (..., n): x c + y, equal for equal positions (-0.0 and
-    0.0 included: their keys compare equal).
-
-    Distinct positions may share a key (by rounding); the caller checks those exactly. The
-    slope c keeps mirrored (-x, -y), swapped (y, x) and lattice positions apart.
-    """
-    key = s[..., 0] * _KEY_SLOPE
-    key += s[..., 1]
-    return key
+_FEW = 1024
+"""Up to this many agents one state is checked in numpy alone (exactly, O(n log n)), so that a
+small start (a scenario's) loads no compiled code."""
 
 
 def _check_states(s: FloatArray, beacon: FloatArray | None, label: Callable[[int], str]) -> None:
     """Raise for the first member of s (B, n, 3) that is not finite, has two coincident agents
     or (``beacon`` (B, 2) or (1, 2); None: not checked) an agent on its beacon.
 
-    Vectorised over the members: equal positions have equal keys (:func:`_position_keys`), so a
-    member whose sorted keys hold no repeat has no coincident agents (O(n log n) on one key an
-    agent); only a member flagged by a test is checked on its own, exactly, to name the agents.
+    One compiled pass over the members (:func:`~.engine.coincide.flag_members`: exact, O(n)
+    a member) codes each member; only a member that breaks a rule, or that the pass left
+    unsure, is checked on its own, exactly, to name the agents. One state of at most
+    :data:`_FEW` agents is checked on its own at once.
     """
-    finite = np.isfinite(s)
-    finite = np.ones(s.shape[0], bool) if finite.all() else finite.all(axis=(1, 2))
-    keys = _position_keys(s)
-    keys.sort(axis=-1)
-    twins = (keys[:, 1:] == keys[:, :-1]).any(axis=1)
-    bad = ~finite | twins
-    if beacon is not None:
-        on = ((s[..., 0] == beacon[:, :1]) & (s[..., 1] == beacon[:, 1:])).any(axis=1)
-        bad |= on
-    for m in np.flatnonzero(bad).tolist():
-        if not finite[m]:
+    if s.shape[0] == 1 and s.shape[1] <= _FEW:
+        # (member, not finite, may have coincident agents, may have an agent on the beacon)
+        flagged = [(0, not np.isfinite(s).all(), True, True)]
+    else:
+        from ..numba_cache import seed_shipped
+        from .engine import coincide
+
+        seed_shipped()  # before the compiled pass's first use: the wheel's cache
+        codes = coincide.flag_members(s, np.zeros((0, 2)) if beacon is None else beacon)
+        twins, on = (coincide.COINCIDENT, coincide.UNSURE), (coincide.ON_BEACON, coincide.UNSURE)
+        flagged = [
+            (m, c == coincide.NOT_FINITE, c in twins, c in on)
+            for m, c in zip(np.flatnonzero(codes).tolist(), codes[codes != 0].tolist(), strict=True)
+        ]
+    for m, not_finite, pairs, on_beacon in flagged:
+        if not_finite:
             raise ShapeError(f"{label(m)} must be finite, got NaN or inf")
         r = s[m, :, :2]
-        pair = _first_coincident_pair(r) if twins[m] else None  # None: two keys met by chance
+        pair = _first_coincident_pair(r) if pairs else None
         if pair is not None:
             i, j = pair
             raise CoincidentAgentsError(
                 f"{label(m)}: agents {i + 1} and {j + 1} coincide at {r[i].tolist()}"
             )
-        if beacon is not None and on[m]:
+        if beacon is not None and on_beacon:
             at = np.all(r == beacon[m if beacon.shape[0] > 1 else 0], axis=-1)
-            raise CoincidentAgentsError(
-                f"{label(m)}: agent {int(np.argmax(at)) + 1} sits on the beacon "
-                "(kappa_ib is undefined)"
-            )
+            if at.any():
+                raise CoincidentAgentsError(
+                    f"{label(m)}: agent {int(np.argmax(at)) + 1} sits on the beacon "
+                    "(kappa_ib is undefined)"
+                )
 
 
 def _first_coincident_pair(r: FloatArray) -> tuple[int, int] | None:
