@@ -416,6 +416,28 @@ def test_a_bucket_that_overflows_leaves_the_member_to_the_exact_check():
         as_initial(state, n)
 
 
+@pytest.mark.parametrize("n", [1024, 1025, 5000])
+def test_as_initial_names_the_same_agents_below_and_above_the_compiled_scan(n):
+    """One state of up to 1024 agents is checked in numpy alone, a larger one by the compiled
+    scan: the messages are the same."""
+    rng = np.random.default_rng(n)
+    state = rng.random((n, 3))
+    state[[n - 1, 10, n - 2], :2] = state[n - 3, :2]  # first pair: 11 and n - 2
+    with pytest.raises(CoincidentAgentsError, match=f"`initial`: agents 11 and {n - 2} coincide"):
+        as_initial(state, n)
+    state[[10, n - 1, n - 2], :2] = rng.random((3, 2)) + 2.0
+    with pytest.raises(CoincidentAgentsError, match=f"`initial`: agent {n - 7} sits on the"):
+        as_initial(state, n, beacon=state[n - 8, :2])
+    state[n // 2, 2] = np.nan  # before the agent on the beacon
+    with pytest.raises(ShapeError, match="`initial` must be finite"):
+        as_initial(state, n, beacon=state[n - 8, :2])
+    with pytest.raises(ShapeError, match="`initial` must be finite"):  # the state first
+        as_initial(state, n, beacon="here")
+    state[n // 2, 2] = 0.0
+    with pytest.raises(InvalidParameterError, match="`beacon` must be a finite point"):
+        as_initial(state, n, beacon="here")
+
+
 def test_the_scan_takes_read_only_and_strided_states_without_compiling():
     n = coincide.LARGE_N
     state = ring_state(n, 1e4)
