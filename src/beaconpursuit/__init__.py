@@ -83,6 +83,20 @@ _EXPORTS: dict[str, str] = {
     "iter_equilibria": ".theory.equilibria.enumeration",
     "leftmost_equilibria": ".theory.equilibria.enumeration",
     "named_equilibrium": ".theory.equilibria.existence",
+    "NumericEquilibrium": ".theory.equilibria.numeric",
+    "NumericStability": ".theory.equilibria.numeric",
+    "numeric_stability": ".theory.equilibria.numeric",
+    "relative_equilibrium": ".theory.equilibria.numeric",
+    # theory: relative periodic orbits and continuation
+    "Branch": ".theory.orbits.continuation",
+    "continue_equilibria": ".theory.orbits.continuation",
+    "continue_periodic": ".theory.orbits.continuation",
+    "hopf_branch": ".theory.orbits.continuation",
+    "Floquet": ".theory.orbits.floquet",
+    "floquet_multipliers": ".theory.orbits.floquet",
+    "PeriodicOrbit": ".theory.orbits.shooting",
+    "find_periodic_orbit": ".theory.orbits.shooting",
+    "orbit_seed": ".theory.orbits.seeds",
     # theory: local stability (Theorem 2) and design
     "StabilityPath": ".theory.stability.paths",
     "StabilityReport": ".theory.stability.report",
@@ -257,6 +271,29 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .theory.equilibria.identify import (  # noqa: F401
         EquilibriumMatch,
         identify_equilibrium,
+    )
+    from .theory.equilibria.numeric import (  # noqa: F401
+        NumericEquilibrium,
+        NumericStability,
+        numeric_stability,
+        relative_equilibrium,
+    )
+    from .theory.orbits.continuation import (  # noqa: F401
+        Branch,
+        continue_equilibria,
+        continue_periodic,
+        hopf_branch,
+    )
+    from .theory.orbits.floquet import (  # noqa: F401
+        Floquet,
+        floquet_multipliers,
+    )
+    from .theory.orbits.seeds import (  # noqa: F401
+        orbit_seed,
+    )
+    from .theory.orbits.shooting import (  # noqa: F401
+        PeriodicOrbit,
+        find_periodic_orbit,
     )
     from .theory.pure_shape.flow import (  # noqa: F401
         PhasePortrait,
