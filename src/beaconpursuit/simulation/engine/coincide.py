@@ -227,15 +227,20 @@ def _large(flat: np.ndarray, beacon: np.ndarray, threads: int, pool: Any) -> int
     def twins(t: int) -> bool:
         return bool(bucket_twins(flat, keys, fill, threads, bits, cap, split[t], split[t + 1], k))
 
-    run = map if pool is None else pool.map
+    def run(fn: Any) -> list[Any]:  # part 0 in this thread, the others on the pool's
+        if pool is None:
+            return [fn(t) for t in range(threads)]
+        futures = [pool.submit(fn, t) for t in range(1, threads)]
+        return [fn(0), *(f.result() for f in futures)]
+
     flag = 0
-    for f in run(agents, range(threads)):
+    for f in run(agents):
         flag |= f
     if flag & 1:
         return NOT_FINITE
     if flag & 4:
         return UNSURE
-    if any(list(run(twins, range(threads)))):
+    if any(run(twins)):
         return COINCIDENT
     return ON_BEACON if flag & 2 else FINE
 
@@ -270,7 +275,7 @@ def flag_members(s: np.ndarray, beacon: np.ndarray, threads: int | None = None) 
         scan_members(flat, n, points, codes, 0, B)
         return codes
     with ThreadPoolExecutor(max_workers=use) if use > 1 else contextlib.nullcontext() as pool:
-        if large:
+        if large:  # the threads share each member
             for m in range(B):
                 member = flat[3 * n * m : 3 * n * (m + 1)]
                 codes[m] = _large(member, points[min(m, points.shape[0] - 1) :][:1], use, pool)
