@@ -531,6 +531,17 @@ def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
             "-" if settle is None else f"{settle:.4g}",
         )
     out.print(table)
+    for row in summary.get("orbits", []):
+        verdict = "stable" if row["stable"] else "unstable"
+        out.print(
+            Text(
+                f"{row['label']}: period {row['period']:.6g}, precession "
+                f"{row['precession']:.6g} rad, index shift {row['index_shift']}, {verdict} "
+                f"(largest multiplier {row['largest']:.4g}), shooting residual "
+                f"{row['residual']:.2g}"
+            ),
+            soft_wrap=True,
+        )
     totals = (
         f"settled on a circling equilibrium: {summary['settled']:.3f}; never settled "
         f"(spiral, periodic, not settled): {summary['never_settled']:.3f}; collided: "
@@ -559,6 +570,13 @@ def _print_basins(summary: Mapping[str, Any], seconds: float) -> None:
     help="Root seed of the starts [default: the scenario's initial.seed, else drawn and printed].",
 )
 @scheduler_option
+@click.option(
+    "--orbits",
+    "name_orbits",
+    is_flag=True,
+    help="Name every periodic run by the periodic orbit it approaches (P1, P2, ... by share; "
+    "the periodic runs are run again and their orbits refined).",
+)
 @out_dir_option("the bar plot NAME-basins.png")
 @json_option("Print the basins (BasinResult.to_dict()) as JSON on stdout (and nothing else).")
 @format_option
@@ -568,6 +586,7 @@ def basins_command(
     replicates: int,
     seed: int | None,
     scheduler: str | None,
+    name_orbits: bool,
     out_dir: str | None,
     as_json: bool,
     table_format: str,
@@ -585,6 +604,9 @@ def basins_command(
     NAME-basins.png. SCENARIO is a TOML scenario file or a shipped one (circling); its [law]
     table (another law, pursuit graph, moving or several beacons) is run as it says, a
     circling run then named by an equilibrium only where the paper's closed forms hold.
+    With --orbits a periodic run is named by the periodic orbit it approaches, e.g.
+    "periodic orbit P1 (T = 18.25, phi = 0.80)" (period T, precession phi in rad), for the
+    paper's law with one beacon at rest; elsewhere it stays "periodic".
     """
     from ..errors import DistributedError
     from .paper import load_named_scenario
@@ -606,7 +628,10 @@ def basins_command(
     start = time.perf_counter()
     try:
         with bar:
-            result = basins(loaded, replicates, seed=seed, scheduler=scheduler, progress=bar)
+            result = basins(
+                loaded, replicates, seed=seed, scheduler=scheduler, progress=bar,
+                orbits=name_orbits,
+            )  # fmt: skip
     except KeyboardInterrupt:
         _interrupted(bar, None)
     except DistributedError as err:

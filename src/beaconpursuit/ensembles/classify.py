@@ -89,12 +89,17 @@ from .signals import (
 
 __all__ = [
     "LABELS",
+    "ORBIT_NEAR",
     "BatchOutcome",
     "ClassifyOptions",
+    "NamedOrbit",
+    "OrbitNames",
     "Outcome",
     "classify",
     "classify_batch",
     "label_code",
+    "name_orbits",
+    "orbits_apply",
 ]
 
 LABELS: tuple[str, ...] = (
@@ -725,3 +730,237 @@ def _decide(
         code[rest[periodic]] = _PERIODIC
         out["period"][live[rest[~periodic]]] = np.nan
     return code
+
+
+# -- periodic outcomes named by their orbit ----------------------------------------------------
+
+#: A periodic run approaches a known orbit when the shape of its last frame is this close to
+#: the orbit's shape curve (largest difference of a distance, or of a cosine or sine of an
+#: angle: :func:`~beaconpursuit.theory.orbits.shape_features`); other runs are refined.
+ORBIT_NEAR = 1e-2
+#: Samples of one period of an orbit's shape curve for that test.
+_CURVE_SAMPLES = 2000
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class NamedOrbit:
+    """A relative periodic orbit that periodic runs approach, named P1, P2, ...
+
+    Attributes
+    ----------
+    name : str
+        "P1", "P2", ... in order of the number of runs that approach it (most first).
+    orbit : PeriodicOrbit
+        The refined orbit (:func:`~beaconpursuit.theory.orbits.find_periodic_orbit`).
+    largest : float
+        The largest modulus of its non-trivial Floquet multipliers.
+    stable : bool
+        ``largest`` < 1.
+    runs : int
+        How many of the classified runs approach it.
+    """
+
+    name: str
+    orbit: Any
+    largest: float
+    stable: bool
+    runs: int
+
+    @property
+    def label(self) -> str:
+        """The basin name: ``periodic orbit P1 (T = 18.25, phi = 0.80)``."""
+        o = self.orbit
+        shift = f", shift {o.index_shift}" if o.index_shift else ""
+        return f"periodic orbit {self.name} (T = {o.period:.2f}, phi = {o.precession:.2f}{shift})"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: name, label, period, precession, index_shift, stable, largest,
+        residual, runs, state0 (n x 3 list)."""
+        o = self.orbit
+        return {
+            "name": self.name,
+            "label": self.label,
+            "period": float(o.period),
+            "precession": float(o.precession),
+            "index_shift": int(o.index_shift),
+            "stable": bool(self.stable),
+            "largest": float(self.largest),
+            "residual": float(o.residual),
+            "runs": int(self.runs),
+            "state0": o.state0.tolist(),
+        }
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class OrbitNames:
+    """The periodic orbits that the periodic runs of a batch approach (from :func:`name_orbits`).
+
+    Attributes
+    ----------
+    orbits : tuple of NamedOrbit
+        P1, P2, ... (most runs first).
+    index : ndarray of int, shape (B,)
+        Per run, the position in ``orbits`` of the orbit it approaches; -1 for a run that is
+        not periodic, or whose orbit could not be refined (it stays ``periodic``).
+    unrefined : int
+        Periodic runs that gave no orbit (no return of the shape, or Newton did not converge).
+    applies : bool
+        False when the orbit theory does not hold for the runs' system (another law, pursuit
+        graph, a moving beacon or several, lambda outside (0, 1)): no run is named.
+    """
+
+    orbits: tuple[NamedOrbit, ...]
+    index: np.ndarray
+    unrefined: int
+    applies: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "index", readonly(self.index, np.int64))
+        object.__setattr__(self, "orbits", tuple(self.orbits))
+
+    def basins(self, outcome: BatchOutcome) -> list[str]:
+        """Per run: the orbit's label for a run named here, else ``outcome.basins()``."""
+        out = outcome.basins()
+        for b in np.flatnonzero(self.index >= 0).tolist():
+            out[b] = self.orbits[int(self.index[b])].label
+        return out
+
+    def labels(self) -> list[str]:
+        """Per run: the orbit's label, or "" for a run not named."""
+        return ["" if k < 0 else self.orbits[k].label for k in self.index.tolist()]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the orbits, the unrefined count and whether the theory applies."""
+        return {
+            "orbits": [o.to_dict() for o in self.orbits],
+            "unrefined": int(self.unrefined),
+            "applies": bool(self.applies),
+        }
+
+
+def orbits_apply(params: PursuitParams, setup: LawSetup | None = None) -> bool:
+    """Whether :func:`name_orbits` names the periodic runs of ``params`` under ``setup``.
+
+    The orbit code (:mod:`beaconpursuit.theory.orbits`) integrates the paper's law with
+    lambda in (0, 1) on the ring i -> i + 1 about one beacon at rest at ``params.beacon``:
+    ``setup`` None or the paper's default system. Any other law, graph or beacons (even a
+    single cycle that the closed forms hold for after a relabelling) keeps ``periodic``.
+    """
+    instance("params", params, PursuitParams)
+    instance("setup", setup, LawSetup, or_none=True)
+    if setup is not None and not (setup.is_default() and setup.beacon_of is None):
+        return False
+    return 0.0 < float(params.lam) < 1.0
+
+
+def _shape_curve(params: PursuitParams, orbit: Any) -> FloatArray:
+    from ..system.shape import shape_from_state
+    from ..theory.orbits import sample_flow, shape_features
+
+    _, states = sample_flow(params, orbit.state0, orbit.period, _CURVE_SAMPLES)
+    return shape_features(shape_from_state(states, params.beacon))
+
+
+def _near(params: PursuitParams, curve: FloatArray, state: FloatArray) -> float:
+    """Distance of a state's shape to a sampled shape curve, over the allowed relabellings."""
+    from ..system.shape import shape_from_state
+    from ..theory.orbits import shape_features, shift_allowed
+
+    target = shape_features(shape_from_state(state, params.beacon))
+    best = math.inf
+    for k in (k for k in range(params.n) if shift_allowed(params, k)):
+        rolled = np.roll(target, k, axis=0)
+        best = min(best, float(np.min(np.max(np.abs(curve - rolled), axis=(1, 2)))))
+    return best
+
+
+def name_orbits(
+    batch: BatchResult,
+    outcome: BatchOutcome,
+    *,
+    setup: LawSetup | None = None,
+    near: float = ORBIT_NEAR,
+) -> OrbitNames:
+    """Name every periodic run by the relative periodic orbit it approaches.
+
+    For each run labelled ``periodic``: a seed from its frames
+    (:func:`~beaconpursuit.theory.orbits.orbit_seed`), refined by Newton shooting
+    (:func:`~beaconpursuit.theory.orbits.find_periodic_orbit`); orbits that are one
+    (:func:`~beaconpursuit.theory.orbits.same_orbit`) are counted once, and a run whose last
+    frame lies within ``near`` of a known orbit's shape curve counts for it without a
+    refinement of its own. The orbits are named P1, P2, ... by the number of runs that
+    approach them (ties: the shorter period first), with their Floquet multipliers' verdict.
+
+    Parameters
+    ----------
+    batch : BatchResult
+        The runs (their frames evenly spaced, long enough to hold a period twice).
+    outcome : BatchOutcome
+        ``classify_batch(batch)``.
+    setup : LawSetup or None
+        As for :func:`classify_batch`. The orbit theory holds for the paper's law with lambda
+        in (0, 1), one beacon at rest and the ring; elsewhere nothing is named
+        (``applies`` False) and the runs stay ``periodic``.
+    near : float
+        Shape distance (:data:`ORBIT_NEAR`) within which a run counts for a known orbit.
+
+    Returns
+    -------
+    OrbitNames
+    """
+    from ..errors import BeaconPursuitError
+    from ..theory.orbits import find_periodic_orbit, floquet_multipliers, orbit_seed, same_orbit
+
+    if not isinstance(batch, BatchResult):
+        raise InvalidParameterError(f"`batch` must be a BatchResult, got {show_value(batch)}")
+    instance("outcome", outcome, BatchOutcome)
+    near = positive("near", near)
+    B = len(outcome)
+    if batch.states.shape[1] != B:
+        raise InvalidParameterError(
+            f"`outcome` must hold the {batch.states.shape[1]} runs of `batch`, got {B}"
+        )
+    resolved = _setup_of(batch, setup)
+    index = np.full(B, -1, dtype=np.int64)
+    periodic = np.flatnonzero(outcome.code == _PERIODIC)
+    members = [batch.params[int(b)] for b in periodic]
+    if not all(orbits_apply(p, resolved) for p in members):
+        return OrbitNames((), index, 0, applies=False)
+    times = np.asarray(batch.times)
+    found: list[tuple[PursuitParams, Any, FloatArray]] = []  # (params, orbit, shape curve)
+    unrefined = 0
+    for b, p in zip(periodic.tolist(), members, strict=True):
+        run = np.asarray(batch.states[:, b])
+        hit = next(
+            (j for j, (q, _, curve) in enumerate(found) if q == p and _near(p, curve, run[-1])
+             <= near), None
+        )  # fmt: skip
+        if hit is not None:
+            index[b] = hit
+            continue
+        try:
+            seed = orbit_seed(p, run, times)
+            orbit = find_periodic_orbit(p, seed.state, seed.period, index_shift=seed.index_shift)
+        except BeaconPursuitError:
+            orbit = None
+        if orbit is None or not orbit.converged:
+            unrefined += 1
+            continue
+        same = next(
+            (j for j, (q, o, _) in enumerate(found) if q == p and same_orbit(p, o, orbit)), None
+        )
+        if same is None:
+            found.append((p, orbit, _shape_curve(p, orbit)))
+            same = len(found) - 1
+        index[b] = same
+    counts = np.bincount(index[index >= 0], minlength=len(found))
+    order = sorted(range(len(found)), key=lambda j: (-int(counts[j]), found[j][1].period))
+    named = []
+    for rank, j in enumerate(order, start=1):
+        p, orbit, _ = found[j]
+        fl = floquet_multipliers(p, orbit)
+        named.append(NamedOrbit(f"P{rank}", orbit, fl.largest, fl.stable, int(counts[j])))
+    remap = np.full(max(len(found), 1), -1, dtype=np.int64)
+    remap[np.asarray(order, dtype=np.int64)] = np.arange(len(order))
+    index = np.where(index >= 0, remap[np.maximum(index, 0)], -1)
+    return OrbitNames(tuple(named), index, unrefined)

@@ -26,7 +26,7 @@ from .classify import LABELS
 from .setups import setup_to_table
 from .spec import SweepSpec
 
-__all__ = ["PENDING", "results_dataset", "wilson_interval"]
+__all__ = ["PENDING", "results_dataset", "wilson_interval", "with_orbit_names"]
 
 PENDING = ""
 """The outcome, status and basin of a run whose chunk is not computed yet."""
@@ -155,6 +155,54 @@ def _setup_attrs(spec: SweepSpec) -> dict[str, Any]:
     }
 
 
+def _summary(
+    basin: np.ndarray,
+    names: list[str],
+    grid: tuple[int, ...],
+    point_dims: tuple[str, ...],
+    confidence: float,
+) -> tuple[dict[str, Any], Any, np.ndarray]:
+    """Per point and basin: counts, fractions and Wilson intervals of the runs' basin names
+    (PENDING for a run not computed); with the basin coordinate and the computed runs' mask."""
+    R = basin.shape[-1]
+    P = int(np.prod(grid)) if grid else 1
+    data: dict[str, Any] = {}
+    K = len(names)
+    index = {b: i for i, b in enumerate(names)}
+    flat = np.array([index.get(b, -1) for b in basin.reshape(-1).tolist()], dtype=np.int64)
+    flat = flat.reshape(P, R)
+    done = flat >= 0
+    point_of = np.broadcast_to(np.arange(P)[:, None], (P, R))
+    counts = np.zeros((P, max(K, 1)), dtype=np.int64)
+    np.add.at(counts, (point_of[done], flat[done]), 1)
+    counts = counts[:, :K]
+    runs = done.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fraction = counts / runs[:, None]
+    low, high = wilson_interval(counts, runs[:, None], confidence)
+    summary_dims = (*point_dims, "basin")
+    basin_coord = ("basin", np.array(names, dtype=f"<U{max([1, *map(len, names)])}"))
+    level = f"{confidence:g}"
+    data["basin_count"] = (summary_dims, counts.reshape(*grid, K), {"long_name": "runs per basin"})
+    data["basin_fraction"] = (
+        summary_dims,
+        fraction.reshape(*grid, K),
+        {"long_name": "fraction of the computed runs per basin"},
+    )
+    data["basin_ci_low"] = (
+        summary_dims,
+        low.reshape(*grid, K),
+        {"long_name": f"Wilson score interval, lower end, confidence {level}"},
+    )
+    data["basin_ci_high"] = (
+        summary_dims,
+        high.reshape(*grid, K),
+        {"long_name": f"Wilson score interval, upper end, confidence {level}"},
+    )
+    data["runs"] = (point_dims, runs.reshape(grid), {"long_name": "runs computed per point"})
+    return data, basin_coord, done
+
+
 def results_dataset(
     spec: SweepSpec,
     arrays: Mapping[str, np.ndarray],
@@ -228,39 +276,9 @@ def results_dataset(
     eq_name = np.where(np.asarray(arrays["eq_direction"]) != 0, basin, PENDING)
     data["equilibrium"] = (run_dims, shaped(eq_name), {"long_name": _RUN_ATTRS["equilibrium"][0]})
 
-    K = len(names)
-    index = {b: i for i, b in enumerate(names)}
-    flat = np.array([index.get(b, -1) for b in basin.reshape(-1).tolist()], dtype=np.int64)
-    flat = flat.reshape(P, R)
-    done = flat >= 0
-    point_of = np.broadcast_to(np.arange(P)[:, None], (P, R))
-    counts = np.zeros((P, max(K, 1)), dtype=np.int64)
-    np.add.at(counts, (point_of[done], flat[done]), 1)
-    counts = counts[:, :K]
-    runs = done.sum(axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        fraction = counts / runs[:, None]
-    low, high = wilson_interval(counts, runs[:, None], confidence)
-    summary_dims = (*point_dims, "basin")
-    coords["basin"] = ("basin", np.array(names, dtype=f"<U{max([1, *map(len, names)])}"))
-    level = f"{confidence:g}"
-    data["basin_count"] = (summary_dims, counts.reshape(*grid, K), {"long_name": "runs per basin"})
-    data["basin_fraction"] = (
-        summary_dims,
-        fraction.reshape(*grid, K),
-        {"long_name": "fraction of the computed runs per basin"},
-    )
-    data["basin_ci_low"] = (
-        summary_dims,
-        low.reshape(*grid, K),
-        {"long_name": f"Wilson score interval, lower end, confidence {level}"},
-    )
-    data["basin_ci_high"] = (
-        summary_dims,
-        high.reshape(*grid, K),
-        {"long_name": f"Wilson score interval, upper end, confidence {level}"},
-    )
-    data["runs"] = (point_dims, runs.reshape(grid), {"long_name": "runs computed per point"})
+    summary, basin_coord, done = _summary(basin, names, grid, point_dims, confidence)
+    data.update(summary)
+    coords["basin"] = basin_coord
     meta = {
         "beaconpursuit_version": __version__,
         "sweep": spec.to_json(),
@@ -275,3 +293,66 @@ def results_dataset(
     for key, value in (attrs or {}).items():
         meta[str(key)] = value if isinstance(value, str | int | float) else json.dumps(value)
     return xr.Dataset(data, coords=coords, attrs=meta)
+
+
+def with_orbit_names(dataset: Any, names: Any) -> Any:
+    """A basins dataset with its periodic runs named by the orbits they approach.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        From :func:`results_dataset` (dims ``replicate`` and ``basin``, one point).
+    names : OrbitNames
+        From :func:`~beaconpursuit.ensembles.classify.name_orbits` over the dataset's runs
+        labelled ``periodic``, in replicate order (``names.index`` has one entry per such run).
+
+    Returns
+    -------
+    xarray.Dataset
+        The same runs with a variable ``orbit`` (the orbit's label per run, "" for none) and
+        the basin summary counted again: a named periodic run counts under its orbit's label
+        (``periodic orbit P1 (T = 18.25, phi = 0.80)``), after the equilibria, and a periodic
+        run without an orbit under ``periodic``. The attribute ``periodic_orbits`` (JSON)
+        lists each orbit: name, label, period, precession, index_shift, stable, largest
+        multiplier modulus, residual, runs, state0.
+    """
+    outcome = dataset["outcome"].to_numpy()
+    if outcome.ndim != 1:
+        raise InvalidParameterError(
+            f"`dataset` must hold one parameter point (dims replicate), got dims "
+            f"{dataset['outcome'].dims}"
+        )
+    periodic = np.flatnonzero(outcome == "periodic")
+    if names.index.shape != periodic.shape:
+        raise InvalidParameterError(
+            f"`names` must name the {periodic.size} periodic runs of `dataset`, got "
+            f"{names.index.size}"
+        )
+    labels = np.full(outcome.shape, PENDING, dtype=object)
+    labels[periodic] = np.asarray(names.labels(), dtype=object)
+    eq_name = dataset["equilibrium"].to_numpy()
+    basin = np.where(eq_name != PENDING, eq_name, np.where(labels != PENDING, labels, outcome))
+    old = [str(b) for b in dataset["basin"].to_numpy()]
+    orbit_labels = [o.label for o in names.orbits]
+    keep_periodic = bool(np.any((outcome == "periodic") & (labels == PENDING)))
+    new_names: list[str] = []
+    for b in old:
+        if b == "periodic":
+            new_names += orbit_labels + (["periodic"] if keep_periodic else [])
+        else:
+            new_names.append(b)
+    confidence = float(dataset.attrs.get("confidence", 0.95))
+    summary, coord, _ = _summary(basin.astype(str)[None, :], new_names, (), (), confidence)
+    ds = dataset.drop_vars([*summary, "basin"])
+    for name, value in summary.items():
+        ds[name] = value
+    ds = ds.assign_coords(basin=coord)
+    width = max([1, *map(len, orbit_labels)])
+    ds["orbit"] = (
+        ("replicate",),
+        labels.astype(f"<U{width}"),
+        {"long_name": "periodic orbit approached, e.g. periodic orbit P1 (T = 18.25, phi = 0.80)"},
+    )
+    ds.attrs["periodic_orbits"] = json.dumps([o.to_dict() for o in names.orbits])
+    ds.attrs["periodic_unrefined"] = int(names.unrefined)
+    return ds

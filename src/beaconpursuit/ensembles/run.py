@@ -44,13 +44,13 @@ from ..params import PursuitParams
 from ..system.laws import LawSetup
 from .chunks import RESULT_FIELDS as RESULT_FIELDS
 from .chunks import run_chunk
-from .classify import ClassifyOptions
+from .classify import ClassifyOptions, NamedOrbit, classify_batch, name_orbits, orbits_apply
 from .distributed import check_scheduler as check_scheduler
 from .distributed import run_on_dask
 from .results import PENDING as PENDING
-from .results import results_dataset
+from .results import results_dataset, with_orbit_names
 from .results import wilson_interval as wilson_interval
-from .setups import setup_to_table
+from .setups import setup_keywords, setup_to_table
 from .spec import DEFAULT_CHUNK_SIZE as DEFAULT_CHUNK_SIZE
 from .spec import SWEEP_AXES as SWEEP_AXES
 from .spec import SWEEP_METHODS as SWEEP_METHODS
@@ -496,6 +496,9 @@ class BasinResult:
         Every run (dims replicate; basin for the summary).
     setup : LawSetup or None
         The law, pursuit graph and beacons of the runs (None: the paper's system).
+    orbits : tuple of NamedOrbit
+        With ``basins(..., orbits=True)``: the periodic orbits that the periodic runs
+        approach, P1 first (their labels are among ``labels``); else empty.
     """
 
     labels: tuple[str, ...]
@@ -511,6 +514,7 @@ class BasinResult:
     params: PursuitParams
     dataset: Any
     setup: LawSetup | None = None
+    orbits: tuple[NamedOrbit, ...] = ()
 
     def _summary(self) -> list[tuple[str, str]]:
         rows = [("runs", str(self.replicates)), ("n", str(self.params.n)),
@@ -559,6 +563,7 @@ class BasinResult:
             "confidence": self.confidence,
             "params": self.params.to_dict(),
             **({"law": setup_to_table(self.setup)} if self.setup is not None else {}),
+            **({"orbits": [o.to_dict() for o in self.orbits]} if self.orbits else {}),
             "settled": self.settled,
             "never_settled": self.never_settled,
             "basins": [
@@ -641,6 +646,7 @@ def basins(
     progress: Callable[[SweepProgress], None] | None = None,
     confidence: float = 0.95,
     setup: LawSetup | None = None,
+    orbits: bool = False,
 ) -> BasinResult:
     """Basins of attraction of one parameter point: the fraction of random starts per outcome.
 
@@ -669,6 +675,14 @@ def basins(
         system). Random starts are centred on the beacon at t0 (several beacons: the mean of
         the agents' beacons). A circling run is named by an equilibrium only where the
         paper's closed forms hold (:mod:`~beaconpursuit.ensembles.classify`).
+    orbits : bool
+        Name every ``periodic`` run by the relative periodic orbit it approaches
+        (:func:`~beaconpursuit.ensembles.classify.name_orbits`): the periodic runs are run
+        again (the same starts, the same frames) and their orbits refined; a named run's
+        basin is e.g. ``periodic orbit P1 (T = 18.25, phi = 0.80)``, P1 the orbit most runs
+        approach. Only for the paper's system with lambda in (0, 1)
+        (:func:`~beaconpursuit.ensembles.classify.orbits_apply`); elsewhere the runs stay
+        ``periodic``.
 
     Returns
     -------
@@ -723,9 +737,16 @@ def basins(
         spec, out, scheduler=scheduler, resume=resume, progress=progress, confidence=confidence
     )
     ds = run.dataset
+    named: tuple[NamedOrbit, ...] = ()
+    basin = np.where(ds["equilibrium"].to_numpy() != PENDING, ds["equilibrium"].to_numpy(),
+                     ds["outcome"].to_numpy())  # fmt: skip
+    if orbits and orbits_apply(spec.base, spec.setup):
+        found = _basin_orbits(spec, ds)
+        if found is not None:
+            ds = with_orbit_names(ds, found)
+            named = found.orbits
+            basin = np.where(ds["orbit"].to_numpy() != PENDING, ds["orbit"].to_numpy(), basin)
     labels = tuple(str(v) for v in ds["basin"].coords["basin"].to_numpy())
-    eq_name = ds["equilibrium"].to_numpy()
-    basin = np.where(eq_name != PENDING, eq_name, ds["outcome"].to_numpy())
     radius = ds["final_radius"].to_numpy()
     settle = ds["settle_time"].to_numpy()
     radii, settles = [], []
@@ -748,4 +769,31 @@ def basins(
         params=spec.base,
         dataset=ds,
         setup=spec.setup,
+        orbits=named,
     )
+
+
+def _basin_orbits(spec: SweepSpec, ds: Any) -> Any:
+    """The orbits of the periodic runs of a one-point sweep (None without one): the runs
+    again from their stored seeds, as their chunk ran them, classified and named."""
+    from ..simulation.simulate import simulate_batch
+
+    reps = np.flatnonzero(ds["outcome"].to_numpy() == "periodic")
+    if reps.size == 0:
+        return None
+    seeds = ds["seed"].to_numpy()
+    point = spec.batch_params(range(1))
+    params = point[np.zeros(reps.size, dtype=np.int64)]
+    starts = np.stack([
+        spec.initial_state(0, int(r), spec.base, seed=int(seeds[r]), setup=spec.setup)
+        for r in reps
+    ])  # fmt: skip
+    batch = simulate_batch(
+        params, starts, spec.t_span, dt=spec.dt, save_every=spec.save_every,
+        collision_distance=spec.collision_distance, collision_pairs=spec.collision_pairs,
+        **spec.solver_options, **setup_keywords(spec.setup),
+    )  # fmt: skip
+    outcome = classify_batch(batch, spec.classify, setup=spec.setup)
+    # one entry per stored periodic run (a run that the second classification did not call
+    # periodic, which a deterministic engine never gives, would stay unnamed)
+    return name_orbits(batch, outcome, setup=spec.setup)
