@@ -9,6 +9,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from beaconpursuit.views.figures import FIGURES
@@ -77,6 +78,37 @@ def test_numbers_json_holds_the_theory(reproduced):
     assert all(c["agrees"] for c in claims.values())
     verdicts = [row[2] for row in claims["stability"]["rows"]]
     assert verdicts.count("stable") == 4 and verdicts.count("unstable") == 4
+
+
+def test_the_report_lists_figure2_periodic_orbits(reproduced):
+    from beaconpursuit.theory.orbits import PeriodicOrbit, floquet_multipliers, shooting_residual
+    from beaconpursuit.views.figures import shipped_scenario
+    from beaconpursuit.views.report import ORBIT_STARTS
+
+    out, _, messages = reproduced
+    assert "periodic orbits" in messages
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert "## Periodic orbits" in md
+    data = json.loads((out / "numbers.json").read_text(encoding="utf-8"))["periodic_orbits"]
+    assert data["starts"] == ORBIT_STARTS
+    orbits = data["orbits"]
+    assert [o["name"] for o in orbits] == [f"P{i}" for i in range(1, len(orbits) + 1)]
+    assert orbits, "Figure 2's first starts reach a periodic orbit"
+    params = shipped_scenario("circling").params
+    for o in orbits:
+        # each listed orbit is one: its start returns after one period, rotated, and its
+        # multipliers computed again from the listed numbers give the listed verdict
+        res = shooting_residual(params, o["state0"], o["period"], o["precession"])
+        assert np.max(np.abs(res)) < 1e-8
+        orbit = PeriodicOrbit(
+            np.asarray(o["state0"]), o["period"], o["precession"], o["index_shift"],
+            o["residual"], np.zeros((params.n, 5)), 0, True,
+        )  # fmt: skip
+        fl = floquet_multipliers(params, orbit)
+        assert fl.largest == pytest.approx(o["largest"], rel=1e-6)
+        assert fl.stable == o["stable"]
+        row = f"| {o['name']} | {o['period']:.6g} | {o['precession']:.6g} |"
+        assert row in md
 
 
 def test_html_is_self_contained(reproduced):

@@ -5,7 +5,7 @@
 * :mod:`.run` - running a sweep (here or on Dask), reading it back, basins of one point.
 * :mod:`.chunks` - one chunk of runs: simulate and classify.
 * :mod:`.distributed` - the Dask scheduler and its workers.
-* :mod:`.classify` - labelled outcomes of runs; :mod:`.signals` the compiled signals behind them,
+* :mod:`.classify` - labelled outcomes of runs, periodic ones named by their orbit; :mod:`.signals` the compiled signals behind them,
   :mod:`.beacon_frame` those of any graph and beacons (each agent's own beacon frame).
 * :mod:`.results` - the dataset of a sweep, with Wilson score intervals.
 """
@@ -15,12 +15,16 @@ from .classify import (
     LABELS,
     BatchOutcome,
     ClassifyOptions,
+    NamedOrbit,
+    OrbitNames,
     Outcome,
     classify_batch,
     label_code,
+    name_orbits,
+    orbits_apply,
 )
 from .distributed import check_scheduler
-from .results import PENDING, wilson_interval
+from .results import PENDING, wilson_interval, with_orbit_names
 from .run import (
     BasinResult,
     SweepProgress,
@@ -53,6 +57,8 @@ __all__ = [
     "BasinResult",
     "BatchOutcome",
     "ClassifyOptions",
+    "NamedOrbit",
+    "OrbitNames",
     "Outcome",
     "SweepProgress",
     "SweepRun",
@@ -62,6 +68,8 @@ __all__ = [
     "classify",
     "classify_batch",
     "label_code",
+    "name_orbits",
+    "orbits_apply",
     "read_sweep",
     "run_seed",
     "run_sweep",
@@ -71,4 +79,5 @@ __all__ = [
     "sweep_to_netcdf",
     "wilson_interval",
     "with_beacon_speed",
+    "with_orbit_names",
 ]

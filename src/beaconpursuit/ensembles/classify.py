@@ -21,6 +21,10 @@ Labels (:data:`LABELS`; the index is the integer code stored in sweep results):
     Bounded (``|growth|`` <= ``growth``), not settled, and every rho_ib repeats: the
     autocorrelation ``periodicity`` at the lag ``period`` is >= ``periodicity``. This covers
     the rotating waves and precessing orbits the paper's last remark mentions.
+    :func:`name_orbits` names a periodic run by the relative periodic orbit it approaches
+    (refined from the run by :mod:`beaconpursuit.theory.orbits`), P1, P2, ... by the number
+    of runs, as ``periodic orbit P1 (T = 18.25, phi = 0.80)``: period T and precession phi
+    (rad) of the orbit (:func:`~beaconpursuit.ensembles.basins` with ``orbits=True``).
 ``collision``
     The integrator's guard stopped the run (``collision_time``, ``collision_agents``; j = -1
     is the beacon).
@@ -922,10 +926,10 @@ def name_orbits(
         )
     resolved = _setup_of(batch, setup)
     index = np.full(B, -1, dtype=np.int64)
+    if not all(orbits_apply(batch.params[b], resolved) for b in range(B)):
+        return OrbitNames((), index, 0, applies=False)
     periodic = np.flatnonzero(outcome.code == _PERIODIC)
     members = [batch.params[int(b)] for b in periodic]
-    if not all(orbits_apply(p, resolved) for p in members):
-        return OrbitNames((), index, 0, applies=False)
     times = np.asarray(batch.times)
     found: list[tuple[PursuitParams, Any, FloatArray]] = []  # (params, orbit, shape curve)
     unrefined = 0

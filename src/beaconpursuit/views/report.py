@@ -9,6 +9,8 @@ and sets, for each claim of the paper, the theory's number beside the simulation
 * Theorems `prop:invariantManifold` and `prop:invariantRegionReducedDynamics`: the M_k residual
   along the Figure 4 run and its distance from the reduced flow;
 * Sec. `sec:reducedDynamics`: the asymptote against the simulated kappa_1;
+* beyond the paper: the periodic orbits with precession that random starts of Figure 2's
+  parameters approach (:func:`figure2_orbits`), with their Floquet verdicts;
 * the errata found, read from ``docs/errata.md`` of the source tree when there is one.
 
 :func:`scenario_report` does the same for one scenario file. Both write ``*.md`` (figures linked
@@ -54,9 +56,11 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..simulation.trajectory import Trajectory
 
 __all__ = [
+    "ORBIT_STARTS",
     "REPORT_FILES",
     "Claim",
     "errata_sections",
+    "figure2_orbits",
     "paper_claims",
     "read_errata",
     "reproduce",
@@ -65,6 +69,10 @@ __all__ = [
 
 #: The files :func:`reproduce` writes besides ``figures/<name>.png``.
 REPORT_FILES = ("report.md", "report.html", "numbers.json")
+
+#: Random starts of Figure 2's parameters whose periodic runs give the report's orbits (the
+#: starts of ``beaconpursuit basins circling --replicates 20 --orbits``).
+ORBIT_STARTS = 20
 
 Progress = Callable[[str], None]
 
@@ -177,6 +185,67 @@ def paper_claims(
     )
 
 
+def figure2_orbits(
+    scenario: Scenario | None = None, starts: int = ORBIT_STARTS
+) -> tuple[list[dict[str, object]], int]:
+    """The periodic orbits that random starts of Figure 2's parameters approach.
+
+    The starts and runs of :func:`~beaconpursuit.ensembles.basins` (the scenario's recipe,
+    span and integrator), the periodic runs named by their orbit (``orbits=True``).
+
+    Parameters
+    ----------
+    scenario : Scenario, optional
+        Default: the shipped ``circling`` scenario (Figure 2).
+    starts : int
+        Random starts, >= 1.
+
+    Returns
+    -------
+    (list of dict, int)
+        Per orbit, P1 first (``NamedOrbit.to_dict()``: name, label, period, precession,
+        index_shift, stable, largest, residual, runs, state0); and the number of starts.
+    """
+    from ..ensembles import basins
+
+    scen = scenario if scenario is not None else shipped_scenario("circling")
+    result = basins(scen, starts, orbits=True)
+    return [o.to_dict() for o in result.orbits], int(result.replicates)
+
+
+def _orbits_block(doc: Document, orbits: list[dict[str, object]], starts: int) -> None:
+    doc.heading("Periodic orbits")
+    doc.paragraph(
+        "Beyond the paper (its Sec. 7 sees periodic trajectories with precession that leave "
+        f"every M_k): of {starts} random starts of the Figure 2 parameters (the scenario's "
+        "recipe and seed), the runs that neither settle nor collide but repeat approach these "
+        "relative periodic orbits, refined by Newton shooting: after one period the shape "
+        "returns with the formation turned about the beacon by the precession. The largest "
+        "modulus of the non-trivial Floquet multipliers decides the stability."
+    )
+    if not orbits:
+        doc.paragraph("No run of these starts approached a periodic orbit.")
+        return
+    rows = [
+        [
+            str(o["name"]),
+            f"{o['period']:.6g}",
+            f"{o['precession']:.6g}",
+            str(o["index_shift"]),
+            f"{o['largest']:.4g}",
+            "stable" if o["stable"] else "unstable",
+            f"{o['residual']:.2g}",
+            f"{o['runs']} of {starts}",
+        ]
+        for o in orbits
+    ]
+    doc.table(
+        ["orbit", "period", "precession (rad)", "index shift", "largest multiplier",
+         "verdict", "shooting residual", "runs"],
+        rows,
+    )  # fmt: skip
+
+
 def _png(result: FigureResult, path: Path) -> DocFigure:
     written = result.save(path)
     caption = f"{result.title}. {result.caption}"
@@ -245,6 +314,8 @@ def reproduce(
         written.append(figdir / f"{name}.png")
     _tell(progress, "claims: theory beside simulation")
     claims = paper_claims(runs, scenarios)
+    _tell(progress, "periodic orbits")
+    orbits, starts = figure2_orbits(scenarios["circling"])
 
     doc = Document("Collective Motion under Beacon-referenced Cyclic Pursuit: reproduced")
     agreed = sum(c.agrees for c in claims)
@@ -254,6 +325,7 @@ def reproduce(
         f"of the paper set beside a simulation: {agreed} of {len(claims)} claims agree."
     )
     _claims_block(doc, claims)
+    _orbits_block(doc, orbits, starts)
     doc.heading("Figures")
     for name, result in figures.items():
         doc.heading(f"{name}" + (f" ({in_words(result.label)})" if result.label else ""), level=3)
@@ -269,6 +341,7 @@ def reproduce(
         "version": __version__,
         "figures": {name: r.to_dict() for name, r in figures.items()},
         "claims": [c.to_dict() for c in claims],
+        "periodic_orbits": {"starts": starts, "orbits": orbits},
     }
     write_text(paths["numbers.json"], json.dumps(numbers, indent=1) + "\n")
     return [*written, *paths.values()]
