@@ -5,8 +5,9 @@
 * :mod:`.run` - running a sweep (here or on Dask), reading it back, basins of one point.
 * :mod:`.chunks` - one chunk of runs: simulate and classify.
 * :mod:`.distributed` - the Dask scheduler and its workers.
-* :mod:`.classify` - labelled outcomes of runs, periodic ones named by their orbit; :mod:`.signals` the compiled signals behind them,
-  :mod:`.beacon_frame` those of any graph and beacons (each agent's own beacon frame).
+* :mod:`.classify` - labelled outcomes of runs (periodic ones named by their orbit);
+  :mod:`.signals` the compiled signals behind them, :mod:`.beacon_frame` those of any graph
+  and beacons (each agent's own beacon frame).
 * :mod:`.results` - the dataset of a sweep, with Wilson score intervals.
 """
 

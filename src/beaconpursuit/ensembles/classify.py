@@ -757,7 +757,8 @@ class NamedOrbit:
     orbit : PeriodicOrbit
         The refined orbit (:func:`~beaconpursuit.theory.orbits.find_periodic_orbit`).
     largest : float
-        The largest modulus of its non-trivial Floquet multipliers.
+        The largest modulus of its non-trivial Floquet multipliers (NaN when the monodromy
+        could not be integrated).
     stable : bool
         ``largest`` < 1.
     runs : int
@@ -936,8 +937,9 @@ def name_orbits(
     for b, p in zip(periodic.tolist(), members, strict=True):
         run = np.asarray(batch.states[:, b])
         hit = next(
-            (j for j, (q, _, curve) in enumerate(found) if q == p and _near(p, curve, run[-1])
-             <= near), None
+            (j for j, (q, _, curve) in enumerate(found)
+             if q == p and _near(p, curve, run[-1]) <= near),
+            None,
         )  # fmt: skip
         if hit is not None:
             index[b] = hit
@@ -962,8 +964,12 @@ def name_orbits(
     named = []
     for rank, j in enumerate(order, start=1):
         p, orbit, _ = found[j]
-        fl = floquet_multipliers(p, orbit)
-        named.append(NamedOrbit(f"P{rank}", orbit, fl.largest, fl.stable, int(counts[j])))
+        try:
+            fl = floquet_multipliers(p, orbit)
+            largest, stable = fl.largest, fl.stable
+        except BeaconPursuitError:  # the monodromy cannot be integrated: no verdict
+            largest, stable = math.nan, False
+        named.append(NamedOrbit(f"P{rank}", orbit, largest, stable, int(counts[j])))
     remap = np.full(max(len(found), 1), -1, dtype=np.int64)
     remap[np.asarray(order, dtype=np.int64)] = np.arange(len(order))
     index = np.where(index >= 0, remap[np.maximum(index, 0)], -1)
