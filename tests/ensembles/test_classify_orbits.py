@@ -27,6 +27,7 @@ from beaconpursuit.ensembles import (
     orbits_apply,
     with_orbit_names,
 )
+from beaconpursuit.ensembles.classify import classify
 from beaconpursuit.system.beacons import Circle
 from beaconpursuit.system.laws import LawSetup
 from beaconpursuit.theory.orbits import (
@@ -112,6 +113,22 @@ def test_every_named_orbit_is_a_true_orbit_and_its_runs_approach_it(fig2):
         assert now < 0.1
         assert after[k] < 0.5 * now
         assert after[k] == min(after)
+
+
+def test_one_trajectory_is_named_as_in_its_batch(fig2):
+    _, batch, outcome, names = fig2
+    b = int(np.flatnonzero(names.index >= 0)[0])
+    run = batch.member(b)
+    one = classify(run)
+    assert one.label == "periodic"
+    single = name_orbits(run, one)
+    assert single.index.tolist() == [0]
+    assert single.orbits[0].orbit.period == pytest.approx(
+        names.orbits[int(names.index[b])].orbit.period, rel=1e-8
+    )
+    assert single.basins(one) == [single.orbits[0].label]
+    with pytest.raises(InvalidParameterError, match="`outcome`"):
+        name_orbits(run, outcome)
 
 
 def test_names_follow_the_share_and_only_periodic_runs_get_one(fig2):

@@ -823,9 +823,10 @@ class OrbitNames:
         object.__setattr__(self, "index", readonly(self.index, np.int64))
         object.__setattr__(self, "orbits", tuple(self.orbits))
 
-    def basins(self, outcome: BatchOutcome) -> list[str]:
-        """Per run: the orbit's label for a run named here, else ``outcome.basins()``."""
-        out = outcome.basins()
+    def basins(self, outcome: BatchOutcome | Outcome) -> list[str]:
+        """Per run: the orbit's label for a run named here, else ``outcome.basins()``
+        (``[outcome.basin]`` for one run)."""
+        out = [outcome.basin] if isinstance(outcome, Outcome) else outcome.basins()
         for b in np.flatnonzero(self.index >= 0).tolist():
             out[b] = self.orbits[int(self.index[b])].label
         return out
@@ -880,8 +881,8 @@ def _near(params: PursuitParams, curve: FloatArray, state: FloatArray) -> float:
 
 
 def name_orbits(
-    batch: BatchResult,
-    outcome: BatchOutcome,
+    batch: BatchResult | Trajectory,
+    outcome: BatchOutcome | Outcome,
     *,
     setup: LawSetup | None = None,
     near: float = ORBIT_NEAR,
@@ -898,10 +899,11 @@ def name_orbits(
 
     Parameters
     ----------
-    batch : BatchResult
-        The runs (their frames evenly spaced, long enough to hold a period twice).
-    outcome : BatchOutcome
-        ``classify_batch(batch)``.
+    batch : BatchResult or Trajectory
+        The runs (their frames evenly spaced, long enough to hold a period twice); one
+        Trajectory is a batch of one run.
+    outcome : BatchOutcome or Outcome
+        ``classify_batch(batch)`` (``classify(trajectory)`` for a Trajectory).
     setup : LawSetup or None
         As for :func:`classify_batch`. The orbit theory holds for the paper's law with lambda
         in (0, 1), one beacon at rest and the ring; elsewhere nothing is named
@@ -916,26 +918,35 @@ def name_orbits(
     from ..errors import BeaconPursuitError
     from ..theory.orbits import find_periodic_orbit, floquet_multipliers, orbit_seed, same_orbit
 
-    if not isinstance(batch, BatchResult):
-        raise InvalidParameterError(f"`batch` must be a BatchResult, got {show_value(batch)}")
-    instance("outcome", outcome, BatchOutcome)
-    near = positive("near", near)
-    B = len(outcome)
-    if batch.states.shape[1] != B:
+    if isinstance(batch, Trajectory):
+        instance("outcome", outcome, Outcome)
+        states = np.asarray(batch.states)[:, None]
+        params: Sequence[PursuitParams] = [batch.params]
+        code = np.array([outcome.code])
+    elif isinstance(batch, BatchResult):
+        instance("outcome", outcome, BatchOutcome)
+        states, params, code = batch.states, batch.params, outcome.code
+    else:
         raise InvalidParameterError(
-            f"`outcome` must hold the {batch.states.shape[1]} runs of `batch`, got {B}"
+            f"`batch` must be a BatchResult or a Trajectory, got {show_value(batch)}"
+        )
+    near = positive("near", near)
+    B = code.size
+    if states.shape[1] != B:
+        raise InvalidParameterError(
+            f"`outcome` must hold the {states.shape[1]} runs of `batch`, got {B}"
         )
     resolved = _setup_of(batch, setup)
     index = np.full(B, -1, dtype=np.int64)
-    if not all(orbits_apply(batch.params[b], resolved) for b in range(B)):
+    if not all(orbits_apply(params[b], resolved) for b in range(B)):
         return OrbitNames((), index, 0, applies=False)
-    periodic = np.flatnonzero(outcome.code == _PERIODIC)
-    members = [batch.params[int(b)] for b in periodic]
+    periodic = np.flatnonzero(code == _PERIODIC)
+    members = [params[int(b)] for b in periodic]
     times = np.asarray(batch.times)
     found: list[tuple[PursuitParams, Any, FloatArray]] = []  # (params, orbit, shape curve)
     unrefined = 0
     for b, p in zip(periodic.tolist(), members, strict=True):
-        run = np.asarray(batch.states[:, b])
+        run = np.asarray(states[:, b])
         hit = next(
             (j for j, (q, _, curve) in enumerate(found)
              if q == p and _near(p, curve, run[-1]) <= near),
