@@ -161,7 +161,7 @@ class Branch:
         (periodic orbits): negative is stable.
     stable : ndarray of bool, shape (N,)
     residual : ndarray, shape (N,)
-        Shooting residual max |z(T) - z(0)| (0 for the closed-form equilibria).
+        Shooting residual max abs(z(T) - z(0)) (0 for the closed-form equilibria).
     bifurcations : tuple of BifurcationPoint
     status : str
         A key of :data:`STATUSES`.
@@ -826,13 +826,13 @@ def hopf_branch(
 
     At the Hopf value p_H the linearisation in minimal coordinates has the pair
     :math:`\pm i\omega_H` with eigenvector v (phased so that Re v and Im v are orthogonal,
-    scaled to |Re v| = 1). The first orbit is corrected from
+    scaled to abs(Re v) = 1). The first orbit is corrected from
 
     .. math:: z(0) = z_e + \varepsilon\,\mathrm{Re}\,v, \qquad T = 2\pi/\omega_H, \qquad p = p_H
 
     with the pseudo-arclength equation along (Re v, 0, 0), so that its projection on Re v is
     epsilon and Newton's method finds the parameter; then :func:`continue_periodic`'s loop
-    continues it. Near p_H the amplitude grows like sqrt(|p - p_H|).
+    continues it. Near p_H the amplitude grows like sqrt(abs(p - p_H)).
 
     Parameters
     ----------
