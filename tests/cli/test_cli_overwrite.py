@@ -41,6 +41,10 @@ WRITERS = {
         "stability-path EX/circling.toml --vary lam=0.1:0.9:5 --out D/path.pdf",
         "path.pdf",
     ),
+    "continue": (
+        "continue EX/circling.toml --param lam=0.1:0.9 --out D/diagram.png",
+        "diagram.png",
+    ),
     "stability-map": (f"stability-map {MAP} --out D/m.png", "m.png"),
     "stability-map --nc": (f"stability-map {MAP} --out D/m.png --nc D/m.nc", "m.nc"),
 }

@@ -106,7 +106,11 @@ def _summary(scenario: Scenario, traj: Trajectory, files: Mapping[str, str]) -> 
         **(
             {}
             if fails is None
-            else {"closed_forms": fails, "beacon_groups": _groups(scenario, traj)}
+            else {
+                "closed_forms": fails,
+                "beacon_groups": _groups(scenario, traj),
+                "numeric_equilibrium": _numeric(scenario, traj),
+            }
         ),
         "files": dict(files),
     }
@@ -140,6 +144,50 @@ def _groups(scenario: Scenario, traj: Trajectory) -> list[dict[str, Any]]:
             }
         )
     return out
+
+
+def _numeric(scenario: Scenario, traj: Trajectory) -> dict[str, Any] | None:
+    """Newton's relative equilibrium from the run's end state and its numeric stability
+    (``theory.equilibria.numeric``), where the closed forms do not apply; None where there is
+    none to look for (a moving beacon, or a run that did not finish)."""
+    from ..errors import InvalidParameterError
+    from ..system.beacons import Fixed
+    from ..theory.equilibria.numeric import numeric_stability, relative_equilibrium
+
+    setup = scenario.setup
+    moving = setup.beacons is not None and any(not isinstance(b, Fixed) for b in setup.beacons)
+    if moving or traj.status != "success":
+        return None
+    try:
+        eq = relative_equilibrium(scenario.params, traj.final_state, setup=setup)
+    except InvalidParameterError:
+        return None
+    out: dict[str, Any] = {"converged": eq.converged, "residual": eq.residual,
+                           "message": eq.message}  # fmt: skip
+    if eq.converged:
+        st = numeric_stability(scenario.params, eq, setup=setup)
+        out |= {
+            "radius": [float(r) for r in eq.radius],
+            "rates": [float(w) for w in eq.rates],
+            "verdict": st.verdict,
+            "spectral_abscissa": st.spectral_abscissa,
+        }
+    return out
+
+
+def _numeric_line(num: Mapping[str, Any]) -> str:
+    """The numeric relative equilibrium in one line."""
+    if not num["converged"]:
+        return (
+            "numeric relative equilibrium: none about the beacons near the end state (Newton's "
+            f"residual {num['residual']:.3g})"
+        )
+    r, w = num["radius"], num["rates"]
+    return (
+        f"numeric relative equilibrium from the end state: distances to the beacons "
+        f"{min(r):.9g} .. {max(r):.9g}, turning rates {min(w):.6g} .. {max(w):.6g}; "
+        f"{num['verdict']} (spectral abscissa {num['spectral_abscissa']:.3g})"
+    )
 
 
 def _paper_view(scenario: Scenario, traj: Trajectory) -> tuple[Any, Any]:
@@ -277,6 +325,8 @@ def _print_summary(summary: Mapping[str, Any]) -> None:
         console.print(f"closed forms do not apply: {summary['closed_forms']}", soft_wrap=True)
     for group in summary.get("beacon_groups", ()):
         console.print(_group_line(group), soft_wrap=True)
+    if summary.get("numeric_equilibrium"):
+        console.print(_numeric_line(summary["numeric_equilibrium"]), soft_wrap=True)
     for kind, path in summary["files"].items():
         console.print(f"wrote {kind}: {path}", soft_wrap=True)
 

@@ -189,6 +189,12 @@ def _client(
             opened.callback(_close_quietly, client)
             yield client, None, scheduler, scheduler
             return
+        # The in-process scheduler logs at CRITICAL, with a traceback, a comm that closes while
+        # it cancels the tasks of an interrupted sweep (silence_logs keeps CRITICAL): the
+        # sweep says what happened in its own line. Removed after the cluster has closed.
+        scheduler_log, mute = logging.getLogger("distributed.scheduler"), _Mute()
+        scheduler_log.addFilter(mute)
+        opened.callback(scheduler_log.removeFilter, mute)
         # One task per worker process; the compiled engine inside it gets the cores' share.
         threads = max(1, usable_cores() // workers)
         import dask
