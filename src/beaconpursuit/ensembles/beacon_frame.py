@@ -30,7 +30,14 @@ import numba as nb
 import numpy as np
 
 from .._types import FloatArray
-from .signals import near_angle, sign_of, split_members, wrap_compiled
+from .signals import (
+    autocorr_period,
+    near_angle,
+    split_members,
+    track_frame,
+    window_row,
+    wrap_compiled,
+)
 
 __all__ = ["general_period", "general_settle", "general_window"]
 
@@ -87,39 +94,10 @@ def _window_member(st, b, ab, off, succ, row):  # pragma: no cover - compiled
     for t in range(L):
         if not _frame(st, t, b, ab, off, succ, head, cur):
             return
-        total = 0.0
-        for i in range(n):
-            for c in (1, 2, 4):
-                max_ang = max(max_ang, abs(near_angle(cur[i, c] - fin[i, c])))
-            for c in (0, 3):
-                max_len = max(max_len, abs(cur[i, c] - fin[i, c]))
-            rb_min[i] = min(rb_min[i], cur[i, 3])
-            rb_max[i] = max(rb_max[i], cur[i, 3])
-            total += cur[i, 3]
+        max_ang, max_len, total = track_frame(cur, fin, rb_min, rb_max, max_ang, max_len)
         rb_sum += total
         logm[t] = np.log(total / n)
-    rb_range = 0.0
-    for i in range(n):
-        rb_range = max(rb_range, (rb_max[i] - rb_min[i]))
-    q, r = divmod(L, 3)
-    g = np.zeros(3)
-    start = 0
-    for k in range(3):
-        size = q + 1 if k < r else q
-        for t in range(start, start + size):
-            g[k] += logm[t]
-        g[k] /= max(size, 1)
-        start += size
-    growth = g[2] - g[0]
-    same = 0
-    for t in range(L - 1):
-        same += sign_of(logm[t + 1] - logm[t]) == sign_of(growth)
-    row[0] = max(max_ang, max_len / scale)
-    row[1] = rb_range / (rb_sum / (L * n))
-    row[2] = scale
-    row[3] = growth
-    row[4] = 1.0 if sign_of(g[1] - g[0]) * sign_of(g[2] - g[1]) > 0 else 0.0
-    row[5] = same / (L - 1) if L > 1 else 0.0
+    window_row(row, logm, max_ang, max_len, scale, rb_min, rb_max, rb_sum)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -213,45 +191,10 @@ def _period_member(st, b, ab, off, dt, res):  # pragma: no cover - compiled
     L, n = st.shape[0], st.shape[2]
     x = np.empty((n, L))
     for i in range(n):
-        mean = 0.0
         for t in range(L):
             bx, by = _beacon(ab, off, t, b, i)
             x[i, t] = np.hypot(bx - st[t, b, i, 0], by - st[t, b, i, 1])
-            mean += x[i, t]
-        mean /= L
-        for t in range(L):
-            x[i, t] -= mean
-    half = L // 2
-    r = np.empty(half + 1)
-    for k in range(half + 1):
-        s = 0.0
-        for i in range(n):
-            for t in range(L - k):
-                s += x[i, t] * x[i, t + k]
-        r[k] = s
-    res[0], res[1] = np.nan, 0.0
-    if not r[0] > 0:
-        return
-    var = r[0] / L
-    for k in range(half + 1):
-        r[k] = r[k] / (L - k) / var
-    first = -1
-    for k in range(half + 1):
-        if r[k] < 0:
-            first = k
-            break
-    if first < 0 or first >= half - 1:
-        return
-    k = first
-    for j in range(first, half + 1):
-        if r[j] > r[k]:
-            k = j
-    shift = 0.0
-    if 0 < k < half:
-        denom = r[k - 1] - 2.0 * r[k] + r[k + 1]
-        if denom < 0:
-            shift = 0.5 * (r[k - 1] - r[k + 1]) / denom
-    res[0], res[1] = (k + shift) * dt, r[k]
+    autocorr_period(x, dt, res)
 
 
 @nb.njit(cache=True, nogil=True)

@@ -146,6 +146,58 @@ def sign_of(x):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True)
+def track_frame(cur, fin, rb_min, rb_max, max_ang, max_len):  # pragma: no cover - compiled
+    """Fold one frame's variables ``cur`` (n, 5) into a window's running numbers.
+
+    Returns the largest angle change (columns 1, 2, 4) and length change (columns 0, 3)
+    against the last frame ``fin`` so far, and the frame's sum of rho_b; widens the per-agent
+    range of rho_b in ``rb_min`` and ``rb_max`` in place.
+    """
+    n = cur.shape[0]
+    total = 0.0
+    for i in range(n):
+        for c in (1, 2, 4):
+            max_ang = max(max_ang, abs(near_angle(cur[i, c] - fin[i, c])))
+        for c in (0, 3):
+            max_len = max(max_len, abs(cur[i, c] - fin[i, c]))
+        rb_min[i] = min(rb_min[i], cur[i, 3])
+        rb_max[i] = max(rb_max[i], cur[i, 3])
+        total += cur[i, 3]
+    return max_ang, max_len, total
+
+
+@nb.njit(cache=True, nogil=True)
+def window_row(row, logm, max_ang, max_len, scale, rb_min, rb_max, rb_sum):  # pragma: no cover
+    """Columns 0-5 of :data:`WINDOW_FIELDS` into ``row``, from a window's running numbers and
+    the log of its mean rho_b per frame ``logm`` (L,)."""
+    L, n = logm.size, rb_min.size
+    rb_range = 0.0
+    for i in range(n):
+        rb_range = max(rb_range, rb_max[i] - rb_min[i])
+    # Means over the thirds of the window, split as numpy.array_split does.
+    q, r = divmod(L, 3)
+    g = np.zeros(3)
+    start = 0
+    for k in range(3):
+        size = q + 1 if k < r else q
+        for t in range(start, start + size):
+            g[k] += logm[t]
+        g[k] /= max(size, 1)
+        start += size
+    growth = g[2] - g[0]
+    ordered = sign_of(g[1] - g[0]) * sign_of(g[2] - g[1]) > 0
+    same = 0
+    for t in range(L - 1):
+        same += sign_of(logm[t + 1] - logm[t]) == sign_of(growth)
+    row[0] = max(max_ang, max_len / scale)
+    row[1] = rb_range / (rb_sum / (L * n))
+    row[2] = scale
+    row[3] = growth
+    row[4] = 1.0 if ordered else 0.0
+    row[5] = same / (L - 1) if L > 1 else 0.0
+
+
+@nb.njit(cache=True, nogil=True)
 def _window_member(st, b, bx, by, row):  # pragma: no cover - compiled
     L, n = st.shape[0], st.shape[2]
     ang, head = np.empty(n), np.empty(n)
@@ -165,15 +217,7 @@ def _window_member(st, b, bx, by, row):  # pragma: no cover - compiled
     for t in range(L):
         if not _frame(st, t, b, bx, by, ang, head, cur):
             return
-        total = 0.0
-        for i in range(n):
-            for c in (1, 2, 4):
-                max_ang = max(max_ang, abs(near_angle(cur[i, c] - fin[i, c])))
-            for c in (0, 3):
-                max_len = max(max_len, abs(cur[i, c] - fin[i, c]))
-            rb_min[i] = min(rb_min[i], cur[i, 3])
-            rb_max[i] = max(rb_max[i], cur[i, 3])
-            total += cur[i, 3]
+        max_ang, max_len, total = track_frame(cur, fin, rb_min, rb_max, max_ang, max_len)
         rb_sum += total
         logm[t] = np.log(total / n)
         _pure(cur, z)
@@ -182,24 +226,6 @@ def _window_member(st, b, bx, by, row):  # pragma: no cover - compiled
                 max_pure = max(max_pure, abs(near_angle(z[i, c] - zf[i, c])))
             for c in range(3, 5):
                 max_pure = max(max_pure, abs(z[i, c] - zf[i, c]) / abs(zf[i, c]))
-    rb_range = 0.0
-    for i in range(n):
-        rb_range = max(rb_range, rb_max[i] - rb_min[i])
-    # Means over the thirds of the window, split as numpy.array_split does.
-    q, r = divmod(L, 3)
-    g = np.zeros(3)
-    start = 0
-    for k in range(3):
-        size = q + 1 if k < r else q
-        for t in range(start, start + size):
-            g[k] += logm[t]
-        g[k] /= max(size, 1)
-        start += size
-    growth = g[2] - g[0]
-    ordered = sign_of(g[1] - g[0]) * sign_of(g[2] - g[1]) > 0
-    same = 0
-    for t in range(L - 1):
-        same += sign_of(logm[t + 1] - logm[t]) == sign_of(growth)
     # Nearest pure-shape manifold M_k (eqn:invariantManifoldDefn) of the last frame.
     best_k, best_d = -1, np.inf
     for k in range(1, n):
@@ -211,12 +237,7 @@ def _window_member(st, b, bx, by, row):  # pragma: no cover - compiled
             d2 += (zf[i, 4] - 1.0 / (2.0 * np.sin(k * np.pi / n))) ** 2
         if np.sqrt(d2) < best_d:
             best_k, best_d = k, np.sqrt(d2)
-    row[0] = max(max_ang, max_len / scale)
-    row[1] = rb_range / (rb_sum / (L * n))
-    row[2] = scale
-    row[3] = growth
-    row[4] = 1.0 if ordered else 0.0
-    row[5] = same / (L - 1) if L > 1 else 0.0
+    window_row(row, logm, max_ang, max_len, scale, rb_min, rb_max, rb_sum)
     row[6] = max_pure
     row[7] = best_k
     row[8] = best_d
@@ -403,13 +424,13 @@ def shape_distance(shapes: FloatArray, eq: Equilibrium) -> FloatArray:
 
 
 @nb.njit(cache=True, nogil=True)
-def _period_member(st, b, bx, by, dt, res):  # pragma: no cover - compiled
-    L, n = st.shape[0], st.shape[2]
-    x = np.empty((n, L))
+def autocorr_period(x, dt, res):  # pragma: no cover - compiled
+    """Period and autocorrelation (``res[0]``, ``res[1]``) of signals ``x`` (n, L) sampled every
+    ``dt``, as :func:`period_of` reads them; ``x`` is made mean-free in place."""
+    n, L = x.shape
     for i in range(n):
         mean = 0.0
         for t in range(L):
-            x[i, t] = np.hypot(bx - st[t, b, i, 0], by - st[t, b, i, 1])
             mean += x[i, t]
         mean /= L
         for t in range(L):
@@ -445,6 +466,16 @@ def _period_member(st, b, bx, by, dt, res):  # pragma: no cover - compiled
         if denom < 0:
             shift = 0.5 * (r[k - 1] - r[k + 1]) / denom
     res[0], res[1] = (k + shift) * dt, r[k]
+
+
+@nb.njit(cache=True, nogil=True)
+def _period_member(st, b, bx, by, dt, res):  # pragma: no cover - compiled
+    L, n = st.shape[0], st.shape[2]
+    x = np.empty((n, L))
+    for i in range(n):
+        for t in range(L):
+            x[i, t] = np.hypot(bx - st[t, b, i, 0], by - st[t, b, i, 1])
+    autocorr_period(x, dt, res)
 
 
 @nb.njit(cache=True, nogil=True)
