@@ -17,6 +17,7 @@ a user function ``path(t, p0, p1, p2, p3, p4, p5) -> (x, y)``, compiled with
 
 from __future__ import annotations
 
+import abc
 import dataclasses
 import math
 from collections.abc import Sequence
@@ -52,7 +53,7 @@ BEACON_PARAMS = 6
 FIXED, DRIFT, CIRCLE, WAYPOINTS, CUSTOM = range(5)  # kind codes of the encoding
 
 
-class BeaconMotion:
+class BeaconMotion(abc.ABC):
     """A beacon's motion: its position b(t) at any time t.
 
     Subclasses are frozen dataclasses; ``kind`` is the name in scenario files (``motion =
@@ -61,13 +62,13 @@ class BeaconMotion:
 
     kind: str = ""
 
+    @abc.abstractmethod
     def position(self, t: npt.ArrayLike) -> FloatArray:
         """The position at times ``t``, shape (*t.shape, 2)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def velocity_bound(self) -> float:
         """An upper bound of the beacon's speed (inf when unknown: a custom path)."""
-        raise NotImplementedError
 
     def to_dict(self) -> dict[str, Any]:
         """The motion as a scenario table (``motion`` and its keys)."""
@@ -79,8 +80,9 @@ class BeaconMotion:
             out[f.name] = np.asarray(v).tolist() if isinstance(v, np.ndarray) else v
         return out
 
+    @abc.abstractmethod
     def _code(self) -> tuple[int, list[float], FloatArray]:
-        raise NotImplementedError
+        """The motion's kind code, parameter row and waypoint table (see :class:`Encoded`)."""
 
     def _key(self) -> tuple[Any, ...]:
         """What two equal motions share: their kind, values and (custom) function."""
