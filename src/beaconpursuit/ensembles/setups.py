@@ -20,7 +20,6 @@ holds the setup as the scenario's ``[law]`` table (``docs/scenario.md``):
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import math
 import sys
 import types
@@ -29,20 +28,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import BeaconPursuitError, InvalidParameterError, show_value
+from ..errors import InvalidParameterError, ScenarioError, show_value
+from ..files.law_table import read_law
 from ..params import PursuitParams, PursuitParamsBatch
-from ..system.beacons import (
-    MOTIONS,
-    BeaconMotion,
-    Circle,
-    ConstantVelocity,
-    Custom,
-    Fixed,
-    Waypoints,
-    path_of,
-)
+from ..system.beacons import Circle, ConstantVelocity, Custom, Fixed, Waypoints, path_of
 from ..system.laws import PAPER_LAW, Law, LawSetup
-from ..system.model import PursuitGraph
 
 __all__ = [
     "SETUP_AXES",
@@ -63,25 +53,9 @@ SETUP_AXES: Mapping[str, str] = types.MappingProxyType(
 )
 """Grid axes over the law setup -> what each sets (see :func:`with_beacon_speed`)."""
 
-_LAW_KEYS = ("name", "graph", "beacon_of", "beacons")
-
 
 def _bad(key: str, rule: str, value: Any) -> InvalidParameterError:
     return InvalidParameterError(f"`{key}` {rule}, got {show_value(value)}")
-
-
-def _import(ref: str, key: str) -> Any:
-    """The object ``module:NAME`` names (NAME may be dotted)."""
-    module, sep, name = str(ref).partition(":")
-    if not sep or not module or not name:
-        raise _bad(key, "must be 'paper' or 'package.module:NAME'", ref)
-    try:
-        obj: Any = sys.modules.get(module) or importlib.import_module(module)
-        for part in name.split("."):
-            obj = getattr(obj, part)
-    except (ImportError, AttributeError) as err:
-        raise _bad(key, f"cannot be imported ({err})", ref) from None
-    return obj
 
 
 def law_reference(law: Law) -> str:
@@ -114,50 +88,11 @@ def law_reference(law: Law) -> str:
     )
 
 
-def _graph_from(raw: Any, n: int | None) -> PursuitGraph | None:
-    if raw is None or raw == "ring":
-        return None
-    if raw == "chain":
-        if n is None:
-            raise _bad("law.graph", "'chain' needs n", raw)
-        return PursuitGraph.chain(n)
-    if isinstance(raw, Mapping) and len(raw) == 1:
-        (key, value), = raw.items()  # fmt: skip
-        if key == "successor":
-            return PursuitGraph(tuple(value))
-        if key == "cycles":
-            return PursuitGraph.cycles(list(value))
-        if key == "step" and n is not None:
-            return PursuitGraph.cyclic(n, step=value)
-    raise _bad(
-        "law.graph",
-        "must be 'ring', 'chain', {step = k}, {cycles = [...]} or {successor = [...]}",
-        raw,
-    )
-
-
-def _motion_from(raw: Any, key: str) -> BeaconMotion:
-    if not isinstance(raw, Mapping) or "motion" not in raw:
-        raise _bad(key, "must be a table with a `motion`", raw)
-    fields = dict(raw)
-    kind = fields.pop("motion")
-    if kind not in MOTIONS:
-        raise _bad(f"{key}.motion", f"must be one of {sorted(MOTIONS)}", kind)
-    if kind == "custom" and isinstance(fields.get("path"), str):
-        fields["path"] = _import(fields["path"], f"{key}.path")
-    if "params" in fields:
-        fields["params"] = tuple(fields["params"])
-    try:
-        return MOTIONS[kind](**fields)
-    except TypeError:
-        allowed = [f.name for f in dataclasses.fields(MOTIONS[kind])]  # type: ignore[arg-type]
-        raise _bad(key, f"takes the keys {allowed} for motion {kind!r}", sorted(fields)) from None
-    except BeaconPursuitError as err:
-        raise InvalidParameterError(f"`{key}`: {err}") from None
-
-
 def setup_from_table(table: Mapping[str, Any] | None, n: int | None = None) -> LawSetup | None:
     """The LawSetup of a ``[law]`` table (the layout of the module notes); None for none.
+
+    Read by the scenario's reader, :func:`beaconpursuit.files.law_table.read_law`, for n
+    agents (None: sizes unchecked).
 
     Raises
     ------
@@ -166,26 +101,10 @@ def setup_from_table(table: Mapping[str, Any] | None, n: int | None = None) -> L
     """
     if table is None:
         return None
-    if not isinstance(table, Mapping):
-        raise _bad("law", "must be a table", table)
-    unknown = sorted(set(table) - set(_LAW_KEYS))
-    if unknown:
-        raise _bad(f"law.{unknown[0]}", f"is not a key of [law]; expected {list(_LAW_KEYS)}", 0)
-    name = table.get("name", "paper")
-    law = PAPER_LAW if name == "paper" else _import(name, "law.name")
-    if not isinstance(law, Law):
-        raise _bad("law.name", "must name a Law object", name)
-    beacons = table.get("beacons")
-    if beacons is not None:
-        if isinstance(beacons, Mapping) or not isinstance(beacons, list | tuple) or not beacons:
-            raise _bad("law.beacons", "must be a list of beacon tables", beacons)
-        beacons = tuple(_motion_from(b, f"law.beacons[{k}]") for k, b in enumerate(beacons))
     try:
-        graph = _graph_from(table.get("graph"), n)
-        setup = LawSetup(law, graph, beacons, table.get("beacon_of"))
-    except InvalidParameterError as err:
-        text = str(err)
-        raise InvalidParameterError(text if text.startswith("`law") else f"`law`: {text}") from None
+        setup, _ = read_law(table, n)
+    except ScenarioError as err:
+        raise InvalidParameterError(str(err)) from None
     return None if _trivial(setup) else setup
 
 

@@ -48,7 +48,7 @@ from .toml import (
     scenario_error,
 )
 
-__all__ = ["LAW_KEYS", "MOTION_KEYS", "read_law_table"]
+__all__ = ["LAW_KEYS", "MOTION_KEYS", "read_law", "read_law_table"]
 
 LAW_KEYS = ("name", "graph", "beacon_of", "beacons")
 """The keys of the ``[law]`` table."""
@@ -148,8 +148,15 @@ def _read_law(table: Table, folder: Path | None) -> tuple[Law, str]:
     return law, spec
 
 
-def _read_graph(value: Any, n: int) -> tuple[PursuitGraph | None, Any]:
-    """The graph and its resolved spelling ("ring", "chain" or a one-key table)."""
+def _need_n(n: int | None, what: str, key: str) -> int:
+    if n is None:
+        raise ScenarioError(f"{what} needs the number of agents n", key=key)
+    return n
+
+
+def _read_graph(value: Any, n: int | None) -> tuple[PursuitGraph | None, Any]:
+    """The graph and its resolved spelling ("ring", "chain" or a one-key table); n None: the
+    sizes are not checked against n, and "chain" and {step} are refused."""
     key = "law.graph"
     if isinstance(value, str):
         if value not in _GRAPH_WORDS:
@@ -158,7 +165,9 @@ def _read_graph(value: Any, n: int) -> tuple[PursuitGraph | None, Any]:
                 f"{{successor = [...]}}, got {show_value(value)}",
                 key=key,
             )
-        return (None, "ring") if value == "ring" else (PursuitGraph.chain(n), "chain")
+        if value == "ring":
+            return None, "ring"
+        return PursuitGraph.chain(_need_n(n, '"chain"', key)), "chain"
     table = Table(value, key, _GRAPH_KINDS)
     if len(table.data) != 1:
         raise ScenarioError(
@@ -169,19 +178,19 @@ def _read_graph(value: Any, n: int) -> tuple[PursuitGraph | None, Any]:
     try:
         if kind == "step":
             step = table.get("step", read_int)
-            graph = PursuitGraph.cyclic(n, step)
+            graph = PursuitGraph.cyclic(_need_n(n, "{step = k}", key), step)
             spelling: Any = "ring" if graph.is_ring() else {"step": step}
             return (None if graph.is_ring() else graph), spelling
         if kind == "cycles":
             sizes = table.get("cycles", _read_index_list)
-            if sum(sizes) != n:
+            if n is not None and sum(sizes) != n:
                 raise ScenarioError(
                     f"the cycle sizes must add up to n = {n}, got {sizes} (sum {sum(sizes)})",
                     key=f"{key}.cycles",
                 )
             return PursuitGraph.cycles(sizes), {"cycles": sizes}
         succ = table.get("successor", _read_index_list)
-        if len(succ) != n:
+        if n is not None and len(succ) != n:
             raise ScenarioError(
                 f"must list n = {n} successors (one per agent), got {len(succ)}",
                 key=f"{key}.successor",
@@ -225,6 +234,86 @@ def _read_motion(data: Any, key: str, folder: Path | None) -> tuple[BeaconMotion
         raise scenario_error(err, key) from None
 
 
+def read_law(
+    data: Any, n: int | None, *, params_beacon: bool = False, folder: Path | None = None
+) -> tuple[LawSetup, dict[str, Any]]:
+    """The ``[law]`` table as a setup, and the table resolved, without the parameters.
+
+    The reader of :func:`read_law_table` (and of a sweep's ``[law]`` table): the same keys,
+    rules and messages, but the setup is not checked against a parameter point
+    (:meth:`~beaconpursuit.system.laws.LawSetup.resolve`).
+
+    Parameters
+    ----------
+    data : Any
+        The raw table (from ``tomllib``, or a sweep's canonical form).
+    n : int or None
+        The number of agents, for the graph and ``beacon_of``; None: their sizes are not
+        checked, and the graphs that need n (``"chain"``, ``{step}``) are refused.
+    params_beacon : bool, optional
+        Whether ``[params]`` sets ``beacon`` (refused with beacons here).
+    folder : pathlib.Path, optional
+        Searched first for the modules of a user law or path.
+
+    Returns
+    -------
+    setup : LawSetup
+    resolved : dict
+        As :func:`read_law_table`.
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`read_law_table`.
+    """
+    table = Table(data, "law", LAW_KEYS)
+    law, spec = _read_law(table, folder)
+    graph, spelling = _read_graph(table.data.get("graph", "ring"), n)
+    resolved: dict[str, Any] = {"name": spec, "graph": spelling}
+    beacons = None
+    if "beacons" in table:
+        raw = table.data["beacons"]
+        if not isinstance(raw, list) or not raw:
+            raise ScenarioError(
+                "must be one or more [[law.beacons]] tables, got " + show_value(raw),
+                key="law.beacons",
+            )
+        if params_beacon:
+            raise ScenarioError(
+                "give the beacon either in [params] beacon or in [[law.beacons]], not both",
+                key="params.beacon",
+            )
+        read = [_read_motion(b, f"law.beacons[{k}]", folder) for k, b in enumerate(raw)]
+        beacons = tuple(m for m, _ in read)
+        resolved["beacons"] = [r for _, r in read]
+    beacon_of = None
+    if "beacon_of" in table:
+        beacon_of = table.get("beacon_of", _read_index_list)
+        if n is not None and len(beacon_of) != n:
+            raise ScenarioError(
+                f"must list n = {n} beacons (one per agent), got {len(beacon_of)}",
+                key="law.beacon_of",
+            )
+        k = 1 if beacons is None else len(beacons)
+        for i, b in enumerate(beacon_of):
+            if not 0 <= b < k:
+                raise ScenarioError(
+                    f"must be a beacon index in 0 .. {k - 1} (0-based, {k} beacon"
+                    f"{'s' if k > 1 else ''} in [[law.beacons]]), got {b}",
+                    key=f"law.beacon_of[{i}]",
+                )
+        resolved["beacon_of"] = beacon_of
+    elif beacons is not None and len(beacons) > 1:
+        raise ScenarioError(
+            f"required with {len(beacons)} beacons (the beacon of each agent, 0-based)",
+            key="law.beacon_of",
+        )
+    try:
+        return LawSetup(law, graph, beacons, beacon_of), resolved
+    except BeaconPursuitError as err:
+        raise ScenarioError(str(err).replace("`", ""), key="law") from None
+
+
 def read_law_table(
     data: Any, params: PursuitParams, *, params_beacon: bool, folder: Path | None = None
 ) -> tuple[LawSetup, dict[str, Any]]:
@@ -256,50 +345,8 @@ def read_law_table(
         compiled, a ``beacon_of`` or graph not for n agents, or beacons given both here and
         in ``[params] beacon``.
     """
-    table = Table(data, "law", LAW_KEYS)
-    law, spec = _read_law(table, folder)
-    graph, spelling = _read_graph(table.data.get("graph", "ring"), params.n)
-    resolved: dict[str, Any] = {"name": spec, "graph": spelling}
-    beacons = None
-    if "beacons" in table:
-        raw = table.data["beacons"]
-        if not isinstance(raw, list) or not raw:
-            raise ScenarioError(
-                "must be one or more [[law.beacons]] tables, got " + show_value(raw),
-                key="law.beacons",
-            )
-        if params_beacon:
-            raise ScenarioError(
-                "give the beacon either in [params] beacon or in [[law.beacons]], not both",
-                key="params.beacon",
-            )
-        read = [_read_motion(b, f"law.beacons[{k}]", folder) for k, b in enumerate(raw)]
-        beacons = tuple(m for m, _ in read)
-        resolved["beacons"] = [r for _, r in read]
-    beacon_of = None
-    if "beacon_of" in table:
-        beacon_of = table.get("beacon_of", _read_index_list)
-        if len(beacon_of) != params.n:
-            raise ScenarioError(
-                f"must list n = {params.n} beacons (one per agent), got {len(beacon_of)}",
-                key="law.beacon_of",
-            )
-        k = 1 if beacons is None else len(beacons)
-        for i, b in enumerate(beacon_of):
-            if not 0 <= b < k:
-                raise ScenarioError(
-                    f"must be a beacon index in 0 .. {k - 1} (0-based, {k} beacon"
-                    f"{'s' if k > 1 else ''} in [[law.beacons]]), got {b}",
-                    key=f"law.beacon_of[{i}]",
-                )
-        resolved["beacon_of"] = beacon_of
-    elif beacons is not None and len(beacons) > 1:
-        raise ScenarioError(
-            f"required with {len(beacons)} beacons (the beacon of each agent, 0-based)",
-            key="law.beacon_of",
-        )
+    setup, resolved = read_law(data, params.n, params_beacon=params_beacon, folder=folder)
     try:
-        setup = LawSetup(law, graph, beacons, beacon_of)
         setup.resolve(params)
     except BeaconPursuitError as err:
         raise ScenarioError(str(err).replace("`", ""), key="law") from None

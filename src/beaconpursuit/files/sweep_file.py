@@ -41,6 +41,7 @@ from typing import Any
 from ..errors import BeaconPursuitError, ScenarioError, show_value
 from ..params import PursuitParams
 from ..simulation.initial import INITIAL_KINDS
+from .law_table import read_law
 from .scenario import read_params_table
 from .toml import Table, loads_toml, read_angle, read_int, read_number, read_string, read_text_file
 
@@ -76,7 +77,6 @@ _SWEPT: dict[str, tuple[str, ...]] = {
 # Axes over the law setup, as beaconpursuit.ensembles.SETUP_AXES (a test keeps the two equal).
 _SETUP_SWEPT = ("beacon_speed",)
 _ANGLES = frozenset({"alpha", "alpha0"})
-_LAW_KEYS = ("name", "graph", "beacon_of", "beacons")
 # The batched engine's methods, as beaconpursuit.ensembles.SWEEP_METHODS (a test
 # keeps the two equal); the tolerances are of "dopri5" only.
 _METHODS = ("rk4", "dopri5")
@@ -252,40 +252,12 @@ def _read_initial(data: Any) -> dict[str, Any]:
     return out
 
 
-def _read_law(data: Any) -> dict[str, Any]:
-    """The [law] table as plain data, its keys checked; the sweep builds the setup from it
-    (``SweepSpec.from_dict``: the law, graph and beacon motions are checked there)."""
+def _read_law(data: Any, params: PursuitParams) -> dict[str, Any]:
+    """The [law] table, read as a scenario's for the base point's n agents, as plain data (the
+    resolved table); ``SweepSpec.from_dict`` builds the setup from it."""
     if not isinstance(data, Mapping):
         raise ScenarioError(f"must be a table [law], got {show_value(data)}", key="law")
-    table = Table(data, "law", _LAW_KEYS)
-    out: dict[str, Any] = {}
-    if "name" in table:
-        out["name"] = table.get("name", read_string)
-    if "graph" in table:
-        graph = data["graph"]
-        if not isinstance(graph, str | Mapping):
-            raise ScenarioError(
-                "must be 'ring', 'chain', {step = k}, {cycles = [...]} or {successor = [...]}"
-                f", got {show_value(graph)}",
-                key="law.graph",
-            )
-        out["graph"] = graph if isinstance(graph, str) else dict(graph)
-    if "beacon_of" in table:
-        raw = data["beacon_of"]
-        if not isinstance(raw, list):
-            raise ScenarioError(
-                f"must be a list of beacon indices, got {raw!r}", key="law.beacon_of"
-            )
-        out["beacon_of"] = [read_int(v, f"law.beacon_of[{i}]") for i, v in enumerate(raw)]
-    if "beacons" in table:
-        beacons = data["beacons"]
-        if not isinstance(beacons, list) or not beacons:
-            raise ScenarioError("must be one or more [[law.beacons]] tables", key="law.beacons")
-        for k, b in enumerate(beacons):
-            if not isinstance(b, Mapping) or "motion" not in b:
-                raise ScenarioError("must be a table with a `motion`", key=f"law.beacons[{k}]")
-        out["beacons"] = [dict(b) for b in beacons]
-    return out
+    return read_law(data, params.n)[1]
 
 
 def _read_section(data: Any, path: str, readers: Mapping[str, Callable[[Any, str], Any]]):
@@ -376,7 +348,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, source: str | None = None) -> di
         "integrator": integrator,
         "classify": _read_section(data.get("classify"), "classify", _CLASSIFY),
         "run": run,
-        **({"law": _read_law(data["law"])} if "law" in root else {}),
+        **({"law": _read_law(data["law"], params)} if "law" in root else {}),
     }
 
 
