@@ -25,3 +25,22 @@ dt = {dt!r}
 save_every = {save_every}
 """
     return text if png else text + "[output]\npng = false\n"
+
+
+def hopf_scenario(name: str, *, lam: float) -> str:
+    """TOML text of five agents from a ring start (alpha = 0, alpha0 = 0.3, T = 1), near the
+    Hopf point in lam that ``beaconpursuit continue`` crosses; docs/cli.md shows it as
+    ``hopf5.toml`` (lam = 0.62)."""
+    return f"""name = "{name}"
+[params]
+n = 5
+lam = {lam!r}
+mu = 1.0
+alpha = 0.0
+alpha0 = 0.3
+[initial]
+kind = "ring"
+radius = 1.0
+[time]
+t_end = 1.0
+"""

@@ -13,21 +13,10 @@ import re
 
 import pytest
 
+from scenarios import hopf_scenario
 from test_doc_numbers import DOCS, ROOT, check_cli_block, doc_output
 
-HOPF5 = """name = "hopf5"
-[params]
-n = 5
-lam = 0.62
-mu = 1.0
-alpha = 0.0
-alpha0 = 0.3
-[initial]
-kind = "ring"
-radius = 1.0
-[time]
-t_end = 1.0
-"""
+HOPF5 = hopf_scenario("hopf5", lam=0.62)
 
 
 @pytest.fixture

@@ -13,21 +13,9 @@ from beaconpursuit.cli.continuation import _NAMES
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.theory.orbits import CONTINUATION_PARAMETERS, continue_equilibria
 from beaconpursuit.views.plots.bifurcation import plot_bifurcation_diagram
+from scenarios import hopf_scenario
 
-HOPF = """
-name = "hopf"
-[params]
-n = 5
-lam = 0.6
-mu = 1.0
-alpha = 0.0
-alpha0 = 0.3
-[initial]
-kind = "ring"
-radius = 1.0
-[time]
-t_end = 1.0
-"""
+HOPF = hopf_scenario("hopf", lam=0.6)
 
 
 @pytest.fixture
