@@ -2,6 +2,15 @@
 
 from __future__ import annotations
 
+SMALL_PARAMS = """[params]
+n = 3
+lam = 0.5
+mu = 1.0
+alpha = "pi/6"
+alpha0 = "pi/4"
+"""
+"""The [params] table of the small files: three agents, Figure 2's law."""
+
 
 def small_scenario(
     *, t_end: float = 1.0, dt: float = 0.01, save_every: int = 10, png: bool = True
@@ -9,13 +18,7 @@ def small_scenario(
     """TOML text of a short run named "small" (n = 3, ring start); ``png=False`` writes no PNG."""
     text = f"""
 name = "small"
-[params]
-n = 3
-lam = 0.5
-mu = 1.0
-alpha = "pi/6"
-alpha0 = "pi/4"
-[initial]
+{SMALL_PARAMS}[initial]
 kind = "ring"
 radius = 1.0
 [time]

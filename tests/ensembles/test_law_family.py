@@ -28,6 +28,7 @@ from beaconpursuit.system.beacons import Circle, ConstantVelocity, Custom, Fixed
 from beaconpursuit.system.laws import LawSetup
 from beaconpursuit.system.model import PursuitGraph
 from beaconpursuit.theory.equilibria import leftmost_equilibria
+from scenarios import SMALL_PARAMS
 
 BASE = PursuitParams.from_common(4, lam=0.5, mu=1.0, alpha0=np.pi / 4, alpha=np.pi / 6)
 SHORT = {"t_span": (0.0, 40.0), "dt": 0.05, "initial": {"kind": "random", "radius": 2.0}}
@@ -318,15 +319,10 @@ def test_basin_fractions_against_the_beacon_speed():
         np.testing.assert_array_equal(again[name], ds[name])
 
 
-SCENARIO = """
-name = "few"
-[params]
-n = 3
-lam = 0.5
-mu = 1.0
-alpha = "pi/6"
-alpha0 = "pi/4"
-{beacon}
+SCENARIO = (
+    'name = "few"\n'
+    + SMALL_PARAMS
+    + """{beacon}
 [initial]
 kind = "random"
 seed = 3
@@ -336,6 +332,7 @@ t_end = 30.0
 [integrator]
 dt = 0.05
 """
+)
 
 
 class _WithLaw:

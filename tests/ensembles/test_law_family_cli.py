@@ -11,24 +11,9 @@ from click.testing import CliRunner
 from beaconpursuit.cli import EXIT_BAD_INPUT, EXIT_OK, cli
 from beaconpursuit.ensembles import SweepSpec, read_sweep, run_sweep
 from beaconpursuit.params import PursuitParams
+from sweeps import small_sweep
 
-HEAD = """
-name = "moving"
-replicates = 3
-seed = 4
-[params]
-n = 3
-lam = 0.5
-mu = 1.0
-alpha = "pi/6"
-alpha0 = "pi/4"
-[initial]
-radius = 2.0
-[time]
-t_end = 20.0
-[integrator]
-dt = 0.05
-"""
+HEAD = small_sweep("moving", replicates=3, seed=4, chunk_size=None, grid=False)
 
 LAW = """
 [law]
