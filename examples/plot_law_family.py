@@ -18,7 +18,8 @@ from beaconpursuit.files.scenario import load_scenario
 from beaconpursuit.simulation.simulate import simulate
 from beaconpursuit.views.plots import plot_trajectories
 
-HERE = Path(__file__).resolve().parent
+# sphinx-gallery runs an example in its own folder, without __file__
+HERE = Path(__file__).resolve().parent if "__file__" in globals() else Path.cwd()
 
 
 def run(name):

@@ -9,6 +9,8 @@ formation has the shape it started with, turned about the beacon by the precessi
 26 gives the seed; Newton shooting refines it, and the Floquet multipliers say it is stable.
 """
 
+from pathlib import Path
+
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -16,7 +18,9 @@ import beaconpursuit as bp
 from beaconpursuit.theory.orbits import find_periodic_orbit, floquet_multipliers, orbit_seed
 from beaconpursuit.views.plots import plot_trajectories
 
-p = bp.load_scenario("examples/circling.toml").params
+# sphinx-gallery runs an example in its own folder, without __file__
+HERE = Path(__file__).resolve().parent if "__file__" in globals() else Path.cwd()
+p = bp.load_scenario(HERE / "circling.toml").params
 start = bp.random_state(p.n, seed=26, radius=3.0, min_separation=0.1)
 run = bp.simulate(p, start, 150.0, dt=0.01, save_every=10)
 seed = orbit_seed(p, run.states, run.times)

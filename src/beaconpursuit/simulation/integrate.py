@@ -521,8 +521,8 @@ def stable_dt(
         :func:`~beaconpursuit.system.dynamics.kernel_coefficients` per member.
     states : array_like, shape (B, n, 3)
     successor : array_like of int, shape (n,), or None
-        The pursuit graph s(i) (-1: no target) whose distances rho_i = |r_{s(i)} - r_i| enter
-        G; None: the ring i + 1.
+        The pursuit graph s(i) (-1: no target) whose distances rho_i (the length of
+        r_{s(i)} - r_i) enter G; None: the ring i + 1.
 
     Returns
     -------
