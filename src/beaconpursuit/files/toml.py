@@ -391,7 +391,7 @@ def _toml_value(value: Any, where: str) -> str:
             raise ScenarioError(f"cannot write {value} to TOML (not finite)", key=where)
         return repr(float(value))
     if isinstance(value, str):
-        # JSON's escapes (\" \\ \n \t \uXXXX ...) are TOML's basic-string escapes.
+        # JSON's escapes (\" \\ \n \t \u00e9 and the rest) are TOML's basic-string escapes.
         return json.dumps(value, ensure_ascii=False)
     if isinstance(value, list | tuple):
         items = (_toml_value(v, f"{where}[{i}]") for i, v in enumerate(value))
