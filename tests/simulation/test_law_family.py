@@ -468,3 +468,19 @@ def test_a_batch_with_members_on_different_beacons_needs_the_ring():
     y0s = np.stack([start(4), start(4, seed=2)])
     with pytest.raises(InvalidParameterError, match=r"members' `params\.beacon` differ"):
         simulate_batch(batch, y0s, 0.1, graph=PursuitGraph.cyclic(4, 3))
+
+
+def test_the_papers_system_builds_no_successor_map(monkeypatch):
+    """The default setup runs the paper's code without resolving a graph: at n = 10^6 the map
+    alone would cost more than the start check (benchmarks/suite.py's ring row)."""
+    import beaconpursuit.system.laws as laws_module
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the default setup resolved its graph")
+
+    monkeypatch.setattr(laws_module.LawSetup, "resolve", refuse)
+    p = PursuitParams.from_common(5, lam=0.5, mu=1.0, alpha0=0.7, alpha=0.3)
+    traj = simulate(p, ring_state(5, 1.0), 1.0, dt=0.1)
+    assert traj.status == "success" and traj.setup is None
+    with pytest.raises(AssertionError, match="resolved its graph"):  # a variant still does
+        simulate(p, ring_state(5, 1.0), 1.0, dt=0.1, graph=PursuitGraph.cyclic(5, 2))

@@ -390,6 +390,9 @@ def _setup_of(
             f"`law` must be a Law (beaconpursuit.Law) or None, got {type(law).__name__}"
         )
     setup = LawSetup.of(law, graph, beacons, beacon_of)
+    plain = setup.beacon_of is None and (setup.graph is None or setup.graph.n == params.n)
+    if setup.is_default() and plain:
+        return None  # nothing to check: resolving would build the ring's successor map
     resolved = setup.resolve(params)  # checks the graph, beacon_of and beacons against params
     return None if setup.is_default() else resolved
 

@@ -90,20 +90,34 @@ class PursuitGraph:
             raise InvalidParameterError(
                 f"`successor` must be a sequence of agent indices, got {show_value(raw)}"
             )
-        succ = tuple(integer(f"successor[{i}]", v) for i, v in enumerate(raw))
-        n = len(succ)
+        try:
+            arr = np.asarray(raw)
+        except (TypeError, ValueError):  # ragged
+            arr = np.asarray(raw, dtype=object)
+        plain = arr.ndim == 1 and arr.dtype.kind in "iu"
+        if plain and not isinstance(raw, np.ndarray):  # numpy reads True as 1
+            plain = not any(isinstance(v, bool | np.bool_) for v in raw)
+        if not plain:  # the first entry that is not an integer names itself
+            arr = np.array([integer(f"successor[{i}]", v) for i, v in enumerate(raw)],
+                           dtype=np.int64)  # fmt: skip
+        arr = arr.astype(np.int64)
+        n = arr.size
         if n < 2:
             raise InvalidParameterError(f"`successor` must list at least 2 agents, got {n}")
-        for i, s in enumerate(succ):
-            if not -1 <= s < n:
-                raise InvalidParameterError(
-                    f"`successor[{i}]` must be an agent index in 0 .. {n - 1} or -1 (no target), "
-                    f"got {s}"
-                )
-            if s == i:
-                raise InvalidParameterError(
-                    f"agent {i + 1} cannot pursue itself (successor[{i}] = {i})"
-                )
+        bad = np.flatnonzero((arr < -1) | (arr >= n))
+        if bad.size:
+            i = int(bad[0])
+            raise InvalidParameterError(
+                f"`successor[{i}]` must be an agent index in 0 .. {n - 1} or -1 (no target), "
+                f"got {int(arr[i])}"
+            )
+        loops = np.flatnonzero(arr == np.arange(n))
+        if loops.size:
+            i = int(loops[0])
+            raise InvalidParameterError(
+                f"agent {i + 1} cannot pursue itself (successor[{i}] = {i})"
+            )
+        succ = tuple(arr.tolist())
         object.__setattr__(self, "successor", succ)
 
     @classmethod
@@ -113,7 +127,7 @@ class PursuitGraph:
         step = integer("step", step)
         if step % n == 0:
             raise InvalidParameterError(f"`step` must not be a multiple of n = {n}, got {step}")
-        return cls(tuple((i + step) % n for i in range(n)))
+        return cls(np.mod(np.arange(n) + step, n))
 
     @classmethod
     def chain(cls, n: int) -> PursuitGraph:
