@@ -129,6 +129,11 @@ def allowed(module: str, target: str) -> bool:
 
 ALL = list(modules())
 
+# The explorer's library (the optional [explore] extra), and the modules that may import it at
+# module level: they are imported only when the explorer is started.
+EXPLORER_LIBRARIES = {"panel", "bokeh", "param", "pyviz_comms"}
+EXPLORER_PAGE = ("views.explore.page", "views.explore.serve")
+
 
 @pytest.mark.parametrize(("path", "module"), ALL, ids=[m for _, m in ALL])
 def test_imports_follow_the_design(path, module):
@@ -140,6 +145,14 @@ def test_imports_follow_the_design(path, module):
             root = target.split(".")[0]
             if root == "matplotlib":
                 assert wing in {"views", "cli"}, f"{module} imports matplotlib outside views"
+            if root in EXPLORER_LIBRARIES:
+                # the optional [explore] extra: its page only, or inside the CLI command's function
+                assert module.startswith("views.explore") or (wing == "cli" and not top), (
+                    f"{module} imports {target}: only views.explore may (the [explore] extra)"
+                )
+                assert not top or module in EXPLORER_PAGE, (
+                    f"{module} imports {target} at module level; only {EXPLORER_PAGE} may"
+                )
             if wing in LEAN_WINGS and top:
                 assert root in LEAN_THIRD_PARTY or root in sys.stdlib_module_names, (
                     f"{module} imports {target} at module level; import it inside the function"
@@ -147,11 +160,11 @@ def test_imports_follow_the_design(path, module):
 
 
 def test_import_is_light():
-    """`import beaconpursuit` loads neither numba, scipy, matplotlib nor xarray."""
+    """`import beaconpursuit` loads none of numba, scipy, matplotlib, xarray, rich, panel, bokeh."""
     code = (
-        "import sys, beaconpursuit; "
-        "print(sorted(m for m in ('numba', 'scipy', 'matplotlib', 'xarray', 'rich') "
-        "if m in sys.modules))"
+        "import sys, beaconpursuit; beaconpursuit.explore; "
+        "print(sorted(m for m in ('numba', 'scipy', 'matplotlib', 'xarray', 'rich', 'panel', "
+        "'bokeh') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

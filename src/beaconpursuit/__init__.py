@@ -131,12 +131,13 @@ _EXPORTS: dict[str, str] = {
     "read_trajectory": ".files.store",
     "write_csv": ".files.store",
     "write_netcdf": ".files.store",
-    # views (matplotlib loads on first use)
+    # views (matplotlib loads on first use; the explorer needs the [explore] extra)
     "plot_phase_portrait": ".views.plots.portrait",
     "plot_run": ".views.plots.run",
     "plot_shape_variables": ".views.plots.run",
     "plot_trajectories": ".views.plots.run",
     "save_figure": ".views.plots.run",
+    "explore": ".views.explore",
 }
 
 __all__ = ["__version__", *sorted(_EXPORTS)]
@@ -334,6 +335,9 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .theory.stability.report import (  # noqa: F401
         StabilityReport,
         stability_report,
+    )
+    from .views.explore import (  # noqa: F401
+        explore,
     )
     from .views.plots.portrait import (  # noqa: F401
         plot_phase_portrait,

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.optimize import linear_sum_assignment
 
-from beaconpursuit.errors import InvalidParameterError
+from beaconpursuit.errors import InvalidParameterError, ShapeError
 from beaconpursuit.params import PursuitParams
 from beaconpursuit.system.dynamics import shape_rhs_simplified
 from beaconpursuit.system.shape import constraint_residuals
@@ -305,6 +305,23 @@ def test_numeric_routes_agree_off_the_leftmost_branch():
         assert match(ts.constraint, targets) < 1e-6
         rep = st.stability_report(p, eq)
         assert rep.method == "minimal" and rep.spectrum.size == 14
+
+
+def test_minimal_jacobians_are_minimal_jacobian_at_once():
+    """The batched route gives minimal_jacobian's matrix for each point, in any of its forms,
+    and the tangent-space spectrum (an independent route) for each."""
+    p = PursuitParams.from_common(5, lam=0.6, mu=1.4, alpha0=0.4, alpha=[0.1, 0.3, -0.2, 0.25, 0.0])
+    eqs = find_equilibria(p, branch="all").equilibria[:6]
+    points = [eqs[0], eqs[1].place(p.beacon), np.asarray(eqs[2].shape), *eqs[3:]]
+    with np.errstate(all="raise"):
+        batched = st.minimal_jacobians(p, points)
+    assert batched.shape == (6, 14, 14)
+    for eq, point, J in zip(eqs, points, batched, strict=True):
+        np.testing.assert_allclose(J, st.minimal_jacobian(p, point), rtol=0, atol=1e-12)
+        assert match(st.tangent_spectrum(p, eq.shape).shape_space, np.linalg.eigvals(J)) < 1e-6
+    assert st.minimal_jacobians(p, []).shape == (0, 14, 14)
+    with pytest.raises(ShapeError, match="`equilibrium` must be"):
+        st.minimal_jacobians(p, [np.zeros((4, 3))])
 
 
 def test_translation_mode_is_neutral_at_sin_alpha0_zero():

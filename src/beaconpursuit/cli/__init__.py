@@ -55,6 +55,7 @@ from . import ensemble as ensemble
 from . import orbits as orbits
 from . import bench as bench
 from . import validate as validate
+from . import explore as explore
 # isort: on
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_OK", "EXIT_STOPPED", "cli", "command", "main"]

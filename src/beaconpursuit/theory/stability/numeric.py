@@ -8,13 +8,15 @@ Two routes that need neither A4 nor the leftmost branch nor the circulant struct
   eigenvalues;
 * the full dynamics :func:`~beaconpursuit.system.dynamics.full_rhs` in minimal coordinates
   (polar coordinates about the beacon, agent 0's angle removed: 3n - 1 numbers), where a
-  circling equilibrium is a fixed point (:func:`minimal_jacobian`).
+  circling equilibrium is a fixed point (:func:`minimal_jacobian`; several equilibria in one
+  evaluation of the closed loop: :func:`minimal_jacobians`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -237,9 +239,11 @@ def state_from_minimal(
 
 
 def _minimal_field(Z: FloatArray, params: PursuitParams) -> FloatArray:
-    """dz/dt for a batch Z (B, 3n - 1), from :func:`full_rhs`."""
+    """dz/dt for a batch Z (..., 3n - 1), from one call of :func:`full_rhs`."""
     S = state_from_minimal(Z, params.beacon)
-    F = full_rhs(0.0, S, params)
+    F = full_rhs(0.0, S.reshape(-1, params.n, 3), params).reshape(S.shape)
+    # dz/dt as in minimal coordinates: the radial speeds, the angular speeds about the beacon
+    # relative to agent 0's, the headings' rates relative to the polar angles'
     rel = S[..., :2] - params.beacon
     r2 = np.sum(rel**2, axis=-1)
     rdot = np.sum(rel * F[..., :2], axis=-1) / np.sqrt(r2)
@@ -277,17 +281,65 @@ def minimal_jacobian(
     """
     state = _as_state(params, equilibrium)
     z = minimal_coordinates(state, params.beacon)
-    N = z.size
     resid = float(np.max(np.abs(_minimal_field(z[None], params))))
     scale = float(np.max(params.speed)) / float(np.max(z[: params.n]))
     if resid > 1e-6 * max(1.0, scale):
         raise InvalidParameterError(
             f"`equilibrium` is not a circling equilibrium of these params: |dz/dt| = {resid:.3g}"
         )
+    return _central_differences(params, z[None], step)[0]
+
+
+def minimal_jacobians(
+    params: PursuitParams, equilibria: Sequence[Any], *, step: float = DEFAULT_STEP
+) -> FloatArray:
+    """:func:`minimal_jacobian` of several equilibria at once, shape (E, 3n - 1, 3n - 1).
+
+    The same central differences (the same points, steps and formulas), with the closed loop
+    evaluated once for every perturbed state of every equilibrium instead of once per
+    equilibrium. Unlike :func:`minimal_jacobian` it does not check that the points are
+    equilibria: pass ones that are, such as those
+    :func:`~beaconpursuit.theory.equilibria.find_equilibria` gives.
+
+    Parameters
+    ----------
+    params : PursuitParams
+        Any (A1-A4 not needed).
+    equilibria : sequence of Equilibrium or array_like, length E
+        Each as :func:`minimal_jacobian` takes it: an Equilibrium, a state (n, 3) or a shape
+        (n, 5).
+    step : float
+        Relative step.
+
+    Returns
+    -------
+    ndarray, shape (E, 3n - 1, 3n - 1)
+        ``[e]`` is the Jacobian at ``equilibria[e]``; shape (0, 3n - 1, 3n - 1) for none.
+
+    Raises
+    ------
+    ShapeError
+        For a point that is neither an Equilibrium, a state nor a shape of n agents.
+    """
+    z = [minimal_coordinates(_as_state(params, e), params.beacon) for e in equilibria]
+    if not z:
+        size = 3 * params.n - 1
+        return np.empty((0, size, size))
+    return _central_differences(params, np.stack(z), step)
+
+
+def _central_differences(params: PursuitParams, z: FloatArray, step: float) -> FloatArray:
+    """Jacobians (E, N, N) of the minimal dynamics at the rows of z (E, N), N = 3n - 1.
+
+    Coordinate j of point e moves by h = ``step * max(1, |z|)`` both ways; every perturbed
+    point of every e goes through one evaluation of :func:`_minimal_field`.
+    """
+    size = z.shape[-1]
     h = float(step) * np.maximum(1.0, np.abs(z))
-    Z = np.concatenate([z + np.diag(h), z - np.diag(h)])
+    shift = h[:, None, :] * np.eye(size)  # (E, N, N): row j perturbs coordinate j
+    Z = np.concatenate([z[:, None, :] + shift, z[:, None, :] - shift], axis=1)  # (E, 2N, N)
     F = _minimal_field(Z, params)
-    return ((F[:N] - F[N:]) / (2.0 * h[:, None])).T
+    return np.swapaxes((F[:, :size] - F[:, size:]) / (2.0 * h[:, :, None]), 1, 2)
 
 
 def _as_state(params: PursuitParams, equilibrium: Any) -> FloatArray:
