@@ -132,7 +132,7 @@ ALL = list(modules())
 # The explorer's library (the optional [explore] extra), and the modules that may import it at
 # module level: they are imported only when the explorer is started.
 EXPLORER_LIBRARIES = {"panel", "bokeh", "param", "pyviz_comms"}
-EXPLORER_PAGE = ("views.explore.page", "views.explore.serve")
+EXPLORER_PAGE = ("views.explore.page", "views.explore.server")
 
 
 @pytest.mark.parametrize(("path", "module"), ALL, ids=[m for _, m in ALL])

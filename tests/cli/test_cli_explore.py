@@ -34,9 +34,9 @@ def invoke(args):
 
 @pytest.fixture
 def serving():
-    """The serve module of the explorer (Panel needed)."""
+    """The server module of the explorer (Panel needed)."""
     require_module("panel", "the explorer needs Panel (the [explore] extra)")
-    return importlib.import_module("beaconpursuit.views.explore.serve")
+    return importlib.import_module("beaconpursuit.views.explore.server")
 
 
 class Loop:

@@ -19,6 +19,7 @@ place that parses arguments, prints for the user or exits.
 * :mod:`.paper` - ``figure``, ``reproduce``, ``report``, ``animate``;
 * :mod:`.ensemble` - ``sweep``, ``basins``, ``sweep-plot``;
 * :mod:`.orbits` - ``orbits``;
+* :mod:`.explore` - ``explore`` (the browser page; the ``explore`` extra);
 * :mod:`.validate` - ``validate``.
 
 Bad input of any kind (a missing file, malformed TOML, an unknown key, a value that breaks a

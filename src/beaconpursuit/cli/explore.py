@@ -12,7 +12,7 @@ import click
 from .common import Failure, command
 
 _LOOPBACK = "127.0.0.1"
-"""``beaconpursuit.views.explore.serve.LOOPBACK``, kept here so that ``--help`` imports nothing."""
+"""``beaconpursuit.views.explore.server.LOOPBACK``, kept here so that ``--help`` imports nothing."""
 
 
 @command("explore")
@@ -53,7 +53,7 @@ def explore_command(scenario: str | None, port: int, host: str, no_browser: bool
 
     from ..views.explore import session
     from ..views.explore.page import explore, panel_module
-    from ..views.explore.serve import serve
+    from ..views.explore.server import serve
     from .paper import load_named_scenario
 
     panel_module()  # a missing extra is one line, before anything else

@@ -12,7 +12,6 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import html
-import importlib
 import math
 import queue
 import re
@@ -31,16 +30,14 @@ from beaconpursuit import find_equilibria  # noqa: E402
 from beaconpursuit.cli import cli  # noqa: E402
 from beaconpursuit.errors import MissingDependencyError  # noqa: E402
 from beaconpursuit.files.scenario import parse_scenario  # noqa: E402
-from beaconpursuit.views.explore import explore, page, session  # noqa: E402
-
-# the module, not the function of the same name that the package exports
-serve = importlib.import_module("beaconpursuit.views.explore.serve")
+from beaconpursuit.views.explore import explore, inputs, page, plots, server, session  # noqa: E402
 
 DATA = re.compile(r'data-([\w-]+)="([^"]*)"')
 HOOKS = (
     *("n", "lam", "mu", "alpha0", "alpha-mode", "alpha", "alpha-list", "beacon"),
     *("beacon-radius", "beacon-speed", "graph", "graph-step", "seed", "t-end", "map-x"),
-    *("map-y", "map-m", "preset", "map", "motion", "shape", "portrait", "equilibria"),
+    *("map-y", "map-m", "preset", "map", "motion", "shape", "shape-var", "portrait"),
+    "equilibria",
     *("status", "error", "params", "save-scenario", "save-picture", "copy-command", "command"),
 )
 """The contract's CSS hooks, ``bp-NAME``."""
@@ -93,6 +90,25 @@ def test_figure2_settles_on_the_predicted_radius(figure2):
     assert "settled on ccw m = 2" in figure2.status.text
 
 
+def test_the_time_plot_shows_the_chosen_shape_variable_and_its_equilibrium(fresh):
+    eq = {(e.direction, e.m): e for e in find_equilibria(session.scenario_of(
+        fresh.setting).params)}[(1, 2)]  # fmt: skip
+    fresh.shape_variable.value = "rho_i"
+    motion, data = fresh.motion, fresh.sources["shape"].data
+    assert np.asarray(data["ys"]) == pytest.approx(motion.shape[..., 0].T)
+    # the dashed levels: the distinct rho_i of Theorem 1's equilibrium (three alpha groups)
+    levels = sorted(y[0] for y in fresh.sources["levels"].data["ys"])
+    assert levels == pytest.approx(sorted(set(np.round(eq.rho, 12))), abs=1e-12)
+    assert len(levels) == 3 and "rho_i" in fresh.figures["shape"].title.text
+    # each agent's last rho_i lies on its group's level
+    assert motion.shape[-1, :, 0] == pytest.approx(eq.rho, abs=1e-6)
+    # the choice stays across a change of the parameters
+    fresh.inputs["alpha0"].value = 0.7
+    assert np.asarray(fresh.sources["shape"].data["ys"]) == pytest.approx(
+        fresh.motion.shape[..., 0].T
+    )
+
+
 def test_the_equilibrium_table_is_theorem_1s(figure2):
     rows = table_rows(figure2.equilibria.text)
     found = find_equilibria(session.scenario_of(figure2.setting).params)
@@ -140,7 +156,7 @@ def test_a_change_updates_the_sources_in_place(fresh):
 def test_a_map_tap_moves_the_mapped_parameters(fresh):
     from bokeh.events import Tap
 
-    fresh.inputs["alpha-mode"].value = page.MODE_COMMON
+    fresh.inputs["alpha-mode"].value = inputs.MODE_COMMON
     fresh.inputs["alpha"].value = 0.4
     stability = fresh.figures["map"]
     stability._trigger_event(Tap(stability, x=0.3, y=0.6))
@@ -213,9 +229,9 @@ def test_playback_plays_the_motions_frames(fresh):
     assert np.asarray(agents["x"]) == pytest.approx(motion.positions[3, :, 0])
     assert np.asarray(agents["angle"]) == pytest.approx(motion.headings[3] - math.pi / 2)
     assert fresh.now.location == motion.times[0]  # the time marker moves now and then
-    for _ in range(page.MARKER_EVERY - 3):
+    for _ in range(plots.MARKER_EVERY - 3):
         fresh.tick()
-    assert fresh.now.location == motion.times[page.MARKER_EVERY]
+    assert fresh.now.location == motion.times[plots.MARKER_EVERY]
     fresh.frame = 0
     fresh.tick()
     fresh.tick()
@@ -228,11 +244,11 @@ def test_playback_plays_the_motions_frames(fresh):
     for _ in range(5):  # then a segment per agent and frame, the oldest dropped
         fresh.tick()
     trails = fresh.sources["trails"].data
-    assert len(trails["x1"]) == page.TRAIL_FRAMES * n
-    ends = np.column_stack([trails["x1"], trails["y1"]]).reshape(page.TRAIL_FRAMES, n, 2)
-    starts = np.column_stack([trails["x0"], trails["y0"]]).reshape(page.TRAIL_FRAMES, n, 2)
-    assert ends == pytest.approx(motion.positions[257 - page.TRAIL_FRAMES : 257])
-    assert starts == pytest.approx(motion.positions[256 - page.TRAIL_FRAMES : 256])
+    assert len(trails["x1"]) == plots.TRAIL_FRAMES * n
+    ends = np.column_stack([trails["x1"], trails["y1"]]).reshape(plots.TRAIL_FRAMES, n, 2)
+    starts = np.column_stack([trails["x0"], trails["y0"]]).reshape(plots.TRAIL_FRAMES, n, 2)
+    assert ends == pytest.approx(motion.positions[257 - plots.TRAIL_FRAMES : 257])
+    assert starts == pytest.approx(motion.positions[256 - plots.TRAIL_FRAMES : 256])
     fresh.frame = len(motion.times) - 1
     fresh.tick()
     assert fresh.frame == 0  # round again
@@ -327,10 +343,10 @@ def test_without_panel_the_page_says_how_to_install_it(monkeypatch):
 
 
 def test_loopback_and_the_warning():
-    assert serve.exposure_warning("127.0.0.1") is None
-    assert serve.exposure_warning("localhost") is None
-    assert serve.exposure_warning("::1") is None
-    line = serve.exposure_warning("0.0.0.0")
+    assert server.exposure_warning("127.0.0.1") is None
+    assert server.exposure_warning("localhost") is None
+    assert server.exposure_warning("::1") is None
+    line = server.exposure_warning("0.0.0.0")
     assert line is not None and "\n" not in line and "0.0.0.0" in line
 
 
@@ -341,29 +357,29 @@ def test_the_served_page_is_the_bokeh_document():
 
     def run() -> None:
         asyncio.set_event_loop(asyncio.new_event_loop())
-        server = serve.start(lambda: explore(play=False))
-        server.start()
-        started.put(server)
-        server.io_loop.start()
+        bound = server.start(lambda: explore(play=False))
+        bound.start()
+        started.put(bound)
+        bound.io_loop.start()
 
     thread = threading.Thread(target=run, daemon=True)
     thread.start()
-    server = started.get(timeout=60)
-    url = serve.url_of(server, "127.0.0.1")
-    assert re.fullmatch(r"http://127\.0\.0\.1:\d+", url) and server.port > 0
+    bound = started.get(timeout=60)
+    url = server.url_of(bound, "127.0.0.1")
+    assert re.fullmatch(r"http://127\.0\.0\.1:\d+", url) and bound.port > 0
     try:
         with urllib.request.urlopen(url + "/", timeout=120) as response:
             status, body = response.status, response.read().decode()
     finally:
-        server.io_loop.add_callback(server.io_loop.stop)
+        bound.io_loop.add_callback(bound.io_loop.stop)
         thread.join(timeout=30)
-        server.stop()
+        bound.stop()
     assert status == 200
     assert "<title>beaconpursuit explorer</title>" in body
     # bound to the loopback address; the websocket takes the page's own origin only
-    assert server.address == "127.0.0.1"
-    port = server.port
-    assert server._tornado.websocket_origins == {f"127.0.0.1:{port}", f"localhost:{port}"}
+    assert bound.address == "127.0.0.1"
+    port = bound.port
+    assert bound._tornado.websocket_origins == {f"127.0.0.1:{port}", f"localhost:{port}"}
     assert "static/js/bokeh.min.js" in body and "docs_json" in body
 
 
@@ -374,7 +390,7 @@ def test_a_busy_port_is_an_os_error():
         busy.bind(("127.0.0.1", 0))
         busy.listen()
         with pytest.raises(OSError, match="in use"):
-            serve.start(lambda: None, port=busy.getsockname()[1])
+            server.start(lambda: None, port=busy.getsockname()[1])
 
 
 def test_a_closed_tab_is_no_error_on_the_console():
@@ -388,10 +404,10 @@ def test_a_closed_tab_is_no_error_on_the_console():
             self.reported.append(context)
 
     loop = Loop()
-    serve._closed_tabs_quiet(loop, {"exception": WebSocketClosedError()})
+    server._closed_tabs_quiet(loop, {"exception": WebSocketClosedError()})
     assert loop.reported == []
     other = {"exception": RuntimeError("a real one")}
-    serve._closed_tabs_quiet(loop, other)
+    server._closed_tabs_quiet(loop, other)
     assert loop.reported == [other]
 
 

@@ -642,3 +642,30 @@ def test_theory_key_names_what_the_theory_reads():
     assert S.theory_key(changed) == S.theory_key(base)
     assert S.theory_of(changed) == S.theory_of(base)
     assert S.theory_key(dataclasses.replace(base, lam=0.4)) != S.theory_key(base)
+
+
+def _wrapped_gap(shape: np.ndarray, predicted: np.ndarray) -> np.ndarray:
+    gap = shape - predicted
+    gap[:, [1, 2, 4]] = (gap[:, [1, 2, 4]] + np.pi) % (2 * np.pi) - np.pi  # the angles
+    return np.abs(gap)
+
+
+@pytest.mark.parametrize(
+    "setting",
+    [S.Setting(), S.Setting(graph="step", graph_step=3)],
+    ids=["figure2", "figure2-ring-i+3"],
+)
+def test_the_run_ends_on_the_shape_theorem1_predicts(setting):
+    m = S.motion_of(setting, frames=200)
+    assert m.shape.shape == (m.times.size, setting.n, 5)
+    np.testing.assert_allclose(m.shape[..., 3], m.rho_b, rtol=0, atol=1e-12)
+    assert m.predicted_shape is not None and m.predicted_shape.shape == (setting.n, 5)
+    # every agent's five shape variables against eqn:equilibriumValuesFromTheorem, row i =
+    # agent i also when the ring runs i -> i + 3 (the equilibrium is in pursuit order)
+    assert _wrapped_gap(m.shape[-1].copy(), m.predicted_shape).max() < 1e-6
+    assert not np.allclose(m.predicted_shape[0], m.predicted_shape[-1])  # per-agent alpha_i
+
+
+def test_no_predicted_shape_without_an_equilibrium():
+    m = S.motion_of(S.preset("Figure 4"), frames=50)
+    assert m.predicted_shape is None and np.isfinite(m.shape).all()

@@ -21,7 +21,7 @@ A :class:`Setting` holds everything the page's inputs hold; its defaults are Fig
 
 The modules import one another in that order, each only from those above it.
 
-Names beyond the issue's contract, for the page:
+More names, for the page:
 
 * ``Setting.initial`` ("random" | "ring"), ``Setting.direction`` (+1 | -1, ring start),
   ``Setting.min_separation`` (random start), ``Setting.save_every`` (frames kept).

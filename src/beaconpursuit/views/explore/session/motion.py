@@ -36,6 +36,11 @@ class Motion:
         Every beacon's position (K = 1).
     rho_b : ndarray, shape (F, n)
         Each agent's distance to its beacon.
+    shape : ndarray, shape (F, n, 5)
+        The scalar shape variables `Scalar_Shape_DEFN` of every frame, (rho_i, kappa_i,
+        theta_i, rho_ib, kappa_ib) for each agent i
+        (:meth:`~beaconpursuit.simulation.trajectory.Trajectory.shape_variables`: towards the
+        agent's target and its own beacon; NaN for what an agent of an open chain lacks).
     status : str
         "success", "collision" or "failed" (the run's status).
     message : str
@@ -47,6 +52,9 @@ class Motion:
         constant to 1e-6 over the last tenth of the run).
     predicted_radius : float or None
         Theorem 1's rho_b of the equilibrium it settled on.
+    predicted_shape : ndarray, shape (n, 5), or None
+        That equilibrium's shape variables (`eqn:equilibriumValuesFromTheorem`), agent i in
+        row i.
     settled_label : str or None
         E.g. ``ccw m = 2``.
     settled_m, settled_direction : int or None
@@ -60,10 +68,12 @@ class Motion:
     headings: np.ndarray
     beacon: np.ndarray
     rho_b: np.ndarray
+    shape: np.ndarray
     status: str
     message: str
     settled_radius: float | None
     predicted_radius: float | None
+    predicted_shape: np.ndarray | None
     settled_label: str | None
     settled_m: int | None
     settled_direction: int | None
@@ -127,6 +137,7 @@ def motion_of(setting: Setting, *, frames: int | None = None) -> Motion:
         headings=read_only(states[..., 2]),
         beacon=read_only(traj.beacon_path[pick]),
         rho_b=read_only(traj.beacon_distances()[pick]),
+        shape=read_only(traj.shape_variables()[pick]),
         status=traj.status,
         trajectory=traj,
         **outcome,
@@ -157,7 +168,8 @@ def _run_error(err: BeaconPursuitError) -> str:
 
 def _outcome(scenario: Scenario, traj: Trajectory) -> dict[str, Any]:
     none: dict[str, Any] = {
-        "settled_radius": None, "predicted_radius": None, "settled_label": None,
+        "settled_radius": None, "predicted_radius": None, "predicted_shape": None,
+        "settled_label": None,
         "settled_m": None, "settled_direction": None,
     }  # fmt: skip
     if traj.status == "collision" and traj.collision is not None:
@@ -206,9 +218,12 @@ def _theorem1(scenario: Scenario, traj: Trajectory, end: np.ndarray) -> dict[str
     if match.matched and eq is not None:
         label = row_label(eq.direction, eq.m) if all(s == 1 for s in eq.sigma) else eq.label
         settled = float(end.mean())
+        predicted = np.empty_like(eq.shape)
+        predicted[list(order) if order is not None else slice(None)] = eq.shape  # agent order
         return {
             "settled_radius": settled,
             "predicted_radius": float(eq.rho_b),
+            "predicted_shape": read_only(predicted),
             "settled_label": label,
             "settled_m": int(eq.m) if all(s == 1 for s in eq.sigma) else None,
             "settled_direction": int(eq.direction),
