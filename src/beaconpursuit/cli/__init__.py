@@ -19,6 +19,7 @@ place that parses arguments, prints for the user or exits.
 * :mod:`.paper` - ``figure``, ``reproduce``, ``report``, ``animate``;
 * :mod:`.ensemble` - ``sweep``, ``basins``, ``sweep-plot``;
 * :mod:`.orbits` - ``orbits``;
+* :mod:`.explore` - ``explore`` (the browser page; the ``explore`` extra);
 * :mod:`.validate` - ``validate``.
 
 Bad input of any kind (a missing file, malformed TOML, an unknown key, a value that breaks a
@@ -55,6 +56,7 @@ from . import ensemble as ensemble
 from . import orbits as orbits
 from . import bench as bench
 from . import validate as validate
+from . import explore as explore
 # isort: on
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_OK", "EXIT_STOPPED", "cli", "command", "main"]
