@@ -255,28 +255,11 @@ def _theorem1_prediction(scenario: Scenario, traj: Trajectory) -> dict[str, Any]
     }
 
 
-_KEYS = {"`t_span`": "time.t_end", "`dt`": "integrator.dt", "`save_every`": "integrator.save_every"}
-"""Arguments of ``simulate`` that the integrator's size and step-count rules name, and their
-scenario keys (``scenario_error`` knows only the [integrator] section)."""
-
-
-_LAW_ARGUMENTS = ("`law`", "`graph`", "`beacons`", "`beacon_of`")
-"""simulate's arguments that come from the scenario's [law] table."""
-
-
 def run_error(err: BeaconPursuitError) -> str:
     """A ``simulate`` error on a scenario's values, with the scenario's key paths."""
-    from ..errors import ResourceError
-    from ..files.scenario import scenario_error
+    from ..files.scenario import simulate_error
 
-    text = str(err)
-    if text.startswith(_LAW_ARGUMENTS):
-        return str(scenario_error(err, "law"))
-    if isinstance(err, ResourceError) or text.startswith("`dt` = "):
-        for arg, key in _KEYS.items():
-            text = text.replace(arg, key)
-        return text
-    return str(scenario_error(err, "integrator"))
+    return simulate_error(err)
 
 
 def _print_summary(summary: Mapping[str, Any]) -> None:

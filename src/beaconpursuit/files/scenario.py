@@ -79,6 +79,7 @@ __all__ = [
     "parse_scenario",
     "scenario_error",
     "scenario_from_dict",
+    "simulate_error",
 ]
 
 _TOP_KEYS = (
@@ -731,3 +732,35 @@ def load_scenario(path: str | PathLike[str]) -> Scenario:
     text = read_text_file(p, "scenario")
     stem = p.stem if _NAME_PATTERN.fullmatch(p.stem) else "scenario"
     return parse_scenario(text, source=str(p), default_name=stem)
+
+
+_SIMULATE_KEYS = {
+    "`t_span`": "time.t_end", "`dt`": "integrator.dt", "`save_every`": "integrator.save_every",
+}  # fmt: skip
+"""Arguments of ``simulate`` that the integrator's size and step-count rules name, and their
+scenario keys (:func:`scenario_error` knows only one section)."""
+
+_LAW_ARGUMENTS = ("`law`", "`graph`", "`beacons`", "`beacon_of`")
+"""simulate's arguments that come from the scenario's [law] table."""
+
+
+def simulate_error(error: BeaconPursuitError) -> str:
+    """The one line for an error that ``simulate`` raised on :meth:`Scenario.simulate_arguments`,
+    with the scenario's key paths (what ``beaconpursuit run`` prints after ``error:``).
+
+    Examples
+    --------
+    >>> from beaconpursuit.errors import InvalidParameterError
+    >>> simulate_error(InvalidParameterError("`graph` must be a PursuitGraph, got 3"))
+    'law.graph: must be a PursuitGraph, got 3'
+    """
+    from ..errors import ResourceError
+
+    text = str(error)
+    if text.startswith(_LAW_ARGUMENTS):
+        return str(scenario_error(error, "law"))
+    if isinstance(error, ResourceError) or text.startswith("`dt` = "):
+        for arg, key in _SIMULATE_KEYS.items():
+            text = text.replace(arg, key)
+        return text
+    return str(scenario_error(error, "integrator"))

@@ -114,6 +114,7 @@ def motion_of(setting: Setting, *, frames: int | None = None) -> Motion:
         motion (the command line's message).
     """
     from ....checks import integer
+    from ....files.scenario import simulate_error
     from ....simulation.simulate import simulate
 
     scenario = scenario_of(setting)
@@ -122,7 +123,7 @@ def motion_of(setting: Setting, *, frames: int | None = None) -> Motion:
     try:
         traj = simulate(**scenario.simulate_arguments())
     except BeaconPursuitError as err:
-        raise ScenarioError(_run_error(err)) from None
+        raise ScenarioError(simulate_error(err)) from None
     if traj.status == "step_too_large":
         raise ScenarioError(f"{traj.message}; lower integrator.dt", key="integrator.dt")
     times = traj.times
@@ -142,28 +143,6 @@ def motion_of(setting: Setting, *, frames: int | None = None) -> Motion:
         trajectory=traj,
         **outcome,
     )
-
-
-_SIMULATE_KEYS = {
-    "`t_span`": "time.t_end", "`dt`": "integrator.dt", "`save_every`": "integrator.save_every",
-}  # fmt: skip
-"""Arguments of ``simulate`` named by its size and step rules, and their scenario keys."""
-
-
-def _run_error(err: BeaconPursuitError) -> str:
-    """A ``simulate`` error on a scenario's values with the scenario's key paths: the line
-    ``beaconpursuit run`` prints for it (its ``run_error``)."""
-    from ....errors import ResourceError
-    from ....files.scenario import scenario_error
-
-    text = str(err)
-    if text.startswith(("`law`", "`graph`", "`beacons`", "`beacon_of`")):
-        return str(scenario_error(err, "law"))
-    if isinstance(err, ResourceError) or text.startswith("`dt` = "):
-        for arg, key in _SIMULATE_KEYS.items():
-            text = text.replace(arg, key)
-        return text
-    return str(scenario_error(err, "integrator"))
 
 
 def _outcome(scenario: Scenario, traj: Trajectory) -> dict[str, Any]:
