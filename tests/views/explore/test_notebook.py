@@ -20,18 +20,19 @@ require_module("ipykernel", "the notebook test runs an IPython kernel (the [test
 import beaconpursuit  # noqa: E402
 from beaconpursuit.views.explore import session  # noqa: E402
 
-SRC = Path(__file__).resolve().parents[3] / "src"
+# where this process imports beaconpursuit from (a checkout's src/, or site-packages)
+HOME = Path(beaconpursuit.__file__).resolve().parents[1]
 PANEL_EXEC = "application/vnd.holoviews_exec.v0+json"
 
 
 def run_notebook(*cells: str) -> list:
     nb = nbformat.v4.new_notebook()
     nb.cells = [nbformat.v4.new_code_cell(c) for c in cells]
-    # the kernel is this interpreter, importing this checkout (as the tests do)
-    path = os.pathsep.join(filter(None, (str(SRC), os.environ.get("PYTHONPATH"))))
+    # the kernel imports the package this process imports (a checkout's, or the installed one)
+    path = os.pathsep.join(filter(None, (str(HOME), os.environ.get("PYTHONPATH"))))
     env = {**os.environ, "PYTHONPATH": path}
     client = nbclient.NotebookClient(
-        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(SRC.parent)}}
+        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(HOME)}}
     )
     client.execute(env=env)
     return nb.cells
@@ -46,7 +47,8 @@ def test_explore_displays_in_a_notebook_and_follows_an_input():
     )
     errors = [o for c in cells for o in c.outputs if o.output_type == "error"]
     assert not errors, [f"{e.ename}: {e.evalue}" for e in errors]
-    assert cells[0].outputs[0].text.strip() == beaconpursuit.__file__  # this checkout
+    imported = Path(cells[0].outputs[0].text.strip()).resolve()
+    assert imported == Path(beaconpursuit.__file__).resolve()  # the same package
     # the page is the cell's result, in Panel's notebook form (its Bokeh document + comms)
     results = [o for o in cells[1].outputs if o.output_type == "execute_result"]
     assert len(results) == 1 and PANEL_EXEC in results[0].data
