@@ -238,6 +238,9 @@ def test_a_moving_beacon_against_dop853_on_the_numpy_field(kind, method):
         at = motion.position(traj.times[k])
         expected = shape_from_state(traj.states[k], at)
         np.testing.assert_array_equal(traj.shape_variables()[k], expected)
+    # some frames only: the same numbers
+    pick = np.array([0, 17, 40])
+    np.testing.assert_array_equal(traj.shape_variables(pick), traj.shape_variables()[pick])
 
 
 TWO = {

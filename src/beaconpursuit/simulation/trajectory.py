@@ -434,18 +434,25 @@ class Trajectory:
         """Each agent's own beacon at every frame, shape (T, n, 2)."""
         return self.beacon_path[:, self.beacon_of]
 
-    def shape_variables(self) -> FloatArray:
+    def shape_variables(self, frames: Any = None) -> FloatArray:
         """Scalar shape variables `Scalar_Shape_DEFN` of every frame, shape (T, n, 5).
 
         On another pursuit graph or beacons, rho_i and kappa_i are taken towards the target
         s(i) (NaN for an agent without one), theta_i is the bearing of the agent that pursues
         i (the first by index when several do; NaN when none does), and rho_ib, kappa_ib
         towards the agent's own beacon where it is at each time.
+
+        Parameters
+        ----------
+        frames : slice or array of int, optional
+            Only these frames (an index into the time axis), shape (F, n, 5) then.
         """
+        pick = slice(None) if frames is None else frames
         r: Resolved | None = self._resolved
         if r is None:
-            return shape_from_state(self.states, self.params.beacon)
-        return _graph_shape(self.states, np.asarray(r.successor), self.agent_beacons())
+            return shape_from_state(self.states[pick], self.params.beacon)
+        beacons = self.agent_beacons()[pick]
+        return _graph_shape(self.states[pick], np.asarray(r.successor), beacons)
 
     def beacon_distances(self) -> FloatArray:
         """Agent-beacon distances rho_ib of every frame, shape (T, n): each agent's to its

@@ -138,7 +138,7 @@ def motion_of(setting: Setting, *, frames: int | None = None) -> Motion:
         headings=read_only(states[..., 2]),
         beacon=read_only(traj.beacon_path[pick]),
         rho_b=read_only(traj.beacon_distances()[pick]),
-        shape=read_only(traj.shape_variables()[pick]),
+        shape=read_only(traj.shape_variables(pick)),
         status=traj.status,
         trajectory=traj,
         **outcome,
